@@ -1,0 +1,29 @@
+//! Gaussian primitives shared by the ADHSMM crates.
+//!
+//! - [`Gaussian`]: full-covariance multivariate normal with a Cholesky factor
+//!   (log-density, marginals, conditioning, eq. 7-8 of Rozo et al. 2016);
+//! - [`SuffStats`]: weighted sufficient statistics, the M-step of every EM;
+//! - [`log_sum_exp`] and the streaming [`LogSumExp`]: the one copy of log
+//!   space summation in the workspace;
+//! - [`Rng`]: a portable seeded generator, so that results are reproducible
+//!   byte for byte.
+//!
+//! ```
+//! use gauss::Gaussian;
+//! let g = Gaussian::from_slices(&[0.0, 1.0], &[1.0, 0.5, 0.5, 2.0])?;
+//! let lp = g.log_pdf(&[0.1, 0.9])?;
+//! assert!(lp.is_finite());
+//! let y_given_x = g.condition_on_leading(&[0.3])?;
+//! assert!((y_given_x.mean()[0] - (1.0 + 0.5 * 0.3)).abs() < 1e-12);
+//! # Ok::<(), gauss::GaussError>(())
+//! ```
+
+mod error;
+pub mod gaussian;
+pub mod logsumexp;
+pub mod rng;
+
+pub use error::GaussError;
+pub use gaussian::{Gaussian, SuffStats};
+pub use logsumexp::{log_sum_exp, LogSumExp};
+pub use rng::Rng;

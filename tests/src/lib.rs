@@ -1,0 +1,2 @@
+//! Cross-crate integration tests live in `tests/`; this library holds their
+//! shared helpers.
