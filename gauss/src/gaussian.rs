@@ -336,9 +336,9 @@ impl SuffStats {
 
     /// The Gaussian these statistics support, regularised by a prior scatter
     /// `psi` (symmetric positive semi-definite): covariance
-    /// `(scatter + psi) / (weight + 1)`, the maximum a posteriori estimate
-    /// under the prior `|S|^(-1/2) exp(-tr(psi S^-1) / 2)`. With `psi = 0` and
-    /// weight >> 1 this is the maximum-likelihood covariance.
+    /// `(scatter + psi) / weight`, the maximum a posteriori estimate under the
+    /// prior `exp(-tr(psi S^-1) / 2)`; with `psi = 0`, the maximum-likelihood
+    /// covariance.
     ///
     /// # Errors
     /// [`GaussError::Empty`] when nothing was observed,
@@ -353,7 +353,7 @@ impl SuffStats {
                 found: psi.nrows(),
             });
         }
-        let cov = (&self.scatter + psi) / (self.weight + 1.0);
+        let cov = (&self.scatter + psi) / self.weight;
         let cov = (&cov + cov.transpose()) * 0.5;
         Gaussian::new(self.mean.clone(), cov)
     }
@@ -375,7 +375,8 @@ mod tests {
     fn log_pdf_matches_closed_form_1d() {
         let g = Gaussian::from_slices(&[1.0], &[4.0]).unwrap();
         let x = 2.5;
-        let expected = -0.5 * ((2.0 * std::f64::consts::PI * 4.0).ln() + (x - 1.0f64).powi(2) / 4.0);
+        let expected =
+            -0.5 * ((2.0 * std::f64::consts::PI * 4.0).ln() + (x - 1.0f64).powi(2) / 4.0);
         assert!((g.log_pdf(&[x]).unwrap() - expected).abs() < 1e-14);
     }
 
@@ -383,13 +384,22 @@ mod tests {
     fn bad_covariances_are_errors() {
         let m = DVector::from_vec(vec![0.0, 0.0]);
         let not_sym = DMatrix::from_row_slice(2, 2, &[1.0, 0.5, 0.4, 1.0]);
-        assert_eq!(Gaussian::new(m.clone(), not_sym), Err(GaussError::NotSymmetric));
+        assert_eq!(
+            Gaussian::new(m.clone(), not_sym),
+            Err(GaussError::NotSymmetric)
+        );
         let indef = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
-        assert_eq!(Gaussian::new(m.clone(), indef), Err(GaussError::NotPositiveDefinite));
+        assert_eq!(
+            Gaussian::new(m.clone(), indef),
+            Err(GaussError::NotPositiveDefinite)
+        );
         let nan = DMatrix::from_row_slice(2, 2, &[f64::NAN, 0.0, 0.0, 1.0]);
         assert_eq!(Gaussian::new(m.clone(), nan), Err(GaussError::NonFinite));
         let wrong = DMatrix::identity(3, 3);
-        assert!(matches!(Gaussian::new(m, wrong), Err(GaussError::Dimension { .. })));
+        assert!(matches!(
+            Gaussian::new(m, wrong),
+            Err(GaussError::Dimension { .. })
+        ));
         assert!(Gaussian::from_slices(&[], &[]).is_err());
     }
 

@@ -3,6 +3,8 @@
 //! - [`Gaussian`]: full-covariance multivariate normal with a Cholesky factor
 //!   (log-density, marginals, conditioning, eq. 7-8 of Rozo et al. 2016);
 //! - [`SuffStats`]: weighted sufficient statistics, the M-step of every EM;
+//! - [`Gmm`]: Gaussian mixtures trained by EM from a seeded k-means++ start;
+//! - [`Gmr`]: Gaussian mixture regression, eq. (5)-(9);
 //! - [`log_sum_exp`] and the streaming [`LogSumExp`]: the one copy of log
 //!   space summation in the workspace;
 //! - [`Rng`]: a portable seeded generator, so that results are reproducible
@@ -20,10 +22,14 @@
 
 mod error;
 pub mod gaussian;
+pub mod gmm;
+pub mod gmr;
 pub mod logsumexp;
 pub mod rng;
 
 pub use error::GaussError;
 pub use gaussian::{Gaussian, SuffStats};
+pub use gmm::{EmFit, EmOptions, Gmm};
+pub use gmr::Gmr;
 pub use logsumexp::{log_sum_exp, LogSumExp};
 pub use rng::Rng;
