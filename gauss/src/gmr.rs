@@ -127,11 +127,13 @@ impl Gmr {
     /// Row `r` of `mu~_j(u) = mu^Y_j + Sigma^{YU}_j (Sigma^U_j)^-1 (u - mu^U_j)` (eq. 7).
     fn cond_mean(&self, c: &Component, u: &[f64], r: usize) -> f64 {
         let m = self.input_dim;
-        let mut v = c.mu_y[r];
-        for k in 0..m {
-            v += c.gain[r * m + k] * (u[k] - c.mu_u[k]);
-        }
-        v
+        let gain = &c.gain[r * m..(r + 1) * m];
+        c.mu_y[r]
+            + gain
+                .iter()
+                .zip(u.iter().zip(&c.mu_u))
+                .map(|(g, (x, mu))| g * (x - mu))
+                .sum::<f64>()
     }
 
     fn check_input(&self, u: &[f64]) -> Result<(), GaussError> {
