@@ -1,0 +1,39 @@
+//! State-duration models of the ADHSMM (Rozo et al. 2016, section 3.1.1,
+//! eq. 4-9; SPEC section 2).
+//!
+//! A [`DurationModel`], conditioned on the input `u_t`, gives a
+//! [`LogDuration`]: the mean and variance of `log d`, the weight
+//! `N(log d | mu_hat, var_hat)` of any duration `d` (eq. 2) and
+//! `dmax = max(1, floor(exp(mu_hat + 2 sqrt(var_hat))))`.
+//!
+//! ```
+//! use duration::{DurationDistribution, DurationModel, GmmDuration};
+//! use gauss::EmOptions;
+//! // Visits of one state: [input, log duration]; heavier input, longer visit.
+//! let samples: Vec<[f64; 2]> = (0..12)
+//!     .map(|i| { let u = 5.0 + i as f64; [u, (10.0 + 2.0 * u).ln() + 0.01 * (i % 3) as f64] })
+//!     .collect();
+//! let model = GmmDuration::fit(&samples, &EmOptions::with_components(1))?;
+//! let light = model.condition(&[6.0])?;
+//! let heavy = model.condition(&[15.0])?;
+//! assert!(heavy.mu() > light.mu());
+//! assert!(heavy.dmax() >= light.dmax());
+//! # Ok::<(), duration::DurationError>(())
+//! ```
+
+mod distribution;
+mod error;
+mod gmm;
+mod lognormal;
+mod model;
+
+pub use distribution::{DurationDistribution, LogDuration};
+pub use error::DurationError;
+pub use gmm::GmmDuration;
+pub use lognormal::Lognormal;
+pub use model::{Duration, DurationModel};
+
+/// Largest `dmax` accepted, in time steps (10^7: over four days at the
+/// demonstration rate of 0.04 s). A larger one is an error, so that no model
+/// can make the forward variable allocate without bound.
+pub const MAX_DMAX: u64 = 10_000_000;

@@ -1,0 +1,139 @@
+//! A duration distribution conditioned on one input: `N(log d | mu, var)`.
+
+use crate::{DurationError, MAX_DMAX};
+use gauss::gaussian::LN_2PI;
+
+/// What every conditioned duration distribution offers the forward variable.
+pub trait DurationDistribution {
+    /// Longest duration with a non-zero weight, in time steps (>= 1).
+    fn dmax(&self) -> usize;
+    /// `ln` of the weight of duration `d` (time steps); `-inf` for `d = 0`
+    /// and `d > dmax`.
+    fn log_weight(&self, d: usize) -> f64;
+}
+
+/// The normal distribution of `log d` for one state at one step:
+/// `mu_hat`, `var_hat` of eq. (5)-(6) and `dmax` of SPEC section 2.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LogDuration {
+    mu: f64,
+    var: f64,
+    dmax: usize,
+    log_norm: f64,
+}
+
+impl LogDuration {
+    /// From the mean and variance of `log d` (`var > 0`, both finite).
+    ///
+    /// `dmax = max(1, floor(exp(mu + 2 sqrt(var))))` (SPEC section 2).
+    ///
+    /// # Errors
+    /// [`DurationError::InvalidParameter`] for a non-finite `mu` or a
+    /// non-positive `var`; [`DurationError::DmaxTooLarge`] past [`MAX_DMAX`].
+    pub fn new(mu: f64, var: f64) -> Result<Self, DurationError> {
+        if !mu.is_finite() {
+            return Err(DurationError::InvalidParameter {
+                name: "mu",
+                reason: format!("{mu} is not finite"),
+            });
+        }
+        if !(var.is_finite() && var > 0.0) {
+            return Err(DurationError::InvalidParameter {
+                name: "var",
+                reason: format!("{var} is not a finite positive number"),
+            });
+        }
+        let exponent = mu + 2.0 * var.sqrt();
+        let raw = exponent.exp().floor();
+        if raw.is_nan() || raw > MAX_DMAX as f64 {
+            return Err(DurationError::DmaxTooLarge {
+                exponent,
+                limit: MAX_DMAX,
+            });
+        }
+        let dmax = (raw as usize).max(1);
+        Ok(LogDuration {
+            mu,
+            var,
+            dmax,
+            log_norm: -0.5 * (LN_2PI + var.ln()),
+        })
+    }
+
+    /// Mean of `log d`.
+    pub fn mu(&self) -> f64 {
+        self.mu
+    }
+
+    /// Variance of `log d`.
+    pub fn var(&self) -> f64 {
+        self.var
+    }
+
+    /// The median duration in whole steps, `max(1, round(exp(mu)))`
+    /// (SPEC section 8, the natural end of `reproduce`). It can exceed `dmax`
+    /// by one when `var` is tiny; SPEC keeps it as is.
+    pub fn median_steps(&self) -> usize {
+        // exp(mu) <= exp(mu + 2 sqrt(var)) < dmax + 1 <= MAX_DMAX + 1: no overflow.
+        (self.mu.exp().round() as usize).max(1)
+    }
+
+    /// `ln N(log d | mu, var)` for any positive real `d` (no 1/d factor,
+    /// SPEC section 2), ignoring `dmax`.
+    pub fn log_density_at(&self, d: f64) -> f64 {
+        let z = d.ln() - self.mu;
+        self.log_norm - 0.5 * z * z / self.var
+    }
+}
+
+impl DurationDistribution for LogDuration {
+    fn dmax(&self) -> usize {
+        self.dmax
+    }
+
+    /// `ln N(log d | mu, var)` for `1 <= d <= dmax` (eq. 2, SPEC section 2).
+    fn log_weight(&self, d: usize) -> f64 {
+        if d == 0 || d > self.dmax {
+            f64::NEG_INFINITY
+        } else {
+            self.log_density_at(d as f64)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn dmax_follows_spec() {
+        // exp(2 + 2 * 0.5) = exp(3) = 20.0855 -> 20.
+        assert_eq!(LogDuration::new(2.0, 0.25).unwrap().dmax(), 20);
+        // Tiny durations still allow one step.
+        assert_eq!(LogDuration::new(-5.0, 0.01).unwrap().dmax(), 1);
+        assert!(LogDuration::new(50.0, 1.0).is_err());
+        assert!(LogDuration::new(1.0, 0.0).is_err());
+        assert!(LogDuration::new(f64::NAN, 1.0).is_err());
+    }
+
+    #[test]
+    fn weights_vanish_outside_support() {
+        let d = LogDuration::new(2.0, 0.1).unwrap();
+        assert_eq!(d.log_weight(0), f64::NEG_INFINITY);
+        assert_eq!(d.log_weight(d.dmax() + 1), f64::NEG_INFINITY);
+        let expected =
+            -0.5 * (2.0 * std::f64::consts::PI * 0.1f64).ln() - (5f64.ln() - 2.0).powi(2) / 0.2;
+        assert!((d.log_weight(5) - expected).abs() < 1e-13);
+    }
+
+    proptest! {
+        #[test]
+        fn median_lies_in_support(mu in -3.0f64..8.0, var in 1e-6f64..2.0) {
+            let d = LogDuration::new(mu, var).unwrap();
+            let m = d.median_steps();
+            prop_assert!(m >= 1 && m <= d.dmax() + 1);
+            prop_assert!((m as f64 - mu.exp()).abs() <= 0.5 || (m == 1 && mu.exp() < 1.5));
+        }
+    }
+}

@@ -1,0 +1,26 @@
+use gauss::GaussError;
+use thiserror::Error;
+
+/// Errors of the duration models.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum DurationError {
+    /// A Gaussian primitive failed (covariance not SPD, dimensions...).
+    #[error(transparent)]
+    Gauss(#[from] GaussError),
+    /// The input `u` has the wrong number of entries.
+    #[error("input has {found} values, the duration model takes {expected}")]
+    InputDimension { expected: usize, found: usize },
+    /// The input `u` holds NaN or an infinity.
+    #[error("input is not finite")]
+    NonFiniteInput,
+    /// A parameter is out of its range.
+    #[error("{name}: {reason}")]
+    InvalidParameter { name: &'static str, reason: String },
+    /// `exp(mu + 2 sqrt(var))` is beyond [`crate::MAX_DMAX`] time steps.
+    #[error("maximum duration exp({exponent}) exceeds the limit of {limit} time steps")]
+    DmaxTooLarge { exponent: f64, limit: u64 },
+    /// There are fewer duration samples than the fit needs.
+    #[error("too few duration samples: {found}, need at least {needed}")]
+    TooFewSamples { found: usize, needed: usize },
+}
