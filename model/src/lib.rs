@@ -1,0 +1,30 @@
+//! The files of the ADHSMM toolkit: the model interchange file `adhsmm/1`
+//! (SPEC section 6) and the CSV files of observations, inputs and states
+//! (SPEC section 7).
+//!
+//! Loading validates everything SPEC lists and names the offending field
+//! (`emissions[3].cov: not positive definite`); saving then loading gives
+//! back the same numbers, bit for bit.
+//!
+//! ```
+//! use model::Model;
+//! let text = r#"{"format": "adhsmm/1", "nb_deriv": 1, "dt": 0.04,
+//!   "prior": [1.0, 0.0], "transition": [[0.0, 1.0], [0.0, 0.0]],
+//!   "emissions": [{"mean": [0.0], "cov": [[0.1]]}, {"mean": [1.0], "cov": [[0.1]]}],
+//!   "durations": [{"type": "lognormal", "mu": 2.3, "var": 0.05},
+//!     {"type": "gmm", "input_dim": 1, "weights": [1.0],
+//!      "means": [[12.5, 2.1]], "covs": [[[0.4, 0.02], [0.02, 0.03]]]}]}"#;
+//! let model = Model::from_json(text)?;
+//! assert_eq!((model.num_states(), model.position_dim(), model.input_dim()), (2, 1, 1));
+//! assert!(model.is_final(1));
+//! assert_eq!(Model::from_json(&model.to_json())?, model);
+//! # Ok::<(), model::ModelError>(())
+//! ```
+
+pub mod csv;
+mod error;
+mod file;
+
+pub use csv::Table;
+pub use error::ModelError;
+pub use file::{Model, ModelParts, FORMAT, SUM_TOLERANCE};

@@ -1,0 +1,234 @@
+//! The CSV files of SPEC section 7: comma separated, one header row, then
+//! one row per time step, numbers only.
+
+use crate::ModelError;
+use std::io::Write;
+use std::path::Path;
+
+/// A CSV table of numbers: the header's column names and the rows.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Table {
+    /// Column names, in order.
+    pub header: Vec<String>,
+    /// One row per time step; every row has `header.len()` finite numbers.
+    pub rows: Vec<Vec<f64>>,
+}
+
+/// Formats a number with full precision (the shortest text that reads back
+/// to the same `f64`).
+pub fn format_number(x: f64) -> String {
+    format!("{x:?}")
+}
+
+impl Table {
+    /// A table with the given column names and no rows.
+    pub fn with_header<S: Into<String>>(header: impl IntoIterator<Item = S>) -> Self {
+        Table {
+            header: header.into_iter().map(Into::into).collect(),
+            rows: Vec::new(),
+        }
+    }
+
+    /// Parses CSV text; `source_name` names it in errors
+    /// (`obs.csv line 17: expected 4 columns, found 3`).
+    ///
+    /// Blank lines are accepted only at the end. A file with a header and no
+    /// rows is an empty table.
+    ///
+    /// # Errors
+    /// [`ModelError::Csv`] naming the line, [`ModelError::CsvFile`] for a
+    /// file without header.
+    pub fn parse(text: &str, source_name: &str) -> Result<Self, ModelError> {
+        let mut lines = text.lines().enumerate();
+        let header_line = lines.next().ok_or_else(|| ModelError::CsvFile {
+            source_name: source_name.into(),
+            reason: "empty file, expected a header row".into(),
+        })?;
+        let header: Vec<String> = split(header_line.1).map(|s| s.to_string()).collect();
+        if header.iter().any(|h| h.is_empty()) && !(header.len() == 1 && header[0].is_empty()) {
+            return Err(ModelError::Csv {
+                source_name: source_name.into(),
+                line: 1,
+                reason: "empty column name in the header".into(),
+            });
+        }
+        let header = if header.len() == 1 && header[0].is_empty() {
+            Vec::new()
+        } else {
+            header
+        };
+        let mut rows = Vec::new();
+        let mut blank_at: Option<usize> = None;
+        for (i, line) in lines {
+            let line_no = i + 1;
+            if line.trim().is_empty() {
+                blank_at.get_or_insert(line_no);
+                continue;
+            }
+            if let Some(b) = blank_at {
+                return Err(ModelError::Csv {
+                    source_name: source_name.into(),
+                    line: b,
+                    reason: "blank line before the end of the file".into(),
+                });
+            }
+            let mut row = Vec::with_capacity(header.len());
+            for (c, field) in split(line).enumerate() {
+                let value: f64 = field.parse().map_err(|_| ModelError::Csv {
+                    source_name: source_name.into(),
+                    line: line_no,
+                    reason: format!("column {}: {field:?} is not a number", c + 1),
+                })?;
+                if !value.is_finite() {
+                    return Err(ModelError::Csv {
+                        source_name: source_name.into(),
+                        line: line_no,
+                        reason: format!("column {}: {field:?} is not a finite number", c + 1),
+                    });
+                }
+                row.push(value);
+            }
+            if row.len() != header.len() {
+                return Err(ModelError::Csv {
+                    source_name: source_name.into(),
+                    line: line_no,
+                    reason: format!("expected {} columns, found {}", header.len(), row.len()),
+                });
+            }
+            rows.push(row);
+        }
+        Ok(Table { header, rows })
+    }
+
+    /// Reads and parses a CSV file; errors name the file.
+    ///
+    /// # Errors
+    /// [`ModelError::Io`], or those of [`Self::parse`].
+    pub fn read(path: impl AsRef<Path>) -> Result<Self, ModelError> {
+        let path = path.as_ref();
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+            path: name.clone(),
+            reason: e.to_string(),
+        })?;
+        Self::parse(&text, &name)
+    }
+
+    /// Number of columns.
+    pub fn width(&self) -> usize {
+        self.header.len()
+    }
+
+    /// Index of the column named `name`.
+    pub fn column_index(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    /// Appends a row.
+    ///
+    /// # Errors
+    /// [`ModelError::CsvFile`] when its length is not the header's or a value
+    /// is not finite.
+    pub fn push(&mut self, row: Vec<f64>) -> Result<(), ModelError> {
+        if row.len() != self.width() {
+            return Err(ModelError::CsvFile {
+                source_name: "table".into(),
+                reason: format!(
+                    "row {}: expected {} values, found {}",
+                    self.rows.len(),
+                    self.width(),
+                    row.len()
+                ),
+            });
+        }
+        if row.iter().any(|x| !x.is_finite()) {
+            return Err(ModelError::CsvFile {
+                source_name: "table".into(),
+                reason: format!("row {}: a value is not finite", self.rows.len()),
+            });
+        }
+        self.rows.push(row);
+        Ok(())
+    }
+
+    /// Writes the table as CSV, numbers at full precision.
+    ///
+    /// # Errors
+    /// The writer's I/O error.
+    pub fn write_to<W: Write>(&self, mut w: W) -> std::io::Result<()> {
+        writeln!(w, "{}", self.header.join(","))?;
+        let mut line = String::new();
+        for row in &self.rows {
+            line.clear();
+            for (i, x) in row.iter().enumerate() {
+                if i > 0 {
+                    line.push(',');
+                }
+                line.push_str(&format_number(*x));
+            }
+            line.push('\n');
+            w.write_all(line.as_bytes())?;
+        }
+        Ok(())
+    }
+
+    /// Writes the table to a file.
+    ///
+    /// # Errors
+    /// [`ModelError::Io`] naming the file.
+    pub fn write_file(&self, path: impl AsRef<Path>) -> Result<(), ModelError> {
+        let path = path.as_ref();
+        let io = |e: std::io::Error| ModelError::Io {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        };
+        let file = std::fs::File::create(path).map_err(io)?;
+        let mut w = std::io::BufWriter::new(file);
+        self.write_to(&mut w).map_err(io)?;
+        w.flush().map_err(io)
+    }
+}
+
+fn split(line: &str) -> impl Iterator<Item = &str> {
+    line.split(',').map(str::trim)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn parses_and_names_bad_lines() {
+        let t = Table::parse("a,b\n1,2\n3.5,-4e-3\r\n\n", "x.csv").unwrap();
+        assert_eq!(t.header, vec!["a", "b"]);
+        assert_eq!(t.rows, vec![vec![1.0, 2.0], vec![3.5, -4e-3]]);
+        let e = Table::parse("a,b\n1,2\n3\n", "obs.csv").unwrap_err();
+        assert_eq!(e.to_string(), "obs.csv line 3: expected 2 columns, found 1");
+        let e = Table::parse("a\n1\nx\n", "u.csv").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "u.csv line 3: column 1: \"x\" is not a number"
+        );
+        let e = Table::parse("a\nNaN\n", "u.csv").unwrap_err();
+        assert!(e.to_string().contains("not a finite number"));
+        assert!(Table::parse("", "e.csv").is_err());
+        assert!(Table::parse("a\n1\n\n2\n", "b.csv")
+            .unwrap_err()
+            .to_string()
+            .contains("line 3"));
+        assert!(Table::parse("a,,b\n", "h.csv").is_err());
+    }
+
+    proptest! {
+        #[test]
+        fn write_then_parse_is_exact(rows in proptest::collection::vec(proptest::collection::vec(-1e300f64..1e300, 3), 0..20)) {
+            let mut t = Table::with_header(["x0", "x1", "x2"]);
+            for r in &rows { t.push(r.clone()).unwrap(); }
+            let mut buf = Vec::new();
+            t.write_to(&mut buf).unwrap();
+            let back = Table::parse(std::str::from_utf8(&buf).unwrap(), "t").unwrap();
+            prop_assert_eq!(back, t);
+        }
+    }
+}
