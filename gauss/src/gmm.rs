@@ -374,6 +374,38 @@ fn m_step<S: AsRef<[f64]>>(
     Gmm::new(weights, comps)
 }
 
+/// k-means clustering of `data` (one sample a row) into `k` clusters:
+/// seeded k-means++ seeding and Lloyd refinement on the data standardised
+/// per dimension ([`variance_scale`]). Returns the cluster of every sample;
+/// every cluster is non-empty.
+///
+/// # Errors
+/// [`GaussError::TooFewSamples`] when there are fewer distinct samples than
+/// `k`; [`GaussError::Dimension`] for ragged rows; [`GaussError::NonFinite`].
+pub fn kmeans<S: AsRef<[f64]>>(data: &[S], k: usize, seed: u64) -> Result<Vec<usize>, GaussError> {
+    let n = data.len();
+    if k == 0 || n < k {
+        return Err(GaussError::TooFewSamples {
+            found: n,
+            needed: k.max(1),
+        });
+    }
+    let dim = data[0].as_ref().len();
+    for row in data {
+        let row = row.as_ref();
+        if row.len() != dim {
+            return Err(GaussError::Dimension {
+                expected: dim,
+                found: row.len(),
+            });
+        }
+        if row.iter().any(|x| !x.is_finite()) {
+            return Err(GaussError::NonFinite);
+        }
+    }
+    kmeans_plus_plus(data, k, &variance_scale(data, dim), seed)
+}
+
 /// Seeded k-means++ seeding and Lloyd refinement on data standardised by
 /// `scale` (per-dimension variance). Returns the cluster of every sample.
 fn kmeans_plus_plus<S: AsRef<[f64]>>(
@@ -495,6 +527,17 @@ mod tests {
         w.sort_by(f64::total_cmp);
         assert!((w[0] - 1.0 / 3.0).abs() < 0.05);
         assert!(fit.converged);
+    }
+
+    #[test]
+    fn kmeans_separates_blobs_and_checks_input() {
+        let data = two_blobs(5, 60);
+        let a = kmeans(&data, 2, 1).unwrap();
+        for (i, &c) in a.iter().enumerate() {
+            assert_eq!(c == a[0], i % 3 == 0, "sample {i}");
+        }
+        assert!(kmeans(&data, 0, 1).is_err());
+        assert!(kmeans(&[vec![1.0], vec![1.0]], 2, 1).is_err());
     }
 
     #[test]

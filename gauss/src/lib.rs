@@ -29,7 +29,7 @@ pub mod rng;
 
 pub use error::GaussError;
 pub use gaussian::{Gaussian, SuffStats};
-pub use gmm::{EmFit, EmOptions, Gmm};
+pub use gmm::{kmeans, EmFit, EmOptions, Gmm};
 pub use gmr::Gmr;
 pub use logsumexp::{log_sum_exp, LogSumExp};
 pub use rng::Rng;
