@@ -1,0 +1,417 @@
+//! Trajectory retrieval, eq. (19)-(20), by banded Cholesky and selected
+//! inversion.
+
+use crate::banded::BandSpd;
+use crate::phi::Phi;
+use crate::TrajectoryError;
+use gauss::Gaussian;
+use nalgebra::DMatrix;
+
+/// The per-state blocks of `Phi' W Phi` and `Phi' W mu` for every border
+/// case, precomputed and validated once from the emissions.
+///
+/// For state `i` and `m` kept derivative blocks, with `C_m` the local
+/// operator of eq. (12) and `W_{i,m}` the inverse of the leading `mD x mD`
+/// sub-block of `Sigma_i` (SPEC section 4's border rule), it stores
+/// `C_m' W_{i,m} C_m` and `C_m' W_{i,m} mu_{i,m}`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Retriever {
+    phi: Phi,
+    nb_states: usize,
+    /// `[(i * nb_deriv + m - 1)]`: `mD x mD` row-major.
+    normal: Vec<Vec<f64>>,
+    /// `[(i * nb_deriv + m - 1)]`: `mD` values.
+    rhs: Vec<Vec<f64>>,
+}
+
+impl Retriever {
+    /// Validates the emissions (dimension `E = D * nb_deriv`, position block
+    /// first, SPEC section 1) and precomputes the marginal precisions of
+    /// every border case.
+    ///
+    /// # Errors
+    /// [`TrajectoryError::NoEmissions`], [`TrajectoryError::NbDeriv`],
+    /// [`TrajectoryError::Dt`], [`TrajectoryError::EmissionDim`],
+    /// [`TrajectoryError::Emission`] when a marginal covariance is not
+    /// numerically positive definite.
+    pub fn new(emissions: &[Gaussian], nb_deriv: usize, dt: f64) -> Result<Self, TrajectoryError> {
+        if !(1..=3).contains(&nb_deriv) {
+            return Err(TrajectoryError::NbDeriv(nb_deriv));
+        }
+        let first = emissions.first().ok_or(TrajectoryError::NoEmissions)?;
+        let e = first.dim();
+        if e % nb_deriv != 0 {
+            return Err(TrajectoryError::EmissionDim {
+                index: 0,
+                expected: nb_deriv * (e / nb_deriv).max(1),
+                found: e,
+            });
+        }
+        let d = e / nb_deriv;
+        let phi = Phi::new(d, nb_deriv, dt)?;
+        let mut normal = Vec::with_capacity(emissions.len() * nb_deriv);
+        let mut rhs = Vec::with_capacity(emissions.len() * nb_deriv);
+        for (index, g) in emissions.iter().enumerate() {
+            if g.dim() != e {
+                return Err(TrajectoryError::EmissionDim {
+                    index,
+                    expected: e,
+                    found: g.dim(),
+                });
+            }
+            for m in 1..=nb_deriv {
+                let idx: Vec<usize> = (0..m * d).collect();
+                let marg = g
+                    .marginal(&idx)
+                    .map_err(|source| TrajectoryError::Emission { index, source })?;
+                let c = phi.local(m);
+                let ct_w = c.transpose() * marg.precision();
+                let big = &ct_w * &c;
+                let small = &ct_w * marg.mean();
+                if big.iter().chain(small.iter()).any(|v| !v.is_finite()) {
+                    return Err(TrajectoryError::Emission {
+                        index,
+                        source: gauss::GaussError::NonFinite,
+                    });
+                }
+                normal.push(big.transpose().as_slice().to_vec());
+                rhs.push(small.as_slice().to_vec());
+            }
+        }
+        Ok(Retriever {
+            phi,
+            nb_states: emissions.len(),
+            normal,
+            rhs,
+        })
+    }
+
+    /// The operator `Phi` (dimension, `nb_deriv`, `dt`).
+    pub fn phi(&self) -> &Phi {
+        &self.phi
+    }
+
+    /// Number of states `K`.
+    pub fn nb_states(&self) -> usize {
+        self.nb_states
+    }
+
+    /// Position dimension `D`.
+    pub fn dim(&self) -> usize {
+        self.phi.dim()
+    }
+
+    /// Most likely trajectory for the state sequence `states` (eq. 19) and
+    /// its covariance `scale * (Phi' W Phi)^-1` (eq. 20), SPEC section 4.
+    ///
+    /// # Errors
+    /// [`TrajectoryError::EmptyStates`], [`TrajectoryError::StateOutOfRange`],
+    /// [`TrajectoryError::Scale`], [`TrajectoryError::NotPositiveDefinite`],
+    /// [`TrajectoryError::NonFinite`].
+    pub fn retrieve(&self, states: &[usize], scale: f64) -> Result<Trajectory, TrajectoryError> {
+        let mut out = Trajectory::default();
+        self.retrieve_into(states, scale, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Self::retrieve`] into `out`, reusing its storage: no allocation
+    /// once `out` has held a trajectory at least as long.
+    ///
+    /// # Errors
+    /// As [`Self::retrieve`]; `out` is then unspecified (but safe to reuse).
+    pub fn retrieve_into(
+        &self,
+        states: &[usize],
+        scale: f64,
+        out: &mut Trajectory,
+    ) -> Result<(), TrajectoryError> {
+        if !(scale > 0.0 && scale.is_finite()) {
+            return Err(TrajectoryError::Scale(scale));
+        }
+        if states.is_empty() {
+            return Err(TrajectoryError::EmptyStates);
+        }
+        if let Some((step, &state)) = states
+            .iter()
+            .enumerate()
+            .find(|(_, &s)| s >= self.nb_states)
+        {
+            return Err(TrajectoryError::StateOutOfRange {
+                step,
+                state,
+                k: self.nb_states,
+            });
+        }
+        let (d, nb) = (self.phi.dim(), self.phi.nb_deriv());
+        let len = states.len();
+        let n = len * d;
+        let w = nb * d - 1;
+        out.prepare(self.phi, len, scale);
+
+        // Assemble Phi' W Phi (lower band) and Phi' W mu_s.
+        let band = &mut out.band;
+        band.reset(n, w);
+        out.x.clear();
+        out.x.resize(n, 0.0);
+        for (t, &s) in states.iter().enumerate() {
+            let m = self.phi.kept(t, len);
+            let md = m * d;
+            let big = &self.normal[s * nb + m - 1];
+            let small = &self.rhs[s * nb + m - 1];
+            let base = t * d;
+            for r in 0..md {
+                for c in 0..=r {
+                    band.add_lower(base + r, base + c, big[r * md + c]);
+                }
+                out.x[base + r] += small[r];
+            }
+        }
+
+        band.factor()
+            .map_err(|e| TrajectoryError::NotPositiveDefinite {
+                step: e.row / d,
+                row: e.row,
+            })?;
+        band.solve_in_place(&mut out.x);
+        if let Some(i) = out.x.iter().position(|v| !v.is_finite()) {
+            return Err(TrajectoryError::NonFinite {
+                what: "x_hat",
+                step: i / d,
+            });
+        }
+        band.invert_band_in_place();
+
+        let e = self.phi.emission_dim();
+        out.zeta.clear();
+        out.zeta.resize(len * e, 0.0);
+        out.sigma_x.clear();
+        out.sigma_x.resize(len * d * d, 0.0);
+        for t in 0..len {
+            self.phi
+                .apply_step(&out.x, len, t, &mut out.zeta[t * e..(t + 1) * e]);
+            for p in 0..d {
+                for q in 0..d {
+                    out.sigma_x[(t * d + p) * d + q] = scale * band.get(t * d + p, t * d + q);
+                }
+            }
+        }
+        if let Some(i) = out.sigma_x.iter().position(|v| !v.is_finite()) {
+            return Err(TrajectoryError::NonFinite {
+                what: "Sigma^x",
+                step: i / (d * d),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A retrieved trajectory distribution `N(x_hat, scale (Phi' W Phi)^-1)`
+/// (eq. 19-20): per step `zeta_hat_t` and the position covariance
+/// `Sigma^x_t`, plus the band of the covariance.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trajectory {
+    d: usize,
+    nb_deriv: usize,
+    len: usize,
+    scale: f64,
+    /// `x_hat`, `len x D` row-major.
+    x: Vec<f64>,
+    /// `zeta_hat`, `len x E` row-major.
+    zeta: Vec<f64>,
+    /// `Sigma^x_t`, `len x (D x D)` row-major.
+    sigma_x: Vec<f64>,
+    /// The band of `(Phi' W Phi)^-1` (unscaled), after retrieval.
+    band: BandSpd,
+}
+
+impl Trajectory {
+    /// Storage for trajectories of up to `len` steps of `phi`, so that
+    /// [`Retriever::retrieve_into`] then allocates nothing.
+    pub fn with_capacity(phi: &Phi, len: usize) -> Self {
+        let (d, e) = (phi.dim(), phi.emission_dim());
+        let mut band = BandSpd::default();
+        band.reserve(len * d, e - 1);
+        Trajectory {
+            d,
+            nb_deriv: phi.nb_deriv(),
+            len: 0,
+            scale: 1.0,
+            x: Vec::with_capacity(len * d),
+            zeta: Vec::with_capacity(len * e),
+            sigma_x: Vec::with_capacity(len * d * d),
+            band,
+        }
+    }
+
+    fn prepare(&mut self, phi: Phi, len: usize, scale: f64) {
+        self.d = phi.dim();
+        self.nb_deriv = phi.nb_deriv();
+        self.len = len;
+        self.scale = scale;
+    }
+
+    /// Number of steps `T`.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether the trajectory has no step (only before a first retrieval).
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Position dimension `D`.
+    pub fn dim(&self) -> usize {
+        self.d
+    }
+
+    /// Derivative blocks per observation.
+    pub fn nb_deriv(&self) -> usize {
+        self.nb_deriv
+    }
+
+    /// Observation dimension `E = D * nb_deriv`.
+    pub fn emission_dim(&self) -> usize {
+        self.d * self.nb_deriv
+    }
+
+    /// The covariance scale `sigma` of eq. (20).
+    pub fn scale(&self) -> f64 {
+        self.scale
+    }
+
+    /// `x_hat` of eq. (19): `T` rows of `D` positions, row-major.
+    pub fn positions(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// `zeta_hat_t = (Phi x_hat)_t` for every step: `T` rows of `E` values
+    /// `[x, dx, ddx]`, row-major, with the derivatives not defined at the
+    /// end set to 0 (SPEC section 4).
+    pub fn zeta_hat(&self) -> &[f64] {
+        &self.zeta
+    }
+
+    /// The position covariances `Sigma^x_t`: `T` blocks of `D x D`,
+    /// each row-major.
+    pub fn position_covariances(&self) -> &[f64] {
+        &self.sigma_x
+    }
+
+    /// `zeta_hat_t` (`E` values).
+    ///
+    /// # Errors
+    /// [`TrajectoryError::Index`] for `t >= T`.
+    pub fn zeta_row(&self, t: usize) -> Result<&[f64], TrajectoryError> {
+        self.check_step(t)?;
+        let e = self.emission_dim();
+        Ok(&self.zeta[t * e..(t + 1) * e])
+    }
+
+    /// `Sigma^x_t`, `D x D` row-major.
+    ///
+    /// # Errors
+    /// [`TrajectoryError::Index`] for `t >= T`.
+    pub fn position_cov(&self, t: usize) -> Result<&[f64], TrajectoryError> {
+        self.check_step(t)?;
+        let dd = self.d * self.d;
+        Ok(&self.sigma_x[t * dd..(t + 1) * dd])
+    }
+
+    /// The covariance block `Cov(x_t, x_{t+j})` (`D x D`) of eq. (20), for
+    /// `j < nb_deriv` (the band of the inverse, from selected inversion).
+    ///
+    /// # Errors
+    /// [`TrajectoryError::Index`] when `t + j >= T` or `j >= nb_deriv`.
+    pub fn cov_block(&self, t: usize, j: usize) -> Result<DMatrix<f64>, TrajectoryError> {
+        if j >= self.nb_deriv {
+            return Err(TrajectoryError::Index {
+                what: "lag j (band of the covariance)",
+                index: j,
+                len: self.nb_deriv,
+            });
+        }
+        self.check_step(t.saturating_add(j))?;
+        let d = self.d;
+        Ok(DMatrix::from_fn(d, d, |p, q| {
+            self.scale * self.band.get(t * d + p, (t + j) * d + q)
+        }))
+    }
+
+    fn check_step(&self, t: usize) -> Result<(), TrajectoryError> {
+        if t >= self.len {
+            return Err(TrajectoryError::Index {
+                what: "step t",
+                index: t,
+                len: self.len,
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model() -> Retriever {
+        let g0 = Gaussian::from_slices(&[0.0, 0.0], &[0.01, 0.0, 0.0, 1.0]).unwrap();
+        let g1 = Gaussian::from_slices(&[1.0, 0.0], &[0.01, 0.002, 0.002, 1.0]).unwrap();
+        Retriever::new(&[g0, g1], 2, 0.1).unwrap()
+    }
+
+    #[test]
+    fn bad_input_is_refused() {
+        let r = model();
+        assert_eq!(r.retrieve(&[], 1.0), Err(TrajectoryError::EmptyStates));
+        assert_eq!(
+            r.retrieve(&[0, 1, 2], 1.0).unwrap_err().to_string(),
+            "states[2]: state 2 out of range (K = 2)"
+        );
+        for s in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(matches!(
+                r.retrieve(&[0], s),
+                Err(TrajectoryError::Scale(_))
+            ));
+        }
+        let g = Gaussian::from_slices(&[0.0; 3], &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])
+            .unwrap();
+        assert!(matches!(
+            Retriever::new(std::slice::from_ref(&g), 2, 0.1),
+            Err(TrajectoryError::EmissionDim { index: 0, .. })
+        ));
+        assert!(matches!(
+            Retriever::new(&[g], 3, -0.1),
+            Err(TrajectoryError::Dt(_))
+        ));
+        assert_eq!(
+            Retriever::new(&[], 1, 0.1),
+            Err(TrajectoryError::NoEmissions)
+        );
+        let t = r.retrieve(&[0, 1], 1.0).unwrap();
+        assert!(t.zeta_row(2).is_err());
+        assert!(t.cov_block(1, 1).is_err());
+        assert!(t.cov_block(0, 2).is_err());
+        assert!(t.cov_block(usize::MAX, 1).is_err());
+    }
+
+    #[test]
+    fn tracks_the_state_means_and_scales_the_covariance() {
+        let r = model();
+        let states: Vec<usize> = (0..40).map(|t| usize::from(t >= 20)).collect();
+        let a = r.retrieve(&states, 1.0).unwrap();
+        let b = r.retrieve(&states, 2.5).unwrap();
+        assert_eq!(a.zeta_hat(), b.zeta_hat());
+        assert!(a.positions()[0].abs() < 0.05);
+        assert!((a.positions()[39] - 1.0).abs() < 0.05);
+        for t in 0..40 {
+            let (ca, cb) = (a.position_cov(t).unwrap()[0], b.position_cov(t).unwrap()[0]);
+            assert!(ca > 0.0 && ca < 0.01);
+            assert!((cb - 2.5 * ca).abs() <= 1e-14 * cb);
+            assert_eq!(ca, a.cov_block(t, 0).unwrap()[(0, 0)]);
+        }
+        // Border rule: no velocity at the last step.
+        assert_eq!(a.zeta_row(39).unwrap()[1], 0.0);
+        assert_ne!(a.zeta_row(38).unwrap()[1], 0.0);
+    }
+}
