@@ -1,6 +1,6 @@
 //! A duration distribution conditioned on one input: `N(log d | mu, var)`.
 
-use crate::{DurationError, MAX_DMAX};
+use crate::DurationError;
 use gauss::gaussian::LN_2PI;
 
 /// What every conditioned duration distribution offers the forward variable.
@@ -19,6 +19,7 @@ pub struct LogDuration {
     mu: f64,
     var: f64,
     dmax: usize,
+    dmax_exact: f64,
     log_norm: f64,
 }
 
@@ -29,7 +30,8 @@ impl LogDuration {
     ///
     /// # Errors
     /// [`DurationError::InvalidParameter`] for a non-finite `mu` or a
-    /// non-positive `var`; [`DurationError::DmaxTooLarge`] past [`MAX_DMAX`].
+    /// non-positive `var`; [`DurationError::DmaxTooLarge`] when
+    /// `exp(mu + 2 sqrt(var))` overflows an `f64`.
     pub fn new(mu: f64, var: f64) -> Result<Self, DurationError> {
         if !mu.is_finite() {
             return Err(DurationError::InvalidParameter {
@@ -44,18 +46,16 @@ impl LogDuration {
             });
         }
         let exponent = mu + 2.0 * var.sqrt();
-        let raw = exponent.exp().floor();
-        if raw.is_nan() || raw > MAX_DMAX as f64 {
-            return Err(DurationError::DmaxTooLarge {
-                exponent,
-                limit: MAX_DMAX,
-            });
+        let raw = exponent.exp().floor().max(1.0);
+        if !raw.is_finite() {
+            return Err(DurationError::DmaxTooLarge { exponent });
         }
-        let dmax = (raw as usize).max(1);
         Ok(LogDuration {
             mu,
             var,
-            dmax,
+            // Saturating: a dmax beyond usize is refused by whoever allocates for it.
+            dmax: raw as usize,
+            dmax_exact: raw,
             log_norm: -0.5 * (LN_2PI + var.ln()),
         })
     }
@@ -70,11 +70,17 @@ impl LogDuration {
         self.var
     }
 
+    /// `dmax` exactly as SPEC section 2 defines it, as an integer-valued
+    /// `f64` (exact even where it exceeds `usize`; print it with `{:.0}`).
+    pub fn dmax_exact(&self) -> f64 {
+        self.dmax_exact
+    }
+
     /// The median duration in whole steps, `max(1, round(exp(mu)))`
     /// (SPEC section 8, the natural end of `reproduce`). It can exceed `dmax`
     /// by one when `var` is tiny; SPEC keeps it as is.
     pub fn median_steps(&self) -> usize {
-        // exp(mu) <= exp(mu + 2 sqrt(var)) < dmax + 1 <= MAX_DMAX + 1: no overflow.
+        // exp(mu) <= exp(mu + 2 sqrt(var)), finite; the cast saturates.
         (self.mu.exp().round() as usize).max(1)
     }
 
@@ -112,7 +118,14 @@ mod tests {
         assert_eq!(LogDuration::new(2.0, 0.25).unwrap().dmax(), 20);
         // Tiny durations still allow one step.
         assert_eq!(LogDuration::new(-5.0, 0.01).unwrap().dmax(), 1);
-        assert!(LogDuration::new(50.0, 1.0).is_err());
+        // Large but finite: exact; overflowing: refused.
+        let big = LogDuration::new(50.0, 1.0).unwrap();
+        assert_eq!(big.dmax_exact(), 52.0f64.exp().floor());
+        assert_eq!(
+            format!("{:.0}", LogDuration::new(2.0, 0.25).unwrap().dmax_exact()),
+            "20"
+        );
+        assert!(LogDuration::new(700.0, 25.0).is_err());
         assert!(LogDuration::new(1.0, 0.0).is_err());
         assert!(LogDuration::new(f64::NAN, 1.0).is_err());
     }

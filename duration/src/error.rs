@@ -17,9 +17,9 @@ pub enum DurationError {
     /// A parameter is out of its range.
     #[error("{name}: {reason}")]
     InvalidParameter { name: &'static str, reason: String },
-    /// `exp(mu + 2 sqrt(var))` is beyond [`crate::MAX_DMAX`] time steps.
-    #[error("maximum duration exp({exponent}) exceeds the limit of {limit} time steps")]
-    DmaxTooLarge { exponent: f64, limit: u64 },
+    /// `exp(mu + 2 sqrt(var))` overflows an `f64`.
+    #[error("maximum duration exp({exponent}) overflows")]
+    DmaxTooLarge { exponent: f64 },
     /// There are fewer duration samples than the fit needs.
     #[error("too few duration samples: {found}, need at least {needed}")]
     TooFewSamples { found: usize, needed: usize },

@@ -33,7 +33,8 @@ pub use gmm::GmmDuration;
 pub use lognormal::Lognormal;
 pub use model::{Duration, DurationModel};
 
-/// Largest `dmax` accepted, in time steps (10^7: over four days at the
-/// demonstration rate of 0.04 s). A larger one is an error, so that no model
-/// can make the forward variable allocate without bound.
+/// Largest `dmax` a forward variable may allocate for, in time steps (10^7:
+/// over four days at the demonstration rate of 0.04 s). The distributions
+/// report any finite `dmax` exactly; the filters refuse a larger one, so that
+/// no model can make them allocate without bound.
 pub const MAX_DMAX: u64 = 10_000_000;

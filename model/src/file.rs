@@ -767,7 +767,7 @@ mod tests {
             err(|v| v["durations"] = serde_json::json!([])),
             "durations: 0 entries, expected K = 2"
         );
-        assert!(err(|v| v["durations"][0]["mu"] = 40.0.into())
+        assert!(err(|v| v["durations"][0]["mu"] = 800.0.into())
             .starts_with("durations[0]: maximum duration"));
         assert!(Model::from_json("{")
             .unwrap_err()

@@ -1,0 +1,26 @@
+use thiserror::Error;
+
+/// Everything the `adhsmm` command can fail with; each is printed as one
+/// line on standard error, with exit code 2.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum CliError {
+    /// A model or CSV file is unusable.
+    #[error(transparent)]
+    Model(#[from] model::ModelError),
+    /// A duration model could not be conditioned.
+    #[error(transparent)]
+    Duration(#[from] duration::DurationError),
+    /// The arguments or the files do not fit together.
+    #[error("{0}")]
+    Input(String),
+    /// Writing the output failed.
+    #[error("writing the output: {0}")]
+    Output(#[from] std::io::Error),
+}
+
+impl CliError {
+    pub fn input(msg: impl Into<String>) -> Self {
+        CliError::Input(msg.into())
+    }
+}

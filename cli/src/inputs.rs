@@ -1,0 +1,83 @@
+//! Reading the input file `U` (SPEC section 7): `input_dim` columns, one row
+//! per step, or a single row for a constant input.
+
+use crate::CliError;
+use model::{Model, Table};
+use std::path::Path;
+
+/// The input `u_t` of every step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Inputs {
+    rows: Vec<Vec<f64>>,
+    source: String,
+}
+
+impl Inputs {
+    /// No input (a model whose durations all ignore it).
+    pub fn none() -> Self {
+        Inputs {
+            rows: vec![Vec::new()],
+            source: "(no input)".into(),
+        }
+    }
+
+    /// Reads `path` for `model`: it must have `model.input_dim()` columns
+    /// (any, ignored, when the model reads no input) and at least one row.
+    pub fn read(path: &Path, model: &Model) -> Result<Self, CliError> {
+        let table = Table::read(path)?;
+        Self::from_table(table, &path.display().to_string(), model)
+    }
+
+    /// As [`Self::read`], from a parsed table; `source` names it in errors.
+    pub fn from_table(table: Table, source: &str, model: &Model) -> Result<Self, CliError> {
+        let m = model.input_dim();
+        if m > 0 && table.width() != m {
+            return Err(CliError::input(format!(
+                "{source}: {} columns, the model's durations take an input of {m}",
+                table.width()
+            )));
+        }
+        if table.rows.is_empty() {
+            return Err(CliError::input(format!("{source}: no data row")));
+        }
+        let rows = if m == 0 {
+            vec![Vec::new(); table.rows.len()]
+        } else {
+            table.rows
+        };
+        Ok(Inputs {
+            rows,
+            source: source.into(),
+        })
+    }
+
+    /// Number of rows in the file.
+    pub fn len(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// Whether the input is one row, held for every step.
+    pub fn is_constant(&self) -> bool {
+        self.rows.len() == 1
+    }
+
+    /// The rows as read.
+    pub fn rows(&self) -> &[Vec<f64>] {
+        &self.rows
+    }
+
+    /// Where the input came from.
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// `u_t`: row `t`, the single row of a constant input, or `None` past
+    /// the end of a time-varying input.
+    pub fn at(&self, t: usize) -> Option<&[f64]> {
+        if self.is_constant() {
+            self.rows.first().map(Vec::as_slice)
+        } else {
+            self.rows.get(t).map(Vec::as_slice)
+        }
+    }
+}

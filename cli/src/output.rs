@@ -1,0 +1,65 @@
+//! CSV on standard output: header first, numbers at full precision.
+
+use model::csv::format_number;
+use std::io::Write;
+
+/// One output cell: an integer (step, state), a whole number held as an
+/// `f64` (dmax, printed with all its digits) or a number.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Cell {
+    Int(u64),
+    Whole(f64),
+    Num(f64),
+}
+
+/// A CSV writer over any `Write` (standard output in the binary).
+pub struct Csv<'a> {
+    w: Box<dyn Write + 'a>,
+    line: String,
+}
+
+impl<'a> Csv<'a> {
+    pub fn new(w: impl Write + 'a) -> Self {
+        Csv {
+            w: Box::new(std::io::BufWriter::new(w)),
+            line: String::new(),
+        }
+    }
+
+    pub fn header(&mut self, names: impl IntoIterator<Item = String>) -> std::io::Result<()> {
+        let names: Vec<String> = names.into_iter().collect();
+        writeln!(self.w, "{}", names.join(","))
+    }
+
+    pub fn row(&mut self, values: &[f64]) -> std::io::Result<()> {
+        self.line.clear();
+        for (i, x) in values.iter().enumerate() {
+            if i > 0 {
+                self.line.push(',');
+            }
+            self.line.push_str(&format_number(*x));
+        }
+        self.line.push('\n');
+        self.w.write_all(self.line.as_bytes())
+    }
+
+    pub fn row_mixed(&mut self, cells: &[Cell]) -> std::io::Result<()> {
+        self.line.clear();
+        for (i, c) in cells.iter().enumerate() {
+            if i > 0 {
+                self.line.push(',');
+            }
+            match c {
+                Cell::Int(v) => self.line.push_str(&v.to_string()),
+                Cell::Whole(x) => self.line.push_str(&format!("{x:.0}")),
+                Cell::Num(x) => self.line.push_str(&format_number(*x)),
+            }
+        }
+        self.line.push('\n');
+        self.w.write_all(self.line.as_bytes())
+    }
+
+    pub fn finish(mut self) -> std::io::Result<()> {
+        self.w.flush()
+    }
+}
