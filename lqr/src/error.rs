@@ -11,4 +11,40 @@ pub enum LqrError {
         expected: usize,
         found: usize,
     },
+    /// A scalar parameter is out of its range.
+    #[error("{name}: {reason}, got {value}")]
+    Parameter {
+        name: &'static str,
+        reason: &'static str,
+        value: f64,
+    },
+    /// A matrix that must be symmetric positive (semi-)definite is not.
+    #[error("{what}: not {kind}")]
+    NotDefinite { what: String, kind: &'static str },
+    /// A matrix or vector holds NaN or infinity.
+    #[error("{what}: not finite")]
+    NonFinite { what: String },
+    /// The DARE iteration did not converge.
+    #[error("DARE: no convergence after {iterations} doubling steps (relative change {change:e})")]
+    NotConverged { iterations: usize, change: f64 },
+    /// The DARE solution does not satisfy the equation to tolerance.
+    #[error("DARE: relative residual {residual:e} exceeds {tolerance:e}")]
+    Residual { residual: f64, tolerance: f64 },
+    /// The DARE solution found does not stabilise the closed loop (e.g. `Q`
+    /// does not see an unstable or marginal mode of `A`).
+    #[error("DARE: closed loop not stable (spectral radius {radius})")]
+    NotStabilising { radius: f64 },
+    /// A time step outside a controller's horizon.
+    #[error("step {step} out of range (horizon T = {horizon})")]
+    Step { step: usize, horizon: usize },
+    /// An error at one step of a schedule.
+    #[error("step {step}: {source}")]
+    AtStep {
+        step: usize,
+        #[source]
+        source: Box<LqrError>,
+    },
+    /// Something that needs at least one element has none.
+    #[error("{0}: empty")]
+    Empty(&'static str),
 }

@@ -1,10 +1,47 @@
 //! LQR tracking controllers for the ADHSMM toolkit (Rozo et al. 2016,
-//! eq. 21-22; SPEC section 5): the [`Controller`] trait that the robot
-//! simulator drives, a DARE solver, infinite-horizon gains with
-//! `Q_t = (Sigma^x_t)^-1`, and the finite-horizon batch LQR.
+//! section 3.2, eq. 21-22; SPEC section 5): the [`Controller`] trait that the
+//! robot simulator drives, the [`DoubleIntegrator`], a DARE solver,
+//! infinite-horizon gains with `Q_t = diag((Sigma^x_t)^-1, 0)`
+//! ([`InfiniteHorizonTracker`]) and the finite-horizon batch LQR
+//! ([`BatchTracker`]).
+//!
+//! The DARE is solved by the structured doubling algorithm (SDA, Chu, Fan,
+//! Lin 2005): each step needs one LU factorisation of `I + G H` and doubles
+//! the number of Riccati steps accounted for, so it converges quadratically
+//! even when the closed loop is slow (small `dt`, large `r`: 20-40 steps
+//! where the plain recursion needs 10^5), it needs no ordered Schur form
+//! (which nalgebra does not offer), works with `R^-1` only through
+//! `G = B R^-1 B'` (a Cholesky solve, so a badly scaled `R` is harmless) and
+//! accepts a `Q` that is only positive semi-definite (SPEC's zero velocity
+//! block). Every solution is checked: residual and closed-loop spectral
+//! radius < 1, else an error.
+//!
+//! ```
+//! use lqr::{Controller, DoubleIntegrator, InfiniteHorizonTracker, Reference};
+//! let sys = DoubleIntegrator::new(1, 0.01)?;
+//! // 100 steps of [x, dx] = [1, 0] with position variance 1e-2.
+//! let zeta: Vec<f64> = (0..100).flat_map(|_| [1.0, 0.0]).collect();
+//! let reference = Reference::new(1, 2, &zeta, &[1e-2; 100])?;
+//! let mut ctrl = InfiniteHorizonTracker::new(&sys, &reference, 1e-2, false)?;
+//! let (mut xi, mut nu) = ([0.0, 0.0], [0.0]);
+//! for t in 0..100 {
+//!     ctrl.command(t, &xi, &mut nu)?;
+//!     sys.step(&mut xi, &nu)?;
+//! }
+//! assert!((xi[0] - 1.0).abs() < 0.05);
+//! # Ok::<(), lqr::LqrError>(())
+//! ```
 
+mod batch;
 mod controller;
+pub mod dare;
 mod error;
+mod system;
+mod tracker;
 
+pub use batch::BatchTracker;
 pub use controller::Controller;
+pub use dare::{solve_dare, DareSolution};
 pub use error::LqrError;
+pub use system::DoubleIntegrator;
+pub use tracker::{InfiniteHorizonTracker, Reference};
