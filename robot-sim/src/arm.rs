@@ -83,6 +83,10 @@ impl Arm {
         self.model.set_payload(payload)
     }
 
+    pub(crate) fn set_payload_trusted(&mut self, payload: crate::RigidBody) {
+        self.model.set_payload_trusted(payload);
+    }
+
     /// Joint angles (rad).
     pub fn q(&self) -> &Vector7 {
         &self.q

@@ -3,11 +3,22 @@
 //! demonstrations of the paper's two experiments (Rozo et al. 2016, section 4).
 
 pub mod arm;
+pub mod bottle;
+pub mod control;
+pub mod demonstration;
 pub mod dynamics;
 mod error;
+pub mod human;
 pub mod kinematics;
+pub mod sensors;
 pub mod wam;
+pub mod world;
 
 pub use arm::{Arm, StepReport, DEFAULT_DT};
+pub use bottle::{Bottle, BottleSpec};
+pub use control::{run_closed_loop, Gains, PdController, Space, Trace, Tracker};
+pub use demonstration::Demonstration;
 pub use error::SimError;
+pub use human::{HandPhase, Human, HumanSpec, Speed};
 pub use wam::{ArmModel, Matrix7, RigidBody, Vector7, NJ};
+pub use world::World;

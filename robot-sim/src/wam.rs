@@ -330,6 +330,12 @@ impl ArmModel {
         Ok(())
     }
 
+    /// Sets a payload known to be physical (built from checked bodies).
+    pub(crate) fn set_payload_trusted(&mut self, payload: RigidBody) {
+        self.payload = payload;
+        self.last_link = self.links[NJ - 1].combine(&payload);
+    }
+
     /// Link `i`'s body as the dynamics sees it (link 7 includes the payload).
     #[inline]
     pub fn body(&self, i: usize) -> &RigidBody {

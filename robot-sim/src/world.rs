@@ -1,0 +1,202 @@
+//! The simulated scene: the arm with its hand, its sensors, and optionally a
+//! bottle in the hand or a human partner handing over an object. One call
+//! of [`World::step`] advances everything by one integration step.
+
+use gauss::Rng;
+use nalgebra::Vector3;
+
+use crate::arm::{Arm, StepReport};
+use crate::bottle::Bottle;
+use crate::error::SimError;
+use crate::human::{HandPhase, Human};
+use crate::kinematics::Frames;
+use crate::sensors::{ForceTorqueSensor, JointSensor, MotionCapture, Wrench};
+use crate::wam::{RigidBody, Vector7, NJ};
+
+/// The BarrettHand BH8-280 as a payload in frame 7: about 1.2 kg (Barrett's
+/// datasheet gives 1.18 kg), a 0.045 m x 0.12 m cylinder along z_7 with its
+/// centre 0.06 m out of the tool plate.
+pub fn barrett_hand() -> RigidBody {
+    RigidBody::cylinder(
+        1.18,
+        0.045,
+        0.12,
+        Vector3::z(),
+        Vector3::new(0.0, 0.0, 0.06),
+    )
+}
+
+/// The arm, its sensors, and what it interacts with.
+#[derive(Debug, Clone)]
+pub struct World {
+    arm: Arm,
+    joint_sensor: JointSensor,
+    ft_sensor: ForceTorqueSensor,
+    mocap: MotionCapture,
+    hand: RigidBody,
+    bottle: Option<Bottle>,
+    human: Option<Human>,
+    object: RigidBody,
+    holding_object: bool,
+    rng: Rng,
+    q_meas: Vector7,
+    qd_meas: Vector7,
+}
+
+impl World {
+    /// A world around `arm` with the WAM's joint sensor, a wrist force-torque
+    /// sensor and an OptiTrack-like motion capture; sensor noise drawn from
+    /// a generator seeded by `seed`. The arm's payload becomes `hand`.
+    ///
+    /// # Errors
+    /// A `hand` body that is not physical.
+    pub fn new(mut arm: Arm, hand: RigidBody, seed: u64) -> Result<Self, SimError> {
+        arm.set_payload(hand)?;
+        let mut rng = Rng::new(seed);
+        let joint_sensor = JointSensor::wam();
+        let (q_meas, qd_meas) = joint_sensor.read(&arm, &mut rng);
+        Ok(World {
+            arm,
+            joint_sensor,
+            ft_sensor: ForceTorqueSensor::wrist(),
+            mocap: MotionCapture::optitrack(),
+            hand,
+            bottle: None,
+            human: None,
+            object: RigidBody::zero(),
+            holding_object: false,
+            rng,
+            q_meas,
+            qd_meas,
+        })
+    }
+
+    /// Replaces the joint sensor.
+    pub fn set_joint_sensor(&mut self, sensor: JointSensor) {
+        self.joint_sensor = sensor;
+    }
+
+    /// Replaces the motion-capture system.
+    pub fn set_motion_capture(&mut self, mocap: MotionCapture) {
+        self.mocap = mocap;
+    }
+
+    /// Puts `bottle` in the hand (or takes it out with `None`).
+    pub fn set_bottle(&mut self, bottle: Option<Bottle>) {
+        self.bottle = bottle;
+        self.refresh_payload();
+    }
+
+    /// Adds a partner who hands over `object` (a body in frame 7 once grasped).
+    ///
+    /// # Errors
+    /// An `object` body that is not physical.
+    pub fn set_human(&mut self, human: Human, object: RigidBody) -> Result<(), SimError> {
+        self.object = RigidBody::new(object.mass, object.com, object.inertia)?;
+        self.human = Some(human);
+        self.holding_object = false;
+        Ok(())
+    }
+
+    fn refresh_payload(&mut self) {
+        let mut p = self.hand;
+        if let Some(b) = &self.bottle {
+            p = p.combine(&b.body());
+        }
+        if self.holding_object {
+            p = p.combine(&self.object);
+        }
+        self.arm.set_payload_trusted(p);
+    }
+
+    /// The arm (true state).
+    pub fn arm(&self) -> &Arm {
+        &self.arm
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.arm.time()
+    }
+
+    /// The joint sensor's latest `(q, qd)` reading.
+    pub fn measured(&self) -> (&Vector7, &Vector7) {
+        (&self.q_meas, &self.qd_meas)
+    }
+
+    /// The bottle in the hand, if any.
+    pub fn bottle(&self) -> Option<&Bottle> {
+        self.bottle.as_ref()
+    }
+
+    /// The partner, if any.
+    pub fn human(&self) -> Option<&Human> {
+        self.human.as_ref()
+    }
+
+    /// Whether the robot holds the handed-over object.
+    pub fn holding_object(&self) -> bool {
+        self.holding_object
+    }
+
+    /// The partner's hand as last seen by motion capture (held over drops).
+    pub fn hand_measured(&self) -> Option<Vector3<f64>> {
+        self.mocap.latest()
+    }
+
+    /// The motion-capture system (frame counts).
+    pub fn motion_capture(&self) -> &MotionCapture {
+        &self.mocap
+    }
+
+    /// A reading of the wrist force-torque sensor (frame 7).
+    pub fn read_wrench(&mut self) -> Wrench {
+        self.ft_sensor.read(&self.arm, &mut self.rng)
+    }
+
+    /// The vertical force (base z, up) of a fresh force-torque reading (N).
+    pub fn read_vertical_force(&mut self) -> f64 {
+        let w = self.read_wrench();
+        ForceTorqueSensor::vertical_force(&self.arm, &w)
+    }
+
+    /// Tares the force-torque sensor with the given (mean) reading.
+    pub fn tare_force_sensor(&mut self, reading: &Wrench) {
+        self.ft_sensor.tare(reading);
+    }
+
+    /// Advances one integration step with joint torques `tau`: the arm, then
+    /// the liquid flow and the payload, the partner, motion capture and the
+    /// joint sensor.
+    ///
+    /// # Errors
+    /// See [`Arm::step`].
+    pub fn step(&mut self, tau: &Vector7) -> Result<StepReport, SimError> {
+        let report = self.arm.step(tau)?;
+        let model = self.arm.model();
+        let frames = Frames::new(model, self.arm.q());
+        let ee = frames.tool(model);
+        let t = self.arm.time();
+        let mut payload_changed = false;
+        if let Some(b) = &mut self.bottle {
+            let tilt = b.tilt(&frames.rot[NJ]);
+            payload_changed |= b.pour(tilt, self.arm.dt()) > 0.0;
+        }
+        if let Some(h) = &mut self.human {
+            let phase = h.update(t, &ee);
+            if phase == HandPhase::Released && !self.holding_object {
+                self.holding_object = true;
+                payload_changed = true;
+            }
+            let truth = *h.position();
+            self.mocap.update(t, &truth, &mut self.rng);
+        }
+        if payload_changed {
+            self.refresh_payload();
+        }
+        let (q, qd) = self.joint_sensor.read(&self.arm, &mut self.rng);
+        self.q_meas = q;
+        self.qd_meas = qd;
+        Ok(report)
+    }
+}
