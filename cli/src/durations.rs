@@ -3,7 +3,7 @@
 use crate::inputs::Inputs;
 use crate::output::{Cell, Csv};
 use crate::CliError;
-use duration::{DurationDistribution, DurationModel};
+use duration::DurationModel;
 use model::Model;
 
 /// Rows `t,state,mu,var,dmax` (SPEC section 8): eq. (5)-(9) at `u_t` and

@@ -11,6 +11,12 @@ pub enum CliError {
     /// A duration model could not be conditioned.
     #[error(transparent)]
     Duration(#[from] duration::DurationError),
+    /// Trajectory retrieval failed.
+    #[error(transparent)]
+    Trajectory(#[from] trajectory::TrajectoryError),
+    /// The LQR could not be solved.
+    #[error(transparent)]
+    Lqr(#[from] lqr::LqrError),
     /// The arguments or the files do not fit together.
     #[error("{0}")]
     Input(String),

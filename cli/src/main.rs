@@ -4,8 +4,11 @@
 
 mod durations;
 mod error;
+mod gains;
 mod inputs;
 mod output;
+mod retrieve;
+mod states;
 
 use clap::{Parser, Subcommand};
 use error::CliError;
@@ -37,6 +40,33 @@ enum Command {
         #[arg(long)]
         input: PathBuf,
     },
+    /// The most likely trajectory of a state sequence and its covariance (eq. 19-20).
+    Retrieve {
+        /// Model file (adhsmm/1).
+        #[arg(long)]
+        model: PathBuf,
+        /// State file: one column of 0-based state indices, one row per step.
+        #[arg(long)]
+        states: PathBuf,
+        /// Covariance scale sigma of eq. (20), > 0.
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        scale: f64,
+    },
+    /// Infinite-horizon LQR gains K_t tracking the retrieved trajectory (eq. 21-22).
+    Lqr {
+        /// Model file (adhsmm/1).
+        #[arg(long)]
+        model: PathBuf,
+        /// State file: one column of 0-based state indices, one row per step.
+        #[arg(long)]
+        states: PathBuf,
+        /// Control weight: R = r I, r > 0.
+        #[arg(long, allow_negative_numbers = true)]
+        r: f64,
+        /// Covariance scale sigma of eq. (20), > 0.
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        scale: f64,
+    },
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
@@ -47,6 +77,28 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let model = Model::load(&model)?;
             let inputs = Inputs::read(&input, &model)?;
             durations::run(&model, &inputs, &mut out)?;
+        }
+        Command::Retrieve {
+            model,
+            states,
+            scale,
+        } => {
+            let model = Model::load(&model)?;
+            let states = states::read(&states, model.num_states())?;
+            let traj = retrieve::retrieve(&model, &states, scale)?;
+            retrieve::write(&traj, None, &mut out)?;
+        }
+        Command::Lqr {
+            model,
+            states,
+            r,
+            scale,
+        } => {
+            let model = Model::load(&model)?;
+            let states = states::read(&states, model.num_states())?;
+            let traj = retrieve::retrieve(&model, &states, scale)?;
+            let tracker = gains::tracker(&traj, model.dt(), r, false)?;
+            gains::write(&tracker, traj.dim(), &mut out)?;
         }
     }
     out.finish()?;

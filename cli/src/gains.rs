@@ -1,0 +1,39 @@
+//! `adhsmm lqr`: the infinite-horizon LQR gain of every step (SPEC section 5).
+
+use crate::output::Csv;
+use crate::CliError;
+use lqr::{DoubleIntegrator, InfiniteHorizonTracker, Reference};
+use trajectory::Trajectory;
+
+/// The tracker of a retrieved trajectory: `Q_t = diag((Sigma^x_t)^-1, 0)`,
+/// `R = r I`, on the double integrator with the model's `dt` (eq. 21-22).
+pub fn tracker(
+    traj: &Trajectory,
+    dt: f64,
+    r: f64,
+    feedforward: bool,
+) -> Result<InfiniteHorizonTracker, CliError> {
+    let system = DoubleIntegrator::new(traj.dim(), dt)?;
+    let reference = Reference::new(
+        traj.dim(),
+        traj.nb_deriv(),
+        traj.zeta_hat(),
+        traj.position_covariances(),
+    )?;
+    Ok(InfiniteHorizonTracker::new(
+        &system,
+        &reference,
+        r,
+        feedforward,
+    )?)
+}
+
+/// Writes `k0_0..`: `K_t` (`D x 2D`, row-major), one row per step.
+pub fn write(tracker: &InfiniteHorizonTracker, d: usize, out: &mut Csv) -> Result<(), CliError> {
+    let width = 2 * d * d;
+    out.header((0..width).map(|k| format!("k{}_{}", k / (2 * d), k % (2 * d))))?;
+    for g in tracker.gains().chunks(width) {
+        out.row(g)?;
+    }
+    Ok(())
+}

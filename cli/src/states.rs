@@ -1,0 +1,37 @@
+//! Reading the state file `S` (SPEC section 7): one column of 0-based state
+//! indices, one row per step.
+
+use crate::CliError;
+use model::Table;
+use std::path::Path;
+
+/// Reads a state sequence for a model of `k` states.
+pub fn read(path: &Path, k: usize) -> Result<Vec<usize>, CliError> {
+    let name = path.display().to_string();
+    let table = Table::read(path)?;
+    if table.width() != 1 {
+        return Err(CliError::input(format!(
+            "{name}: {} columns, a state file has one",
+            table.width()
+        )));
+    }
+    if table.rows.is_empty() {
+        return Err(CliError::input(format!("{name}: no data row")));
+    }
+    table
+        .rows
+        .iter()
+        .enumerate()
+        .map(|(t, row)| {
+            let v = row[0];
+            if v.fract() != 0.0 || v < 0.0 || v >= k as f64 {
+                Err(CliError::input(format!(
+                    "{name} line {}: {v} is not a state index in 0..{k}",
+                    t + 2
+                )))
+            } else {
+                Ok(v as usize)
+            }
+        })
+        .collect()
+}

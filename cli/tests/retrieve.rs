@@ -1,0 +1,208 @@
+//! `adhsmm retrieve` against a dense weighted least squares of eq. (19)-(20)
+//! with SPEC's border rule, on random models and state sequences.
+
+mod common;
+use common::*;
+use gauss::Rng;
+use nalgebra::{DMatrix, DVector};
+use serde_json::json;
+
+fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
+/// Dense eq. (19)-(20): returns zeta_hat (T x E, undefined derivatives 0) and
+/// the position covariance blocks.
+fn dense(
+    means: &[DVector<f64>],
+    covs: &[DMatrix<f64>],
+    d: usize,
+    nb: usize,
+    dt: f64,
+    states: &[usize],
+    scale: f64,
+) -> (Vec<Vec<f64>>, Vec<DMatrix<f64>>) {
+    let t_len = states.len();
+    let n = t_len * d;
+    let coef = |k: usize| -> Vec<f64> {
+        match k {
+            0 => vec![1.0],
+            1 => vec![-1.0 / dt, 1.0 / dt],
+            _ => vec![1.0 / (dt * dt), -2.0 / (dt * dt), 1.0 / (dt * dt)],
+        }
+    };
+    // Whitened system T Phi x = T mu (footnote 5), solved by dense QR so that
+    // the reference does not square the condition number.
+    let mut big = DMatrix::zeros(0, n);
+    let mut rhs = DVector::zeros(0);
+    for (t, &s) in states.iter().enumerate() {
+        let m = (0..nb).filter(|k| t + k < t_len).count();
+        // Phi rows of step t: m*d rows.
+        let mut phi = DMatrix::zeros(m * d, n);
+        for k in 0..m {
+            for (j, c) in coef(k).iter().enumerate() {
+                for i in 0..d {
+                    phi[(k * d + i, (t + j) * d + i)] = *c;
+                }
+            }
+        }
+        let sub = covs[s].view((0, 0), (m * d, m * d)).into_owned();
+        let l = sub.cholesky().unwrap().l();
+        let linv = l.try_inverse().unwrap();
+        let mu = means[s].rows(0, m * d).into_owned();
+        let rows0 = big.nrows();
+        big = big.insert_rows(rows0, m * d, 0.0);
+        big.view_mut((rows0, 0), (m * d, n))
+            .copy_from(&(&linv * &phi));
+        rhs = rhs.insert_rows(rows0, m * d, 0.0);
+        rhs.rows_mut(rows0, m * d).copy_from(&(&linv * mu));
+    }
+    let qr = big.qr();
+    let r = qr.r();
+    let qtb = qr.q().transpose() * rhs;
+    let x = r.solve_upper_triangular(&qtb).unwrap();
+    let rinv = r.solve_upper_triangular(&DMatrix::identity(n, n)).unwrap();
+    let inv = &rinv * rinv.transpose();
+    let mut zeta = Vec::new();
+    let mut sig = Vec::new();
+    for t in 0..t_len {
+        let mut z = vec![0.0; nb * d];
+        for k in 0..nb {
+            if t + k < t_len {
+                for i in 0..d {
+                    z[k * d + i] = coef(k)
+                        .iter()
+                        .enumerate()
+                        .map(|(j, c)| c * x[(t + j) * d + i])
+                        .sum();
+                }
+            }
+        }
+        zeta.push(z);
+        sig.push(inv.view((t * d, t * d), (d, d)).into_owned() * scale);
+    }
+    (zeta, sig)
+}
+
+#[test]
+fn agrees_with_dense_weighted_least_squares() {
+    let dir = scratch("retrieve_dense");
+    for seed in 0..27u64 {
+        let mut r = Rng::new(seed);
+        let d = 1 + (seed as usize % 3);
+        let nb = 1 + (seed as usize / 3) % 3;
+        let e = d * nb;
+        let k = 1 + r.below(4);
+        let dt = [0.002, 0.04, 0.5][r.below(3)];
+        let t_len = [1, 2, 3, 17, 120, 300][r.below(6)];
+        let scale = [1.0, 0.3, 7.0][r.below(3)];
+        let mut means = Vec::new();
+        let mut covs = Vec::new();
+        for _ in 0..k {
+            let a = DMatrix::from_fn(e, e, |_, _| r.normal());
+            covs.push(&a * a.transpose() * 0.1 + DMatrix::identity(e, e) * 0.05);
+            means.push(DVector::from_fn(e, |_, _| r.normal()));
+        }
+        let model = json!({
+            "format": "adhsmm/1", "nb_deriv": nb, "dt": dt,
+            "prior": (0..k).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect::<Vec<_>>(),
+            "transition": (0..k).map(|i| (0..k).map(|j| if j == (i + 1) % k && k > 1 { 1.0 } else { 0.0 }).collect::<Vec<_>>()).collect::<Vec<_>>(),
+            "emissions": (0..k).map(|i| json!({"mean": means[i].iter().copied().collect::<Vec<_>>(), "cov": rows(&covs[i])})).collect::<Vec<_>>(),
+            "durations": (0..k).map(|_| json!({"type": "lognormal", "mu": 2.0, "var": 0.1})).collect::<Vec<_>>(),
+        });
+        let m = write(&dir, &format!("m{seed}.json"), &model.to_string());
+        let states: Vec<usize> = (0..t_len)
+            .map(|t| (t * k / t_len.max(1) + r.below(2)) % k)
+            .collect();
+        let s = write(
+            &dir,
+            &format!("s{seed}.csv"),
+            &csv(
+                &["state"],
+                &states.iter().map(|&x| vec![x as f64]).collect::<Vec<_>>(),
+            ),
+        );
+        let run = adhsmm([
+            "retrieve",
+            "--model",
+            m.to_str().unwrap(),
+            "--states",
+            s.to_str().unwrap(),
+            "--scale",
+            &scale.to_string(),
+        ]);
+        assert_eq!(run.code, 0, "seed {seed}: {}", run.stderr);
+        let (header, out) = parse_csv(&run.stdout);
+        assert_eq!(header.len(), e + d * d);
+        assert_eq!(header[0], "x0");
+        assert_eq!(header.last().unwrap(), &format!("c{}_{}", d - 1, d - 1));
+        assert_eq!(out.len(), t_len);
+        let (zeta, sig) = dense(&means, &covs, d, nb, dt, &states, scale);
+        // Compare relative to the size of each block's values.
+        let zscale: Vec<f64> = (0..nb)
+            .map(|k| {
+                zeta.iter()
+                    .flat_map(|z| z[k * d..(k + 1) * d].iter())
+                    .fold(1e-12f64, |a, x| a.max(x.abs()))
+            })
+            .collect();
+        for t in 0..t_len {
+            for j in 0..e {
+                let k = j / d;
+                assert!(
+                    (out[t][j] - zeta[t][j]).abs() <= 1e-8 * zscale[k],
+                    "seed {seed} t {t} col {j}: {} vs {}",
+                    out[t][j],
+                    zeta[t][j]
+                );
+                if t + k >= t_len {
+                    assert_eq!(out[t][j], 0.0);
+                }
+            }
+            for i in 0..d * d {
+                let (a, b) = (out[t][e + i], sig[t][(i / d, i % d)]);
+                let norm = sig[t][(i / d, i / d)]
+                    .abs()
+                    .max(sig[t][(i % d, i % d)].abs());
+                assert!(
+                    (a - b).abs() <= 1e-8 * norm,
+                    "seed {seed} t {t} cov {i}: {a} vs {b}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_states_are_refused() {
+    let dir = scratch("retrieve_bad");
+    let model = json!({
+        "format": "adhsmm/1", "nb_deriv": 1, "dt": 0.04, "prior": [1.0, 0.0], "transition": [[0.0, 1.0], [0.0, 0.0]],
+        "emissions": [{"mean": [0.0], "cov": [[1.0]]}, {"mean": [1.0], "cov": [[1.0]]}],
+        "durations": [{"type": "lognormal", "mu": 2.0, "var": 0.1}, {"type": "lognormal", "mu": 2.0, "var": 0.1}],
+    });
+    let m = write(&dir, "m.json", &model.to_string());
+    let m = m.to_str().unwrap();
+    let s = |name: &str, text: &str| write(&dir, name, text).to_str().unwrap().to_string();
+    let run = |states: &str, extra: &[&str]| {
+        let mut args = vec!["retrieve", "--model", m, "--states", states];
+        args.extend_from_slice(extra);
+        adhsmm(args)
+    };
+    assert_eq!(run(&s("ok.csv", "s\n0\n1\n"), &[]).code, 0);
+    assert_refused(
+        &run(&s("range.csv", "s\n0\n2\n"), &[]),
+        "range.csv line 3: 2 is not a state index in 0..2",
+    );
+    assert_refused(
+        &run(&s("frac.csv", "s\n0.5\n"), &[]),
+        "0.5 is not a state index",
+    );
+    assert_refused(&run(&s("empty.csv", "s\n"), &[]), "no data row");
+    assert_refused(&run(&s("wide.csv", "a,b\n0,1\n"), &[]), "2 columns");
+    assert_refused(&run(&s("ok2.csv", "s\n0\n"), &["--scale", "0"]), "scale");
+    assert_refused(&run(&s("ok3.csv", "s\n0\n"), &["--scale", "-1"]), "scale");
+    assert_refused(&run(&s("ok4.csv", "s\n0\n"), &["--scale", "nan"]), "scale");
+}
