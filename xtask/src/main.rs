@@ -1,8 +1,15 @@
-//! Developer tasks: `cargo xtask ci` runs exactly what CI runs (`.ci/run`);
-//! `cargo xtask bench [FILTER]` runs every criterion bench of the workspace.
+//! Developer tasks:
+//! - `cargo xtask ci`: exactly what CI runs (`.ci/run`);
+//! - `cargo xtask bench [FILTER]`: every criterion bench of the workspace,
+//!   then the CLI scaling check;
+//! - `cargo xtask scaling`: `adhsmm retrieve` run time at T = 2*10^4 and
+//!   2*10^5 steps (D = 3, nb_deriv = 3), output included: it must grow
+//!   linearly (ratio at most ~14).
 
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode};
+use std::process::{Command, ExitCode, Stdio};
+use std::time::Instant;
 
 fn workspace_root() -> PathBuf {
     // xtask/ sits at the root of the workspace.
@@ -12,39 +19,136 @@ fn workspace_root() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("."))
 }
 
-fn status(cmd: &mut Command) -> ExitCode {
+fn status(cmd: &mut Command) -> Result<(), String> {
     match cmd.status() {
-        Ok(s) if s.success() => ExitCode::SUCCESS,
-        Ok(s) => {
-            eprintln!("xtask: {cmd:?} failed: {s}");
-            ExitCode::FAILURE
-        }
-        Err(e) => {
-            eprintln!("xtask: cannot run {cmd:?}: {e}");
-            ExitCode::FAILURE
-        }
+        Ok(s) if s.success() => Ok(()),
+        Ok(s) => Err(format!("{cmd:?} failed: {s}")),
+        Err(e) => Err(format!("cannot run {cmd:?}: {e}")),
     }
+}
+
+/// A 3-state model over [x, dx, ddx] in 3 dimensions, and a state file of
+/// `steps` rows cycling through the states.
+fn write_problem(dir: &Path, steps: usize) -> Result<(PathBuf, PathBuf), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let e: usize = 9;
+    let mut emissions = Vec::new();
+    for k in 0..3 {
+        let mean: Vec<String> = (0..e)
+            .map(|i| format!("{}", (k * e + i) as f64 * 0.01))
+            .collect();
+        let cov: Vec<String> = (0..e)
+            .map(|i| {
+                let row: Vec<String> = (0..e)
+                    .map(|j| {
+                        let v = if i == j {
+                            0.02 + 0.01 * k as f64
+                        } else if i.abs_diff(j) == 3 {
+                            0.004
+                        } else {
+                            0.0
+                        };
+                        format!("{v}")
+                    })
+                    .collect();
+                format!("[{}]", row.join(","))
+            })
+            .collect();
+        emissions.push(format!(
+            "{{\"mean\":[{}],\"cov\":[{}]}}",
+            mean.join(","),
+            cov.join(",")
+        ));
+    }
+    let model = format!(
+        "{{\"format\":\"adhsmm/1\",\"nb_deriv\":3,\"dt\":0.04,\"prior\":[1,0,0],\
+         \"transition\":[[0,1,0],[0,0,1],[1,0,0]],\"emissions\":[{}],\
+         \"durations\":[{{\"type\":\"lognormal\",\"mu\":3,\"var\":0.1}},{{\"type\":\"lognormal\",\"mu\":3,\"var\":0.1}},{{\"type\":\"lognormal\",\"mu\":3,\"var\":0.1}}]}}",
+        emissions.join(",")
+    );
+    let mpath = dir.join("model.json");
+    std::fs::write(&mpath, model).map_err(|e| e.to_string())?;
+    let mut states = String::from("state\n");
+    for t in 0..steps {
+        let _ = writeln!(states, "{}", (t / 20) % 3);
+    }
+    let spath = dir.join(format!("states_{steps}.csv"));
+    std::fs::write(&spath, states).map_err(|e| e.to_string())?;
+    Ok((mpath, spath))
+}
+
+fn scaling(root: &Path, cargo: &str) -> Result<(), String> {
+    status(
+        Command::new(cargo)
+            .current_dir(root)
+            .args(["build", "--release", "-p", "adhsmm-cli"]),
+    )?;
+    let bin = root.join("target/release/adhsmm");
+    let dir = root.join("target/xtask-scaling");
+    let mut best = Vec::new();
+    for steps in [20_000usize, 200_000] {
+        let (m, s) = write_problem(&dir, steps)?;
+        let mut times = Vec::new();
+        for _ in 0..3 {
+            let start = Instant::now();
+            status(
+                Command::new(&bin)
+                    .args(["retrieve", "--model"])
+                    .arg(&m)
+                    .arg("--states")
+                    .arg(&s)
+                    .stdout(Stdio::null()),
+            )?;
+            times.push(start.elapsed().as_secs_f64());
+        }
+        let t = times.iter().cloned().fold(f64::INFINITY, f64::min);
+        println!(
+            "retrieve T = {steps:>7}, D = 3, nb_deriv = 3: {t:.3} s (best of 3, output included)"
+        );
+        best.push(t);
+    }
+    let ratio = best[1] / best[0];
+    println!("ratio for 10x the steps: {ratio:.2} (linear: 10; accepted up to 14)");
+    if ratio > 14.0 {
+        return Err(format!(
+            "retrieve grows faster than linearly: ratio {ratio:.2}"
+        ));
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let root = workspace_root();
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    match args.first().map(String::as_str) {
-        Some("ci") => status(Command::new("bash").arg(root.join(".ci/run")).current_dir(&root)),
+    let result = match args.first().map(String::as_str) {
+        Some("ci") => status(
+            Command::new("bash")
+                .arg(root.join(".ci/run"))
+                .current_dir(&root),
+        ),
         Some("bench") => {
-            let mut cmd = Command::new(cargo);
+            let mut cmd = Command::new(&cargo);
             cmd.current_dir(&root).args(["bench", "--workspace"]);
             if let Some(filter) = args.get(1) {
                 cmd.args(["--", filter]);
             }
-            status(&mut cmd)
+            status(&mut cmd).and_then(|()| scaling(&root, &cargo))
         }
+        Some("scaling") => scaling(&root, &cargo),
         _ => {
-            eprintln!("usage: cargo xtask <ci | bench [FILTER]>");
-            eprintln!("  ci     run .ci/run: cargo test --workspace, cargo fmt --check, cargo clippy -D warnings");
-            eprintln!("  bench  run the criterion benches of every crate (optionally only those matching FILTER)");
-            ExitCode::from(2)
+            eprintln!("usage: cargo xtask <ci | bench [FILTER] | scaling>");
+            eprintln!("  ci       run .ci/run: cargo test --workspace, cargo fmt --check, cargo clippy -D warnings");
+            eprintln!("  bench    run the criterion benches of every crate (optionally those matching FILTER), then scaling");
+            eprintln!("  scaling  time adhsmm retrieve at T = 2e4 and 2e5 steps: linear growth");
+            return ExitCode::from(2);
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: {e}");
+            ExitCode::FAILURE
         }
     }
 }
