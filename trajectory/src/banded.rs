@@ -40,9 +40,14 @@ impl BandSpd {
     }
 
     /// Reserves storage for size `n`, half-bandwidth `w`.
-    pub fn reserve(&mut self, n: usize, w: usize) {
-        let need = n * (w + 1);
-        self.data.reserve(need.saturating_sub(self.data.len()));
+    ///
+    /// # Errors
+    /// `None` when the size overflows or the memory is not available.
+    pub fn try_reserve(&mut self, n: usize, w: usize) -> Option<()> {
+        let need = n.checked_mul(w.checked_add(1)?)?;
+        self.data
+            .try_reserve_exact(need.saturating_sub(self.data.len()))
+            .ok()
     }
 
     /// Size.

@@ -42,6 +42,9 @@ pub enum TrajectoryError {
     /// A window is longer than the receding-horizon buffer.
     #[error("states: window of {found} steps exceeds the horizon H = {horizon}")]
     Horizon { horizon: usize, found: usize },
+    /// Storage for a horizon could not be reserved.
+    #[error("horizon: cannot reserve storage for {steps} steps")]
+    Allocation { steps: usize },
     /// A horizon of zero steps.
     #[error("horizon: must be at least 1 step")]
     ZeroHorizon,

@@ -20,12 +20,13 @@ impl RecedingHorizon {
     /// A planner over windows of up to `horizon` steps.
     ///
     /// # Errors
-    /// [`TrajectoryError::ZeroHorizon`].
+    /// [`TrajectoryError::ZeroHorizon`], [`TrajectoryError::Allocation`]
+    /// when storage for `horizon` steps is not available.
     pub fn new(retriever: Retriever, horizon: usize) -> Result<Self, TrajectoryError> {
         if horizon == 0 {
             return Err(TrajectoryError::ZeroHorizon);
         }
-        let plan = Trajectory::with_capacity(retriever.phi(), horizon);
+        let plan = Trajectory::with_capacity(retriever.phi(), horizon)?;
         Ok(RecedingHorizon {
             retriever,
             horizon,

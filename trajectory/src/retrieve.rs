@@ -227,20 +227,29 @@ pub struct Trajectory {
 impl Trajectory {
     /// Storage for trajectories of up to `len` steps of `phi`, so that
     /// [`Retriever::retrieve_into`] then allocates nothing.
-    pub fn with_capacity(phi: &Phi, len: usize) -> Self {
+    ///
+    /// # Errors
+    /// [`TrajectoryError::Allocation`] when that much memory is not available.
+    pub fn with_capacity(phi: &Phi, len: usize) -> Result<Self, TrajectoryError> {
         let (d, e) = (phi.dim(), phi.emission_dim());
-        let mut band = BandSpd::default();
-        band.reserve(len * d, e - 1);
-        Trajectory {
+        let fail = TrajectoryError::Allocation { steps: len };
+        let mut out = Trajectory {
             d,
             nb_deriv: phi.nb_deriv(),
-            len: 0,
             scale: 1.0,
-            x: Vec::with_capacity(len * d),
-            zeta: Vec::with_capacity(len * e),
-            sigma_x: Vec::with_capacity(len * d * d),
-            band,
+            ..Trajectory::default()
+        };
+        let n = len.checked_mul(d).ok_or(fail.clone())?;
+        out.band.try_reserve(n, e - 1).ok_or(fail.clone())?;
+        for (v, per_step) in [
+            (&mut out.x, d),
+            (&mut out.zeta, e),
+            (&mut out.sigma_x, d * d),
+        ] {
+            let need = len.checked_mul(per_step).ok_or(fail.clone())?;
+            v.try_reserve_exact(need).map_err(|_| fail.clone())?;
         }
+        Ok(out)
     }
 
     fn prepare(&mut self, phi: Phi, len: usize, scale: f64) {
