@@ -18,7 +18,7 @@ fn bench(c: &mut Criterion) {
             let target = q0() + Vector7::repeat(0.3);
             for _ in 0..5000 {
                 let qdd = (target - arm.q()) * 100.0 - arm.qd() * 20.0;
-                let tau = computed_torque(arm.model(), arm.q(), arm.qd(), &qdd);
+                let tau = computed_torque(arm.model(), arm.q(), arm.qd(), &qdd).unwrap();
                 arm.step(&tau).unwrap();
             }
             *arm.q()

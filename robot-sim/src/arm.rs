@@ -1,8 +1,9 @@
 //! The simulated arm: state, torque saturation, fourth-order Runge-Kutta
 //! integration of the forward dynamics, and joint-limit stops.
 
-use crate::dynamics::{cholesky, mass_matrix, rnea};
+use crate::dynamics::{cholesky, inverse_dynamics, mass_matrix_with};
 use crate::error::{all_finite, positive, SimError};
+use crate::kinematics::Frames;
 use crate::wam::{ArmModel, Vector7, NJ};
 
 /// The default integration step: 500 Hz, the WAM's control rate.
@@ -124,8 +125,12 @@ impl Arm {
 
     /// Joint accelerations for torques already saturated.
     fn accel(&self, q: &Vector7, qd: &Vector7, tau: &Vector7) -> Result<Vector7, SimError> {
-        let bias = rnea(&self.model, q, qd, &Vector7::zeros(), true) + self.model.friction * qd;
-        let chol = cholesky(mass_matrix(&self.model, q), self.t)?;
+        let bias = inverse_dynamics(&self.model, q, qd, &Vector7::zeros(), true)
+            + self.model.friction * qd;
+        let chol = cholesky(
+            mass_matrix_with(&self.model, &Frames::new(&self.model, q)),
+            self.t,
+        )?;
         Ok(chol.solve(&(tau - bias)))
     }
 
@@ -207,12 +212,12 @@ mod tests {
         let (q0, qd0) = start();
         let mut arm = Arm::new(free_model(), q0, DEFAULT_DT).unwrap();
         arm.set_velocity(qd0).unwrap();
-        let e0 = energy(arm.model(), arm.q(), arm.qd());
+        let e0 = energy(arm.model(), arm.q(), arm.qd()).unwrap();
         let mut max_dev: f64 = 0.0;
         let mut travel: f64 = 0.0;
         for _ in 0..1000 {
             arm.step(&Vector7::zeros()).unwrap();
-            max_dev = max_dev.max((energy(arm.model(), arm.q(), arm.qd()) - e0).abs());
+            max_dev = max_dev.max((energy(arm.model(), arm.q(), arm.qd()).unwrap() - e0).abs());
             travel = travel.max((arm.q() - q0).norm());
         }
         // The arm falls and swings through large angles, yet RK4 at 500 Hz
@@ -228,11 +233,11 @@ mod tests {
         m.friction = ArmModel::wam7().friction;
         let mut arm = Arm::new(m, q0, DEFAULT_DT).unwrap();
         arm.set_velocity(qd0).unwrap();
-        let mut e_prev = energy(arm.model(), arm.q(), arm.qd());
+        let mut e_prev = energy(arm.model(), arm.q(), arm.qd()).unwrap();
         let e0 = e_prev;
         for _ in 0..1000 {
             arm.step(&Vector7::zeros()).unwrap();
-            let e = energy(arm.model(), arm.q(), arm.qd());
+            let e = energy(arm.model(), arm.q(), arm.qd()).unwrap();
             assert!(e <= e_prev + 1e-7, "energy rose: {e_prev} -> {e}");
             e_prev = e;
         }
@@ -286,7 +291,7 @@ mod tests {
         fn gravity_compensation_holds_any_pose_still(q0 in q_in_limits()) {
             let mut arm = Arm::new(ArmModel::wam7(), q0, DEFAULT_DT).unwrap();
             for _ in 0..250 {
-                let tau = gravity_torques(arm.model(), arm.q());
+                let tau = gravity_torques(arm.model(), arm.q()).unwrap();
                 arm.step(&tau).unwrap();
             }
             prop_assert!((arm.q() - q0).norm() < 1e-9, "drift {}", (arm.q() - q0).norm());

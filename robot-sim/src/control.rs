@@ -15,16 +15,25 @@ use lqr::Controller;
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use crate::arm::StepReport;
-use crate::dynamics::{cholesky, mass_matrix_with, rnea};
-use crate::error::{all_finite, positive, SimError};
+use crate::dynamics::{cholesky, inverse_dynamics, mass_matrix_with};
+use crate::error::{all_finite, check_joints, positive, SimError};
 use crate::kinematics::Frames;
 use crate::wam::{ArmModel, Vector7, NJ};
 use crate::world::World;
 
 /// Computed torque: `tau = M(q) qdd + c(q, qd) + g(q) + B qd` for the
 /// desired joint accelerations `qdd`.
-pub fn computed_torque(model: &ArmModel, q: &Vector7, qd: &Vector7, qdd: &Vector7) -> Vector7 {
-    rnea(model, q, qd, qdd, true) + model.friction * qd
+///
+/// # Errors
+/// A non-finite entry of `q`, `qd` or `qdd`.
+pub fn computed_torque(
+    model: &ArmModel,
+    q: &Vector7,
+    qd: &Vector7,
+    qdd: &Vector7,
+) -> Result<Vector7, SimError> {
+    check_joints(&[("q", q), ("qd", qd), ("qdd", qdd)])?;
+    Ok(inverse_dynamics(model, q, qd, qdd, true) + model.friction * qd)
 }
 
 /// Operational-space control of the tool point (Khatib 1987):
@@ -35,7 +44,8 @@ pub fn computed_torque(model: &ArmModel, q: &Vector7, qd: &Vector7, qdd: &Vector
 /// projected into the null space.
 ///
 /// # Errors
-/// [`SimError::NotPositiveDefinite`] at a singular configuration.
+/// A non-finite input, or [`SimError::NotPositiveDefinite`] at a singular
+/// configuration.
 pub fn operational_space(
     model: &ArmModel,
     q: &Vector7,
@@ -43,6 +53,8 @@ pub fn operational_space(
     xdd: &Vector3<f64>,
     qdd0: &Vector7,
 ) -> Result<Vector7, SimError> {
+    check_joints(&[("q", q), ("qd", qd), ("qdd0", qdd0)])?;
+    all_finite("xdd", xdd.iter())?;
     let fr = Frames::new(model, q);
     let m = mass_matrix_with(model, &fr);
     let chol = cholesky(m, 0.0)?;
@@ -62,7 +74,7 @@ pub fn operational_space(
     let tau_null = tau0 - jv.transpose() * (jbar.transpose() * tau0);
     Ok(jv.transpose() * force
         + tau_null
-        + rnea(model, q, qd, &Vector7::zeros(), true)
+        + inverse_dynamics(model, q, qd, &Vector7::zeros(), true)
         + model.friction * qd)
 }
 
@@ -203,6 +215,7 @@ impl Tracker {
         qd: &Vector7,
         out: &mut [f64],
     ) -> Result<(), SimError> {
+        check_joints(&[("q", q), ("qd", qd)])?;
         let d = self.dim();
         if out.len() != 2 * d {
             return Err(SimError::Dimension {
@@ -255,7 +268,7 @@ impl Tracker {
                 for (k, &j) in joints.iter().enumerate() {
                     qdd[j] = nu[k];
                 }
-                Ok(computed_torque(model, q, qd, &qdd))
+                computed_torque(model, q, qd, &qdd)
             }
             Space::Task => {
                 let xdd = Vector3::new(nu[0], nu[1], nu[2]);

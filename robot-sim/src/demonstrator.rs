@@ -199,7 +199,7 @@ impl PouringDemonstrator {
             |world: &mut World, q_ref: &Vector7, qd_ref: &Vector7| -> Result<(), SimError> {
                 let (q, qd) = world.measured();
                 let qdd = (q_ref - q) * kp + (qd_ref - qd) * kd;
-                let tau = computed_torque(world.arm().model(), q, qd, &qdd);
+                let tau = computed_torque(world.arm().model(), q, qd, &qdd)?;
                 world.step(&tau).map(|_| ())
             };
         let zero = Vector7::zeros();

@@ -7,7 +7,7 @@
 
 use nalgebra::{Cholesky, Const, Matrix3, Vector3};
 
-use crate::error::SimError;
+use crate::error::{check_joints, SimError};
 use crate::kinematics::{link_motions, Frames};
 use crate::wam::{ArmModel, Matrix7, Vector7, NJ};
 
@@ -15,7 +15,22 @@ use crate::wam::{ArmModel, Matrix7, Vector7, NJ};
 /// the link frames: `M(q) qdd + c(q, qd) + g(q)` (friction not included).
 ///
 /// With `with_gravity = false` the gravity term is left out.
+///
+/// # Errors
+/// A non-finite entry of `q`, `qd` or `qdd`.
 pub fn rnea(
+    model: &ArmModel,
+    q: &Vector7,
+    qd: &Vector7,
+    qdd: &Vector7,
+    with_gravity: bool,
+) -> Result<Vector7, SimError> {
+    check_joints(&[("q", q), ("qd", qd), ("qdd", qdd)])?;
+    Ok(inverse_dynamics(model, q, qd, qdd, with_gravity))
+}
+
+/// [`rnea`] without the input checks, for the simulation's inner loop.
+pub(crate) fn inverse_dynamics(
     model: &ArmModel,
     q: &Vector7,
     qd: &Vector7,
@@ -64,8 +79,12 @@ fn links_in_base(model: &ArmModel, fr: &Frames) -> [(f64, Vector3<f64>, Matrix3<
 
 /// The mass matrix by the composite-rigid-body algorithm (Walker, Orin 1982),
 /// including the reflected rotor inertia. Symmetric positive definite.
-pub fn mass_matrix(model: &ArmModel, q: &Vector7) -> Matrix7 {
-    mass_matrix_with(model, &Frames::new(model, q))
+///
+/// # Errors
+/// A non-finite joint angle.
+pub fn mass_matrix(model: &ArmModel, q: &Vector7) -> Result<Matrix7, SimError> {
+    check_joints(&[("q", q)])?;
+    Ok(mass_matrix_with(model, &Frames::new(model, q)))
 }
 
 /// [`mass_matrix`] with the frames already computed.
@@ -105,7 +124,11 @@ pub(crate) fn mass_matrix_with(model: &ArmModel, fr: &Frames) -> Matrix7 {
 
 /// The gravity torques `g(q)`, from the centre-of-mass Jacobians
 /// (`g_i = -sum_k m_k gravity . (z_i x (p_k - o_i))`), independent of [`rnea`].
-pub fn gravity_torques(model: &ArmModel, q: &Vector7) -> Vector7 {
+///
+/// # Errors
+/// A non-finite joint angle.
+pub fn gravity_torques(model: &ArmModel, q: &Vector7) -> Result<Vector7, SimError> {
+    check_joints(&[("q", q)])?;
     let fr = Frames::new(model, q);
     let links = links_in_base(model, &fr);
     let mut g = Vector7::zeros();
@@ -118,37 +141,46 @@ pub fn gravity_torques(model: &ArmModel, q: &Vector7) -> Vector7 {
         let lever = moment - fr.origin[j] * mass;
         g[j] = -model.gravity.dot(&fr.axis(j).cross(&lever));
     }
-    g
+    Ok(g)
 }
 
 /// Potential energy `-sum_k m_k gravity . p_k` (J), zero at the base origin.
-pub fn potential_energy(model: &ArmModel, q: &Vector7) -> f64 {
+///
+/// # Errors
+/// A non-finite joint angle.
+pub fn potential_energy(model: &ArmModel, q: &Vector7) -> Result<f64, SimError> {
+    check_joints(&[("q", q)])?;
     let fr = Frames::new(model, q);
-    links_in_base(model, &fr)
+    Ok(links_in_base(model, &fr)
         .iter()
         .map(|(m, p, _)| -m * model.gravity.dot(p))
-        .sum()
+        .sum())
 }
 
 /// Total mechanical energy `qd' M qd / 2 + V(q)` (J).
-pub fn energy(model: &ArmModel, q: &Vector7, qd: &Vector7) -> f64 {
-    0.5 * qd.dot(&(mass_matrix(model, q) * qd)) + potential_energy(model, q)
+///
+/// # Errors
+/// A non-finite joint angle or velocity.
+pub fn energy(model: &ArmModel, q: &Vector7, qd: &Vector7) -> Result<f64, SimError> {
+    check_joints(&[("qd", qd)])?;
+    Ok(0.5 * qd.dot(&(mass_matrix(model, q)? * qd)) + potential_energy(model, q)?)
 }
 
 /// Joint accelerations for torques `tau` (friction included):
 /// solves `M(q) qdd = tau - B qd - c(q, qd) - g(q)` with a Cholesky factor.
 ///
 /// # Errors
-/// [`SimError::NotPositiveDefinite`] if `M(q)` has no Cholesky factor
-/// (only possible with a non-physical model).
+/// A non-finite input, or [`SimError::NotPositiveDefinite`] if `M(q)` has
+/// no Cholesky factor (only possible with a non-physical model).
 pub fn forward_dynamics(
     model: &ArmModel,
     q: &Vector7,
     qd: &Vector7,
     tau: &Vector7,
 ) -> Result<Vector7, SimError> {
-    let m = mass_matrix(model, q);
-    let bias = rnea(model, q, qd, &Vector7::zeros(), true) + model.friction * qd;
+    check_joints(&[("tau", tau)])?;
+    let m = mass_matrix(model, q)?;
+    let bias = rnea(model, q, qd, &Vector7::zeros(), true)? + model.friction * qd;
     let chol = cholesky(m, 0.0)?;
     Ok(chol.solve(&(tau - bias)))
 }
@@ -188,7 +220,7 @@ mod tests {
                 let mut qm = *q;
                 qp[k] += h;
                 qm[k] -= h;
-                (mass_matrix(m, &qp) - mass_matrix(m, &qm)) / (2.0 * h)
+                (mass_matrix(m, &qp).unwrap() - mass_matrix(m, &qm).unwrap()) / (2.0 * h)
             })
             .collect();
         let mut c = Vector7::zeros();
@@ -209,7 +241,7 @@ mod tests {
             let mut qm = *q;
             qp[k] += h;
             qm[k] -= h;
-            (potential_energy(m, &qp) - potential_energy(m, &qm)) / (2.0 * h)
+            (potential_energy(m, &qp).unwrap() - potential_energy(m, &qm).unwrap()) / (2.0 * h)
         })
     }
 
@@ -220,7 +252,7 @@ mod tests {
         let m = ArmModel::wam7();
         let mut q = Vector7::zeros();
         q[1] = std::f64::consts::FRAC_PI_2;
-        let g = gravity_torques(&m, &q);
+        let g = gravity_torques(&m, &q).unwrap();
         assert!(g[0].abs() < 1e-12);
         // Hand estimate: turning about +y moves a point at +x down (y x x = -z),
         // so dV/dq2 = -sum over links 2..7 of m_k * 9.81 * x_k.
@@ -240,7 +272,7 @@ mod tests {
 
         #[test]
         fn mass_matrix_is_symmetric_positive_definite(q in vec7()) {
-            let m = mass_matrix(&model_with_payload(), &q);
+            let m = mass_matrix(&model_with_payload(), &q).unwrap();
             prop_assert!((m - m.transpose()).abs().max() < 1e-12);
             prop_assert!(m.symmetric_eigenvalues().min() > 0.0);
         }
@@ -248,8 +280,8 @@ mod tests {
         #[test]
         fn rnea_equals_crba_plus_christoffel_plus_gravity(q in vec7(), qd in vec7(), qdd in vec7()) {
             let m = model_with_payload();
-            let tau = rnea(&m, &q, &qd, &qdd, true);
-            let built = mass_matrix(&m, &q) * qdd
+            let tau = rnea(&m, &q, &qd, &qdd, true).unwrap();
+            let built = mass_matrix(&m, &q).unwrap() * qdd
                 + coriolis_from_mass_matrix(&m, &q, &qd)
                 + grad_potential(&m, &q);
             prop_assert!((tau - built).norm() < 1e-5 * (1.0 + tau.norm()), "{} vs {}", tau, built);
@@ -258,16 +290,16 @@ mod tests {
         #[test]
         fn gravity_vector_is_the_potential_gradient(q in vec7()) {
             let m = model_with_payload();
-            let g = gravity_torques(&m, &q);
+            let g = gravity_torques(&m, &q).unwrap();
             prop_assert!((g - grad_potential(&m, &q)).norm() < 1e-6);
-            let g_rnea = rnea(&m, &q, &Vector7::zeros(), &Vector7::zeros(), true);
+            let g_rnea = rnea(&m, &q, &Vector7::zeros(), &Vector7::zeros(), true).unwrap();
             prop_assert!((g - g_rnea).norm() < 1e-10);
         }
 
         #[test]
         fn forward_dynamics_inverts_rnea(q in vec7(), qd in vec7(), qdd in vec7()) {
             let m = model_with_payload();
-            let tau = rnea(&m, &q, &qd, &qdd, true) + m.friction * qd;
+            let tau = rnea(&m, &q, &qd, &qdd, true).unwrap() + m.friction * qd;
             let back = forward_dynamics(&m, &q, &qd, &tau).unwrap();
             prop_assert!((back - qdd).norm() < 1e-8 * (1.0 + qdd.norm()));
         }

@@ -78,6 +78,14 @@ pub(crate) fn non_negative(what: &str, value: f64) -> Result<f64, SimError> {
     }
 }
 
+/// Checks the joint vectors of a state: every entry finite.
+pub(crate) fn check_joints(vectors: &[(&str, &crate::wam::Vector7)]) -> Result<(), SimError> {
+    for (what, v) in vectors {
+        all_finite(what, v.iter())?;
+    }
+    Ok(())
+}
+
 /// Checks that every entry of `values` is finite; the error names the index.
 pub(crate) fn all_finite<'a>(
     what: &str,

@@ -239,7 +239,12 @@ impl Human {
 
     /// Advances the partner to time `t` (s, non-decreasing), seeing the
     /// robot's end-effector at `ee`; returns the phase.
-    pub fn update(&mut self, t: f64, ee: &Vector3<f64>) -> HandPhase {
+    ///
+    /// # Errors
+    /// A non-finite `t` or `ee`.
+    pub fn update(&mut self, t: f64, ee: &Vector3<f64>) -> Result<HandPhase, SimError> {
+        finite("human update t", t)?;
+        all_finite("human update ee", ee.iter())?;
         let (p, v, done) = self.segment.at(t);
         self.position = p;
         self.velocity = v;
@@ -281,7 +286,7 @@ impl Human {
                 duration: self.spec.retract_duration,
             };
         }
-        self.phase
+        Ok(self.phase)
     }
 }
 
@@ -311,7 +316,7 @@ mod tests {
         for speed in Speed::ALL {
             let mut h = Human::new(HumanSpec::default(), speed, &mut Rng::new(1)).unwrap();
             let mut t = 0.0;
-            while h.update(t, &far) != HandPhase::Offering {
+            while h.update(t, &far).unwrap() != HandPhase::Offering {
                 t += 0.01;
                 assert!(t < 10.0);
             }
@@ -332,7 +337,7 @@ mod tests {
         let mut h = Human::new(spec, Speed::Medium, &mut Rng::new(2)).unwrap();
         let mut ee = Vector3::new(0.3, 0.2, 0.0);
         let mut t = 0.0;
-        while h.update(t, &ee) != HandPhase::Waiting {
+        while h.update(t, &ee).unwrap() != HandPhase::Waiting {
             t += 0.01;
             assert!(t < 10.0);
         }
@@ -340,20 +345,20 @@ mod tests {
         // The robot stays put: the hand keeps waiting.
         for _ in 0..300 {
             t += 0.01;
-            assert_eq!(h.update(t, &ee), HandPhase::Waiting);
+            assert_eq!(h.update(t, &ee).unwrap(), HandPhase::Waiting);
         }
         assert!((h.position() - stopped_at).norm() < 1e-12);
         // The robot moves 5 cm toward the hand: it resumes, then offers.
         ee += (stopped_at - ee).normalize() * 0.05;
         t += 0.01;
-        assert_eq!(h.update(t, &ee), HandPhase::Reaching);
-        while h.update(t, &ee) != HandPhase::Offering {
+        assert_eq!(h.update(t, &ee).unwrap(), HandPhase::Reaching);
+        while h.update(t, &ee).unwrap() != HandPhase::Offering {
             t += 0.01;
             assert!(t < 20.0);
         }
         // The robot reaches the hand: the object passes.
         let hand = *h.position();
-        assert_eq!(h.update(t + 0.01, &hand), HandPhase::Released);
+        assert_eq!(h.update(t + 0.01, &hand).unwrap(), HandPhase::Released);
         assert!(h.released_at().is_some());
     }
 

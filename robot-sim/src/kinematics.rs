@@ -3,6 +3,7 @@
 
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
+use crate::error::{check_joints, SimError};
 use crate::wam::{ArmModel, Dh, Vector7, NJ};
 
 /// The 6 x 7 geometric Jacobian: rows 0-2 linear velocity, rows 3-5 angular
@@ -87,14 +88,38 @@ impl Frames {
 }
 
 /// The tool's pose: rotation of frame 7 and tool-point position, base frame.
-pub fn forward_kinematics(model: &ArmModel, q: &Vector7) -> (Matrix3<f64>, Vector3<f64>) {
+///
+/// # Errors
+/// A non-finite joint angle.
+pub fn forward_kinematics(
+    model: &ArmModel,
+    q: &Vector7,
+) -> Result<(Matrix3<f64>, Vector3<f64>), SimError> {
+    check_joints(&[("q", q)])?;
     let f = Frames::new(model, q);
-    (f.rot[NJ], f.tool(model))
+    Ok((f.rot[NJ], f.tool(model)))
 }
 
 /// The geometric Jacobian of the tool point at `q`.
-pub fn jacobian(model: &ArmModel, q: &Vector7) -> Jacobian {
-    Frames::new(model, q).jacobian(model)
+///
+/// # Errors
+/// A non-finite joint angle.
+pub fn jacobian(model: &ArmModel, q: &Vector7) -> Result<Jacobian, SimError> {
+    check_joints(&[("q", q)])?;
+    Ok(Frames::new(model, q).jacobian(model))
+}
+
+/// `Jdot qd` of the tool point (its acceleration when `qdd = 0`).
+///
+/// # Errors
+/// A non-finite joint angle or velocity.
+pub fn bias_acceleration(
+    model: &ArmModel,
+    q: &Vector7,
+    qd: &Vector7,
+) -> Result<Vector3<f64>, SimError> {
+    check_joints(&[("q", q), ("qd", qd)])?;
+    Ok(Frames::new(model, q).bias_acceleration(model, qd))
 }
 
 /// Motion of one link, in its own frame: angular velocity and acceleration,
@@ -168,7 +193,7 @@ mod tests {
     #[test]
     fn zero_pose_points_straight_up() {
         let m = ArmModel::wam7();
-        let (r, p) = forward_kinematics(&m, &Vector7::zeros());
+        let (r, p) = forward_kinematics(&m, &Vector7::zeros()).unwrap();
         // d3 + d5 + d7 = 0.55 + 0.3 + 0.0609; the two 0.045 offsets cancel.
         assert!(close(&p, &Vector3::new(0.0, 0.0, 0.9109), 1e-12), "{p}");
         assert!((r - Matrix3::identity()).norm() < 1e-12);
@@ -180,24 +205,25 @@ mod tests {
         // J2 (axis +y at the shoulder) by +pi/2 lays the arm along +x.
         let mut q = Vector7::zeros();
         q[1] = std::f64::consts::FRAC_PI_2;
-        let (_, p) = forward_kinematics(&m, &q);
+        let (_, p) = forward_kinematics(&m, &q).unwrap();
         assert!(close(&p, &Vector3::new(0.9109, 0.0, 0.0), 1e-12), "{p}");
         // Elbow J4 (axis +y through (0.045, 0, 0.55)) by +pi/2: the forearm
         // and wrist (-0.045, 0, 0.3609) from the elbow turn to (0.3609, 0, 0.045).
         let mut q = Vector7::zeros();
         q[3] = std::f64::consts::FRAC_PI_2;
-        let (r, p) = forward_kinematics(&m, &q);
+        let (r, p) = forward_kinematics(&m, &q).unwrap();
         assert!(close(&p, &Vector3::new(0.4059, 0.0, 0.595), 1e-12), "{p}");
         // The tool z axis now points along +x.
         assert!(close(&r.column(2).into_owned(), &Vector3::x(), 1e-12));
         // J1 by pi/2 turns that pose about the vertical: x -> y.
         q[0] = std::f64::consts::FRAC_PI_2;
-        let (_, p) = forward_kinematics(&m, &q);
+        let (_, p) = forward_kinematics(&m, &q).unwrap();
+        assert!(forward_kinematics(&m, &Vector7::repeat(f64::NAN)).is_err());
         assert!(close(&p, &Vector3::new(0.0, 0.4059, 0.595), 1e-12), "{p}");
         // A tool offset moves the point along the tool z axis.
         let mut m2 = m.clone();
         m2.tool = Vector3::new(0.0, 0.0, 0.1);
-        let (_, p) = forward_kinematics(&m2, &q);
+        let (_, p) = forward_kinematics(&m2, &q).unwrap();
         assert!(close(&p, &Vector3::new(0.0, 0.5059, 0.595), 1e-12), "{p}");
     }
 
@@ -212,16 +238,16 @@ mod tests {
         fn jacobian_matches_finite_differences(q in q_strategy()) {
             let mut m = ArmModel::wam7();
             m.tool = Vector3::new(0.01, -0.02, 0.12);
-            let jac = jacobian(&m, &q);
+            let jac = jacobian(&m, &q).unwrap();
             let h = 1e-6;
-            let (r0, _) = forward_kinematics(&m, &q);
+            let (r0, _) = forward_kinematics(&m, &q).unwrap();
             for j in 0..NJ {
                 let mut qp = q;
                 let mut qm = q;
                 qp[j] += h;
                 qm[j] -= h;
-                let (rp, pp) = forward_kinematics(&m, &qp);
-                let (rm, pm) = forward_kinematics(&m, &qm);
+                let (rp, pp) = forward_kinematics(&m, &qp).unwrap();
+                let (rm, pm) = forward_kinematics(&m, &qm).unwrap();
                 let v = (pp - pm) / (2.0 * h);
                 prop_assert!((v - jac.fixed_view::<3, 1>(0, j)).norm() < 1e-8, "linear col {}", j);
                 // dR/dq R' = [w]x
@@ -236,8 +262,8 @@ mod tests {
             let mut m = ArmModel::wam7();
             m.tool = Vector3::new(0.0, 0.0, 0.12);
             let h = 1e-6;
-            let jp = jacobian(&m, &(q + qd * h));
-            let jm = jacobian(&m, &(q - qd * h));
+            let jp = jacobian(&m, &(q + qd * h)).unwrap();
+            let jm = jacobian(&m, &(q - qd * h)).unwrap();
             let jdot_qd = ((jp - jm) / (2.0 * h) * qd).fixed_rows::<3>(0).into_owned();
             let bias = Frames::new(&m, &q).bias_acceleration(&m, &qd);
             prop_assert!((bias - jdot_qd).norm() < 1e-6 * (1.0 + bias.norm()), "{} vs {}", bias, jdot_qd);

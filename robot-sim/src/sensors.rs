@@ -214,9 +214,19 @@ impl MotionCapture {
 
     /// The frame due at time `t`, if one is (at most one per call; call at
     /// least at the frame rate). `truth` is the marker's true position.
-    pub fn update(&mut self, t: f64, truth: &Vector3<f64>, rng: &mut Rng) -> Option<MocapFrame> {
+    ///
+    /// # Errors
+    /// A non-finite `t` or `truth`.
+    pub fn update(
+        &mut self,
+        t: f64,
+        truth: &Vector3<f64>,
+        rng: &mut Rng,
+    ) -> Result<Option<MocapFrame>, SimError> {
+        finite("mocap t", t)?;
+        crate::error::all_finite("mocap truth", truth.iter())?;
         if t + 1e-12 < self.next_t {
-            return None;
+            return Ok(None);
         }
         let frame_t = self.next_t;
         self.next_t += 1.0 / self.rate;
@@ -235,10 +245,10 @@ impl MotionCapture {
             self.latest = Some(p);
             Some(p)
         };
-        Some(MocapFrame {
+        Ok(Some(MocapFrame {
             t: frame_t,
             position,
-        })
+        }))
     }
 
     /// The last position received (held over dropped frames).
@@ -280,7 +290,7 @@ mod tests {
         let mut frames = 0;
         let mut err: f64 = 0.0;
         for k in 0..50_000 {
-            if let Some(f) = m.update(k as f64 * 0.002, &truth, &mut rng) {
+            if let Some(f) = m.update(k as f64 * 0.002, &truth, &mut rng).unwrap() {
                 frames += 1;
                 if let Some(p) = f.position {
                     err = err.max((p - truth).norm());
@@ -292,6 +302,7 @@ mod tests {
         let (_, dropped) = m.counts();
         assert!(dropped > 30 && dropped < 300, "{dropped}");
         assert!(err > 0.0 && err < 5e-3);
+        assert!(m.update(f64::NAN, &truth, &mut rng).is_err());
         assert!(MotionCapture::new(0.0, 0.0, 0.0, 0.0).is_err());
         assert!(MotionCapture::new(30.0, 0.0, 1.0, 0.0).is_err());
     }

@@ -183,13 +183,13 @@ impl World {
             payload_changed |= b.pour(tilt, self.arm.dt()) > 0.0;
         }
         if let Some(h) = &mut self.human {
-            let phase = h.update(t, &ee);
+            let phase = h.update(t, &ee)?;
             if phase == HandPhase::Released && !self.holding_object {
                 self.holding_object = true;
                 payload_changed = true;
             }
             let truth = *h.position();
-            self.mocap.update(t, &truth, &mut self.rng);
+            self.mocap.update(t, &truth, &mut self.rng)?;
         }
         if payload_changed {
             self.refresh_payload();
@@ -198,5 +198,76 @@ impl World {
         self.q_meas = q;
         self.qd_meas = qd;
         Ok(report)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arm::DEFAULT_DT;
+    use crate::control::{Space, Tracker};
+    use crate::human::{HumanSpec, Speed};
+    use crate::wam::ArmModel;
+
+    #[test]
+    fn proactive_handover_waits_then_passes_the_object() {
+        let q0 = Vector7::from([0.3, 0.3, 0.0, 2.0, 0.0, -0.6, 0.0]);
+        let mut model = ArmModel::wam7();
+        model.tool = Vector3::new(0.0, 0.0, 0.12);
+        let arm = Arm::new(model, q0, DEFAULT_DT).unwrap();
+        let mut world = World::new(arm, barrett_hand(), 9).unwrap();
+        let spec = HumanSpec {
+            stop_at: Some(0.5),
+            ..HumanSpec::default()
+        };
+        let human = Human::new(spec, Speed::Fast, &mut Rng::new(9)).unwrap();
+        let object =
+            RigidBody::cylinder(0.3, 0.01, 0.2, Vector3::x(), Vector3::new(0.0, 0.0, 0.12));
+        world.set_human(human, object).unwrap();
+        let tracker = Tracker::new(Space::Task, 0.04, DEFAULT_DT, q0).unwrap();
+        let mut state = [0.0; 6];
+        let mut waited = 0;
+        // Robot holds still for 3 s: the partner stops mid-way and waits.
+        for _ in 0..75 {
+            let (q, qd) = (*world.measured().0, *world.measured().1);
+            tracker
+                .state(world.arm().model(), &q, &qd, &mut state)
+                .unwrap();
+            let nu: Vec<f64> = (0..3).map(|i| -10.0 * state[3 + i]).collect();
+            tracker.advance(&mut world, &nu).unwrap();
+            waited += usize::from(world.human().unwrap().phase() == HandPhase::Waiting);
+        }
+        assert!(waited > 40, "the partner must wait: {waited}");
+        let f_before = world.read_vertical_force();
+        // Robot moves toward the seen hand: the partner resumes, the object passes.
+        for _ in 0..150 {
+            let (q, qd) = (*world.measured().0, *world.measured().1);
+            tracker
+                .state(world.arm().model(), &q, &qd, &mut state)
+                .unwrap();
+            let hand = world.hand_measured().unwrap();
+            let nu: Vec<f64> = (0..3)
+                .map(|i| 16.0 * (hand[i] - state[i]) - 8.0 * state[3 + i])
+                .collect();
+            tracker.advance(&mut world, &nu).unwrap();
+            if world.holding_object() {
+                break;
+            }
+        }
+        assert!(world.holding_object());
+        // Let the arm settle, then the wrist feels the object's weight.
+        for _ in 0..25 {
+            let (q, qd) = (*world.measured().0, *world.measured().1);
+            tracker
+                .state(world.arm().model(), &q, &qd, &mut state)
+                .unwrap();
+            let nu: Vec<f64> = (0..3).map(|i| -10.0 * state[3 + i]).collect();
+            tracker.advance(&mut world, &nu).unwrap();
+        }
+        let f_after: f64 = (0..50).map(|_| world.read_vertical_force()).sum::<f64>() / 50.0;
+        assert!(
+            (f_after - f_before - 0.3 * 9.81).abs() < 0.3,
+            "{f_before} -> {f_after}"
+        );
     }
 }
