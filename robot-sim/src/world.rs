@@ -209,6 +209,17 @@ mod tests {
     use crate::human::{HumanSpec, Speed};
     use crate::wam::ArmModel;
 
+    /// One model step of a tool-point velocity damper.
+    fn damp(world: &mut World, tracker: &Tracker) {
+        let mut state = [0.0; 6];
+        let (q, qd) = (*world.measured().0, *world.measured().1);
+        tracker
+            .state(world.arm().model(), &q, &qd, &mut state)
+            .unwrap();
+        let nu: Vec<f64> = (0..3).map(|i| -10.0 * state[3 + i]).collect();
+        tracker.advance(world, &nu).unwrap();
+    }
+
     #[test]
     fn proactive_handover_waits_then_passes_the_object() {
         let q0 = Vector7::from([0.3, 0.3, 0.0, 2.0, 0.0, -0.6, 0.0]);
@@ -229,12 +240,7 @@ mod tests {
         let mut waited = 0;
         // Robot holds still for 3 s: the partner stops mid-way and waits.
         for _ in 0..75 {
-            let (q, qd) = (*world.measured().0, *world.measured().1);
-            tracker
-                .state(world.arm().model(), &q, &qd, &mut state)
-                .unwrap();
-            let nu: Vec<f64> = (0..3).map(|i| -10.0 * state[3 + i]).collect();
-            tracker.advance(&mut world, &nu).unwrap();
+            damp(&mut world, &tracker);
             waited += usize::from(world.human().unwrap().phase() == HandPhase::Waiting);
         }
         assert!(waited > 40, "the partner must wait: {waited}");
@@ -257,12 +263,7 @@ mod tests {
         assert!(world.holding_object());
         // Let the arm settle, then the wrist feels the object's weight.
         for _ in 0..25 {
-            let (q, qd) = (*world.measured().0, *world.measured().1);
-            tracker
-                .state(world.arm().model(), &q, &qd, &mut state)
-                .unwrap();
-            let nu: Vec<f64> = (0..3).map(|i| -10.0 * state[3 + i]).collect();
-            tracker.advance(&mut world, &nu).unwrap();
+            damp(&mut world, &tracker);
         }
         let f_after: f64 = (0..50).map(|_| world.read_vertical_force()).sum::<f64>() / 50.0;
         assert!(
