@@ -23,6 +23,7 @@
 
 mod distribution;
 mod error;
+pub mod geometric;
 mod gmm;
 mod lognormal;
 mod model;

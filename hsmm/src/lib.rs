@@ -1,3 +1,38 @@
-//! HMM, HSMM and ADHSMM (Rozo et al. 2016, section 3.1; SPEC sections 1-3):
-//! emissions, the forward variable of eq. (2)-(3) computed online, and
-//! learning from demonstrations.
+//! HMM, HSMM and ADHSMM (Rozo et al. 2016, section 3.1; SPEC sections 1-3
+//! and 8): emissions, the forward variable of eq. (2)-(3) computed online,
+//! learning from demonstrations and the state sequence of a reproduction.
+//!
+//! One code path serves the three models: [`Hsmm`] is generic over the
+//! [`Emission`] and the [`duration::DurationModel`] (lognormal: HSMM;
+//! GMM-conditioned on an input: ADHSMM; geometric: HMM).
+//!
+//! ```
+//! use duration::{Duration, Lognormal};
+//! use gauss::Gaussian;
+//! use hsmm::{forward, Adhsmm, Inputs};
+//! // Two states, left-right, each held about exp(2.3) = 10 steps.
+//! let d = || Duration::from(Lognormal::new(2.3, 0.01).unwrap());
+//! let g = |m: f64| Gaussian::from_slices(&[m], &[0.1]).unwrap();
+//! let model = Adhsmm::new(
+//!     vec![1.0, 0.0],
+//!     vec![vec![0.0, 1.0], vec![0.0, 0.0]],
+//!     vec![g(0.0), g(1.0)],
+//!     vec![d(), d()],
+//! )?;
+//! // Without observations (every N = 1): only priors, transitions, durations.
+//! let h = forward(&model, None, Inputs::None, 15)?;
+//! assert!(h.row(3)[0] > 0.99 && h.row(14)[1] > 0.99);
+//! # Ok::<(), hsmm::HsmmError>(())
+//! ```
+
+mod emission;
+mod error;
+mod filter;
+mod forward;
+mod semi_markov;
+
+pub use emission::Emission;
+pub use error::HsmmError;
+pub use filter::{Filter, FilterStep, HISTORY_FACTOR, MIN_HISTORY};
+pub use forward::{forward, forward_rows, Inputs, StateProbabilities, TabulatedDuration};
+pub use semi_markov::{Adhsmm, Hsmm};

@@ -1,0 +1,110 @@
+//! Geometric durations, `P(d) = a^{d-1} (1 - a)` (eq. 1): the implicit
+//! duration model of an HMM with self-transition `a`, so that the HMM is the
+//! HSMM special case with these durations (SPEC section 3).
+use crate::distribution::DurationDistribution;
+use crate::model::DurationModel;
+use crate::{DurationError, MAX_DMAX};
+
+/// The duration of a state left with probability `1 - stay` at every step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Geometric {
+    distribution: GeometricDistribution,
+}
+
+/// `P(d) = stay^{d-1} (1 - stay)` for `1 <= d <= dmax`, truncated where the
+/// remaining tail `stay^dmax` falls below `f64::EPSILON`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GeometricDistribution {
+    stay: f64,
+    log_stay: f64,
+    log_leave: f64,
+    dmax: usize,
+}
+
+impl Geometric {
+    /// From the self-transition probability `0 <= stay < 1`.
+    ///
+    /// # Errors
+    /// [`DurationError::InvalidParameter`] for `stay` outside `[0, 1)` or a
+    /// truncation point beyond [`MAX_DMAX`].
+    pub fn new(stay: f64) -> Result<Self, DurationError> {
+        if !(0.0..1.0).contains(&stay) {
+            return Err(DurationError::InvalidParameter {
+                name: "stay",
+                reason: format!("{stay} is not in [0, 1)"),
+            });
+        }
+        let dmax = if stay == 0.0 {
+            1.0
+        } else {
+            1.0 + (f64::EPSILON.ln() / stay.ln()).ceil()
+        };
+        if dmax > MAX_DMAX as f64 {
+            return Err(DurationError::InvalidParameter {
+                name: "stay",
+                reason: format!("{stay} needs a dmax of {dmax} steps, beyond {MAX_DMAX}"),
+            });
+        }
+        Ok(Geometric {
+            distribution: GeometricDistribution {
+                stay,
+                log_stay: stay.ln(),
+                log_leave: (-stay).ln_1p(),
+                dmax: dmax as usize,
+            },
+        })
+    }
+
+    /// The self-transition probability.
+    pub fn stay(&self) -> f64 {
+        self.distribution.stay
+    }
+}
+
+impl DurationDistribution for GeometricDistribution {
+    fn dmax(&self) -> usize {
+        self.dmax
+    }
+
+    fn log_weight(&self, d: usize) -> f64 {
+        if d == 0 || d > self.dmax {
+            f64::NEG_INFINITY
+        } else if d == 1 {
+            self.log_leave
+        } else {
+            self.log_leave + (d - 1) as f64 * self.log_stay
+        }
+    }
+}
+
+impl DurationModel for Geometric {
+    type Distribution = GeometricDistribution;
+
+    fn input_dim(&self) -> usize {
+        0
+    }
+
+    fn condition(&self, _u: &[f64]) -> Result<GeometricDistribution, DurationError> {
+        Ok(self.distribution)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weights_are_geometric_and_truncated() {
+        let g = Geometric::new(0.9).unwrap().condition(&[]).unwrap();
+        assert!((g.log_weight(3) - (0.81f64 * 0.1).ln()).abs() < 1e-12);
+        let tail: f64 = (1..=g.dmax()).map(|d| g.log_weight(d).exp()).sum();
+        assert!((1.0 - tail).abs() < 1e-14 && 0.9f64.powi(g.dmax() as i32) <= f64::EPSILON);
+        assert_eq!(g.log_weight(g.dmax() + 1), f64::NEG_INFINITY);
+        assert_eq!(
+            Geometric::new(0.0).unwrap().condition(&[]).unwrap().dmax(),
+            1
+        );
+        assert!(Geometric::new(1.0).is_err() && Geometric::new(-0.1).is_err());
+        assert!(Geometric::new(1.0 - 1e-12).is_err());
+    }
+}

@@ -1,0 +1,69 @@
+use duration::DurationError;
+use gauss::GaussError;
+use model::ModelError;
+use thiserror::Error;
+
+/// Errors of the hsmm crate. Messages say what and where (step, state, demo).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum HsmmError {
+    /// A Gaussian primitive failed.
+    #[error(transparent)]
+    Gauss(#[from] GaussError),
+    /// A duration model failed.
+    #[error(transparent)]
+    Duration(#[from] DurationError),
+    /// The model file or a CSV table is invalid.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// A state's duration model could not be conditioned at a step.
+    #[error("step {step}: durations[{state}]: {source}")]
+    DurationAt {
+        step: usize,
+        state: usize,
+        source: DurationError,
+    },
+    /// Every `alpha_t` is 0 (SPEC section 3): reported by the batch API.
+    #[error("step {step}: forward variable vanished (every state outlasted its dmax)")]
+    Vanished { step: usize },
+    /// A `dmax` needs more past steps than the filter retained.
+    #[error(
+        "step {step}: state {state} has dmax = {dmax}, beyond the {history} steps of history \
+         the filter retains (raise the history length)"
+    )]
+    HistoryExceeded {
+        step: usize,
+        state: usize,
+        dmax: usize,
+        history: usize,
+    },
+    /// A vector has the wrong length; `what` names it (`step 3: observation`).
+    #[error("{what}: {found} values, expected {expected}")]
+    Dimension {
+        what: String,
+        expected: usize,
+        found: usize,
+    },
+    /// A number that must be finite is not; `what` names it.
+    #[error("{what}: not finite")]
+    NonFinite { what: String },
+    /// A model parameter is invalid; `field` names it (`transition[2]`).
+    #[error("{field}: {reason}")]
+    InvalidModel { field: String, reason: String },
+    /// An option is out of its range.
+    #[error("invalid option {name}: {reason}")]
+    InvalidOption { name: &'static str, reason: String },
+    /// The training data is insufficient or inconsistent; the message says
+    /// what is missing (`demo 2: 3 rows, fewer than nb_deriv = 3`).
+    #[error("{0}")]
+    Data(String),
+    /// A state's duration model could not be fitted.
+    #[error("state {state}: duration model: {source}")]
+    DurationFit { state: usize, source: DurationError },
+    /// A state's emission could not be fitted.
+    #[error("state {state}: emission: {source}")]
+    EmissionFit { state: usize, source: GaussError },
+    /// The run length is not determined by the arguments.
+    #[error("{0}")]
+    Length(String),
+}

@@ -1,0 +1,380 @@
+//! The forward variable against an independent implementation of SPEC's
+//! eq. (3), a brute-force sum over segmentations, and its invariants.
+mod common;
+
+use common::{normalise, random_model, random_rows, reference_log_alpha};
+use duration::{Duration, DurationDistribution, DurationModel, GmmDuration, Lognormal};
+use gauss::{Gaussian, Gmm, Rng};
+use hsmm::{forward, forward_rows, Adhsmm, Filter, HsmmError, Inputs};
+use proptest::prelude::*;
+
+fn lognormal_chain(medians: &[f64], var: f64, cyclic: bool) -> Adhsmm {
+    let k = medians.len();
+    let mut prior = vec![0.0; k];
+    prior[0] = 1.0;
+    let mut a = vec![vec![0.0; k]; k];
+    for (i, row) in a.iter_mut().enumerate() {
+        if i + 1 < k {
+            row[i + 1] = 1.0;
+        } else if cyclic {
+            row[0] = 1.0;
+        }
+    }
+    let em = (0..k)
+        .map(|i| Gaussian::from_slices(&[i as f64], &[0.2]).unwrap())
+        .collect();
+    let du = medians
+        .iter()
+        .map(|m| Duration::from(Lognormal::new(m.ln(), var).unwrap()))
+        .collect();
+    Adhsmm::new(prior, a, em, du).unwrap()
+}
+
+fn argmax(h: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, &x) in h.iter().enumerate() {
+        if x > h[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+/// Runs the online filter and checks every step against the reference.
+fn check_against_reference(
+    model: &Adhsmm,
+    obs: Option<&[Vec<f64>]>,
+    inputs: &[Vec<f64>],
+    steps: usize,
+) -> Result<(), TestCaseError> {
+    let reference = reference_log_alpha(model, obs, inputs, steps);
+    let u = Inputs::from_table(Some(inputs), model.input_dim()).unwrap();
+    let mut filter = Filter::new(model);
+    let mut first_vanished = None;
+    for (t, la) in reference.iter().enumerate() {
+        let step = filter.step(obs.map(|o| o[t].as_slice()), u.at(t)).unwrap();
+        match normalise(la) {
+            Some(h) => {
+                prop_assert!(
+                    !step.vanished,
+                    "step {t}: filter vanished, reference did not"
+                );
+                let sum: f64 = step.h.iter().sum();
+                prop_assert!((sum - 1.0).abs() < 1e-12 && step.h.iter().all(|x| x.is_finite()));
+                for (a, b) in step.h.iter().zip(&h) {
+                    prop_assert!((a - b).abs() < 1e-8, "step {t}: {:?} vs {:?}", step.h, h);
+                }
+            }
+            None => {
+                prop_assert!(
+                    step.vanished,
+                    "step {t}: reference vanished, filter did not"
+                );
+                first_vanished.get_or_insert(t);
+            }
+        }
+    }
+    let batch = forward(model, obs, u, steps);
+    match first_vanished {
+        Some(s) => prop_assert_eq!(batch, Err(HsmmError::Vanished { step: s })),
+        None => prop_assert_eq!(batch.unwrap().len(), steps),
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// SPEC eq. (3) by an independent O(T^2 K^2) implementation, to 1e-8:
+    /// lognormal and GMM durations, constant and time-varying inputs, with
+    /// and without observations, left-right and full topologies.
+    #[test]
+    fn agrees_with_independent_eq3(
+        seed in any::<u64>(),
+        k in 1usize..=4,
+        e in 1usize..=2,
+        input_dim in 0usize..=2,
+        left_right in any::<bool>(),
+        with_obs in any::<bool>(),
+        varying in any::<bool>(),
+        steps in 5usize..=28,
+    ) {
+        let mut r = Rng::new(seed);
+        let model = random_model(&mut r, k, e, input_dim, left_right);
+        let obs = random_rows(&mut r, steps, e, 1.0);
+        let inputs = random_rows(&mut r, if varying { steps } else { 1 }, input_dim.max(1), 1.0);
+        check_against_reference(&model, with_obs.then_some(obs.as_slice()), &inputs, steps)?;
+    }
+
+    /// Online filter = batch forward, bit for bit.
+    #[test]
+    fn online_equals_batch_bitwise(seed in any::<u64>(), k in 1usize..=4, input_dim in 0usize..=1, with_obs in any::<bool>()) {
+        let mut r = Rng::new(seed);
+        let model = random_model(&mut r, k, 2, input_dim, false);
+        let steps = 60;
+        let obs = random_rows(&mut r, steps, 2, 1.0);
+        let inputs = random_rows(&mut r, steps, 1, 1.0);
+        let obs = with_obs.then_some(obs.as_slice());
+        let u = Inputs::from_table(Some(&inputs), model.input_dim()).unwrap();
+        let batch = forward(&model, obs, u, steps).unwrap();
+        let mut filter = Filter::new(&model);
+        for t in 0..steps {
+            let step = filter.step(obs.map(|o| o[t].as_slice()), u.at(t)).unwrap();
+            let bits: Vec<u64> = step.h.iter().map(|x| x.to_bits()).collect();
+            let expected: Vec<u64> = batch.row(t).iter().map(|x| x.to_bits()).collect();
+            prop_assert_eq!(bits, expected, "step {}", t);
+        }
+    }
+
+    /// A single-state HSMM (self-transition kept as given) gives h = 1.
+    #[test]
+    fn single_state_gives_one(seed in any::<u64>(), with_obs in any::<bool>()) {
+        let mut r = Rng::new(seed);
+        let base = random_model(&mut r, 1, 2, 0, true);
+        let model = Adhsmm::new(vec![1.0], vec![vec![1.0]], base.emissions().to_vec(), base.durations().to_vec()).unwrap();
+        let obs = random_rows(&mut r, 300, 2, 3.0);
+        let h = forward(&model, with_obs.then_some(obs.as_slice()), Inputs::None, 300).unwrap();
+        prop_assert!(h.rows().all(|row| row == [1.0]));
+    }
+
+    /// Left-right models with peaked durations visit the states in order.
+    #[test]
+    fn left_right_visits_states_in_order(seed in any::<u64>(), k in 2usize..=5) {
+        let mut r = Rng::new(seed);
+        let medians: Vec<f64> = (0..k).map(|_| r.uniform_in(5.0, 15.0)).collect();
+        let model = lognormal_chain(&medians, r.uniform_in(0.001, 0.02), false);
+        let mut filter = Filter::new(&model);
+        let mut last = 0;
+        let mut seen = vec![false; k];
+        loop {
+            let step = filter.step(None, &[]).unwrap();
+            if step.vanished { break; }
+            let s = argmax(step.h);
+            prop_assert!(s >= last, "state {} after {}", s, last);
+            seen[s] = true;
+            last = s;
+        }
+        prop_assert!(seen.iter().all(|&v| v));
+    }
+}
+
+/// `alpha_{t,i}` as the sum, over every segmentation of steps `0..=t` whose
+/// last segment is in state i and ends at t, of `Pi prod a prod N^D prod N`
+/// (each segment's duration conditioned on the input of its last step).
+fn brute_force_alpha(
+    model: &Adhsmm,
+    obs: Option<&[Vec<f64>]>,
+    inputs: &[Vec<f64>],
+    steps: usize,
+) -> Vec<Vec<f64>> {
+    fn go(
+        m: &Adhsmm,
+        obs: Option<&[Vec<f64>]>,
+        u: &dyn Fn(usize) -> Vec<f64>,
+        start: usize,
+        prev: Option<usize>,
+        w: f64,
+        alpha: &mut Vec<Vec<f64>>,
+    ) {
+        let k = m.num_states();
+        for i in 0..k {
+            let enter = prev.map_or(m.prior()[i], |j| m.transition()[j][i]);
+            let mut emit = 1.0;
+            for end in start..alpha.len() {
+                emit *= obs.map_or(1.0, |o| m.emissions()[i].log_pdf(&o[end]).unwrap().exp());
+                let dist = m.durations()[i].condition(&u(end)).unwrap();
+                let d = end - start + 1;
+                if d > dist.dmax() {
+                    continue;
+                }
+                let w2 = w * enter * dist.log_weight(d).exp() * emit;
+                alpha[end][i] += w2;
+                go(m, obs, u, end + 1, Some(i), w2, alpha);
+            }
+        }
+    }
+    let u = |t: usize| inputs[t.min(inputs.len() - 1)].clone();
+    let mut alpha = vec![vec![0.0; model.num_states()]; steps];
+    go(model, obs, &u, 0, None, 1.0, &mut alpha);
+    alpha
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// The forward variable is the sum over all segmentations (T <= 7, K <= 3).
+    #[test]
+    fn agrees_with_brute_force(
+        seed in any::<u64>(),
+        k in 1usize..=3,
+        input_dim in 0usize..=1,
+        left_right in any::<bool>(),
+        with_obs in any::<bool>(),
+        steps in 1usize..=7,
+    ) {
+        let mut r = Rng::new(seed);
+        let model = random_model(&mut r, k, 1, input_dim, left_right);
+        let obs = random_rows(&mut r, steps, 1, 1.0);
+        let inputs = random_rows(&mut r, steps, 1, 1.0);
+        let obs = with_obs.then_some(obs.as_slice());
+        let alpha = brute_force_alpha(&model, obs, &inputs, steps);
+        let u = Inputs::from_table(Some(&inputs), model.input_dim()).unwrap();
+        let mut filter = Filter::new(&model);
+        for (t, a) in alpha.iter().enumerate() {
+            let step = filter.step(obs.map(|o| o[t].as_slice()), u.at(t)).unwrap();
+            let total: f64 = a.iter().sum();
+            prop_assert_eq!(step.vanished, total == 0.0);
+            if total > 0.0 {
+                for (x, y) in step.h.iter().zip(a) {
+                    prop_assert!((x - y / total).abs() < 1e-9, "step {}: {:?} vs {:?}", t, step.h, a);
+                }
+            }
+        }
+    }
+}
+
+/// With lognormal durations of tiny variance and no observations, the most
+/// likely state switches at the medians exp(mu), then the mass vanishes.
+#[test]
+fn tiny_variance_switches_at_the_medians() {
+    let medians = [7.0, 12.0, 5.0];
+    let model = lognormal_chain(&medians, 1e-4, false);
+    let mut filter = Filter::new(&model);
+    for t in 0..24 {
+        let step = filter.step(None, &[]).unwrap();
+        let expected = if t < 7 {
+            0
+        } else if t < 19 {
+            1
+        } else {
+            2
+        };
+        assert!(!step.vanished);
+        assert_eq!(argmax(step.h), expected, "step {t}: {:?}", step.h);
+        assert!(step.h[expected] > 0.999);
+    }
+    let kept = filter.h().to_vec();
+    let step = filter.step(None, &[]).unwrap();
+    assert!(step.vanished && step.h == kept.as_slice());
+    let err = forward(&model, None, Inputs::None, 30).unwrap_err();
+    assert_eq!(err, HsmmError::Vanished { step: 24 });
+    assert_eq!(
+        err.to_string(),
+        "step 24: forward variable vanished (every state outlasted its dmax)"
+    );
+}
+
+/// 200 000 steps without observations: finite rows summing to 1.
+#[test]
+fn long_run_stays_normalised() {
+    let model = lognormal_chain(&[9.0, 14.0, 6.0], 0.05, true);
+    let h = forward(&model, None, Inputs::None, 200_000).unwrap();
+    for row in h.rows() {
+        let s: f64 = row.iter().sum();
+        assert!(row.iter().all(|x| x.is_finite()) && (s - 1.0).abs() < 1e-12);
+    }
+    // Still informative after all those steps: not a uniform smear.
+    assert!(h.row(199_999).iter().cloned().fold(0.0, f64::max) > 0.4);
+}
+
+/// Observations far from every state drive the running sums far from 0
+/// (they are folded back into the history): still exact.
+#[test]
+fn unlikely_observations_keep_precision() {
+    let mut r = Rng::new(7);
+    let model = random_model(&mut r, 3, 2, 1, false);
+    let steps = 40;
+    let obs = random_rows(&mut r, steps, 2, 12.0);
+    let inputs = random_rows(&mut r, steps, 1, 1.0);
+    check_against_reference(&model, Some(&obs), &inputs, steps).unwrap();
+}
+
+/// A dmax that grows with the input beyond the online history is an error
+/// naming the state and step; the batch API enlarges its history and stays
+/// exact (the same bits as a filter given the full history).
+#[test]
+fn growing_dmax_beyond_the_history() {
+    // log d = 0.01 u + 1.5: u from 0 to 700 takes dmax from ~5 to ~5000.
+    let joint = Gaussian::from_slices(&[0.0, 1.5], &[1e4, 100.0, 100.0, 1.01]).unwrap();
+    let d = Duration::from(GmmDuration::new(Gmm::new(vec![1.0], vec![joint]).unwrap()).unwrap());
+    let g = Gaussian::from_slices(&[0.0], &[1.0]).unwrap();
+    let model = Adhsmm::new(vec![1.0], vec![vec![1.0]], vec![g], vec![d]).unwrap();
+    let steps = 700;
+    let inputs: Vec<Vec<f64>> = (0..steps).map(|t| vec![t as f64]).collect();
+    let mut small = Filter::with_history(&model, 20).unwrap();
+    let mut failed = None;
+    for (t, u) in inputs.iter().enumerate() {
+        if let Err(e) = small.step(None, u) {
+            failed = Some((t, e));
+            break;
+        }
+    }
+    let (t, e) = failed.expect("the small history must overflow");
+    let HsmmError::HistoryExceeded {
+        step,
+        state,
+        dmax,
+        history,
+    } = e
+    else {
+        panic!("unexpected {e}")
+    };
+    assert_eq!((step, state, history), (t, 0, 20));
+    assert!(dmax > 20 && t >= 20);
+    assert!(model.durations()[0].condition(&inputs[t]).unwrap().dmax() == dmax);
+    let batch = forward_rows(&model, None, Some(&inputs), None).unwrap();
+    let mut full = Filter::with_history(&model, steps).unwrap();
+    for (t, u) in inputs.iter().enumerate() {
+        assert_eq!(full.step(None, u).unwrap().h, batch.row(t));
+    }
+}
+
+#[test]
+fn bad_arguments_are_errors_and_leave_the_filter_usable() {
+    let mut r = Rng::new(3);
+    let model = random_model(&mut r, 2, 2, 1, false);
+    let mut f = Filter::new(&model);
+    assert!(matches!(
+        f.step(Some(&[1.0]), &[0.0]),
+        Err(HsmmError::Dimension { .. })
+    ));
+    assert!(matches!(
+        f.step(None, &[]),
+        Err(HsmmError::Dimension { .. })
+    ));
+    assert!(matches!(
+        f.step(None, &[f64::NAN]),
+        Err(HsmmError::NonFinite { .. })
+    ));
+    let e = f.step(Some(&[f64::INFINITY, 0.0]), &[0.0]).unwrap_err();
+    assert_eq!(e.to_string(), "step 0: observation: not finite");
+    assert_eq!(f.steps(), 0);
+    f.step(Some(&[0.1, 0.2]), &[0.5]).unwrap();
+    let e = f.step(Some(&[0.1, 0.2, 0.3]), &[0.5]).unwrap_err();
+    assert_eq!(e.to_string(), "step 1: observation: 3 values, expected 2");
+    assert!(Filter::with_history(&model, 0).is_err());
+    // forward_rows: the length and the tables must agree.
+    let obs = random_rows(&mut r, 5, 2, 1.0);
+    let u3 = random_rows(&mut r, 3, 1, 1.0);
+    assert!(forward_rows(&model, Some(&obs), Some(&u3), None).is_err());
+    assert!(forward_rows(&model, Some(&obs), Some(&u3[..1]), Some(4)).is_err());
+    assert!(forward_rows(&model, None, None, Some(4)).is_err());
+    assert_eq!(
+        forward_rows(&model, Some(&obs), Some(&u3[..1]), None)
+            .unwrap()
+            .len(),
+        5
+    );
+    // Without observations, a short input holds its last row.
+    let held = forward_rows(&model, None, Some(&u3), Some(8)).unwrap();
+    let mut padded = u3.clone();
+    padded.extend(std::iter::repeat(u3[2].clone()).take(5));
+    assert_eq!(
+        held,
+        forward_rows(&model, None, Some(&padded), None).unwrap()
+    );
+    // A lognormal model reads no input.
+    let ln = random_model(&mut r, 2, 1, 0, true);
+    assert_eq!(forward_rows(&ln, None, None, Some(3)).unwrap().len(), 3);
+    assert_eq!(forward_rows(&ln, None, Some(&u3), None).unwrap().len(), 3);
+}
