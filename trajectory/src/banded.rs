@@ -89,7 +89,18 @@ impl BandSpd {
     /// # Errors
     /// The first row whose pivot is not positive and finite.
     pub fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
+        self.factor_forward(&mut [])
+    }
+
+    /// [`Self::factor`] fused with the forward substitution `L y = b` (in
+    /// place) when `b` has `n` entries (an empty `b` skips it): one pass
+    /// over the band.
+    ///
+    /// # Errors
+    /// As [`Self::factor`].
+    pub fn factor_forward(&mut self, b: &mut [f64]) -> Result<(), NotPositiveDefinite> {
         let (n, w) = (self.n, self.w);
+        let with_rhs = b.len() == n;
         let stride = w + 1;
         for i in 0..n {
             let lo = i.saturating_sub(w);
@@ -116,6 +127,9 @@ impl BandSpd {
                     row_i[j + w - i] = s / before[j * stride + w];
                 }
             }
+            if with_rhs {
+                forward_row(row_i, w, i, b);
+            }
         }
         Ok(())
     }
@@ -127,23 +141,10 @@ impl BandSpd {
         let stride = w + 1;
         debug_assert_eq!(b.len(), n);
         for i in 0..n {
-            let lo = i.saturating_sub(w);
-            let row = &self.data[i * stride..(i + 1) * stride];
-            let dot: f64 = row[lo + w - i..w]
-                .iter()
-                .zip(&b[lo..i])
-                .map(|(l, y)| l * y)
-                .sum();
-            b[i] = (b[i] - dot) / row[w];
+            forward_row(&self.data[i * stride..(i + 1) * stride], w, i, b);
         }
         for i in (0..n).rev() {
-            let lo = i.saturating_sub(w);
-            let row = &self.data[i * stride..(i + 1) * stride];
-            let xi = b[i] / row[w];
-            b[i] = xi;
-            for (bk, l) in b[lo..i].iter_mut().zip(&row[lo + w - i..w]) {
-                *bk -= l * xi;
-            }
+            backward_row(&self.data[i * stride..(i + 1) * stride], w, i, b);
         }
     }
 
@@ -152,7 +153,16 @@ impl BandSpd {
     /// `Z(j,i) = (delta_ij / L_ii - sum_{k=i+1}^{i+w} L(k,i) Z(k,j)) / L_ii`,
     /// rows from the last up; only band entries are ever needed.
     pub fn invert_band_in_place(&mut self) {
+        self.invert_backward(&mut [], |_, _, _| {});
+    }
+
+    /// [`Self::invert_band_in_place`] fused with the back substitution
+    /// `L' x = y` (in place, when `y` has `n` entries; an empty `y` skips
+    /// it). After row `i` is done, `done(i, self, y)` may read the inverse
+    /// `Z(r, c)` for `r, c >= i` within the band and `x_k = y[k]`, `k >= i`.
+    pub fn invert_backward(&mut self, y: &mut [f64], mut done: impl FnMut(usize, &Self, &[f64])) {
         let (n, w) = (self.n, self.w);
+        let with_rhs = y.len() == n;
         let stride = w + 1;
         // Column i of L below the diagonal, saved before it is overwritten.
         let mut col = [0.0f64; 64];
@@ -166,6 +176,9 @@ impl BandSpd {
         for i in (0..n).rev() {
             let hi = (i + w).min(n - 1);
             let lii = self.data[i * stride + w];
+            if with_rhs {
+                backward_row(&self.data[i * stride..(i + 1) * stride], w, i, y);
+            }
             for k in i + 1..=hi {
                 col[k - i - 1] = self.data[k * stride + i + w - k];
             }
@@ -183,7 +196,31 @@ impl BandSpd {
                 s += col[k - i - 1] * self.data[k * stride + i + w - k];
             }
             self.data[i * stride + w] = (1.0 / lii - s) / lii;
+            done(i, self, y);
         }
+    }
+}
+
+/// Forward substitution at row `i` of `L` (`row`: its band storage).
+#[inline]
+fn forward_row(row: &[f64], w: usize, i: usize, b: &mut [f64]) {
+    let lo = i.saturating_sub(w);
+    let dot: f64 = row[lo + w - i..w]
+        .iter()
+        .zip(&b[lo..i])
+        .map(|(l, y)| l * y)
+        .sum();
+    b[i] = (b[i] - dot) / row[w];
+}
+
+/// Column-oriented back substitution at row `i` of `L` (`L'` column `i`).
+#[inline]
+fn backward_row(row: &[f64], w: usize, i: usize, b: &mut [f64]) {
+    let lo = i.saturating_sub(w);
+    let xi = b[i] / row[w];
+    b[i] = xi;
+    for (bk, l) in b[lo..i].iter_mut().zip(&row[lo + w - i..w]) {
+        *bk -= l * xi;
     }
 }
 

@@ -167,33 +167,35 @@ impl Retriever {
             }
         }
 
-        band.factor()
+        band.factor_forward(&mut out.x)
             .map_err(|e| TrajectoryError::NotPositiveDefinite {
                 step: e.row / d,
                 row: e.row,
             })?;
-        band.solve_in_place(&mut out.x);
-        if let Some(i) = out.x.iter().position(|v| !v.is_finite()) {
-            return Err(TrajectoryError::NonFinite {
-                what: "x_hat",
-                step: i / d,
-            });
-        }
-        band.invert_band_in_place();
-
+        // Back substitution, selected inversion and the per-step outputs in
+        // one backward pass: step t is final once row t*D is done.
         let e = self.phi.emission_dim();
         out.zeta.clear();
         out.zeta.resize(len * e, 0.0);
         out.sigma_x.clear();
         out.sigma_x.resize(len * d * d, 0.0);
-        for t in 0..len {
-            self.phi
-                .apply_step(&out.x, len, t, &mut out.zeta[t * e..(t + 1) * e]);
-            for p in 0..d {
-                for q in 0..d {
-                    out.sigma_x[(t * d + p) * d + q] = scale * band.get(t * d + p, t * d + q);
+        let (zeta, sigma_x, phi) = (&mut out.zeta, &mut out.sigma_x, &self.phi);
+        band.invert_backward(&mut out.x, |i, z, x| {
+            if i % d == 0 {
+                let t = i / d;
+                phi.apply_step(x, len, t, &mut zeta[t * e..(t + 1) * e]);
+                for p in 0..d {
+                    for q in 0..d {
+                        sigma_x[(t * d + p) * d + q] = scale * z.get(i + p, i + q);
+                    }
                 }
             }
+        });
+        if let Some(i) = out.x.iter().position(|v| !v.is_finite()) {
+            return Err(TrajectoryError::NonFinite {
+                what: "x_hat",
+                step: i / d,
+            });
         }
         if let Some(i) = out.sigma_x.iter().position(|v| !v.is_finite()) {
             return Err(TrajectoryError::NonFinite {
