@@ -155,21 +155,8 @@ impl Table {
     ///
     /// # Errors
     /// The writer's I/O error.
-    pub fn write_to<W: Write>(&self, mut w: W) -> std::io::Result<()> {
-        writeln!(w, "{}", self.header.join(","))?;
-        let mut line = String::new();
-        for row in &self.rows {
-            line.clear();
-            for (i, x) in row.iter().enumerate() {
-                if i > 0 {
-                    line.push(',');
-                }
-                line.push_str(&format_number(*x));
-            }
-            line.push('\n');
-            w.write_all(line.as_bytes())?;
-        }
-        Ok(())
+    pub fn write_to<W: Write>(&self, w: W) -> std::io::Result<()> {
+        write(w, &self.header, &self.rows)
     }
 
     /// Writes the table to a file.
@@ -187,6 +174,39 @@ impl Table {
         self.write_to(&mut w).map_err(io)?;
         w.flush().map_err(io)
     }
+}
+
+/// Writes a CSV: the header row, then the rows, numbers at full precision
+/// ([`format_number`]). The one CSV writer of the workspace.
+///
+/// # Errors
+/// The writer's I/O error.
+pub fn write<W: Write, S: AsRef<str>, R: AsRef<[f64]>>(
+    mut w: W,
+    header: &[S],
+    rows: &[R],
+) -> std::io::Result<()> {
+    let mut line = String::new();
+    for (i, h) in header.iter().enumerate() {
+        if i > 0 {
+            line.push(',');
+        }
+        line.push_str(h.as_ref());
+    }
+    line.push('\n');
+    w.write_all(line.as_bytes())?;
+    for row in rows {
+        line.clear();
+        for (i, x) in row.as_ref().iter().enumerate() {
+            if i > 0 {
+                line.push(',');
+            }
+            line.push_str(&format_number(*x));
+        }
+        line.push('\n');
+        w.write_all(line.as_bytes())?;
+    }
+    w.flush()
 }
 
 fn split(line: &str) -> impl Iterator<Item = &str> {

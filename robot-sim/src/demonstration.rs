@@ -54,24 +54,11 @@ impl Demonstration {
     ///
     /// # Errors
     /// [`SimError::Io`] when the writer fails.
-    pub fn write_csv<W: Write>(&self, mut out: W) -> Result<(), SimError> {
-        let io = |e: std::io::Error| SimError::Io {
+    pub fn write_csv<W: Write>(&self, out: W) -> Result<(), SimError> {
+        model::csv::write(out, &self.header, &self.rows).map_err(|e| SimError::Io {
             what: "demonstration CSV",
             message: e.to_string(),
-        };
-        writeln!(out, "{}", self.header.join(",")).map_err(io)?;
-        let mut line = String::new();
-        for row in &self.rows {
-            line.clear();
-            for (k, v) in row.iter().enumerate() {
-                if k > 0 {
-                    line.push(',');
-                }
-                line.push_str(&format!("{v:?}"));
-            }
-            writeln!(out, "{line}").map_err(io)?;
-        }
-        out.flush().map_err(io)
+        })
     }
 }
 
