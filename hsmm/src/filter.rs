@@ -73,6 +73,11 @@ where
         })
     }
 
+    /// The model filtered.
+    pub fn model(&self) -> &'m Hsmm<E, D> {
+        self.model
+    }
+
     /// Number of states K.
     pub fn num_states(&self) -> usize {
         self.model.num_states()

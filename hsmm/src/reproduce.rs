@@ -1,0 +1,144 @@
+//! The state sequence of a reproduction (SPEC section 8 `reproduce`; the
+//! paper's Fig. 3, 6, 7): `s_t = argmax_i h_{t,i}` of the forward variable
+//! without observations, driven by the input.
+use crate::filter::Filter;
+use crate::forward::Inputs;
+use crate::{Emission, Hsmm, HsmmError};
+use duration::{DurationModel, LogDuration, MAX_DMAX};
+
+/// Longest run that ends at the task's natural end.
+pub const MAX_NATURAL_STEPS: usize = 100_000;
+
+/// Why a reproduction has the length it has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum End {
+    /// The step count asked for (or the input's rows) was run; `vanished`
+    /// is the step from which the last state was held, if the forward
+    /// variable vanished.
+    Length { vanished: Option<usize> },
+    /// The final state `state` was the most likely one for its median
+    /// duration.
+    Final { state: usize },
+    /// The forward variable vanished at this step (not part of the sequence).
+    Vanished { step: usize },
+    /// [`MAX_NATURAL_STEPS`] were reached before the natural end.
+    Limit,
+}
+
+/// A reproduction's state sequence.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Reproduction {
+    /// `s_t`, 0-based.
+    pub states: Vec<usize>,
+    /// How the run ended.
+    pub end: End,
+}
+
+/// The state sequence of `adhsmm reproduce` (SPEC section 8).
+///
+/// `s_t = argmax_i h_{t,i}` (ties to the lower index) of eq. (3) without
+/// observations, durations conditioned on the input of step t (`inputs`: as
+/// [`Inputs::from_table`]; one row = constant). Length:
+/// - `steps = Some(N)`: N steps; once the forward variable vanished, the
+///   last state is held to the end. A multi-row input shorter than N holds
+///   its last row.
+/// - else a multi-row input: one step per row, as above.
+/// - else the natural end: the run stops once a final state (transition row
+///   all 0) has been the most likely state for `max(1, round(exp(mu_hat)))`
+///   consecutive steps (its median at the input of that step), or before the
+///   step where the forward variable vanishes, whichever comes first, and
+///   after [`MAX_NATURAL_STEPS`] at the most.
+///
+/// # Errors
+/// [`HsmmError::Length`] for `steps = Some(0)` or a natural end asked of a
+/// model without a final state; those of [`Inputs::from_table`] and
+/// [`Filter::step`].
+pub fn reproduction_states<E: Emission, D: DurationModel<Distribution = LogDuration>>(
+    model: &Hsmm<E, D>,
+    inputs: Option<&[Vec<f64>]>,
+    steps: Option<usize>,
+) -> Result<Reproduction, HsmmError> {
+    let u = Inputs::from_table(inputs, model.input_dim())?;
+    let length = match (steps, u.rows()) {
+        (Some(0), _) => return Err(HsmmError::Length("--steps must be at least 1".into())),
+        (Some(n), _) | (None, Some(n)) => Some(n),
+        (None, None) => {
+            if !(0..model.num_states()).any(|i| model.is_final(i)) {
+                return Err(HsmmError::Length(
+                    "the model has no final state (no transition row all 0), so the task has \
+                     no natural end: give a step count"
+                        .into(),
+                ));
+            }
+            None
+        }
+    };
+    match run(Filter::new(model), u, length) {
+        Err(HsmmError::HistoryExceeded { .. }) => {
+            let history = length.unwrap_or(MAX_NATURAL_STEPS).min(MAX_DMAX as usize);
+            run(Filter::with_history(model, history)?, u, length)
+        }
+        other => other,
+    }
+}
+
+fn run<E: Emission, D: DurationModel<Distribution = LogDuration>>(
+    mut filter: Filter<'_, E, D>,
+    u: Inputs<'_>,
+    length: Option<usize>,
+) -> Result<Reproduction, HsmmError> {
+    let limit = length.unwrap_or(MAX_NATURAL_STEPS);
+    let mut states = Vec::new();
+    states
+        .try_reserve_exact(limit)
+        .map_err(|_| HsmmError::Length(format!("{limit} steps do not fit in memory")))?;
+    let mut run_len = 0;
+    for t in 0..limit {
+        let step = filter.step(None, u.at(t))?;
+        if step.vanished {
+            return match (length, states.last()) {
+                (Some(n), Some(&last)) => {
+                    states.resize(n, last);
+                    Ok(Reproduction {
+                        states,
+                        end: End::Length { vanished: Some(t) },
+                    })
+                }
+                (None, Some(_)) => Ok(Reproduction {
+                    states,
+                    end: End::Vanished { step: t },
+                }),
+                (_, None) => Err(HsmmError::Vanished { step: t }),
+            };
+        }
+        let mut s = 0;
+        for (i, &x) in step.h.iter().enumerate() {
+            if x > step.h[s] {
+                s = i;
+            }
+        }
+        run_len = if states.last() == Some(&s) {
+            run_len + 1
+        } else {
+            1
+        };
+        states.push(s);
+        if length.is_none() && filter.model().is_final(s) {
+            let median = filter.durations()[s].median_steps();
+            if run_len >= median {
+                return Ok(Reproduction {
+                    states,
+                    end: End::Final { state: s },
+                });
+            }
+        }
+    }
+    Ok(Reproduction {
+        states,
+        end: if length.is_some() {
+            End::Length { vanished: None }
+        } else {
+            End::Limit
+        },
+    })
+}
