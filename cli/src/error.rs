@@ -17,6 +17,9 @@ pub enum CliError {
     /// The LQR could not be solved.
     #[error(transparent)]
     Lqr(#[from] lqr::LqrError),
+    /// The HSMM failed (forward variable, learning, reproduction).
+    #[error(transparent)]
+    Hsmm(#[from] hsmm::HsmmError),
     /// The arguments or the files do not fit together.
     #[error("{0}")]
     Input(String),

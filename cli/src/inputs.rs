@@ -13,14 +13,6 @@ pub struct Inputs {
 }
 
 impl Inputs {
-    /// No input (a model whose durations all ignore it).
-    pub fn none() -> Self {
-        Inputs {
-            rows: vec![Vec::new()],
-            source: "(no input)".into(),
-        }
-    }
-
     /// Reads `path` for `model`: it must have `model.input_dim()` columns
     /// (any, ignored, when the model reads no input) and at least one row.
     pub fn read(path: &Path, model: &Model) -> Result<Self, CliError> {

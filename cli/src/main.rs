@@ -4,9 +4,12 @@
 
 mod durations;
 mod error;
+mod fit;
+mod forward;
 mod gains;
 mod inputs;
 mod output;
+mod reproduce;
 mod retrieve;
 mod states;
 
@@ -52,6 +55,66 @@ enum Command {
         #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
         scale: f64,
     },
+    /// The rescaled forward variable h_t of every step (eq. 2-3).
+    Forward {
+        /// Model file (adhsmm/1).
+        #[arg(long)]
+        model: PathBuf,
+        /// Observation file: E columns [x, dx, ddx], one row per step.
+        #[arg(long)]
+        obs: Option<PathBuf>,
+        /// Input file: input_dim columns, one row per step or one constant row.
+        #[arg(long)]
+        input: Option<PathBuf>,
+        /// Number of steps, when neither observations nor a several-row input set it.
+        #[arg(long)]
+        steps: Option<usize>,
+    },
+    /// Learn a model file from demonstrations (one CSV file each).
+    Fit {
+        /// Number of states K.
+        #[arg(long)]
+        states: usize,
+        /// Derivative blocks per observation: 1 (x), 2 (x, dx) or 3 (x, dx, ddx).
+        #[arg(long = "nb-deriv")]
+        nb_deriv: usize,
+        /// Time step of the demonstrations (s).
+        #[arg(long, allow_negative_numbers = true)]
+        dt: f64,
+        /// Components K^D of each state's duration GMM over [u, log d].
+        #[arg(long = "duration-components", default_value_t = 1)]
+        duration_components: usize,
+        /// Columns of the demonstrations that are the input u (comma separated names).
+        #[arg(long = "input-cols", value_delimiter = ',')]
+        input_cols: Vec<String>,
+        /// Topology of the transition matrix.
+        #[arg(long, default_value = "left-right")]
+        topology: hsmm::Topology,
+        /// Seed of the initialisation.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Where to write the model file.
+        #[arg(long)]
+        out: PathBuf,
+        /// The demonstrations.
+        #[arg(required = true)]
+        demos: Vec<PathBuf>,
+    },
+    /// The state sequence without observations, then its trajectory.
+    Reproduce {
+        /// Model file (adhsmm/1).
+        #[arg(long)]
+        model: PathBuf,
+        /// Input file: input_dim columns, one row per step or one constant row.
+        #[arg(long)]
+        input: Option<PathBuf>,
+        /// Number of steps (else the input's rows, else the task's natural end).
+        #[arg(long)]
+        steps: Option<usize>,
+        /// Covariance scale sigma of eq. (20), > 0.
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        scale: f64,
+    },
     /// Infinite-horizon LQR gains K_t tracking the retrieved trajectory (eq. 21-22).
     Lqr {
         /// Model file (adhsmm/1).
@@ -87,6 +150,53 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let states = states::read(&states, model.num_states())?;
             let traj = retrieve::retrieve(&model, &states, scale)?;
             retrieve::write(&traj, None, &mut out)?;
+        }
+        Command::Forward {
+            model,
+            obs,
+            input,
+            steps,
+        } => {
+            let model = Model::load(&model)?;
+            let obs = obs
+                .map(|p| forward::read_observations(&p, &model))
+                .transpose()?;
+            let inputs = input.map(|p| Inputs::read(&p, &model)).transpose()?;
+            forward::run(&model, obs.as_deref(), inputs.as_ref(), steps, &mut out)?;
+        }
+        Command::Fit {
+            states,
+            nb_deriv,
+            dt,
+            duration_components,
+            input_cols,
+            topology,
+            seed,
+            out: path,
+            demos,
+        } => {
+            let fitted = fit::run(&fit::FitArgs {
+                states,
+                nb_deriv,
+                dt,
+                duration_components,
+                input_cols,
+                topology,
+                seed,
+                demos,
+            })?;
+            fitted.model.save(&path)?;
+            eprintln!("adhsmm fit: {fitted}");
+        }
+        Command::Reproduce {
+            model,
+            input,
+            steps,
+            scale,
+        } => {
+            let model = Model::load(&model)?;
+            let inputs = input.map(|p| Inputs::read(&p, &model)).transpose()?;
+            reproduce::run(&model, inputs.as_ref(), steps, scale, &mut out)?;
         }
         Command::Lqr {
             model,

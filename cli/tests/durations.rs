@@ -4,59 +4,8 @@
 mod common;
 use common::*;
 use gauss::Rng;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 use serde_json::json;
-
-/// A random SPD matrix of size n.
-fn spd(r: &mut Rng, n: usize, scale: f64) -> DMatrix<f64> {
-    let a = DMatrix::from_fn(n, n, |_, _| r.normal());
-    (&a * a.transpose() + DMatrix::identity(n, n) * 0.3) * scale
-}
-
-fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows())
-        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
-        .collect()
-}
-
-struct Comp {
-    w: f64,
-    mean: DVector<f64>,
-    cov: DMatrix<f64>,
-}
-
-/// Eq. (5)-(9) with dense inverses and the textbook variance of eq. (6).
-fn textbook(comps: &[Comp], u: &[f64]) -> (f64, f64) {
-    let m = u.len();
-    let uu = DVector::from_column_slice(u);
-    let mut h = Vec::new();
-    let mut mus = Vec::new();
-    let mut vars = Vec::new();
-    for c in comps {
-        let suu = c.cov.view((0, 0), (m, m)).into_owned();
-        let inv = suu.clone().try_inverse().unwrap();
-        let du = &uu - c.mean.rows(0, m);
-        let quad = (du.transpose() * &inv * &du)[(0, 0)];
-        // Work with log-densities so that far inputs do not underflow.
-        let log_n = -0.5 * quad
-            - 0.5 * ((2.0 * std::f64::consts::PI).powi(m as i32) * suu.determinant()).ln();
-        h.push(c.w.ln() + log_n);
-        let sdu = c.cov.view((m, 0), (1, m)).into_owned();
-        mus.push(c.mean[m] + (&sdu * &inv * &du)[(0, 0)]);
-        vars.push(c.cov[(m, m)] - (&sdu * &inv * sdu.transpose())[(0, 0)]);
-    }
-    let max = h.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let z: f64 = h.iter().map(|x| (x - max).exp()).sum();
-    let g: Vec<f64> = h.iter().map(|x| (x - max).exp() / z).collect();
-    let mu: f64 = g.iter().zip(&mus).map(|(g, m)| g * m).sum();
-    let var: f64 = g
-        .iter()
-        .zip(mus.iter().zip(&vars))
-        .map(|(g, (m, v))| g * (v + m * m))
-        .sum::<f64>()
-        - mu * mu;
-    (mu, var)
-}
 
 #[test]
 fn agrees_with_textbook_gmr_and_spec_dmax() {

@@ -7,12 +7,6 @@ use gauss::Rng;
 use nalgebra::{DMatrix, DVector};
 use serde_json::json;
 
-fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows())
-        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
-        .collect()
-}
-
 /// Dense eq. (19)-(20): returns zeta_hat (T x E, undefined derivatives 0) and
 /// the position covariance blocks.
 fn dense(

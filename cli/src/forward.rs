@@ -1,0 +1,79 @@
+//! `adhsmm forward`: the rescaled forward variable `h_t` (eq. 2-3).
+
+use crate::inputs::Inputs;
+use crate::output::Csv;
+use crate::CliError;
+use hsmm::{forward_rows, Adhsmm};
+use model::{Model, Table};
+use std::path::Path;
+
+/// Reads an observation file: `E` columns (SPEC section 7).
+pub fn read_observations(path: &Path, model: &Model) -> Result<Vec<Vec<f64>>, CliError> {
+    let table = Table::read(path)?;
+    let e = model.emission_dim();
+    if table.width() != e {
+        return Err(CliError::input(format!(
+            "{}: {} columns, the model's observations have E = {e}",
+            path.display(),
+            table.width()
+        )));
+    }
+    if table.rows.is_empty() {
+        return Err(CliError::input(format!("{}: no data row", path.display())));
+    }
+    Ok(table.rows)
+}
+
+/// The number of steps of a run (SPEC section 8): the rows of the
+/// observations, else of a several-row input, else `steps`. A one-row input
+/// is constant and sets no length; a `steps` that disagrees with the rows
+/// that set the length is refused rather than silently ignored.
+pub fn length(
+    observations: Option<&[Vec<f64>]>,
+    inputs: Option<&Inputs>,
+    steps: Option<usize>,
+) -> Result<usize, CliError> {
+    let from_rows = match (observations, inputs) {
+        (Some(o), _) => Some((o.len(), "observation rows")),
+        (None, Some(u)) if !u.is_constant() => Some((u.len(), "input rows")),
+        _ => None,
+    };
+    match (from_rows, steps) {
+        (Some((n, what)), Some(s)) if s != n => Err(CliError::input(format!(
+            "--steps {s} disagrees with the {n} {what}"
+        ))),
+        (Some((n, _)), _) => Ok(n),
+        (None, Some(0)) => Err(CliError::input("--steps must be at least 1")),
+        (None, Some(s)) => Ok(s),
+        (None, None) => Err(CliError::input(
+            "no observations, no several-row input and no --steps: the number of steps is unknown",
+        )),
+    }
+}
+
+/// Rows `h0..h{K-1}`, one per step.
+pub fn run(
+    model: &Model,
+    observations: Option<&[Vec<f64>]>,
+    inputs: Option<&Inputs>,
+    steps: Option<usize>,
+    out: &mut Csv,
+) -> Result<(), CliError> {
+    let t = length(observations, inputs, steps)?;
+    if let Some(u) = inputs {
+        if !u.is_constant() && u.len() != t {
+            return Err(CliError::input(format!(
+                "{}: {} rows for {t} steps (give one row or one per step)",
+                u.source(),
+                u.len()
+            )));
+        }
+    }
+    let hsmm = Adhsmm::from_model(model);
+    let h = forward_rows(&hsmm, observations, inputs.map(Inputs::rows), Some(t))?;
+    out.header((0..model.num_states()).map(|i| format!("h{i}")))?;
+    for row in h.rows() {
+        out.row(row)?;
+    }
+    Ok(())
+}
