@@ -164,7 +164,55 @@ enum PourPhase {
     RestAfter,
 }
 
+/// One step of the teacher's joint PD (computed torque, `kp = 400`,
+/// `kd = 40`) towards `(q_ref, qd_ref)`.
+fn drive(world: &mut World, q_ref: &Vector7, qd_ref: &Vector7) -> Result<(), SimError> {
+    let (kp, kd) = (400.0, 40.0);
+    let (q, qd) = world.measured();
+    let qdd = (q_ref - q) * kp + (qd_ref - qd) * kd;
+    let tau = computed_torque(world.arm().model(), q, qd, &qdd)?;
+    world.step(&tau).map(|_| ())
+}
+
 impl PouringDemonstrator {
+    /// The start of a pouring trial, as the paper senses the bottle: the arm
+    /// held at [`Self::start`], the wrist sensor tared on the bare hand
+    /// (0.1 s), the bottle filled to `fill` put in the hand and left to
+    /// settle (0.3 s), then the vertical wrist force averaged over 0.2 s
+    /// held still: the input `u` of the duration models (section 4.1).
+    /// Returns the world and that force (N).
+    ///
+    /// # Errors
+    /// `fill` outside [0, 1] or a simulation failure.
+    pub fn setup(&self, fill: f64, seed: u64) -> Result<(World, f64), SimError> {
+        let bottle = Bottle::new(self.bottle, fill)?;
+        let arm = Arm::new(ArmModel::wam7(), self.start, DEFAULT_DT)?;
+        let mut world = World::new(arm, barrett_hand(), seed)?;
+        let zero = Vector7::zeros();
+        let mut tare = Wrench::zero();
+        let n_tare = 50;
+        for k in 0..100 {
+            drive(&mut world, &self.start, &zero)?;
+            if k >= 100 - n_tare {
+                let w = world.read_wrench();
+                tare.force += w.force / n_tare as f64;
+                tare.torque += w.torque / n_tare as f64;
+            }
+        }
+        world.tare_force_sensor(&tare);
+        world.set_bottle(Some(bottle));
+        for _ in 0..150 {
+            drive(&mut world, &self.start, &zero)?;
+        }
+        let n_weigh = 100;
+        let mut force = 0.0;
+        for _ in 0..n_weigh {
+            force += world.read_vertical_force() / n_weigh as f64;
+            drive(&mut world, &self.start, &zero)?;
+        }
+        Ok((world, force))
+    }
+
     /// Records one demonstration with the bottle filled to `fill` (0..=1).
     ///
     /// # Errors
@@ -191,34 +239,8 @@ impl PouringDemonstrator {
             ]
             .iter(),
         )?;
-        let bottle = Bottle::new(self.bottle, fill)?;
-        let arm = Arm::new(ArmModel::wam7(), self.start, DEFAULT_DT)?;
-        let mut world = World::new(arm, barrett_hand(), rng.next_u64())?;
-        let (kp, kd) = (400.0, 40.0);
-        let drive =
-            |world: &mut World, q_ref: &Vector7, qd_ref: &Vector7| -> Result<(), SimError> {
-                let (q, qd) = world.measured();
-                let qdd = (q_ref - q) * kp + (qd_ref - qd) * kd;
-                let tau = computed_torque(world.arm().model(), q, qd, &qdd)?;
-                world.step(&tau).map(|_| ())
-            };
+        let (mut world, u0) = self.setup(fill, rng.next_u64())?;
         let zero = Vector7::zeros();
-        // Tare the wrist sensor with the bare hand, then put the bottle in.
-        let mut tare = Wrench::zero();
-        let n_tare = 50;
-        for k in 0..100 {
-            drive(&mut world, &self.start, &zero)?;
-            if k >= 100 - n_tare {
-                let w = world.read_wrench();
-                tare.force += w.force / n_tare as f64;
-                tare.torque += w.torque / n_tare as f64;
-            }
-        }
-        world.tare_force_sensor(&tare);
-        world.set_bottle(Some(bottle));
-        for _ in 0..150 {
-            drive(&mut world, &self.start, &zero)?;
-        }
         // The trial's variability.
         let rest_before = self.rest * scale(rng, self.jitter);
         let rotate = (self.rotate_duration + self.rotate_per_fill * fill) * scale(rng, self.jitter);
@@ -237,7 +259,6 @@ impl PouringDemonstrator {
         let mut quiet = 0.0;
         let mut pour_time = 0.0;
         let mut q7_back_from = q7_0 + rotation;
-        let (mut u_sum, mut u_n) = (0.0, 0usize);
         let dt = DEFAULT_DT;
         let max_steps =
             ((rest_before + rotate + self.max_pour + back + rest_after) / dt) as usize + 10;
@@ -280,10 +301,6 @@ impl PouringDemonstrator {
                 let (qm, _) = world.measured();
                 positions.push((qm[5], qm[6]));
             }
-            if phase == PourPhase::Rest && t < 0.2 {
-                u_sum += world.read_vertical_force();
-                u_n += 1;
-            }
             drive(&mut world, &q_ref, &qd_ref)?;
             // Phase changes.
             let rot7 = Frames::new(world.arm().model(), world.arm().q()).rot[7];
@@ -309,7 +326,6 @@ impl PouringDemonstrator {
                 _ => {}
             }
         }
-        let u0 = if u_n > 0 { u_sum / u_n as f64 } else { 0.0 };
         for (q6, q7) in positions {
             demo.push(vec![u0, q6, q7])?;
         }
@@ -404,6 +420,24 @@ pub struct HandoverDemo {
 }
 
 impl HandoverDemonstrator {
+    /// The start of a handover trial: the arm at [`Self::start`] with the
+    /// grasp point [`Self::tool`] as its end-effector, and a partner `human`
+    /// at speed level `speed` holding [`Self::object`] (their trial's
+    /// variability drawn from `rng`). Used by [`Self::record`] and by
+    /// reproductions with a new partner (e.g. one who stops mid-way).
+    ///
+    /// # Errors
+    /// A non-finite tool point or invalid partner settings.
+    pub fn setup(&self, human: &HumanSpec, speed: Speed, rng: &mut Rng) -> Result<World, SimError> {
+        crate::error::all_finite("tool", self.tool.iter())?;
+        let mut model = ArmModel::wam7();
+        model.tool = self.tool;
+        let arm = Arm::new(model, self.start, DEFAULT_DT)?;
+        let mut world = World::new(arm, barrett_hand(), rng.next_u64())?;
+        world.set_human(Human::new(*human, speed, rng)?, self.object)?;
+        Ok(world)
+    }
+
     /// Records one demonstration with a partner at speed level `speed`.
     ///
     /// # Errors
@@ -416,14 +450,8 @@ impl HandoverDemonstrator {
         positive("max_time", self.max_time)?;
         crate::error::all_finite("via", self.via.iter())?;
         crate::error::all_finite("destination", self.destination.iter())?;
-        crate::error::all_finite("tool", self.tool.iter())?;
-        let mut model = ArmModel::wam7();
-        model.tool = self.tool;
-        let arm = Arm::new(model, self.start, DEFAULT_DT)?;
-        let mut world = World::new(arm, barrett_hand(), rng.next_u64())?;
-        let human = Human::new(self.human, speed, rng)?;
-        let reach_duration = human.reach_duration();
-        world.set_human(human, self.object)?;
+        let mut world = self.setup(&self.human, speed, rng)?;
+        let reach_duration = world.human().map_or(0.0, Human::reach_duration);
         let lag = self.lag * scale(rng, 0.2);
         let transport = self.transport_duration * scale(rng, self.jitter);
         let dest = self.destination
