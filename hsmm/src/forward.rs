@@ -1,5 +1,5 @@
 //! The forward variable of the HSMM, eq. (2)-(3) as SPEC section 3 states
-//! it: the recursion itself ([`Recursion::advance`]) and the batch API
+//! it: the recursion itself (`Recursion::advance`) and the batch API
 //! ([`forward`], [`forward_rows`]), which is the online [`Filter`] run T times.
 use crate::filter::Filter;
 use crate::{Emission, Hsmm, HsmmError};
@@ -215,11 +215,12 @@ where
 /// an observation table, an input table and a step count, any of them
 /// optional.
 ///
-/// T = rows of `observations`, else `steps`, else rows of `inputs`.
-/// With observations, `steps` (if given) must equal their row count and a
-/// multi-row input must have exactly that many rows. Without observations,
-/// a multi-row input shorter than `steps` holds its last row. A model whose
-/// durations are all lognormal reads no input (a given one only sets T).
+/// T = rows of `observations`, else rows of a multi-row `inputs`, else
+/// `steps`, else 1 (a one-row input alone). A given `steps` must agree with
+/// the rows that set T, and a multi-row input must have one row per
+/// observation: conflicting lengths are refused, never truncated or padded.
+/// A one-row input is constant; a model whose durations are all lognormal
+/// reads no input (a given one only sets T).
 ///
 /// # Errors
 /// [`HsmmError::Length`] when T is not determined or the tables disagree;
@@ -233,29 +234,32 @@ pub fn forward_rows<E: Emission, D: DurationModel>(
 where
     D::Distribution: TabulatedDuration,
 {
-    let input_dim = model.input_dim();
-    let u = Inputs::from_table(inputs, input_dim)?;
-    let t = match (observations, steps) {
-        (Some(obs), Some(n)) if n != obs.len() => {
+    let u = Inputs::from_table(inputs, model.input_dim())?;
+    let input_rows = inputs.map(|r| r.len()).filter(|&r| r > 1);
+    let (t, what) = match (observations, input_rows) {
+        (Some(obs), Some(r)) if r != obs.len() => {
             return Err(HsmmError::Length(format!(
-                "--steps {n} disagrees with the {} observation rows",
+                "{r} input rows for {} observation rows (give one row or one per observation)",
                 obs.len()
             )))
         }
-        (Some(obs), _) => {
-            if let Some(r) = inputs.map(|r| r.len()).filter(|&r| r > 1 && r != obs.len()) {
-                return Err(HsmmError::Length(format!(
-                    "{r} input rows for {} observation rows (give one row or one per observation)",
-                    obs.len()
-                )));
+        (Some(obs), _) => (obs.len(), "observation rows"),
+        (None, Some(r)) => (r, "input rows"),
+        (None, None) => match (steps, inputs) {
+            (Some(n), _) => (n, "steps"),
+            (None, Some(_)) => (1, "input rows"),
+            (None, None) => {
+                return Err(HsmmError::Length(
+                    "no observations, inputs or step count: the length is unknown".into(),
+                ))
             }
-            obs.len()
-        }
-        (None, Some(n)) => n,
-        (None, None) => inputs.map(|r| r.len()).ok_or_else(|| {
-            HsmmError::Length("no observations, inputs or step count: the length is unknown".into())
-        })?,
+        },
     };
+    if let Some(n) = steps.filter(|&n| n != t) {
+        return Err(HsmmError::Length(format!(
+            "--steps {n} disagrees with the {t} {what}"
+        )));
+    }
     if t == 0 {
         return Err(HsmmError::Length("no step to run".into()));
     }

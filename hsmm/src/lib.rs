@@ -6,6 +6,12 @@
 //! [`Emission`] and the [`duration::DurationModel`] (lognormal: HSMM;
 //! GMM-conditioned on an input: ADHSMM; geometric: HMM).
 //!
+//! - [`forward`] / [`forward_rows`] (`adhsmm forward`): `h_t` of eq. (3),
+//!   the online [`Filter`] run T times (eq. 3 itself: `src/forward.rs`, `Recursion::advance`).
+//! - [`fit`] (`adhsmm fit`): [`Demo`]s + [`FitOptions`] -> `model::Model`.
+//! - [`reproduction_states`] (`adhsmm reproduce`): the state sequence.
+//! - [`Hmm`]: forward-backward, Viterbi, Baum-Welch (trains the emissions).
+//!
 //! ```
 //! use duration::{Duration, Lognormal};
 //! use gauss::Gaussian;

@@ -365,13 +365,18 @@ fn bad_arguments_are_errors_and_leave_the_filter_usable() {
             .len(),
         5
     );
-    // Without observations, a short input holds its last row.
-    let held = forward_rows(&model, None, Some(&u3), Some(8)).unwrap();
-    let mut padded = u3.clone();
-    padded.extend(std::iter::repeat(u3[2].clone()).take(5));
+    // Without observations, several input rows set the length; a step
+    // count must agree with them.
+    assert!(forward_rows(&model, None, Some(&u3), Some(8)).is_err());
     assert_eq!(
-        held,
-        forward_rows(&model, None, Some(&padded), None).unwrap()
+        forward_rows(&model, None, Some(&u3), Some(3)),
+        forward_rows(&model, None, Some(&u3), None)
+    );
+    assert_eq!(
+        forward_rows(&model, None, Some(&u3[..1]), Some(8))
+            .unwrap()
+            .len(),
+        8
     );
     // A lognormal model reads no input.
     let ln = random_model(&mut r, 2, 1, 0, true);
