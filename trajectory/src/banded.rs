@@ -1,226 +1,244 @@
-//! Symmetric positive definite band matrices: Cholesky factorisation, solve
-//! and selected inversion, all in `O(n w^2)` time and `O(n w)` memory.
-//!
-//! This is how eq. (19)-(20) are solved (the paper's footnote 5): `Phi' W Phi`
-//! has half-bandwidth `w = nb_deriv * D - 1`.
+//! Banded least squares without normal equations (footnote 5): the upper
+//! band factor `R` of a tall block-banded matrix `M` (so `M'M = R'R`) and
+//! `Q'b` by a sliding-window Householder QR, then back substitution and
+//! Takahashi selected inversion of `M'M`; `O(n w^2)` time, `O(n w)` memory
+//! (`w`: half-bandwidth of `R`).
 
-/// A symmetric `n x n` band matrix of half-bandwidth `w`, its lower band
-/// stored row by row: row `i` holds columns `i - w ..= i` (entries left of
-/// column 0 are padding). The same storage holds, in turn, the matrix, its
-/// Cholesky factor `L` and the band of its inverse.
+/// The symmetric positive definite band matrix `A = M'M = R'R`, held by `R`
+/// in upper band storage: row `i` holds columns `i ..= i + w` (entries right
+/// of column `n - 1` are padding). After [`Self::invert_backward`] the same
+/// storage holds the band of `A^-1`.
+///
+/// `R` is built by [`Self::add_rows`] from the rows of `M` in order of their
+/// first column, over a window of the `w + 1` rows of `R` not yet final.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct BandSpd {
+pub(crate) struct BandSpd {
     n: usize,
     w: usize,
     data: Vec<f64>,
+    /// The window's rows of `R` (columns `base ..= base + w`), then the
+    /// right-hand side: `w + 1` rows of `w + 2`, row-major.
+    top: Vec<f64>,
+    /// The incoming rows of `M` and `b`: `w + 2` columns of `w + 1` (at most
+    /// that many rows), column-major.
+    new: Vec<f64>,
+    /// First column of the window: rows of `R` above it are final.
+    base: usize,
+    /// One past the last column any row so far reaches.
+    end: usize,
 }
 
-/// A non-positive (or non-finite) pivot met by [`BandSpd::factor`], at `row`.
+/// A zero (or non-finite) diagonal entry of `R` at `row`: `M` is not of
+/// numerically full column rank, i.e. `M'M` is not positive definite.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct NotPositiveDefinite {
-    /// The row whose pivot failed.
+pub(crate) struct NotPositiveDefinite {
+    /// The row of `R` whose diagonal failed.
     pub row: usize,
 }
 
 impl BandSpd {
-    /// The zero matrix of size `n` and half-bandwidth `w`.
-    pub fn zeros(n: usize, w: usize) -> Self {
-        let mut m = BandSpd::default();
-        m.reset(n, w);
-        m
-    }
-
-    /// Makes `self` the zero matrix of size `n` and half-bandwidth `w`,
-    /// reusing the storage (no allocation when it is large enough).
-    pub fn reset(&mut self, n: usize, w: usize) {
-        self.n = n;
-        self.w = w;
-        self.data.clear();
-        self.data.resize(n * (w + 1), 0.0);
+    /// Starts the QR of an `? x n` matrix whose `R` has half-bandwidth `w`,
+    /// reusing the storage (no allocation once it is large enough).
+    pub(crate) fn reset(&mut self, n: usize, w: usize) {
+        (self.n, self.w, self.base, self.end) = (n, w, 0, 0);
+        for (v, len) in [
+            (&mut self.data, n * (w + 1)),
+            (&mut self.top, (w + 1) * (w + 2)),
+            (&mut self.new, (w + 1) * (w + 2)),
+        ] {
+            v.clear();
+            v.resize(len, 0.0);
+        }
     }
 
     /// Reserves storage for size `n`, half-bandwidth `w`.
     ///
     /// # Errors
     /// `None` when the size overflows or the memory is not available.
-    pub fn try_reserve(&mut self, n: usize, w: usize) -> Option<()> {
-        let need = n.checked_mul(w.checked_add(1)?)?;
-        self.data
-            .try_reserve_exact(need.saturating_sub(self.data.len()))
-            .ok()
+    pub(crate) fn try_reserve(&mut self, n: usize, w: usize) -> Option<()> {
+        let window = w.checked_add(1)?.checked_mul(w.checked_add(2)?)?;
+        for (v, need) in [
+            (&mut self.data, n.checked_mul(w + 1)?),
+            (&mut self.top, window),
+            (&mut self.new, window),
+        ] {
+            v.try_reserve_exact(need.saturating_sub(v.len())).ok()?;
+        }
+        Some(())
     }
 
-    /// Size.
-    pub fn size(&self) -> usize {
-        self.n
-    }
-
-    /// Half-bandwidth.
-    pub fn bandwidth(&self) -> usize {
-        self.w
-    }
-
-    #[inline]
-    fn idx(&self, i: usize, j: usize) -> usize {
-        debug_assert!(j <= i && i - j <= self.w && i < self.n);
-        i * (self.w + 1) + j + self.w - i
-    }
-
-    /// Entry `(i, j)` of the symmetric matrix (0 outside the band).
-    pub fn get(&self, i: usize, j: usize) -> f64 {
-        let (i, j) = if i >= j { (i, j) } else { (j, i) };
-        if i >= self.n || i - j > self.w {
+    /// Entry `(i, j)` of the symmetric matrix held (0 outside the band).
+    pub(crate) fn get(&self, i: usize, j: usize) -> f64 {
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        if j >= self.n || j - i > self.w {
             0.0
         } else {
-            self.data[self.idx(i, j)]
+            self.data[i * (self.w + 1) + j - i]
         }
     }
 
-    /// Adds `v` to entry `(i, j)`, `j <= i <= j + w`, `i < n` (the caller's
-    /// duty; checked in debug builds).
-    #[inline]
-    pub(crate) fn add_lower(&mut self, i: usize, j: usize, v: f64) {
-        let k = self.idx(i, j);
-        self.data[k] += v;
-    }
-
-    /// Cholesky factorisation `A = L L'` in place (`L` lower, in the band).
+    /// Adds the rows `a` (`b.len()` rows, row-major, over columns
+    /// `col .. col + a.len() / b.len()`) of `M` and their entries `b` of the
+    /// right-hand side: first the rows `base .. col` of `R` become final
+    /// (written, with their entries of `Q'b` into `y`), then the window is
+    /// reduced by one Householder reflection per column.
+    ///
+    /// Caller's duty (checked in debug builds): `col` does not decrease,
+    /// the rows are upper trapezoidal (row `r` is 0 before column `r`, so
+    /// the reflection of column `j` only involves rows `0 ..= j`), at most
+    /// `w + 1` rows of at most `w + 1` columns, ending by `n`, `y.len() = n`.
     ///
     /// # Errors
-    /// The first row whose pivot is not positive and finite.
-    pub fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
-        self.factor_forward(&mut [])
-    }
-
-    /// [`Self::factor`] fused with the forward substitution `L y = b` (in
-    /// place) when `b` has `n` entries (an empty `b` skips it): one pass
-    /// over the band.
-    ///
-    /// # Errors
-    /// As [`Self::factor`].
-    pub fn factor_forward(&mut self, b: &mut [f64]) -> Result<(), NotPositiveDefinite> {
-        let (n, w) = (self.n, self.w);
-        let with_rhs = b.len() == n;
-        let stride = w + 1;
-        for i in 0..n {
-            let lo = i.saturating_sub(w);
-            let (before, rest) = self.data.split_at_mut(i * stride);
-            let row_i = &mut rest[..stride];
-            for j in lo..=i {
-                // sum_{k = lo..j} L(i,k) L(j,k); row j of L is in `before`
-                // (or row i itself when j = i).
-                let a = &row_i[lo + w - i..j + w - i];
-                let dot: f64 = if j == i {
-                    a.iter().map(|v| v * v).sum()
-                } else {
-                    let row_j = &before[j * stride..(j + 1) * stride];
-                    let b = &row_j[lo + w - j..w];
-                    a.iter().zip(b).map(|(x, y)| x * y).sum()
-                };
-                let s = row_i[j + w - i] - dot;
-                if j == i {
-                    if !(s > 0.0 && s.is_finite()) {
-                        return Err(NotPositiveDefinite { row: i });
-                    }
-                    row_i[w] = s.sqrt();
-                } else {
-                    row_i[j + w - i] = s / before[j * stride + w];
+    /// A row of `R` made final with a zero or non-finite diagonal.
+    pub(crate) fn add_rows(
+        &mut self,
+        col: usize,
+        a: &[f64],
+        b: &[f64],
+        y: &mut [f64],
+    ) -> Result<(), NotPositiveDefinite> {
+        let (w, k) = (self.w, b.len());
+        let width = a.len() / k.max(1);
+        debug_assert!(col >= self.base && k <= w + 1 && width <= w + 1);
+        debug_assert!(a.len() == k * width && col + width <= self.n);
+        debug_assert!((0..k).all(|r| a[r * width..][..r.min(width)].iter().all(|&v| v == 0.0)));
+        self.emit(col, y)?;
+        self.end = self.end.max(col + width);
+        let ext = self.end - self.base;
+        let (s, h) = (w + 2, w + 1);
+        let (top, new) = (&mut self.top, &mut self.new);
+        for c in (0..ext).chain([w + 1]) {
+            let dst = &mut new[c * h..c * h + k];
+            if c < width {
+                for (r, v) in dst.iter_mut().enumerate() {
+                    *v = a[r * width + c];
                 }
+            } else if c == w + 1 {
+                dst.copy_from_slice(b);
+            } else {
+                dst.fill(0.0);
             }
-            if with_rhs {
-                forward_row(row_i, w, i, b);
+        }
+        for j in 0..ext {
+            let rows = k.min(j + 1);
+            let (vcol, rest) = new.split_at_mut((j + 1) * h);
+            let v = &mut vcol[j * h..j * h + rows];
+            let x0 = top[j * s + j];
+            let amax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            if amax == 0.0 {
+                continue;
+            }
+            // H = I - tau [1; v][1; v]' maps [x0; v] to [beta; 0].
+            let amax = amax.max(x0.abs());
+            let inv = 1.0 / amax;
+            let sq: f64 = v.iter().map(|x| (x * inv) * (x * inv)).sum();
+            let norm = amax * ((x0 * inv) * (x0 * inv) + sq).sqrt();
+            let beta = if x0 >= 0.0 { -norm } else { norm };
+            let tau = (beta - x0) / beta;
+            let f = 1.0 / (x0 - beta);
+            v.iter_mut().for_each(|x| *x *= f);
+            top[j * s + j] = beta;
+            for c in (j + 1..ext).chain([w + 1]) {
+                let u = &mut rest[(c - j - 1) * h..(c - j - 1) * h + rows];
+                let dot: f64 =
+                    top[j * s + c] + v.iter().zip(u.iter()).map(|(p, q)| p * q).sum::<f64>();
+                let g = tau * dot;
+                top[j * s + c] -= g;
+                u.iter_mut().zip(v.iter()).for_each(|(q, p)| *q -= g * p);
             }
         }
         Ok(())
     }
 
-    /// Solves `L L' x = b` in place, `self` holding the factor from
-    /// [`Self::factor`]. `b` must have `n` entries (the caller's duty).
-    pub fn solve_in_place(&self, b: &mut [f64]) {
-        let (n, w) = (self.n, self.w);
-        let stride = w + 1;
-        debug_assert_eq!(b.len(), n);
-        for i in 0..n {
-            forward_row(&self.data[i * stride..(i + 1) * stride], w, i, b);
-        }
-        for i in (0..n).rev() {
-            backward_row(&self.data[i * stride..(i + 1) * stride], w, i, b);
-        }
+    /// Makes the remaining rows of `R` final (see [`Self::add_rows`]) and
+    /// clears the window.
+    ///
+    /// # Errors
+    /// As [`Self::add_rows`].
+    pub(crate) fn finish(&mut self, y: &mut [f64]) -> Result<(), NotPositiveDefinite> {
+        self.emit(self.n, y)?;
+        self.top.fill(0.0);
+        self.new.fill(0.0);
+        Ok(())
     }
 
-    /// Replaces the factor `L` (from [`Self::factor`]) by the band of
-    /// `A^-1 = L^-T L^-1`, by the Takahashi recurrence
-    /// `Z(j,i) = (delta_ij / L_ii - sum_{k=i+1}^{i+w} L(k,i) Z(k,j)) / L_ii`,
-    /// rows from the last up; only band entries are ever needed.
-    pub fn invert_band_in_place(&mut self) {
-        self.invert_backward(&mut [], |_, _, _| {});
-    }
-
-    /// [`Self::invert_band_in_place`] fused with the back substitution
-    /// `L' x = y` (in place, when `y` has `n` entries; an empty `y` skips
-    /// it). After row `i` is done, `done(i, self, y)` may read the inverse
-    /// `Z(r, c)` for `r, c >= i` within the band and `x_k = y[k]`, `k >= i`.
-    pub fn invert_backward(&mut self, y: &mut [f64], mut done: impl FnMut(usize, &Self, &[f64])) {
-        let (n, w) = (self.n, self.w);
-        let with_rhs = y.len() == n;
-        let stride = w + 1;
-        // Column i of L below the diagonal, saved before it is overwritten.
-        let mut col = [0.0f64; 64];
-        let mut col_heap = Vec::new();
-        let col: &mut [f64] = if w <= 64 {
-            &mut col[..w]
-        } else {
-            col_heap.resize(w, 0.0);
-            &mut col_heap
-        };
-        for i in (0..n).rev() {
-            let hi = (i + w).min(n - 1);
-            let lii = self.data[i * stride + w];
-            if with_rhs {
-                backward_row(&self.data[i * stride..(i + 1) * stride], w, i, y);
-            }
-            for k in i + 1..=hi {
-                col[k - i - 1] = self.data[k * stride + i + w - k];
-            }
-            // Off-diagonal entries Z(j, i), j > i: need Z(k, j) with k, j > i.
-            for j in (i + 1..=hi).rev() {
-                let mut s = 0.0;
-                for k in i + 1..=hi {
-                    let (r, c) = if k >= j { (k, j) } else { (j, k) };
-                    s += col[k - i - 1] * self.data[r * stride + c + w - r];
+    /// Writes rows `base .. upto` of `R` (diagonal made positive, with their
+    /// entries of `Q'b`) and moves the window to start at column `upto`.
+    fn emit(&mut self, upto: usize, y: &mut [f64]) -> Result<(), NotPositiveDefinite> {
+        let (w, s) = (self.w, self.w + 2);
+        let shift = upto - self.base;
+        for r in 0..shift {
+            let i = self.base + r;
+            let row = &mut self.data[i * (w + 1)..(i + 1) * (w + 1)];
+            if r <= w {
+                let t = &self.top[r * s..(r + 1) * s];
+                // A row sign flip is orthogonal: R' becomes the Cholesky factor.
+                let sign = if t[r] < 0.0 { -1.0 } else { 1.0 };
+                for (c, v) in row.iter_mut().enumerate() {
+                    *v = if r + c <= w { sign * t[r + c] } else { 0.0 };
                 }
-                self.data[j * stride + i + w - j] = -s / lii;
+                y[i] = sign * t[w + 1];
+            } else {
+                row.fill(0.0);
             }
-            let mut s = 0.0;
-            for k in i + 1..=hi {
-                s += col[k - i - 1] * self.data[k * stride + i + w - k];
+            if !(row[0] > 0.0 && row[0].is_finite()) {
+                return Err(NotPositiveDefinite { row: i });
             }
-            self.data[i * stride + w] = (1.0 / lii - s) / lii;
+        }
+        if shift > 0 {
+            let top = &mut self.top;
+            for r in 0..=w {
+                if r + shift <= w {
+                    let from = (r + shift) * s;
+                    top.copy_within(from + shift..from + w + 1, r * s);
+                    top[r * s + w + 1 - shift..r * s + w + 1].fill(0.0);
+                    top[r * s + w + 1] = top[from + w + 1];
+                } else {
+                    top[r * s..(r + 1) * s].fill(0.0);
+                }
+            }
+            self.base = upto;
+        }
+        Ok(())
+    }
+
+    /// Back substitution `R x = y` (in place, `y.len() = n`) fused with the
+    /// Takahashi recurrence replacing `R` by the band of `A^-1 = R^-1 R^-T`:
+    /// `Z(i,j) = (delta_ij / R_ii - sum_{k=i+1}^{i+w} R(i,k) Z(k,j)) / R_ii`,
+    /// `j >= i`, rows from the last up; only band entries are ever needed.
+    /// After row `i` is done, `done(i, self, y)` may read `Z(r, c)` for
+    /// `r, c >= i` within the band and `x_k = y[k]`, `k >= i`.
+    pub(crate) fn invert_backward(
+        &mut self,
+        y: &mut [f64],
+        mut done: impl FnMut(usize, &Self, &[f64]),
+    ) {
+        let (n, w) = (self.n, self.w);
+        let st = w + 1;
+        debug_assert_eq!(y.len(), n);
+        for i in (0..n).rev() {
+            let len = (i + w).min(n - 1) - i;
+            let (head, below) = self.data.split_at_mut((i + 1) * st);
+            let row = &mut head[i * st..];
+            let rii = row[0];
+            // Row i of R off the diagonal, saved before it is overwritten.
+            let r = &mut self.top[..len];
+            r.copy_from_slice(&row[1..=len]);
+            let dot: f64 = r.iter().zip(&y[i + 1..=i + len]).map(|(a, b)| a * b).sum();
+            y[i] = (y[i] - dot) / rii;
+            // Z(k, j) for i < k, j <= i + len, from the rows below.
+            let z = |k: usize, j: usize| {
+                let (a, b) = if k <= j { (k, j) } else { (j, k) };
+                below[(a - i - 1) * st + b - a]
+            };
+            for (j, zij) in (i + 1..).zip(&mut row[1..=len]) {
+                let s: f64 = (i + 1..).zip(r.iter()).map(|(k, v)| v * z(k, j)).sum();
+                *zij = -s / rii;
+            }
+            let s: f64 = r.iter().zip(&row[1..=len]).map(|(a, b)| a * b).sum();
+            row[0] = (1.0 / rii - s) / rii;
             done(i, self, y);
         }
-    }
-}
-
-/// Forward substitution at row `i` of `L` (`row`: its band storage).
-#[inline]
-fn forward_row(row: &[f64], w: usize, i: usize, b: &mut [f64]) {
-    let lo = i.saturating_sub(w);
-    let dot: f64 = row[lo + w - i..w]
-        .iter()
-        .zip(&b[lo..i])
-        .map(|(l, y)| l * y)
-        .sum();
-    b[i] = (b[i] - dot) / row[w];
-}
-
-/// Column-oriented back substitution at row `i` of `L` (`L'` column `i`).
-#[inline]
-fn backward_row(row: &[f64], w: usize, i: usize, b: &mut [f64]) {
-    let lo = i.saturating_sub(w);
-    let xi = b[i] / row[w];
-    b[i] = xi;
-    for (bk, l) in b[lo..i].iter_mut().zip(&row[lo + w - i..w]) {
-        *bk -= l * xi;
     }
 }
 
@@ -229,55 +247,68 @@ mod tests {
     use super::*;
     use nalgebra::{DMatrix, DVector};
     use proptest::prelude::*;
-
-    fn random_band(n: usize, w: usize, vals: &[f64]) -> (BandSpd, DMatrix<f64>) {
-        // B lower band with positive diagonal, A = B B' has half-bandwidth 2w';
-        // use w' = w / 2 rounded up so that A fits in band w.
-        let wb = w / 2;
-        let mut b = DMatrix::zeros(n, n);
-        let mut it = vals.iter().cycle();
-        for i in 0..n {
-            for j in i.saturating_sub(wb)..=i {
-                let v = *it.next().unwrap();
-                b[(i, j)] = if i == j { 0.5 + v.abs() } else { v };
-            }
-        }
-        let a = &b * b.transpose();
-        let mut band = BandSpd::zeros(n, w);
-        for i in 0..n {
-            for j in i.saturating_sub(w)..=i {
-                band.add_lower(i, j, a[(i, j)]);
-            }
-        }
-        (band, a)
-    }
+    use std::cmp::Ordering;
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(32))]
+        #![proptest_config(ProptestConfig::with_cases(48))]
         #[test]
-        fn factor_solve_and_inverse_match_dense(
+        fn qr_solve_and_inverse_match_dense(
             n in 1usize..40,
             w in 0usize..9,
-            vals in proptest::collection::vec(-1.0f64..1.0, 1..64),
+            step in 1usize..4,
+            vals in proptest::collection::vec(-1.0f64..1.0, 1..97),
         ) {
-            let (mut band, a) = random_band(n, w, &vals);
-            for i in 0..n {
-                for j in 0..n {
-                    let expect = if i.abs_diff(j) <= w { a[(i, j)] } else { 0.0 };
-                    prop_assert_eq!(band.get(i, j), expect);
+            // Upper triangular blocks of w + 1 columns (fewer at the end)
+            // starting every `step` columns (each column starts a row, so
+            // that M has full column rank).
+            let step = step.min(w + 1);
+            let mut it = vals.iter().cycle();
+            let (mut m, mut rhs) = (DMatrix::zeros(0, n), DVector::zeros(0));
+            let mut band = BandSpd::default();
+            band.reset(n, w);
+            let mut y = vec![0.0; n];
+            for col in (0..n).step_by(step) {
+                let width = (w + 1).min(n - col);
+                let a: Vec<f64> = (0..width * width)
+                    .map(|i| {
+                        let v = *it.next().unwrap();
+                        match (i / width).cmp(&(i % width)) {
+                            Ordering::Less => v,
+                            Ordering::Equal => 2.0 + v,
+                            Ordering::Greater => 0.0,
+                        }
+                    })
+                    .collect();
+                let b: Vec<f64> = (0..width).map(|_| *it.next().unwrap()).collect();
+                band.add_rows(col, &a, &b, &mut y).unwrap();
+                let r0 = m.nrows();
+                m = m.insert_rows(r0, width, 0.0);
+                rhs = rhs.insert_rows(r0, width, 0.0);
+                for r in 0..width {
+                    for c in 0..width {
+                        m[(r0 + r, col + c)] = a[r * width + c];
+                    }
+                    rhs[r0 + r] = b[r];
                 }
             }
-            band.factor().unwrap();
-            let rhs = DVector::from_fn(n, |i, _| (i as f64).sin() + 0.3);
-            let mut x = rhs.as_slice().to_vec();
-            band.solve_in_place(&mut x);
-            let inv = a.clone().try_inverse().unwrap();
-            let x_ref = &inv * &rhs;
-            let scale = x_ref.amax().max(1e-300);
+            band.finish(&mut y).unwrap();
+            let a = m.transpose() * &m;
+            let scale = a.amax();
+            let r = DMatrix::from_fn(n, n, |i, j| if j >= i { band.get(i, j) } else { 0.0 });
             for i in 0..n {
-                prop_assert!((x[i] - x_ref[i]).abs() <= 1e-9 * scale);
+                prop_assert!(r[(i, i)] > 0.0);
+                for j in i + w + 1..n {
+                    prop_assert_eq!(a[(i, j)], 0.0);
+                }
             }
-            band.invert_band_in_place();
+            prop_assert!((r.transpose() * &r - &a).amax() <= 1e-12 * scale);
+            let inv = a.clone().try_inverse().unwrap();
+            let x_ref = &inv * m.transpose() * &rhs;
+            band.invert_backward(&mut y, |_, _, _| {});
+            let xscale = x_ref.amax().max(1e-300);
+            for i in 0..n {
+                prop_assert!((y[i] - x_ref[i]).abs() <= 1e-9 * xscale);
+            }
             let iscale = inv.amax();
             for i in 0..n {
                 for j in i.saturating_sub(w)..=i {
@@ -289,12 +320,15 @@ mod tests {
     }
 
     #[test]
-    fn indefinite_pivot_is_reported() {
-        let mut band = BandSpd::zeros(3, 1);
-        band.add_lower(0, 0, 1.0);
-        band.add_lower(1, 0, 2.0);
-        band.add_lower(1, 1, 1.0);
-        band.add_lower(2, 2, 1.0);
-        assert_eq!(band.factor(), Err(NotPositiveDefinite { row: 1 }));
+    fn rank_deficiency_is_reported() {
+        // Column 1 is never reached by a row.
+        let mut band = BandSpd::default();
+        band.reset(3, 1);
+        let mut y = [0.0; 3];
+        band.add_rows(0, &[1.0], &[1.0], &mut y).unwrap();
+        assert_eq!(
+            band.add_rows(2, &[1.0], &[1.0], &mut y),
+            Err(NotPositiveDefinite { row: 1 })
+        );
     }
 }

@@ -48,7 +48,8 @@ pub enum TrajectoryError {
     /// A horizon of zero steps.
     #[error("horizon: must be at least 1 step")]
     ZeroHorizon,
-    /// `Phi' W Phi` lost positive definiteness in floating point.
+    /// `Phi' W Phi = R'R` is not numerically positive definite: a zero (or
+    /// non-finite) diagonal entry of the banded QR factor `R`.
     #[error("Phi' W Phi: not numerically positive definite at step {step} (row {row})")]
     NotPositiveDefinite { step: usize, row: usize },
     /// The result overflowed.

@@ -1,15 +1,14 @@
 //! Trajectory retrieval with dynamic features (Rozo et al. 2016, section
 //! 3.2, eq. 12-20; SPEC section 4): given a state sequence, the most likely
-//! trajectory and its covariance, in O(T) by banded Cholesky and selected
-//! inversion.
+//! trajectory and its covariance, in O(T) by a banded QR of the whitened
+//! system (footnote 5; `Phi' W Phi` is never formed) and selected inversion.
 //!
 //! - [`Phi`]: the operator of eq. (12)-(14) with SPEC's border rule;
 //! - [`Retriever`]: built once from the emissions, it solves eq. (19)-(20)
 //!   for any state sequence into a [`Trajectory`] (`zeta_hat_t`,
 //!   `Sigma^x_t` and the band of the covariance);
 //! - [`RecedingHorizon`]: re-planning over a window of the next `H` states
-//!   every control step, without allocation;
-//! - [`BandSpd`]: the band Cholesky / Takahashi selected inversion underneath.
+//!   every control step, without allocation.
 //!
 //! ```
 //! use gauss::Gaussian;
@@ -26,13 +25,12 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-pub mod banded;
+mod banded;
 mod error;
 pub mod phi;
 pub mod receding;
 pub mod retrieve;
 
-pub use banded::BandSpd;
 pub use error::TrajectoryError;
 pub use phi::Phi;
 pub use receding::RecedingHorizon;

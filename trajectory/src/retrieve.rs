@@ -1,33 +1,37 @@
-//! Trajectory retrieval, eq. (19)-(20), by banded Cholesky and selected
-//! inversion.
+//! Trajectory retrieval, eq. (19)-(20), by a banded QR of the whitened
+//! system (footnote 5) and selected inversion.
 
-use crate::banded::BandSpd;
+use crate::banded::{BandSpd, NotPositiveDefinite};
 use crate::phi::Phi;
 use crate::TrajectoryError;
-use gauss::Gaussian;
+use gauss::{GaussError, Gaussian};
 use nalgebra::DMatrix;
 
-/// The per-state blocks of `Phi' W Phi` and `Phi' W mu` for every border
-/// case, precomputed and validated once from the emissions.
+/// The whitened rows of every state and border case, precomputed and
+/// validated once from the emissions (footnote 5).
 ///
 /// For state `i` and `m` kept derivative blocks, with `C_m` the local
-/// operator of eq. (12) and `W_{i,m}` the inverse of the leading `mD x mD`
-/// sub-block of `Sigma_i` (SPEC section 4's border rule), it stores
-/// `C_m' W_{i,m} C_m` and `C_m' W_{i,m} mu_{i,m}`.
+/// operator of eq. (12) and `L L'` the Cholesky factorisation of the leading
+/// `mD x mD` sub-block of `Sigma_i` (SPEC section 4's border rule), it stores
+/// `R_{i,m}` and `Q' L^-1 mu_{i,m}` for the QR factorisation
+/// `L^-1 C_m = Q R_{i,m}` (`Q' L^-1` whitens as well as `L^-1`, and makes the
+/// rows upper triangular). Step `t` contributes these rows, acting on
+/// `x_t .. x_{t+m-1}`, to the least-squares problem whose normal equations
+/// are eq. (19), never formed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Retriever {
     phi: Phi,
     nb_states: usize,
     /// `[(i * nb_deriv + m - 1)]`: `mD x mD` row-major.
-    normal: Vec<Vec<f64>>,
+    rows: Vec<Vec<f64>>,
     /// `[(i * nb_deriv + m - 1)]`: `mD` values.
     rhs: Vec<Vec<f64>>,
 }
 
 impl Retriever {
     /// Validates the emissions (dimension `E = D * nb_deriv`, position block
-    /// first, SPEC section 1) and precomputes the marginal precisions of
-    /// every border case.
+    /// first, SPEC section 1) and precomputes the whitened rows of every
+    /// border case.
     ///
     /// # Errors
     /// [`TrajectoryError::NoEmissions`], [`TrajectoryError::NbDeriv`],
@@ -49,7 +53,7 @@ impl Retriever {
         }
         let d = e / nb_deriv;
         let phi = Phi::new(d, nb_deriv, dt)?;
-        let mut normal = Vec::with_capacity(emissions.len() * nb_deriv);
+        let mut rows = Vec::with_capacity(emissions.len() * nb_deriv);
         let mut rhs = Vec::with_capacity(emissions.len() * nb_deriv);
         for (index, g) in emissions.iter().enumerate() {
             if g.dim() != e {
@@ -59,29 +63,29 @@ impl Retriever {
                     found: g.dim(),
                 });
             }
+            let fail = |source| TrajectoryError::Emission { index, source };
             for m in 1..=nb_deriv {
                 let idx: Vec<usize> = (0..m * d).collect();
-                let marg = g
-                    .marginal(&idx)
-                    .map_err(|source| TrajectoryError::Emission { index, source })?;
-                let c = phi.local(m);
-                let ct_w = c.transpose() * marg.precision();
-                let big = &ct_w * &c;
-                let small = &ct_w * marg.mean();
-                if big.iter().chain(small.iter()).any(|v| !v.is_finite()) {
-                    return Err(TrajectoryError::Emission {
-                        index,
-                        source: gauss::GaussError::NonFinite,
-                    });
+                let marg = g.marginal(&idx).map_err(fail)?;
+                let l = marg.cholesky_factor();
+                let (a, mut b) = l
+                    .solve_lower_triangular(&phi.local(m))
+                    .zip(l.solve_lower_triangular(marg.mean()))
+                    .ok_or(fail(GaussError::NotPositiveDefinite))?;
+                let qr = a.qr();
+                qr.q_tr_mul(&mut b);
+                let r = qr.r();
+                if r.iter().chain(b.iter()).any(|v| !v.is_finite()) {
+                    return Err(fail(GaussError::NonFinite));
                 }
-                normal.push(big.transpose().as_slice().to_vec());
-                rhs.push(small.as_slice().to_vec());
+                rows.push(r.transpose().as_slice().to_vec());
+                rhs.push(b.as_slice().to_vec());
             }
         }
         Ok(Retriever {
             phi,
             nb_states: emissions.len(),
-            normal,
+            rows,
             rhs,
         })
     }
@@ -148,30 +152,22 @@ impl Retriever {
         let w = nb * d - 1;
         out.prepare(self.phi, len, scale);
 
-        // Assemble Phi' W Phi (lower band) and Phi' W mu_s.
+        // R of the whitened T*Phi (R'R = Phi' W Phi) and Q' T*mu_s, step by
+        // step over a sliding window (footnote 5).
         let band = &mut out.band;
         band.reset(n, w);
         out.x.clear();
         out.x.resize(n, 0.0);
+        let rank = |e: NotPositiveDefinite| TrajectoryError::NotPositiveDefinite {
+            step: e.row / d,
+            row: e.row,
+        };
         for (t, &s) in states.iter().enumerate() {
-            let m = self.phi.kept(t, len);
-            let md = m * d;
-            let big = &self.normal[s * nb + m - 1];
-            let small = &self.rhs[s * nb + m - 1];
-            let base = t * d;
-            for r in 0..md {
-                for c in 0..=r {
-                    band.add_lower(base + r, base + c, big[r * md + c]);
-                }
-                out.x[base + r] += small[r];
-            }
+            let i = s * nb + self.phi.kept(t, len) - 1;
+            band.add_rows(t * d, &self.rows[i], &self.rhs[i], &mut out.x)
+                .map_err(rank)?;
         }
-
-        band.factor_forward(&mut out.x)
-            .map_err(|e| TrajectoryError::NotPositiveDefinite {
-                step: e.row / d,
-                row: e.row,
-            })?;
+        band.finish(&mut out.x).map_err(rank)?;
         // Back substitution, selected inversion and the per-step outputs in
         // one backward pass: step t is final once row t*D is done.
         let e = self.phi.emission_dim();

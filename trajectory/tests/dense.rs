@@ -12,8 +12,9 @@ struct Dense {
     zeta: Vec<f64>,
 }
 
-/// Dense `Phi` (kept rows only), `W` = inverse of the kept sub-block of each
-/// covariance, then the normal equations solved densely.
+/// Dense `Phi` (kept rows only), whitened per step by `L^-1` with `L L'` the
+/// kept sub-block of each covariance (footnote 5), then a dense QR: the
+/// reference does not square the condition number of `Phi' W Phi`.
 fn dense(emissions: &[Gaussian], nb: usize, dt: f64, states: &[usize], scale: f64) -> Dense {
     let e = emissions[0].dim();
     let d = e / nb;
@@ -26,7 +27,7 @@ fn dense(emissions: &[Gaussian], nb: usize, dt: f64, states: &[usize], scale: f6
     let kept: Vec<usize> = (0..len).map(|t| nb.min(len - t)).collect();
     let rows: usize = kept.iter().map(|m| m * d).sum();
     let mut phi = DMatrix::zeros(rows, len * d);
-    let mut w = DMatrix::zeros(rows, rows);
+    let mut white = DMatrix::zeros(rows, rows);
     let mut mu = DVector::zeros(rows);
     let mut r0 = 0;
     for t in 0..len {
@@ -40,14 +41,20 @@ fn dense(emissions: &[Gaussian], nb: usize, dt: f64, states: &[usize], scale: f6
         }
         let g = &emissions[states[t]];
         let sub = g.cov().view((0, 0), (m * d, m * d)).into_owned();
-        let inv = sub.try_inverse().unwrap();
-        w.view_mut((r0, r0), (m * d, m * d)).copy_from(&inv);
+        let linv = sub.cholesky().unwrap().l().try_inverse().unwrap();
+        white.view_mut((r0, r0), (m * d, m * d)).copy_from(&linv);
         mu.rows_mut(r0, m * d).copy_from(&g.mean().rows(0, m * d));
         r0 += m * d;
     }
-    let a = phi.transpose() * &w * &phi;
-    let inv = a.cholesky().unwrap().inverse();
-    let x = &inv * phi.transpose() * &w * &mu;
+    let qr = (&white * &phi).qr();
+    let r = qr.r();
+    let x = r
+        .solve_upper_triangular(&(qr.q().transpose() * &white * &mu))
+        .unwrap();
+    let rinv = r
+        .solve_upper_triangular(&DMatrix::identity(len * d, len * d))
+        .unwrap();
+    let inv = &rinv * rinv.transpose();
     let mut zeta = vec![0.0; len * e];
     let zk = &phi * &x;
     let mut r0 = 0;
@@ -64,12 +71,23 @@ fn dense(emissions: &[Gaussian], nb: usize, dt: f64, states: &[usize], scale: f6
     }
 }
 
-fn spd(d: usize, nb: usize, dt: f64, vals: &[f64]) -> DMatrix<f64> {
+/// A covariance over `[x, dx, ddx]`; with `scaled`, block `k` is scaled by
+/// `dt^-k` (well-conditioned whitened rows), else not (ill-conditioned
+/// `Phi' W Phi` for small `dt`).
+fn spd(d: usize, nb: usize, dt: f64, scaled: bool, vals: &[f64]) -> DMatrix<f64> {
     let e = d * nb;
     let mut it = vals.iter().cycle();
     let m = DMatrix::from_fn(e, e, |_, _| *it.next().unwrap());
-    let s = DMatrix::from_diagonal(&DVector::from_fn(e, |i, _| 0.1 / dt.powi((i / d) as i32)));
+    let s = DMatrix::from_diagonal(&DVector::from_fn(e, |i, _| block_scale(dt, scaled, i / d)));
     &s * (&m * m.transpose() + DMatrix::identity(e, e) * 0.05) * &s
+}
+
+fn block_scale(dt: f64, scaled: bool, k: usize) -> f64 {
+    if scaled {
+        0.1 / dt.powi(k as i32)
+    } else {
+        0.3
+    }
 }
 
 fn rel_close(a: &[f64], b: &[f64], tol: f64) -> Result<(), String> {
@@ -86,14 +104,15 @@ fn rel_close(a: &[f64], b: &[f64], tol: f64) -> Result<(), String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(32))]
+    #![proptest_config(ProptestConfig::with_cases(48))]
     #[test]
     fn banded_matches_dense(
         d in 1usize..=3,
         nb in 1usize..=3,
         len in 1usize..=240,
         k in 1usize..=4,
-        dt in 0.01f64..0.2,
+        dt in prop_oneof![Just(0.002f64), (0.002f64.ln()..0.2f64.ln()).prop_map(f64::exp)],
+        scaled in any::<bool>(),
         scale in 0.1f64..10.0,
         vals in proptest::collection::vec(-1.0f64..1.0, 200),
         seed in any::<u64>(),
@@ -101,8 +120,10 @@ proptest! {
         let e = d * nb;
         let emissions: Vec<Gaussian> = (0..k)
             .map(|i| {
-                let cov = spd(d, nb, dt, &vals[i * 7..]);
-                let mean = DVector::from_fn(e, |j, _| vals[(i * 13 + j * 3) % 200] / dt.powi((j / d) as i32));
+                let cov = spd(d, nb, dt, scaled, &vals[i * 7..]);
+                let mean = DVector::from_fn(e, |j, _| {
+                    vals[(i * 13 + j * 3) % 200] * block_scale(dt, scaled, j / d) * 10.0
+                });
                 Gaussian::new(mean, cov).unwrap()
             })
             .collect();
@@ -112,8 +133,16 @@ proptest! {
         let r = Retriever::new(&emissions, nb, dt).unwrap();
         let got = r.retrieve(&states, scale).unwrap();
         let want = dense(&emissions, nb, dt, &states, scale);
-        prop_assert!(rel_close(got.positions(), want.x.as_slice(), 1e-8).is_ok(), "x_hat");
-        rel_close(got.zeta_hat(), &want.zeta, 1e-8).map_err(TestCaseError::fail)?;
+        rel_close(got.positions(), want.x.as_slice(), 1e-8)
+            .map_err(|m| TestCaseError::fail(format!("x_hat: {m}")))?;
+        // zeta_hat relative to the size of each derivative block.
+        for kb in 0..nb {
+            let block = |z: &[f64]| -> Vec<f64> {
+                z.chunks(e).flat_map(|row| row[kb * d..(kb + 1) * d].to_vec()).collect()
+            };
+            rel_close(&block(got.zeta_hat()), &block(&want.zeta), 1e-8)
+                .map_err(|m| TestCaseError::fail(format!("zeta block {kb}: {m}")))?;
+        }
         let mut sig = Vec::new();
         for t in 0..len {
             for p in 0..d {
