@@ -155,9 +155,19 @@ impl Gmm {
             }
         }
         let scale = variance_scale(data, dim);
+        let reference = match &options.variance_scale {
+            None => &scale,
+            Some(v) if v.len() == dim => v,
+            Some(v) => {
+                return Err(GaussError::InvalidOption {
+                    name: "variance_scale",
+                    reason: format!("{} values for data of dimension {dim}", v.len()),
+                })
+            }
+        };
         let psi = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
             dim,
-            scale
+            reference
                 .iter()
                 .map(|v| options.regularization * v * n as f64 / k as f64),
         ));
@@ -186,6 +196,7 @@ impl Gmm {
             }
         }
         let log_likelihood = objective - gmm.log_prior(&psi);
+        let gmm = gmm.without_dead_components()?;
         Ok(EmFit {
             gmm,
             log_likelihood,
@@ -193,6 +204,20 @@ impl Gmm {
             iterations,
             converged,
         })
+    }
+
+    /// The mixture without its zero-weight components.
+    fn without_dead_components(self) -> Result<Gmm, GaussError> {
+        if self.weights.iter().all(|&w| w > 0.0) {
+            return Ok(self);
+        }
+        let (weights, comps): (Vec<f64>, Vec<Gaussian>) = self
+            .weights
+            .into_iter()
+            .zip(self.components)
+            .filter(|(w, _)| *w > 0.0)
+            .unzip();
+        Gmm::new(weights, comps)
     }
 
     /// `-tr(Psi Sigma_k^-1) / 2` summed over the components with weight > 0.
@@ -221,6 +246,12 @@ pub struct EmOptions {
     pub tolerance: f64,
     /// `lambda`: the diagonal regulariser relative to the data's variance.
     pub regularization: f64,
+    /// The per-dimension variance `v` that `lambda` is relative to; `None`:
+    /// the data's own ([`variance_scale`]). A caller fitting one mixture per
+    /// state passes the variance pooled over all states, so that a state
+    /// whose samples barely vary along a dimension is not conditioned on
+    /// that dimension with absurd slopes.
+    pub variance_scale: Option<Vec<f64>>,
     /// Seed of the k-means++ initialisation.
     pub seed: u64,
 }
@@ -232,6 +263,7 @@ impl Default for EmOptions {
             max_iterations: 200,
             tolerance: 1e-10,
             regularization: 1e-6,
+            variance_scale: None,
             seed: 0,
         }
     }
@@ -259,6 +291,16 @@ impl EmOptions {
                 reason: format!("{} is not a finite non-negative number", self.tolerance),
             });
         }
+        if let Some(v) = self
+            .variance_scale
+            .as_ref()
+            .and_then(|v| v.iter().find(|x| !(x.is_finite() && **x > 0.0)))
+        {
+            return Err(GaussError::InvalidOption {
+                name: "variance_scale",
+                reason: format!("{v} is not a finite positive variance"),
+            });
+        }
         if !(self.regularization.is_finite() && self.regularization >= 0.0) {
             return Err(GaussError::InvalidOption {
                 name: "regularization",
@@ -275,7 +317,8 @@ impl EmOptions {
 /// What [`Gmm::fit`] found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EmFit {
-    /// The fitted mixture.
+    /// The fitted mixture, without components that died during EM (fewer
+    /// than `components` then).
     pub gmm: Gmm,
     /// Log-likelihood of the data under `gmm`.
     pub log_likelihood: f64,
@@ -330,8 +373,14 @@ fn e_step<S: AsRef<[f64]>>(data: &[S], gmm: &Gmm, resp: &mut DMatrix<f64>) -> f6
     total
 }
 
+/// Share of the samples below which a component is dead: its MAP covariance
+/// `(S + Psi) / N_k` would blow up as `N_k -> 0`, and a broad ghost of
+/// negligible weight would dominate a regression far from the data.
+pub const DEAD_COMPONENT: f64 = 1e-6;
+
 /// M-step: weights, means and regularised covariances from responsibilities.
-/// A component that holds no weight keeps its previous parameters (weight 0).
+/// A component holding less than [`DEAD_COMPONENT`] of the samples keeps
+/// its previous parameters with weight 0 (and so stays dead).
 fn m_step<S: AsRef<[f64]>>(
     data: &[S],
     resp: &DMatrix<f64>,
@@ -349,7 +398,7 @@ fn m_step<S: AsRef<[f64]>>(
             stats.observe(row.as_ref(), resp[(i, j)]);
         }
         let w = stats.weight();
-        if w <= 0.0 {
+        if w.is_nan() || w < DEAD_COMPONENT * n as f64 {
             match previous {
                 Some(p) => {
                     weights.push(0.0);
@@ -574,6 +623,70 @@ mod tests {
         // A constant dimension still gives a valid model thanks to the regulariser.
         let constant = vec![vec![1.0, 3.0], vec![2.0, 3.0], vec![3.0, 3.0]];
         assert!(Gmm::fit(&constant, &EmOptions::default()).is_ok());
+    }
+
+    #[test]
+    fn a_pooled_variance_scale_tames_degenerate_dimensions() {
+        // u barely varies (noise 1e-4) and is uncorrelated with y: its own
+        // variance lets the regression slope be anything; a pooled scale of 1
+        // shrinks it.
+        let mut r = Rng::new(3);
+        let data: Vec<Vec<f64>> = (0..12)
+            .map(|_| vec![1.0 + 1e-4 * r.normal(), 2.0 + 0.1 * r.normal()])
+            .collect();
+        let slope = |o: &EmOptions| {
+            let g = Gmm::fit(&data, o).unwrap();
+            let c = g.gmm.components()[0].cov();
+            c[(1, 0)] / c[(0, 0)]
+        };
+        let own = slope(&EmOptions {
+            regularization: 1e-2,
+            ..EmOptions::default()
+        });
+        let pooled = slope(&EmOptions {
+            regularization: 1e-2,
+            variance_scale: Some(vec![1.0, 1.0]),
+            ..EmOptions::default()
+        });
+        assert!(
+            pooled.abs() < 0.1 && own.abs() > 10.0 * pooled.abs(),
+            "own {own}, pooled {pooled}"
+        );
+        let bad = EmOptions {
+            variance_scale: Some(vec![1.0]),
+            ..EmOptions::default()
+        };
+        assert!(Gmm::fit(&data, &bad).is_err());
+        let bad = EmOptions {
+            variance_scale: Some(vec![1.0, 0.0]),
+            ..EmOptions::default()
+        };
+        assert!(Gmm::fit(&data, &bad).is_err());
+    }
+
+    #[test]
+    fn dead_components_are_dropped() {
+        // Three tight clusters of 4 points asked for 5 components: some die.
+        let mut r = Rng::new(9);
+        let data: Vec<Vec<f64>> = (0..12)
+            .map(|i| vec![(i % 3) as f64 * 10.0 + 1e-3 * r.normal()])
+            .collect();
+        let fit = Gmm::fit(
+            &data,
+            &EmOptions {
+                components: 5,
+                seed: 2,
+                ..EmOptions::default()
+            },
+        )
+        .unwrap();
+        assert!(fit.gmm.len() < 5, "two components should have died");
+        assert!(fit.gmm.weights().iter().all(|&w| w >= DEAD_COMPONENT));
+        assert!(
+            fit.gmm.components().iter().all(|c| c.cov()[(0, 0)] < 100.0),
+            "{:?}",
+            fit.gmm
+        );
     }
 
     #[test]
