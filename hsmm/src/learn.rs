@@ -88,7 +88,8 @@ impl FitOptions {
     /// K states, `nb_deriv` in 1..=3 blocks per observation, time step `dt`
     /// (s); defaults: 1 duration component, left-right, seed 0, at most 100
     /// Baum-Welch iterations (tolerance 1e-8 relative), emission regulariser
-    /// 1e-3 and duration regulariser 1e-3 (relative to the data's variance,
+    /// 1e-3 (relative to the data's variance) and duration regulariser 1e-2
+    /// (relative to the variance of `[u, log d]` pooled over all states,
     /// as in [`Gmm::fit`]), log-duration variance floor 1e-2.
     ///
     /// # Errors
@@ -117,7 +118,7 @@ impl FitOptions {
             max_iterations: 100,
             tolerance: 1e-8,
             emission_regularization: 1e-3,
-            duration_regularization: 1e-3,
+            duration_regularization: 1e-2,
             duration_var_floor: 1e-2,
         })
     }
@@ -458,11 +459,13 @@ pub fn fit(demos: &[Demo], options: &FitOptions) -> Result<Fitted, HsmmError> {
         segmentations.push(path);
     }
     let (prior, counts, samples) = segment_statistics(k, &segmentations, demos)?;
+    let pooled: Vec<&Vec<f64>> = samples.iter().flatten().collect();
+    let pooled_scale = gauss::gmm::variance_scale(&pooled, m + 1);
     let durations = samples
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            fit_duration(s, m, options)
+            fit_duration(s, m, &pooled_scale, options)
                 .map_err(|source| HsmmError::DurationFit { state: i, source })
         })
         .collect::<Result<Vec<_>, _>>()?;
@@ -647,16 +650,21 @@ fn initial_hmm(
 }
 
 /// A state's duration model from its visits `[u.., log d]`: lognormal
-/// without input, else a GMM of `K^D` components; the conditional variance
-/// of `log d` is raised to the floor where below it.
+/// without input, else a GMM of `K^D` components regularised relative to
+/// `pooled_scale`, the variance of `[u, log d]` over the visits of all
+/// states (a state whose visits all saw about the same input must not
+/// extrapolate with huge slopes); the conditional variance of `log d` is
+/// raised to the floor where below it.
 fn fit_duration(
     samples: &[Vec<f64>],
     m: usize,
+    pooled_scale: &[f64],
     options: &FitOptions,
 ) -> Result<Duration, duration::DurationError> {
     let em = EmOptions {
         components: options.duration_components,
         regularization: options.duration_regularization,
+        variance_scale: Some(pooled_scale.to_vec()),
         seed: options.seed,
         ..EmOptions::default()
     };
