@@ -59,6 +59,12 @@ pub struct HumanSpec {
     /// While stopped, resume once the end-effector has moved this far
     /// toward the hand (m).
     pub resume_distance: f64,
+    /// While reaching or offering, a partner whose hand is this close to
+    /// the end-effector (m) moves it into the gripper, as people do when
+    /// they hand something over: the robot only has to come near.
+    pub meet_distance: f64,
+    /// Duration of that last move to the gripper (s).
+    pub meet_duration: f64,
     /// Time between letting go and retracting (s).
     pub release_delay: f64,
     /// Duration of the retraction (s).
@@ -80,6 +86,8 @@ impl Default for HumanSpec {
             grasp_distance: 0.05,
             stop_at: None,
             resume_distance: 0.04,
+            meet_distance: 0.12,
+            meet_duration: 0.3,
             release_delay: 0.3,
             retract_duration: 1.0,
         }
@@ -99,6 +107,8 @@ impl HumanSpec {
         non_negative("human location_jitter", self.location_jitter)?;
         positive("human grasp_distance", self.grasp_distance)?;
         positive("human resume_distance", self.resume_distance)?;
+        positive("human meet_distance", self.meet_distance)?;
+        positive("human meet_duration", self.meet_duration)?;
         non_negative("human release_delay", self.release_delay)?;
         positive("human retract_duration", self.retract_duration)?;
         if let Some(f) = self.stop_at {
@@ -154,6 +164,8 @@ pub struct Human {
     segment: Segment,
     phase: HandPhase,
     will_stop: bool,
+    /// Moving the hand into the gripper (see [`HumanSpec::meet_distance`]).
+    meeting: bool,
     ee_at_stop: Vector3<f64>,
     released_at: Option<f64>,
     position: Vector3<f64>,
@@ -191,6 +203,7 @@ impl Human {
             },
             phase: HandPhase::Reaching,
             will_stop: spec.stop_at.is_some(),
+            meeting: false,
             ee_at_stop: Vector3::zeros(),
             released_at: None,
             position: spec.start,
@@ -274,6 +287,19 @@ impl Human {
             }
             _ => {}
         }
+        if matches!(self.phase, HandPhase::Reaching | HandPhase::Offering)
+            && !self.meeting
+            && (ee - self.position).norm() < self.spec.meet_distance
+        {
+            self.meeting = true;
+            self.phase = HandPhase::Offering;
+            self.segment = Segment {
+                t0: t,
+                from: self.position,
+                to: *ee,
+                duration: self.spec.meet_duration,
+            };
+        }
         if self.phase != HandPhase::Released
             && (ee - self.position).norm() < self.spec.grasp_distance
         {
@@ -306,6 +332,35 @@ mod tests {
             let fd = (min_jerk(x + h).0 - min_jerk(x - h).0) / (2.0 * h);
             let fdd = (min_jerk(x + h).1 - min_jerk(x - h).1) / (2.0 * h);
             assert!((ds - fd).abs() < 1e-6 && (dds - fdd).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn an_offering_partner_meets_a_gripper_that_comes_near() {
+        let spec = HumanSpec {
+            location_jitter: 0.0,
+            duration_jitter: 0.0,
+            ..HumanSpec::default()
+        };
+        let far = Vector3::new(-5.0, 0.0, 0.0);
+        let mut h = Human::new(spec, Speed::Fast, &mut Rng::new(2)).unwrap();
+        let mut t = 0.0;
+        while h.update(t, &far).unwrap() != HandPhase::Offering {
+            t += 0.01;
+        }
+        // A gripper 9 cm away (beyond the grasp distance, within reach): the
+        // hand comes to it and lets go.
+        let ee = spec.handover + Vector3::new(0.0, 0.09, 0.0);
+        let start = t;
+        while h.update(t, &ee).unwrap() != HandPhase::Released {
+            t += 0.01;
+            assert!(t < start + 1.0, "never met the gripper");
+        }
+        // A gripper out of reach is not met.
+        let mut h = Human::new(spec, Speed::Fast, &mut Rng::new(2)).unwrap();
+        let ee = spec.handover + Vector3::new(0.0, 0.2, 0.0);
+        for k in 0..500 {
+            assert_ne!(h.update(k as f64 * 0.01, &ee).unwrap(), HandPhase::Released);
         }
     }
 
