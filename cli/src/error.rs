@@ -20,6 +20,9 @@ pub enum CliError {
     /// The HSMM failed (forward variable, learning, reproduction).
     #[error(transparent)]
     Hsmm(#[from] hsmm::HsmmError),
+    /// The simulated world failed.
+    #[error(transparent)]
+    Sim(#[from] robot_sim::SimError),
     /// The arguments or the files do not fit together.
     #[error("{0}")]
     Input(String),

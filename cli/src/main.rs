@@ -2,6 +2,7 @@
 //! Results go to standard output as CSV; errors to standard error as one
 //! line, exit code 2.
 
+mod demo;
 mod durations;
 mod error;
 mod fit;
@@ -115,6 +116,12 @@ enum Command {
         #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
         scale: f64,
     },
+    /// The experiments of the paper on the simulated arm: pouring, handover (reactive and proactive).
+    Demo {
+        /// Folder for the demonstrations, models and reproductions.
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+    },
     /// Infinite-horizon LQR gains K_t tracking the retrieved trajectory (eq. 21-22).
     Lqr {
         /// Model file (adhsmm/1).
@@ -197,6 +204,10 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let model = Model::load(&model)?;
             let inputs = input.map(|p| Inputs::read(&p, &model)).transpose()?;
             reproduce::run(&model, inputs.as_ref(), steps, scale, &mut out)?;
+        }
+        Command::Demo { out: dir } => {
+            let report = demo::run(&dir)?;
+            out.text(&report)?;
         }
         Command::Lqr {
             model,

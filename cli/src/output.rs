@@ -59,6 +59,11 @@ impl<'a> Csv<'a> {
         self.w.write_all(self.line.as_bytes())
     }
 
+    /// Plain text (the demo's report).
+    pub fn text(&mut self, text: &str) -> std::io::Result<()> {
+        self.w.write_all(text.as_bytes())
+    }
+
     pub fn finish(mut self) -> std::io::Result<()> {
         self.w.flush()
     }
