@@ -26,7 +26,7 @@ pub struct FilterStep<'a> {
 /// default, `max(HISTORY_FACTOR * max_i dmax_i(u_0), MIN_HISTORY)` capped at
 /// `MAX_DMAX`; a `dmax` that later needs more steps than were kept is an
 /// error naming the state and step.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Filter<'m, E, D: DurationModel> {
     model: &'m Hsmm<E, D>,
     history: Option<usize>,
@@ -36,6 +36,37 @@ pub struct Filter<'m, E, D: DurationModel> {
     dirty: bool,
     log_emission: Vec<f64>,
     failed: bool,
+}
+
+/// `clone_from` reuses the buffers: copying a running filter into a
+/// predictor every control step (to run it ahead) allocates nothing.
+impl<E, D: DurationModel> Clone for Filter<'_, E, D>
+where
+    D::Distribution: Clone,
+{
+    fn clone(&self) -> Self {
+        Filter {
+            model: self.model,
+            history: self.history,
+            recursion: self.recursion.clone(),
+            durations: self.durations.clone(),
+            last_input: self.last_input.clone(),
+            dirty: self.dirty,
+            log_emission: self.log_emission.clone(),
+            failed: self.failed,
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.model = source.model;
+        self.history = source.history;
+        self.recursion.clone_from(&source.recursion);
+        self.durations.clone_from(&source.durations);
+        self.last_input.clone_from(&source.last_input);
+        self.dirty = source.dirty;
+        self.log_emission.clone_from(&source.log_emission);
+        self.failed = source.failed;
+    }
 }
 
 impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D>

@@ -282,7 +282,7 @@ const REBASE: f64 = 256.0;
 /// in a ring buffer, and `ln(alpha_{t,i} / e^{G_{t-1}}) = q_{t,i} +
 /// LSE_d(e_{t-d,i} + ln N^D_{d,i})`. Per step: O(K^2 + sum_i dmax_i) work,
 /// no allocation.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub(crate) struct Recursion {
     k: usize,
     t: usize,
@@ -302,6 +302,48 @@ pub(crate) struct Recursion {
     log_alpha: Vec<f64>,
     log_h: Vec<f64>,
     h: Vec<f64>,
+}
+
+/// `clone_from` reuses the buffers, so that a predictor copied from a
+/// running filter every control step allocates nothing.
+impl Clone for Recursion {
+    fn clone(&self) -> Self {
+        Recursion {
+            k: self.k,
+            t: self.t,
+            history: self.history,
+            rings: self.rings.clone(),
+            q: self.q.clone(),
+            l_prev: self.l_prev,
+            tables: self.tables.clone(),
+            table_len: self.table_len.clone(),
+            stale: self.stale,
+            ln_d: self.ln_d.clone(),
+            scratch: self.scratch.clone(),
+            log_in: self.log_in.clone(),
+            log_alpha: self.log_alpha.clone(),
+            log_h: self.log_h.clone(),
+            h: self.h.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.k = source.k;
+        self.t = source.t;
+        self.history = source.history;
+        self.rings.clone_from(&source.rings);
+        self.q.clone_from(&source.q);
+        self.l_prev = source.l_prev;
+        self.tables.clone_from(&source.tables);
+        self.table_len.clone_from(&source.table_len);
+        self.stale = source.stale;
+        self.ln_d.clone_from(&source.ln_d);
+        self.scratch.clone_from(&source.scratch);
+        self.log_in.clone_from(&source.log_in);
+        self.log_alpha.clone_from(&source.log_alpha);
+        self.log_h.clone_from(&source.log_h);
+        self.h.clone_from(&source.h);
+    }
 }
 
 impl Recursion {

@@ -383,3 +383,23 @@ fn bad_arguments_are_errors_and_leave_the_filter_usable() {
     assert_eq!(forward_rows(&ln, None, None, Some(3)).unwrap().len(), 3);
     assert_eq!(forward_rows(&ln, None, Some(&u3), None).unwrap().len(), 3);
 }
+
+#[test]
+fn a_predictor_copied_with_clone_from_runs_ahead_like_the_filter() {
+    let mut r = Rng::new(77);
+    let model = random_model(&mut r, 3, 2, 1, true);
+    let inputs = random_rows(&mut r, 40, 1, 1.0);
+    let mut filter = Filter::new(&model);
+    let mut predictor = Filter::new(&model);
+    for t in 0..30 {
+        filter.step(None, &inputs[t]).unwrap();
+        predictor.clone_from(&filter);
+        // Run both ahead on the same inputs: the copy behaves as the original.
+        let mut original = filter.clone();
+        for u in &inputs[t + 1..t + 6] {
+            let a = original.step(None, u).unwrap().h.to_vec();
+            let b = predictor.step(None, u).unwrap().h.to_vec();
+            assert_eq!(a, b, "step {t}");
+        }
+    }
+}

@@ -202,6 +202,8 @@ fn reproduce(
     let system = DoubleIntegrator::new(3, dt)?;
     let mut planner = RecedingHorizon::new(retriever.clone(), PAST + AHEAD)?;
     let mut filter = Filter::new(hsmm);
+    let mut ahead = Filter::new(hsmm);
+    let mut h = Vec::with_capacity(k);
     let mut past: Vec<usize> = Vec::with_capacity(PAST + 1);
     let mut window = Vec::with_capacity(PAST + AHEAD);
     let mut xi = [0.0; 6];
@@ -227,13 +229,14 @@ fn reproduce(
         let t = world.time();
         let hand = world.hand_measured().unwrap_or(spec.start);
         let u = [hand_distance(&hand, &spec.handover), history.push(hand)];
-        let h = filter.step(None, &u)?.h.to_vec();
+        h.clear();
+        h.extend_from_slice(filter.step(None, &u)?.h);
         let s = argmax(&h);
         if entries[s].is_nan() {
             entries[s] = (t * 100.0).round() / 100.0;
         }
         // Predict the next states with the hand held where it is now.
-        let mut ahead = filter.clone();
+        ahead.clone_from(&filter);
         window.clear();
         window.extend_from_slice(&past);
         let now = window.len();
