@@ -10,22 +10,29 @@
 /// storage holds the band of `A^-1`.
 ///
 /// `R` is built by [`Self::add_rows`] from the rows of `M` in order of their
-/// first column, over a window of the `w + 1` rows of `R` not yet final.
-#[derive(Debug, Clone, Default, PartialEq)]
+/// first column; the `w + 1` rows of `R` not yet final (the window) are
+/// reduced in place, and so are their entries of `Q'b`.
+#[derive(Debug, Clone, Default)]
 pub(crate) struct BandSpd {
     n: usize,
     w: usize,
     data: Vec<f64>,
-    /// The window's rows of `R` (columns `base ..= base + w`), then the
-    /// right-hand side: `w + 1` rows of `w + 2`, row-major.
-    top: Vec<f64>,
-    /// The incoming rows of `M` and `b`: `w + 2` columns of `w + 1` (at most
-    /// that many rows), column-major.
+    /// The incoming rows of `M`, then their entry of `b`: up to `w + 1` rows
+    /// of `w + 2`, row-major, over the window's columns.
     new: Vec<f64>,
+    /// `2 (w + 1)` values of workspace.
+    scratch: Vec<f64>,
     /// First column of the window: rows of `R` above it are final.
     base: usize,
     /// One past the last column any row so far reaches.
     end: usize,
+}
+
+/// Equal when the matrices held are (the workspace is not compared).
+impl PartialEq for BandSpd {
+    fn eq(&self, other: &Self) -> bool {
+        (self.n, self.w) == (other.n, other.w) && self.data == other.data
+    }
 }
 
 /// A zero (or non-finite) diagonal entry of `R` at `row`: `M` is not of
@@ -43,8 +50,8 @@ impl BandSpd {
         (self.n, self.w, self.base, self.end) = (n, w, 0, 0);
         for (v, len) in [
             (&mut self.data, n * (w + 1)),
-            (&mut self.top, (w + 1) * (w + 2)),
             (&mut self.new, (w + 1) * (w + 2)),
+            (&mut self.scratch, 2 * (w + 1)),
         ] {
             v.clear();
             v.resize(len, 0.0);
@@ -56,11 +63,11 @@ impl BandSpd {
     /// # Errors
     /// `None` when the size overflows or the memory is not available.
     pub(crate) fn try_reserve(&mut self, n: usize, w: usize) -> Option<()> {
-        let window = w.checked_add(1)?.checked_mul(w.checked_add(2)?)?;
+        let st = w.checked_add(1)?;
         for (v, need) in [
-            (&mut self.data, n.checked_mul(w + 1)?),
-            (&mut self.top, window),
-            (&mut self.new, window),
+            (&mut self.data, n.checked_mul(st)?),
+            (&mut self.new, st.checked_mul(st + 1)?),
+            (&mut self.scratch, st.checked_mul(2)?),
         ] {
             v.try_reserve_exact(need.saturating_sub(v.len())).ok()?;
         }
@@ -80,13 +87,14 @@ impl BandSpd {
     /// Adds the rows `a` (`b.len()` rows, row-major, over columns
     /// `col .. col + a.len() / b.len()`) of `M` and their entries `b` of the
     /// right-hand side: first the rows `base .. col` of `R` become final
-    /// (written, with their entries of `Q'b` into `y`), then the window is
+    /// (their entries of `Q'b` in `y`), then the window `col ..= col + w` is
     /// reduced by one Householder reflection per column.
     ///
-    /// Caller's duty (checked in debug builds): `col` does not decrease,
-    /// the rows are upper trapezoidal (row `r` is 0 before column `r`, so
-    /// the reflection of column `j` only involves rows `0 ..= j`), at most
-    /// `w + 1` rows of at most `w + 1` columns, ending by `n`, `y.len() = n`.
+    /// Caller's duty (checked in debug builds): `y.len() = n`, all 0 at
+    /// [`Self::reset`]; `col` does not decrease; the rows are upper
+    /// trapezoidal (row `r` is 0 before column `r`, so the reflection of
+    /// column `j` only involves rows `0 ..= j`); at most `w + 1` rows of at
+    /// most `w + 1` columns, ending by `n`.
     ///
     /// # Errors
     /// A row of `R` made final with a zero or non-finite diagonal.
@@ -100,35 +108,32 @@ impl BandSpd {
         let (w, k) = (self.w, b.len());
         let width = a.len() / k.max(1);
         debug_assert!(col >= self.base && k <= w + 1 && width <= w + 1);
-        debug_assert!(a.len() == k * width && col + width <= self.n);
+        debug_assert!(a.len() == k * width && col + width <= self.n && y.len() == self.n);
         debug_assert!((0..k).all(|r| a[r * width..][..r.min(width)].iter().all(|&v| v == 0.0)));
         self.emit(col, y)?;
         self.end = self.end.max(col + width);
-        let ext = self.end - self.base;
-        let (s, h) = (w + 2, w + 1);
-        let (top, new) = (&mut self.top, &mut self.new);
-        for c in (0..ext).chain([w + 1]) {
-            let dst = &mut new[c * h..c * h + k];
-            if c < width {
-                for (r, v) in dst.iter_mut().enumerate() {
-                    *v = a[r * width + c];
-                }
-            } else if c == w + 1 {
-                dst.copy_from_slice(b);
-            } else {
-                dst.fill(0.0);
-            }
+        let ext = self.end - col;
+        let (st, h) = (w + 1, w + 2);
+        for (r, row) in self.new.chunks_exact_mut(h).take(k).enumerate() {
+            row[..width].copy_from_slice(&a[r * width..(r + 1) * width]);
+            row[width..ext].fill(0.0);
+            row[w + 1] = b[r];
         }
+        let (v, g) = self.scratch.split_at_mut(w + 1);
         for j in 0..ext {
-            let rows = k.min(j + 1);
-            let (vcol, rest) = new.split_at_mut((j + 1) * h);
-            let v = &mut vcol[j * h..j * h + rows];
-            let x0 = top[j * s + j];
+            let new = &mut self.new[..k.min(j + 1) * h];
+            let v = &mut v[..new.len() / h];
+            for (vr, row) in v.iter_mut().zip(new.chunks_exact(h)) {
+                *vr = row[j];
+            }
             let amax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             if amax == 0.0 {
                 continue;
             }
-            // H = I - tau [1; v][1; v]' maps [x0; v] to [beta; 0].
+            // H = I - tau [1; v][1; v]' maps [R(i,i); column j] to [beta; 0].
+            let i = col + j;
+            let top = &mut self.data[i * st..i * st + ext - j];
+            let x0 = top[0];
             let amax = amax.max(x0.abs());
             let inv = 1.0 / amax;
             let sq: f64 = v.iter().map(|x| (x * inv) * (x * inv)).sum();
@@ -137,68 +142,60 @@ impl BandSpd {
             let tau = (beta - x0) / beta;
             let f = 1.0 / (x0 - beta);
             v.iter_mut().for_each(|x| *x *= f);
-            top[j * s + j] = beta;
-            for c in (j + 1..ext).chain([w + 1]) {
-                let u = &mut rest[(c - j - 1) * h..(c - j - 1) * h + rows];
-                let dot: f64 =
-                    top[j * s + c] + v.iter().zip(u.iter()).map(|(p, q)| p * q).sum::<f64>();
-                let g = tau * dot;
-                top[j * s + c] -= g;
-                u.iter_mut().zip(v.iter()).for_each(|(q, p)| *q -= g * p);
+            top[0] = beta;
+            // Rank-one update of columns j+1 .. ext: g = tau (R(i,.) + v' new).
+            let g = &mut g[..ext - j - 1];
+            g.copy_from_slice(&top[1..]);
+            for (vr, row) in v.iter().zip(new.chunks_exact(h)) {
+                for (gc, x) in g.iter_mut().zip(&row[j + 1..ext]) {
+                    *gc += vr * x;
+                }
+            }
+            g.iter_mut().for_each(|x| *x *= tau);
+            top[1..]
+                .iter_mut()
+                .zip(g.iter())
+                .for_each(|(x, gc)| *x -= gc);
+            let mut gb = y[i];
+            for (vr, row) in v.iter().zip(new.chunks_exact_mut(h)) {
+                for (x, gc) in row[j + 1..ext].iter_mut().zip(g.iter()) {
+                    *x -= vr * gc;
+                }
+                gb += vr * row[w + 1];
+            }
+            gb *= tau;
+            y[i] -= gb;
+            for (vr, row) in v.iter().zip(new.chunks_exact_mut(h)) {
+                row[w + 1] -= vr * gb;
             }
         }
         Ok(())
     }
 
-    /// Makes the remaining rows of `R` final (see [`Self::add_rows`]) and
-    /// clears the window.
+    /// Makes the remaining rows of `R` final (see [`Self::add_rows`]).
     ///
     /// # Errors
     /// As [`Self::add_rows`].
     pub(crate) fn finish(&mut self, y: &mut [f64]) -> Result<(), NotPositiveDefinite> {
-        self.emit(self.n, y)?;
-        self.top.fill(0.0);
-        self.new.fill(0.0);
-        Ok(())
+        self.emit(self.n, y)
     }
 
-    /// Writes rows `base .. upto` of `R` (diagonal made positive, with their
-    /// entries of `Q'b`) and moves the window to start at column `upto`.
+    /// Makes rows `base .. upto` of `R` final: diagonal made positive (a row
+    /// sign flip, with its entry of `Q'b`, is orthogonal; `R'` is then the
+    /// Cholesky factor of `A`), and checked.
     fn emit(&mut self, upto: usize, y: &mut [f64]) -> Result<(), NotPositiveDefinite> {
-        let (w, s) = (self.w, self.w + 2);
-        let shift = upto - self.base;
-        for r in 0..shift {
-            let i = self.base + r;
-            let row = &mut self.data[i * (w + 1)..(i + 1) * (w + 1)];
-            if r <= w {
-                let t = &self.top[r * s..(r + 1) * s];
-                // A row sign flip is orthogonal: R' becomes the Cholesky factor.
-                let sign = if t[r] < 0.0 { -1.0 } else { 1.0 };
-                for (c, v) in row.iter_mut().enumerate() {
-                    *v = if r + c <= w { sign * t[r + c] } else { 0.0 };
-                }
-                y[i] = sign * t[w + 1];
-            } else {
-                row.fill(0.0);
+        let (base, st) = (self.base, self.w + 1);
+        let rows = self.data[base * st..upto * st].chunks_exact_mut(st);
+        for ((i, row), yi) in (base..).zip(rows).zip(&mut y[base..upto]) {
+            if row[0] < 0.0 {
+                row.iter_mut().for_each(|v| *v = -*v);
+                *yi = -*yi;
             }
             if !(row[0] > 0.0 && row[0].is_finite()) {
                 return Err(NotPositiveDefinite { row: i });
             }
         }
-        if shift > 0 {
-            let top = &mut self.top;
-            for r in 0..=w {
-                if r + shift <= w {
-                    let from = (r + shift) * s;
-                    top.copy_within(from + shift..from + w + 1, r * s);
-                    top[r * s + w + 1 - shift..r * s + w + 1].fill(0.0);
-                    top[r * s + w + 1] = top[from + w + 1];
-                } else {
-                    top[r * s..(r + 1) * s].fill(0.0);
-                }
-            }
-            self.base = upto;
-        }
+        self.base = upto;
         Ok(())
     }
 
@@ -222,21 +219,29 @@ impl BandSpd {
             let row = &mut head[i * st..];
             let rii = row[0];
             // Row i of R off the diagonal, saved before it is overwritten.
-            let r = &mut self.top[..len];
+            let (r, s) = self.scratch.split_at_mut(w + 1);
+            let (r, s) = (&mut r[..len], &mut s[..len]);
             r.copy_from_slice(&row[1..=len]);
             let dot: f64 = r.iter().zip(&y[i + 1..=i + len]).map(|(a, b)| a * b).sum();
             y[i] = (y[i] - dot) / rii;
-            // Z(k, j) for i < k, j <= i + len, from the rows below.
-            let z = |k: usize, j: usize| {
-                let (a, b) = if k <= j { (k, j) } else { (j, k) };
-                below[(a - i - 1) * st + b - a]
-            };
-            for (j, zij) in (i + 1..).zip(&mut row[1..=len]) {
-                let s: f64 = (i + 1..).zip(r.iter()).map(|(k, v)| v * z(k, j)).sum();
-                *zij = -s / rii;
+            // s = Z r over rows/columns i+1 ..= i+len, Z symmetric, from the
+            // upper band rows below.
+            s.fill(0.0);
+            for a in 0..len {
+                let z = &below[a * st..a * st + len - a];
+                let ra = r[a];
+                let mut acc = ra * z[0];
+                for ((sb, zb), rb) in s[a + 1..].iter_mut().zip(&z[1..]).zip(&r[a + 1..]) {
+                    *sb += ra * zb;
+                    acc += rb * zb;
+                }
+                s[a] += acc;
             }
-            let s: f64 = r.iter().zip(&row[1..=len]).map(|(a, b)| a * b).sum();
-            row[0] = (1.0 / rii - s) / rii;
+            for (zij, sj) in row[1..=len].iter_mut().zip(s.iter()) {
+                *zij = -sj / rii;
+            }
+            let t: f64 = r.iter().zip(&row[1..=len]).map(|(a, b)| a * b).sum();
+            row[0] = (1.0 / rii - t) / rii;
             done(i, self, y);
         }
     }
