@@ -4,7 +4,6 @@ use crate::ModelError;
 use duration::{Duration, DurationModel, GmmDuration, Lognormal};
 use gauss::{Gaussian, Gmm};
 use nalgebra::{DMatrix, DVector};
-use serde::Serialize;
 use serde_json::{Map, Value};
 use std::path::Path;
 
@@ -270,28 +269,87 @@ impl Model {
         })
     }
 
-    /// The model file's text (pretty-printed JSON, numbers in the shortest
-    /// form that reads back to the same `f64`, metadata after the format's
-    /// fields). Deterministic: the same model gives the same bytes.
+    /// The model file's text: JSON indented by two spaces, an array of
+    /// numbers on one line (a matrix is one row per line), numbers in the
+    /// shortest form that reads back to the same `f64`, metadata after the
+    /// format's fields. Deterministic: the same model gives the same bytes.
     pub fn to_json(&self) -> String {
-        let out = FileOut {
-            format: FORMAT,
-            nb_deriv: self.nb_deriv,
-            dt: self.dt,
-            prior: &self.prior,
-            transition: &self.transition,
-            emissions: self
-                .emissions
-                .iter()
-                .map(|g| EmissionOut {
-                    mean: g.mean().iter().copied().collect(),
-                    cov: rows(g.cov()),
-                })
-                .collect(),
-            durations: self.durations.iter().map(DurationOut::from).collect(),
-            metadata: &self.metadata,
+        let num = |x: f64| Json::Scalar(Value::from(x));
+        let vector = |v: &[f64]| Json::Array(v.iter().map(|&x| num(x)).collect());
+        let matrix = |m: &DMatrix<f64>| Json::Array(rows(m).iter().map(|r| vector(r)).collect());
+        let obj = |fields: Vec<(&str, Json)>| {
+            Json::Object(
+                fields
+                    .into_iter()
+                    .map(|(k, v)| (k.to_string(), v))
+                    .collect(),
+            )
         };
-        let mut s = serde_json::to_string_pretty(&out).unwrap_or_default();
+        let emissions = self
+            .emissions
+            .iter()
+            .map(|g| {
+                obj(vec![
+                    ("mean", vector(g.mean().as_slice())),
+                    ("cov", matrix(g.cov())),
+                ])
+            })
+            .collect();
+        let durations = self
+            .durations
+            .iter()
+            .map(|d| match d {
+                Duration::Lognormal(l) => obj(vec![
+                    ("type", Json::Scalar(Value::from("lognormal"))),
+                    ("mu", num(l.mu())),
+                    ("var", num(l.var())),
+                ]),
+                Duration::Gmm(g) => obj(vec![
+                    ("type", Json::Scalar(Value::from("gmm"))),
+                    ("input_dim", Json::Scalar(Value::from(g.input_dim()))),
+                    ("weights", vector(g.gmm().weights())),
+                    (
+                        "means",
+                        Json::Array(
+                            g.gmm()
+                                .components()
+                                .iter()
+                                .map(|c| vector(c.mean().as_slice()))
+                                .collect(),
+                        ),
+                    ),
+                    (
+                        "covs",
+                        Json::Array(
+                            g.gmm()
+                                .components()
+                                .iter()
+                                .map(|c| matrix(c.cov()))
+                                .collect(),
+                        ),
+                    ),
+                ]),
+            })
+            .collect();
+        let mut fields = vec![
+            ("format", Json::Scalar(Value::from(FORMAT))),
+            ("nb_deriv", Json::Scalar(Value::from(self.nb_deriv))),
+            ("dt", num(self.dt)),
+            ("prior", vector(&self.prior)),
+            (
+                "transition",
+                Json::Array(self.transition.iter().map(|r| vector(r)).collect()),
+            ),
+            ("emissions", Json::Array(emissions)),
+            ("durations", Json::Array(durations)),
+        ];
+        fields.extend(
+            self.metadata
+                .iter()
+                .map(|(k, v)| (k.as_str(), Json::from(v))),
+        );
+        let mut s = String::new();
+        obj(fields).write(0, &mut s);
         s.push('\n');
         s
     }
@@ -319,67 +377,72 @@ const KNOWN_FIELDS: [&str; 7] = [
     "durations",
 ];
 
+/// JSON with the field order kept (the format's fields first), written
+/// indented with arrays of scalars on one line.
+enum Json {
+    Scalar(Value),
+    Array(Vec<Json>),
+    Object(Vec<(String, Json)>),
+}
+
+impl From<&Value> for Json {
+    fn from(v: &Value) -> Self {
+        match v {
+            Value::Array(a) => Json::Array(a.iter().map(Json::from).collect()),
+            Value::Object(m) => {
+                Json::Object(m.iter().map(|(k, v)| (k.clone(), Json::from(v))).collect())
+            }
+            scalar => Json::Scalar(scalar.clone()),
+        }
+    }
+}
+
+impl Json {
+    fn write(&self, indent: usize, out: &mut String) {
+        let pad = |n: usize, out: &mut String| out.extend(std::iter::repeat_n(' ', n));
+        match self {
+            Json::Scalar(v) => out.push_str(&v.to_string()),
+            Json::Array(items) if items.iter().all(|x| matches!(x, Json::Scalar(_))) => {
+                out.push('[');
+                for (i, x) in items.iter().enumerate() {
+                    if i > 0 {
+                        out.push_str(", ");
+                    }
+                    x.write(indent, out);
+                }
+                out.push(']');
+            }
+            Json::Array(items) => {
+                out.push_str("[\n");
+                for (i, x) in items.iter().enumerate() {
+                    pad(indent + 2, out);
+                    x.write(indent + 2, out);
+                    out.push_str(if i + 1 < items.len() { ",\n" } else { "\n" });
+                }
+                pad(indent, out);
+                out.push(']');
+            }
+            Json::Object(fields) if fields.is_empty() => out.push_str("{}"),
+            Json::Object(fields) => {
+                out.push_str("{\n");
+                for (i, (k, x)) in fields.iter().enumerate() {
+                    pad(indent + 2, out);
+                    out.push_str(&Value::String(k.clone()).to_string());
+                    out.push_str(": ");
+                    x.write(indent + 2, out);
+                    out.push_str(if i + 1 < fields.len() { ",\n" } else { "\n" });
+                }
+                pad(indent, out);
+                out.push('}');
+            }
+        }
+    }
+}
+
 fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
     (0..m.nrows())
         .map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect())
         .collect()
-}
-
-#[derive(Serialize)]
-struct FileOut<'a> {
-    format: &'static str,
-    nb_deriv: usize,
-    dt: f64,
-    prior: &'a [f64],
-    transition: &'a [Vec<f64>],
-    emissions: Vec<EmissionOut>,
-    durations: Vec<DurationOut>,
-    #[serde(flatten)]
-    metadata: &'a Map<String, Value>,
-}
-
-#[derive(Serialize)]
-struct EmissionOut {
-    mean: Vec<f64>,
-    cov: Vec<Vec<f64>>,
-}
-
-#[derive(Serialize)]
-#[serde(tag = "type", rename_all = "lowercase")]
-enum DurationOut {
-    Lognormal {
-        mu: f64,
-        var: f64,
-    },
-    Gmm {
-        input_dim: usize,
-        weights: Vec<f64>,
-        means: Vec<Vec<f64>>,
-        covs: Vec<Vec<Vec<f64>>>,
-    },
-}
-
-impl From<&Duration> for DurationOut {
-    fn from(d: &Duration) -> Self {
-        match d {
-            Duration::Lognormal(l) => DurationOut::Lognormal {
-                mu: l.mu(),
-                var: l.var(),
-            },
-            Duration::Gmm(g) => DurationOut::Gmm {
-                input_dim: g.input_dim(),
-                weights: g.gmm().weights().to_vec(),
-                means: g
-                    .gmm()
-                    .components()
-                    .iter()
-                    .map(|c| c.mean().iter().copied().collect())
-                    .collect(),
-                covs: g.gmm().components().iter().map(|c| rows(c.cov())).collect(),
-            },
-            // `Duration` is this workspace's own closed enum.
-        }
-    }
 }
 
 fn check_distribution(name: &str, p: &[f64], may_be_zero: bool) -> Result<(), ModelError> {
