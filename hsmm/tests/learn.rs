@@ -108,11 +108,11 @@ fn pouring_demos(r: &mut Rng) -> (Vec<Demo>, Vec<(f64, usize)>) {
             for s in 0..rise {
                 x.push(1.5 * (s + 1) as f64 / rise as f64);
             }
-            x.extend(std::iter::repeat(1.5).take(hold as usize));
+            x.extend(std::iter::repeat_n(1.5, hold as usize));
             for s in 0..back {
                 x.push(1.5 * (1.0 - (s + 1) as f64 / back as f64));
             }
-            x.extend(std::iter::repeat(0.0).take(rest));
+            x.extend(std::iter::repeat_n(0.0, rest));
             let rows: Vec<Vec<f64>> = x.iter().map(|v| vec![v + 0.003 * r.normal()]).collect();
             lengths.push((w, rows.len()));
             let n = rows.len();
