@@ -153,9 +153,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             states,
             scale,
         } => {
-            let model = Model::load(&model)?;
-            let states = states::read(&states, model.num_states())?;
-            let traj = retrieve::retrieve(&model, &states, scale)?;
+            let (_, traj) = retrieve::from_files(&model, &states, scale)?;
             retrieve::write(&traj, None, &mut out)?;
         }
         Command::Forward {
@@ -215,9 +213,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             r,
             scale,
         } => {
-            let model = Model::load(&model)?;
-            let states = states::read(&states, model.num_states())?;
-            let traj = retrieve::retrieve(&model, &states, scale)?;
+            let (model, traj) = retrieve::from_files(&model, &states, scale)?;
             let tracker = gains::tracker(&traj, model.dt(), r, false)?;
             gains::write(&tracker, traj.dim(), &mut out)?;
         }

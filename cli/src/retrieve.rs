@@ -17,6 +17,18 @@ pub fn header(d: usize, nb_deriv: usize) -> Vec<String> {
     h
 }
 
+/// Loads a model file and a state file, and retrieves the trajectory.
+pub fn from_files(
+    model: &std::path::Path,
+    states: &std::path::Path,
+    scale: f64,
+) -> Result<(Model, Trajectory), CliError> {
+    let model = Model::load(model)?;
+    let states = crate::states::read(states, model.num_states())?;
+    let traj = retrieve(&model, &states, scale)?;
+    Ok((model, traj))
+}
+
 /// Retrieves the trajectory of `states` under `model` (SPEC section 4).
 pub fn retrieve(model: &Model, states: &[usize], scale: f64) -> Result<Trajectory, CliError> {
     let retriever = Retriever::new(model.emissions(), model.nb_deriv(), model.dt())?;

@@ -138,22 +138,7 @@ impl Gmm {
                 needed: k.max(1),
             });
         }
-        let dim = data[0].as_ref().len();
-        if dim == 0 {
-            return Err(GaussError::Empty("sample"));
-        }
-        for row in data {
-            let row = row.as_ref();
-            if row.len() != dim {
-                return Err(GaussError::Dimension {
-                    expected: dim,
-                    found: row.len(),
-                });
-            }
-            if row.iter().any(|x| !x.is_finite()) {
-                return Err(GaussError::NonFinite);
-            }
-        }
+        let dim = check_samples(data)?;
         let scale = variance_scale(data, dim);
         let reference = match &options.variance_scale {
             None => &scale,
@@ -439,7 +424,16 @@ pub fn kmeans<S: AsRef<[f64]>>(data: &[S], k: usize, seed: u64) -> Result<Vec<us
             needed: k.max(1),
         });
     }
-    let dim = data[0].as_ref().len();
+    let dim = check_samples(data)?;
+    kmeans_plus_plus(data, k, &variance_scale(data, dim), seed)
+}
+
+/// The dimension of non-empty samples of one length with finite values.
+fn check_samples<S: AsRef<[f64]>>(data: &[S]) -> Result<usize, GaussError> {
+    let dim = data.first().map_or(0, |r| r.as_ref().len());
+    if dim == 0 {
+        return Err(GaussError::Empty("sample"));
+    }
     for row in data {
         let row = row.as_ref();
         if row.len() != dim {
@@ -452,7 +446,7 @@ pub fn kmeans<S: AsRef<[f64]>>(data: &[S], k: usize, seed: u64) -> Result<Vec<us
             return Err(GaussError::NonFinite);
         }
     }
-    kmeans_plus_plus(data, k, &variance_scale(data, dim), seed)
+    Ok(dim)
 }
 
 /// Seeded k-means++ seeding and Lloyd refinement on data standardised by

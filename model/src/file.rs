@@ -656,28 +656,19 @@ fn parse_duration(v: &Value, path: &str) -> Result<Duration, ModelError> {
             }
             let kd = weights.len();
             check_distribution(&join(path, "weights"), &weights, false)?;
-            let means_path = join(path, "means");
-            let means_v = array(get(obj, path, "means")?, &means_path)?;
-            if means_v.len() != kd {
-                return Err(ModelError::field(
-                    means_path,
-                    format!(
-                        "{} entries, expected {kd} (the length of weights)",
-                        means_v.len()
-                    ),
-                ));
-            }
-            let covs_path = join(path, "covs");
-            let covs_v = array(get(obj, path, "covs")?, &covs_path)?;
-            if covs_v.len() != kd {
-                return Err(ModelError::field(
-                    covs_path,
-                    format!(
-                        "{} entries, expected {kd} (the length of weights)",
-                        covs_v.len()
-                    ),
-                ));
-            }
+            let entries = |key: &str| -> Result<&Vec<Value>, ModelError> {
+                let p = join(path, key);
+                let v = array(get(obj, path, key)?, &p)?;
+                if v.len() != kd {
+                    return Err(ModelError::field(
+                        p,
+                        format!("{} entries, expected {kd} (the length of weights)", v.len()),
+                    ));
+                }
+                Ok(v)
+            };
+            let (means_path, covs_path) = (join(path, "means"), join(path, "covs"));
+            let (means_v, covs_v) = (entries("means")?, entries("covs")?);
             let mut comps = Vec::with_capacity(kd);
             for j in 0..kd {
                 let mean = vector(&means_v[j], &format!("{means_path}[{j}]"), Some(n))?;

@@ -62,6 +62,16 @@ impl Demonstration {
     }
 }
 
+impl From<Demonstration> for model::Table {
+    /// The demonstration as the CSV table `adhsmm fit` reads.
+    fn from(d: Demonstration) -> Self {
+        model::Table {
+            header: d.header,
+            rows: d.rows,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -37,10 +37,7 @@ pub fn run(dir: &Path, report: &mut String) -> Result<(), CliError> {
     let mut demos = Vec::new();
     for (n, speed) in Speed::ALL.iter().flat_map(|s| [*s; 4]).enumerate() {
         let rec = teacher.record(speed, &mut rng)?;
-        let table = Table {
-            header: rec.demonstration.header.clone(),
-            rows: rec.demonstration.rows.clone(),
-        };
+        let table = Table::from(rec.demonstration);
         save_table(dir, &format!("demo{n}.csv"), &table)?;
         let _ = writeln!(
             report,

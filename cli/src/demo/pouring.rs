@@ -30,10 +30,7 @@ pub fn run(dir: &Path, report: &mut String) -> Result<(), CliError> {
     let mut demo_lengths = Vec::new();
     for (n, &fill) in DEMO_FILLS.iter().enumerate() {
         let rec = teacher.record(fill, &mut rng)?;
-        let table = Table {
-            header: rec.demonstration.header.clone(),
-            rows: rec.demonstration.rows.clone(),
-        };
+        let table = Table::from(rec.demonstration);
         save_table(dir, &format!("demo{n}.csv"), &table)?;
         let _ = writeln!(
             report,
