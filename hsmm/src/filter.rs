@@ -3,7 +3,7 @@ use crate::forward::{Recursion, TabulatedDuration};
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 
-/// Default history: this many times the largest `dmax` at the first input...
+/// Default history of a state: this many times its `dmax` at the first input...
 pub const HISTORY_FACTOR: usize = 4;
 /// ...and at least this many steps.
 pub const MIN_HISTORY: usize = 256;
@@ -20,12 +20,13 @@ pub struct FilterStep<'a> {
 
 /// The forward variable of eq. (3) computed online, step by step.
 ///
-/// Memory O(K * history), work per step O(K^2 + sum_i dmax_i), no allocation
-/// after the first step (the duration models may allocate when conditioned
-/// on a changed input). The history (past steps kept per state) is, by
-/// default, `max(HISTORY_FACTOR * max_i dmax_i(u_0), MIN_HISTORY)` capped at
-/// `MAX_DMAX`; a `dmax` that later needs more steps than were kept is an
-/// error naming the state and step.
+/// Memory O(K^2 + sum_i history_i), work per step O(K^2 + sum_i dmax_i),
+/// no allocation after the first step (the duration models may allocate
+/// when conditioned on a changed input). The history of state `i` (the past
+/// steps it keeps) is, by default, `max(HISTORY_FACTOR * dmax_i(u_0),
+/// MIN_HISTORY)` capped at `MAX_DMAX`, so memory is O(K^2 + sum_i dmax_i);
+/// a `dmax` that later needs more steps than were kept is an error naming
+/// the state and step.
 #[derive(Debug)]
 pub struct Filter<'m, E, D: DurationModel> {
     model: &'m Hsmm<E, D>,
@@ -206,19 +207,27 @@ where
             self.last_input.clear();
             self.last_input.extend_from_slice(u);
         }
-        let history = self.history.unwrap_or_else(|| {
-            let dmax = self.durations.iter().map(|d| d.dmax()).max().unwrap_or(1);
-            (HISTORY_FACTOR.saturating_mul(dmax))
-                .max(MIN_HISTORY)
-                .min(MAX_DMAX as usize)
-        });
         let rec = match &mut self.recursion {
             Some(r) => r,
-            slot @ None => slot.insert(Recursion::new(
-                self.model.prior(),
-                self.model.transition(),
-                history,
-            )?),
+            slot @ None => {
+                let history: Vec<usize> = self
+                    .durations
+                    .iter()
+                    .map(|d| {
+                        self.history.unwrap_or_else(|| {
+                            HISTORY_FACTOR
+                                .saturating_mul(d.dmax())
+                                .max(MIN_HISTORY)
+                                .min(MAX_DMAX as usize)
+                        })
+                    })
+                    .collect();
+                slot.insert(Recursion::new(
+                    self.model.prior(),
+                    self.model.transition(),
+                    &history,
+                )?)
+            }
         };
         let log_emission = observation.map(|_| self.log_emission.as_slice());
         let vanished = match rec.advance(log_emission, &self.durations, changed) {

@@ -286,8 +286,9 @@ const REBASE: f64 = 256.0;
 pub(crate) struct Recursion {
     k: usize,
     t: usize,
-    history: usize,
-    /// `rings[i][(t' + 1) % history] = e_{t',i}`.
+    /// Past steps kept for state `i`: `history[i]`.
+    history: Vec<usize>,
+    /// `rings[i][(t' + 1) % history[i]] = e_{t',i}`.
     rings: Vec<Vec<f64>>,
     q: Vec<f64>,
     l_prev: f64,
@@ -311,7 +312,7 @@ impl Clone for Recursion {
         Recursion {
             k: self.k,
             t: self.t,
-            history: self.history,
+            history: self.history.clone(),
             rings: self.rings.clone(),
             q: self.q.clone(),
             l_prev: self.l_prev,
@@ -330,7 +331,7 @@ impl Clone for Recursion {
     fn clone_from(&mut self, source: &Self) {
         self.k = source.k;
         self.t = source.t;
-        self.history = source.history;
+        self.history.clone_from(&source.history);
         self.rings.clone_from(&source.rings);
         self.q.clone_from(&source.q);
         self.l_prev = source.l_prev;
@@ -347,18 +348,23 @@ impl Clone for Recursion {
 }
 
 impl Recursion {
-    /// A recursion before step 0, keeping `history` past steps per state.
+    /// A recursion before step 0, keeping `history[i]` past steps for
+    /// state `i` (one entry per state).
     pub(crate) fn new(
         prior: &[f64],
         transition: &[Vec<f64>],
-        history: usize,
+        history: &[usize],
     ) -> Result<Self, HsmmError> {
         let k = prior.len();
-        let history = history.max(1);
-        let too_big = |_| HsmmError::Length(format!("a history of {history} steps does not fit"));
+        let history: Vec<usize> = (0..k)
+            .map(|i| history.get(i).copied().unwrap_or(1).max(1))
+            .collect();
+        let longest = history.iter().copied().max().unwrap_or(1);
         let mut rings = Vec::with_capacity(k);
         let mut tables = Vec::with_capacity(k);
-        for &p in prior {
+        for (&p, &history) in prior.iter().zip(&history) {
+            let too_big =
+                |_| HsmmError::Length(format!("a history of {history} steps does not fit"));
             let mut ring = Vec::new();
             ring.try_reserve_exact(history).map_err(too_big)?;
             ring.resize(history, f64::NEG_INFINITY);
@@ -385,8 +391,8 @@ impl Recursion {
             tables,
             table_len: vec![0; k],
             stale: true,
-            ln_d: (0..=history).map(|d| (d as f64).ln()).collect(),
-            scratch: vec![0.0; history.max(k)],
+            ln_d: (0..=longest).map(|d| (d as f64).ln()).collect(),
+            scratch: vec![0.0; longest.max(k)],
             log_in,
             log_alpha: vec![0.0; k],
             log_h: vec![0.0; k],
@@ -421,10 +427,11 @@ impl Recursion {
         durations: &[T],
         changed: bool,
     ) -> Result<bool, HsmmError> {
-        let (t, k, hist) = (self.t, self.k, self.history);
+        let (t, k) = (self.t, self.k);
         self.stale |= changed;
         for (i, dur) in durations.iter().enumerate() {
             let dmax = dur.dmax();
+            let hist = self.history[i];
             if dmax.min(t + 1) > (t + 1).min(hist) {
                 return Err(HsmmError::HistoryExceeded {
                     step: t,
@@ -438,8 +445,9 @@ impl Recursion {
             self.table_len.fill(0);
             self.stale = false;
         }
-        let base = (t + 1) % hist;
         for i in 0..k {
+            let hist = self.history[i];
+            let base = (t + 1) % hist;
             let n = durations[i].dmax().min(t + 1);
             let have = self.table_len[i];
             if n > have {
@@ -482,6 +490,7 @@ impl Recursion {
             }
         }
         for i in 0..k {
+            let base = (t + 1) % self.history[i];
             self.rings[i][base] = if vanished {
                 f64::NEG_INFINITY
             } else {
