@@ -15,7 +15,9 @@ use std::fmt::Write as _;
 use std::path::Path;
 use trajectory::{RecedingHorizon, Retriever};
 
-/// Components K^D of the duration GMMs (the paper: 2).
+/// Components K^D of the duration GMMs. The paper used 2; with twelve
+/// demonstrations one Gaussian over `[u, log d]` per state (a linear
+/// dependence, as in the pouring task) conditions more robustly.
 const DURATION_COMPONENTS: usize = 1;
 /// Control weight R = r I of the task-space LQR (m, s).
 const R: f64 = 1e-3;
@@ -32,7 +34,7 @@ pub fn run(dir: &Path, report: &mut String) -> Result<(), CliError> {
     let mut rng = Rng::new(SEED + 1);
     let _ = writeln!(
         report,
-        "== Handover and transport (section 4.2): input u = the partner's hand (motion capture, m)"
+        "== Handover and transport (section 4.2): input u = the partner's hand (motion capture): distance to the handover point (m) and speed (m/s)"
     );
     let mut demos = Vec::new();
     for (n, speed) in Speed::ALL.iter().flat_map(|s| [*s; 4]).enumerate() {
@@ -110,12 +112,13 @@ pub fn run(dir: &Path, report: &mut String) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The input of the duration models: the distance of the partner's hand
-/// to the handover location (m). The paper conditions on the 3-D hand
-/// position; with twelve demonstrations along one reach direction that
+/// The input of the duration models: the distance of the partner's hand to
+/// the handover location (m) and its speed over the last 0.2 s (m/s), from
+/// the motion-capture columns `h0,h1,h2`. The paper conditions on the 3-D
+/// hand position; with twelve demonstrations along one reach direction that
 /// regression is ill-posed (collinear inputs, slopes without bound off the
-/// reach line), so the demo conditions on this 1-D summary of the same
-/// motion-capture signal. Columns `hd,x,y,z`.
+/// reach line), and the partners differ by their pace, which the speed
+/// shows. Columns `hd,hs,x,y,z`.
 fn with_hand_distance(table: &Table, handover: &Vector3<f64>) -> Result<Table, CliError> {
     let col = |name: &str| {
         table
