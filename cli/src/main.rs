@@ -44,18 +44,6 @@ enum Command {
         #[arg(long)]
         input: PathBuf,
     },
-    /// The most likely trajectory of a state sequence and its covariance (eq. 19-20).
-    Retrieve {
-        /// Model file (adhsmm/1).
-        #[arg(long)]
-        model: PathBuf,
-        /// State file: one column of 0-based state indices, one row per step.
-        #[arg(long)]
-        states: PathBuf,
-        /// Covariance scale sigma of eq. (20), > 0.
-        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-        scale: f64,
-    },
     /// The rescaled forward variable h_t of every step (eq. 2-3).
     Forward {
         /// Model file (adhsmm/1).
@@ -116,11 +104,17 @@ enum Command {
         #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
         scale: f64,
     },
-    /// The experiments of the paper on the simulated arm: pouring, handover (reactive and proactive).
-    Demo {
-        /// Folder for the demonstrations, models and reproductions.
-        #[arg(long, default_value = "out/demo")]
-        out: PathBuf,
+    /// The most likely trajectory of a state sequence and its covariance (eq. 19-20).
+    Retrieve {
+        /// Model file (adhsmm/1).
+        #[arg(long)]
+        model: PathBuf,
+        /// State file: one column of 0-based state indices, one row per step.
+        #[arg(long)]
+        states: PathBuf,
+        /// Covariance scale sigma of eq. (20), > 0.
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        scale: f64,
     },
     /// Infinite-horizon LQR gains K_t tracking the retrieved trajectory (eq. 21-22).
     Lqr {
@@ -136,6 +130,12 @@ enum Command {
         /// Covariance scale sigma of eq. (20), > 0.
         #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
         scale: f64,
+    },
+    /// The experiments of the paper on the simulated arm: pouring, handover (reactive and proactive).
+    Demo {
+        /// Folder for the demonstrations, models and reproductions.
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
     },
 }
 
