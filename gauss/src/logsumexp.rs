@@ -9,7 +9,7 @@
 /// assert!((v - (-1000.0 + 2f64.ln())).abs() < 1e-12);
 /// ```
 pub fn log_sum_exp(xs: &[f64]) -> f64 {
-    // Lanes independent accumulators, so that both passes vectorise.
+    // `LANES` independent accumulators, so that both passes vectorise.
     const LANES: usize = 4;
     let chunks = xs.chunks_exact(LANES);
     let tail = chunks.remainder();
@@ -20,7 +20,11 @@ pub fn log_sum_exp(xs: &[f64]) -> f64 {
             *m = if x > *m { x } else { *m };
         }
     }
-    let max = tail.iter().chain(&m).copied().fold(f64::NEG_INFINITY, f64::max);
+    let max = tail
+        .iter()
+        .chain(&m)
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
     if max == f64::NEG_INFINITY {
         return if xs.iter().any(|x| x.is_nan()) {
             f64::NAN
@@ -31,7 +35,7 @@ pub fn log_sum_exp(xs: &[f64]) -> f64 {
     if max == f64::INFINITY {
         return f64::INFINITY;
     }
-    // Second pass with the known max: every term is in (0, 1] (or NaN).
+    // Second pass with the known max: every term is in [0, 1] (or NaN).
     let mut s = [0.0; LANES];
     for c in chunks {
         for (s, &x) in s.iter_mut().zip(c) {
@@ -50,13 +54,14 @@ pub fn log_sum_exp(xs: &[f64]) -> f64 {
 /// the `1.5 * 2^52` trick; `exp(r) = 1 + r + r^2 q(r)` with `q` of degree 9
 /// fitted by Chebyshev interpolation (0.15 ulp); `2^k` from integer bits as
 /// `2^(k + 54)`, with the `2^-54` folded into the coefficients so that the
-/// scale stays normal down to `k = -1075`.
+/// scale stays normal down to `k = -1076`.
 #[inline(always)]
 fn exp_nonpositive(x: f64) -> f64 {
     const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
     const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000); // 21 trailing zero bits
     const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
     const S: f64 = f64::from_bits((1023 - 54) << 52); // 2^-54
+
     // Coefficients of r^0 ..= r^11, times 2^-54 (exactly).
     const C: [f64; 12] = [
         S,
@@ -72,11 +77,9 @@ fn exp_nonpositive(x: f64) -> f64 {
         2.762_007_624_252_725_4e-7 * S,
         2.510_037_611_136_142e-8 * S,
     ];
-    // exp rounds to 0 below ln(2^-1075); those terms (and -inf) are masked
-    // to 0 rather than computed, as an underflowing multiply is slow. NaN
-    // goes through.
-    let zero = x < -745.133_219_101_941_1;
-    let x = if zero { 0.0 } else { x };
+    // Clamped (-inf too; NaN goes through) to where k = -1077, for which
+    // the scale below wraps to exactly +0: no slow underflowing multiply.
+    let x = if x < -746.2 { -746.2 } else { x };
     let kd = x * std::f64::consts::LOG2_E + SHIFT;
     // The low bits of `kd` hold k in two's complement.
     let scale = f64::from_bits(kd.to_bits().wrapping_add(1023 + 54) << 52);
@@ -86,11 +89,7 @@ fn exp_nonpositive(x: f64) -> f64 {
     for &c in C[..11].iter().rev() {
         p = p * r + c;
     }
-    if zero {
-        0.0
-    } else {
-        p * scale
-    }
+    p * scale
 }
 
 /// Streaming log-sum-exp: push terms one at a time, no storage.
@@ -173,7 +172,7 @@ mod tests {
     /// The former two-pass formula with `f64::exp`.
     fn reference(xs: &[f64]) -> f64 {
         let max = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        if max == f64::NEG_INFINITY || max == f64::INFINITY {
+        if max.is_infinite() {
             return log_sum_exp(xs);
         }
         max + xs.iter().map(|&x| (x - max).exp()).sum::<f64>().ln()
