@@ -698,7 +698,12 @@ mod tests {
             let mut r = Rng::new(seed);
             let data: Vec<Vec<f64>> = (0..n).map(|i| (0..dim).map(|d| (i % 3) as f64 * (d as f64 + 1.0) + r.normal()).collect()).collect();
             let opts = EmOptions { components: k, seed, regularization: reg, max_iterations: 60, ..EmOptions::default() };
-            let fit = Gmm::fit(&data, &opts).unwrap();
+            let fit = match Gmm::fit(&data, &opts) {
+                // Without a regulariser a component may collapse onto a few
+                // samples: the documented failure of plain EM, an error, not a panic.
+                Err(GaussError::NotPositiveDefinite) if reg == 0.0 => return Ok(()),
+                other => other.unwrap(),
+            };
             for w in fit.objective_history.windows(2) {
                 prop_assert!(w[1] >= w[0] - 1e-9 * w[0].abs().max(1.0), "{} then {}", w[0], w[1]);
             }

@@ -3,6 +3,7 @@
 mod common;
 
 use common::{random_rows, random_spd};
+use duration::{DurationDistribution, DurationModel};
 use gauss::{Gaussian, Rng};
 use hsmm::{BaumWelchOptions, Filter, Hmm};
 use nalgebra::DMatrix;
@@ -102,7 +103,10 @@ proptest! {
     }
 
     /// The HMM as an HSMM with geometric durations: its forward variable is
-    /// the probability that a visit ends at t, (1 - a_ii) times the HMM's.
+    /// the probability that a visit ends at t, (1 - a_ii) times the HMM's,
+    /// for as long as no visit can outlast the geometric durations'
+    /// truncation (their dmax, where the tail falls below f64::EPSILON: past
+    /// it, observations can favour the cut-off tail).
     #[test]
     fn hmm_is_the_hsmm_with_geometric_durations(seed in any::<u64>(), k in 2usize..=3) {
         let mut r = Rng::new(seed);
@@ -111,8 +115,9 @@ proptest! {
         prop_assert!(absorbing.to_hsmm().is_err());
         let hsmm = hmm.to_hsmm().unwrap();
         let obs = random_rows(&mut r, 25, 1, 2.0);
+        let dmin = hsmm.durations().iter().map(|d| d.condition(&[]).unwrap().dmax()).min().unwrap();
         let mut filter = Filter::new(&hsmm);
-        for t in 0..obs.len() {
+        for t in 0..obs.len().min(dmin) {
             let h = filter.step(Some(&obs[t]), &[]).unwrap().h.to_vec();
             let post = hmm.posterior(&obs[..=t]).unwrap();
             let filtered = &post.gamma[t * k..];

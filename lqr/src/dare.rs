@@ -225,8 +225,13 @@ where
 /// when the Schur iteration fails.
 pub fn spectral_radius(m: &DMatrix<f64>) -> Result<f64, LqrError> {
     check_shape("matrix", m, m.nrows(), m.nrows())?;
-    let schur =
-        Schur::try_new(m.clone(), f64::EPSILON, 10_000).ok_or_else(|| LqrError::NonFinite {
+    // Repeated eigenvalues (identical axes give them) can keep the Francis
+    // iteration from reaching machine precision: relax the tolerance step by
+    // step rather than fail; 1e-10 still decides stability far from 1.
+    let schur = [f64::EPSILON, 1e-13, 1e-10]
+        .iter()
+        .find_map(|&eps| Schur::try_new(m.clone(), eps, 10_000))
+        .ok_or_else(|| LqrError::NonFinite {
             what: "spectral radius: Schur iteration".into(),
         })?;
     Ok(schur
