@@ -6,14 +6,34 @@ use model::Table;
 use std::path::PathBuf;
 
 /// What `adhsmm fit` was asked.
+#[derive(clap::Args, Debug)]
 pub struct FitArgs {
+    /// Number of states K.
+    #[arg(long)]
     pub states: usize,
+    /// Derivative blocks per observation: 1 (x), 2 (x, dx) or 3 (x, dx, ddx).
+    #[arg(long = "nb-deriv")]
     pub nb_deriv: usize,
+    /// Time step of the demonstrations (s).
+    #[arg(long, allow_negative_numbers = true)]
     pub dt: f64,
+    /// Components K^D of each state's duration GMM over [u, log d].
+    #[arg(long = "duration-components", default_value_t = 1)]
     pub duration_components: usize,
+    /// Columns of the demonstrations that are the input u (comma separated names).
+    #[arg(long = "input-cols", value_delimiter = ',')]
     pub input_cols: Vec<String>,
+    /// Topology of the transition matrix.
+    #[arg(long, default_value = "left-right")]
     pub topology: Topology,
+    /// Seed of the initialisation.
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Where to write the model file.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The demonstrations.
+    #[arg(required = true)]
     pub demos: Vec<PathBuf>,
 }
 

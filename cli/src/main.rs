@@ -60,35 +60,7 @@ enum Command {
         steps: Option<usize>,
     },
     /// Learn a model file from demonstrations (one CSV file each).
-    Fit {
-        /// Number of states K.
-        #[arg(long)]
-        states: usize,
-        /// Derivative blocks per observation: 1 (x), 2 (x, dx) or 3 (x, dx, ddx).
-        #[arg(long = "nb-deriv")]
-        nb_deriv: usize,
-        /// Time step of the demonstrations (s).
-        #[arg(long, allow_negative_numbers = true)]
-        dt: f64,
-        /// Components K^D of each state's duration GMM over [u, log d].
-        #[arg(long = "duration-components", default_value_t = 1)]
-        duration_components: usize,
-        /// Columns of the demonstrations that are the input u (comma separated names).
-        #[arg(long = "input-cols", value_delimiter = ',')]
-        input_cols: Vec<String>,
-        /// Topology of the transition matrix.
-        #[arg(long, default_value = "left-right")]
-        topology: hsmm::Topology,
-        /// Seed of the initialisation.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Where to write the model file.
-        #[arg(long)]
-        out: PathBuf,
-        /// The demonstrations.
-        #[arg(required = true)]
-        demos: Vec<PathBuf>,
-    },
+    Fit(fit::FitArgs),
     /// The state sequence without observations, then its trajectory.
     Reproduce {
         /// Model file (adhsmm/1).
@@ -169,28 +141,9 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let inputs = input.map(|p| Inputs::read(&p, &model)).transpose()?;
             forward::run(&model, obs.as_deref(), inputs.as_ref(), steps, &mut out)?;
         }
-        Command::Fit {
-            states,
-            nb_deriv,
-            dt,
-            duration_components,
-            input_cols,
-            topology,
-            seed,
-            out: path,
-            demos,
-        } => {
-            let fitted = fit::run(&fit::FitArgs {
-                states,
-                nb_deriv,
-                dt,
-                duration_components,
-                input_cols,
-                topology,
-                seed,
-                demos,
-            })?;
-            fitted.model.save(&path)?;
+        Command::Fit(args) => {
+            let fitted = fit::run(&args)?;
+            fitted.model.save(&args.out)?;
             eprintln!("adhsmm fit: {fitted}");
         }
         Command::Reproduce {
