@@ -46,5 +46,5 @@ pub use filter::{Filter, FilterStep, HISTORY_FACTOR, MIN_HISTORY};
 pub use forward::{forward, forward_rows, Inputs, StateProbabilities, TabulatedDuration};
 pub use hmm::{BaumWelchOptions, BaumWelchReport, Hmm, Posterior};
 pub use learn::{fit, visits, Demo, FitOptions, Fitted, Topology, Visit};
-pub use reproduce::{reproduction_states, End, Reproduction, MAX_NATURAL_STEPS};
+pub use reproduce::{most_likely_state, reproduction_states, End, Reproduction, MAX_NATURAL_STEPS};
 pub use semi_markov::{Adhsmm, Hsmm};

@@ -82,6 +82,17 @@ pub fn reproduction_states<E: Emission, D: DurationModel<Distribution = LogDurat
     }
 }
 
+/// `argmax_i h_i`, ties to the lower index (SPEC section 8); 0 for an empty `h`.
+pub fn most_likely_state(h: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, &x) in h.iter().enumerate() {
+        if x > h[best] {
+            best = i;
+        }
+    }
+    best
+}
+
 fn run<E: Emission, D: DurationModel<Distribution = LogDuration>>(
     mut filter: Filter<'_, E, D>,
     u: Inputs<'_>,
@@ -111,12 +122,7 @@ fn run<E: Emission, D: DurationModel<Distribution = LogDuration>>(
                 (_, None) => Err(HsmmError::Vanished { step: t }),
             };
         }
-        let mut s = 0;
-        for (i, &x) in step.h.iter().enumerate() {
-            if x > step.h[s] {
-                s = i;
-            }
-        }
+        let s = most_likely_state(step.h);
         run_len = if states.last() == Some(&s) {
             run_len + 1
         } else {

@@ -5,7 +5,7 @@ mod common;
 use common::{normalise, random_model, random_rows, reference_log_alpha};
 use duration::{Duration, DurationDistribution, DurationModel, GmmDuration, Lognormal};
 use gauss::{Gaussian, Gmm, Rng};
-use hsmm::{forward, forward_rows, Adhsmm, Filter, HsmmError, Inputs};
+use hsmm::{forward, forward_rows, most_likely_state, Adhsmm, Filter, HsmmError, Inputs};
 use proptest::prelude::*;
 
 fn lognormal_chain(medians: &[f64], var: f64, cyclic: bool) -> Adhsmm {
@@ -28,16 +28,6 @@ fn lognormal_chain(medians: &[f64], var: f64, cyclic: bool) -> Adhsmm {
         .map(|m| Duration::from(Lognormal::new(m.ln(), var).unwrap()))
         .collect();
     Adhsmm::new(prior, a, em, du).unwrap()
-}
-
-fn argmax(h: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, &x) in h.iter().enumerate() {
-        if x > h[best] {
-            best = i;
-        }
-    }
-    best
 }
 
 /// Runs the online filter and checks every step against the reference.
@@ -149,7 +139,7 @@ proptest! {
         loop {
             let step = filter.step(None, &[]).unwrap();
             if step.vanished { break; }
-            let s = argmax(step.h);
+            let s = most_likely_state(step.h);
             prop_assert!(s >= last, "state {} after {}", s, last);
             seen[s] = true;
             last = s;
@@ -250,7 +240,12 @@ fn tiny_variance_switches_at_the_medians() {
             2
         };
         assert!(!step.vanished);
-        assert_eq!(argmax(step.h), expected, "step {t}: {:?}", step.h);
+        assert_eq!(
+            most_likely_state(step.h),
+            expected,
+            "step {t}: {:?}",
+            step.h
+        );
         assert!(step.h[expected] > 0.999);
     }
     let kept = filter.h().to_vec();

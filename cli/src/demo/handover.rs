@@ -3,7 +3,7 @@
 //! states predicted from it, a receding-horizon retrieval and the LQR of
 //! eq. (21)-(22) every 0.04 s, the arm driven in task space at 500 Hz.
 
-use super::{argmax, create_dir, save_model, save_table, SEED};
+use super::{create_dir, most_likely_state, save_model, save_table, SEED};
 use crate::CliError;
 use gauss::Rng;
 use hsmm::{fit, Adhsmm, Demo, Filter, FitOptions};
@@ -231,7 +231,7 @@ fn reproduce(
         let u = [hand_distance(&hand, &spec.handover), history.push(hand)];
         h.clear();
         h.extend_from_slice(filter.step(None, &u)?.h);
-        let s = argmax(&h);
+        let s = most_likely_state(&h);
         if entries[s].is_nan() {
             entries[s] = (t * 100.0).round() / 100.0;
         }
@@ -243,7 +243,7 @@ fn reproduce(
         window.push(s);
         for _ in 1..AHEAD {
             let next = ahead.step(None, &u)?;
-            window.push(argmax(next.h));
+            window.push(most_likely_state(next.h));
         }
         let plan = planner.plan(&window, 1.0)?;
         let reference = Reference::new(3, 2, plan.zeta_row(now)?, plan.position_cov(now)?)?;

@@ -18,6 +18,7 @@ mod handover;
 mod pouring;
 
 use crate::CliError;
+use hsmm::most_likely_state;
 use model::{Model, Table};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -53,17 +54,6 @@ fn save_table(dir: &Path, name: &str, table: &Table) -> Result<(), CliError> {
 /// Writes a model file under `dir`.
 fn save_model(dir: &Path, name: &str, model: &Model) -> Result<(), CliError> {
     Ok(model.save(dir.join(name))?)
-}
-
-/// `argmax_i h_i`, ties to the lower index (SPEC section 8).
-fn argmax(h: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, &x) in h.iter().enumerate() {
-        if x > h[best] {
-            best = i;
-        }
-    }
-    best
 }
 
 /// Steps spent in each state by a state sequence.

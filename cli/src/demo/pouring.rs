@@ -1,6 +1,6 @@
 //! The pouring experiment (section 4.1, Fig. 2-3).
 
-use super::{argmax, create_dir, occupancy, save_model, save_table, SEED};
+use super::{create_dir, most_likely_state, occupancy, save_model, save_table, SEED};
 use crate::gains;
 use crate::CliError;
 use gauss::Rng;
@@ -90,7 +90,7 @@ pub fn run(dir: &Path, report: &mut String) -> Result<(), CliError> {
             let (q6, q7) = (trace.state[t][0], trace.state[t][1]);
             err2 += (q7 - r7).powi(2);
             row.extend([r6, r7, q6, q7]);
-            debug_assert_eq!(argmax(h.row(t)), states[t]);
+            debug_assert_eq!(most_likely_state(h.row(t)), states[t]);
             table.push(row)?;
         }
         save_table(
