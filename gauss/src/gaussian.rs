@@ -1,6 +1,7 @@
 //! The multivariate normal with a Cholesky factor.
 
 use crate::rng::Rng;
+use crate::scratch::Scratch;
 use crate::GaussError;
 use nalgebra::{DMatrix, DVector};
 
@@ -134,14 +135,8 @@ impl Gaussian {
     pub fn mahalanobis_sq_unchecked(&self, x: &[f64]) -> f64 {
         debug_assert_eq!(x.len(), self.dim());
         let n = self.dim();
-        let mut stack = [0.0f64; 16];
-        let mut heap = Vec::new();
-        let z: &mut [f64] = if n <= 16 {
-            &mut stack[..n]
-        } else {
-            heap.resize(n, 0.0);
-            &mut heap
-        };
+        let mut scratch = Scratch::new();
+        let z = scratch.get(n);
         let mut acc = 0.0;
         for i in 0..n {
             let mut s = x[i] - self.mean[i];
@@ -296,14 +291,8 @@ impl SuffStats {
         let n = self.dim();
         let ratio = w / new_weight;
         // delta = x - old mean; mean += ratio delta; scatter += w (1 - ratio) delta delta'.
-        let mut stack = [0.0f64; 16];
-        let mut heap = Vec::new();
-        let delta: &mut [f64] = if n <= 16 {
-            &mut stack[..n]
-        } else {
-            heap.resize(n, 0.0);
-            &mut heap
-        };
+        let mut scratch = Scratch::new();
+        let delta = scratch.get(n);
         for i in 0..n {
             delta[i] = x[i] - self.mean[i];
             self.mean[i] += ratio * delta[i];

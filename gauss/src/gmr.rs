@@ -2,6 +2,7 @@
 //! (Rozo et al. 2016, eq. 5-9).
 
 use crate::gmm::Gmm;
+use crate::scratch::Scratch;
 use crate::GaussError;
 use crate::LogSumExp;
 
@@ -37,10 +38,6 @@ pub struct Gmr {
     output_dim: usize,
     components: Vec<Component>,
 }
-
-/// Largest number of components and of input/output dimensions handled
-/// without heap allocation.
-const STACK: usize = 16;
 
 impl Gmr {
     /// Precomputes the conditioning of `gmm` on its first `input_dim`
@@ -103,14 +100,8 @@ impl Gmr {
     /// `ln(pi_j N(u | mu^U_j, Sigma^U_j))`, the unnormalised log of eq. (9).
     fn log_gate(&self, c: &Component, u: &[f64]) -> f64 {
         let m = self.input_dim;
-        let mut stack = [0.0f64; STACK];
-        let mut heap = Vec::new();
-        let z: &mut [f64] = if m <= STACK {
-            &mut stack[..m]
-        } else {
-            heap.resize(m, 0.0);
-            &mut heap
-        };
+        let mut scratch = Scratch::new();
+        let z = scratch.get(m);
         let mut quad = 0.0;
         for i in 0..m {
             let mut s = u[i] - c.mu_u[i];
@@ -199,14 +190,8 @@ impl Gmr {
             });
         }
         let kc = self.components.len();
-        let mut stack = [0.0f64; STACK];
-        let mut heap = Vec::new();
-        let gamma: &mut [f64] = if kc <= STACK {
-            &mut stack[..kc]
-        } else {
-            heap.resize(kc, 0.0);
-            &mut heap
-        };
+        let mut scratch = Scratch::new();
+        let gamma = scratch.get(kc);
         self.responsibilities(u, gamma)?;
         mean.fill(0.0);
         for (c, &g) in self.components.iter().zip(gamma.iter()) {
@@ -215,14 +200,8 @@ impl Gmr {
             }
         }
         cov.fill(0.0);
-        let mut dstack = [0.0f64; STACK];
-        let mut dheap = Vec::new();
-        let dev: &mut [f64] = if p <= STACK {
-            &mut dstack[..p]
-        } else {
-            dheap.resize(p, 0.0);
-            &mut dheap
-        };
+        let mut deviations = Scratch::new();
+        let dev = deviations.get(p);
         for (c, &g) in self.components.iter().zip(gamma.iter()) {
             for (r, d) in dev.iter_mut().enumerate() {
                 *d = self.cond_mean(c, u, r) - mean[r];

@@ -26,6 +26,7 @@ pub mod gmm;
 pub mod gmr;
 pub mod logsumexp;
 pub mod rng;
+mod scratch;
 
 pub use error::GaussError;
 pub use gaussian::{Gaussian, SuffStats};
