@@ -3,10 +3,10 @@
 
 use std::path::PathBuf;
 
-/// The shared data folder beside the workspace (`../shared/data`), where
-/// the LASA handwriting demonstrations live.
-pub fn shared_data() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data")
+/// The repository's data folder (`data/` at the workspace root), where the
+/// LASA handwriting demonstrations live.
+pub fn repo_data() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data")
 }
 
 /// Resamples a sequence of points to `n` points by linear interpolation

@@ -3,7 +3,7 @@
 //! fit -> reproduce -> retrieve must give a trajectory that looks like the
 //! demonstrations: same start and end, similar length and path.
 
-use adhsmm_tests::{mean_distance, resample, shared_data};
+use adhsmm_tests::{mean_distance, resample, repo_data};
 use hsmm::{fit, reproduction_states, Adhsmm, Demo, FitOptions};
 use model::Table;
 use trajectory::Retriever;
@@ -19,10 +19,10 @@ const SHAPES: [(&str, f64); 5] = [
 
 #[test]
 fn reproductions_of_lasa_shapes_follow_the_demonstrations() {
-    let root = shared_data().join("lasa");
+    let root = repo_data().join("lasa");
     assert!(
         root.is_dir(),
-        "the LASA data is expected at {} (shared/ beside the workspace)",
+        "the LASA data is expected at {} (data/ in the repository)",
         root.display()
     );
     for (shape, dt) in SHAPES {
