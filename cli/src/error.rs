@@ -5,9 +5,12 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum CliError {
-    /// A model or CSV file is unusable.
+    /// A model file is unusable.
     #[error(transparent)]
-    Model(#[from] model::ModelError),
+    Model(#[from] model_file::ModelError),
+    /// A CSV file is unusable.
+    #[error(transparent)]
+    Csv(#[from] csv_table::CsvError),
     /// A duration model could not be conditioned.
     #[error(transparent)]
     Duration(#[from] duration::DurationError),

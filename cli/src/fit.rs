@@ -1,8 +1,8 @@
 //! `adhsmm fit`: learn a model file from demonstrations (SPEC section 8).
 
 use crate::CliError;
+use csv_table::Table;
 use hsmm::{fit, Demo, FitOptions, Fitted, Topology};
-use model::Table;
 use std::path::PathBuf;
 
 /// What `adhsmm fit` was asked.

@@ -3,8 +3,9 @@
 use crate::inputs::Inputs;
 use crate::output::Csv;
 use crate::CliError;
+use csv_table::Table;
 use hsmm::{forward_rows, Adhsmm};
-use model::{Model, Table};
+use model_file::Model;
 use std::path::Path;
 
 /// Reads an observation file: `E` columns (SPEC section 7).

@@ -2,7 +2,8 @@
 //! per step, or a single row for a constant input.
 
 use crate::CliError;
-use model::{Model, Table};
+use csv_table::Table;
+use model_file::Model;
 use std::path::Path;
 
 /// The input `u_t` of every step.

@@ -17,7 +17,7 @@ mod states;
 use clap::{Parser, Subcommand};
 use error::CliError;
 use inputs::Inputs;
-use model::Model;
+use model_file::Model;
 use output::Csv;
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -1,6 +1,6 @@
 //! CSV on standard output: header first, numbers at full precision.
 
-use model::csv::format_number;
+use csv_table::format_number;
 use std::io::Write;
 
 /// One output cell: an integer (step, state), a whole number held as an

@@ -5,7 +5,7 @@ use crate::inputs::Inputs;
 use crate::output::Csv;
 use crate::{retrieve, CliError};
 use hsmm::{reproduction_states, Adhsmm, Reproduction};
-use model::Model;
+use model_file::Model;
 
 /// The reproduction's state sequence.
 pub fn states(

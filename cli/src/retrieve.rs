@@ -2,7 +2,7 @@
 
 use crate::output::Csv;
 use crate::CliError;
-use model::Model;
+use model_file::Model;
 use trajectory::{Retriever, Trajectory};
 
 /// Column names of a retrieved trajectory: `x0..`, `dx0..`, `ddx0..` (as

@@ -2,7 +2,7 @@
 //! indices, one row per step.
 
 use crate::CliError;
-use model::Table;
+use csv_table::Table;
 use std::path::Path;
 
 /// Reads a state sequence for a model of `k` states.

@@ -18,7 +18,7 @@ fn pouring_fit_is_deterministic_and_interpolates_durations() {
         let demo = teacher.record(fill, &mut rng).unwrap();
         let path = dir.join(format!("pour{n}.csv"));
         demo.demonstration
-            .write_csv(std::fs::File::create(&path).unwrap())
+            .write_to(std::fs::File::create(&path).unwrap())
             .unwrap();
         lengths.push(demo.demonstration.rows.len());
         forces.push(demo.u0);

@@ -1,6 +1,7 @@
+use csv_table::CsvError;
 use duration::DurationError;
 use gauss::GaussError;
-use model::ModelError;
+use model_file::ModelError;
 use thiserror::Error;
 
 /// Errors of the hsmm crate. Messages say what and where (step, state, demo).
@@ -13,9 +14,12 @@ pub enum HsmmError {
     /// A duration model failed.
     #[error(transparent)]
     Duration(#[from] DurationError),
-    /// The model file or a CSV table is invalid.
+    /// The model file is invalid.
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// A CSV table is invalid.
+    #[error(transparent)]
+    Csv(#[from] CsvError),
     /// A state's duration model could not be conditioned at a step.
     #[error("step {step}: durations[{state}]: {source}")]
     DurationAt {

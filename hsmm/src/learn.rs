@@ -12,10 +12,11 @@
 //! never left is final).
 use crate::hmm::{BaumWelchOptions, Hmm};
 use crate::{Adhsmm, Emission, HsmmError};
+use csv_table::Table;
 use duration::{Duration, GmmDuration, Lognormal};
 use gauss::gmm::variance_scale;
 use gauss::{kmeans, EmOptions, Gaussian, Gmm};
-use model::{Model, Table};
+use model_file::Model;
 use nalgebra::{DMatrix, DVector};
 use serde_json::{json, Map, Value};
 use std::fmt;

@@ -8,7 +8,7 @@
 //!
 //! - [`forward`] / [`forward_rows`] (`adhsmm forward`): `h_t` of eq. (3),
 //!   the online [`Filter`] run T times (eq. 3 itself: `src/forward.rs`, `Recursion::advance`).
-//! - [`fit`] (`adhsmm fit`): [`Demo`]s + [`FitOptions`] -> `model::Model`.
+//! - [`fit`] (`adhsmm fit`): [`Demo`]s + [`FitOptions`] -> `model_file::Model`.
 //! - [`reproduction_states`] (`adhsmm reproduce`): the state sequence.
 //! - [`Hmm`]: forward-backward, Viterbi, Baum-Welch (trains the emissions).
 //!

@@ -4,7 +4,7 @@
 use crate::{Emission, HsmmError};
 use duration::{Duration, DurationModel};
 use gauss::Gaussian;
-use model::{Model, ModelParts, SUM_TOLERANCE};
+use model_file::{Model, ModelParts, SUM_TOLERANCE};
 use serde_json::{Map, Value};
 
 /// An HSMM (Rozo et al. 2016, section 3.1): `Pi_i`, `a_{j,i}`, emissions

@@ -259,7 +259,7 @@ fn too_little_data_says_what_is_missing() {
 
 #[test]
 fn demo_from_a_table_splits_inputs_and_positions() {
-    let t = model::Table::parse("x,w,y\n1,5,2\n3,5,4\n", "d.csv").unwrap();
+    let t = csv_table::Table::parse("x,w,y\n1,5,2\n3,5,4\n", "d.csv").unwrap();
     let d = Demo::from_table(&t, &["w"]).unwrap();
     assert_eq!((d.position_dim(), d.input_dim(), d.len()), (2, 1, 2));
     assert_eq!(d.observations(2, 0.5), vec![vec![1.0, 2.0, 4.0, 4.0]]);

@@ -14,12 +14,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = std::env::args().nth(1).unwrap_or_else(|| "demos".into());
     std::fs::create_dir_all(&dir)?;
     let mut rng = Rng::new(2016);
-    let save = |name: String, d: &robot_sim::Demonstration| -> Result<(), SimError> {
+    let save = |name: String, d: &robot_sim::Table| -> Result<(), SimError> {
         let f = File::create(format!("{dir}/{name}")).map_err(|e| SimError::Io {
             what: "demonstration file",
             message: e.to_string(),
         })?;
-        d.write_csv(BufWriter::new(f))
+        d.write_to(BufWriter::new(f)).map_err(|e| SimError::Io {
+            what: "demonstration file",
+            message: e.to_string(),
+        })
     };
     let pour = PouringDemonstrator::default();
     for (k, fill) in [0.15, 0.15, 0.15, 1.0, 1.0, 1.0].into_iter().enumerate() {

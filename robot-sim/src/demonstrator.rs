@@ -14,13 +14,13 @@ use nalgebra::Vector3;
 use crate::arm::{Arm, DEFAULT_DT};
 use crate::bottle::{Bottle, BottleSpec};
 use crate::control::{computed_torque, operational_space};
-use crate::demonstration::Demonstration;
 use crate::error::{positive, SimError};
 use crate::human::{min_jerk, Human, HumanSpec, Speed};
 use crate::kinematics::Frames;
 use crate::sensors::Wrench;
 use crate::wam::{ArmModel, RigidBody, Vector7};
 use crate::world::{barrett_hand, World};
+use csv_table::Table;
 
 /// `1 + jitter * N(0, 1)`, kept above one half.
 fn scale(rng: &mut Rng, jitter: f64) -> f64 {
@@ -144,7 +144,7 @@ pub fn upright_q7(model: &ArmModel, q: &Vector7, bottle: &BottleSpec) -> f64 {
 pub struct PouringDemo {
     /// Columns `u0,q6,q7`: the initial vertical force (constant column) and
     /// the measured angles of joints 6 and 7 (the paper's 1-based names).
-    pub demonstration: Demonstration,
+    pub demonstration: Table,
     /// Vertical wrist force at the start, sensor tared with the bare hand (N).
     pub u0: f64,
     /// Liquid poured (kg).
@@ -252,7 +252,7 @@ impl PouringDemonstrator {
         let wobble = Wobble::new(rng, self.path_noise);
         let (q6_0, q7_0) = (self.start[5], self.start[6]);
 
-        let mut demo = Demonstration::new(&["u0", "q6", "q7"]);
+        let mut demo = Table::with_header(["u0", "q6", "q7"]);
         let mut positions = Vec::new();
         let mut phase = PourPhase::Rest;
         let mut t_phase = 0.0;
@@ -412,7 +412,7 @@ pub struct HandoverDemo {
     /// Columns `h0,h1,h2,x,y,z`: the partner's hand as seen by motion
     /// capture (held over dropped frames) and the end-effector position
     /// from the measured joints, base frame (m).
-    pub demonstration: Demonstration,
+    pub demonstration: Table,
     /// When the object passed to the robot (s).
     pub grasp_time: f64,
     /// The partner's reach duration in this trial (s).
@@ -464,7 +464,7 @@ impl HandoverDemonstrator {
         let x0 = Frames::new(&model, &self.start).tool(&model);
         let mut x_ref = x0;
         let mut grasp: Option<(f64, Vector3<f64>)> = None;
-        let mut demo = Demonstration::new(&["h0", "h1", "h2", "x", "y", "z"]);
+        let mut demo = Table::with_header(["h0", "h1", "h2", "x", "y", "z"]);
         let dt = DEFAULT_DT;
         let max_steps = (self.max_time / dt) as usize;
         for k in 0..max_steps {

@@ -33,6 +33,9 @@ pub enum SimError {
     /// A scripted scenario did not reach its goal in the allowed time.
     #[error("{what}: not done after {seconds} s of simulated time")]
     Timeout { what: &'static str, seconds: f64 },
+    /// A recorded table refused a row.
+    #[error(transparent)]
+    Csv(#[from] csv_table::CsvError),
     /// Writing a file failed.
     #[error("writing {what}: {message}")]
     Io { what: &'static str, message: String },

@@ -3,9 +3,9 @@
 //! fit -> reproduce -> retrieve must give a trajectory that looks like the
 //! demonstrations: same start and end, similar length and path.
 
-use adhsmm_tests::{mean_distance, resample, repo_data};
+use adhsmm_tests::{mean_distance, repo_data, resample};
+use csv_table::Table;
 use hsmm::{fit, reproduction_states, Adhsmm, Demo, FitOptions};
-use model::Table;
 use trajectory::Retriever;
 
 /// dt of each shape, from the data's README.

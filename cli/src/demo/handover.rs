@@ -5,10 +5,10 @@
 
 use super::{create_dir, most_likely_state, save_model, save_table, SEED};
 use crate::CliError;
+use csv_table::Table;
 use gauss::Rng;
 use hsmm::{fit, Adhsmm, Demo, Filter, FitOptions};
 use lqr::{Controller, DoubleIntegrator, InfiniteHorizonTracker, Reference};
-use model::Table;
 use nalgebra::Vector3;
 use robot_sim::{HandoverDemonstrator, HumanSpec, Space, Speed, Tracker, World, DEFAULT_DT};
 use std::fmt::Write as _;
@@ -39,7 +39,7 @@ pub fn run(dir: &Path, report: &mut String) -> Result<(), CliError> {
     let mut demos = Vec::new();
     for (n, speed) in Speed::ALL.iter().flat_map(|s| [*s; 4]).enumerate() {
         let rec = teacher.record(speed, &mut rng)?;
-        let table = Table::from(rec.demonstration);
+        let table = rec.demonstration;
         save_table(dir, &format!("demo{n}.csv"), &table)?;
         let _ = writeln!(
             report,

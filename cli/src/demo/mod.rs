@@ -18,8 +18,9 @@ mod handover;
 mod pouring;
 
 use crate::CliError;
+use csv_table::Table;
 use hsmm::most_likely_state;
-use model::{Model, Table};
+use model_file::Model;
 use std::fmt::Write as _;
 use std::path::Path;
 

@@ -3,9 +3,9 @@
 use super::{create_dir, most_likely_state, occupancy, save_model, save_table, SEED};
 use crate::gains;
 use crate::CliError;
+use csv_table::Table;
 use gauss::Rng;
 use hsmm::{fit, forward, reproduction_states, Adhsmm, Demo, FitOptions, Inputs};
-use model::Table;
 use robot_sim::{run_closed_loop, PouringDemonstrator, Space, Tracker, DEFAULT_DT};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -30,7 +30,7 @@ pub fn run(dir: &Path, report: &mut String) -> Result<(), CliError> {
     let mut demo_lengths = Vec::new();
     for (n, &fill) in DEMO_FILLS.iter().enumerate() {
         let rec = teacher.record(fill, &mut rng)?;
-        let table = Table::from(rec.demonstration);
+        let table = rec.demonstration;
         save_table(dir, &format!("demo{n}.csv"), &table)?;
         let _ = writeln!(
             report,

@@ -1,6 +1,6 @@
 use thiserror::Error;
 
-/// Errors of the model file and the CSV files.
+/// Errors of the model file.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum ModelError {
@@ -20,16 +20,6 @@ pub enum ModelError {
         path: String,
         error: Box<ModelError>,
     },
-    /// A CSV file is malformed; `line` is 1-based, as an editor shows it.
-    #[error("{source_name} line {line}: {reason}")]
-    Csv {
-        source_name: String,
-        line: usize,
-        reason: String,
-    },
-    /// A CSV file as a whole is unusable (no header, no rows...).
-    #[error("{source_name}: {reason}")]
-    CsvFile { source_name: String, reason: String },
 }
 
 impl ModelError {

@@ -1,13 +1,11 @@
-//! The files of the ADHSMM toolkit: the model interchange file `adhsmm/1`
-//! (SPEC section 6) and the CSV files of observations, inputs and states
-//! (SPEC section 7).
+//! The model interchange file `adhsmm/1` of the ADHSMM toolkit (SPEC section 6).
 //!
 //! Loading validates everything SPEC lists and names the offending field
 //! (`emissions[3].cov: not positive definite`); saving then loading gives
 //! back the same numbers, bit for bit.
 //!
 //! ```
-//! use model::Model;
+//! use model_file::Model;
 //! let text = r#"{"format": "adhsmm/1", "nb_deriv": 1, "dt": 0.04,
 //!   "prior": [1.0, 0.0], "transition": [[0.0, 1.0], [0.0, 0.0]],
 //!   "emissions": [{"mean": [0.0], "cov": [[0.1]]}, {"mean": [1.0], "cov": [[0.1]]}],
@@ -18,13 +16,11 @@
 //! assert_eq!((model.num_states(), model.position_dim(), model.input_dim()), (2, 1, 1));
 //! assert!(model.is_final(1));
 //! assert_eq!(Model::from_json(&model.to_json())?, model);
-//! # Ok::<(), model::ModelError>(())
+//! # Ok::<(), model_file::ModelError>(())
 //! ```
 
-pub mod csv;
 mod error;
 mod file;
 
-pub use csv::Table;
 pub use error::ModelError;
 pub use file::{Model, ModelParts, FORMAT, SUM_TOLERANCE};

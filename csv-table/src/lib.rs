@@ -1,9 +1,29 @@
 //! The CSV files of SPEC section 7: comma separated, one header row, then
-//! one row per time step, numbers only.
+//! one row per time step, numbers only. The one CSV reader and writer of the
+//! workspace (observations, inputs, states, demonstrations).
 
-use crate::ModelError;
 use std::io::Write;
 use std::path::Path;
+use thiserror::Error;
+
+/// Errors of reading, parsing and writing CSV tables.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum CsvError {
+    /// Reading or writing a file failed.
+    #[error("{path}: {reason}")]
+    Io { path: String, reason: String },
+    /// A CSV file is malformed; `line` is 1-based, as an editor shows it.
+    #[error("{source_name} line {line}: {reason}")]
+    Csv {
+        source_name: String,
+        line: usize,
+        reason: String,
+    },
+    /// A CSV file as a whole is unusable (no header, no rows...).
+    #[error("{source_name}: {reason}")]
+    CsvFile { source_name: String, reason: String },
+}
 
 /// A CSV table of numbers: the header's column names and the rows.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -36,17 +56,17 @@ impl Table {
     /// rows is an empty table.
     ///
     /// # Errors
-    /// [`ModelError::Csv`] naming the line, [`ModelError::CsvFile`] for a
+    /// [`CsvError::Csv`] naming the line, [`CsvError::CsvFile`] for a
     /// file without header.
-    pub fn parse(text: &str, source_name: &str) -> Result<Self, ModelError> {
+    pub fn parse(text: &str, source_name: &str) -> Result<Self, CsvError> {
         let mut lines = text.lines().enumerate();
-        let header_line = lines.next().ok_or_else(|| ModelError::CsvFile {
+        let header_line = lines.next().ok_or_else(|| CsvError::CsvFile {
             source_name: source_name.into(),
             reason: "empty file, expected a header row".into(),
         })?;
         let header: Vec<String> = split(header_line.1).map(|s| s.to_string()).collect();
         if header.iter().any(|h| h.is_empty()) && !(header.len() == 1 && header[0].is_empty()) {
-            return Err(ModelError::Csv {
+            return Err(CsvError::Csv {
                 source_name: source_name.into(),
                 line: 1,
                 reason: "empty column name in the header".into(),
@@ -66,7 +86,7 @@ impl Table {
                 continue;
             }
             if let Some(b) = blank_at {
-                return Err(ModelError::Csv {
+                return Err(CsvError::Csv {
                     source_name: source_name.into(),
                     line: b,
                     reason: "blank line before the end of the file".into(),
@@ -74,13 +94,13 @@ impl Table {
             }
             let mut row = Vec::with_capacity(header.len());
             for (c, field) in split(line).enumerate() {
-                let value: f64 = field.parse().map_err(|_| ModelError::Csv {
+                let value: f64 = field.parse().map_err(|_| CsvError::Csv {
                     source_name: source_name.into(),
                     line: line_no,
                     reason: format!("column {}: {field:?} is not a number", c + 1),
                 })?;
                 if !value.is_finite() {
-                    return Err(ModelError::Csv {
+                    return Err(CsvError::Csv {
                         source_name: source_name.into(),
                         line: line_no,
                         reason: format!("column {}: {field:?} is not a finite number", c + 1),
@@ -89,7 +109,7 @@ impl Table {
                 row.push(value);
             }
             if row.len() != header.len() {
-                return Err(ModelError::Csv {
+                return Err(CsvError::Csv {
                     source_name: source_name.into(),
                     line: line_no,
                     reason: format!("expected {} columns, found {}", header.len(), row.len()),
@@ -103,11 +123,11 @@ impl Table {
     /// Reads and parses a CSV file; errors name the file.
     ///
     /// # Errors
-    /// [`ModelError::Io`], or those of [`Self::parse`].
-    pub fn read(path: impl AsRef<Path>) -> Result<Self, ModelError> {
+    /// [`CsvError::Io`], or those of [`Self::parse`].
+    pub fn read(path: impl AsRef<Path>) -> Result<Self, CsvError> {
         let path = path.as_ref();
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+        let text = std::fs::read_to_string(path).map_err(|e| CsvError::Io {
             path: name.clone(),
             reason: e.to_string(),
         })?;
@@ -119,6 +139,12 @@ impl Table {
         self.header.len()
     }
 
+    /// The values of column `name`, if there is one.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let k = self.column_index(name)?;
+        Some(self.rows.iter().map(|r| r[k]).collect())
+    }
+
     /// Index of the column named `name`.
     pub fn column_index(&self, name: &str) -> Option<usize> {
         self.header.iter().position(|h| h == name)
@@ -127,11 +153,11 @@ impl Table {
     /// Appends a row.
     ///
     /// # Errors
-    /// [`ModelError::CsvFile`] when its length is not the header's or a value
+    /// [`CsvError::CsvFile`] when its length is not the header's or a value
     /// is not finite.
-    pub fn push(&mut self, row: Vec<f64>) -> Result<(), ModelError> {
+    pub fn push(&mut self, row: Vec<f64>) -> Result<(), CsvError> {
         if row.len() != self.width() {
-            return Err(ModelError::CsvFile {
+            return Err(CsvError::CsvFile {
                 source_name: "table".into(),
                 reason: format!(
                     "row {}: expected {} values, found {}",
@@ -142,7 +168,7 @@ impl Table {
             });
         }
         if row.iter().any(|x| !x.is_finite()) {
-            return Err(ModelError::CsvFile {
+            return Err(CsvError::CsvFile {
                 source_name: "table".into(),
                 reason: format!("row {}: a value is not finite", self.rows.len()),
             });
@@ -162,10 +188,10 @@ impl Table {
     /// Writes the table to a file.
     ///
     /// # Errors
-    /// [`ModelError::Io`] naming the file.
-    pub fn write_file(&self, path: impl AsRef<Path>) -> Result<(), ModelError> {
+    /// [`CsvError::Io`] naming the file.
+    pub fn write_file(&self, path: impl AsRef<Path>) -> Result<(), CsvError> {
         let path = path.as_ref();
-        let io = |e: std::io::Error| ModelError::Io {
+        let io = |e: std::io::Error| CsvError::Io {
             path: path.display().to_string(),
             reason: e.to_string(),
         };
