@@ -4,7 +4,7 @@ use crate::inputs::Inputs;
 use crate::output::{Cell, Csv};
 use crate::CliError;
 use duration::DurationModel;
-use model_file::Model;
+use model_file::AdhsmmModel as Model;
 
 /// Rows `t,state,mu,var,dmax` (SPEC section 8): eq. (5)-(9) at `u_t` and
 /// `dmax` of SPEC section 2, for every step of `inputs` and every state.

@@ -2,7 +2,9 @@
 
 use crate::CliError;
 use csv_table::Table;
-use hsmm::{fit, Demo, FitOptions, Fitted, Topology};
+use duration::DurationKind;
+use gauss::Gaussian;
+use hsmm::{fit, FitOptions, Fitted, Recording, Topology};
 use std::path::PathBuf;
 
 /// What `adhsmm fit` was asked.
@@ -38,7 +40,7 @@ pub struct FitArgs {
 }
 
 /// Reads the demonstrations and fits the model.
-pub fn run(args: &FitArgs) -> Result<Fitted, CliError> {
+pub fn run(args: &FitArgs) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
     if args.demos.is_empty() {
         return Err(CliError::input("no demonstration file given"));
     }
@@ -51,9 +53,9 @@ pub fn run(args: &FitArgs) -> Result<Fitted, CliError> {
         .iter()
         .map(|p| {
             let table = Table::read(p)?;
-            Demo::from_table(&table, &args.input_cols)
+            Recording::from_table(&table, &args.input_cols)
                 .map_err(|e| CliError::input(format!("{}: {e}", p.display())))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(fit(&demos, &options)?)
+    Ok(fit::<Gaussian, DurationKind>(&demos, &options)?)
 }

@@ -4,8 +4,8 @@ use crate::inputs::Inputs;
 use crate::output::Csv;
 use crate::CliError;
 use csv_table::Table;
-use hsmm::{forward_rows, Adhsmm};
-use model_file::Model;
+use hsmm::forward_rows;
+use model_file::AdhsmmModel as Model;
 use std::path::Path;
 
 /// Reads an observation file: `E` columns (SPEC section 7).
@@ -70,7 +70,7 @@ pub fn run(
             )));
         }
     }
-    let hsmm = Adhsmm::from_model(model);
+    let hsmm = model.hsmm().clone();
     let h = forward_rows(&hsmm, observations, inputs.map(Inputs::rows), Some(t))?;
     out.header((0..model.num_states()).map(|i| format!("h{i}")))?;
     for row in h.rows() {

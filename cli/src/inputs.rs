@@ -3,7 +3,7 @@
 
 use crate::CliError;
 use csv_table::Table;
-use model_file::Model;
+use model_file::AdhsmmModel as Model;
 use std::path::Path;
 
 /// The input `u_t` of every step.

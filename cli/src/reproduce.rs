@@ -4,8 +4,8 @@
 use crate::inputs::Inputs;
 use crate::output::Csv;
 use crate::{retrieve, CliError};
-use hsmm::{reproduction_states, Adhsmm, Reproduction};
-use model_file::Model;
+use hsmm::{reproduction_states, Reproduction};
+use model_file::AdhsmmModel as Model;
 
 /// The reproduction's state sequence.
 pub fn states(
@@ -13,7 +13,7 @@ pub fn states(
     inputs: Option<&Inputs>,
     steps: Option<usize>,
 ) -> Result<Reproduction, CliError> {
-    let hsmm = Adhsmm::from_model(model);
+    let hsmm = model.hsmm().clone();
     Ok(reproduction_states(&hsmm, inputs.map(Inputs::rows), steps)?)
 }
 

@@ -2,7 +2,7 @@
 
 use crate::output::Csv;
 use crate::CliError;
-use model_file::Model;
+use model_file::{AdhsmmModel as Model, ModelFile};
 use trajectory::{Retriever, Trajectory};
 
 /// Column names of a retrieved trajectory: `x0..`, `dx0..`, `ddx0..` (as
@@ -23,7 +23,7 @@ pub fn from_files(
     states: &std::path::Path,
     scale: f64,
 ) -> Result<(Model, Trajectory), CliError> {
-    let model = Model::load(model)?;
+    let model = ModelFile::load(model)?.model;
     let states = crate::states::read(states, model.num_states())?;
     let traj = retrieve(&model, &states, scale)?;
     Ok((model, traj))
@@ -31,7 +31,7 @@ pub fn from_files(
 
 /// Retrieves the trajectory of `states` under `model` (SPEC section 4).
 pub fn retrieve(model: &Model, states: &[usize], scale: f64) -> Result<Trajectory, CliError> {
-    let retriever = Retriever::new(model.emissions(), model.nb_deriv(), model.dt())?;
+    let retriever = Retriever::new(model.emissions(), model.nb_deriv().get(), model.dt())?;
     Ok(retriever.retrieve(states, scale)?)
 }
 

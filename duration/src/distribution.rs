@@ -10,6 +10,25 @@ pub trait DurationDistribution {
     /// `ln` of the weight of duration `d` (time steps); `-inf` for `d = 0`
     /// and `d > dmax`.
     fn log_weight(&self, d: usize) -> f64;
+
+    /// The median duration in whole steps (>= 1): the natural end of a
+    /// reproduction holds a final state this long (SPEC section 8).
+    ///
+    /// The default is the least `d` whose normalised cumulative weight over
+    /// `1..=dmax` reaches 1/2 (`O(dmax)`); a closed form may override it.
+    fn median_steps(&self) -> usize {
+        let n = self.dmax();
+        let w: Vec<f64> = (1..=n).map(|d| self.log_weight(d).exp()).collect();
+        let total: f64 = w.iter().sum();
+        let mut acc = 0.0;
+        for (i, x) in w.iter().enumerate() {
+            acc += x;
+            if acc >= 0.5 * total {
+                return i + 1;
+            }
+        }
+        n.max(1)
+    }
 }
 
 /// The normal distribution of `log d` for one state at one step:
@@ -76,14 +95,6 @@ impl LogDuration {
         self.dmax_exact
     }
 
-    /// The median duration in whole steps, `max(1, round(exp(mu)))`
-    /// (SPEC section 8, the natural end of `reproduce`). It can exceed `dmax`
-    /// by one when `var` is tiny; SPEC keeps it as is.
-    pub fn median_steps(&self) -> usize {
-        // exp(mu) <= exp(mu + 2 sqrt(var)), finite; the cast saturates.
-        (self.mu.exp().round() as usize).max(1)
-    }
-
     /// `ln N(log d | mu, var)` for any positive real `d` (no 1/d factor,
     /// SPEC section 2), ignoring `dmax`.
     pub fn log_density_at(&self, d: f64) -> f64 {
@@ -95,6 +106,14 @@ impl LogDuration {
 impl DurationDistribution for LogDuration {
     fn dmax(&self) -> usize {
         self.dmax
+    }
+
+    /// The median duration in whole steps, `max(1, round(exp(mu)))`
+    /// (SPEC section 8, the natural end of `reproduce`). It can exceed `dmax`
+    /// by one when `var` is tiny; SPEC keeps it as is.
+    fn median_steps(&self) -> usize {
+        // exp(mu) <= exp(mu + 2 sqrt(var)), finite; the cast saturates.
+        (self.mu.exp().round() as usize).max(1)
     }
 
     /// `ln N(log d | mu, var)` for `1 <= d <= dmax` (eq. 2, SPEC section 2).

@@ -75,6 +75,15 @@ impl DurationDistribution for GeometricDistribution {
             self.log_leave + (d - 1) as f64 * self.log_stay
         }
     }
+
+    /// The least `d` with `1 - stay^d >= 1/2`: `ceil(ln 0.5 / ln stay)`, at least 1.
+    fn median_steps(&self) -> usize {
+        if self.stay == 0.0 {
+            1
+        } else {
+            ((0.5f64.ln() / self.log_stay).ceil() as usize).clamp(1, self.dmax)
+        }
+    }
 }
 
 impl DurationModel for Geometric {

@@ -23,6 +23,7 @@
 
 mod distribution;
 mod error;
+mod fit;
 pub mod geometric;
 mod gmm;
 mod lognormal;
@@ -30,9 +31,11 @@ mod model;
 
 pub use distribution::{DurationDistribution, LogDuration};
 pub use error::DurationError;
+pub use fit::{DurationFitOptions, FitDuration};
+pub use geometric::Geometric;
 pub use gmm::GmmDuration;
 pub use lognormal::Lognormal;
-pub use model::{Duration, DurationModel};
+pub use model::{DurationKind, DurationModel};
 
 /// Largest `dmax` a forward variable may allocate for, in time steps (10^7:
 /// over four days at the demonstration rate of 0.04 s). The distributions

@@ -26,39 +26,39 @@ pub trait DurationModel {
 
 /// The duration models of SPEC section 2: `lognormal` or `gmm`.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Duration {
+pub enum DurationKind {
     /// Fixed `N(log d | mu, var)`.
     Lognormal(Lognormal),
     /// A GMM over `[u, log d]` conditioned on `u` (eq. 5-9).
     Gmm(GmmDuration),
 }
 
-impl From<Lognormal> for Duration {
+impl From<Lognormal> for DurationKind {
     fn from(m: Lognormal) -> Self {
-        Duration::Lognormal(m)
+        DurationKind::Lognormal(m)
     }
 }
 
-impl From<GmmDuration> for Duration {
+impl From<GmmDuration> for DurationKind {
     fn from(m: GmmDuration) -> Self {
-        Duration::Gmm(m)
+        DurationKind::Gmm(m)
     }
 }
 
-impl DurationModel for Duration {
+impl DurationModel for DurationKind {
     type Distribution = LogDuration;
 
     fn input_dim(&self) -> usize {
         match self {
-            Duration::Lognormal(m) => m.input_dim(),
-            Duration::Gmm(m) => m.input_dim(),
+            DurationKind::Lognormal(m) => m.input_dim(),
+            DurationKind::Gmm(m) => m.input_dim(),
         }
     }
 
     fn condition(&self, u: &[f64]) -> Result<LogDuration, DurationError> {
         match self {
-            Duration::Lognormal(m) => m.condition(u),
-            Duration::Gmm(m) => m.condition(u),
+            DurationKind::Lognormal(m) => m.condition(u),
+            DurationKind::Gmm(m) => m.condition(u),
         }
     }
 }
@@ -71,7 +71,7 @@ mod tests {
 
     #[test]
     fn lognormal_ignores_input_and_gmm_checks_it() {
-        let ln: Duration = Lognormal::new(2.0, 0.1).unwrap().into();
+        let ln: DurationKind = Lognormal::new(2.0, 0.1).unwrap().into();
         assert_eq!(ln.input_dim(), 0);
         assert_eq!(
             ln.condition(&[]).unwrap(),
@@ -82,7 +82,7 @@ mod tests {
             &[1.0, 0.2, 0.1, 0.2, 1.0, 0.3, 0.1, 0.3, 0.5],
         )
         .unwrap();
-        let g: Duration = GmmDuration::new(Gmm::new(vec![1.0], vec![joint]).unwrap())
+        let g: DurationKind = GmmDuration::new(Gmm::new(vec![1.0], vec![joint]).unwrap())
             .unwrap()
             .into();
         assert_eq!(g.input_dim(), 2);

@@ -25,12 +25,18 @@ pub mod gaussian;
 pub mod gmm;
 pub mod gmr;
 pub mod logsumexp;
+mod nb_deriv;
 pub mod rng;
 mod scratch;
+mod simplex;
+mod view;
 
 pub use error::GaussError;
 pub use gaussian::{Gaussian, SuffStats};
 pub use gmm::{kmeans, EmFit, EmOptions, Gmm};
 pub use gmr::Gmr;
 pub use logsumexp::{log_sum_exp, LogSumExp};
+pub use nb_deriv::{NbDeriv, NbDerivError};
 pub use rng::Rng;
+pub use simplex::{check_simplex, SimplexError, SUM_TOLERANCE};
+pub use view::GaussianView;

@@ -1,7 +1,7 @@
 //! Online filter step (K = 9, dmax ~ 100) and a 200 000-step forward
 //! variable without observations.
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use duration::{Duration, GmmDuration, Lognormal};
+use duration::{DurationKind, GmmDuration, Lognormal};
 use gauss::{Gaussian, Gmm};
 use hsmm::{forward, Adhsmm, Filter, Inputs};
 
@@ -28,7 +28,7 @@ fn cyclic_model(k: usize, gmm: bool) -> Adhsmm {
         .collect();
     // dmax = floor(exp(ln 50 + 2 sqrt(0.12))) = 100.
     let durations = (0..k)
-        .map(|_| -> Duration {
+        .map(|_| -> DurationKind {
             if gmm {
                 let g =
                     Gaussian::from_slices(&[0.0, 50f64.ln()], &[1.0, 0.05, 0.05, 0.1225]).unwrap();

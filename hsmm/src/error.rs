@@ -1,7 +1,6 @@
 use csv_table::CsvError;
 use duration::DurationError;
 use gauss::GaussError;
-use model_file::ModelError;
 use thiserror::Error;
 
 /// Errors of the hsmm crate. Messages say what and where (step, state, demo).
@@ -14,9 +13,6 @@ pub enum HsmmError {
     /// A duration model failed.
     #[error(transparent)]
     Duration(#[from] DurationError),
-    /// The model file is invalid.
-    #[error(transparent)]
-    Model(#[from] ModelError),
     /// A CSV table is invalid.
     #[error(transparent)]
     Csv(#[from] CsvError),
@@ -66,7 +62,10 @@ pub enum HsmmError {
     DurationFit { state: usize, source: DurationError },
     /// A state's emission could not be fitted.
     #[error("state {state}: emission: {source}")]
-    EmissionFit { state: usize, source: GaussError },
+    EmissionFit {
+        state: usize,
+        source: Box<HsmmError>,
+    },
     /// The run length is not determined by the arguments.
     #[error("{0}")]
     Length(String),

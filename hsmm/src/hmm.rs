@@ -1,10 +1,9 @@
 //! The hidden Markov model (Rozo et al. 2016, section 3.1, eq. 1): forward-
 //! backward in log space, Viterbi, Baum-Welch with the topology fixed (a zero
 //! transition stays zero), and its view as an HSMM with geometric durations.
-use crate::{Emission, Hsmm, HsmmError};
+use crate::{Emission, FitEmission, Hsmm, HsmmError};
 use duration::geometric::Geometric;
 use gauss::log_sum_exp;
-use nalgebra::DMatrix;
 
 /// An HMM: prior `Pi`, transitions `a_{i,j}` including the self-transitions,
 /// one emission per state.
@@ -29,14 +28,14 @@ pub struct Posterior {
 
 /// Options of [`Hmm::baum_welch`].
 #[derive(Debug, Clone, PartialEq)]
-pub struct BaumWelchOptions {
+pub struct BaumWelchOptions<P> {
     /// Most iterations.
     pub max_iterations: usize,
     /// Stop when an iteration raises the log-likelihood by at most
     /// `tolerance * max(1, |log-likelihood|)`.
     pub tolerance: f64,
-    /// Prior scatter of every emission's M-step (E x E).
-    pub psi: DMatrix<f64>,
+    /// Prior of every emission's M-step (Gaussian: the scatter `psi`, E x E).
+    pub emission_prior: P,
 }
 
 /// What [`Hmm::baum_welch`] did.
@@ -109,7 +108,7 @@ impl<E: Emission> Hmm<E> {
     /// # Errors
     /// [`HsmmError::Dimension`] / [`HsmmError::NonFinite`] naming the row.
     pub fn log_emissions(&self, obs: &[Vec<f64>]) -> Result<Vec<f64>, HsmmError> {
-        let e = self.emissions[0].dim();
+        let e = self.emissions[0].emission_dim();
         let mut out = Vec::with_capacity(obs.len() * self.num_states());
         for (t, x) in obs.iter().enumerate() {
             if x.len() != e {
@@ -266,9 +265,13 @@ impl<E: Emission> Hmm<E> {
     pub fn baum_welch(
         &mut self,
         sequences: &[Vec<Vec<f64>>],
-        options: &BaumWelchOptions,
-    ) -> Result<BaumWelchReport, HsmmError> {
+        options: &BaumWelchOptions<E::Prior>,
+    ) -> Result<BaumWelchReport, HsmmError>
+    where
+        E: FitEmission,
+    {
         let k = self.num_states();
+        let dim = self.emissions[0].emission_dim();
         let samples: Vec<&[f64]> = sequences
             .iter()
             .flat_map(|s| s.iter().map(|x| x.as_slice()))
@@ -318,8 +321,12 @@ impl<E: Emission> Hmm<E> {
                     }
                 }
                 if weights[i].iter().sum::<f64>() > 1e-9 {
-                    self.emissions[i] = E::fit_weighted(&samples, &weights[i], &options.psi)
-                        .map_err(|source| HsmmError::EmissionFit { state: i, source })?;
+                    self.emissions[i] =
+                        E::fit_weighted(&samples, &weights[i], dim, &options.emission_prior)
+                            .map_err(|source| HsmmError::EmissionFit {
+                                state: i,
+                                source: Box::new(source),
+                            })?;
                 }
             }
         }

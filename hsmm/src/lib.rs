@@ -8,16 +8,17 @@
 //!
 //! - [`forward`] / [`forward_rows`] (`adhsmm forward`): `h_t` of eq. (3),
 //!   the online [`Filter`] run T times (eq. 3 itself: `src/forward.rs`, `Recursion::advance`).
-//! - [`fit`] (`adhsmm fit`): [`Demo`]s + [`FitOptions`] -> `model_file::Model`.
+//! - [`fit`] (`adhsmm fit`): [`Recording`]s + [`FitOptions`] -> [`Fitted`]
+//!   (a [`Model`]: the [`Hsmm`] with `nb_deriv` and `dt`, and a [`TrainingReport`]).
 //! - [`reproduction_states`] (`adhsmm reproduce`): the state sequence.
 //! - [`Hmm`]: forward-backward, Viterbi, Baum-Welch (trains the emissions).
 //!
 //! ```
-//! use duration::{Duration, Lognormal};
+//! use duration::{DurationKind, Lognormal};
 //! use gauss::Gaussian;
 //! use hsmm::{forward, Adhsmm, Inputs};
 //! // Two states, left-right, each held about exp(2.3) = 10 steps.
-//! let d = || Duration::from(Lognormal::new(2.3, 0.01).unwrap());
+//! let d = || DurationKind::from(Lognormal::new(2.3, 0.01).unwrap());
 //! let g = |m: f64| Gaussian::from_slices(&[m], &[0.1]).unwrap();
 //! let model = Adhsmm::new(
 //!     vec![1.0, 0.0],
@@ -36,15 +37,17 @@ mod error;
 mod filter;
 mod forward;
 mod hmm;
-mod learn;
+pub mod learn;
 mod reproduce;
 mod semi_markov;
 
-pub use emission::Emission;
+pub use emission::{Emission, FitEmission, SuffStat};
 pub use error::HsmmError;
 pub use filter::{Filter, FilterStep, HISTORY_FACTOR, MIN_HISTORY};
 pub use forward::{forward, forward_rows, Inputs, StateProbabilities, TabulatedDuration};
 pub use hmm::{BaumWelchOptions, BaumWelchReport, Hmm, Posterior};
-pub use learn::{fit, visits, Demo, FitOptions, Fitted, Topology, Visit};
+pub use learn::{
+    fit, visits, FitOptions, Fitted, Recording, Topology, TrainingReport, Visit, FIT_METHOD,
+};
 pub use reproduce::{most_likely_state, reproduction_states, End, Reproduction, MAX_NATURAL_STEPS};
-pub use semi_markov::{Adhsmm, Hsmm};
+pub use semi_markov::{Adhsmm, Hsmm, Model};

@@ -2,9 +2,9 @@
 //! paper's Fig. 3, 6, 7): `s_t = argmax_i h_{t,i}` of the forward variable
 //! without observations, driven by the input.
 use crate::filter::Filter;
-use crate::forward::Inputs;
+use crate::forward::{Inputs, TabulatedDuration};
 use crate::{Emission, Hsmm, HsmmError};
-use duration::{DurationModel, LogDuration, MAX_DMAX};
+use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 
 /// Longest run that ends at the task's natural end.
 pub const MAX_NATURAL_STEPS: usize = 100_000;
@@ -44,8 +44,9 @@ pub struct Reproduction {
 ///   its last row.
 /// - else a multi-row input: one step per row, as above.
 /// - else the natural end: the run stops once a final state (transition row
-///   all 0) has been the most likely state for `max(1, round(exp(mu_hat)))`
-///   consecutive steps (its median at the input of that step), or before the
+///   all 0) has been the most likely state for its median duration
+///   ([`DurationDistribution::median_steps`] at the input of that step;
+///   lognormal: `max(1, round(exp(mu_hat)))`) consecutive steps, or before the
 ///   step where the forward variable vanishes, whichever comes first, and
 ///   after [`MAX_NATURAL_STEPS`] at the most.
 ///
@@ -53,11 +54,14 @@ pub struct Reproduction {
 /// [`HsmmError::Length`] for `steps = Some(0)` or a natural end asked of a
 /// model without a final state; those of [`Inputs::from_table`] and
 /// [`Filter::step`].
-pub fn reproduction_states<E: Emission, D: DurationModel<Distribution = LogDuration>>(
+pub fn reproduction_states<E: Emission, D: DurationModel>(
     model: &Hsmm<E, D>,
     inputs: Option<&[Vec<f64>]>,
     steps: Option<usize>,
-) -> Result<Reproduction, HsmmError> {
+) -> Result<Reproduction, HsmmError>
+where
+    D::Distribution: TabulatedDuration,
+{
     let u = Inputs::from_table(inputs, model.input_dim())?;
     let length = match (steps, u.rows()) {
         (Some(0), _) => return Err(HsmmError::Length("--steps must be at least 1".into())),
@@ -93,11 +97,14 @@ pub fn most_likely_state(h: &[f64]) -> usize {
     best
 }
 
-fn run<E: Emission, D: DurationModel<Distribution = LogDuration>>(
+fn run<E: Emission, D: DurationModel>(
     mut filter: Filter<'_, E, D>,
     u: Inputs<'_>,
     length: Option<usize>,
-) -> Result<Reproduction, HsmmError> {
+) -> Result<Reproduction, HsmmError>
+where
+    D::Distribution: TabulatedDuration,
+{
     let limit = length.unwrap_or(MAX_NATURAL_STEPS);
     let mut states = Vec::new();
     states

@@ -2,10 +2,8 @@
 //! model per state, generic over both (HSMM with lognormal durations, ADHSMM
 //! with input-conditioned ones, HMM with geometric ones: one code path).
 use crate::{Emission, HsmmError};
-use duration::{Duration, DurationModel};
-use gauss::Gaussian;
-use model_file::{Model, ModelParts, SUM_TOLERANCE};
-use serde_json::{Map, Value};
+use duration::{DurationKind, DurationModel};
+use gauss::{Gaussian, NbDeriv, SimplexError};
 
 /// An HSMM (Rozo et al. 2016, section 3.1): `Pi_i`, `a_{j,i}`, emissions
 /// `N_{s,i}` and duration models `P_i(log d | u)`.
@@ -22,7 +20,7 @@ pub struct Hsmm<E, D> {
 }
 
 /// The model of the file format: Gaussian emissions, lognormal or GMM durations.
-pub type Adhsmm = Hsmm<Gaussian, Duration>;
+pub type Adhsmm = Hsmm<Gaussian, DurationKind>;
 
 impl<E: Emission, D: DurationModel> Hsmm<E, D> {
     /// Checks and assembles a model.
@@ -65,13 +63,13 @@ impl<E: Emission, D: DurationModel> Hsmm<E, D> {
                 format!("{} entries, expected K = {k}", emissions.len()),
             ));
         }
-        if let Some(i) = emissions.iter().position(|e| e.dim() != emissions[0].dim()) {
+        let e = emissions[0].emission_dim();
+        if let Some(i) = emissions.iter().position(|x| x.emission_dim() != e) {
             return Err(bad(
-                format!("emissions[{i}]"),
+                format!("emissions[{i}].mean"),
                 format!(
-                    "dimension {}, but emissions[0] has {}",
-                    emissions[i].dim(),
-                    emissions[0].dim()
+                    "{} values, expected E = {e} as in emissions[0]",
+                    emissions[i].emission_dim()
                 ),
             ));
         }
@@ -81,18 +79,21 @@ impl<E: Emission, D: DurationModel> Hsmm<E, D> {
                 format!("{} entries, expected K = {k}", durations.len()),
             ));
         }
-        let m = durations.iter().map(|d| d.input_dim()).max().unwrap_or(0);
-        if let Some(i) = durations
-            .iter()
-            .position(|d| d.input_dim() != 0 && d.input_dim() != m)
-        {
-            return Err(bad(
-                format!("durations[{i}]"),
-                format!(
-                    "input dimension {}, another state has {m}",
-                    durations[i].input_dim()
-                ),
-            ));
+        // The first duration that reads an input fixes the input dimension.
+        if let Some(j) = durations.iter().position(|d| d.input_dim() != 0) {
+            let m = durations[j].input_dim();
+            if let Some(i) = durations
+                .iter()
+                .position(|d| d.input_dim() != 0 && d.input_dim() != m)
+            {
+                return Err(bad(
+                    format!("durations[{i}].input_dim"),
+                    format!(
+                        "{} but durations[{j}].input_dim is {m}",
+                        durations[i].input_dim()
+                    ),
+                ));
+            }
         }
         Ok(Hsmm {
             prior,
@@ -129,7 +130,7 @@ impl<E: Emission, D: DurationModel> Hsmm<E, D> {
 
     /// Observation dimension E.
     pub fn emission_dim(&self) -> usize {
-        self.emissions[0].dim()
+        self.emissions[0].emission_dim()
     }
 
     /// Number of input values the durations read (0: none reads an input).
@@ -149,55 +150,78 @@ impl<E: Emission, D: DurationModel> Hsmm<E, D> {
     }
 }
 
-impl Adhsmm {
-    /// The model of a validated model file.
-    pub fn from_model(model: &Model) -> Self {
-        Hsmm {
-            prior: model.prior().to_vec(),
-            transition: model.transition().to_vec(),
-            emissions: model.emissions().to_vec(),
-            durations: model.durations().to_vec(),
+/// A model with the sampling of its observations: `nb_deriv` blocks
+/// `[x, dx, ddx]` a step `dt` seconds apart (SPEC section 1). What
+/// [`crate::fit`] returns and the model file stores.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model<E, D> {
+    hsmm: Hsmm<E, D>,
+    nb_deriv: NbDeriv,
+    dt: f64,
+}
+
+impl<E: Emission, D: DurationModel> Model<E, D> {
+    /// # Errors
+    /// [`HsmmError::InvalidModel`]: `dt` not finite positive (field `dt`),
+    /// `E` not a multiple of `nb_deriv` (field `emissions[0].mean`).
+    pub fn new(hsmm: Hsmm<E, D>, nb_deriv: NbDeriv, dt: f64) -> Result<Self, HsmmError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(HsmmError::InvalidModel {
+                field: "dt".into(),
+                reason: format!("{dt} is not a finite positive number"),
+            });
         }
+        let e = hsmm.emission_dim();
+        if e % nb_deriv.get() != 0 {
+            return Err(HsmmError::InvalidModel {
+                field: "emissions[0].mean".into(),
+                reason: format!("E = {e} values is not a multiple of nb_deriv = {nb_deriv}"),
+            });
+        }
+        Ok(Model { hsmm, nb_deriv, dt })
     }
 
-    /// The model file of this model, with `nb_deriv`, `dt` and extra
-    /// top-level fields (training metadata).
-    ///
-    /// # Errors
-    /// [`HsmmError::Model`] when [`Model::new`] refuses the parts.
-    pub fn to_model(
-        &self,
-        nb_deriv: usize,
-        dt: f64,
-        metadata: Map<String, Value>,
-    ) -> Result<Model, HsmmError> {
-        Ok(Model::new(ModelParts {
-            nb_deriv,
-            dt,
-            prior: self.prior.clone(),
-            transition: self.transition.clone(),
-            emissions: self.emissions.clone(),
-            durations: self.durations.clone(),
-            metadata,
-        })?)
+    /// The HSMM.
+    pub fn hsmm(&self) -> &Hsmm<E, D> {
+        &self.hsmm
+    }
+
+    /// The HSMM, `nb_deriv` and `dt`.
+    pub fn into_parts(self) -> (Hsmm<E, D>, NbDeriv, f64) {
+        (self.hsmm, self.nb_deriv, self.dt)
+    }
+
+    /// Derivative blocks per observation.
+    pub fn nb_deriv(&self) -> NbDeriv {
+        self.nb_deriv
+    }
+
+    /// Time step in seconds.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Position dimension `D = E / nb_deriv`.
+    pub fn position_dim(&self) -> usize {
+        self.hsmm.emission_dim() / self.nb_deriv.get()
+    }
+}
+
+impl<E, D> std::ops::Deref for Model<E, D> {
+    type Target = Hsmm<E, D>;
+    fn deref(&self) -> &Hsmm<E, D> {
+        &self.hsmm
     }
 }
 
 fn check_simplex(field: String, p: &[f64], may_be_zero: bool) -> Result<(), HsmmError> {
-    if let Some(j) = p.iter().position(|&x| !(x.is_finite() && x >= 0.0)) {
-        return Err(HsmmError::InvalidModel {
-            field: format!("{field}[{j}]"),
-            reason: format!("{} is not a finite non-negative number", p[j]),
-        });
-    }
-    let sum: f64 = p.iter().sum();
-    if (sum - 1.0).abs() > SUM_TOLERANCE && !(may_be_zero && sum == 0.0) {
-        return Err(HsmmError::InvalidModel {
-            field,
-            reason: format!("sums to {sum}, expected 1"),
-        });
-    }
-    Ok(())
+    gauss::check_simplex(p, may_be_zero).map_err(|e| HsmmError::InvalidModel {
+        field: match e {
+            SimplexError::Entry { index, .. } => format!("{field}[{index}]"),
+            SimplexError::Sum { .. } => field,
+        },
+        reason: e.to_string(),
+    })
 }
 
 #[cfg(test)]
@@ -211,7 +235,7 @@ mod tests {
 
     #[test]
     fn validation_names_the_field() {
-        let ln = || Duration::from(Lognormal::new(1.0, 0.1).unwrap());
+        let ln = || DurationKind::from(Lognormal::new(1.0, 0.1).unwrap());
         let err = |p: Vec<f64>, a: Vec<Vec<f64>>| {
             Adhsmm::new(p, a, vec![g(0.0), g(1.0)], vec![ln(), ln()])
                 .unwrap_err()
@@ -232,7 +256,13 @@ mod tests {
         )
         .unwrap();
         assert!(m.is_final(1) && !m.is_final(0) && !m.is_final(7));
-        let file = m.to_model(1, 0.1, Map::new()).unwrap();
-        assert_eq!(Adhsmm::from_model(&file), m);
+        let timed = Model::new(m.clone(), NbDeriv::ONE, 0.1).unwrap();
+        assert_eq!((timed.hsmm(), timed.position_dim()), (&m, 1));
+        let e = Model::new(m.clone(), NbDeriv::TWO, 0.1).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "emissions[0].mean: E = 1 values is not a multiple of nb_deriv = 2"
+        );
+        assert!(Model::new(m, NbDeriv::ONE, -1.0).is_err());
     }
 }

@@ -3,7 +3,7 @@
 mod common;
 
 use common::{normalise, random_model, random_rows, reference_log_alpha};
-use duration::{Duration, DurationDistribution, DurationModel, GmmDuration, Lognormal};
+use duration::{DurationDistribution, DurationKind, DurationModel, GmmDuration, Lognormal};
 use gauss::{Gaussian, Gmm, Rng};
 use hsmm::{forward, forward_rows, most_likely_state, Adhsmm, Filter, HsmmError, Inputs};
 use proptest::prelude::*;
@@ -25,7 +25,7 @@ fn lognormal_chain(medians: &[f64], var: f64, cyclic: bool) -> Adhsmm {
         .collect();
     let du = medians
         .iter()
-        .map(|m| Duration::from(Lognormal::new(m.ln(), var).unwrap()))
+        .map(|m| DurationKind::from(Lognormal::new(m.ln(), var).unwrap()))
         .collect();
     Adhsmm::new(prior, a, em, du).unwrap()
 }
@@ -291,7 +291,8 @@ fn unlikely_observations_keep_precision() {
 fn growing_dmax_beyond_the_history() {
     // log d = 0.01 u + 1.5: u from 0 to 700 takes dmax from ~5 to ~5000.
     let joint = Gaussian::from_slices(&[0.0, 1.5], &[1e4, 100.0, 100.0, 1.01]).unwrap();
-    let d = Duration::from(GmmDuration::new(Gmm::new(vec![1.0], vec![joint]).unwrap()).unwrap());
+    let d =
+        DurationKind::from(GmmDuration::new(Gmm::new(vec![1.0], vec![joint]).unwrap()).unwrap());
     let g = Gaussian::from_slices(&[0.0], &[1.0]).unwrap();
     let model = Adhsmm::new(vec![1.0], vec![vec![1.0]], vec![g], vec![d]).unwrap();
     let steps = 700;

@@ -90,7 +90,7 @@ proptest! {
                 truth.emissions()[s].sample(&mut r).iter().copied().collect()
             }).collect()
         }).collect();
-        let opts = BaumWelchOptions { max_iterations: 15, tolerance: 0.0, psi: DMatrix::identity(2, 2) * 1e-9 };
+        let opts = BaumWelchOptions { max_iterations: 15, tolerance: 0.0, emission_prior: DMatrix::identity(2, 2) * 1e-9 };
         let report = hmm.baum_welch(&seqs, &opts).unwrap();
         for w in report.history.windows(2) {
             prop_assert!(w[1] >= w[0] - 1e-7 * w[0].abs().max(1.0), "{:?}", report.history);

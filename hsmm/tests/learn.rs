@@ -1,9 +1,9 @@
 //! Learning from demonstrations and the reproduction state sequence.
 mod common;
 
-use duration::{DurationModel, GmmDuration};
+use duration::{DurationKind, DurationModel, GmmDuration};
 use gauss::{Gaussian, Gmm, Rng};
-use hsmm::{fit, reproduction_states, Adhsmm, Demo, End, FitOptions, HsmmError, Topology};
+use hsmm::{fit, reproduction_states, End, FitOptions, HsmmError, Recording, Topology};
 
 /// A demo of a left-right process: state i held `durations[i]` steps at
 /// level `levels[i]` (reached by a linear ramp of `ramp` steps), with noise;
@@ -15,7 +15,7 @@ fn piecewise_demo(
     u: f64,
     noise: f64,
     ramp: usize,
-) -> Demo {
+) -> Recording {
     let mut x: Vec<f64> = Vec::new();
     for (&level, &d) in levels.iter().zip(durations) {
         let from = x.last().copied().unwrap_or(level);
@@ -25,7 +25,7 @@ fn piecewise_demo(
         }
     }
     let n = x.len();
-    Demo::new(x.into_iter().map(|v| vec![v]).collect(), vec![vec![u]; n]).unwrap()
+    Recording::new(x.into_iter().map(|v| vec![v]).collect(), vec![vec![u]; n]).unwrap()
 }
 
 /// Demonstrations sampled from a known ADHSMM: 3 left-right states whose
@@ -62,13 +62,13 @@ fn fit_recovers_the_duration_dependence_on_the_input() {
         demos.push(piecewise_demo(&mut r, &[0.0, 1.0, 2.0], &d, u, 0.01, 1));
     }
     let opts = FitOptions::new(3, 1, 0.04).unwrap().with_seed(1);
-    let fitted = fit(&demos, &opts).unwrap();
+    let fitted = fit::<Gaussian, DurationKind>(&demos, &opts).unwrap();
     for (p, d) in fitted.segmentations.iter().zip(&truth_d) {
         let lens: Vec<usize> = hsmm::visits(p).iter().map(|v| v.len).collect();
         assert_eq!(&lens, d, "the segmentation recovers the sampled durations");
     }
-    assert_eq!(fitted.visits, vec![15, 15, 15]);
-    let model = Adhsmm::from_model(&fitted.model);
+    assert_eq!(fitted.report.visits, vec![15, 15, 15]);
+    let model = fitted.model.hsmm().clone();
     for i in 0..3 {
         let lo = model.durations()[i].condition(&[1.0]).unwrap().mu();
         let hi = model.durations()[i].condition(&[5.0]).unwrap().mu();
@@ -86,15 +86,15 @@ fn fit_recovers_the_duration_dependence_on_the_input() {
     }
     assert_eq!(model.transition()[0], vec![0.0, 1.0, 0.0]);
     assert!(model.is_final(2) && model.prior() == [1.0, 0.0, 0.0]);
-    let training = &fitted.model.metadata()["training"];
-    assert_eq!(training["states"], 3);
-    assert_eq!(training["topology"], "left-right");
-    assert!(training["log_likelihood"].as_f64().unwrap().is_finite());
+    let training = &fitted.report;
+    assert_eq!(training.states, 3);
+    assert_eq!(training.topology, Topology::LeftRight);
+    assert!(training.log_likelihood.is_finite());
 }
 
 /// Pouring-like demos: rotate, hold the tilt longer for a heavier bottle,
 /// rotate back, rest. Input = the bottle's weight, constant per demo.
-fn pouring_demos(r: &mut Rng) -> (Vec<Demo>, Vec<(f64, usize)>) {
+fn pouring_demos(r: &mut Rng) -> (Vec<Recording>, Vec<(f64, usize)>) {
     let mut demos = Vec::new();
     let mut lengths = Vec::new();
     for &w in &[0.2, 1.0] {
@@ -116,7 +116,7 @@ fn pouring_demos(r: &mut Rng) -> (Vec<Demo>, Vec<(f64, usize)>) {
             let rows: Vec<Vec<f64>> = x.iter().map(|v| vec![v + 0.003 * r.normal()]).collect();
             lengths.push((w, rows.len()));
             let n = rows.len();
-            demos.push(Demo::new(rows, vec![vec![w]; n]).unwrap());
+            demos.push(Recording::new(rows, vec![vec![w]; n]).unwrap());
         }
     }
     (demos, lengths)
@@ -127,8 +127,8 @@ fn pouring_reproduction_lasts_between_the_demonstrations() {
     let mut r = Rng::new(5);
     let (demos, lengths) = pouring_demos(&mut r);
     let opts = FitOptions::new(4, 2, 0.04).unwrap();
-    let fitted = fit(&demos, &opts).unwrap();
-    let model = Adhsmm::from_model(&fitted.model);
+    let fitted = fit::<Gaussian, DurationKind>(&demos, &opts).unwrap();
+    let model = fitted.model.hsmm().clone();
     let run = |w: f64| reproduction_states(&model, Some(&[vec![w]]), None).unwrap();
     let (light, mid, heavy) = (run(0.2), run(0.6), run(1.0));
     let light_max = lengths
@@ -179,27 +179,28 @@ fn fit_is_deterministic() {
             .unwrap()
             .with_topology(topology)
             .with_seed(3);
-        let a = fit(&demos, &opts).unwrap().model.to_json();
-        let b = fit(&demos, &opts).unwrap().model.to_json();
+        let a = fit::<Gaussian, DurationKind>(&demos, &opts).unwrap();
+        let b = fit::<Gaussian, DurationKind>(&demos, &opts).unwrap();
         assert_eq!(a, b);
-        assert!(!a.contains("NaN") && !a.contains("null"));
+        assert!(!format!("{a:?}").contains("NaN"));
     }
 }
 
 #[test]
 fn lognormal_durations_without_input() {
     let mut r = Rng::new(2);
-    let demos: Vec<Demo> = (0..4)
+    let demos: Vec<Recording> = (0..4)
         .map(|n| {
             let d = [10 + n, 20 - n, 8];
             let demo = piecewise_demo(&mut r, &[0.0, 1.0, -1.0], &d, 0.0, 0.01, 3);
-            let pos: Vec<Vec<f64>> = demo.observations(1, 0.1);
-            Demo::new(pos, Vec::new()).unwrap()
+            let pos: Vec<Vec<f64>> = demo.observations(gauss::NbDeriv::ONE, 0.1);
+            Recording::new(pos, Vec::new()).unwrap()
         })
         .collect();
-    let fitted = fit(&demos, &FitOptions::new(3, 3, 0.1).unwrap()).unwrap();
+    let fitted =
+        fit::<Gaussian, DurationKind>(&demos, &FitOptions::new(3, 3, 0.1).unwrap()).unwrap();
     assert_eq!(fitted.model.input_dim(), 0);
-    let model = Adhsmm::from_model(&fitted.model);
+    let model = fitted.model.hsmm().clone();
     // The last state is always visited for 8 - 2 steps (nb_deriv = 3 drops two rows):
     // the variance floor keeps dmax at or above it.
     let last = model.durations()[2].condition(&[]).unwrap();
@@ -213,17 +214,18 @@ fn too_little_data_says_what_is_missing() {
     let mut r = Rng::new(4);
     let demo = |r: &mut Rng, n: usize| piecewise_demo(r, &[0.0, 1.0], &[n, n], 1.0, 0.01, 3);
     let opts = FitOptions::new(2, 3, 0.1).unwrap();
-    let short = Demo::new(vec![vec![0.0], vec![1.0]], Vec::new()).unwrap();
-    let e = fit(std::slice::from_ref(&short), &opts).unwrap_err();
+    let short = Recording::new(vec![vec![0.0], vec![1.0]], Vec::new()).unwrap();
+    let e = fit::<Gaussian, DurationKind>(std::slice::from_ref(&short), &opts).unwrap_err();
     assert_eq!(e.to_string(), "demo 0: 2 rows, fewer than nb_deriv = 3");
-    let e = fit(
+    let e = fit::<Gaussian, DurationKind>(
         &[demo(&mut r, 1), short],
         &FitOptions::new(2, 2, 0.1).unwrap(),
     )
     .unwrap_err();
     assert!(e.to_string().starts_with("demo 1:"), "{e}");
-    let tiny = Demo::new(vec![vec![0.0], vec![1.0], vec![2.0]], Vec::new()).unwrap();
-    let e = fit(&[tiny], &FitOptions::new(5, 1, 0.1).unwrap()).unwrap_err();
+    let tiny = Recording::new(vec![vec![0.0], vec![1.0], vec![2.0]], Vec::new()).unwrap();
+    let e =
+        fit::<Gaussian, DurationKind>(&[tiny], &FitOptions::new(5, 1, 0.1).unwrap()).unwrap_err();
     assert_eq!(
         e.to_string(),
         "3 observations in all, fewer than the K = 5 states need"
@@ -234,7 +236,7 @@ fn too_little_data_says_what_is_missing() {
         .unwrap()
         .with_duration_components(3)
         .unwrap();
-    let e = fit(&two, &opts).unwrap_err();
+    let e = fit::<Gaussian, DurationKind>(&two, &opts).unwrap_err();
     assert!(matches!(e, HsmmError::DurationFit { state: 0, .. }), "{e}");
     assert!(
         e.to_string()
@@ -260,8 +262,11 @@ fn too_little_data_says_what_is_missing() {
 #[test]
 fn demo_from_a_table_splits_inputs_and_positions() {
     let t = csv_table::Table::parse("x,w,y\n1,5,2\n3,5,4\n", "d.csv").unwrap();
-    let d = Demo::from_table(&t, &["w"]).unwrap();
+    let d = Recording::from_table(&t, &["w"]).unwrap();
     assert_eq!((d.position_dim(), d.input_dim(), d.len()), (2, 1, 2));
-    assert_eq!(d.observations(2, 0.5), vec![vec![1.0, 2.0, 4.0, 4.0]]);
-    assert!(Demo::from_table(&t, &["z"]).is_err());
+    assert_eq!(
+        d.observations(gauss::NbDeriv::TWO, 0.5),
+        vec![vec![1.0, 2.0, 4.0, 4.0]]
+    );
+    assert!(Recording::from_table(&t, &["z"]).is_err());
 }

@@ -30,3 +30,13 @@ impl ModelError {
         }
     }
 }
+
+impl From<hsmm::HsmmError> for ModelError {
+    /// A check of the model: [`hsmm::HsmmError::InvalidModel`] names its field.
+    fn from(e: hsmm::HsmmError) -> Self {
+        match e {
+            hsmm::HsmmError::InvalidModel { field, reason } => ModelError::Field { field, reason },
+            other => ModelError::field("(model)", other.to_string()),
+        }
+    }
+}

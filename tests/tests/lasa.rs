@@ -5,7 +5,9 @@
 
 use adhsmm_tests::{mean_distance, repo_data, resample};
 use csv_table::Table;
-use hsmm::{fit, reproduction_states, Adhsmm, Demo, FitOptions};
+use duration::DurationKind;
+use gauss::Gaussian;
+use hsmm::{fit, reproduction_states, FitOptions, Recording};
 use trajectory::Retriever;
 
 /// dt of each shape, from the data's README.
@@ -29,14 +31,14 @@ fn reproductions_of_lasa_shapes_follow_the_demonstrations() {
         let tables: Vec<Table> = (0..7)
             .map(|n| Table::read(root.join(shape).join(format!("demo_{n}.csv"))).unwrap())
             .collect();
-        let demos: Vec<Demo> = tables
+        let demos: Vec<Recording> = tables
             .iter()
-            .map(|t| Demo::from_table(t, &[] as &[&str]).unwrap())
+            .map(|t| Recording::from_table(t, &[] as &[&str]).unwrap())
             .collect();
         let options = FitOptions::new(8, 2, dt).unwrap().with_seed(1);
-        let fitted = fit(&demos, &options).unwrap();
+        let fitted = fit::<Gaussian, DurationKind>(&demos, &options).unwrap();
         let model = &fitted.model;
-        let rep = reproduction_states(&Adhsmm::from_model(model), None, None).unwrap();
+        let rep = reproduction_states(model.hsmm(), None, None).unwrap();
         let traj = Retriever::new(model.emissions(), 2, dt)
             .unwrap()
             .retrieve(&rep.states, 1.0)

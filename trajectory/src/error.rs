@@ -1,4 +1,4 @@
-use gauss::GaussError;
+use gauss::{GaussError, NbDerivError};
 use thiserror::Error;
 
 /// Errors of trajectory retrieval.
@@ -6,8 +6,8 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum TrajectoryError {
     /// `nb_deriv` is not 1, 2 or 3.
-    #[error("nb_deriv: must be 1, 2 or 3, got {0}")]
-    NbDeriv(usize),
+    #[error("nb_deriv: {0}")]
+    NbDeriv(#[from] NbDerivError),
     /// The time step is not a positive finite number (or so small that the
     /// difference coefficients overflow).
     #[error("dt: must be finite and > 0 with 1/dt^2 finite, got {0}")]

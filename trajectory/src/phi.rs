@@ -1,6 +1,7 @@
 //! The dynamic-feature operator `Phi` of eq. (12)-(14) with SPEC's border rule.
 
 use crate::TrajectoryError;
+use gauss::NbDeriv;
 use nalgebra::DMatrix;
 
 /// The operator `zeta = Phi x` (eq. 12-14) for `D` dimensions and
@@ -10,7 +11,7 @@ use nalgebra::DMatrix;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Phi {
     d: usize,
-    nb_deriv: usize,
+    nb_deriv: NbDeriv,
     dt: f64,
     /// `coef[k][j]`: weight of `x_{t+j}` in the derivative of order `k`.
     coef: [[f64; 3]; 3],
@@ -23,9 +24,7 @@ impl Phi {
     /// [`TrajectoryError::NbDeriv`], [`TrajectoryError::Dt`],
     /// [`TrajectoryError::Length`] for `d = 0`.
     pub fn new(d: usize, nb_deriv: usize, dt: f64) -> Result<Self, TrajectoryError> {
-        if !(1..=3).contains(&nb_deriv) {
-            return Err(TrajectoryError::NbDeriv(nb_deriv));
-        }
+        let nb_deriv = NbDeriv::new(nb_deriv)?;
         let inv_dt2 = 1.0 / (dt * dt);
         if !(dt > 0.0 && dt.is_finite() && inv_dt2.is_finite()) {
             return Err(TrajectoryError::Dt(dt));
@@ -58,7 +57,7 @@ impl Phi {
 
     /// Number of blocks per observation (1, 2 or 3).
     pub fn nb_deriv(&self) -> usize {
-        self.nb_deriv
+        self.nb_deriv.get()
     }
 
     /// Time step.
@@ -68,13 +67,13 @@ impl Phi {
 
     /// Observation dimension `E = D * nb_deriv`.
     pub fn emission_dim(&self) -> usize {
-        self.d * self.nb_deriv
+        self.d * self.nb_deriv.get()
     }
 
     /// Number of derivative blocks kept at step `t` of `len` (border rule,
     /// SPEC section 4): `min(nb_deriv, len - t)`, at least 1 for `t < len`.
     pub fn kept(&self, t: usize, len: usize) -> usize {
-        self.nb_deriv.min(len.saturating_sub(t))
+        self.nb_deriv.get().min(len.saturating_sub(t))
     }
 
     /// The local operator of eq. (12) restricted to the first `m` blocks:
@@ -97,7 +96,7 @@ impl Phi {
     pub(crate) fn apply_step(&self, x: &[f64], len: usize, t: usize, out: &mut [f64]) {
         let d = self.d;
         let m = self.kept(t, len);
-        for k in 0..self.nb_deriv {
+        for k in 0..self.nb_deriv.get() {
             for p in 0..d {
                 out[k * d + p] = if k < m {
                     (0..=k).map(|j| self.coef[k][j] * x[(t + j) * d + p]).sum()
@@ -163,7 +162,10 @@ mod tests {
 
     #[test]
     fn bad_parameters() {
-        assert_eq!(Phi::new(1, 4, 0.1), Err(TrajectoryError::NbDeriv(4)));
+        assert_eq!(
+            Phi::new(1, 4, 0.1),
+            Err(TrajectoryError::NbDeriv(gauss::NbDerivError(4)))
+        );
         assert!(matches!(Phi::new(1, 2, 0.0), Err(TrajectoryError::Dt(_))));
         assert!(matches!(
             Phi::new(1, 2, f64::NAN),

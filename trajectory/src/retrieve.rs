@@ -4,7 +4,7 @@
 use crate::banded::{BandSpd, NotPositiveDefinite};
 use crate::phi::Phi;
 use crate::TrajectoryError;
-use gauss::{GaussError, Gaussian};
+use gauss::{GaussError, Gaussian, GaussianView, NbDeriv};
 use nalgebra::DMatrix;
 
 /// The whitened rows of every state and border case, precomputed and
@@ -38,12 +38,22 @@ impl Retriever {
     /// [`TrajectoryError::Dt`], [`TrajectoryError::EmissionDim`],
     /// [`TrajectoryError::Emission`] when a marginal covariance is not
     /// numerically positive definite.
-    pub fn new(emissions: &[Gaussian], nb_deriv: usize, dt: f64) -> Result<Self, TrajectoryError> {
-        if !(1..=3).contains(&nb_deriv) {
-            return Err(TrajectoryError::NbDeriv(nb_deriv));
+    pub fn new<G: GaussianView>(
+        emissions: &[G],
+        nb_deriv: usize,
+        dt: f64,
+    ) -> Result<Self, TrajectoryError> {
+        let nb_deriv = NbDeriv::new(nb_deriv)?.get();
+        if emissions.is_empty() {
+            return Err(TrajectoryError::NoEmissions);
         }
-        let first = emissions.first().ok_or(TrajectoryError::NoEmissions)?;
-        let e = first.dim();
+        let fail = |index| move |source| TrajectoryError::Emission { index, source };
+        let emissions = emissions
+            .iter()
+            .enumerate()
+            .map(|(i, g)| Gaussian::new(g.view_mean(), g.view_cov()).map_err(fail(i)))
+            .collect::<Result<Vec<_>, _>>()?;
+        let e = emissions[0].dim();
         if e % nb_deriv != 0 {
             return Err(TrajectoryError::EmissionDim {
                 index: 0,
@@ -63,7 +73,7 @@ impl Retriever {
                     found: g.dim(),
                 });
             }
-            let fail = |source| TrajectoryError::Emission { index, source };
+            let fail = fail(index);
             for m in 1..=nb_deriv {
                 let idx: Vec<usize> = (0..m * d).collect();
                 let marg = g.marginal(&idx).map_err(fail)?;
@@ -392,7 +402,7 @@ mod tests {
             Err(TrajectoryError::Dt(_))
         ));
         assert_eq!(
-            Retriever::new(&[], 1, 0.1),
+            Retriever::new::<Gaussian>(&[], 1, 0.1),
             Err(TrajectoryError::NoEmissions)
         );
         let t = r.retrieve(&[0, 1], 1.0).unwrap();

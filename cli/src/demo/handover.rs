@@ -6,9 +6,12 @@
 use super::{create_dir, most_likely_state, save_model, save_table, SEED};
 use crate::CliError;
 use csv_table::Table;
+use duration::{DurationDistribution, DurationKind};
+use gauss::Gaussian;
 use gauss::Rng;
-use hsmm::{fit, Adhsmm, Demo, Filter, FitOptions};
+use hsmm::{fit, Adhsmm, Filter, FitOptions, Recording};
 use lqr::{Controller, DoubleIntegrator, InfiniteHorizonTracker, Reference};
+use model_file::ModelFile;
 use nalgebra::Vector3;
 use robot_sim::{HandoverDemonstrator, HumanSpec, Space, Speed, Tracker, World, DEFAULT_DT};
 use std::fmt::Write as _;
@@ -49,15 +52,15 @@ pub fn run(dir: &Path, report: &mut String) -> Result<(), CliError> {
             table.rows.len()
         );
         let table = with_hand_distance(&table, &teacher.human.handover)?;
-        demos.push(Demo::from_table(&table, &["hd", "hs"])?);
+        demos.push(Recording::from_table(&table, &["hd", "hs"])?);
     }
     let options = FitOptions::new(9, 2, teacher.record_dt)?
         .with_duration_components(DURATION_COMPONENTS)?
         .with_seed(SEED);
-    let fitted = fit(&demos, &options)?;
-    save_model(dir, "model.json", &fitted.model)?;
+    let fitted = fit::<Gaussian, DurationKind>(&demos, &options)?;
+    save_model(dir, "model.json", &ModelFile::from_fitted(&fitted))?;
     let _ = writeln!(report, "model: {fitted}");
-    let hsmm = Adhsmm::from_model(&fitted.model);
+    let hsmm = fitted.model.hsmm().clone();
     let retriever = Retriever::new(fitted.model.emissions(), 2, fitted.model.dt())?;
 
     let _ = writeln!(report, "reproductions with a new partner (task-space LQR, r = {R}, window {PAST} past + {AHEAD} predicted steps):");

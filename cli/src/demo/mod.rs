@@ -20,7 +20,7 @@ mod pouring;
 use crate::CliError;
 use csv_table::Table;
 use hsmm::most_likely_state;
-use model_file::Model;
+use model_file::ModelFile;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -53,7 +53,7 @@ fn save_table(dir: &Path, name: &str, table: &Table) -> Result<(), CliError> {
 }
 
 /// Writes a model file under `dir`.
-fn save_model(dir: &Path, name: &str, model: &Model) -> Result<(), CliError> {
+fn save_model(dir: &Path, name: &str, model: &ModelFile) -> Result<(), CliError> {
     Ok(model.save(dir.join(name))?)
 }
 

@@ -4,8 +4,11 @@ use super::{create_dir, most_likely_state, occupancy, save_model, save_table, SE
 use crate::gains;
 use crate::CliError;
 use csv_table::Table;
+use duration::DurationKind;
+use gauss::Gaussian;
 use gauss::Rng;
-use hsmm::{fit, forward, reproduction_states, Adhsmm, Demo, FitOptions, Inputs};
+use hsmm::{fit, forward, reproduction_states, FitOptions, Inputs, Recording};
+use model_file::ModelFile;
 use robot_sim::{run_closed_loop, PouringDemonstrator, Space, Tracker, DEFAULT_DT};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -41,17 +44,17 @@ pub fn run(dir: &Path, report: &mut String) -> Result<(), CliError> {
             rec.poured
         );
         demo_lengths.push(table.rows.len());
-        demos.push(Demo::from_table(&table, &["u0"])?);
+        demos.push(Recording::from_table(&table, &["u0"])?);
     }
     let options = FitOptions::new(6, 2, teacher.record_dt)?
         .with_duration_components(1)?
         .with_seed(SEED);
-    let fitted = fit(&demos, &options)?;
-    save_model(dir, "model.json", &fitted.model)?;
+    let fitted = fit::<Gaussian, DurationKind>(&demos, &options)?;
+    save_model(dir, "model.json", &ModelFile::from_fitted(&fitted))?;
     let _ = writeln!(report, "model: {fitted}");
     let model = &fitted.model;
-    let hsmm = Adhsmm::from_model(model);
-    let retriever = Retriever::new(model.emissions(), model.nb_deriv(), model.dt())?;
+    let hsmm = model.hsmm().clone();
+    let retriever = Retriever::new(model.emissions(), model.nb_deriv().get(), model.dt())?;
     let k = model.num_states();
 
     let _ = writeln!(

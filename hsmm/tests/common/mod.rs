@@ -1,7 +1,7 @@
 //! Shared test helpers: random models and an independent, straightforward
 //! O(T^2 K^2) implementation of SPEC section 3, eq. (3).
 #![allow(dead_code, clippy::int_plus_one, clippy::needless_range_loop)]
-use duration::{Duration, DurationDistribution, DurationModel, GmmDuration, Lognormal};
+use duration::{DurationDistribution, DurationKind, DurationModel, GmmDuration, Lognormal};
 use gauss::{log_sum_exp, Gaussian, Gmm, Rng};
 use hsmm::Adhsmm;
 
@@ -55,7 +55,7 @@ pub fn random_model(r: &mut Rng, k: usize, e: usize, input_dim: usize, left_righ
         })
         .collect();
     let durations = (0..k)
-        .map(|_| -> Duration {
+        .map(|_| -> DurationKind {
             let mu = r.uniform_in(0.3, 2.0);
             if input_dim == 0 {
                 Lognormal::new(mu, r.uniform_in(0.02, 0.4)).unwrap().into()

@@ -1,0 +1,165 @@
+//! Estimating a state's duration model from its visits (Rozo et al. 2016,
+//! section 4): the visits of the Viterbi segmentation, each as
+//! `[u averaged over the visit, ln(visit length)]`.
+use crate::geometric::Geometric;
+use crate::{DurationError, DurationKind, DurationModel, GmmDuration, Lognormal};
+use gauss::{EmOptions, Gaussian, Gmm};
+
+/// Options of every state's duration fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DurationFitOptions {
+    /// EM of a mixture over `[u, log d]`: `K^D` components, regulariser
+    /// relative to `variance_scale` (the variance of `[u, log d]` pooled over
+    /// the visits of all states), seed.
+    pub em: EmOptions,
+    /// Least (conditional) variance of `log d`.
+    pub var_floor: f64,
+}
+
+/// A duration model that can be estimated from the visits of its state.
+pub trait FitDuration: DurationModel + Sized {
+    /// The model of one state from its visits, each `input_dim` input values
+    /// (averaged over the visit) then `ln(visit length)`.
+    ///
+    /// # Errors
+    /// Too few visits for the model, or a degenerate fit.
+    fn fit_visits(
+        visits: &[Vec<f64>],
+        input_dim: usize,
+        options: &DurationFitOptions,
+    ) -> Result<Self, DurationError>;
+}
+
+impl FitDuration for Lognormal {
+    /// Mean and variance of `ln d` ([`Lognormal::fit`]), the variance raised
+    /// to the floor. Any input is ignored.
+    fn fit_visits(
+        visits: &[Vec<f64>],
+        input_dim: usize,
+        options: &DurationFitOptions,
+    ) -> Result<Self, DurationError> {
+        let logs: Vec<f64> = visits.iter().map(|s| s[input_dim]).collect();
+        let ln = Lognormal::fit(&logs, &options.em)?;
+        Lognormal::new(ln.mu(), ln.var().max(options.var_floor))
+    }
+}
+
+impl FitDuration for GmmDuration {
+    /// A GMM over `[u, log d]` by EM ([`GmmDuration::fit`]); where a
+    /// component's conditional variance of `log d` given `u` is below the
+    /// floor, its `log d` variance is raised by the difference.
+    fn fit_visits(
+        visits: &[Vec<f64>],
+        input_dim: usize,
+        options: &DurationFitOptions,
+    ) -> Result<Self, DurationError> {
+        let m = input_dim;
+        let floor = options.var_floor;
+        let g = GmmDuration::fit(visits, &options.em)?;
+        let mut comps = Vec::with_capacity(g.gmm().len());
+        for c in g.gmm().components() {
+            let cov = c.cov();
+            let suu = cov.view((0, 0), (m, m)).into_owned();
+            let sud = cov.view((0, m), (m, 1)).into_owned();
+            let cond = match suu.clone().cholesky() {
+                Some(ch) => cov[(m, m)] - (sud.transpose() * ch.solve(&sud))[(0, 0)],
+                None => 0.0,
+            };
+            let mut cov = cov.clone();
+            if cond < floor {
+                cov[(m, m)] += floor - cond;
+            }
+            comps.push(Gaussian::new(c.mean().clone(), cov)?);
+        }
+        GmmDuration::new(Gmm::new(g.gmm().weights().to_vec(), comps)?)
+    }
+}
+
+impl FitDuration for DurationKind {
+    /// Lognormal without input, else GMM-conditioned (the ADHSMM).
+    fn fit_visits(
+        visits: &[Vec<f64>],
+        input_dim: usize,
+        options: &DurationFitOptions,
+    ) -> Result<Self, DurationError> {
+        if input_dim == 0 {
+            Lognormal::fit_visits(visits, 0, options).map(DurationKind::from)
+        } else {
+            GmmDuration::fit_visits(visits, input_dim, options).map(DurationKind::from)
+        }
+    }
+}
+
+impl FitDuration for Geometric {
+    /// Maximum likelihood: `stay = 1 - 1 / mean visit length`. Any input is
+    /// ignored.
+    fn fit_visits(
+        visits: &[Vec<f64>],
+        input_dim: usize,
+        _options: &DurationFitOptions,
+    ) -> Result<Self, DurationError> {
+        if visits.is_empty() {
+            return Err(DurationError::InvalidParameter {
+                name: "visits",
+                reason: "no visit to fit a geometric duration to".into(),
+            });
+        }
+        let mean = visits
+            .iter()
+            .map(|s| s[input_dim].exp().round().max(1.0))
+            .sum::<f64>()
+            / visits.len() as f64;
+        Geometric::new(1.0 - 1.0 / mean)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::DurationDistribution;
+
+    fn options() -> DurationFitOptions {
+        DurationFitOptions {
+            em: EmOptions::default(),
+            var_floor: 1e-2,
+        }
+    }
+
+    #[test]
+    fn geometric_fit_matches_the_mean_length() {
+        let visits: Vec<Vec<f64>> = [2.0f64, 4.0, 6.0].iter().map(|l| vec![l.ln()]).collect();
+        let g = Geometric::fit_visits(&visits, 0, &options()).unwrap();
+        assert!((g.stay() - 0.75).abs() < 1e-12);
+        // Median of P(d) = 0.75^(d-1) 0.25: 1 - 0.75^d >= 1/2 from d = 3.
+        assert_eq!(g.condition(&[]).unwrap().median_steps(), 3);
+        assert!(Geometric::fit_visits(&[], 0, &options()).is_err());
+    }
+
+    #[test]
+    fn lognormal_fit_floors_the_variance() {
+        let visits = vec![vec![2.0], vec![2.0]];
+        let l = Lognormal::fit_visits(&visits, 0, &options()).unwrap();
+        assert!((l.mu() - 2.0).abs() < 1e-12 && l.var() >= 1e-2);
+        let k = DurationKind::fit_visits(&visits, 0, &options()).unwrap();
+        assert_eq!(k, DurationKind::Lognormal(l));
+    }
+
+    #[test]
+    fn default_median_is_the_half_point_of_the_weights() {
+        struct Uniform(usize);
+        impl DurationDistribution for Uniform {
+            fn dmax(&self) -> usize {
+                self.0
+            }
+            fn log_weight(&self, d: usize) -> f64 {
+                if (1..=self.0).contains(&d) {
+                    0.0
+                } else {
+                    f64::NEG_INFINITY
+                }
+            }
+        }
+        assert_eq!(Uniform(10).median_steps(), 5);
+        assert_eq!(Uniform(1).median_steps(), 1);
+    }
+}

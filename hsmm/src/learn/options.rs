@@ -1,0 +1,198 @@
+//! The options of [`crate::fit`], validated when set.
+use crate::HsmmError;
+use gauss::NbDeriv;
+use std::fmt;
+use std::str::FromStr;
+
+/// Transition structure of the HMM that trains the emissions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Topology {
+    /// State i goes to i or i + 1; starts in state 0.
+    LeftRight,
+    /// Any state to any state.
+    Full,
+}
+
+impl FromStr for Topology {
+    type Err = HsmmError;
+    /// `left-right` or `full`.
+    fn from_str(s: &str) -> Result<Self, HsmmError> {
+        match s {
+            "left-right" => Ok(Topology::LeftRight),
+            "full" => Ok(Topology::Full),
+            _ => Err(HsmmError::InvalidOption {
+                name: "topology",
+                reason: format!("{s:?} is not left-right or full"),
+            }),
+        }
+    }
+}
+
+impl fmt::Display for Topology {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Topology::LeftRight => "left-right",
+            Topology::Full => "full",
+        })
+    }
+}
+
+/// Options of [`fit`], validated when set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitOptions {
+    pub(crate) states: usize,
+    pub(crate) nb_deriv: NbDeriv,
+    pub(crate) dt: f64,
+    pub(crate) duration_components: usize,
+    pub(crate) topology: Topology,
+    pub(crate) seed: u64,
+    pub(crate) max_iterations: usize,
+    pub(crate) tolerance: f64,
+    pub(crate) emission_regularization: f64,
+    pub(crate) duration_regularization: f64,
+    pub(crate) duration_var_floor: f64,
+}
+
+pub(crate) fn positive(name: &'static str, x: f64, zero_ok: bool) -> Result<f64, HsmmError> {
+    if x.is_finite() && (x > 0.0 || (zero_ok && x == 0.0)) {
+        Ok(x)
+    } else {
+        Err(HsmmError::InvalidOption {
+            name,
+            reason: format!(
+                "{x} is not a finite {} number",
+                if zero_ok { "non-negative" } else { "positive" }
+            ),
+        })
+    }
+}
+
+impl FitOptions {
+    /// K states, `nb_deriv` in 1..=3 blocks per observation, time step `dt`
+    /// (s); defaults: 1 duration component, left-right, seed 0, at most 100
+    /// Baum-Welch iterations (tolerance 1e-8 relative), emission regulariser
+    /// 1e-3 (relative to the data's variance) and duration regulariser 1e-2
+    /// (relative to the variance of `[u, log d]` pooled over all states,
+    /// as in [`Gmm::fit`]), log-duration variance floor 1e-2.
+    ///
+    /// # Errors
+    /// [`HsmmError::InvalidOption`] for `states = 0`, `nb_deriv` outside
+    /// 1..=3, `dt` not finite positive.
+    pub fn new(states: usize, nb_deriv: usize, dt: f64) -> Result<Self, HsmmError> {
+        if states == 0 {
+            return Err(HsmmError::InvalidOption {
+                name: "states",
+                reason: "must be at least 1".into(),
+            });
+        }
+        let nb_deriv = NbDeriv::new(nb_deriv).map_err(|e| HsmmError::InvalidOption {
+            name: "nb_deriv",
+            reason: e.to_string(),
+        })?;
+        Ok(FitOptions {
+            states,
+            nb_deriv,
+            dt: positive("dt", dt, false)?,
+            duration_components: 1,
+            topology: Topology::LeftRight,
+            seed: 0,
+            max_iterations: 100,
+            tolerance: 1e-8,
+            emission_regularization: 1e-3,
+            duration_regularization: 1e-2,
+            duration_var_floor: 1e-2,
+        })
+    }
+
+    /// `K^D`, the components of each state's duration GMM (used when the
+    /// demos have an input).
+    ///
+    /// # Errors
+    /// 0 components.
+    pub fn with_duration_components(mut self, n: usize) -> Result<Self, HsmmError> {
+        if n == 0 {
+            return Err(HsmmError::InvalidOption {
+                name: "duration_components",
+                reason: "must be at least 1".into(),
+            });
+        }
+        self.duration_components = n;
+        Ok(self)
+    }
+
+    /// Topology of the training HMM.
+    pub fn with_topology(mut self, topology: Topology) -> Self {
+        self.topology = topology;
+        self
+    }
+
+    /// Seed of k-means and of the duration GMMs' initialisation.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// Baum-Welch: at most `max_iterations`, stop at a relative gain of
+    /// `tolerance`.
+    ///
+    /// # Errors
+    /// A negative or non-finite tolerance.
+    pub fn with_iterations(
+        mut self,
+        max_iterations: usize,
+        tolerance: f64,
+    ) -> Result<Self, HsmmError> {
+        self.tolerance = positive("tolerance", tolerance, true)?;
+        self.max_iterations = max_iterations;
+        Ok(self)
+    }
+
+    /// Regularisers: `emission` and `duration` relative to the data variance
+    /// (a state holding its share of the data gets that fraction of the
+    /// variance added to its covariance diagonal), `var_floor` the least
+    /// conditional variance of `log d`.
+    ///
+    /// # Errors
+    /// Negative or non-finite values; `var_floor` must be positive.
+    pub fn with_regularization(
+        mut self,
+        emission: f64,
+        duration: f64,
+        var_floor: f64,
+    ) -> Result<Self, HsmmError> {
+        self.emission_regularization = positive("emission_regularization", emission, false)?;
+        self.duration_regularization = positive("duration_regularization", duration, true)?;
+        self.duration_var_floor = positive("duration_var_floor", var_floor, false)?;
+        Ok(self)
+    }
+
+    /// Number of states K.
+    pub fn states(&self) -> usize {
+        self.states
+    }
+
+    /// Derivative blocks per observation.
+    pub fn nb_deriv(&self) -> NbDeriv {
+        self.nb_deriv
+    }
+
+    /// Time step (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// `K^D`.
+    pub fn duration_components(&self) -> usize {
+        self.duration_components
+    }
+
+    /// Topology.
+    pub fn topology(&self) -> Topology {
+        self.topology
+    }
+
+    /// Seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+}

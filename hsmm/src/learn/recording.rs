@@ -1,0 +1,123 @@
+//! A demonstration as training data: positions and inputs, one row a step,
+//! and its observations `zeta_t = [x_t, dx_t, ddx_t]` (SPEC section 1).
+use crate::HsmmError;
+use csv_table::Table;
+use gauss::NbDeriv;
+
+/// One recordingnstration: positions `x_t` (D values a row) and inputs `u_t`
+/// (the same number of rows, 0 or more values each).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recording {
+    pub(crate) positions: Vec<Vec<f64>>,
+    pub(crate) inputs: Vec<Vec<f64>>,
+}
+
+impl Recording {
+    /// A recording from its rows; `inputs` may be empty (no input).
+    ///
+    /// # Errors
+    /// [`HsmmError::Data`]: no row, no position column, ragged rows,
+    /// non-finite values, inputs with another row count.
+    pub fn new(positions: Vec<Vec<f64>>, inputs: Vec<Vec<f64>>) -> Result<Self, HsmmError> {
+        let d = positions.first().map_or(0, |r| r.len());
+        if positions.is_empty() || d == 0 {
+            return Err(HsmmError::Data("no position data".into()));
+        }
+        let inputs = if inputs.is_empty() {
+            vec![Vec::new(); positions.len()]
+        } else {
+            inputs
+        };
+        if inputs.len() != positions.len() {
+            return Err(HsmmError::Data(format!(
+                "{} input rows for {} position rows",
+                inputs.len(),
+                positions.len()
+            )));
+        }
+        let m = inputs[0].len();
+        for (t, (x, u)) in positions.iter().zip(&inputs).enumerate() {
+            if x.len() != d || u.len() != m {
+                return Err(HsmmError::Data(format!(
+                    "row {t}: {} positions and {} inputs, expected {d} and {m}",
+                    x.len(),
+                    u.len()
+                )));
+            }
+            if x.iter().chain(u).any(|v| !v.is_finite()) {
+                return Err(HsmmError::Data(format!("row {t}: not finite")));
+            }
+        }
+        Ok(Recording { positions, inputs })
+    }
+
+    /// A recording from a CSV table: the columns named in `input_cols` are the
+    /// input u (in that order), all others positions (SPEC section 8).
+    ///
+    /// # Errors
+    /// A named column missing from the header; those of [`Recording::new`].
+    pub fn from_table<S: AsRef<str>>(table: &Table, input_cols: &[S]) -> Result<Self, HsmmError> {
+        let mut idx = Vec::with_capacity(input_cols.len());
+        for c in input_cols {
+            let c = c.as_ref();
+            idx.push(table.column_index(c).ok_or_else(|| {
+                HsmmError::Data(format!("input column {c:?} is not in the header"))
+            })?);
+        }
+        let pos: Vec<usize> = (0..table.width()).filter(|j| !idx.contains(j)).collect();
+        let positions = table
+            .rows
+            .iter()
+            .map(|r| pos.iter().map(|&j| r[j]).collect())
+            .collect();
+        let inputs = table
+            .rows
+            .iter()
+            .map(|r| idx.iter().map(|&j| r[j]).collect())
+            .collect();
+        Recording::new(positions, inputs)
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Never true (a recording has at least one row).
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+
+    /// Position dimension D.
+    pub fn position_dim(&self) -> usize {
+        self.positions[0].len()
+    }
+
+    /// Input dimension.
+    pub fn input_dim(&self) -> usize {
+        self.inputs[0].len()
+    }
+
+    /// `zeta_t = [x_t, dx_t, ddx_t]` (SPEC section 1) for the rows that have
+    /// every difference: `len - (nb_deriv - 1)` of them.
+    pub fn observations(&self, nb_deriv: NbDeriv, dt: f64) -> Vec<Vec<f64>> {
+        let nb_deriv = nb_deriv.get();
+        let n = self.len().saturating_sub(nb_deriv - 1);
+        (0..n)
+            .map(|t| {
+                let x = &self.positions;
+                let mut z = x[t].clone();
+                if nb_deriv >= 2 {
+                    z.extend(x[t].iter().zip(&x[t + 1]).map(|(a, b)| (b - a) / dt));
+                }
+                if nb_deriv >= 3 {
+                    z.extend(
+                        (0..x[t].len())
+                            .map(|j| (x[t + 2][j] - 2.0 * x[t + 1][j] + x[t][j]) / (dt * dt)),
+                    );
+                }
+                z
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,197 @@
+//! The writer of the model file: the format's fields in order, then the
+//! metadata; arrays of numbers on one line, numbers in the shortest form
+//! that reads back to the same `f64`.
+use crate::{ModelFile, FORMAT};
+use duration::{DurationKind, DurationModel};
+use hsmm::TrainingReport;
+use nalgebra::DMatrix;
+use serde_json::{json, Map, Value};
+
+/// The model file's text: JSON indented by two spaces, an array of
+/// numbers on one line (a matrix is one row per line), numbers in the
+/// shortest form that reads back to the same `f64`, metadata after the
+/// format's fields. Deterministic: the same model gives the same bytes.
+pub(crate) fn to_json(file: &ModelFile) -> String {
+    let model = &file.model;
+    let num = |x: f64| Json::Scalar(Value::from(x));
+    let vector = |v: &[f64]| Json::Array(v.iter().map(|&x| num(x)).collect());
+    let matrix = |m: &DMatrix<f64>| Json::Array(rows(m).iter().map(|r| vector(r)).collect());
+    let obj = |fields: Vec<(&str, Json)>| {
+        Json::Object(
+            fields
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v))
+                .collect(),
+        )
+    };
+    let emissions = model
+        .emissions()
+        .iter()
+        .map(|g| {
+            obj(vec![
+                ("mean", vector(g.mean().as_slice())),
+                ("cov", matrix(g.cov())),
+            ])
+        })
+        .collect();
+    let durations = model
+        .durations()
+        .iter()
+        .map(|d| match d {
+            DurationKind::Lognormal(l) => obj(vec![
+                ("type", Json::Scalar(Value::from("lognormal"))),
+                ("mu", num(l.mu())),
+                ("var", num(l.var())),
+            ]),
+            DurationKind::Gmm(g) => obj(vec![
+                ("type", Json::Scalar(Value::from("gmm"))),
+                ("input_dim", Json::Scalar(Value::from(g.input_dim()))),
+                ("weights", vector(g.gmm().weights())),
+                (
+                    "means",
+                    Json::Array(
+                        g.gmm()
+                            .components()
+                            .iter()
+                            .map(|c| vector(c.mean().as_slice()))
+                            .collect(),
+                    ),
+                ),
+                (
+                    "covs",
+                    Json::Array(
+                        g.gmm()
+                            .components()
+                            .iter()
+                            .map(|c| matrix(c.cov()))
+                            .collect(),
+                    ),
+                ),
+            ]),
+        })
+        .collect();
+    let mut fields = vec![
+        ("format", Json::Scalar(Value::from(FORMAT))),
+        (
+            "nb_deriv",
+            Json::Scalar(Value::from(model.nb_deriv().get())),
+        ),
+        ("dt", num(model.dt())),
+        ("prior", vector(model.prior())),
+        (
+            "transition",
+            Json::Array(model.transition().iter().map(|r| vector(r)).collect()),
+        ),
+        ("emissions", Json::Array(emissions)),
+        ("durations", Json::Array(durations)),
+    ];
+    fields.extend(
+        file.metadata
+            .iter()
+            .map(|(k, v)| (k.as_str(), Json::from(v))),
+    );
+    let mut s = String::new();
+    obj(fields).write(0, &mut s);
+    s.push('\n');
+    s
+}
+
+/// JSON with the field order kept (the format's fields first), written
+/// indented with arrays of scalars on one line.
+enum Json {
+    Scalar(Value),
+    Array(Vec<Json>),
+    Object(Vec<(String, Json)>),
+}
+
+impl From<&Value> for Json {
+    fn from(v: &Value) -> Self {
+        match v {
+            Value::Array(a) => Json::Array(a.iter().map(Json::from).collect()),
+            Value::Object(m) => {
+                Json::Object(m.iter().map(|(k, v)| (k.clone(), Json::from(v))).collect())
+            }
+            scalar => Json::Scalar(scalar.clone()),
+        }
+    }
+}
+
+impl Json {
+    fn write(&self, indent: usize, out: &mut String) {
+        let pad = |n: usize, out: &mut String| out.extend(std::iter::repeat_n(' ', n));
+        match self {
+            Json::Scalar(v) => out.push_str(&v.to_string()),
+            Json::Array(items) if items.iter().all(|x| matches!(x, Json::Scalar(_))) => {
+                out.push('[');
+                for (i, x) in items.iter().enumerate() {
+                    if i > 0 {
+                        out.push_str(", ");
+                    }
+                    x.write(indent, out);
+                }
+                out.push(']');
+            }
+            Json::Array(items) => {
+                out.push_str("[\n");
+                for (i, x) in items.iter().enumerate() {
+                    pad(indent + 2, out);
+                    x.write(indent + 2, out);
+                    out.push_str(if i + 1 < items.len() { ",\n" } else { "\n" });
+                }
+                pad(indent, out);
+                out.push(']');
+            }
+            Json::Object(fields) if fields.is_empty() => out.push_str("{}"),
+            Json::Object(fields) => {
+                out.push_str("{\n");
+                for (i, (k, x)) in fields.iter().enumerate() {
+                    pad(indent + 2, out);
+                    out.push_str(&Value::String(k.clone()).to_string());
+                    out.push_str(": ");
+                    x.write(indent + 2, out);
+                    out.push_str(if i + 1 < fields.len() { ",\n" } else { "\n" });
+                }
+                pad(indent, out);
+                out.push('}');
+            }
+        }
+    }
+}
+
+fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect())
+        .collect()
+}
+
+/// The `training` object of a fitted model (serde_json orders its keys).
+pub(crate) fn training(report: &TrainingReport) -> Value {
+    let entries: [(&str, Value); 15] = [
+        ("method", json!(report.method)),
+        ("states", json!(report.states)),
+        ("topology", json!(report.topology.to_string())),
+        ("seed", json!(report.seed)),
+        ("duration_components", json!(report.duration_components)),
+        ("input_dim", json!(report.input_dim)),
+        ("demos", json!(report.recordings)),
+        ("observations", json!(report.observations)),
+        ("iterations", json!(report.iterations)),
+        ("converged", json!(report.converged)),
+        ("log_likelihood", json!(report.log_likelihood)),
+        (
+            "emission_regularization",
+            json!(report.emission_regularization),
+        ),
+        (
+            "duration_regularization",
+            json!(report.duration_regularization),
+        ),
+        ("duration_var_floor", json!(report.duration_var_floor)),
+        ("visits", json!(report.visits)),
+    ];
+    let mut training = Map::new();
+    for (key, v) in entries {
+        training.insert(key.into(), v);
+    }
+    Value::Object(training)
+}
