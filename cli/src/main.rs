@@ -17,7 +17,7 @@ mod states;
 use clap::{Parser, Subcommand};
 use error::CliError;
 use inputs::Inputs;
-use model_file::ModelFile;
+use model_file::{AdhsmmFile, ModelFile};
 use output::Csv;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -116,7 +116,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let mut out = Csv::new(stdout.lock());
     match cli.command {
         Command::Durations { model, input } => {
-            let model = ModelFile::load(&model)?.model;
+            let model = AdhsmmFile::load(&model)?.model;
             let inputs = Inputs::read(&input, &model)?;
             durations::run(&model, &inputs, &mut out)?;
         }
@@ -134,7 +134,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             input,
             steps,
         } => {
-            let model = ModelFile::load(&model)?.model;
+            let model = AdhsmmFile::load(&model)?.model;
             let obs = obs
                 .map(|p| forward::read_observations(&p, &model))
                 .transpose()?;
@@ -152,7 +152,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             steps,
             scale,
         } => {
-            let model = ModelFile::load(&model)?.model;
+            let model = AdhsmmFile::load(&model)?.model;
             let inputs = input.map(|p| Inputs::read(&p, &model)).transpose()?;
             reproduce::run(&model, inputs.as_ref(), steps, scale, &mut out)?;
         }

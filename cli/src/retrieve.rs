@@ -2,7 +2,7 @@
 
 use crate::output::Csv;
 use crate::CliError;
-use model_file::{AdhsmmModel as Model, ModelFile};
+use model_file::{AdhsmmFile, AdhsmmModel as Model};
 use trajectory::{Retriever, Trajectory};
 
 /// Column names of a retrieved trajectory: `x0..`, `dx0..`, `ddx0..` (as
@@ -23,7 +23,7 @@ pub fn from_files(
     states: &std::path::Path,
     scale: f64,
 ) -> Result<(Model, Trajectory), CliError> {
-    let model = ModelFile::load(model)?.model;
+    let model = AdhsmmFile::load(model)?.model;
     let states = crate::states::read(states, model.num_states())?;
     let traj = retrieve(&model, &states, scale)?;
     Ok((model, traj))

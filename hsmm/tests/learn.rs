@@ -1,7 +1,7 @@
 //! Learning from demonstrations and the reproduction state sequence.
 mod common;
 
-use duration::{DurationKind, DurationModel, GmmDuration};
+use duration::{DurationDistribution, DurationKind, DurationModel, Geometric, GmmDuration};
 use gauss::{Gaussian, Gmm, Rng};
 use hsmm::{fit, reproduction_states, End, FitOptions, HsmmError, Recording, Topology};
 
@@ -207,6 +207,44 @@ fn lognormal_durations_without_input() {
     assert!(duration::DurationDistribution::dmax(&last) >= 6);
     let rep = reproduction_states(&model, None, None).unwrap();
     assert!(matches!(rep.end, End::Final { state: 2 }));
+}
+
+#[test]
+fn the_geometric_hmm_is_fitted_and_reproduced_like_the_others() {
+    let mut r = Rng::new(2);
+    let demos: Vec<Recording> = (0..4)
+        .map(|n| {
+            piecewise_demo(
+                &mut r,
+                &[0.0, 1.0, -1.0],
+                &[10 + n, 20 - n, 8],
+                0.0,
+                0.01,
+                3,
+            )
+        })
+        .collect();
+    let opts = FitOptions::new(3, 2, 0.1).unwrap();
+    let fitted = fit::<Gaussian, Geometric>(&demos, &opts).unwrap();
+    let model = fitted.model.hsmm();
+    // Visits of state 0 last 10..=13 steps (minus the ramp): stay = 1 - 1 / mean.
+    let mean0: f64 = fitted
+        .segmentations
+        .iter()
+        .map(|p| hsmm::visits(p)[0].len as f64)
+        .sum::<f64>()
+        / 4.0;
+    assert!((model.durations()[0].stay() - (1.0 - 1.0 / mean0)).abs() < 1e-12);
+    // The natural end holds the final state for its geometric median.
+    let rep = reproduction_states(model, None, None).unwrap();
+    assert!(matches!(rep.end, End::Final { state: 2 }), "{:?}", rep.end);
+    let median = model.durations()[2].condition(&[]).unwrap().median_steps();
+    let held = rep.states.iter().rev().take_while(|&&s| s == 2).count();
+    assert_eq!(held, median);
+    // Same segmentation path as the lognormal fit: the emissions do not depend on D.
+    let ln = fit::<Gaussian, DurationKind>(&demos, &opts).unwrap();
+    assert_eq!(ln.segmentations, fitted.segmentations);
+    assert_eq!(ln.model.emissions(), fitted.model.emissions());
 }
 
 #[test]

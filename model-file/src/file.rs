@@ -2,7 +2,7 @@
 //! ([`hsmm::Model`] of Gaussian emissions and lognormal or GMM durations)
 //! and the extra top-level fields it carries (training metadata).
 
-use crate::{read, write, ModelError};
+use crate::{read, write, FileDuration, ModelError};
 use duration::DurationKind;
 use gauss::Gaussian;
 use hsmm::{Fitted, Model};
@@ -16,12 +16,17 @@ pub const FORMAT: &str = "adhsmm/1";
 pub type AdhsmmModel = Model<Gaussian, DurationKind>;
 
 /// A model file: the model and the extra top-level fields (metadata).
+/// `D` is [`DurationKind`] for the ADHSMM file, [`duration::Geometric`] for
+/// an HMM's.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ModelFile {
+pub struct ModelFile<D = DurationKind> {
     /// The model, valid by construction.
-    pub model: AdhsmmModel,
+    pub model: Model<Gaussian, D>,
     pub(crate) metadata: Map<String, Value>,
 }
+
+/// The ADHSMM's model file (lognormal or GMM durations): what the CLI reads.
+pub type AdhsmmFile = ModelFile<DurationKind>;
 
 pub(crate) const KNOWN_FIELDS: [&str; 7] = [
     "format",
@@ -33,9 +38,9 @@ pub(crate) const KNOWN_FIELDS: [&str; 7] = [
     "durations",
 ];
 
-impl ModelFile {
+impl<D: FileDuration> ModelFile<D> {
     /// A file of `model` without metadata.
-    pub fn new(model: AdhsmmModel) -> Self {
+    pub fn new(model: Model<Gaussian, D>) -> Self {
         ModelFile {
             model,
             metadata: Map::new(),
@@ -43,7 +48,7 @@ impl ModelFile {
     }
 
     /// The file of a fitted model: its `training` object records the report.
-    pub fn from_fitted(fitted: &Fitted<Gaussian, DurationKind>) -> Self {
+    pub fn from_fitted(fitted: &Fitted<Gaussian, D>) -> Self {
         let mut metadata = Map::new();
         metadata.insert("training".into(), write::training(&fitted.report));
         ModelFile {
@@ -141,10 +146,10 @@ mod tests {
       "training": {"seed": 3}
     }"#;
 
-    fn with(edit: impl FnOnce(&mut Value)) -> Result<ModelFile, ModelError> {
+    fn with(edit: impl FnOnce(&mut Value)) -> Result<AdhsmmFile, ModelError> {
         let mut v: Value = serde_json::from_str(EXAMPLE).unwrap();
         edit(&mut v);
-        ModelFile::from_json(&v.to_string())
+        AdhsmmFile::from_json(&v.to_string())
     }
 
     fn err(edit: impl FnOnce(&mut Value)) -> String {
@@ -153,7 +158,7 @@ mod tests {
 
     #[test]
     fn spec_example_loads() {
-        let file = ModelFile::from_json(EXAMPLE).unwrap();
+        let file = AdhsmmFile::from_json(EXAMPLE).unwrap();
         let m = &file.model;
         assert_eq!(m.num_states(), 2);
         assert_eq!(m.emission_dim(), 2);
@@ -161,7 +166,7 @@ mod tests {
         assert_eq!(m.input_dim(), 1);
         assert!(!m.is_final(0) && m.is_final(1));
         assert_eq!(file.metadata()["training"]["seed"], 3);
-        assert_eq!(ModelFile::from_json(&file.to_json()).unwrap(), file);
+        assert_eq!(AdhsmmFile::from_json(&file.to_json()).unwrap(), file);
     }
 
     #[test]
@@ -258,12 +263,12 @@ mod tests {
         );
         assert!(err(|v| v["durations"][0]["mu"] = 800.0.into())
             .starts_with("durations[0]: maximum duration"));
-        assert!(ModelFile::from_json("{")
+        assert!(AdhsmmFile::from_json("{")
             .unwrap_err()
             .to_string()
             .starts_with("not valid JSON"));
         assert_eq!(
-            ModelFile::from_json("[]").unwrap_err().to_string(),
+            AdhsmmFile::from_json("[]").unwrap_err().to_string(),
             "(top level): expected an object"
         );
         // A final state may have an all-zero row anywhere; extra fields anywhere are ignored.
@@ -271,14 +276,37 @@ mod tests {
     }
 
     #[test]
+    fn a_geometric_hmm_round_trips() {
+        let g = |m: f64| Gaussian::from_slices(&[m], &[0.1]).unwrap();
+        let stay = |a: f64| duration::Geometric::new(a).unwrap();
+        let hsmm = Hsmm::new(
+            vec![1.0, 0.0],
+            vec![vec![0.0, 1.0], vec![0.0, 0.0]],
+            vec![g(0.0), g(1.0)],
+            vec![stay(0.9), stay(0.75)],
+        )
+        .unwrap();
+        let file = ModelFile::new(Model::new(hsmm, NbDeriv::ONE, 0.04).unwrap());
+        let text = file.to_json();
+        assert!(text.contains("\"type\": \"geometric\""), "{text}");
+        assert_eq!(ModelFile::from_json(&text).unwrap(), file);
+        let lognormal = AdhsmmFile::from_json(EXAMPLE).unwrap().to_json();
+        let e = ModelFile::<duration::Geometric>::from_json(&lognormal).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "durations[0].type: \"lognormal\" is not \"geometric\""
+        );
+    }
+
+    #[test]
     fn reserved_metadata_is_refused() {
-        let mut m = ModelFile::from_json(EXAMPLE).unwrap();
+        let mut m = AdhsmmFile::from_json(EXAMPLE).unwrap();
         let mut meta = Map::new();
         meta.insert("prior".into(), Value::Null);
         assert!(m.set_metadata(meta).is_err());
     }
 
-    fn random_model(seed: u64) -> ModelFile {
+    fn random_model(seed: u64) -> AdhsmmFile {
         let mut r = Rng::new(seed);
         let k = 1 + r.below(4);
         let nb_deriv = 1 + r.below(3);
@@ -335,7 +363,7 @@ mod tests {
             .collect();
         let dt = r.uniform_in(0.001, 0.1);
         let hsmm = Hsmm::new(simplex(&mut r, k), transition, emissions, durations).unwrap();
-        ModelFile::new(Model::new(hsmm, NbDeriv::new(nb_deriv).unwrap(), dt).unwrap())
+        AdhsmmFile::new(Model::new(hsmm, NbDeriv::new(nb_deriv).unwrap(), dt).unwrap())
     }
 
     proptest! {
@@ -344,7 +372,7 @@ mod tests {
         fn save_then_load_is_bit_identical(seed in 0u64..1_000_000) {
             let m = random_model(seed);
             let text = m.to_json();
-            let back = ModelFile::from_json(&text).unwrap();
+            let back = AdhsmmFile::from_json(&text).unwrap();
             // PartialEq on f64 is bitwise for these finite values; compare the text too.
             prop_assert_eq!(&back, &m);
             prop_assert_eq!(back.to_json(), text);

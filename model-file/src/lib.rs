@@ -5,25 +5,27 @@
 //! back the same numbers, bit for bit.
 //!
 //! ```
-//! use model_file::ModelFile;
+//! use model_file::AdhsmmFile;
 //! let text = r#"{"format": "adhsmm/1", "nb_deriv": 1, "dt": 0.04,
 //!   "prior": [1.0, 0.0], "transition": [[0.0, 1.0], [0.0, 0.0]],
 //!   "emissions": [{"mean": [0.0], "cov": [[0.1]]}, {"mean": [1.0], "cov": [[0.1]]}],
 //!   "durations": [{"type": "lognormal", "mu": 2.3, "var": 0.05},
 //!     {"type": "gmm", "input_dim": 1, "weights": [1.0],
 //!      "means": [[12.5, 2.1]], "covs": [[[0.4, 0.02], [0.02, 0.03]]]}]}"#;
-//! let file = ModelFile::from_json(text)?;
+//! let file = AdhsmmFile::from_json(text)?;
 //! let model = &file.model;
 //! assert_eq!((model.num_states(), model.position_dim(), model.input_dim()), (2, 1, 1));
 //! assert!(model.is_final(1));
-//! assert_eq!(ModelFile::from_json(&file.to_json())?, file);
+//! assert_eq!(AdhsmmFile::from_json(&file.to_json())?, file);
 //! # Ok::<(), model_file::ModelError>(())
 //! ```
 
+mod durations;
 mod error;
 mod file;
 mod read;
 mod write;
 
+pub use durations::FileDuration;
 pub use error::ModelError;
-pub use file::{AdhsmmModel, ModelFile, FORMAT};
+pub use file::{AdhsmmFile, AdhsmmModel, ModelFile, FORMAT};

@@ -2,19 +2,22 @@
 //! naming the path of every field in errors. The model's checks are those
 //! of [`Hsmm::new`] and [`Model::new`]; this module only parses.
 use crate::file::KNOWN_FIELDS;
-use crate::{ModelError, ModelFile, FORMAT};
-use duration::{DurationKind, GmmDuration, Lognormal};
-use gauss::{check_simplex, Gaussian, Gmm, NbDeriv, SimplexError};
+use crate::{FileDuration, ModelError, ModelFile, FORMAT};
+use gauss::{Gaussian, NbDeriv};
 use hsmm::{Hsmm, Model};
 use nalgebra::{DMatrix, DVector};
 use serde_json::{Map, Value};
 
-fn get<'a>(obj: &'a Map<String, Value>, path: &str, key: &str) -> Result<&'a Value, ModelError> {
+pub(crate) fn get<'a>(
+    obj: &'a Map<String, Value>,
+    path: &str,
+    key: &str,
+) -> Result<&'a Value, ModelError> {
     obj.get(key)
         .ok_or_else(|| ModelError::field(join(path, key), "missing"))
 }
 
-fn join(path: &str, key: &str) -> String {
+pub(crate) fn join(path: &str, key: &str) -> String {
     if path.is_empty() {
         key.to_string()
     } else {
@@ -22,29 +25,29 @@ fn join(path: &str, key: &str) -> String {
     }
 }
 
-fn object<'a>(v: &'a Value, path: &str) -> Result<&'a Map<String, Value>, ModelError> {
+pub(crate) fn object<'a>(v: &'a Value, path: &str) -> Result<&'a Map<String, Value>, ModelError> {
     v.as_object()
         .ok_or_else(|| ModelError::field(path, "expected an object"))
 }
 
-fn array<'a>(v: &'a Value, path: &str) -> Result<&'a Vec<Value>, ModelError> {
+pub(crate) fn array<'a>(v: &'a Value, path: &str) -> Result<&'a Vec<Value>, ModelError> {
     v.as_array()
         .ok_or_else(|| ModelError::field(path, "expected an array"))
 }
 
-fn number(v: &Value, path: &str) -> Result<f64, ModelError> {
+pub(crate) fn number(v: &Value, path: &str) -> Result<f64, ModelError> {
     v.as_f64()
         .filter(|x| x.is_finite())
         .ok_or_else(|| ModelError::field(path, "expected a finite number"))
 }
 
-fn integer(v: &Value, path: &str) -> Result<usize, ModelError> {
+pub(crate) fn integer(v: &Value, path: &str) -> Result<usize, ModelError> {
     v.as_u64()
         .and_then(|x| usize::try_from(x).ok())
         .ok_or_else(|| ModelError::field(path, "expected a non-negative integer"))
 }
 
-fn vector(v: &Value, path: &str, len: Option<usize>) -> Result<Vec<f64>, ModelError> {
+pub(crate) fn vector(v: &Value, path: &str, len: Option<usize>) -> Result<Vec<f64>, ModelError> {
     let a = array(v, path)?;
     if let Some(n) = len {
         if a.len() != n {
@@ -60,7 +63,7 @@ fn vector(v: &Value, path: &str, len: Option<usize>) -> Result<Vec<f64>, ModelEr
         .collect()
 }
 
-fn matrix(v: &Value, path: &str, n: usize) -> Result<DMatrix<f64>, ModelError> {
+pub(crate) fn matrix(v: &Value, path: &str, n: usize) -> Result<DMatrix<f64>, ModelError> {
     let a = array(v, path)?;
     if a.len() != n {
         return Err(ModelError::field(
@@ -78,12 +81,16 @@ fn matrix(v: &Value, path: &str, n: usize) -> Result<DMatrix<f64>, ModelError> {
     Ok(m)
 }
 
-fn gaussian(mean: Vec<f64>, cov: DMatrix<f64>, cov_path: &str) -> Result<Gaussian, ModelError> {
+pub(crate) fn gaussian(
+    mean: Vec<f64>,
+    cov: DMatrix<f64>,
+    cov_path: &str,
+) -> Result<Gaussian, ModelError> {
     Gaussian::new(DVector::from_vec(mean), cov)
         .map_err(|e| ModelError::field(cov_path, e.to_string()))
 }
 
-pub(crate) fn parse_model(v: &Value) -> Result<ModelFile, ModelError> {
+pub(crate) fn parse_model<D: FileDuration>(v: &Value) -> Result<ModelFile<D>, ModelError> {
     let top = object(v, "(top level)")?;
     let format = get(top, "", "format")?;
     if format.as_str() != Some(FORMAT) {
@@ -145,7 +152,7 @@ pub(crate) fn parse_model(v: &Value) -> Result<ModelFile, ModelError> {
     let durations = du_v
         .iter()
         .enumerate()
-        .map(|(i, d)| parse_duration(d, &format!("durations[{i}]")))
+        .map(|(i, d)| D::parse(d, &format!("durations[{i}]")))
         .collect::<Result<Vec<_>, _>>()?;
 
     let metadata: Map<String, Value> = top
@@ -156,75 +163,4 @@ pub(crate) fn parse_model(v: &Value) -> Result<ModelFile, ModelError> {
     let hsmm = Hsmm::new(prior, transition, emissions, durations).map_err(ModelError::from)?;
     let model = Model::new(hsmm, nb_deriv, dt).map_err(ModelError::from)?;
     Ok(ModelFile { model, metadata })
-}
-
-fn parse_duration(v: &Value, path: &str) -> Result<DurationKind, ModelError> {
-    let obj = object(v, path)?;
-    let kind = get(obj, path, "type")?;
-    match kind.as_str() {
-        Some("lognormal") => {
-            let mu = number(get(obj, path, "mu")?, &join(path, "mu"))?;
-            let var = number(get(obj, path, "var")?, &join(path, "var"))?;
-            if var <= 0.0 {
-                return Err(ModelError::field(
-                    join(path, "var"),
-                    format!("{var} is not positive"),
-                ));
-            }
-            Lognormal::new(mu, var)
-                .map(DurationKind::from)
-                .map_err(|e| ModelError::field(path, e.to_string()))
-        }
-        Some("gmm") => {
-            let input_dim = integer(get(obj, path, "input_dim")?, &join(path, "input_dim"))?;
-            if input_dim == 0 {
-                return Err(ModelError::field(
-                    join(path, "input_dim"),
-                    "must be at least 1",
-                ));
-            }
-            let n = input_dim + 1;
-            let weights = vector(get(obj, path, "weights")?, &join(path, "weights"), None)?;
-            if weights.is_empty() {
-                return Err(ModelError::field(join(path, "weights"), "no component"));
-            }
-            let kd = weights.len();
-            check_simplex(&weights, false).map_err(|e| {
-                let field = match e {
-                    SimplexError::Entry { index, .. } => format!("{path}.weights[{index}]"),
-                    SimplexError::Sum { .. } => join(path, "weights"),
-                };
-                ModelError::field(field, e.to_string())
-            })?;
-            let entries = |key: &str| -> Result<&Vec<Value>, ModelError> {
-                let p = join(path, key);
-                let v = array(get(obj, path, key)?, &p)?;
-                if v.len() != kd {
-                    return Err(ModelError::field(
-                        p,
-                        format!("{} entries, expected {kd} (the length of weights)", v.len()),
-                    ));
-                }
-                Ok(v)
-            };
-            let (means_path, covs_path) = (join(path, "means"), join(path, "covs"));
-            let (means_v, covs_v) = (entries("means")?, entries("covs")?);
-            let mut comps = Vec::with_capacity(kd);
-            for j in 0..kd {
-                let mean = vector(&means_v[j], &format!("{means_path}[{j}]"), Some(n))?;
-                let cp = format!("{covs_path}[{j}]");
-                let cov = matrix(&covs_v[j], &cp, n)?;
-                comps.push(gaussian(mean, cov, &cp)?);
-            }
-            let gmm = Gmm::new(weights, comps)
-                .map_err(|e| ModelError::field(join(path, "weights"), e.to_string()))?;
-            GmmDuration::new(gmm)
-                .map(DurationKind::from)
-                .map_err(|e| ModelError::field(covs_path, e.to_string()))
-        }
-        _ => Err(ModelError::field(
-            join(path, "type"),
-            format!("{kind} is not \"lognormal\" or \"gmm\""),
-        )),
-    }
 }

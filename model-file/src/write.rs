@@ -1,8 +1,7 @@
 //! The writer of the model file: the format's fields in order, then the
 //! metadata; arrays of numbers on one line, numbers in the shortest form
 //! that reads back to the same `f64`.
-use crate::{ModelFile, FORMAT};
-use duration::{DurationKind, DurationModel};
+use crate::{FileDuration, ModelFile, FORMAT};
 use hsmm::TrainingReport;
 use nalgebra::DMatrix;
 use serde_json::{json, Map, Value};
@@ -11,7 +10,7 @@ use serde_json::{json, Map, Value};
 /// numbers on one line (a matrix is one row per line), numbers in the
 /// shortest form that reads back to the same `f64`, metadata after the
 /// format's fields. Deterministic: the same model gives the same bytes.
-pub(crate) fn to_json(file: &ModelFile) -> String {
+pub(crate) fn to_json<D: FileDuration>(file: &ModelFile<D>) -> String {
     let model = &file.model;
     let num = |x: f64| Json::Scalar(Value::from(x));
     let vector = |v: &[f64]| Json::Array(v.iter().map(|&x| num(x)).collect());
@@ -37,37 +36,13 @@ pub(crate) fn to_json(file: &ModelFile) -> String {
     let durations = model
         .durations()
         .iter()
-        .map(|d| match d {
-            DurationKind::Lognormal(l) => obj(vec![
-                ("type", Json::Scalar(Value::from("lognormal"))),
-                ("mu", num(l.mu())),
-                ("var", num(l.var())),
-            ]),
-            DurationKind::Gmm(g) => obj(vec![
-                ("type", Json::Scalar(Value::from("gmm"))),
-                ("input_dim", Json::Scalar(Value::from(g.input_dim()))),
-                ("weights", vector(g.gmm().weights())),
-                (
-                    "means",
-                    Json::Array(
-                        g.gmm()
-                            .components()
-                            .iter()
-                            .map(|c| vector(c.mean().as_slice()))
-                            .collect(),
-                    ),
-                ),
-                (
-                    "covs",
-                    Json::Array(
-                        g.gmm()
-                            .components()
-                            .iter()
-                            .map(|c| matrix(c.cov()))
-                            .collect(),
-                    ),
-                ),
-            ]),
+        .map(|d| {
+            Json::Object(
+                d.fields()
+                    .into_iter()
+                    .map(|(k, v)| (k.to_string(), Json::from(&v)))
+                    .collect(),
+            )
         })
         .collect();
     let mut fields = vec![
