@@ -13,9 +13,9 @@ pub fn tracker(
     r: f64,
     feedforward: bool,
 ) -> Result<InfiniteHorizonTracker, CliError> {
-    let system = DoubleIntegrator::new(traj.dim(), dt)?;
+    let system = DoubleIntegrator::new(traj.position_dim(), dt)?;
     let reference = Reference::new(
-        traj.dim(),
+        traj.position_dim(),
         traj.nb_deriv(),
         traj.zeta_hat(),
         traj.position_covariances(),

@@ -168,7 +168,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         } => {
             let (model, traj) = retrieve::from_files(&model, &states, scale)?;
             let tracker = gains::tracker(&traj, model.dt(), r, false)?;
-            gains::write(&tracker, traj.dim(), &mut out)?;
+            gains::write(&tracker, traj.position_dim(), &mut out)?;
         }
     }
     out.finish()?;

@@ -42,7 +42,7 @@ pub fn write(
     lead: Option<(&str, &[usize])>,
     out: &mut Csv,
 ) -> Result<(), CliError> {
-    let (d, e) = (traj.dim(), traj.emission_dim());
+    let (d, e) = (traj.position_dim(), traj.emission_dim());
     let mut names = Vec::new();
     if let Some((name, _)) = lead {
         names.push(name.to_string());

@@ -51,7 +51,7 @@ impl Phi {
     }
 
     /// Position dimension `D`.
-    pub fn dim(&self) -> usize {
+    pub fn position_dim(&self) -> usize {
         self.d
     }
 

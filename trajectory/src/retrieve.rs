@@ -21,7 +21,7 @@ use nalgebra::DMatrix;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Retriever {
     phi: Phi,
-    nb_states: usize,
+    num_states: usize,
     /// `[(i * nb_deriv + m - 1)]`: `mD x mD` row-major.
     rows: Vec<Vec<f64>>,
     /// `[(i * nb_deriv + m - 1)]`: `mD` values.
@@ -94,7 +94,7 @@ impl Retriever {
         }
         Ok(Retriever {
             phi,
-            nb_states: emissions.len(),
+            num_states: emissions.len(),
             rows,
             rhs,
         })
@@ -106,13 +106,13 @@ impl Retriever {
     }
 
     /// Number of states `K`.
-    pub fn nb_states(&self) -> usize {
-        self.nb_states
+    pub fn num_states(&self) -> usize {
+        self.num_states
     }
 
     /// Position dimension `D`.
-    pub fn dim(&self) -> usize {
-        self.phi.dim()
+    pub fn position_dim(&self) -> usize {
+        self.phi.position_dim()
     }
 
     /// Most likely trajectory for the state sequence `states` (eq. 19) and
@@ -148,15 +148,15 @@ impl Retriever {
         if let Some((step, &state)) = states
             .iter()
             .enumerate()
-            .find(|(_, &s)| s >= self.nb_states)
+            .find(|(_, &s)| s >= self.num_states)
         {
             return Err(TrajectoryError::StateOutOfRange {
                 step,
                 state,
-                k: self.nb_states,
+                k: self.num_states,
             });
         }
-        let (d, nb) = (self.phi.dim(), self.phi.nb_deriv());
+        let (d, nb) = (self.phi.position_dim(), self.phi.nb_deriv());
         let len = states.len();
         let n = len * d;
         let w = nb * d - 1;
@@ -239,7 +239,7 @@ impl Trajectory {
     /// # Errors
     /// [`TrajectoryError::Allocation`] when that much memory is not available.
     pub fn with_capacity(phi: &Phi, len: usize) -> Result<Self, TrajectoryError> {
-        let (d, e) = (phi.dim(), phi.emission_dim());
+        let (d, e) = (phi.position_dim(), phi.emission_dim());
         let fail = TrajectoryError::Allocation { steps: len };
         let mut out = Trajectory {
             d,
@@ -261,7 +261,7 @@ impl Trajectory {
     }
 
     fn prepare(&mut self, phi: Phi, len: usize, scale: f64) {
-        self.d = phi.dim();
+        self.d = phi.position_dim();
         self.nb_deriv = phi.nb_deriv();
         self.len = len;
         self.scale = scale;
@@ -278,7 +278,7 @@ impl Trajectory {
     }
 
     /// Position dimension `D`.
-    pub fn dim(&self) -> usize {
+    pub fn position_dim(&self) -> usize {
         self.d
     }
 
