@@ -37,7 +37,7 @@ impl fmt::Display for Topology {
     }
 }
 
-/// Options of [`fit`], validated when set.
+/// Options of [`crate::fit`], validated when set.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitOptions {
     pub(crate) states: usize,
@@ -73,7 +73,7 @@ impl FitOptions {
     /// Baum-Welch iterations (tolerance 1e-8 relative), emission regulariser
     /// 1e-3 (relative to the data's variance) and duration regulariser 1e-2
     /// (relative to the variance of `[u, log d]` pooled over all states,
-    /// as in [`Gmm::fit`]), log-duration variance floor 1e-2.
+    /// as in [`gauss::Gmm::fit`]), log-duration variance floor 1e-2.
     ///
     /// # Errors
     /// [`HsmmError::InvalidOption`] for `states = 0`, `nb_deriv` outside
