@@ -32,7 +32,7 @@ mod model;
 pub use distribution::{DurationDistribution, LogDuration};
 pub use error::DurationError;
 pub use fit::{DurationFitOptions, FitDuration};
-pub use geometric::Geometric;
+pub use geometric::{Geometric, GeometricDistribution};
 pub use gmm::GmmDuration;
 pub use lognormal::Lognormal;
 pub use model::{DurationKind, DurationModel};
