@@ -2,7 +2,7 @@
 
 use crate::output::Csv;
 use crate::CliError;
-use lqr::{DoubleIntegrator, InfiniteHorizonTracker, Reference};
+use lqr::{DoubleIntegrator, LqrTracker, Reference};
 use trajectory::Trajectory;
 
 /// The tracker of a retrieved trajectory: `Q_t = diag((Sigma^x_t)^-1, 0)`,
@@ -12,7 +12,7 @@ pub fn tracker(
     dt: f64,
     r: f64,
     feedforward: bool,
-) -> Result<InfiniteHorizonTracker, CliError> {
+) -> Result<LqrTracker, CliError> {
     let system = DoubleIntegrator::new(traj.position_dim(), dt)?;
     let reference = Reference::new(
         traj.position_dim(),
@@ -20,8 +20,8 @@ pub fn tracker(
         traj.zeta_hat(),
         traj.position_covariances(),
     )?;
-    Ok(InfiniteHorizonTracker::new(
-        &system,
+    Ok(LqrTracker::infinite_horizon(
+        system,
         &reference,
         r,
         feedforward,
@@ -29,7 +29,7 @@ pub fn tracker(
 }
 
 /// Writes `k0_0..`: `K_t` (`D x 2D`, row-major), one row per step.
-pub fn write(tracker: &InfiniteHorizonTracker, d: usize, out: &mut Csv) -> Result<(), CliError> {
+pub fn write(tracker: &LqrTracker, d: usize, out: &mut Csv) -> Result<(), CliError> {
     let width = 2 * d * d;
     out.header((0..width).map(|k| format!("k{}_{}", k / (2 * d), k % (2 * d))))?;
     for g in tracker.gains().chunks(width) {

@@ -289,16 +289,17 @@ pub(crate) fn symmetric<'m>(what: &str, m: &'m DMatrix<f64>) -> Result<&'m DMatr
     if m.iter().any(|v| !v.is_finite()) {
         return Err(LqrError::NonFinite { what: what.into() });
     }
-    let scale = m.amax();
-    let n = m.nrows();
-    for i in 0..n {
-        for j in 0..i {
-            if (m[(i, j)] - m[(j, i)]).abs() > 1e-9 * scale {
-                return Err(not_definite(what, "symmetric"));
-            }
-        }
+    if !is_symmetric(m.nrows(), m.as_slice()) {
+        return Err(not_definite(what, "symmetric"));
     }
     Ok(m)
+}
+
+/// A square `n x n` matrix (row- or column-major) symmetric to 1e-9
+/// relative to its largest entry.
+pub(crate) fn is_symmetric(n: usize, m: &[f64]) -> bool {
+    let scale = m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    (0..n).all(|i| (0..i).all(|j| (m[i * n + j] - m[j * n + i]).abs() <= 1e-9 * scale))
 }
 
 fn check_psd(what: &str, m: &DMatrix<f64>) -> Result<(), LqrError> {

@@ -1,9 +1,10 @@
 //! LQR tracking controllers for the ADHSMM toolkit (Rozo et al. 2016,
 //! section 3.2, eq. 21-22; SPEC section 5): the [`Controller`] trait that the
-//! robot simulator drives, the [`DoubleIntegrator`], a DARE solver,
-//! infinite-horizon gains with `Q_t = diag((Sigma^x_t)^-1, 0)`
-//! ([`InfiniteHorizonTracker`]) and the finite-horizon batch LQR
-//! ([`BatchTracker`]).
+//! robot simulator drives, a [`LinearSystem`] `(A, B)` (the
+//! [`DoubleIntegrator`] is one), a DARE solver, and one gain-schedule
+//! tracker, [`LqrTracker`], with `Q_t = diag((Sigma^x_t)^-1, 0)`: built with
+//! infinite-horizon gains per step or as the finite-horizon batch LQR, and
+//! re-planned in place for a new [`Reference`].
 //!
 //! The DARE is solved by the structured doubling algorithm (SDA, Chu, Fan,
 //! Lin 2005): each step needs one LU factorisation of `I + G H` and doubles
@@ -17,18 +18,26 @@
 //! radius < 1, else an error.
 //!
 //! ```
-//! use lqr::{Controller, DoubleIntegrator, InfiniteHorizonTracker, Reference};
+//! use lqr::{Controller, DoubleIntegrator, LqrTracker, Reference};
 //! let sys = DoubleIntegrator::new(1, 0.01)?;
 //! // 100 steps of [x, dx] = [1, 0] with position variance 1e-2.
 //! let zeta: Vec<f64> = (0..100).flat_map(|_| [1.0, 0.0]).collect();
-//! let reference = Reference::new(1, 2, &zeta, &[1e-2; 100])?;
-//! let mut ctrl = InfiniteHorizonTracker::new(&sys, &reference, 1e-2, false)?;
+//! let mut reference = Reference::new(1, 2, &zeta, &[1e-2; 100])?;
+//! let mut ctrl = LqrTracker::infinite_horizon(sys, &reference, 1e-2, false)?;
 //! let (mut xi, mut nu) = ([0.0, 0.0], [0.0]);
-//! for t in 0..100 {
-//!     ctrl.command(t, &xi, &mut nu)?;
+//! for _ in 0..100 {
+//!     ctrl.command(&xi, &mut nu)?;
 //!     sys.step(&mut xi, &nu)?;
 //! }
 //! assert!((xi[0] - 1.0).abs() < 0.05);
+//! // Online: a one-step reference replaced in place every control period.
+//! for _ in 0..100 {
+//!     reference.assign(1, 2, &[-1.0, 0.0], &[1e-2])?;
+//!     ctrl.set_reference(&reference)?;
+//!     ctrl.command(&xi, &mut nu)?;
+//!     sys.step(&mut xi, &nu)?;
+//! }
+//! assert!((xi[0] + 1.0).abs() < 0.05);
 //! # Ok::<(), lqr::LqrError>(())
 //! ```
 
@@ -36,12 +45,13 @@ mod batch;
 mod controller;
 pub mod dare;
 mod error;
+mod reference;
 mod system;
 mod tracker;
 
-pub use batch::BatchTracker;
 pub use controller::Controller;
 pub use dare::{solve_dare, DareSolution};
 pub use error::LqrError;
-pub use system::DoubleIntegrator;
-pub use tracker::{InfiniteHorizonTracker, Reference};
+pub use reference::Reference;
+pub use system::{DoubleIntegrator, LinearSystem};
+pub use tracker::LqrTracker;

@@ -1,173 +1,317 @@
-//! The retrieved reference and the infinite-horizon tracker of SPEC section 5
-//! (eq. 21-22).
+//! One gain-schedule tracker over a linear system (eq. 21-22, SPEC section
+//! 5): infinite-horizon gains per step or the finite-horizon batch LQR.
 
-use crate::dare::{solve_axis, symmetric};
-use crate::system::{check_len, DoubleIntegrator};
-use crate::LqrError;
-use nalgebra::{DMatrix, DVector};
+use crate::batch::finite_horizon;
+use crate::dare::{solve_axis, solve_dare};
+use crate::system::{check_len, LinearSystem};
+use crate::{Controller, LqrError, Reference};
+use nalgebra::DMatrix;
 
-/// A reference to track: per step the target `[x_hat_t, dx_hat_t]`, the
-/// feed-forward `ddx_hat_t` and the position covariance `Sigma^x_t`, from
-/// plain slices (the rows of a retrieved trajectory).
+/// A schedule of affine feedback laws `nu_t = K_t (target_t - xi_t) + f_t`
+/// over the steps of a [`Reference`], on any [`LinearSystem`] whose state is
+/// `k` blocks of the reference's `D` (`[x, dx]` for the double integrator),
+/// with `Q_t = diag((Sigma^x_t)^-1, 0)` (eq. 22) and `R = r I`.
+///
+/// - [`LqrTracker::infinite_horizon`]: `K_t` from the stabilising DARE
+///   solution of each step (SPEC section 5), `f_t = ddx_hat_t` or 0. On
+///   the double integrator `A`, `B` and `R` are invariant under
+///   `xi -> (I_2 (x) U') xi` for an orthogonal `U`, so with
+///   `Sigma^x_t = U diag(s) U'` the DARE splits into `D` two-state DAREs
+///   with `q_i = 1 / s_i`, solved in fixed size:
+///   `K_t = [U diag(k_x) U', U diag(k_v) U']`. Another system goes through
+///   [`solve_dare`].
+/// - [`LqrTracker::finite_horizon`]: the backward Riccati recursion over the
+///   whole reference (see `batch.rs`).
+///
+/// The tracker keeps a current step: [`Controller::command`] uses it and
+/// moves on. [`LqrTracker::set_reference`] re-plans in place, reusing the
+/// buffers, so an online loop never rebuilds the tracker; on the double
+/// integrator with `D <= 3` an infinite-horizon re-plan allocates nothing.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Reference {
-    d: usize,
+pub struct LqrTracker {
+    system: LinearSystem,
+    r: f64,
+    finite: bool,
+    with_feedforward: bool,
     len: usize,
-    /// `T x 2D`: `[x, dx]`.
+    /// `T x m x n`, row-major per step.
+    gains: Vec<f64>,
+    /// `T x n`.
     targets: Vec<f64>,
-    /// `T x D`: `ddx`.
-    accel: Vec<f64>,
-    /// `T x D x D`: eigenvectors of `Sigma^x_t`, column-major per step.
-    basis: Vec<f64>,
-    /// `T x D`: eigenvalues of `Sigma^x_t` (all > 0).
-    variances: Vec<f64>,
+    /// `T x m`.
+    feedforward: Vec<f64>,
+    next: usize,
+    /// Per-axis gains `k_x`, `k_v` of the double-integrator fast path.
+    axis_gains: Vec<[f64; 2]>,
 }
 
-impl Reference {
-    /// From `zeta_hat` (`T` rows of `D * nb_deriv` values `[x, dx, ddx]`,
-    /// row-major, SPEC section 4; a missing derivative block counts as 0)
-    /// and the position covariances (`T` blocks of `D x D`, row-major).
+impl LqrTracker {
+    /// Infinite-horizon gains `K_t` for every step of `reference` on
+    /// `system`, with `R = r I`; `feedforward` adds `ddx_hat_t` to the
+    /// command (double integrator only).
     ///
     /// # Errors
-    /// [`LqrError::Parameter`] for `nb_deriv` not in 1..=3,
-    /// [`LqrError::Dimension`], [`LqrError::Empty`] for `T = 0`,
-    /// [`LqrError::NonFinite`], [`LqrError::NotDefinite`] naming the step.
-    pub fn new(
-        d: usize,
-        nb_deriv: usize,
-        zeta_hat: &[f64],
-        position_covs: &[f64],
+    /// [`LqrError::Dimension`] when `system` and `reference` disagree,
+    /// [`LqrError::Parameter`] for `r` not positive and finite or a
+    /// feed-forward asked of another system, [`LqrError::AtStep`] wrapping
+    /// a DARE failure.
+    pub fn infinite_horizon(
+        system: impl Into<LinearSystem>,
+        reference: &Reference,
+        r: f64,
+        feedforward: bool,
     ) -> Result<Self, LqrError> {
-        if !(1..=3).contains(&nb_deriv) {
+        Self::build(system.into(), reference, r, false, feedforward)
+    }
+
+    /// The finite-horizon (batch) LQR over the whole `reference`, `R = r I`.
+    ///
+    /// # Errors
+    /// [`LqrError::Dimension`] when `system` and `reference` disagree,
+    /// [`LqrError::Parameter`] for `r` not positive and finite,
+    /// [`LqrError::AtStep`] when the recursion breaks down numerically.
+    pub fn finite_horizon(
+        system: impl Into<LinearSystem>,
+        reference: &Reference,
+        r: f64,
+    ) -> Result<Self, LqrError> {
+        Self::build(system.into(), reference, r, true, false)
+    }
+
+    fn build(
+        system: LinearSystem,
+        reference: &Reference,
+        r: f64,
+        finite: bool,
+        with_feedforward: bool,
+    ) -> Result<Self, LqrError> {
+        if !(r > 0.0 && r.is_finite()) {
             return Err(LqrError::Parameter {
-                name: "nb_deriv",
-                reason: "must be 1, 2 or 3",
-                value: nb_deriv as f64,
+                name: "r",
+                reason: "must be finite and > 0",
+                value: r,
             });
         }
-        if d == 0 {
-            return Err(LqrError::Empty("D"));
-        }
-        let e = d * nb_deriv;
-        let len = zeta_hat.len() / e;
-        if len == 0 {
-            return Err(LqrError::Empty("zeta_hat"));
-        }
-        check_len("zeta_hat", len * e, zeta_hat.len())?;
-        check_len("position_covs", len * d * d, position_covs.len())?;
-        if let Some(i) = zeta_hat.iter().position(|v| !v.is_finite()) {
-            return Err(LqrError::NonFinite {
-                what: format!("zeta_hat[{}]", i / e),
+        if with_feedforward && system.as_double_integrator().is_none() {
+            return Err(LqrError::Parameter {
+                name: "feedforward",
+                reason: "needs the double integrator (the command is ddx)",
+                value: 1.0,
             });
         }
-        let mut targets = vec![0.0; len * 2 * d];
-        let mut accel = vec![0.0; len * d];
-        let mut basis = Vec::with_capacity(len * d * d);
-        let mut variances = Vec::with_capacity(len * d);
+        let d = system.as_double_integrator().map_or(0, |di| di.dim());
+        let mut tracker = LqrTracker {
+            system,
+            r,
+            finite,
+            with_feedforward,
+            len: 0,
+            gains: Vec::new(),
+            targets: Vec::new(),
+            feedforward: Vec::new(),
+            next: 0,
+            axis_gains: vec![[0.0; 2]; d],
+        };
+        tracker.set_reference(reference)?;
+        Ok(tracker)
+    }
+
+    /// Re-plans for a new `reference` in place and goes back to its step 0
+    /// (the receding-horizon loop of the paper's section 3.3). On error the
+    /// tracker has no steps until a reference is set again.
+    ///
+    /// # Errors
+    /// [`LqrError::Empty`] for an empty reference, [`LqrError::Dimension`]
+    /// when the system's state is not a whole number of blocks of `D` (the
+    /// double integrator: not `2D`), [`LqrError::AtStep`] as the
+    /// constructors.
+    pub fn set_reference(&mut self, reference: &Reference) -> Result<(), LqrError> {
+        self.len = 0;
+        self.next = 0;
+        if reference.is_empty() {
+            return Err(LqrError::Empty("reference"));
+        }
+        let (n, m, d) = (
+            self.system.state_dim(),
+            self.system.command_dim(),
+            reference.dim(),
+        );
+        match self.system.as_double_integrator() {
+            Some(di) => check_len("reference D", di.dim(), d)?,
+            None if n % d != 0 => {
+                return Err(LqrError::Dimension {
+                    what: "system state (a whole number of blocks of the reference's D)",
+                    expected: d * (n / d).max(1),
+                    found: n,
+                })
+            }
+            None => {}
+        }
+        let len = reference.len();
+        self.gains.resize(len * m * n, 0.0);
+        self.targets.resize(len * n, 0.0);
+        self.feedforward.resize(len * m, 0.0);
         for t in 0..len {
-            let row = &zeta_hat[t * e..(t + 1) * e];
-            let blocks = nb_deriv.min(2) * d;
-            targets[t * 2 * d..t * 2 * d + blocks].copy_from_slice(&row[..blocks]);
-            if nb_deriv == 3 {
-                accel[t * d..(t + 1) * d].copy_from_slice(&row[2 * d..]);
+            for k in 0..n / d {
+                reference.block(t, k, &mut self.targets[t * n + k * d..t * n + (k + 1) * d]);
             }
-            let what = || format!("position_covs[{t}]");
-            let cov = DMatrix::from_row_slice(d, d, &position_covs[t * d * d..(t + 1) * d * d]);
-            symmetric(&what(), &cov)?;
-            let eig = cov.symmetric_eigen();
-            if eig
-                .eigenvalues
-                .iter()
-                .any(|&s| !(s > 0.0 && (1.0 / s).is_finite()))
-            {
-                return Err(LqrError::NotDefinite {
-                    what: what(),
-                    kind: "positive definite",
-                });
+            let f = &mut self.feedforward[t * m..(t + 1) * m];
+            if self.with_feedforward {
+                reference.block(t, 2, f);
+            } else {
+                f.fill(0.0);
             }
-            basis.extend_from_slice(eig.eigenvectors.as_slice());
-            variances.extend_from_slice(eig.eigenvalues.as_slice());
         }
-        Ok(Reference {
-            d,
-            len,
-            targets,
-            accel,
-            basis,
-            variances,
-        })
+        if self.finite {
+            finite_horizon(
+                &self.system,
+                reference,
+                self.r,
+                &self.targets,
+                &mut self.gains,
+                &mut self.feedforward,
+            )?;
+        } else {
+            for t in 0..len {
+                self.infinite_gain(reference, t)
+                    .map_err(|e| LqrError::AtStep {
+                        step: t,
+                        source: Box::new(e),
+                    })?;
+            }
+        }
+        self.len = len;
+        Ok(())
     }
 
-    /// Number of axes `D`.
-    pub fn dim(&self) -> usize {
-        self.d
+    /// `K_t` of SPEC section 5 into `self.gains`.
+    fn infinite_gain(&mut self, reference: &Reference, t: usize) -> Result<(), LqrError> {
+        let (n, m, d) = (
+            self.system.state_dim(),
+            self.system.command_dim(),
+            reference.dim(),
+        );
+        let g = &mut self.gains[t * m * n..(t + 1) * m * n];
+        let Some(di) = self.system.as_double_integrator() else {
+            let mut q = DMatrix::zeros(n, n);
+            for row in 0..d {
+                for col in 0..d {
+                    q[(row, col)] = reference.precision(t, row, col);
+                }
+            }
+            let q = (&q + q.transpose()) * 0.5;
+            let rm = DMatrix::identity(m, m) * self.r;
+            let sol = solve_dare(self.system.a(), self.system.b(), &q, &rm)?;
+            g.copy_from_slice(sol.k.transpose().as_slice());
+            return Ok(());
+        };
+        let (u, s) = reference.eigen(t);
+        for (i, k) in self.axis_gains.iter_mut().enumerate() {
+            let (_, gain) = solve_axis(di, 1.0 / s[i], self.r)?;
+            *k = [gain[0], gain[1]];
+        }
+        for row in 0..d {
+            for col in 0..d {
+                let (mut px, mut pv) = (0.0, 0.0);
+                for (i, k) in self.axis_gains.iter().enumerate() {
+                    let uu = u[i * d + row] * u[i * d + col];
+                    px += uu * k[0];
+                    pv += uu * k[1];
+                }
+                g[row * 2 * d + col] = px;
+                g[row * 2 * d + d + col] = pv;
+            }
+        }
+        Ok(())
     }
 
-    /// Number of steps `T`.
-    pub fn len(&self) -> usize {
+    /// The system controlled.
+    pub fn system(&self) -> &LinearSystem {
+        &self.system
+    }
+
+    /// All gains: `T` blocks `K_t` of `m x n`, each row-major (SPEC section
+    /// 8), for `nu_t = K_t (target_t - xi_t) + f_t`.
+    pub fn gains(&self) -> &[f64] {
+        &self.gains[..self.len * self.block()]
+    }
+
+    /// `K_t` (`m x n`).
+    ///
+    /// # Errors
+    /// [`LqrError::Step`] for `t >= T`.
+    pub fn gain(&self, t: usize) -> Result<DMatrix<f64>, LqrError> {
+        self.check_step(t)?;
+        let (n, m) = (self.system.state_dim(), self.system.command_dim());
+        Ok(DMatrix::from_row_slice(
+            m,
+            n,
+            &self.gains[t * m * n..(t + 1) * m * n],
+        ))
+    }
+
+    /// The feed-forward terms `f_t`: `T` rows of `m` values.
+    pub fn feedforward(&self) -> &[f64] {
+        &self.feedforward[..self.len * self.system.command_dim()]
+    }
+
+    /// Number of steps `T` of the current reference.
+    pub fn horizon(&self) -> usize {
         self.len
     }
 
-    /// Always false: a reference has at least one step.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
+    /// The step the next [`Controller::command`] uses.
+    pub fn current_step(&self) -> usize {
+        self.next
     }
 
-    /// `[x_hat_t, dx_hat_t]` (`2D` values) for `t < T`.
-    pub(crate) fn target(&self, t: usize) -> &[f64] {
-        &self.targets[t * 2 * self.d..(t + 1) * 2 * self.d]
-    }
-
-    /// All targets, `T x 2D`.
-    pub(crate) fn targets_all(&self) -> &[f64] {
-        &self.targets
-    }
-
-    /// Eigenvectors (`D x D`) and eigenvalues of `Sigma^x_t`, `t < T`.
-    pub(crate) fn eigen(&self, t: usize) -> (DMatrix<f64>, &[f64]) {
-        let d = self.d;
-        (
-            DMatrix::from_column_slice(d, d, &self.basis[t * d * d..(t + 1) * d * d]),
-            &self.variances[t * d..(t + 1) * d],
-        )
-    }
-
-    /// `Q_t = [[(Sigma^x_t)^-1, 0], [0, 0]]` (eq. 22, SPEC section 5), `t < T`.
-    pub(crate) fn weight(&self, t: usize) -> DMatrix<f64> {
-        let d = self.d;
-        let (u, s) = self.eigen(t);
-        let w = &u
-            * DMatrix::from_diagonal(&DVector::from_iterator(d, s.iter().map(|v| 1.0 / v)))
-            * u.transpose();
-        let mut q = DMatrix::zeros(2 * d, 2 * d);
-        q.view_mut((0, 0), (d, d)).copy_from(&w);
-        q
-    }
-}
-
-/// A schedule of affine feedback laws `nu_t = K_t (target_t - xi) + f_t`:
-/// the common form of both trackers.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Schedule {
-    pub d: usize,
-    pub len: usize,
-    /// `T x D x 2D`, row-major per step.
-    pub gains: Vec<f64>,
-    /// `T x 2D`.
-    pub targets: Vec<f64>,
-    /// `T x D`.
-    pub feedforward: Vec<f64>,
-}
-
-impl Schedule {
-    pub fn gain(&self, step: usize) -> Result<DMatrix<f64>, LqrError> {
+    /// Makes `step` the current step.
+    ///
+    /// # Errors
+    /// [`LqrError::Step`] for `step >= T`.
+    pub fn seek(&mut self, step: usize) -> Result<(), LqrError> {
         self.check_step(step)?;
-        let n = 2 * self.d * self.d;
-        Ok(DMatrix::from_row_slice(
-            self.d,
-            2 * self.d,
-            &self.gains[step * n..(step + 1) * n],
-        ))
+        self.next = step;
+        Ok(())
+    }
+
+    /// Writes `nu_t = K_t (target_t - xi) + f_t` for the measured `state`
+    /// `xi` at step `step`, leaving the current step alone.
+    ///
+    /// # Errors
+    /// [`LqrError::Step`] for `step >= T`, [`LqrError::Dimension`],
+    /// [`LqrError::NonFinite`] for a non-finite state.
+    pub fn command_at(
+        &self,
+        step: usize,
+        state: &[f64],
+        command: &mut [f64],
+    ) -> Result<(), LqrError> {
+        let (n, m) = (self.system.state_dim(), self.system.command_dim());
+        self.check_step(step)?;
+        check_len("state", n, state.len())?;
+        check_len("command", m, command.len())?;
+        if state.iter().any(|v| !v.is_finite()) {
+            return Err(LqrError::NonFinite {
+                what: format!("state at step {step}"),
+            });
+        }
+        let k = &self.gains[step * m * n..(step + 1) * m * n];
+        let target = &self.targets[step * n..(step + 1) * n];
+        for (i, nu) in command.iter_mut().enumerate() {
+            let row = &k[i * n..(i + 1) * n];
+            *nu = self.feedforward[step * m + i]
+                + row
+                    .iter()
+                    .zip(target.iter().zip(state))
+                    .map(|(kij, (r, x))| kij * (r - x))
+                    .sum::<f64>();
+        }
+        Ok(())
+    }
+
+    fn block(&self) -> usize {
+        self.system.state_dim() * self.system.command_dim()
     }
 
     fn check_step(&self, step: usize) -> Result<(), LqrError> {
@@ -180,170 +324,23 @@ impl Schedule {
             })
         }
     }
+}
 
-    pub fn command(&self, step: usize, state: &[f64], command: &mut [f64]) -> Result<(), LqrError> {
-        let d = self.d;
-        self.check_step(step)?;
-        check_len("state", 2 * d, state.len())?;
-        check_len("command", d, command.len())?;
-        if state.iter().any(|v| !v.is_finite()) {
-            return Err(LqrError::NonFinite {
-                what: format!("state at step {step}"),
-            });
-        }
-        let k = &self.gains[step * 2 * d * d..(step + 1) * 2 * d * d];
-        let target = &self.targets[step * 2 * d..(step + 1) * 2 * d];
-        for (i, nu) in command.iter_mut().enumerate() {
-            let row = &k[i * 2 * d..(i + 1) * 2 * d];
-            *nu = self.feedforward[step * d + i]
-                + row
-                    .iter()
-                    .zip(target.iter().zip(state))
-                    .map(|(kij, (r, x))| kij * (r - x))
-                    .sum::<f64>();
-        }
-        Ok(())
+impl Controller for LqrTracker {
+    type Error = LqrError;
+
+    fn state_dim(&self) -> usize {
+        self.system.state_dim()
     }
-}
 
-/// Infinite-horizon LQR tracking (eq. 21-22, SPEC section 5): at each step
-/// `K_t` from the stabilising DARE solution with `Q_t = diag((Sigma^x_t)^-1, 0)`,
-/// `R = r I`, and `nu_t = K_t ([x_hat_t, dx_hat_t] - xi_t)` (+ `ddx_hat_t`).
-///
-/// `A`, `B` and `R` are invariant under `xi -> (I_2 (x) U') xi` for an
-/// orthogonal `U`, so with `Sigma^x_t = U diag(s) U'` the DARE splits into
-/// `D` two-state DAREs with `q_i = 1 / s_i`, solved in fixed size:
-/// `K_t = [U diag(k_x) U', U diag(k_v) U']`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct InfiniteHorizonTracker {
-    schedule: Schedule,
-}
-
-impl InfiniteHorizonTracker {
-    /// The gains `K_t` for every step of `reference` on `system`, with
-    /// `R = r I`; `feedforward` adds `ddx_hat_t` to the command.
-    ///
-    /// # Errors
-    /// [`LqrError::Dimension`] when `system` and `reference` disagree on `D`,
-    /// [`LqrError::Parameter`] for `r` not positive and finite,
-    /// [`LqrError::AtStep`] wrapping a DARE failure.
-    pub fn new(
-        system: &DoubleIntegrator,
-        reference: &Reference,
-        r: f64,
-        feedforward: bool,
-    ) -> Result<Self, LqrError> {
-        let d = reference.dim();
-        check_len("reference D", system.dim(), d)?;
-        check_r(r)?;
-        let len = reference.len();
-        let mut gains = vec![0.0; len * 2 * d * d];
-        let (mut kx, mut kv) = (vec![0.0; d], vec![0.0; d]);
-        for t in 0..len {
-            let (u, s) = reference.eigen(t);
-            for i in 0..d {
-                let (_, k) = solve_axis(system, 1.0 / s[i], r).map_err(|e| LqrError::AtStep {
-                    step: t,
-                    source: Box::new(e),
-                })?;
-                (kx[i], kv[i]) = (k[0], k[1]);
-            }
-            let g = &mut gains[t * 2 * d * d..(t + 1) * 2 * d * d];
-            for row in 0..d {
-                for col in 0..d {
-                    let (mut px, mut pv) = (0.0, 0.0);
-                    for i in 0..d {
-                        let uu = u[(row, i)] * u[(col, i)];
-                        px += uu * kx[i];
-                        pv += uu * kv[i];
-                    }
-                    g[row * 2 * d + col] = px;
-                    g[row * 2 * d + d + col] = pv;
-                }
-            }
-        }
-        let feedforward = if feedforward {
-            reference.accel.clone()
-        } else {
-            vec![0.0; len * d]
-        };
-        Ok(InfiniteHorizonTracker {
-            schedule: Schedule {
-                d,
-                len,
-                gains,
-                targets: reference.targets.clone(),
-                feedforward,
-            },
-        })
+    fn command_dim(&self) -> usize {
+        self.system.command_dim()
     }
-}
 
-/// The accessors and the [`Controller`] impl of a tracker wrapping a
-/// `schedule: Schedule`.
-macro_rules! schedule_tracker {
-    ($tracker:ty) => {
-        impl $tracker {
-            /// All gains: `T` blocks `K_t` of `D x 2D`, each row-major (SPEC
-            /// section 8), for `nu_t = K_t (target_t - xi_t) + f_t`.
-            pub fn gains(&self) -> &[f64] {
-                &self.schedule.gains
-            }
-
-            /// `K_t` (`D x 2D`).
-            ///
-            /// # Errors
-            /// [`LqrError::Step`] for `t >= T`.
-            pub fn gain(&self, t: usize) -> Result<nalgebra::DMatrix<f64>, LqrError> {
-                self.schedule.gain(t)
-            }
-
-            /// The feed-forward terms `f_t`: `T` rows of `D` values.
-            pub fn feedforward(&self) -> &[f64] {
-                &self.schedule.feedforward
-            }
-
-            /// Number of steps `T`.
-            pub fn horizon(&self) -> usize {
-                self.schedule.len
-            }
-        }
-
-        impl $crate::Controller for $tracker {
-            type Error = LqrError;
-
-            fn state_dim(&self) -> usize {
-                2 * self.schedule.d
-            }
-
-            fn command_dim(&self) -> usize {
-                self.schedule.d
-            }
-
-            fn command(
-                &mut self,
-                step: usize,
-                state: &[f64],
-                command: &mut [f64],
-            ) -> Result<(), LqrError> {
-                self.schedule.command(step, state, command)
-            }
-        }
-    };
-}
-pub(crate) use schedule_tracker;
-
-schedule_tracker!(InfiniteHorizonTracker);
-
-/// [`LqrError::Parameter`] unless `r` is positive and finite.
-pub(crate) fn check_r(r: f64) -> Result<(), LqrError> {
-    if r > 0.0 && r.is_finite() {
+    /// The command of the current step, then the next step becomes current.
+    fn command(&mut self, state: &[f64], command: &mut [f64]) -> Result<(), LqrError> {
+        self.command_at(self.next, state, command)?;
+        self.next += 1;
         Ok(())
-    } else {
-        Err(LqrError::Parameter {
-            name: "r",
-            reason: "must be finite and > 0",
-            value: r,
-        })
     }
 }

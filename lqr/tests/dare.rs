@@ -2,7 +2,7 @@
 //! (Hewer) iteration, and the axis-split tracker gains.
 
 use lqr::dare::{gain, solve_axis, spectral_radius};
-use lqr::{solve_dare, DoubleIntegrator, InfiniteHorizonTracker, LqrError, Reference};
+use lqr::{solve_dare, DoubleIntegrator, LqrError, LqrTracker, Reference};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 
@@ -118,7 +118,7 @@ proptest! {
         // The axis-split tracker gives the same gain.
         let zeta = vec![0.0; 2 * d];
         let reference = Reference::new(d, 2, &zeta, cov.transpose().as_slice()).unwrap();
-        let tracker = InfiniteHorizonTracker::new(&sys, &reference, r[(0, 0)], false).unwrap();
+        let tracker = LqrTracker::infinite_horizon(sys, &reference, r[(0, 0)], false).unwrap();
         let k = tracker.gain(0).unwrap();
         prop_assert!(rel(&k, &k_ref) < 1e-6, "tracker K: {}", rel(&k, &k_ref));
     }

@@ -313,8 +313,9 @@ pub struct Trace {
 }
 
 /// Runs `steps` model steps of `controller` on `world` through `tracker`:
-/// at each model step `k` the controller gets the measured state and step
-/// index `k`, and its command is held for the step (see the module doc).
+/// at each model step the controller gets the measured state (it follows
+/// its own reference step by step), and its command is held for the step
+/// (see the module doc).
 ///
 /// # Errors
 /// The controller's dimensions differ from the tracker's, the controller
@@ -340,7 +341,7 @@ pub fn run_closed_loop<C: Controller>(
         let (q, qd) = world.measured();
         tracker.state(world.arm().model(), q, qd, &mut state)?;
         controller
-            .command(k, &state, &mut nu)
+            .command(&state, &mut nu)
             .map_err(|e| SimError::Controller {
                 step: k,
                 message: e.to_string(),
@@ -403,12 +404,7 @@ impl Controller for PdController {
         self.target.len()
     }
 
-    fn command(
-        &mut self,
-        _step: usize,
-        state: &[f64],
-        command: &mut [f64],
-    ) -> Result<(), SimError> {
+    fn command(&mut self, state: &[f64], command: &mut [f64]) -> Result<(), SimError> {
         let d = self.target.len();
         if state.len() != 2 * d || command.len() != d {
             return Err(SimError::Dimension {
