@@ -49,5 +49,7 @@ pub use hmm::{BaumWelchOptions, BaumWelchReport, Hmm, Posterior};
 pub use learn::{
     fit, visits, FitOptions, Fitted, Recording, Topology, TrainingReport, Visit, FIT_METHOD,
 };
-pub use reproduce::{most_likely_state, reproduction_states, End, Reproduction, MAX_NATURAL_STEPS};
+pub use reproduce::{
+    most_likely_state, reproduction_states, End, NaturalEnd, Reproduction, MAX_NATURAL_STEPS,
+};
 pub use semi_markov::{Adhsmm, Hsmm, Model};

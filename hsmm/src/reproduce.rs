@@ -97,6 +97,47 @@ pub fn most_likely_state(h: &[f64]) -> usize {
     best
 }
 
+/// The task's natural end (SPEC section 8), one step at a time: it is
+/// reached once a final state (transition row all 0) has been the followed
+/// state for its median duration ([`DurationDistribution::median_steps`]
+/// at the input of the step) consecutive steps. The one rule that
+/// `reproduce` and an online controller share.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct NaturalEnd {
+    last: Option<usize>,
+    run: usize,
+}
+
+impl NaturalEnd {
+    /// Before the first step.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Counts `state` as the state of the step that `filter` has just done;
+    /// true when the natural end is reached at this step.
+    pub fn reached<E: Emission, D: DurationModel>(
+        &mut self,
+        filter: &Filter<'_, E, D>,
+        state: usize,
+    ) -> bool
+    where
+        D::Distribution: TabulatedDuration,
+    {
+        self.run = if self.last == Some(state) {
+            self.run + 1
+        } else {
+            1
+        };
+        self.last = Some(state);
+        filter.model().is_final(state)
+            && filter
+                .durations()
+                .get(state)
+                .is_some_and(|d| self.run >= d.median_steps())
+    }
+}
+
 fn run<E: Emission, D: DurationModel>(
     mut filter: Filter<'_, E, D>,
     u: Inputs<'_>,
@@ -110,7 +151,7 @@ where
     states
         .try_reserve_exact(limit)
         .map_err(|_| HsmmError::Length(format!("{limit} steps do not fit in memory")))?;
-    let mut run_len = 0;
+    let mut end = NaturalEnd::new();
     for t in 0..limit {
         let step = filter.step(None, u.at(t))?;
         if step.vanished {
@@ -130,20 +171,12 @@ where
             };
         }
         let s = most_likely_state(step.h);
-        run_len = if states.last() == Some(&s) {
-            run_len + 1
-        } else {
-            1
-        };
         states.push(s);
-        if length.is_none() && filter.model().is_final(s) {
-            let median = filter.durations()[s].median_steps();
-            if run_len >= median {
-                return Ok(Reproduction {
-                    states,
-                    end: End::Final { state: s },
-                });
-            }
+        if end.reached(&filter, s) && length.is_none() {
+            return Ok(Reproduction {
+                states,
+                end: End::Final { state: s },
+            });
         }
     }
     Ok(Reproduction {
@@ -154,4 +187,36 @@ where
             End::Limit
         },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Adhsmm;
+    use duration::{DurationKind, Lognormal};
+    use gauss::Gaussian;
+
+    #[test]
+    fn the_natural_end_needs_the_final_state_for_its_median_in_a_row() {
+        let g = Gaussian::from_slices(&[0.0], &[1.0]).unwrap();
+        let d = DurationKind::from(Lognormal::new(4f64.ln(), 0.01).unwrap());
+        let model = Adhsmm::new(
+            vec![1.0, 0.0],
+            vec![vec![0.0, 1.0], vec![0.0, 0.0]],
+            vec![g.clone(), g],
+            vec![d.clone(), d],
+        )
+        .unwrap();
+        let mut filter = Filter::new(&model);
+        filter.step(None, &[]).unwrap();
+        let mut end = NaturalEnd::new();
+        // State 0 is not final; state 1 is, with median 4: interrupted runs
+        // start again.
+        let seen: Vec<bool> = [0, 1, 1, 1, 0, 1, 1, 1, 1, 1]
+            .iter()
+            .map(|&s| end.reached(&filter, s))
+            .collect();
+        let want = [false, false, false, false, false, false, false, false, true, true];
+        assert_eq!(seen, want);
+    }
 }
