@@ -23,6 +23,9 @@ pub enum CliError {
     /// The HSMM failed (forward variable, learning, reproduction).
     #[error(transparent)]
     Hsmm(#[from] hsmm::HsmmError),
+    /// The online controller failed.
+    #[error(transparent)]
+    Online(#[from] online::OnlineError),
     /// The simulated world failed.
     #[error(transparent)]
     Sim(#[from] robot_sim::SimError),

@@ -3,20 +3,20 @@
 //! states predicted from it, a receding-horizon retrieval and the LQR of
 //! eq. (21)-(22) every 0.04 s, the arm driven in task space at 500 Hz.
 
-use super::{create_dir, most_likely_state, save_model, save_table, SEED};
+use super::{create_dir, save_model, save_table, SEED};
 use crate::CliError;
 use csv_table::Table;
-use duration::{DurationDistribution, DurationKind};
+use duration::DurationKind;
 use gauss::Gaussian;
 use gauss::Rng;
-use hsmm::{fit, Adhsmm, Filter, FitOptions, Recording};
-use lqr::{Controller, DoubleIntegrator, InfiniteHorizonTracker, Reference};
+use hsmm::{fit, Adhsmm, FitOptions, Recording};
 use model_file::ModelFile;
 use nalgebra::Vector3;
+use online::{OnlineController, OnlineOptions};
 use robot_sim::{HandoverDemonstrator, HumanSpec, Space, Speed, Tracker, World, DEFAULT_DT};
 use std::fmt::Write as _;
 use std::path::Path;
-use trajectory::{RecedingHorizon, Retriever};
+use trajectory::Retriever;
 
 /// Components K^D of the duration GMMs. The paper used 2; with twelve
 /// demonstrations one Gaussian over `[u, log d]` per state (a linear
@@ -189,10 +189,10 @@ struct Outcome {
     entries: Vec<f64>,
 }
 
-/// The online loop: at every model step, the hand seen by motion capture
-/// conditions the durations, one filter step gives `h_t`, the next states are
-/// predicted by running a copy of the filter ahead with the hand held, the
-/// window is re-planned and the LQR gain of its current step drives the arm.
+/// The online loop: at every model step the hand seen by motion capture
+/// is the input of the library's [`OnlineController`] (filter, predictor
+/// with the hand held, receding-horizon retrieval, LQR), whose command
+/// drives the arm in task space; the run ends at the task's natural end.
 fn reproduce(
     hsmm: &Adhsmm,
     retriever: &Retriever,
@@ -202,15 +202,9 @@ fn reproduce(
 ) -> Result<Outcome, CliError> {
     let k = hsmm.num_states();
     let tracker = Tracker::new(Space::Task, dt, DEFAULT_DT, *world.arm().q())?;
-    let system = DoubleIntegrator::new(3, dt)?;
-    let mut planner = RecedingHorizon::new(retriever.clone(), PAST + AHEAD)?;
-    let mut filter = Filter::new(hsmm);
-    let mut ahead = Filter::new(hsmm);
-    let mut h = Vec::with_capacity(k);
-    let mut past: Vec<usize> = Vec::with_capacity(PAST + 1);
-    let mut window = Vec::with_capacity(PAST + AHEAD);
+    let options = OnlineOptions::new(R)?.with_window(PAST, AHEAD)?;
+    let mut ctrl = OnlineController::new(hsmm, retriever.clone(), options)?;
     let mut xi = [0.0; 6];
-    let mut nu = [0.0; 3];
     let mut header = vec!["t".to_string(), "state".into()];
     header.extend((0..k).map(|i| format!("h{i}")));
     header.extend(
@@ -223,46 +217,28 @@ fn reproduce(
     let mut grasp = None;
     let mut entries = vec![f64::NAN; k];
     let (mut t_wait, mut t_resume, mut state_at_wait) = (None, None, 0);
-    let mut final_steps = 0usize;
     let mut closest = f64::INFINITY;
     let mut history = HandHistory::default();
     let steps = (MAX_TIME / dt) as usize;
-    let mut step = 0;
-    while step < steps {
+    for _ in 0..steps {
         let t = world.time();
         let hand = world.hand_measured().unwrap_or(spec.start);
         let u = [hand_distance(&hand, &spec.handover), history.push(hand)];
-        h.clear();
-        h.extend_from_slice(filter.step(None, &u)?.h);
-        let s = most_likely_state(&h);
+        let (q, qd) = world.measured();
+        tracker.state(world.arm().model(), q, qd, &mut xi)?;
+        let step = ctrl.step(None, &u, &xi)?;
+        let s = step.state;
         if entries[s].is_nan() {
             entries[s] = (t * 100.0).round() / 100.0;
         }
-        // Predict the next states with the hand held where it is now.
-        ahead.clone_from(&filter);
-        window.clear();
-        window.extend_from_slice(&past);
-        let now = window.len();
-        window.push(s);
-        for _ in 1..AHEAD {
-            let next = ahead.step(None, &u)?;
-            window.push(most_likely_state(next.h));
-        }
-        let plan = planner.plan(&window, 1.0)?;
-        let reference = Reference::new(3, 2, plan.zeta_row(now)?, plan.position_cov(now)?)?;
-        let mut ctrl = InfiniteHorizonTracker::new(&system, &reference, R, false)?;
-        let (q, qd) = world.measured();
-        tracker.state(world.arm().model(), q, qd, &mut xi)?;
-        ctrl.command(0, &xi, &mut nu)?;
-        let zeta = plan.zeta_row(now)?;
         let mut row = vec![t, s as f64];
-        row.extend_from_slice(&h);
-        row.extend([
-            hand.x, hand.y, hand.z, zeta[0], zeta[1], zeta[2], xi[0], xi[1], xi[2],
-        ]);
+        row.extend_from_slice(step.h);
+        row.extend([hand.x, hand.y, hand.z]);
+        row.extend_from_slice(&step.reference[..3]);
+        row.extend_from_slice(&xi[..3]);
         row.push(f64::from(u8::from(world.holding_object())));
         table.push(row)?;
-        tracker.advance(world, &nu)?;
+        tracker.advance(world, step.command)?;
 
         if grasp.is_none() && world.holding_object() {
             grasp = Some(world.time());
@@ -279,21 +255,9 @@ fn reproduce(
         }
         let gap = (hand - nalgebra::Vector3::new(xi[0], xi[1], xi[2])).norm();
         closest = closest.min(gap);
-        past.push(s);
-        if past.len() > PAST {
-            past.remove(0);
+        if step.finished {
+            break;
         }
-        // The task's natural end: the final state held for its median duration.
-        if hsmm.is_final(s) {
-            final_steps += 1;
-            let median = filter.durations().get(s).map_or(1, |d| d.median_steps());
-            if final_steps >= median {
-                break;
-            }
-        } else {
-            final_steps = 0;
-        }
-        step += 1;
     }
     let (q, qd) = world.measured();
     tracker.state(world.arm().model(), q, qd, &mut xi)?;

@@ -1,0 +1,39 @@
+//! The online controller of Rozo et al. 2016 (section 3.3, the handover of
+//! section 4.2) as a library type: [`OnlineController`] owns the forward
+//! filter (eq. 3, durations conditioned on the input), a look-ahead
+//! predictor (the filter copied and run ahead without observations), the
+//! receding-horizon retrieval (eq. 19-20), the LQR gains (eq. 21-22) and
+//! the task's natural end; [`OnlineController::step`] turns an input and
+//! the measured plant state into a command without allocating.
+//!
+//! ```
+//! use duration::{Duration, Lognormal};
+//! use gauss::Gaussian;
+//! use hsmm::Adhsmm;
+//! use lqr::DoubleIntegrator;
+//! use online::{OnlineController, OnlineOptions};
+//! use trajectory::Retriever;
+//! // Two left-right states over [x, dx] (D = 1), about 20 steps each: at 0, then at 1.
+//! let g = |m: f64| Gaussian::from_slices(&[m, 0.0], &[1e-3, 0.0, 0.0, 1.0]).unwrap();
+//! let d = || Duration::from(Lognormal::new(20f64.ln(), 0.01).unwrap());
+//! let model = Adhsmm::new(vec![1.0, 0.0], vec![vec![0.0, 1.0], vec![0.0, 0.0]],
+//!                         vec![g(0.0), g(1.0)], vec![d(), d()])?;
+//! let retriever = Retriever::new(model.emissions(), 2, 0.05)?;
+//! let mut ctrl = OnlineController::new(&model, retriever, OnlineOptions::new(1e-3)?)?;
+//! let plant = DoubleIntegrator::new(1, 0.05)?;
+//! let mut xi = [0.0, 0.0];
+//! loop {
+//!     let step = ctrl.step(None, &[], &xi)?; // no observation, no input
+//!     plant.step(&mut xi, step.command)?;
+//!     if step.finished { break; }
+//! }
+//! assert_eq!(ctrl.state(), Some(1));
+//! assert!((xi[0] - 1.0).abs() < 0.05, "{}", xi[0]);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod controller;
+mod error;
+
+pub use controller::{OnlineController, OnlineOptions, OnlineStep};
+pub use error::OnlineError;
