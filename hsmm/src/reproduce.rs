@@ -216,7 +216,9 @@ mod tests {
             .iter()
             .map(|&s| end.reached(&filter, s))
             .collect();
-        let want = [false, false, false, false, false, false, false, false, true, true];
+        let want = [
+            false, false, false, false, false, false, false, false, true, true,
+        ];
         assert_eq!(seen, want);
     }
 }

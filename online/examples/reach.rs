@@ -5,7 +5,7 @@
 //!
 //! Run with `cargo run -p online --example reach`.
 
-use duration::{Duration, Lognormal};
+use duration::{DurationKind, Lognormal};
 use gauss::Gaussian;
 use hsmm::Adhsmm;
 use nalgebra::Vector3;
@@ -39,7 +39,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let goal = start + Vector3::new(0.2, 0.0, 0.0);
     let via = start + Vector3::new(0.1, 0.0, 0.1);
-    let hold = || Duration::from(Lognormal::new(25f64.ln(), 0.01).unwrap());
+    let hold = || DurationKind::from(Lognormal::new(25f64.ln(), 0.01).unwrap());
     let model = Adhsmm::new(
         vec![1.0, 0.0, 0.0],
         vec![vec![0.0, 1.0, 0.0], vec![0.0, 0.0, 1.0], vec![0.0; 3]],

@@ -2,8 +2,9 @@
 //! receding-horizon retrieval -> LQR gains, one control period per call.
 
 use crate::OnlineError;
-use duration::{DurationModel, LogDuration};
-use hsmm::{most_likely_state, Emission, Filter, Hsmm, NaturalEnd};
+use duration::DurationModel;
+use gauss::GaussianView;
+use hsmm::{most_likely_state, Emission, Filter, Hsmm, Model, NaturalEnd, TabulatedDuration};
 use lqr::{Controller, DoubleIntegrator, LqrTracker, Reference};
 use trajectory::{RecedingHorizon, Retriever, Trajectory};
 
@@ -135,7 +136,25 @@ pub struct OnlineController<'m, E, D: DurationModel> {
     steps: usize,
 }
 
-impl<'m, E: Emission, D: DurationModel<Distribution = LogDuration>> OnlineController<'m, E, D> {
+impl<'m, E: Emission + GaussianView, D: DurationModel> OnlineController<'m, E, D>
+where
+    D::Distribution: TabulatedDuration + Clone,
+{
+    /// The controller of a model with its sampling: the retrieval uses its
+    /// emissions, `nb_deriv` and `dt`.
+    ///
+    /// # Errors
+    /// Those of [`Retriever::new`] and [`OnlineController::new`].
+    pub fn from_model(model: &'m Model<E, D>, options: OnlineOptions) -> Result<Self, OnlineError> {
+        let retriever = Retriever::new(model.emissions(), model.nb_deriv().get(), model.dt())?;
+        Self::new(model.hsmm(), retriever, options)
+    }
+}
+
+impl<'m, E: Emission, D: DurationModel> OnlineController<'m, E, D>
+where
+    D::Distribution: TabulatedDuration + Clone,
+{
     /// The controller of `model`, retrieving with `retriever` (built from
     /// the model's emissions, its `nb_deriv` and `dt`; the LQR runs on the
     /// double integrator with that `dt`).

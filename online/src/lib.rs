@@ -7,7 +7,7 @@
 //! the measured plant state into a command without allocating.
 //!
 //! ```
-//! use duration::{Duration, Lognormal};
+//! use duration::{DurationKind, Lognormal};
 //! use gauss::Gaussian;
 //! use hsmm::Adhsmm;
 //! use lqr::DoubleIntegrator;
@@ -15,7 +15,7 @@
 //! use trajectory::Retriever;
 //! // Two left-right states over [x, dx] (D = 1), about 20 steps each: at 0, then at 1.
 //! let g = |m: f64| Gaussian::from_slices(&[m, 0.0], &[1e-3, 0.0, 0.0, 1.0]).unwrap();
-//! let d = || Duration::from(Lognormal::new(20f64.ln(), 0.01).unwrap());
+//! let d = || DurationKind::from(Lognormal::new(20f64.ln(), 0.01).unwrap());
 //! let model = Adhsmm::new(vec![1.0, 0.0], vec![vec![0.0, 1.0], vec![0.0, 0.0]],
 //!                         vec![g(0.0), g(1.0)], vec![d(), d()])?;
 //! let retriever = Retriever::new(model.emissions(), 2, 0.05)?;

@@ -3,7 +3,7 @@
 //! forward variable, and refused arguments.
 
 mod common;
-use duration::{Duration, Lognormal};
+use duration::{DurationKind, Lognormal};
 use gauss::Gaussian;
 use hsmm::{most_likely_state, Adhsmm, Filter, NaturalEnd};
 use lqr::{Controller, DoubleIntegrator, LqrTracker, Reference};
@@ -13,7 +13,7 @@ use trajectory::RecedingHorizon;
 /// Two states over `[x, dx]` (D = 1) at 0 and 1, each held about `steps`.
 fn two_states(transition: [[f64; 2]; 2], steps: f64) -> Adhsmm {
     let g = |m: f64| Gaussian::from_slices(&[m, 0.0], &[1e-3, 0.0, 0.0, 1.0]).unwrap();
-    let d = || Duration::from(Lognormal::new(steps.ln(), 0.01).unwrap());
+    let d = || DurationKind::from(Lognormal::new(steps.ln(), 0.01).unwrap());
     let transition = transition.iter().map(|r| r.to_vec()).collect();
     Adhsmm::new(
         vec![1.0, 0.0],

@@ -1,7 +1,7 @@
 //! A small ADHSMM like the handover's: three left-right states over
 //! `[x, dx]` in 3-D, durations conditioned on a 2-D input by GMMs.
 
-use duration::{Duration, GmmDuration};
+use duration::{DurationKind, GmmDuration};
 use gauss::{Gaussian, Gmm};
 use hsmm::Adhsmm;
 use trajectory::Retriever;
@@ -23,7 +23,7 @@ pub fn model() -> Adhsmm {
             &[0.1, 0.0, 0.05, 0.0, 0.1, 0.0, 0.05, 0.0, 0.03],
         )
         .unwrap();
-        Duration::from(GmmDuration::new(Gmm::new(vec![1.0], vec![joint]).unwrap()).unwrap())
+        DurationKind::from(GmmDuration::new(Gmm::new(vec![1.0], vec![joint]).unwrap()).unwrap())
     };
     Adhsmm::new(
         vec![1.0, 0.0, 0.0],
