@@ -4,14 +4,22 @@
 mod common;
 use online::{OnlineController, OnlineOptions};
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+/// Counts the allocations of the threads that opted in (the test's own), so
+/// that the test harness's threads do not count.
 struct Counting;
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        if COUNTED.with(Cell::get) {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        }
         System.alloc(layout)
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -24,6 +32,7 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn online_steps_do_not_allocate() {
+    COUNTED.with(|c| c.set(true));
     let model = common::model();
     let options = OnlineOptions::new(1e-3)
         .unwrap()
