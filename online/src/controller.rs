@@ -168,9 +168,9 @@ where
         options: OnlineOptions,
     ) -> Result<Self, OnlineError> {
         let phi = retriever.phi();
-        let (d, nb_deriv, dt) = (phi.dim(), phi.nb_deriv(), phi.dt());
+        let (d, nb_deriv, dt) = (phi.position_dim(), phi.nb_deriv(), phi.dt());
         for (what, m, r) in [
-            ("states", model.num_states(), retriever.nb_states()),
+            ("states", model.num_states(), retriever.num_states()),
             ("emission dimensions", model.emission_dim(), d * nb_deriv),
         ] {
             if m != r {
