@@ -351,13 +351,16 @@ impl SuffStats {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::Rng;
+    use crate::proptest::{dvector, spd};
+    use proptest::collection::vec;
     use proptest::prelude::*;
 
-    fn random_spd(n: usize, seed: u64) -> DMatrix<f64> {
-        let mut r = Rng::new(seed);
-        let a = DMatrix::from_fn(n, n, |_, _| r.normal());
-        &a * a.transpose() + DMatrix::identity(n, n) * 0.1
+    /// A dimension in `dims`, an SPD covariance (`A A' + 0.1 I`) and two
+    /// vectors of that dimension.
+    fn cov_and_two_vectors(
+        dims: std::ops::Range<usize>,
+    ) -> impl Strategy<Value = (DMatrix<f64>, DVector<f64>, DVector<f64>)> {
+        dims.prop_flat_map(|n| (spd(n, 0.1), dvector(n, -3.0..3.0), dvector(n, -3.0..3.0)))
     }
 
     #[test]
@@ -395,11 +398,8 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
         #[test]
-        fn log_pdf_agrees_with_dense_inverse(n in 1usize..6, seed in 0u64..1000) {
-            let cov = random_spd(n, seed);
-            let mut r = Rng::new(seed + 1);
-            let mean = DVector::from_fn(n, |_, _| r.normal());
-            let x = DVector::from_fn(n, |_, _| r.normal());
+        fn log_pdf_agrees_with_dense_inverse((cov, mean, x) in cov_and_two_vectors(1..6)) {
+            let n = cov.nrows();
             let g = Gaussian::new(mean.clone(), cov.clone()).unwrap();
             let inv = cov.clone().try_inverse().unwrap();
             let d = &x - &mean;
@@ -412,14 +412,15 @@ mod tests {
         }
 
         #[test]
-        fn conditioning_agrees_with_block_formula(n in 2usize..6, seed in 0u64..1000) {
-            let cov = random_spd(n, seed);
-            let mut r = Rng::new(seed + 2);
-            let mean = DVector::from_fn(n, |_, _| r.normal());
+        fn conditioning_agrees_with_block_formula(
+            ((cov, mean, u), m) in cov_and_two_vectors(2..6).prop_flat_map(|c| {
+                let n = c.0.nrows();
+                (Just(c), 1..n)
+            }),
+        ) {
+            let n = cov.nrows();
             let g = Gaussian::new(mean.clone(), cov.clone()).unwrap();
-            let m = 1 + (seed as usize) % (n - 1);
-            let u: Vec<f64> = (0..m).map(|_| r.normal()).collect();
-            let c = g.condition_on_leading(&u).unwrap();
+            let c = g.condition_on_leading(&u.as_slice()[..m]).unwrap();
             // Conditional precision is the trailing block of the joint precision.
             let p = cov.clone().try_inverse().unwrap();
             let pyy = p.view((m, m), (n - m, n - m)).into_owned();
@@ -429,10 +430,12 @@ mod tests {
         }
 
         #[test]
-        fn welford_merge_equals_one_pass(seed in 0u64..1000, n in 1usize..4, k in 2usize..40) {
-            let mut r = Rng::new(seed);
-            let xs: Vec<Vec<f64>> = (0..k).map(|_| (0..n).map(|_| r.normal() * 3.0 + 10.0).collect()).collect();
-            let ws: Vec<f64> = (0..k).map(|_| r.uniform()).collect();
+        fn welford_merge_equals_one_pass(
+            (xs, ws) in (1usize..4, 2usize..40).prop_flat_map(|(n, k)| {
+                (vec(vec(1.0f64..19.0, n), k), vec(0.0f64..1.0, k))
+            }),
+        ) {
+            let n = xs[0].len();
             let mut all = SuffStats::new(n);
             let mut a = SuffStats::new(n);
             let mut b = SuffStats::new(n);

@@ -543,7 +543,9 @@ fn kmeans_plus_plus<S: AsRef<[f64]>>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::proptest::normals;
     use crate::rng::Rng;
+    use proptest::collection::vec;
     use proptest::prelude::*;
 
     fn two_blobs(seed: u64, n: usize) -> Vec<Vec<f64>> {
@@ -694,9 +696,16 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(32))]
         #[test]
-        fn objective_never_decreases(seed in 0u64..10_000, k in 1usize..4, dim in 1usize..4, n in 20usize..80, reg in prop::sample::select(vec![0.0, 1e-6, 1e-2])) {
-            let mut r = Rng::new(seed);
-            let data: Vec<Vec<f64>> = (0..n).map(|i| (0..dim).map(|d| (i % 3) as f64 * (d as f64 + 1.0) + r.normal()).collect()).collect();
+        fn objective_never_decreases(
+            noise in (1usize..4, 20usize..80).prop_flat_map(|(dim, n)| vec(normals(dim), n)),
+            seed in 0u64..10_000,
+            k in 1usize..4,
+            reg in prop::sample::select(vec![0.0, 1e-6, 1e-2]),
+        ) {
+            // Three clusters along the diagonal, unit noise; `seed` seeds k-means++.
+            let data: Vec<Vec<f64>> = noise.iter().enumerate().map(|(i, z)| {
+                z.iter().enumerate().map(|(d, z)| (i % 3) as f64 * (d as f64 + 1.0) + z).collect()
+            }).collect();
             let opts = EmOptions { components: k, seed, regularization: reg, max_iterations: 60, ..EmOptions::default() };
             let fit = match Gmm::fit(&data, &opts) {
                 // Without a regulariser a component may collapse onto a few

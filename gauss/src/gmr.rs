@@ -237,24 +237,15 @@ impl Gmr {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::Rng;
-    use crate::Gaussian;
+    use crate::proptest::{draw, gmm, spd};
     use nalgebra::{DMatrix, DVector};
+    use proptest::collection::vec;
     use proptest::prelude::*;
 
-    fn random_gmm(seed: u64, k: usize, n: usize) -> Gmm {
-        let mut r = Rng::new(seed);
-        let comps = (0..k)
-            .map(|_| {
-                let a = DMatrix::from_fn(n, n, |_, _| r.normal());
-                let cov = &a * a.transpose() + DMatrix::identity(n, n) * 0.2;
-                let mean = DVector::from_fn(n, |_, _| 2.0 * r.normal());
-                Gaussian::new(mean, cov).unwrap()
-            })
-            .collect();
-        let raw: Vec<f64> = (0..k).map(|_| 0.1 + r.uniform()).collect();
-        let s: f64 = raw.iter().sum();
-        Gmm::new(raw.iter().map(|w| w / s).collect(), comps).unwrap()
+    /// A GMM of `k` components over `n` dimensions: covariances `A A' + 0.2 I`,
+    /// means in [-4, 4].
+    fn random_gmm(k: usize, n: usize) -> impl Strategy<Value = Gmm> {
+        gmm(k, n, -4.0..4.0, spd(n, 0.2))
     }
 
     /// Eq. (5)-(9) term by term with dense inverses.
@@ -292,11 +283,13 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
         #[test]
-        fn agrees_with_textbook_eq_5_to_9(seed in 0u64..10_000, k in 1usize..4, m in 1usize..4, p in 1usize..3) {
-            let gmm = random_gmm(seed, k, m + p);
+        fn agrees_with_textbook_eq_5_to_9(
+            (gmm, m, u) in (1usize..4, 1usize..4, 1usize..3).prop_flat_map(|(k, m, p)| {
+                (random_gmm(k, m + p), Just(m), vec(-3.0f64..3.0, m))
+            }),
+        ) {
+            let p = gmm.dim() - m;
             let gmr = Gmr::new(&gmm, m).unwrap();
-            let mut r = Rng::new(seed ^ 77);
-            let u: Vec<f64> = (0..m).map(|_| 1.5 * r.normal()).collect();
             let (mu, cov) = textbook(&gmm, m, &u);
             let mut gm = vec![0.0; p];
             let mut gc = vec![0.0; p * p];
@@ -310,8 +303,7 @@ mod tests {
         }
 
         #[test]
-        fn far_inputs_stay_finite(seed in 0u64..1000, far in prop::sample::select(vec![1e3, -1e5, 1e8])) {
-            let gmm = random_gmm(seed, 3, 2);
+        fn far_inputs_stay_finite(gmm in random_gmm(3, 2), far in prop::sample::select(vec![1e3, -1e5, 1e8])) {
             let gmr = Gmr::new(&gmm, 1).unwrap();
             let (mu, var) = gmr.condition_scalar(&[far]).unwrap();
             prop_assert!(mu.is_finite() && var.is_finite() && var > 0.0);
@@ -323,7 +315,7 @@ mod tests {
 
     #[test]
     fn bad_inputs_are_errors() {
-        let gmm = random_gmm(1, 2, 3);
+        let gmm = draw(random_gmm(2, 3), 1);
         assert!(Gmr::new(&gmm, 0).is_err());
         assert!(Gmr::new(&gmm, 3).is_err());
         let gmr = Gmr::new(&gmm, 2).unwrap();

@@ -8,7 +8,10 @@
 //! - [`log_sum_exp`] and the streaming [`LogSumExp`]: the one copy of log
 //!   space summation in the workspace;
 //! - [`Rng`]: a portable seeded generator, so that results are reproducible
-//!   byte for byte.
+//!   byte for byte;
+//! - `proptest` (feature `proptest-support`): the strategies that every
+//!   crate's property tests draw from (SPD matrices, probability vectors,
+//!   transition matrices, Gaussians, GMMs).
 //!
 //! ```
 //! use gauss::Gaussian;
@@ -26,6 +29,8 @@ pub mod gmm;
 pub mod gmr;
 pub mod logsumexp;
 mod nb_deriv;
+#[cfg(any(test, feature = "proptest-support"))]
+pub mod proptest;
 pub mod rng;
 mod scratch;
 mod simplex;
