@@ -28,6 +28,8 @@ pub mod geometric;
 mod gmm;
 mod lognormal;
 mod model;
+#[cfg(any(test, feature = "proptest-support"))]
+pub mod proptest;
 
 pub use distribution::{DurationDistribution, LogDuration};
 pub use error::DurationError;

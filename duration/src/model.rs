@@ -66,7 +66,9 @@ impl DurationModel for DurationKind {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use gauss::{EmOptions, Gaussian, Gmm, Rng};
+    use gauss::proptest::{normal, normals};
+    use gauss::{EmOptions, Gaussian, Gmm};
+    use proptest::collection::vec;
     use proptest::prelude::*;
 
     #[test]
@@ -121,21 +123,19 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(32))]
         #[test]
-        fn lognormal_fit_recovers_parameters(seed in 0u64..1000, mu in 0.5f64..5.0, sd in 0.05f64..0.5) {
-            let mut r = Rng::new(seed);
-            let xs: Vec<f64> = (0..4000).map(|_| mu + sd * r.normal()).collect();
+        fn lognormal_fit_recovers_parameters(z in normals(4000), mu in 0.5f64..5.0, sd in 0.05f64..0.5) {
+            let xs: Vec<f64> = z.iter().map(|z| mu + sd * z).collect();
             let m = Lognormal::fit(&xs, &EmOptions::default()).unwrap();
             prop_assert!((m.mu() - mu).abs() < 5.0 * sd / 4000f64.sqrt());
             prop_assert!((m.var().sqrt() / sd - 1.0).abs() < 0.06);
         }
 
         #[test]
-        fn gmm_fit_recovers_a_linear_dependence(seed in 0u64..1000, slope in 0.02f64..0.2) {
-            let mut r = Rng::new(seed);
-            let samples: Vec<[f64; 2]> = (0..300).map(|_| {
-                let u = r.uniform_in(0.0, 10.0);
-                [u, 2.0 + slope * u + 0.02 * r.normal()]
-            }).collect();
+        fn gmm_fit_recovers_a_linear_dependence(
+            draws in vec((0.0f64..10.0, normal()), 300),
+            slope in 0.02f64..0.2,
+        ) {
+            let samples: Vec<[f64; 2]> = draws.iter().map(|&(u, z)| [u, 2.0 + slope * u + 0.02 * z]).collect();
             let m = GmmDuration::fit(&samples, &EmOptions::with_components(1)).unwrap();
             let lo = m.condition(&[2.0]).unwrap().mu();
             let hi = m.condition(&[8.0]).unwrap().mu();

@@ -237,7 +237,7 @@ impl Gmr {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::proptest::{draw, gmm, spd};
+    use crate::proptest::{draw, dvector, gmm, spd};
     use nalgebra::{DMatrix, DVector};
     use proptest::collection::vec;
     use proptest::prelude::*;
@@ -245,7 +245,7 @@ mod tests {
     /// A GMM of `k` components over `n` dimensions: covariances `A A' + 0.2 I`,
     /// means in [-4, 4].
     fn random_gmm(k: usize, n: usize) -> impl Strategy<Value = Gmm> {
-        gmm(k, n, -4.0..4.0, spd(n, 0.2))
+        gmm(k, dvector(n, -4.0..4.0), spd(n, 0.2))
     }
 
     /// Eq. (5)-(9) term by term with dense inverses.

@@ -150,23 +150,26 @@ pub fn left_right_with_stay(
     })
 }
 
-/// A Gaussian of dimension `n`: mean entries uniform in `mean`, covariance
-/// drawn from `cov` (an `n x n` SPD strategy); values that
-/// [`Gaussian::new`] refuses are rejected, never unwrapped.
-pub fn gaussian<C>(n: usize, mean: Range<f64>, cov: C) -> impl Strategy<Value = Gaussian> + Clone
+/// A Gaussian with its mean drawn from `mean` and its covariance from `cov`
+/// (an SPD strategy of the same dimension, e.g. `(dvector(n, -1.0..1.0),
+/// spd(n, 0.1))`); values that [`Gaussian::new`] refuses are rejected, never
+/// unwrapped.
+pub fn gaussian<M, C>(mean: M, cov: C) -> impl Strategy<Value = Gaussian> + Clone
 where
+    M: Strategy<Value = DVector<f64>> + Clone,
     C: Strategy<Value = DMatrix<f64>> + Clone,
 {
-    (dvector(n, mean), cov).prop_filter_map("covariance refused", |(m, c)| Gaussian::new(m, c).ok())
+    (mean, cov).prop_filter_map("covariance refused", |(m, c)| Gaussian::new(m, c).ok())
 }
 
-/// A GMM of `k` components of dimension `n`: weights a
-/// [`probability_vector`], components drawn from [`gaussian`].
-pub fn gmm<C>(k: usize, n: usize, mean: Range<f64>, cov: C) -> impl Strategy<Value = Gmm> + Clone
+/// A GMM of `k` components: weights a [`probability_vector`], components
+/// drawn from [`gaussian`]`(mean, cov)`.
+pub fn gmm<M, C>(k: usize, mean: M, cov: C) -> impl Strategy<Value = Gmm> + Clone
 where
+    M: Strategy<Value = DVector<f64>> + Clone,
     C: Strategy<Value = DMatrix<f64>> + Clone,
 {
-    (probability_vector(k), vec(gaussian(n, mean, cov), k))
+    (probability_vector(k), vec(gaussian(mean, cov), k))
         .prop_filter_map("mixture refused", |(w, c)| Gmm::new(w, c).ok())
 }
 
@@ -195,7 +198,7 @@ mod tests {
             }
             let hmm = draw(left_right_with_stay(n, 0.5..0.95), seed);
             prop_assert!(hmm.iter().all(|r| (r.iter().sum::<f64>() - 1.0).abs() < 1e-15));
-            let g = draw(gmm(n, 2, -1.0..1.0, spd(2, 0.2)), seed);
+            let g = draw(gmm(n, dvector(2, -1.0..1.0), spd(2, 0.2)), seed);
             prop_assert_eq!((g.len(), g.dim()), (n, 2));
         }
     }
