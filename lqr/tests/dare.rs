@@ -1,17 +1,16 @@
 //! DARE: residual, closed-loop stability, agreement with Newton-Kleinman
 //! (Hewer) iteration, and the axis-split tracker gains.
 
+use gauss::proptest::spd_with_eigenvalues;
 use lqr::dare::{gain, solve_axis, spectral_radius};
 use lqr::{solve_dare, DoubleIntegrator, LqrError, LqrTracker, Reference};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 
-/// A random SPD `D x D` covariance with eigenvalues in [1e-4, 1e-1].
-fn covariance(d: usize, vals: &[f64]) -> DMatrix<f64> {
-    let m = DMatrix::from_fn(d, d, |i, j| vals[i * d + j]);
-    let q = m.qr().q();
-    let s = DVector::from_fn(d, |i, _| 10f64.powf(-4.0 + 3.0 * vals[9 + i].abs()));
-    &q * DMatrix::from_diagonal(&s) * q.transpose()
+/// A dimension D in 1..=3 and a random SPD `D x D` covariance with
+/// eigenvalues in [1e-4, 1e-1].
+fn covariance() -> impl Strategy<Value = DMatrix<f64>> {
+    (1usize..=3).prop_flat_map(|d| spd_with_eigenvalues(d, 1e-4, 1e-1))
 }
 
 fn weight(cov: &DMatrix<f64>) -> DMatrix<f64> {
@@ -81,14 +80,14 @@ proptest! {
 
     #[test]
     fn residual_is_zero_and_closed_loop_stable(
-        d in 1usize..=3,
+        cov in covariance(),
         dt in 0.002f64..0.04,
         log_r in -6.0f64..3.0,
-        vals in proptest::collection::vec(-1.0f64..1.0, 12),
     ) {
+        let d = cov.nrows();
         let sys = DoubleIntegrator::new(d, dt).unwrap();
         let (a, b) = (sys.a(), sys.b());
-        let q = weight(&covariance(d, &vals));
+        let q = weight(&cov);
         let r = DMatrix::identity(d, d) * 10f64.powf(log_r);
         let sol = solve_dare(&a, &b, &q, &r).unwrap();
         prop_assert!(residual(&a, &b, &q, &r, &sol.p) < 1e-10);
@@ -100,14 +99,13 @@ proptest! {
 
     #[test]
     fn gains_match_newton_kleinman(
-        d in 1usize..=3,
+        cov in covariance(),
         dt in 0.002f64..0.04,
         log_r in -3.0f64..0.0,
-        vals in proptest::collection::vec(-1.0f64..1.0, 12),
     ) {
+        let d = cov.nrows();
         let sys = DoubleIntegrator::new(d, dt).unwrap();
         let (a, b) = (sys.a(), sys.b());
-        let cov = covariance(d, &vals);
         let q = weight(&cov);
         let r = DMatrix::identity(d, d) * 10f64.powf(log_r);
         let p_ref = hewer(&sys, &q, &r);

@@ -1,8 +1,10 @@
 //! The banded retrieval against a dense weighted least squares of eq. (19)-(20)
 //! with SPEC's border rule, written independently of the crate's internals.
 
+use gauss::proptest::{dvector, gaussian, spd};
 use gauss::Gaussian;
 use nalgebra::{DMatrix, DVector};
+use proptest::collection::vec;
 use proptest::prelude::*;
 use trajectory::Retriever;
 
@@ -71,15 +73,38 @@ fn dense(emissions: &[Gaussian], nb: usize, dt: f64, states: &[usize], scale: f6
     }
 }
 
-/// A covariance over `[x, dx, ddx]`; with `scaled`, block `k` is scaled by
+/// `d`, `nb`, `dt`, `k` emissions over `[x, dx, ddx]` and a state sequence
+/// of length 1..=240. With `scaled`, the covariance's block `k` is scaled by
 /// `dt^-k` (well-conditioned whitened rows), else not (ill-conditioned
-/// `Phi' W Phi` for small `dt`).
-fn spd(d: usize, nb: usize, dt: f64, scaled: bool, vals: &[f64]) -> DMatrix<f64> {
-    let e = d * nb;
-    let mut it = vals.iter().cycle();
-    let m = DMatrix::from_fn(e, e, |_, _| *it.next().unwrap());
-    let s = DMatrix::from_diagonal(&DVector::from_fn(e, |i, _| block_scale(dt, scaled, i / d)));
-    &s * (&m * m.transpose() + DMatrix::identity(e, e) * 0.05) * &s
+/// `Phi' W Phi` for small `dt`); the means are scaled alike.
+fn problem() -> impl Strategy<Value = (usize, usize, f64, Vec<Gaussian>, Vec<usize>)> {
+    let dt = prop_oneof![
+        Just(0.002f64),
+        (0.002f64.ln()..0.2f64.ln()).prop_map(f64::exp)
+    ];
+    (
+        1usize..=3,
+        1usize..=3,
+        1usize..=240,
+        1usize..=4,
+        dt,
+        any::<bool>(),
+    )
+        .prop_flat_map(|(d, nb, len, k, dt, scaled)| {
+            let e = d * nb;
+            let s = DVector::from_fn(e, |i, _| block_scale(dt, scaled, i / d));
+            let s10 = &s * 10.0;
+            let s = DMatrix::from_diagonal(&s);
+            let mean = dvector(e, -1.0..1.0).prop_map(move |m| m.component_mul(&s10));
+            let cov = spd(e, 0.05).prop_map(move |c| &s * c * &s);
+            (
+                Just(d),
+                Just(nb),
+                Just(dt),
+                vec(gaussian(mean, cov), k),
+                vec(0..k, len),
+            )
+        })
 }
 
 fn block_scale(dt: f64, scaled: bool, k: usize) -> f64 {
@@ -106,30 +131,8 @@ fn rel_close(a: &[f64], b: &[f64], tol: f64) -> Result<(), String> {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
     #[test]
-    fn banded_matches_dense(
-        d in 1usize..=3,
-        nb in 1usize..=3,
-        len in 1usize..=240,
-        k in 1usize..=4,
-        dt in prop_oneof![Just(0.002f64), (0.002f64.ln()..0.2f64.ln()).prop_map(f64::exp)],
-        scaled in any::<bool>(),
-        scale in 0.1f64..10.0,
-        vals in proptest::collection::vec(-1.0f64..1.0, 200),
-        seed in any::<u64>(),
-    ) {
-        let e = d * nb;
-        let emissions: Vec<Gaussian> = (0..k)
-            .map(|i| {
-                let cov = spd(d, nb, dt, scaled, &vals[i * 7..]);
-                let mean = DVector::from_fn(e, |j, _| {
-                    vals[(i * 13 + j * 3) % 200] * block_scale(dt, scaled, j / d) * 10.0
-                });
-                Gaussian::new(mean, cov).unwrap()
-            })
-            .collect();
-        let states: Vec<usize> = (0..len)
-            .map(|t| ((seed >> (t % 60)) as usize + t / 7) % k)
-            .collect();
+    fn banded_matches_dense((d, nb, dt, emissions, states) in problem(), scale in 0.1f64..10.0) {
+        let (e, len) = (d * nb, states.len());
         let r = Retriever::new(&emissions, nb, dt).unwrap();
         let got = r.retrieve(&states, scale).unwrap();
         let want = dense(&emissions, nb, dt, &states, scale);
