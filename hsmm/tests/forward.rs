@@ -2,9 +2,10 @@
 //! eq. (3), a brute-force sum over segmentations, and its invariants.
 mod common;
 
-use common::{normalise, random_model, random_rows, reference_log_alpha};
+use common::{model, normalise, reference_log_alpha, rows};
 use duration::{DurationDistribution, DurationKind, DurationModel, GmmDuration, Lognormal};
-use gauss::{Gaussian, Gmm, Rng};
+use gauss::proptest::draw;
+use gauss::{Gaussian, Gmm};
 use hsmm::{forward, forward_rows, most_likely_state, Adhsmm, Filter, HsmmError, Inputs};
 use proptest::prelude::*;
 
@@ -80,30 +81,27 @@ proptest! {
     /// and without observations, left-right and full topologies.
     #[test]
     fn agrees_with_independent_eq3(
-        seed in any::<u64>(),
-        k in 1usize..=4,
-        e in 1usize..=2,
-        input_dim in 0usize..=2,
-        left_right in any::<bool>(),
+        (model, obs, inputs) in (1usize..=4, 1usize..=2, 0usize..=2, any::<bool>(), any::<bool>(), 5usize..=28)
+            .prop_flat_map(|(k, e, input_dim, left_right, varying, steps)| (
+                model(k, e, input_dim, left_right),
+                rows(steps, e, 1.0),
+                rows(if varying { steps } else { 1 }, input_dim.max(1), 1.0),
+            )),
         with_obs in any::<bool>(),
-        varying in any::<bool>(),
-        steps in 5usize..=28,
     ) {
-        let mut r = Rng::new(seed);
-        let model = random_model(&mut r, k, e, input_dim, left_right);
-        let obs = random_rows(&mut r, steps, e, 1.0);
-        let inputs = random_rows(&mut r, if varying { steps } else { 1 }, input_dim.max(1), 1.0);
+        let steps = obs.len();
         check_against_reference(&model, with_obs.then_some(obs.as_slice()), &inputs, steps)?;
     }
 
     /// Online filter = batch forward, bit for bit.
     #[test]
-    fn online_equals_batch_bitwise(seed in any::<u64>(), k in 1usize..=4, input_dim in 0usize..=1, with_obs in any::<bool>()) {
-        let mut r = Rng::new(seed);
-        let model = random_model(&mut r, k, 2, input_dim, false);
+    fn online_equals_batch_bitwise(
+        model in (1usize..=4, 0usize..=1).prop_flat_map(|(k, input_dim)| model(k, 2, input_dim, false)),
+        obs in rows(60, 2, 1.0),
+        inputs in rows(60, 1, 1.0),
+        with_obs in any::<bool>(),
+    ) {
         let steps = 60;
-        let obs = random_rows(&mut r, steps, 2, 1.0);
-        let inputs = random_rows(&mut r, steps, 1, 1.0);
         let obs = with_obs.then_some(obs.as_slice());
         let u = Inputs::from_table(Some(&inputs), model.input_dim()).unwrap();
         let batch = forward(&model, obs, u, steps).unwrap();
@@ -118,21 +116,20 @@ proptest! {
 
     /// A single-state HSMM (self-transition kept as given) gives h = 1.
     #[test]
-    fn single_state_gives_one(seed in any::<u64>(), with_obs in any::<bool>()) {
-        let mut r = Rng::new(seed);
-        let base = random_model(&mut r, 1, 2, 0, true);
+    fn single_state_gives_one(base in model(1, 2, 0, true), obs in rows(300, 2, 3.0), with_obs in any::<bool>()) {
         let model = Adhsmm::new(vec![1.0], vec![vec![1.0]], base.emissions().to_vec(), base.durations().to_vec()).unwrap();
-        let obs = random_rows(&mut r, 300, 2, 3.0);
         let h = forward(&model, with_obs.then_some(obs.as_slice()), Inputs::None, 300).unwrap();
         prop_assert!(h.rows().all(|row| row == [1.0]));
     }
 
     /// Left-right models with peaked durations visit the states in order.
     #[test]
-    fn left_right_visits_states_in_order(seed in any::<u64>(), k in 2usize..=5) {
-        let mut r = Rng::new(seed);
-        let medians: Vec<f64> = (0..k).map(|_| r.uniform_in(5.0, 15.0)).collect();
-        let model = lognormal_chain(&medians, r.uniform_in(0.001, 0.02), false);
+    fn left_right_visits_states_in_order(
+        medians in proptest::collection::vec(5.0f64..15.0, 2..=5),
+        var in 0.001f64..0.02,
+    ) {
+        let k = medians.len();
+        let model = lognormal_chain(&medians, var, false);
         let mut filter = Filter::new(&model);
         let mut last = 0;
         let mut seen = vec![false; k];
@@ -195,17 +192,15 @@ proptest! {
     /// The forward variable is the sum over all segmentations (T <= 7, K <= 3).
     #[test]
     fn agrees_with_brute_force(
-        seed in any::<u64>(),
-        k in 1usize..=3,
-        input_dim in 0usize..=1,
-        left_right in any::<bool>(),
+        (model, obs, inputs) in (1usize..=3, 0usize..=1, any::<bool>(), 1usize..=7)
+            .prop_flat_map(|(k, input_dim, left_right, steps)| (
+                model(k, 1, input_dim, left_right),
+                rows(steps, 1, 1.0),
+                rows(steps, 1, 1.0),
+            )),
         with_obs in any::<bool>(),
-        steps in 1usize..=7,
     ) {
-        let mut r = Rng::new(seed);
-        let model = random_model(&mut r, k, 1, input_dim, left_right);
-        let obs = random_rows(&mut r, steps, 1, 1.0);
-        let inputs = random_rows(&mut r, steps, 1, 1.0);
+        let steps = obs.len();
         let obs = with_obs.then_some(obs.as_slice());
         let alpha = brute_force_alpha(&model, obs, &inputs, steps);
         let u = Inputs::from_table(Some(&inputs), model.input_dim()).unwrap();
@@ -276,11 +271,15 @@ fn long_run_stays_normalised() {
 /// (they are folded back into the history): still exact.
 #[test]
 fn unlikely_observations_keep_precision() {
-    let mut r = Rng::new(7);
-    let model = random_model(&mut r, 3, 2, 1, false);
     let steps = 40;
-    let obs = random_rows(&mut r, steps, 2, 12.0);
-    let inputs = random_rows(&mut r, steps, 1, 1.0);
+    let (model, obs, inputs) = draw(
+        (
+            model(3, 2, 1, false),
+            rows(steps, 2, 12.0),
+            rows(steps, 1, 1.0),
+        ),
+        7,
+    );
     check_against_reference(&model, Some(&obs), &inputs, steps).unwrap();
 }
 
@@ -327,8 +326,15 @@ fn growing_dmax_beyond_the_history() {
 
 #[test]
 fn bad_arguments_are_errors_and_leave_the_filter_usable() {
-    let mut r = Rng::new(3);
-    let model = random_model(&mut r, 2, 2, 1, false);
+    let (model, ln, obs, u3) = draw(
+        (
+            model(2, 2, 1, false),
+            model(2, 1, 0, true),
+            rows(5, 2, 1.0),
+            rows(3, 1, 1.0),
+        ),
+        3,
+    );
     let mut f = Filter::new(&model);
     assert!(matches!(
         f.step(Some(&[1.0]), &[0.0]),
@@ -350,8 +356,6 @@ fn bad_arguments_are_errors_and_leave_the_filter_usable() {
     assert_eq!(e.to_string(), "step 1: observation: 3 values, expected 2");
     assert!(Filter::with_history(&model, 0).is_err());
     // forward_rows: the length and the tables must agree.
-    let obs = random_rows(&mut r, 5, 2, 1.0);
-    let u3 = random_rows(&mut r, 3, 1, 1.0);
     assert!(forward_rows(&model, Some(&obs), Some(&u3), None).is_err());
     assert!(forward_rows(&model, Some(&obs), Some(&u3[..1]), Some(4)).is_err());
     assert!(forward_rows(&model, None, None, Some(4)).is_err());
@@ -375,16 +379,13 @@ fn bad_arguments_are_errors_and_leave_the_filter_usable() {
         8
     );
     // A lognormal model reads no input.
-    let ln = random_model(&mut r, 2, 1, 0, true);
     assert_eq!(forward_rows(&ln, None, None, Some(3)).unwrap().len(), 3);
     assert_eq!(forward_rows(&ln, None, Some(&u3), None).unwrap().len(), 3);
 }
 
 #[test]
 fn a_predictor_copied_with_clone_from_runs_ahead_like_the_filter() {
-    let mut r = Rng::new(77);
-    let model = random_model(&mut r, 3, 2, 1, true);
-    let inputs = random_rows(&mut r, 40, 1, 1.0);
+    let (model, inputs) = draw((model(3, 2, 1, true), rows(40, 1, 1.0)), 77);
     let mut filter = Filter::new(&model);
     let mut predictor = Filter::new(&model);
     for t in 0..30 {

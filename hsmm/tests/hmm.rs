@@ -2,56 +2,43 @@
 //! the HSMM with geometric durations.
 mod common;
 
-use common::{random_rows, random_spd};
+use common::{emissions, rows};
 use duration::{DurationDistribution, DurationModel};
-use gauss::{Gaussian, Rng};
+use gauss::proptest::{left_right_with_stay, normals, probability_vector, stochastic_matrix};
+use gauss::Gaussian;
 use hsmm::{BaumWelchOptions, Filter, Hmm};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 
-fn random_hmm(r: &mut Rng, k: usize, e: usize, left_right: bool) -> Hmm<Gaussian> {
-    let mut prior = vec![0.0; k];
-    let mut a = vec![vec![0.0; k]; k];
-    if left_right {
+/// A random HMM: K states, emission dimension `e`; left-right (stay
+/// probabilities in [0.5, 0.95], the last state absorbing) or full.
+fn hmm(k: usize, e: usize, left_right: bool) -> impl Strategy<Value = Hmm<Gaussian>> {
+    let (prior, a) = if left_right {
+        let mut prior = vec![0.0; k];
         prior[0] = 1.0;
-        for (i, row) in a.iter_mut().enumerate() {
-            let stay = if i + 1 < k {
-                r.uniform_in(0.5, 0.95)
-            } else {
-                1.0
-            };
-            row[i] = stay;
-            if i + 1 < k {
-                row[i + 1] = 1.0 - stay;
-            }
-        }
+        (
+            Just(prior).boxed(),
+            left_right_with_stay(k, 0.5..0.95).boxed(),
+        )
     } else {
-        let p: Vec<f64> = (0..k).map(|_| 0.1 + r.uniform()).collect();
-        let s: f64 = p.iter().sum();
-        prior = p.iter().map(|x| x / s).collect();
-        for row in &mut a {
-            let w: Vec<f64> = (0..k).map(|_| 0.1 + r.uniform()).collect();
-            let s: f64 = w.iter().sum();
-            *row = w.iter().map(|x| x / s).collect();
-        }
-    }
-    let em = (0..k)
-        .map(|_| {
-            let m: Vec<f64> = (0..e).map(|_| 2.0 * r.normal()).collect();
-            Gaussian::from_slices(&m, &random_spd(r, e, 0.5)).unwrap()
-        })
-        .collect();
-    Hmm::new(prior, a, em).unwrap()
+        (
+            probability_vector(k).boxed(),
+            stochastic_matrix(k, true).boxed(),
+        )
+    };
+    (prior, a, emissions(k, e, 4.0))
+        .prop_filter_map("HMM refused", |(p, a, em)| Hmm::new(p, a, em).ok())
 }
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(16))]
 
     #[test]
-    fn viterbi_is_the_best_path(seed in any::<u64>(), k in 1usize..=3, t in 1usize..=6, lr in any::<bool>()) {
-        let mut r = Rng::new(seed);
-        let hmm = random_hmm(&mut r, k, 1, lr);
-        let obs = random_rows(&mut r, t, 1, 2.0);
+    fn viterbi_is_the_best_path(
+        (hmm, obs) in (1usize..=3, 1usize..=6, any::<bool>())
+            .prop_flat_map(|(k, t, lr)| (hmm(k, 1, lr), rows(t, 1, 2.0))),
+    ) {
+        let (k, t) = (hmm.prior().len(), obs.len());
         let (path, score) = hmm.viterbi(&obs).unwrap();
         let lb = hmm.log_emissions(&obs).unwrap();
         let mut best = f64::NEG_INFINITY;
@@ -79,15 +66,23 @@ proptest! {
     }
 
     #[test]
-    fn baum_welch_never_decreases_the_likelihood(seed in any::<u64>(), k in 1usize..=3, lr in any::<bool>()) {
-        let mut r = Rng::new(seed);
-        let truth = random_hmm(&mut r, k, 2, lr);
-        let mut hmm = random_hmm(&mut r, k, 2, lr);
-        let seqs: Vec<Vec<Vec<f64>>> = (0..3).map(|_| {
-            // Observations around the true states' means, in a random order.
-            (0..30).map(|_| {
-                let s = r.below(k);
-                truth.emissions()[s].sample(&mut r).iter().copied().collect()
+    fn baum_welch_never_decreases_the_likelihood(
+        (lr, truth, mut hmm, states, z) in (1usize..=3, any::<bool>()).prop_flat_map(|(k, lr)| (
+            Just(lr),
+            hmm(k, 2, lr),
+            hmm(k, 2, lr),
+            proptest::collection::vec(proptest::collection::vec(0..k, 30), 3),
+            proptest::collection::vec(proptest::collection::vec(normals(2), 30), 3),
+        )),
+    ) {
+        let k = hmm.prior().len();
+        // Observations around the true states' means, in a random order:
+        // mean + L z with L L' the state's covariance.
+        let seqs: Vec<Vec<Vec<f64>>> = states.iter().zip(&z).map(|(ss, zs)| {
+            ss.iter().zip(zs).map(|(&s, z)| {
+                let g = &truth.emissions()[s];
+                let l = g.cov().clone().cholesky().unwrap().l();
+                (g.mean() + l * nalgebra::DVector::from_column_slice(z)).iter().copied().collect()
             }).collect()
         }).collect();
         let opts = BaumWelchOptions { max_iterations: 15, tolerance: 0.0, emission_prior: DMatrix::identity(2, 2) * 1e-9 };
@@ -108,13 +103,14 @@ proptest! {
     /// truncation (their dmax, where the tail falls below f64::EPSILON: past
     /// it, observations can favour the cut-off tail).
     #[test]
-    fn hmm_is_the_hsmm_with_geometric_durations(seed in any::<u64>(), k in 2usize..=3) {
-        let mut r = Rng::new(seed);
-        let hmm = random_hmm(&mut r, k, 1, false);
+    fn hmm_is_the_hsmm_with_geometric_durations(
+        hmm in (2usize..=3).prop_flat_map(|k| hmm(k, 1, false)),
+        obs in rows(25, 1, 2.0),
+    ) {
+        let k = hmm.prior().len();
         let absorbing = Hmm::new(vec![1.0], vec![vec![1.0]], hmm.emissions()[..1].to_vec()).unwrap();
         prop_assert!(absorbing.to_hsmm().is_err());
         let hsmm = hmm.to_hsmm().unwrap();
-        let obs = random_rows(&mut r, 25, 1, 2.0);
         let dmin = hsmm.durations().iter().map(|d| d.condition(&[]).unwrap().dmax()).min().unwrap();
         let mut filter = Filter::new(&hsmm);
         for t in 0..obs.len().min(dmin) {

@@ -1,88 +1,76 @@
 //! Shared test helpers: random models and an independent, straightforward
 //! O(T^2 K^2) implementation of SPEC section 3, eq. (3).
 #![allow(dead_code, clippy::int_plus_one, clippy::needless_range_loop)]
-use duration::{DurationDistribution, DurationKind, DurationModel, GmmDuration, Lognormal};
-use gauss::{log_sum_exp, Gaussian, Gmm, Rng};
+use duration::proptest::{gmm_duration, lognormal};
+use duration::{DurationDistribution, DurationKind, DurationModel};
+use gauss::proptest::{
+    dvector, gaussian, left_right, normal, probability_vector, spd, stochastic_matrix,
+};
+use gauss::{log_sum_exp, Gaussian};
 use hsmm::Adhsmm;
+use proptest::collection::vec;
+use proptest::prelude::*;
 
-pub fn random_spd(r: &mut Rng, n: usize, scale: f64) -> Vec<f64> {
-    let a: Vec<f64> = (0..n * n).map(|_| r.normal()).collect();
-    let mut c = vec![0.0; n * n];
-    for i in 0..n {
-        for j in 0..n {
-            let s: f64 = (0..n).map(|k| a[i * n + k] * a[j * n + k]).sum();
-            c[i * n + j] = scale * (s / n as f64 + if i == j { 0.5 } else { 0.0 });
-        }
-    }
-    c
-}
-
-fn simplex(r: &mut Rng, n: usize) -> Vec<f64> {
-    let w: Vec<f64> = (0..n).map(|_| 0.1 + r.uniform()).collect();
-    let s: f64 = w.iter().sum();
-    w.iter().map(|x| x / s).collect()
+/// `k` Gaussian emissions of dimension `e`: means uniform in
+/// `[-mean, mean]`, covariances `0.5 (A A' / e + 0.5 I)`.
+pub fn emissions(k: usize, e: usize, mean: f64) -> impl Strategy<Value = Vec<Gaussian>> {
+    let cov = spd(e, 0.5 * e as f64).prop_map(move |c| c * (0.5 / e as f64));
+    vec(gaussian(dvector(e, -mean..mean), cov), k)
 }
 
 /// A random model: K states, emission dimension `e`, `input_dim` 0
-/// (lognormal durations) or more (GMM durations), left-right or full.
-pub fn random_model(r: &mut Rng, k: usize, e: usize, input_dim: usize, left_right: bool) -> Adhsmm {
-    let mut prior = vec![0.0; k];
-    let mut transition = vec![vec![0.0; k]; k];
-    if left_right {
+/// (lognormal durations) or more (GMM durations of 1 or 2 components),
+/// left-right (a chain ending in a final state) or full (a self-transition
+/// kept, as given, in about 30 % of the rows).
+pub fn model(
+    k: usize,
+    e: usize,
+    input_dim: usize,
+    left_right_topology: bool,
+) -> impl Strategy<Value = Adhsmm> {
+    let (prior, transition) = if left_right_topology {
+        let mut prior = vec![0.0; k];
         prior[0] = 1.0;
-        for (i, row) in transition.iter_mut().enumerate().take(k - 1) {
-            row[i + 1] = 1.0;
-        }
+        (Just(prior).boxed(), Just(left_right(k)).boxed())
     } else {
-        prior = simplex(r, k);
-        for (i, row) in transition.iter_mut().enumerate() {
-            // Full topology, with a self-transition in some rows (kept as given).
-            let w = simplex(r, k);
-            let keep_self = r.uniform() < 0.3;
-            let s: f64 = (0..k).filter(|&j| j != i || keep_self).map(|j| w[j]).sum();
-            for j in 0..k {
-                row[j] = if j != i || keep_self { w[j] / s } else { 0.0 };
-            }
-            if k == 1 {
-                row[0] = 1.0;
-            }
-        }
-    }
-    let emissions = (0..k)
-        .map(|_| {
-            let m: Vec<f64> = (0..e).map(|_| r.normal()).collect();
-            Gaussian::from_slices(&m, &random_spd(r, e, 0.5)).unwrap()
+        let rows = (
+            stochastic_matrix(k, true),
+            vec(prop::bool::weighted(0.3), k),
+        )
+            .prop_map(move |(mut rows, keep_self)| {
+                for (i, row) in rows.iter_mut().enumerate() {
+                    if !keep_self[i] && k > 1 {
+                        row[i] = 0.0;
+                        let s: f64 = row.iter().sum();
+                        row.iter_mut().for_each(|x| *x /= s);
+                    }
+                }
+                rows
+            });
+        (probability_vector(k).boxed(), rows.boxed())
+    };
+    let durations = if input_dim == 0 {
+        vec(
+            lognormal(0.3..2.0, 0.02..0.4).prop_map(DurationKind::from),
+            k,
+        )
+        .boxed()
+    } else {
+        vec(
+            gmm_duration(input_dim, 1..=2, 0.0..2.3).prop_map(DurationKind::from),
+            k,
+        )
+        .boxed()
+    };
+    (prior, transition, emissions(k, e, 2.0), durations)
+        .prop_filter_map("model refused", |(p, a, em, du)| {
+            Adhsmm::new(p, a, em, du).ok()
         })
-        .collect();
-    let durations = (0..k)
-        .map(|_| -> DurationKind {
-            let mu = r.uniform_in(0.3, 2.0);
-            if input_dim == 0 {
-                Lognormal::new(mu, r.uniform_in(0.02, 0.4)).unwrap().into()
-            } else {
-                let kd = 1 + r.below(2);
-                let comps = (0..kd)
-                    .map(|_| {
-                        let n = input_dim + 1;
-                        let mut mean: Vec<f64> = (0..input_dim).map(|_| r.normal()).collect();
-                        mean.push(mu + 0.3 * r.normal());
-                        let mut cov = random_spd(r, n, 0.3);
-                        // Keep the log-duration variance moderate.
-                        for j in 0..n {
-                            cov[j * n + n - 1] *= 0.3;
-                            cov[(n - 1) * n + j] *= 0.3;
-                        }
-                        Gaussian::from_slices(&mean, &cov).unwrap()
-                    })
-                    .collect();
-                let w = simplex(r, kd);
-                GmmDuration::new(Gmm::new(w, comps).unwrap())
-                    .unwrap()
-                    .into()
-            }
-        })
-        .collect();
-    Adhsmm::new(prior, transition, emissions, durations).unwrap()
+}
+
+/// `t` rows of `dim` normals times `scale`.
+pub fn rows(t: usize, dim: usize, scale: f64) -> impl Strategy<Value = Vec<Vec<f64>>> {
+    vec(vec(normal().prop_map(move |z| scale * z), dim), t)
 }
 
 /// `ln alpha_{t,i}` for `t < T` by SPEC eq. (3) as written, every product
@@ -127,10 +115,4 @@ pub fn reference_log_alpha(
 pub fn normalise(log_alpha: &[f64]) -> Option<Vec<f64>> {
     let l = log_sum_exp(log_alpha);
     (l > f64::NEG_INFINITY).then(|| log_alpha.iter().map(|a| (a - l).exp()).collect())
-}
-
-pub fn random_rows(r: &mut Rng, t: usize, dim: usize, scale: f64) -> Vec<Vec<f64>> {
-    (0..t)
-        .map(|_| (0..dim).map(|_| scale * r.normal()).collect())
-        .collect()
 }
