@@ -127,11 +127,12 @@ impl<D: FileDuration> ModelFile<D> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use duration::{GmmDuration, Lognormal};
-    use gauss::Rng;
-    use gauss::{Gmm, NbDeriv};
+    use duration::proptest::{gmm_duration, lognormal};
+    use gauss::proptest::{dvector, gaussian, probability_vector, spd};
+    use gauss::NbDeriv;
     use hsmm::Hsmm;
-    use nalgebra::{DMatrix, DVector};
+    use nalgebra::DMatrix;
+    use proptest::collection::vec;
     use proptest::prelude::*;
 
     const EXAMPLE: &str = r#"{
@@ -306,71 +307,46 @@ mod tests {
         assert!(m.set_metadata(meta).is_err());
     }
 
-    fn random_model(seed: u64) -> AdhsmmFile {
-        let mut r = Rng::new(seed);
-        let k = 1 + r.below(4);
-        let nb_deriv = 1 + r.below(3);
-        let d = 1 + r.below(3);
-        let e = d * nb_deriv;
-        let input_dim = 1 + r.below(3);
-        let spd = |r: &mut Rng, n: usize| {
-            let a = DMatrix::from_fn(n, n, |_, _| r.normal());
-            &a * a.transpose() + DMatrix::identity(n, n) * r.uniform_in(0.01, 1.0)
-        };
-        let simplex = |r: &mut Rng, n: usize| {
-            let raw: Vec<f64> = (0..n).map(|_| r.uniform() + 1e-3).collect();
-            let s: f64 = raw.iter().sum();
-            raw.iter().map(|x| x / s).collect::<Vec<f64>>()
-        };
-        let emissions = (0..k)
-            .map(|_| {
-                Gaussian::new(
-                    DVector::from_fn(e, |_, _| r.normal() * 10.0),
-                    spd(&mut r, e),
+    /// A random valid model: K in 1..=4, nb_deriv in 1..=3, D in 1..=3,
+    /// lognormal and GMM durations mixed (one input_dim in 1..=3), the last
+    /// state final.
+    fn random_model() -> impl Strategy<Value = AdhsmmFile> {
+        (1usize..=4, 1usize..=3, 1usize..=3, 1usize..=3)
+            .prop_flat_map(|(k, nb_deriv, d, input_dim)| {
+                let e = d * nb_deriv;
+                let cov = (spd(e, 0.0), 0.01f64..1.0)
+                    .prop_map(move |(c, floor)| c + DMatrix::identity(e, e) * floor);
+                let duration = prop_oneof![
+                    lognormal(0.0..4.0, 0.001..0.5).prop_map(DurationKind::from),
+                    gmm_duration(input_dim, 1..=3, 0.0..3.0).prop_map(DurationKind::from),
+                ];
+                let transition = vec(probability_vector(k), k).prop_map(|mut rows| {
+                    *rows.last_mut().unwrap() = vec![0.0; rows.len()];
+                    rows
+                });
+                (
+                    Just(nb_deriv),
+                    0.001f64..0.1,
+                    probability_vector(k),
+                    transition,
+                    vec(gaussian(dvector(e, -30.0..30.0), cov), k),
+                    vec(duration, k),
                 )
-                .unwrap()
             })
-            .collect();
-        let durations = (0..k)
-            .map(|_| {
-                if r.below(2) == 0 {
-                    Lognormal::new(r.uniform_in(0.0, 4.0), r.uniform_in(0.001, 0.5))
-                        .unwrap()
-                        .into()
-                } else {
-                    let kd = 1 + r.below(3);
-                    let comps = (0..kd)
-                        .map(|_| {
-                            let mut mean = DVector::from_fn(input_dim + 1, |_, _| r.normal());
-                            mean[input_dim] = r.uniform_in(0.0, 3.0);
-                            Gaussian::new(mean, spd(&mut r, input_dim + 1) * 0.1).unwrap()
-                        })
-                        .collect();
-                    GmmDuration::new(Gmm::new(simplex(&mut r, kd), comps).unwrap())
-                        .unwrap()
-                        .into()
-                }
-            })
-            .collect();
-        let transition = (0..k)
-            .map(|i| {
-                if i + 1 == k {
-                    vec![0.0; k]
-                } else {
-                    simplex(&mut r, k)
-                }
-            })
-            .collect();
-        let dt = r.uniform_in(0.001, 0.1);
-        let hsmm = Hsmm::new(simplex(&mut r, k), transition, emissions, durations).unwrap();
-        AdhsmmFile::new(Model::new(hsmm, NbDeriv::new(nb_deriv).unwrap(), dt).unwrap())
+            .prop_filter_map(
+                "model refused",
+                |(nb_deriv, dt, prior, transition, emissions, durations)| {
+                    let hsmm = Hsmm::new(prior, transition, emissions, durations).ok()?;
+                    let nb_deriv = NbDeriv::new(nb_deriv).ok()?;
+                    Some(AdhsmmFile::new(Model::new(hsmm, nb_deriv, dt).ok()?))
+                },
+            )
     }
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
         #[test]
-        fn save_then_load_is_bit_identical(seed in 0u64..1_000_000) {
-            let m = random_model(seed);
+        fn save_then_load_is_bit_identical(m in random_model()) {
             let text = m.to_json();
             let back = AdhsmmFile::from_json(&text).unwrap();
             // PartialEq on f64 is bitwise for these finite values; compare the text too.
