@@ -3,82 +3,55 @@
 
 mod common;
 use common::*;
-use gauss::Rng;
-use nalgebra::DVector;
+use proptest::collection::vec;
+use proptest::prelude::*;
+use proptest::test_runner::{Config, TestRunner};
 use serde_json::json;
+use std::cell::Cell;
+
+/// A random duration problem: `input_dim`, 1 to 3 states (a third
+/// lognormal, the others GMMs) and 1 to 6 input rows, the first far from
+/// every component (40 standard deviations), the others near them.
+fn problem() -> impl Strategy<Value = (usize, Vec<Dur>, Vec<Vec<f64>>)> {
+    (1usize..=3, 1usize..=3, 1usize..=6).prop_flat_map(|(input_dim, k, t_len)| {
+        let dur = prop_oneof![
+            1 => lognormal(0.5..4.0, 0.01..0.3),
+            2 => gmm(input_dim, 1..=3, 4.0, 1.0..4.0, 0.2),
+        ];
+        let inputs = normal_rows(t_len, input_dim).prop_map(|mut rows| {
+            for (t, row) in rows.iter_mut().enumerate() {
+                let s = if t == 0 { 40.0 } else { 2.0 };
+                row.iter_mut().for_each(|x| *x *= s);
+            }
+            rows
+        });
+        (Just(input_dim), vec(dur, k), inputs)
+    })
+}
 
 #[test]
 fn agrees_with_textbook_gmr_and_spec_dmax() {
     let dir = scratch("durations_random");
-    let mut checked = 0;
-    for seed in 0..40u64 {
-        let mut r = Rng::new(seed);
-        let input_dim = 1 + r.below(3);
-        let k = 1 + r.below(3);
-        let mut durations = Vec::new();
-        let mut models: Vec<Option<Vec<Comp>>> = Vec::new();
-        for _ in 0..k {
-            if r.below(3) == 0 {
-                let mu = r.uniform_in(0.5, 4.0);
-                let var = r.uniform_in(0.01, 0.3);
-                durations.push(json!({"type": "lognormal", "mu": mu, "var": var}));
-                models.push(None);
-                let _ = (mu, var);
-            } else {
-                let kd = 1 + r.below(3);
-                let raw: Vec<f64> = (0..kd).map(|_| 0.2 + r.uniform()).collect();
-                let s: f64 = raw.iter().sum();
-                let comps: Vec<Comp> = raw
-                    .iter()
-                    .map(|w| {
-                        let mut mean = DVector::from_fn(input_dim + 1, |_, _| 2.0 * r.normal());
-                        mean[input_dim] = r.uniform_in(1.0, 4.0);
-                        Comp {
-                            w: w / s,
-                            mean,
-                            cov: spd(&mut r, input_dim + 1, 0.2),
-                        }
-                    })
-                    .collect();
-                durations.push(json!({
-                    "type": "gmm", "input_dim": input_dim,
-                    "weights": comps.iter().map(|c| c.w).collect::<Vec<_>>(),
-                    "means": comps.iter().map(|c| c.mean.iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
-                    "covs": comps.iter().map(|c| rows(&c.cov)).collect::<Vec<_>>(),
-                }));
-                models.push(Some(comps));
-            }
-        }
+    let checked = Cell::new(0);
+    let config = Config {
+        cases: 40,
+        failure_persistence: None,
+        ..Config::default()
+    };
+    let result = TestRunner::new(config).run(&problem(), |(input_dim, durations, inputs)| {
+        let k = durations.len();
         let model = json!({
             "format": "adhsmm/1", "nb_deriv": 1, "dt": 0.04,
             "prior": (0..k).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect::<Vec<_>>(),
             "transition": (0..k).map(|i| (0..k).map(|j| if j == i + 1 { 1.0 } else { 0.0 }).collect::<Vec<_>>()).collect::<Vec<_>>(),
             "emissions": (0..k).map(|_| json!({"mean": [0.0], "cov": [[1.0]]})).collect::<Vec<_>>(),
-            "durations": durations,
+            "durations": durations.iter().map(Dur::to_json).collect::<Vec<_>>(),
         });
-        let mpath = write(
-            &dir,
-            &format!("m{seed}.json"),
-            &serde_json::to_string_pretty(&model).unwrap(),
-        );
-        let t_len = 1 + r.below(6);
-        // Inputs near the components and far from them.
-        let inputs: Vec<Vec<f64>> = (0..t_len)
-            .map(|t| {
-                (0..input_dim)
-                    .map(|_| {
-                        if t == 0 {
-                            40.0 * r.normal()
-                        } else {
-                            2.0 * r.normal()
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
+        let mpath = write(&dir, "m.json", &serde_json::to_string_pretty(&model).unwrap());
+        let t_len = inputs.len();
         let names: Vec<String> = (0..input_dim).map(|i| format!("u{i}")).collect();
         let names: Vec<&str> = names.iter().map(String::as_str).collect();
-        let upath = write(&dir, &format!("u{seed}.csv"), &csv(&names, &inputs));
+        let upath = write(&dir, "u.csv", &csv(&names, &inputs));
         let run = adhsmm([
             "durations",
             "--model",
@@ -86,37 +59,35 @@ fn agrees_with_textbook_gmr_and_spec_dmax() {
             "--input",
             upath.to_str().unwrap(),
         ]);
-        assert_eq!(run.code, 0, "seed {seed}: {}", run.stderr);
+        prop_assert_eq!(run.code, 0, "{}", run.stderr);
         let (header, out) = parse_csv(&run.stdout);
-        assert_eq!(header, ["t", "state", "mu", "var", "dmax"]);
-        assert_eq!(out.len(), t_len * k);
+        prop_assert_eq!(header, ["t", "state", "mu", "var", "dmax"]);
+        prop_assert_eq!(out.len(), t_len * k);
         for (row_i, row) in out.iter().enumerate() {
             let (t, i) = (row_i / k, row_i % k);
-            assert_eq!((row[0], row[1]), (t as f64, i as f64));
-            let (mu, var) = match &models[i] {
-                None => (
-                    durations[i]["mu"].as_f64().unwrap(),
-                    durations[i]["var"].as_f64().unwrap(),
-                ),
-                Some(comps) => textbook(comps, &inputs[t]),
-            };
-            assert!(
+            prop_assert_eq!((row[0], row[1]), (t as f64, i as f64));
+            let (mu, var) = durations[i].at(&inputs[t]);
+            prop_assert!(
                 close(row[2], mu, 1e-9),
-                "seed {seed} t {t} state {i}: mu {} vs {mu}",
-                row[2]
+                "t {} state {}: mu {} vs {}",
+                t, i, row[2], mu
             );
-            assert!(
+            prop_assert!(
                 close(row[3], var, 1e-9),
-                "seed {seed} t {t} state {i}: var {} vs {var}",
-                row[3]
+                "t {} state {}: var {} vs {}",
+                t, i, row[3], var
             );
             // dmax from the values printed, exactly as SPEC section 2 says.
             let dmax = ((row[2] + 2.0 * row[3].sqrt()).exp().floor()).max(1.0);
-            assert_eq!(row[4], dmax, "seed {seed} t {t} state {i}");
-            checked += 1;
+            prop_assert_eq!(row[4], dmax, "t {} state {}", t, i);
+            checked.set(checked.get() + 1);
         }
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
     }
-    assert!(checked > 100);
+    assert!(checked.get() > 100, "{} rows checked", checked.get());
 }
 
 #[test]

@@ -4,9 +4,13 @@
 
 mod common;
 use common::*;
-use gauss::Rng;
+use gauss::proptest::{dvector, left_right, probability_vector, stochastic_matrix};
 use nalgebra::{DMatrix, DVector};
+use proptest::collection::vec;
+use proptest::prelude::*;
+use proptest::test_runner::{Config, TestRunner};
 use serde_json::{json, Value};
+use std::cell::Cell;
 
 fn lse(xs: &[f64]) -> f64 {
     let m = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
@@ -14,20 +18,6 @@ fn lse(xs: &[f64]) -> f64 {
         return m;
     }
     m + xs.iter().map(|x| (x - m).exp()).sum::<f64>().ln()
-}
-
-enum Dur {
-    Lognormal(f64, f64),
-    Gmm(Vec<Comp>),
-}
-
-impl Dur {
-    fn at(&self, u: &[f64]) -> (f64, f64) {
-        match self {
-            Dur::Lognormal(m, v) => (*m, *v),
-            Dur::Gmm(c) => textbook(c, u),
-        }
-    }
 }
 
 fn log_normal_pdf(x: &DVector<f64>, mean: &DVector<f64>, cov: &DMatrix<f64>) -> f64 {
@@ -81,118 +71,117 @@ fn naive(
     h
 }
 
+/// One random forward problem.
+#[derive(Debug)]
+struct Problem {
+    full: bool,
+    with_obs: bool,
+    varying: bool,
+    input_dim: usize,
+    nb: usize,
+    prior: Vec<f64>,
+    trans: Vec<Vec<f64>>,
+    durs: Vec<Dur>,
+    emis: Vec<(DVector<f64>, DMatrix<f64>)>,
+    inputs: Vec<Vec<f64>>,
+    obs: Vec<Vec<f64>>,
+}
+
+/// K in 1..=3 states, left-right or full (no self-transitions), half the
+/// durations lognormal, half GMMs over an input of 1 or 2 values; D and
+/// `nb_deriv` in 1..=2; 5 to 34 steps, constant or varying inputs, with or
+/// without observations.
+fn problem() -> impl Strategy<Value = Problem> {
+    let flags = (any::<bool>(), any::<bool>(), any::<bool>());
+    let sizes = (1usize..=3, 1usize..=2, 1usize..=2, 1usize..=2, 5usize..=34);
+    (flags, sizes).prop_flat_map(
+        |((full, with_obs, varying), (k, input_dim, d, nb, t_len))| {
+            let e = d * nb;
+            let prior = if full {
+                probability_vector(k).boxed()
+            } else {
+                Just((0..k).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect()).boxed()
+            };
+            let trans = if full && k > 1 {
+                stochastic_matrix(k, false).boxed()
+            } else {
+                Just(left_right(k)).boxed()
+            };
+            let dur = prop_oneof![
+                lognormal(0.3..2.0, 0.02..0.4),
+                gmm(input_dim, 1..=2, 2.0, 0.5..1.8, 0.1),
+            ];
+            let emission = (dvector(e, -2.0..2.0), spd(e, 0.5));
+            (
+                prior,
+                trans,
+                vec(dur, k),
+                vec(emission, k),
+                normal_rows(if varying { t_len } else { 1 }, input_dim),
+                normal_rows(t_len, e),
+            )
+                .prop_map(move |(prior, trans, durs, emis, inputs, obs)| Problem {
+                    full,
+                    with_obs,
+                    varying,
+                    input_dim,
+                    nb,
+                    prior,
+                    trans,
+                    durs,
+                    emis,
+                    inputs,
+                    obs,
+                })
+        },
+    )
+}
+
 #[test]
 fn agrees_with_the_formula_on_random_models() {
     let dir = scratch("forward_random");
-    let mut compared = 0;
-    for seed in 0..48u64 {
-        let mut r = Rng::new(seed);
-        let k = 1 + r.below(3);
-        let full = seed % 2 == 1;
-        let with_obs = (seed / 2) % 2 == 1;
-        let varying = (seed / 4) % 2 == 1;
-        let input_dim = 1 + r.below(2);
-        let (d, nb) = (1 + r.below(2), 1 + r.below(2));
-        let e = d * nb;
-        let simplex = |r: &mut Rng, n: usize| {
-            let raw: Vec<f64> = (0..n).map(|_| 0.1 + r.uniform()).collect();
-            let s: f64 = raw.iter().sum();
-            raw.into_iter().map(|x| x / s).collect::<Vec<_>>()
-        };
-        let prior = if full {
-            simplex(&mut r, k)
-        } else {
-            (0..k).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect()
-        };
-        let trans: Vec<Vec<f64>> = (0..k)
-            .map(|i| {
-                if full && k > 1 {
-                    let off = simplex(&mut r, k - 1);
-                    let mut row = vec![0.0; k];
-                    let mut it = off.into_iter();
-                    for (j, a) in row.iter_mut().enumerate() {
-                        if j != i {
-                            *a = it.next().unwrap();
-                        }
-                    }
-                    row
-                } else {
-                    (0..k).map(|j| if j == i + 1 { 1.0 } else { 0.0 }).collect()
-                }
-            })
-            .collect();
-        let mut durs = Vec::new();
-        let mut dur_json = Vec::new();
-        for _ in 0..k {
-            if r.below(2) == 0 {
-                let (mu, var) = (r.uniform_in(0.3, 2.0), r.uniform_in(0.02, 0.4));
-                dur_json.push(json!({"type": "lognormal", "mu": mu, "var": var}));
-                durs.push(Dur::Lognormal(mu, var));
-            } else {
-                let kd = 1 + r.below(2);
-                let w = simplex(&mut r, kd);
-                let comps: Vec<Comp> = w
-                    .into_iter()
-                    .map(|w| {
-                        let mut mean = DVector::from_fn(input_dim + 1, |_, _| r.normal());
-                        mean[input_dim] = r.uniform_in(0.5, 1.8);
-                        Comp {
-                            w,
-                            mean,
-                            cov: spd(&mut r, input_dim + 1, 0.1),
-                        }
-                    })
-                    .collect();
-                dur_json.push(json!({
-                    "type": "gmm", "input_dim": input_dim,
-                    "weights": comps.iter().map(|c| c.w).collect::<Vec<_>>(),
-                    "means": comps.iter().map(|c| c.mean.iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
-                    "covs": comps.iter().map(|c| rows(&c.cov)).collect::<Vec<_>>(),
-                }));
-                durs.push(Dur::Gmm(comps));
-            }
-        }
-        let emis: Vec<(DVector<f64>, DMatrix<f64>)> = (0..k)
-            .map(|_| (DVector::from_fn(e, |_, _| r.normal()), spd(&mut r, e, 0.5)))
-            .collect();
+    let compared = Cell::new(0);
+    let vanished = Cell::new(0);
+    let config = Config {
+        cases: 48,
+        failure_persistence: None,
+        ..Config::default()
+    };
+    let result = TestRunner::new(config).run(&problem(), |p| {
+        let Problem { full, with_obs, varying, input_dim, nb, prior, trans, durs, emis, inputs, obs } = p;
+        let (k, e, t_len) = (prior.len(), emis[0].0.len(), obs.len());
         let model = json!({
             "format": "adhsmm/1", "nb_deriv": nb, "dt": 0.1, "prior": prior, "transition": trans,
             "emissions": emis.iter().map(|(m, c)| json!({"mean": m.iter().copied().collect::<Vec<_>>(), "cov": rows(c)})).collect::<Vec<Value>>(),
-            "durations": dur_json,
+            "durations": durs.iter().map(Dur::to_json).collect::<Vec<_>>(),
         });
-        let m = write(&dir, &format!("m{seed}.json"), &model.to_string());
-        let t_len = 5 + r.below(30);
-        let inputs: Vec<Vec<f64>> = if varying {
-            (0..t_len)
-                .map(|_| (0..input_dim).map(|_| r.normal()).collect())
-                .collect()
-        } else {
-            vec![(0..input_dim).map(|_| r.normal()).collect()]
-        };
-        let obs: Vec<Vec<f64>> = (0..t_len)
-            .map(|_| (0..e).map(|_| r.normal()).collect())
-            .collect();
+        let m = write(&dir, "m.json", &model.to_string());
         let has_gmm = durs.iter().any(|d| matches!(d, Dur::Gmm(_)));
-        let names: Vec<String> = (0..input_dim).map(|i| format!("u{i}")).collect();
-        let names: Vec<&str> = names.iter().map(String::as_str).collect();
-        let u = write(&dir, &format!("u{seed}.csv"), &csv(&names, &inputs));
-        let onames: Vec<String> = (0..e).map(|i| format!("z{i}")).collect();
-        let onames: Vec<&str> = onames.iter().map(String::as_str).collect();
-        let o = write(&dir, &format!("o{seed}.csv"), &csv(&onames, &obs));
-        let steps = t_len.to_string();
-        let mut args = vec![
-            "forward".to_string(),
-            "--model".into(),
-            m.to_str().unwrap().into(),
-            "--input".into(),
-            u.to_str().unwrap().into(),
-        ];
-        if with_obs {
-            args.extend(["--obs".into(), o.to_str().unwrap().into()]);
-        } else if !varying {
-            args.extend(["--steps".into(), steps]);
-        }
-        let run = adhsmm(&args);
+        // The command on the first `len` steps of the problem.
+        let run_for = |len: usize| {
+            let names: Vec<String> = (0..input_dim).map(|i| format!("u{i}")).collect();
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            let rows_u = if varying { &inputs[..len] } else { &inputs[..] };
+            let u = write(&dir, "u.csv", &csv(&names, rows_u));
+            let onames: Vec<String> = (0..e).map(|i| format!("z{i}")).collect();
+            let onames: Vec<&str> = onames.iter().map(String::as_str).collect();
+            let o = write(&dir, "o.csv", &csv(&onames, &obs[..len]));
+            let mut args = vec![
+                "forward".to_string(),
+                "--model".into(),
+                m.to_str().unwrap().into(),
+                "--input".into(),
+                u.to_str().unwrap().into(),
+            ];
+            if with_obs {
+                args.extend(["--obs".into(), o.to_str().unwrap().into()]);
+            } else if !varying || len == 1 {
+                // A one-row input sets no length.
+                args.extend(["--steps".into(), len.to_string()]);
+            }
+            adhsmm(&args)
+        };
+        let run = run_for(t_len);
         let all_inputs: Vec<Vec<f64>> = (0..t_len)
             .map(|t| inputs[if varying { t } else { 0 }].clone())
             .collect();
@@ -214,35 +203,43 @@ fn agrees_with_the_formula_on_random_models() {
             })
             .collect();
         let want = naive(&prior, &trans, &durs, &log_obs, &all_inputs);
-        if want.iter().any(|row| row.iter().any(|x| x.is_nan())) {
-            // Every alpha vanished: the command must say so, not print NaN.
-            assert_eq!(run.code, 2, "seed {seed}: {}", run.stdout);
-            assert!(
-                run.stderr.contains("vanished"),
-                "seed {seed}: {}",
-                run.stderr
-            );
-            continue;
-        }
-        assert_eq!(run.code, 0, "seed {seed} (gmm {has_gmm}): {}", run.stderr);
+        let (run, t_len) = match want.iter().position(|row| row.iter().any(|x| x.is_nan())) {
+            Some(step) => {
+                // Every alpha vanished: the command must say so, naming the
+                // step, not print NaN; the steps before it are compared.
+                prop_assert_eq!(run.code, 2, "{}", run.stdout);
+                prop_assert!(run.stderr.contains("vanished"), "{}", run.stderr);
+                prop_assert!(run.stderr.contains(&format!("step {step}:")), "{}", run.stderr);
+                vanished.set(vanished.get() + 1);
+                (run_for(step), step)
+            }
+            None => (run, t_len),
+        };
+        prop_assert_eq!(run.code, 0, "(gmm {}, full {}): {}", has_gmm, full, run.stderr);
         let (header, got) = parse_csv(&run.stdout);
-        assert_eq!(header, (0..k).map(|i| format!("h{i}")).collect::<Vec<_>>());
-        assert_eq!(got.len(), t_len);
+        prop_assert_eq!(header, (0..k).map(|i| format!("h{i}")).collect::<Vec<_>>());
+        prop_assert_eq!(got.len(), t_len);
         for t in 0..t_len {
             for i in 0..k {
-                assert!(
+                prop_assert!(
                     (got[t][i] - want[t][i]).abs() <= 1e-8,
-                    "seed {seed} t {t} i {i}: {} vs {}",
-                    got[t][i],
-                    want[t][i]
+                    "t {} i {}: {} vs {}",
+                    t, i, got[t][i], want[t][i]
                 );
             }
         }
-        compared += 1;
+        compared.set(compared.get() + 1);
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
     }
+    // Every run compares its rows (up to the step where it vanished); both
+    // kinds of run occur.
+    let (compared, vanished) = (compared.get(), vanished.get());
     assert!(
-        compared >= 24,
-        "only {compared} of 48 random runs did not vanish"
+        compared >= 24 && vanished > 0 && vanished < compared,
+        "{compared} of 48 random runs compared, {vanished} of them vanished"
     );
 }
 

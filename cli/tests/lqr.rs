@@ -3,6 +3,7 @@
 
 mod common;
 use common::*;
+use gauss::proptest::spd_from_factor;
 use gauss::Rng;
 use nalgebra::DMatrix;
 use serde_json::json;
@@ -61,7 +62,7 @@ fn gains_agree_with_the_riccati_fixed_point() {
         let emissions: Vec<_> = (0..k)
             .map(|_| {
                 let a = DMatrix::from_fn(e, e, |_, _| rng.normal());
-                let cov = &a * a.transpose() * 0.05 + DMatrix::identity(e, e) * 0.01;
+                let cov = spd_from_factor(&(a * 0.05f64.sqrt()), 0.01);
                 let rows: Vec<Vec<f64>> = (0..e)
                     .map(|i| (0..e).map(|j| cov[(i, j)]).collect())
                     .collect();

@@ -3,8 +3,10 @@
 
 mod common;
 use common::*;
-use gauss::Rng;
+use gauss::proptest::dvector;
 use nalgebra::{DMatrix, DVector};
+use proptest::collection::vec;
+use proptest::prelude::*;
 use serde_json::json;
 
 /// Dense eq. (19)-(20): returns zeta_hat (T x E, undefined derivatives 0) and
@@ -80,25 +82,50 @@ fn dense(
     (zeta, sig)
 }
 
-#[test]
-fn agrees_with_dense_weighted_least_squares() {
-    let dir = scratch("retrieve_dense");
-    for seed in 0..27u64 {
-        let mut r = Rng::new(seed);
-        let d = 1 + (seed as usize % 3);
-        let nb = 1 + (seed as usize / 3) % 3;
-        let e = d * nb;
-        let k = 1 + r.below(4);
-        let dt = [0.002, 0.04, 0.5][r.below(3)];
-        let t_len = [1, 2, 3, 17, 120, 300][r.below(6)];
-        let scale = [1.0, 0.3, 7.0][r.below(3)];
-        let mut means = Vec::new();
-        let mut covs = Vec::new();
-        for _ in 0..k {
-            let a = DMatrix::from_fn(e, e, |_, _| r.normal());
-            covs.push(&a * a.transpose() * 0.1 + DMatrix::identity(e, e) * 0.05);
-            means.push(DVector::from_fn(e, |_, _| r.normal()));
-        }
+/// One random retrieval problem: `(d, nb, dt, scale)`, the emissions
+/// (means, covariances `0.1 A A' + 0.05 I`) and the state sequence, which
+/// walks through the states in order with random one-state jumps ahead.
+#[allow(clippy::type_complexity)]
+fn problem() -> impl Strategy<
+    Value = (
+        (usize, usize, f64, f64),
+        Vec<(DVector<f64>, DMatrix<f64>)>,
+        Vec<usize>,
+    ),
+> {
+    let pick = |v: Vec<f64>| proptest::sample::select(v);
+    (
+        1usize..=3,
+        1usize..=3,
+        1usize..=4,
+        pick(vec![0.002, 0.04, 0.5]),
+        proptest::sample::select(vec![1usize, 2, 3, 17, 120, 300]),
+        pick(vec![1.0, 0.3, 7.0]),
+    )
+        .prop_flat_map(|(d, nb, k, dt, t_len, scale)| {
+            let e = d * nb;
+            let emission = (
+                dvector(e, -2.0..2.0),
+                gauss::proptest::spd(e, 0.5).prop_map(|c| c * 0.1),
+            );
+            let states = vec(0usize..2, t_len).prop_map(move |jump| {
+                let t_len = jump.len();
+                jump.iter()
+                    .enumerate()
+                    .map(|(t, j)| (t * k / t_len + j) % k)
+                    .collect::<Vec<usize>>()
+            });
+            (Just((d, nb, dt, scale)), vec(emission, k), states)
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(27))]
+    #[test]
+    fn agrees_with_dense_weighted_least_squares(((d, nb, dt, scale), emissions, states) in problem()) {
+        let dir = scratch("retrieve_dense");
+        let (e, k, t_len) = (d * nb, emissions.len(), states.len());
+        let (means, covs): (Vec<DVector<f64>>, Vec<DMatrix<f64>>) = emissions.into_iter().unzip();
         let model = json!({
             "format": "adhsmm/1", "nb_deriv": nb, "dt": dt,
             "prior": (0..k).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect::<Vec<_>>(),
@@ -106,13 +133,10 @@ fn agrees_with_dense_weighted_least_squares() {
             "emissions": (0..k).map(|i| json!({"mean": means[i].iter().copied().collect::<Vec<_>>(), "cov": rows(&covs[i])})).collect::<Vec<_>>(),
             "durations": (0..k).map(|_| json!({"type": "lognormal", "mu": 2.0, "var": 0.1})).collect::<Vec<_>>(),
         });
-        let m = write(&dir, &format!("m{seed}.json"), &model.to_string());
-        let states: Vec<usize> = (0..t_len)
-            .map(|t| (t * k / t_len.max(1) + r.below(2)) % k)
-            .collect();
+        let m = write(&dir, "m.json", &model.to_string());
         let s = write(
             &dir,
-            &format!("s{seed}.csv"),
+            "s.csv",
             &csv(
                 &["state"],
                 &states.iter().map(|&x| vec![x as f64]).collect::<Vec<_>>(),
@@ -127,7 +151,7 @@ fn agrees_with_dense_weighted_least_squares() {
             "--scale",
             &scale.to_string(),
         ]);
-        assert_eq!(run.code, 0, "seed {seed}: {}", run.stderr);
+        assert_eq!(run.code, 0, "{}", run.stderr);
         let (header, out) = parse_csv(&run.stdout);
         assert_eq!(header.len(), e + d * d);
         assert_eq!(header[0], "x0");
@@ -147,7 +171,7 @@ fn agrees_with_dense_weighted_least_squares() {
                 let k = j / d;
                 assert!(
                     (out[t][j] - zeta[t][j]).abs() <= 1e-8 * zscale[k],
-                    "seed {seed} t {t} col {j}: {} vs {}",
+                    "t {t} col {j}: {} vs {}",
                     out[t][j],
                     zeta[t][j]
                 );
@@ -162,7 +186,7 @@ fn agrees_with_dense_weighted_least_squares() {
                     .max(sig[t][(i % d, i % d)].abs());
                 assert!(
                     (a - b).abs() <= 1e-8 * norm,
-                    "seed {seed} t {t} cov {i}: {a} vs {b}"
+                    "t {t} cov {i}: {a} vs {b}"
                 );
             }
         }

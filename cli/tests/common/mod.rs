@@ -2,8 +2,12 @@
 //! parse its CSV output.
 #![allow(dead_code)]
 
-use gauss::Rng;
+use gauss::proptest::{normals, probability_vector};
 use nalgebra::{DMatrix, DVector};
+use proptest::collection::vec;
+use proptest::prelude::*;
+use serde_json::{json, Value};
+use std::ops::{Range, RangeInclusive};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -100,10 +104,85 @@ pub fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * a.abs().max(b.abs()).max(1e-12)
 }
 
-/// A random SPD matrix of size n.
-pub fn spd(r: &mut Rng, n: usize, scale: f64) -> DMatrix<f64> {
-    let a = DMatrix::from_fn(n, n, |_, _| r.normal());
-    (&a * a.transpose() + DMatrix::identity(n, n) * 0.3) * scale
+/// A random SPD matrix of size n: `scale (A A' + 0.3 I)`.
+pub fn spd(n: usize, scale: f64) -> impl Strategy<Value = DMatrix<f64>> + Clone {
+    gauss::proptest::spd(n, 0.3).prop_map(move |c| c * scale)
+}
+
+/// `t` rows of `dim` standard normals.
+pub fn normal_rows(t: usize, dim: usize) -> impl Strategy<Value = Vec<Vec<f64>>> + Clone {
+    vec(normals(dim), t)
+}
+
+/// A duration model written for the model file and read by the textbook
+/// formulas: lognormal `(mu, var)` or GMM components over `[u, log d]`.
+#[derive(Debug, Clone)]
+pub enum Dur {
+    Lognormal(f64, f64),
+    Gmm(Vec<Comp>),
+}
+
+impl Dur {
+    /// `(mu_hat, var_hat)` at input `u` by the textbook eq. (5)-(9).
+    pub fn at(&self, u: &[f64]) -> (f64, f64) {
+        match self {
+            Dur::Lognormal(m, v) => (*m, *v),
+            Dur::Gmm(c) => textbook(c, u),
+        }
+    }
+
+    /// Its entry of the model file's `durations`.
+    pub fn to_json(&self) -> Value {
+        match self {
+            Dur::Lognormal(mu, var) => json!({"type": "lognormal", "mu": mu, "var": var}),
+            Dur::Gmm(comps) => json!({
+                "type": "gmm", "input_dim": comps[0].mean.len() - 1,
+                "weights": comps.iter().map(|c| c.w).collect::<Vec<_>>(),
+                "means": comps.iter().map(|c| c.mean.iter().copied().collect::<Vec<_>>()).collect::<Vec<_>>(),
+                "covs": comps.iter().map(|c| rows(&c.cov)).collect::<Vec<_>>(),
+            }),
+        }
+    }
+}
+
+/// A lognormal [`Dur`] with `mu` and `var` uniform in the ranges.
+pub fn lognormal(mu: Range<f64>, var: Range<f64>) -> impl Strategy<Value = Dur> + Clone {
+    (mu, var).prop_map(|(m, v)| Dur::Lognormal(m, v))
+}
+
+/// A GMM [`Dur`] over `[u, log d]`: a number of components in
+/// `components`, weights a probability vector, input means uniform in
+/// `[-mean, mean]`, log-duration means uniform in `log_d`, covariances
+/// [`spd`]`(input_dim + 1, cov_scale)`.
+pub fn gmm(
+    input_dim: usize,
+    components: RangeInclusive<usize>,
+    mean: f64,
+    log_d: Range<f64>,
+    cov_scale: f64,
+) -> impl Strategy<Value = Dur> + Clone {
+    let comp = (
+        vec(-mean..mean, input_dim),
+        log_d,
+        spd(input_dim + 1, cov_scale),
+    );
+    components
+        .prop_flat_map(move |kd| (probability_vector(kd), vec(comp.clone(), kd)))
+        .prop_map(|(w, comps)| {
+            let comps = w
+                .into_iter()
+                .zip(comps)
+                .map(|(w, (mut u, l, cov))| {
+                    u.push(l);
+                    Comp {
+                        w,
+                        mean: DVector::from_vec(u),
+                        cov,
+                    }
+                })
+                .collect();
+            Dur::Gmm(comps)
+        })
 }
 
 pub fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
@@ -112,6 +191,7 @@ pub fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
         .collect()
 }
 
+#[derive(Debug, Clone)]
 pub struct Comp {
     pub w: f64,
     pub mean: DVector<f64>,
