@@ -12,6 +12,9 @@ static FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
 const FAMILY: &str = "sans-serif";
 static REGISTER: Once = Once::new();
 
+/// Horizontal and vertical ranges of a panel.
+type Ranges = ((f64, f64), (f64, f64));
+
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Style {
@@ -169,7 +172,7 @@ impl Panel {
     }
 
     /// The data range over everything drawn, padded by 4 %.
-    fn ranges(&self) -> Result<((f64, f64), (f64, f64)), FigureError> {
+    fn ranges(&self) -> Result<Ranges, FigureError> {
         let mut xs: Vec<f64> = Vec::new();
         let mut ys: Vec<f64> = Vec::new();
         for s in &self.series {
@@ -328,7 +331,7 @@ fn rgb(c: Rgb) -> RGBColor {
 fn draw_panel(
     panel: &Panel,
     area: &DrawingArea<BitMapBackend<'_>, Shift>,
-    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+    ((x0, x1), (y0, y1)): Ranges,
 ) -> Result<(), String> {
     let s = |e: DrawingAreaErrorKind<_>| e.to_string();
     let mut chart = ChartBuilder::on(area)
