@@ -103,11 +103,17 @@ enum Command {
         #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
         scale: f64,
     },
-    /// The experiments of the paper on the simulated arm: pouring, handover (reactive and proactive).
+    /// The experiments of the paper on the simulated arm: pouring, handover (reactive and proactive), trials, figures and a report.
     Demo {
-        /// Folder for the demonstrations, models and reproductions.
+        /// Folder for the demonstrations, models, reproductions, figures and report.
         #[arg(long, default_value = "out/demo")]
         out: PathBuf,
+        /// Input of the handover durations in the reproductions: the paper's 3-D hand position, or the hand's distance and speed.
+        #[arg(long, value_enum, default_value = "position")]
+        handover_input: demo::HandoverInput,
+        /// Seeded partners per handover condition and bottles in the pouring trials.
+        #[arg(long, default_value_t = 20)]
+        trials: usize,
     },
 }
 
@@ -156,8 +162,16 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let inputs = input.map(|p| Inputs::read(&p, &model)).transpose()?;
             reproduce::run(&model, inputs.as_ref(), steps, scale, &mut out)?;
         }
-        Command::Demo { out: dir } => {
-            let report = demo::run(&dir)?;
+        Command::Demo {
+            out: dir,
+            handover_input,
+            trials,
+        } => {
+            let options = demo::DemoOptions {
+                handover_input,
+                trials,
+            };
+            let report = demo::run(&dir, &options)?;
             out.text(&report)?;
         }
         Command::Lqr {

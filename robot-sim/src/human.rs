@@ -1,6 +1,9 @@
-//! The human partner of the handover: the hand brings an object along
-//! minimum-jerk paths, may stop mid-way until the robot moves toward it, and
-//! lets go of the object once the robot's hand is within grasp distance.
+//! The human partner of the handover: each partner starts from their own
+//! place and brings the object along minimum-jerk paths at their own pace
+//! (with an early or late peak speed, perhaps a pause) to their own handover
+//! point, where the hand stays; a partner may stop mid-way until the robot
+//! moves toward it (or for good), and lets go of the object only once the
+//! robot's hand is within grasp distance.
 
 use gauss::Rng;
 use nalgebra::Vector3;
@@ -33,38 +36,65 @@ pub enum Speed {
 impl Speed {
     /// All three levels.
     pub const ALL: [Speed; 3] = [Speed::Low, Speed::Medium, Speed::Fast];
+
+    /// The level's name as in the demonstration files: `low`, `medium`, `fast`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Speed::Low => "low",
+            Speed::Medium => "medium",
+            Speed::Fast => "fast",
+        }
+    }
 }
 
-/// Where the hand goes, how fast, and how the handover happens.
+/// A partner who stops during the reach (the proactive scenario, Fig. 7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stop {
+    /// Fraction of the way to the handover point where the hand stops, in (0, 1).
+    pub at: f64,
+    /// Whether the partner resumes once the robot moves toward the hand;
+    /// `false` is the paper's stated limitation (4.2.1.2): a partner who
+    /// never understands what to do.
+    pub resumes: bool,
+}
+
+/// Where the hand goes, how fast, and how the handover happens. Each
+/// [`Human`] draws its own start, handover point, pace, speed profile and
+/// hesitation from these, as different people would.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HumanSpec {
-    /// Hand position at the start (base frame, m).
+    /// Mean hand position at the start (base frame, m).
     pub start: Vector3<f64>,
-    /// The nominal handover location (m).
+    /// Standard deviation of the start per axis (m): people stand and reach
+    /// from different places, so reach directions differ by tens of cm.
+    pub start_spread: Vector3<f64>,
+    /// The nominal handover point (m), where the demonstrations meet.
     pub handover: Vector3<f64>,
+    /// Standard deviation of a partner's own handover point per axis (m).
+    pub location_jitter: f64,
     /// Where the hand goes after letting go (m).
     pub rest: Vector3<f64>,
-    /// Time the hand rests at `start` before reaching (s).
+    /// Time the hand rests at its start before reaching (s).
     pub start_delay: f64,
     /// Reach durations for low, medium and fast (s).
     pub durations: [f64; 3],
-    /// Relative standard deviation of the reach duration, per trial.
+    /// Relative standard deviation of the reach duration, per partner.
     pub duration_jitter: f64,
-    /// Standard deviation of the handover location, per axis and trial (m).
-    pub location_jitter: f64,
-    /// The object passes when the end-effector is this close to the hand (m).
+    /// Standard deviation of the log of the speed-profile exponent `p`
+    /// (the minimum-jerk profile run on `tau^p`: early or late peak speed).
+    pub profile_jitter: f64,
+    /// Probability that a partner pauses once during the reach.
+    pub hesitation: f64,
+    /// Longest such pause (s).
+    pub hesitation_pause: f64,
+    /// The object passes when the end-effector is this close to the hand
+    /// (m); the hand never moves toward the gripper.
     pub grasp_distance: f64,
-    /// Stop at this fraction of the way and wait (the proactive scenario).
-    pub stop_at: Option<f64>,
+    /// A stop during the reach (the proactive scenario), if any.
+    pub stop: Option<Stop>,
     /// While stopped, resume once the end-effector has moved this far
     /// toward the hand (m).
     pub resume_distance: f64,
-    /// While reaching or offering, a partner whose hand is this close to
-    /// the end-effector (m) moves it into the gripper, as people do when
-    /// they hand something over: the robot only has to come near.
-    pub meet_distance: f64,
-    /// Duration of that last move to the gripper (s).
-    pub meet_duration: f64,
     /// Time between letting go and retracting (s).
     pub release_delay: f64,
     /// Duration of the retraction (s).
@@ -73,21 +103,24 @@ pub struct HumanSpec {
 
 impl Default for HumanSpec {
     /// A partner standing in front of the robot (base frame at the shoulder,
-    /// x forward, z up), reaching in 3.0, 2.0 or 1.2 s.
+    /// x forward, z up), reaching in 3.0, 2.0 or 1.2 s from anywhere within
+    /// about 25 cm (2 SD) of the mean start.
     fn default() -> Self {
         HumanSpec {
             start: Vector3::new(1.05, -0.35, -0.25),
+            start_spread: Vector3::new(0.1, 0.12, 0.08),
             handover: Vector3::new(0.72, -0.05, 0.05),
+            location_jitter: 0.012,
             rest: Vector3::new(1.1, -0.3, -0.3),
             start_delay: 0.4,
             durations: [3.0, 2.0, 1.2],
             duration_jitter: 0.08,
-            location_jitter: 0.02,
+            profile_jitter: 0.15,
+            hesitation: 0.3,
+            hesitation_pause: 0.3,
             grasp_distance: 0.05,
-            stop_at: None,
+            stop: None,
             resume_distance: 0.04,
-            meet_distance: 0.12,
-            meet_duration: 0.3,
             release_delay: 0.3,
             retract_duration: 1.0,
         }
@@ -97,6 +130,10 @@ impl Default for HumanSpec {
 impl HumanSpec {
     fn validate(&self) -> Result<(), SimError> {
         all_finite("human start", self.start.iter())?;
+        all_finite("human start_spread", self.start_spread.iter())?;
+        for v in self.start_spread.iter() {
+            non_negative("human start_spread", *v)?;
+        }
         all_finite("human handover", self.handover.iter())?;
         all_finite("human rest", self.rest.iter())?;
         for (i, d) in self.durations.iter().enumerate() {
@@ -104,21 +141,27 @@ impl HumanSpec {
         }
         non_negative("human start_delay", self.start_delay)?;
         non_negative("human duration_jitter", self.duration_jitter)?;
+        non_negative("human profile_jitter", self.profile_jitter)?;
         non_negative("human location_jitter", self.location_jitter)?;
+        non_negative("human hesitation_pause", self.hesitation_pause)?;
         positive("human grasp_distance", self.grasp_distance)?;
         positive("human resume_distance", self.resume_distance)?;
-        positive("human meet_distance", self.meet_distance)?;
-        positive("human meet_duration", self.meet_duration)?;
         non_negative("human release_delay", self.release_delay)?;
         positive("human retract_duration", self.retract_duration)?;
-        if let Some(f) = self.stop_at {
-            finite("human stop_at", f)?;
-            if !(f > 0.0 && f < 1.0) {
-                return Err(SimError::OutOfRange {
-                    what: "human stop_at".into(),
-                    value: f,
-                    range: "(0, 1)",
-                });
+        let fractions = [
+            ("human hesitation", Some(self.hesitation), 0.0..=1.0),
+            ("human stop.at", self.stop.map(|s| s.at), 1e-6..=1.0 - 1e-6),
+        ];
+        for (what, v, range) in fractions {
+            if let Some(f) = v {
+                finite(what, f)?;
+                if !range.contains(&f) {
+                    return Err(SimError::OutOfRange {
+                        what: what.into(),
+                        value: f,
+                        range: "[0, 1] (stop: strictly inside)",
+                    });
+                }
             }
         }
         Ok(())
@@ -128,30 +171,38 @@ impl HumanSpec {
 /// What the hand is doing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum HandPhase {
-    /// Moving toward the handover location (or the stop point).
+    /// Moving toward the handover point (or the stop point), pauses included.
     Reaching,
     /// Stopped mid-way, waiting for the robot to move toward it.
     Waiting,
-    /// Holding the object out at the handover location.
+    /// Holding the object out at its handover point.
     Offering,
     /// The object has passed to the robot.
     Released,
 }
 
+/// A minimum-jerk move on the warped time `tau^warp`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Segment {
     t0: f64,
     from: Vector3<f64>,
     to: Vector3<f64>,
     duration: f64,
+    warp: f64,
 }
 
 impl Segment {
-    fn at(&self, t: f64) -> (Vector3<f64>, Vector3<f64>, bool) {
-        let tau = (t - self.t0) / self.duration;
-        let (s, ds, _) = min_jerk(tau);
+    fn end(&self) -> f64 {
+        self.t0 + self.duration
+    }
+
+    fn at(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let tau = ((t - self.t0) / self.duration).clamp(0.0, 1.0);
+        let w = tau.powf(self.warp);
+        let dw = if tau > 0.0 { self.warp * w / tau } else { 0.0 };
+        let (s, ds, _) = min_jerk(w);
         let d = self.to - self.from;
-        (self.from + d * s, d * (ds / self.duration), tau >= 1.0)
+        (self.from + d * s, d * (ds * dw / self.duration))
     }
 }
 
@@ -159,22 +210,29 @@ impl Segment {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Human {
     spec: HumanSpec,
+    start: Vector3<f64>,
     goal: Vector3<f64>,
     reach_duration: f64,
-    segment: Segment,
+    warp: f64,
+    /// The moves planned so far, in time order; the hand holds still
+    /// between them and after the last.
+    plan: Vec<Segment>,
     phase: HandPhase,
     will_stop: bool,
-    /// Moving the hand into the gripper (see [`HumanSpec::meet_distance`]).
-    meeting: bool,
     ee_at_stop: Vector3<f64>,
     released_at: Option<f64>,
     position: Vector3<f64>,
     velocity: Vector3<f64>,
 }
 
+/// Duration of a minimum-jerk move over a fraction `f` of the full reach.
+fn part(reach: f64, f: f64) -> f64 {
+    reach * (0.2 + 0.8 * f)
+}
+
 impl Human {
-    /// A trial at speed level `speed`; the reach duration and the handover
-    /// location are drawn from `rng` around the spec's values.
+    /// A partner at speed level `speed`; their start, handover point, reach
+    /// duration, speed profile and hesitation are drawn from `rng`.
     ///
     /// # Errors
     /// An invalid spec.
@@ -182,41 +240,66 @@ impl Human {
         spec.validate()?;
         let nominal = spec.durations[speed as usize];
         let reach_duration = nominal * (1.0 + spec.duration_jitter * rng.normal()).max(0.5);
-        let jitter = Vector3::new(rng.normal(), rng.normal(), rng.normal());
-        let goal = spec.handover + jitter * spec.location_jitter;
-        let (to, duration) = match spec.stop_at {
-            Some(f) => (
-                spec.start + (goal - spec.start) * f,
-                reach_duration * (0.4 + 0.6 * f),
-            ),
-            None => (goal, reach_duration),
+        let draw = |rng: &mut Rng| Vector3::new(rng.normal(), rng.normal(), rng.normal());
+        let start = spec.start + draw(rng).component_mul(&spec.start_spread);
+        let goal = spec.handover + draw(rng) * spec.location_jitter;
+        let warp = (spec.profile_jitter * rng.normal()).clamp(-0.5, 0.5).exp();
+        let pause = (rng.uniform() < spec.hesitation).then(|| {
+            (
+                rng.uniform_in(0.3, 0.7),
+                spec.hesitation_pause * rng.uniform(),
+            )
+        });
+        let t0 = spec.start_delay;
+        let seg = |t0: f64, from: Vector3<f64>, to: Vector3<f64>, duration: f64| Segment {
+            t0,
+            from,
+            to,
+            duration,
+            warp,
+        };
+        let plan = match (spec.stop, pause) {
+            (Some(stop), _) => {
+                let at = start + (goal - start) * stop.at;
+                vec![seg(t0, start, at, part(reach_duration, stop.at))]
+            }
+            (None, Some((f, p))) => {
+                let mid = start + (goal - start) * f;
+                let d1 = part(reach_duration, f);
+                vec![
+                    seg(t0, start, mid, d1),
+                    seg(t0 + d1 + p, mid, goal, part(reach_duration, 1.0 - f)),
+                ]
+            }
+            (None, None) => vec![seg(t0, start, goal, reach_duration)],
         };
         Ok(Human {
             spec,
+            start,
             goal,
             reach_duration,
-            segment: Segment {
-                t0: spec.start_delay,
-                from: spec.start,
-                to,
-                duration,
-            },
+            warp,
+            plan,
             phase: HandPhase::Reaching,
-            will_stop: spec.stop_at.is_some(),
-            meeting: false,
+            will_stop: spec.stop.is_some(),
             ee_at_stop: Vector3::zeros(),
             released_at: None,
-            position: spec.start,
+            position: start,
             velocity: Vector3::zeros(),
         })
     }
 
-    /// The handover location of this trial.
+    /// Where this partner's hand starts.
+    pub fn start(&self) -> &Vector3<f64> {
+        &self.start
+    }
+
+    /// The handover point of this partner.
     pub fn goal(&self) -> &Vector3<f64> {
         &self.goal
     }
 
-    /// The reach duration of this trial (s), without any stop.
+    /// The reach duration of this partner (s), without any stop or pause.
     pub fn reach_duration(&self) -> f64 {
         self.reach_duration
     }
@@ -241,9 +324,10 @@ impl Human {
         self.released_at
     }
 
-    /// Fraction of the way from the start to the handover location, in [0, 1].
+    /// Fraction of the way from this partner's start to their handover
+    /// point, in [0, 1].
     pub fn progress(&self) -> f64 {
-        let total = (self.goal - self.spec.start).norm();
+        let total = (self.goal - self.start).norm();
         if total <= 0.0 {
             return 1.0;
         }
@@ -258,9 +342,20 @@ impl Human {
     pub fn update(&mut self, t: f64, ee: &Vector3<f64>) -> Result<HandPhase, SimError> {
         finite("human update t", t)?;
         all_finite("human update ee", ee.iter())?;
-        let (p, v, done) = self.segment.at(t);
+        let seg = self
+            .plan
+            .iter()
+            .rev()
+            .find(|s| s.t0 <= t)
+            .or(self.plan.first())
+            .copied();
+        let Some(seg) = seg else {
+            return Ok(self.phase);
+        };
+        let (p, v) = seg.at(t);
         self.position = p;
         self.velocity = v;
+        let done = self.plan.last().is_some_and(|s| t >= s.end());
         match self.phase {
             HandPhase::Reaching if done => {
                 if self.will_stop {
@@ -271,46 +366,35 @@ impl Human {
                     self.phase = HandPhase::Offering;
                 }
             }
-            HandPhase::Waiting => {
+            HandPhase::Waiting if self.spec.stop.is_some_and(|s| s.resumes) => {
                 let to_hand = self.position - self.ee_at_stop;
                 let moved = (ee - self.ee_at_stop).dot(&to_hand) / to_hand.norm().max(1e-9);
                 if moved > self.spec.resume_distance {
-                    let f = self.spec.stop_at.unwrap_or(0.0);
-                    self.segment = Segment {
+                    let f = self.spec.stop.map_or(0.0, |s| s.at);
+                    self.plan.push(Segment {
                         t0: t,
                         from: self.position,
                         to: self.goal,
-                        duration: self.reach_duration * (0.4 + 0.6 * (1.0 - f)),
-                    };
+                        duration: part(self.reach_duration, 1.0 - f),
+                        warp: self.warp,
+                    });
                     self.phase = HandPhase::Reaching;
                 }
             }
             _ => {}
-        }
-        if matches!(self.phase, HandPhase::Reaching | HandPhase::Offering)
-            && !self.meeting
-            && (ee - self.position).norm() < self.spec.meet_distance
-        {
-            self.meeting = true;
-            self.phase = HandPhase::Offering;
-            self.segment = Segment {
-                t0: t,
-                from: self.position,
-                to: *ee,
-                duration: self.spec.meet_duration,
-            };
         }
         if self.phase != HandPhase::Released
             && (ee - self.position).norm() < self.spec.grasp_distance
         {
             self.phase = HandPhase::Released;
             self.released_at = Some(t);
-            self.segment = Segment {
+            self.plan.push(Segment {
                 t0: t + self.spec.release_delay,
                 from: self.position,
                 to: self.spec.rest,
                 duration: self.spec.retract_duration,
-            };
+                warp: 1.0,
+            });
         }
         Ok(self.phase)
     }
@@ -336,31 +420,72 @@ mod tests {
     }
 
     #[test]
-    fn an_offering_partner_meets_a_gripper_that_comes_near() {
-        let spec = HumanSpec {
-            location_jitter: 0.0,
-            duration_jitter: 0.0,
-            ..HumanSpec::default()
-        };
+    fn an_offering_partner_waits_for_the_gripper_at_their_own_point() {
+        let spec = HumanSpec::default();
         let far = Vector3::new(-5.0, 0.0, 0.0);
         let mut h = Human::new(spec, Speed::Fast, &mut Rng::new(2)).unwrap();
         let mut t = 0.0;
         while h.update(t, &far).unwrap() != HandPhase::Offering {
             t += 0.01;
+            assert!(t < 10.0);
         }
-        // A gripper 9 cm away (beyond the grasp distance, within reach): the
-        // hand comes to it and lets go.
-        let ee = spec.handover + Vector3::new(0.0, 0.09, 0.0);
-        let start = t;
-        while h.update(t, &ee).unwrap() != HandPhase::Released {
+        let goal = *h.goal();
+        assert!((h.position() - goal).norm() < 1e-9);
+        assert!((goal - spec.handover).norm() < 0.1);
+        // A gripper 6 cm away (beyond the grasp distance): the hand stays.
+        let ee = goal + Vector3::new(0.0, 0.06, 0.0);
+        for _ in 0..300 {
             t += 0.01;
-            assert!(t < start + 1.0, "never met the gripper");
+            assert_eq!(h.update(t, &ee).unwrap(), HandPhase::Offering);
+            assert!((h.position() - goal).norm() < 1e-9);
         }
-        // A gripper out of reach is not met.
-        let mut h = Human::new(spec, Speed::Fast, &mut Rng::new(2)).unwrap();
-        let ee = spec.handover + Vector3::new(0.0, 0.2, 0.0);
-        for k in 0..500 {
-            assert_ne!(h.update(k as f64 * 0.01, &ee).unwrap(), HandPhase::Released);
+        // Within 5 cm: the object passes.
+        let ee = goal + Vector3::new(0.0, 0.045, 0.0);
+        assert_eq!(h.update(t + 0.01, &ee).unwrap(), HandPhase::Released);
+    }
+
+    #[test]
+    fn partners_start_from_different_places() {
+        let spec = HumanSpec::default();
+        let mut rng = Rng::new(5);
+        let starts: Vec<_> = (0..12)
+            .map(|_| *Human::new(spec, Speed::Medium, &mut rng).unwrap().start())
+            .collect();
+        // Not collinear: the spread of the starts has three sizeable axes.
+        let mean = starts.iter().sum::<Vector3<f64>>() / 12.0;
+        let cov = starts
+            .iter()
+            .map(|s| (s - mean) * (s - mean).transpose())
+            .sum::<nalgebra::Matrix3<f64>>()
+            / 11.0;
+        let eig = cov.symmetric_eigenvalues();
+        let smallest = eig.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(smallest.sqrt() > 0.03, "{eig:?}");
+        let largest = eig.iter().copied().fold(0.0, f64::max);
+        assert!(largest.sqrt() > 0.08, "{eig:?}");
+    }
+
+    #[test]
+    fn a_partner_who_never_resumes_waits_for_good() {
+        let spec = HumanSpec {
+            stop: Some(Stop {
+                at: 0.2,
+                resumes: false,
+            }),
+            ..HumanSpec::default()
+        };
+        let mut h = Human::new(spec, Speed::Medium, &mut Rng::new(3)).unwrap();
+        let mut ee = Vector3::new(0.3, 0.2, 0.0);
+        let mut t = 0.0;
+        while h.update(t, &ee).unwrap() != HandPhase::Waiting {
+            t += 0.01;
+            assert!(t < 10.0);
+        }
+        let stopped = *h.position();
+        for _ in 0..300 {
+            t += 0.01;
+            ee += (stopped - ee) * 0.005;
+            assert_eq!(h.update(t, &ee).unwrap(), HandPhase::Waiting);
         }
     }
 
@@ -386,7 +511,10 @@ mod tests {
     #[test]
     fn stops_midway_and_resumes_when_the_robot_approaches() {
         let spec = HumanSpec {
-            stop_at: Some(0.4),
+            stop: Some(Stop {
+                at: 0.4,
+                resumes: true,
+            }),
             ..HumanSpec::default()
         };
         let mut h = Human::new(spec, Speed::Medium, &mut Rng::new(2)).unwrap();
@@ -421,7 +549,10 @@ mod tests {
     fn bad_specs_are_refused() {
         let mut rng = Rng::new(0);
         let s = HumanSpec {
-            stop_at: Some(1.5),
+            stop: Some(Stop {
+                at: 1.5,
+                resumes: true,
+            }),
             ..HumanSpec::default()
         };
         assert!(Human::new(s, Speed::Low, &mut rng).is_err());

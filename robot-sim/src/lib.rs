@@ -17,9 +17,10 @@
 //! - The world ([`sensors`], [`bottle`], [`human`], [`world`]): noisy
 //!   joints, a wrist force-torque sensor, 30 Hz motion capture with dropped
 //!   frames, a bottle that pours past its fill level's pouring angle, a
-//!   partner who reaches along minimum-jerk paths and may wait mid-way.
-//! - Demonstrators ([`demonstrator`]) record each demonstration as a
-//!   [`Table`]: the CSV files that `adhsmm fit` reads (SPEC sections 7-8).
+//!   partner who reaches from their own start to their own handover point
+//!   along minimum-jerk paths and may wait mid-way.
+//! - Demonstrators ([`demonstrator`]: pouring and handover) write [`Demonstration`]s: the CSV
+//!   files that `adhsmm fit` reads (SPEC sections 7-8).
 //!
 //! ```
 //! use gauss::Rng;
@@ -30,12 +31,12 @@
 //! // Pouring with a full bottle: columns u0 (input), q6, q7.
 //! let pour = PouringDemonstrator::default().record(1.0, &mut rng)?;
 //! let mut csv = Vec::new();
-//! pour.demonstration.write_to(&mut csv).unwrap();
+//! pour.demonstration.write_csv(&mut csv)?;
 //! assert!(String::from_utf8(csv).unwrap().starts_with("u0,q6,q7\n"));
 //! assert!(pour.poured > 0.7);
-//! // Handover with a fast partner: columns h0,h1,h2 (input), x,y,z.
+//! // Handover with a fast partner: columns x,y,z, then u0,u1,u2 (the hand).
 //! let handover = HandoverDemonstrator::default().record(Speed::Fast, &mut rng)?;
-//! assert_eq!(handover.demonstration.header, ["h0", "h1", "h2", "x", "y", "z"]);
+//! assert_eq!(handover.demonstration.header, ["x", "y", "z", "u0", "u1", "u2"]);
 //!
 //! // Closed loop: a controller at dt = 0.04 s commanding joints 6 and 7.
 //! let q0 = PouringDemonstrator::default().start;
@@ -52,6 +53,7 @@
 pub mod arm;
 pub mod bottle;
 pub mod control;
+pub mod demonstration;
 pub mod demonstrator;
 pub mod dynamics;
 mod error;
@@ -64,9 +66,9 @@ pub mod world;
 pub use arm::{Arm, StepReport, DEFAULT_DT};
 pub use bottle::{Bottle, BottleSpec};
 pub use control::{run_closed_loop, Gains, PdController, Space, Trace, Tracker};
-pub use csv_table::Table;
+pub use demonstration::Demonstration;
 pub use demonstrator::{HandoverDemo, HandoverDemonstrator, PouringDemo, PouringDemonstrator};
 pub use error::SimError;
-pub use human::{HandPhase, Human, HumanSpec, Speed};
+pub use human::{HandPhase, Human, HumanSpec, Speed, Stop};
 pub use wam::{ArmModel, Matrix7, RigidBody, Vector7, NJ};
 pub use world::World;

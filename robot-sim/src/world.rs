@@ -228,7 +228,10 @@ mod tests {
         let arm = Arm::new(model, q0, DEFAULT_DT).unwrap();
         let mut world = World::new(arm, barrett_hand(), 9).unwrap();
         let spec = HumanSpec {
-            stop_at: Some(0.5),
+            stop: Some(crate::human::Stop {
+                at: 0.5,
+                resumes: true,
+            }),
             ..HumanSpec::default()
         };
         let human = Human::new(spec, Speed::Fast, &mut Rng::new(9)).unwrap();

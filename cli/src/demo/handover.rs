@@ -3,25 +3,19 @@
 //! states predicted from it, a receding-horizon retrieval and the LQR of
 //! eq. (21)-(22) every 0.04 s, the arm driven in task space at 500 Hz.
 
-use super::{create_dir, save_model, save_table, SEED};
+use super::{create_dir, most_likely_state, save_model, save_table, within_95, SEED};
 use crate::CliError;
-use csv_table::Table;
-use duration::DurationKind;
-use gauss::Gaussian;
 use gauss::Rng;
-use hsmm::{fit, Adhsmm, FitOptions, Recording};
-use model_file::ModelFile;
+use hsmm::{fit, Adhsmm, Demo, Filter, FitOptions, Fitted};
+use lqr::{Controller, DoubleIntegrator, InfiniteHorizonTracker, Reference};
+use model::Table;
 use nalgebra::Vector3;
-use online::{OnlineController, OnlineOptions};
-use robot_sim::{HandoverDemonstrator, HumanSpec, Space, Speed, Tracker, World, DEFAULT_DT};
-use std::fmt::Write as _;
+use robot_sim::{
+    HandPhase, HandoverDemonstrator, HumanSpec, Space, Speed, Stop, Tracker, World, DEFAULT_DT,
+};
 use std::path::Path;
-use trajectory::Retriever;
+use trajectory::{RecedingHorizon, Retriever};
 
-/// Components K^D of the duration GMMs. The paper used 2; with twelve
-/// demonstrations one Gaussian over `[u, log d]` per state (a linear
-/// dependence, as in the pouring task) conditions more robustly.
-const DURATION_COMPONENTS: usize = 1;
 /// Control weight R = r I of the task-space LQR (m, s).
 const R: f64 = 1e-3;
 /// Past steps kept in the re-planning window (continuity with what was done).
@@ -29,121 +23,191 @@ const PAST: usize = 10;
 /// Predicted steps in the re-planning window.
 const AHEAD: usize = 50;
 /// Longest reproduction (s).
-const MAX_TIME: f64 = 15.0;
+const MAX_TIME: f64 = 12.0;
+/// States K of the handover model (the paper's 9).
+pub const STATES: usize = 9;
+/// Where an early stop happens: a fifth of the way, while the robot is
+/// still in state 1 (Fig. 7).
+pub const EARLY_STOP: f64 = 0.2;
+/// Where a midway stop happens.
+pub const MIDWAY_STOP: f64 = 0.5;
 
-pub fn run(dir: &Path, report: &mut String) -> Result<(), CliError> {
+/// What the duration models of the handover are conditioned on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum HandoverInput {
+    /// The paper's: the 3-D hand position from motion capture, `K^D = 2`.
+    Position,
+    /// The hand's distance to the nominal handover point (m) and its speed
+    /// over 0.2 s (m/s), `K^D = 1`.
+    DistanceSpeed,
+    /// No input: a plain HSMM (lognormal durations), the ablation.
+    None,
+}
+
+impl HandoverInput {
+    /// Short name for files and tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            HandoverInput::Position => "position",
+            HandoverInput::DistanceSpeed => "distance-speed",
+            HandoverInput::None => "plain HSMM",
+        }
+    }
+
+    /// The input `u_t` of this variant from the hand seen now.
+    fn input(
+        self,
+        hand: &Vector3<f64>,
+        nominal: &Vector3<f64>,
+        seen: &mut HandHistory,
+    ) -> Vec<f64> {
+        let speed = seen.push(*hand);
+        match self {
+            HandoverInput::Position => vec![hand.x, hand.y, hand.z],
+            HandoverInput::DistanceSpeed => vec![(hand - nominal).norm(), speed],
+            HandoverInput::None => Vec::new(),
+        }
+    }
+}
+
+/// A learned handover model and what reproduces it.
+pub struct Learned {
+    /// Which input its durations see.
+    pub input: HandoverInput,
+    /// The fit (model file, segmentations).
+    pub fitted: Fitted,
+    hsmm: Adhsmm,
+    retriever: Retriever,
+}
+
+/// The demonstrations, the three models and the teacher.
+pub struct Experiment {
+    /// The teacher (and the nominal partner).
+    pub teacher: HandoverDemonstrator,
+    /// Demonstrations: speed, file name, the table `x,y,z,u0,u1,u2`.
+    pub demos: Vec<(Speed, String, Table)>,
+    /// The paper's model (3-D hand position, `K^D = 2`).
+    pub position: Learned,
+    /// The distance-and-speed variant.
+    pub distance_speed: Learned,
+    /// The plain HSMM.
+    pub plain: Learned,
+    /// Share of the demonstrations' observations `[x, dx]` inside the 95 %
+    /// region of their Viterbi state's Gaussian.
+    pub within_95: f64,
+}
+
+impl Experiment {
+    /// The model of variant `input`.
+    pub fn model(&self, input: HandoverInput) -> &Learned {
+        match input {
+            HandoverInput::Position => &self.position,
+            HandoverInput::DistanceSpeed => &self.distance_speed,
+            HandoverInput::None => &self.plain,
+        }
+    }
+}
+
+/// Records the twelve demonstrations (four per speed level), writes them as
+/// `low_1.csv ... fast_4.csv`, and fits the three models (`model.json`, the
+/// paper's; `model_distance_speed.json`; `model_hsmm.json`).
+pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
     create_dir(dir)?;
     let teacher = HandoverDemonstrator::default();
     let mut rng = Rng::new(SEED + 1);
-    let _ = writeln!(
-        report,
-        "== Handover and transport (section 4.2): input u = the partner's hand (motion capture): distance to the handover point (m) and speed (m/s)"
-    );
     let mut demos = Vec::new();
-    for (n, speed) in Speed::ALL.iter().flat_map(|s| [*s; 4]).enumerate() {
-        let rec = teacher.record(speed, &mut rng)?;
-        let table = rec.demonstration;
-        save_table(dir, &format!("demo{n}.csv"), &table)?;
-        let _ = writeln!(
-            report,
-            "demo {n:>2}: {speed:?} partner, reach {:.2} s, grasp at {:.2} s, {} steps",
-            rec.reach_duration,
-            rec.grasp_time,
-            table.rows.len()
-        );
-        let table = with_hand_distance(&table, &teacher.human.handover)?;
-        demos.push(Recording::from_table(&table, &["hd", "hs"])?);
+    for speed in Speed::ALL {
+        for n in 1..=4 {
+            let rec = teacher.record(speed, &mut rng)?;
+            let name = format!("{}_{n}", speed.name());
+            let table = Table::from(rec.demonstration);
+            save_table(dir, &format!("{name}.csv"), &table)?;
+            demos.push((speed, name, table));
+        }
     }
-    let options = FitOptions::new(9, 2, teacher.record_dt)?
-        .with_duration_components(DURATION_COMPONENTS)?
-        .with_seed(SEED);
-    let fitted = fit::<Gaussian, DurationKind>(&demos, &options)?;
-    save_model(dir, "model.json", &ModelFile::from_fitted(&fitted))?;
-    let _ = writeln!(report, "model: {fitted}");
-    let hsmm = fitted.model.hsmm().clone();
-    let retriever = Retriever::new(fitted.model.emissions(), 2, fitted.model.dt())?;
-
-    let _ = writeln!(report, "reproductions with a new partner (task-space LQR, r = {R}, window {PAST} past + {AHEAD} predicted steps):");
-    let cases = [
-        ("reactive_slow", Speed::Low, None),
-        ("reactive_fast", Speed::Fast, None),
-        ("proactive_stop", Speed::Medium, Some(0.35)),
-    ];
-    for (n, (name, speed, stop)) in cases.into_iter().enumerate() {
-        let spec = HumanSpec {
-            stop_at: stop,
-            ..teacher.human
+    let fit_with = |input: HandoverInput| -> Result<Learned, CliError> {
+        let (cols, components): (&[&str], usize) = match input {
+            HandoverInput::Position => (&["u0", "u1", "u2"], 2),
+            HandoverInput::DistanceSpeed => (&["hd", "hs"], 1),
+            HandoverInput::None => (&[], 1),
         };
-        let mut rng = Rng::new(SEED + 200 + n as u64);
-        let mut world = teacher.setup(&spec, speed, &mut rng)?;
-        let out = reproduce(&hsmm, &retriever, &mut world, &spec, fitted.model.dt())?;
-        save_table(dir, &format!("{name}.csv"), &out.table)?;
-        let _ = write!(
-            report,
-            "  {name:>15} ({speed:?} partner{}): ",
-            stop.map_or(String::new(), |f| format!(
-                ", stops at {:.0}% of the way",
-                f * 100.0
-            ))
-        );
-        match out.grasp {
-            Some(t) => {
-                let _ = write!(report, "object taken at {t:.2} s");
-            }
-            None => {
-                let _ = write!(
-                    report,
-                    "object NOT taken (closest approach {:.3} m, the partner lets go within {:.3} m)",
-                    out.closest, spec.grasp_distance
-                );
-            }
+        let mut data = Vec::new();
+        for (_, _, table) in &demos {
+            let table = match input {
+                HandoverInput::DistanceSpeed => with_hand_distance(table, &teacher.human.handover)?,
+                _ => positions_and(table, cols)?,
+            };
+            data.push(Demo::from_table(&table, cols)?);
         }
-        if let Some((t_wait, state, t_resume)) = out.proactive {
-            let _ = write!(
-                report,
-                "; the partner stopped at {t_wait:.2} s, the robot went on (state {state}) and the partner resumed at {t_resume:.2} s"
-            );
+        let mut options = FitOptions::new(STATES, 2, teacher.record_dt)?.with_seed(SEED);
+        if !cols.is_empty() {
+            options = options.with_duration_components(components)?;
         }
-        let _ = writeln!(
-            report,
-            "; end {:.2} s, {:.3} m from the demonstrated destination; states entered at {:?} s",
-            out.end_time,
-            (out.end_position - teacher.destination).norm(),
-            out.entries
-        );
-    }
-    Ok(())
+        let fitted = fit(&data, &options)?;
+        let hsmm = Adhsmm::from_model(&fitted.model);
+        let retriever = Retriever::new(fitted.model.emissions(), 2, fitted.model.dt())?;
+        Ok(Learned {
+            input,
+            fitted,
+            hsmm,
+            retriever,
+        })
+    };
+    let position = fit_with(HandoverInput::Position)?;
+    let distance_speed = fit_with(HandoverInput::DistanceSpeed)?;
+    let plain = fit_with(HandoverInput::None)?;
+    save_model(dir, "model.json", &position.fitted.model)?;
+    save_model(
+        dir,
+        "model_distance_speed.json",
+        &distance_speed.fitted.model,
+    )?;
+    save_model(dir, "model_hsmm.json", &plain.fitted.model)?;
+    let obs: Vec<Demo> = demos
+        .iter()
+        .map(|(_, _, t)| Ok(Demo::from_table(&positions_and(t, &[])?, &[] as &[&str])?))
+        .collect::<Result<_, CliError>>()?;
+    let within = within_95(&position.fitted, &obs, &[0, 1, 2, 3, 4, 5])?;
+    Ok(Experiment {
+        teacher,
+        demos,
+        position,
+        distance_speed,
+        plain,
+        within_95: within,
+    })
 }
 
-/// The input of the duration models: the distance of the partner's hand to
-/// the handover location (m) and its speed over the last 0.2 s (m/s), from
-/// the motion-capture columns `h0,h1,h2`. The paper conditions on the 3-D
-/// hand position; with twelve demonstrations along one reach direction that
-/// regression is ill-posed (collinear inputs, slopes without bound off the
-/// reach line), and the partners differ by their pace, which the speed
-/// shows. Columns `hd,hs,x,y,z`.
-fn with_hand_distance(table: &Table, handover: &Vector3<f64>) -> Result<Table, CliError> {
-    let col = |name: &str| {
-        table
-            .column_index(name)
-            .ok_or_else(|| CliError::input(format!("demonstration without a {name} column")))
-    };
-    let (h, x) = (
-        [col("h0")?, col("h1")?, col("h2")?],
-        [col("x")?, col("y")?, col("z")?],
-    );
-    let mut out = Table::with_header(["hd", "hs", "x", "y", "z"]);
-    let mut seen = HandHistory::default();
+/// The columns `x,y,z` of a demonstration, then `extra`.
+fn positions_and(table: &Table, extra: &[&str]) -> Result<Table, CliError> {
+    let mut names = vec!["x", "y", "z"];
+    names.extend_from_slice(extra);
+    let idx = names
+        .iter()
+        .map(|n| {
+            table
+                .column_index(n)
+                .ok_or_else(|| CliError::input(format!("demonstration without a {n} column")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut out = Table::with_header(names);
     for r in &table.rows {
-        let hand = Vector3::new(r[h[0]], r[h[1]], r[h[2]]);
-        let speed = seen.push(hand);
-        out.push(vec![
-            hand_distance(&hand, handover),
-            speed,
-            r[x[0]],
-            r[x[1]],
-            r[x[2]],
-        ])?;
+        out.push(idx.iter().map(|&i| r[i]).collect())?;
+    }
+    Ok(out)
+}
+
+/// The distance-and-speed variant's input: the distance of the hand to the
+/// nominal handover point (m) and its speed over the last 0.2 s (m/s), from
+/// the motion-capture columns `u0,u1,u2`. Columns `x,y,z,hd,hs`.
+fn with_hand_distance(table: &Table, handover: &Vector3<f64>) -> Result<Table, CliError> {
+    let hands = positions_and(table, &["u0", "u1", "u2"])?;
+    let mut out = Table::with_header(["x", "y", "z", "hd", "hs"]);
+    let mut seen = HandHistory::default();
+    for r in &hands.rows {
+        let hand = Vector3::new(r[3], r[4], r[5]);
+        let u = HandoverInput::DistanceSpeed.input(&hand, handover, &mut seen);
+        out.push(vec![r[0], r[1], r[2], u[0], u[1]])?;
     }
     Ok(out)
 }
@@ -172,40 +236,166 @@ impl HandHistory {
     }
 }
 
-fn hand_distance(hand: &Vector3<f64>, handover: &Vector3<f64>) -> f64 {
-    (hand - handover).norm()
+/// A partner condition of the reproductions and trials.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Condition {
+    /// Name in files and tables.
+    pub name: &'static str,
+    /// The partner's pace.
+    pub speed: Speed,
+    /// A stop during the reach.
+    pub stop: Option<Stop>,
 }
 
-struct Outcome {
-    table: Table,
-    grasp: Option<f64>,
-    /// When the partner stopped, the robot's state then, when they resumed.
-    proactive: Option<(f64, usize, f64)>,
+/// The six conditions of the trials: three paces, a partner who stops early
+/// (in state 1) and resumes, one who stops midway and resumes, one who
+/// stops early and never resumes.
+pub const CONDITIONS: [Condition; 6] = [
+    Condition {
+        name: "slow",
+        speed: Speed::Low,
+        stop: None,
+    },
+    Condition {
+        name: "medium",
+        speed: Speed::Medium,
+        stop: None,
+    },
+    Condition {
+        name: "fast",
+        speed: Speed::Fast,
+        stop: None,
+    },
+    Condition {
+        name: "stops early",
+        speed: Speed::Medium,
+        stop: Some(Stop {
+            at: EARLY_STOP,
+            resumes: true,
+        }),
+    },
+    Condition {
+        name: "stops midway",
+        speed: Speed::Medium,
+        stop: Some(Stop {
+            at: MIDWAY_STOP,
+            resumes: true,
+        }),
+    },
+    Condition {
+        name: "never resumes",
+        speed: Speed::Medium,
+        stop: Some(Stop {
+            at: EARLY_STOP,
+            resumes: false,
+        }),
+    },
+];
+
+/// One reproduction with a new partner, step by step (model rate).
+#[derive(Debug, Clone, Default)]
+pub struct Outcome {
+    /// Time of each step (s).
+    pub t: Vec<f64>,
+    /// The followed state (SPEC 3's monotone rule).
+    pub states: Vec<usize>,
+    /// `argmax_i h_t,i` before the rule.
+    pub raw_states: Vec<usize>,
+    /// `h_t`.
+    pub h: Vec<Vec<f64>>,
+    /// The hand seen by motion capture.
+    pub hand: Vec<[f64; 3]>,
+    /// The reference and the end-effector.
+    pub reference: Vec<[f64; 3]>,
+    /// The end-effector.
+    pub ee: Vec<[f64; 3]>,
+    /// When the object passed (s).
+    pub grasp: Option<f64>,
     /// Closest approach of the end-effector to the partner's hand (m).
-    closest: f64,
-    end_time: f64,
-    end_position: Vector3<f64>,
-    /// Time at which each state first became the most likely (rounded).
-    entries: Vec<f64>,
+    pub closest: f64,
+    /// Time the partner spent stopped and waiting (s).
+    pub waiting: f64,
+    /// When the partner stopped and when they resumed (s).
+    pub stopped_at: Option<f64>,
+    /// When the partner resumed (s).
+    pub resumed_at: Option<f64>,
+    /// When the robot left state 1 (s) and `d_1^max` (s) conditioned on the
+    /// hand seen then.
+    pub left_first: Option<(f64, f64)>,
+    /// End of the reproduction (s) and the end-effector's distance to the
+    /// demonstrated destination then (m).
+    pub end_time: f64,
+    /// Distance from the demonstrated destination at the end (m).
+    pub end_error: f64,
+    /// The end-effector at the end (m).
+    pub end_position: [f64; 3],
+    /// RMS of the end-effector's distance to its reference (m).
+    pub tracking_rms: f64,
+    /// Model steps with a saturated torque.
+    pub saturated: usize,
 }
 
-/// The online loop: at every model step the hand seen by motion capture
-/// is the input of the library's [`OnlineController`] (filter, predictor
-/// with the hand held, receding-horizon retrieval, LQR), whose command
-/// drives the arm in task space; the run ends at the task's natural end.
-fn reproduce(
-    hsmm: &Adhsmm,
-    retriever: &Retriever,
-    world: &mut World,
-    spec: &HumanSpec,
-    dt: f64,
+impl Outcome {
+    /// Steps where the followed state went back (0 under SPEC 3's rule).
+    pub fn backward_steps(&self) -> usize {
+        self.states.windows(2).filter(|w| w[1] < w[0]).count()
+    }
+
+    /// Steps where `argmax h_t` went back (what the rule removes).
+    pub fn raw_backward_steps(&self) -> usize {
+        self.raw_states.windows(2).filter(|w| w[1] < w[0]).count()
+    }
+
+    /// Time spent in states `range` (0-based) by the followed sequence (s).
+    pub fn time_in(&self, range: std::ops::Range<usize>, dt: f64) -> f64 {
+        self.states.iter().filter(|s| range.contains(s)).count() as f64 * dt
+    }
+
+    /// The followed sequence as a run-length string, e.g. `0x20 1x6 ...`.
+    pub fn runs(&self) -> String {
+        let mut out = Vec::new();
+        let mut i = 0;
+        while i < self.states.len() {
+            let s = self.states[i];
+            let n = self.states[i..].iter().take_while(|&&x| x == s).count();
+            out.push(format!("{}x{n}", s + 1));
+            i += n;
+        }
+        out.join(" ")
+    }
+}
+
+/// Runs a reproduction of `model` with a partner of condition `c` drawn
+/// from `seed`; the partner's table is written to `save` if given.
+pub fn reproduce_with(
+    exp: &Experiment,
+    input: HandoverInput,
+    c: &Condition,
+    seed: u64,
 ) -> Result<Outcome, CliError> {
-    let k = hsmm.num_states();
-    let tracker = Tracker::new(Space::Task, dt, DEFAULT_DT, *world.arm().q())?;
-    let options = OnlineOptions::new(R)?.with_window(PAST, AHEAD)?;
-    let mut ctrl = OnlineController::new(hsmm, retriever.clone(), options)?;
-    let mut xi = [0.0; 6];
-    let mut header = vec!["t".to_string(), "state".into()];
+    let spec = HumanSpec {
+        stop: c.stop,
+        ..exp.teacher.human
+    };
+    let mut rng = Rng::new(seed);
+    let mut world = exp.teacher.setup(&spec, c.speed, &mut rng)?;
+    let learned = exp.model(input);
+    let mut out = reproduce(
+        &learned.hsmm,
+        &learned.retriever,
+        &mut world,
+        input,
+        &spec,
+        learned.fitted.model.dt(),
+    )?;
+    out.end_error = (Vector3::from(out.end_position) - exp.teacher.destination).norm();
+    Ok(out)
+}
+
+/// The reproduction as a table: `t,state,h0..h8,hand_x..,x_ref..,x,y,z,holding`.
+pub fn outcome_table(o: &Outcome) -> Result<Table, CliError> {
+    let k = o.h.first().map_or(0, Vec::len);
+    let mut header = vec!["t".to_string(), "state".into(), "argmax_h".into()];
     header.extend((0..k).map(|i| format!("h{i}")));
     header.extend(
         [
@@ -214,63 +404,139 @@ fn reproduce(
         .map(String::from),
     );
     let mut table = Table::with_header(header);
-    let mut grasp = None;
-    let mut entries = vec![f64::NAN; k];
-    let (mut t_wait, mut t_resume, mut state_at_wait) = (None, None, 0);
-    let mut closest = f64::INFINITY;
+    for i in 0..o.t.len() {
+        let mut row = vec![o.t[i], o.states[i] as f64, o.raw_states[i] as f64];
+        row.extend_from_slice(&o.h[i]);
+        row.extend(o.hand[i]);
+        row.extend(o.reference[i]);
+        row.extend(o.ee[i]);
+        let holding = o.grasp.is_some_and(|g| o.t[i] + 0.04 > g);
+        row.push(f64::from(u8::from(holding)));
+        table.push(row)?;
+    }
+    Ok(table)
+}
+
+/// The online loop: at every model step, the hand seen by motion capture
+/// conditions the durations, one filter step gives `h_t`, the followed state
+/// is `max(s_{t-1}, argmax h_t)` (SPEC 3, left-right), the next states are
+/// predicted by running a copy of the filter ahead with the hand held, the
+/// window is re-planned and the LQR gain of its current step drives the arm.
+fn reproduce(
+    hsmm: &Adhsmm,
+    retriever: &Retriever,
+    world: &mut World,
+    input: HandoverInput,
+    spec: &HumanSpec,
+    dt: f64,
+) -> Result<Outcome, CliError> {
+    let k = hsmm.num_states();
+    let tracker = Tracker::new(Space::Task, dt, DEFAULT_DT, *world.arm().q())?;
+    let system = DoubleIntegrator::new(3, dt)?;
+    let mut planner = RecedingHorizon::new(retriever.clone(), PAST + AHEAD)?;
+    let mut filter = Filter::new(hsmm);
+    let mut ahead = Filter::new(hsmm);
+    let mut h = Vec::with_capacity(k);
+    let mut past: Vec<usize> = Vec::with_capacity(PAST + 1);
+    let mut window = Vec::with_capacity(PAST + AHEAD);
+    let mut xi = [0.0; 6];
+    let mut nu = [0.0; 3];
+    let mut o = Outcome {
+        closest: f64::INFINITY,
+        ..Outcome::default()
+    };
+    let mut final_steps = 0usize;
     let mut history = HandHistory::default();
+    let mut followed = 0usize;
+    let mut err2 = 0.0;
+    let start = world.human().map_or(spec.start, |h| *h.start());
     let steps = (MAX_TIME / dt) as usize;
-    for _ in 0..steps {
+    for step in 0..steps {
         let t = world.time();
-        let hand = world.hand_measured().unwrap_or(spec.start);
-        let u = [hand_distance(&hand, &spec.handover), history.push(hand)];
+        let hand = world.hand_measured().unwrap_or(start);
+        let u = input.input(&hand, &spec.handover, &mut history);
+        h.clear();
+        h.extend_from_slice(filter.step(None, &u)?.h);
+        let raw = most_likely_state(&h);
+        // SPEC 3: a left-right model's followed state never goes back.
+        let s = if step == 0 { raw } else { raw.max(followed) };
+        if followed == 0 && s > 0 && o.left_first.is_none() {
+            let d1 = filter.durations().first().map_or(0.0, |d| d.dmax_exact());
+            o.left_first = Some((t, d1 * dt));
+        }
+        followed = s;
+        // Predict the next states with the hand held where it is now.
+        ahead.clone_from(&filter);
+        window.clear();
+        window.extend_from_slice(&past);
+        let now = window.len();
+        window.push(s);
+        let mut predicted = s;
+        for _ in 1..AHEAD {
+            let next = ahead.step(None, &u)?;
+            predicted = predicted.max(most_likely_state(next.h));
+            window.push(predicted);
+        }
+        let plan = planner.plan(&window, 1.0)?;
+        let reference = Reference::new(3, 2, plan.zeta_row(now)?, plan.position_cov(now)?)?;
+        let mut ctrl = InfiniteHorizonTracker::new(&system, &reference, R, false)?;
         let (q, qd) = world.measured();
         tracker.state(world.arm().model(), q, qd, &mut xi)?;
-        let step = ctrl.step(None, &u, &xi)?;
-        let s = step.state;
-        if entries[s].is_nan() {
-            entries[s] = (t * 100.0).round() / 100.0;
-        }
-        let mut row = vec![t, s as f64];
-        row.extend_from_slice(step.h);
-        row.extend([hand.x, hand.y, hand.z]);
-        row.extend_from_slice(&step.reference[..3]);
-        row.extend_from_slice(&xi[..3]);
-        row.push(f64::from(u8::from(world.holding_object())));
-        table.push(row)?;
-        tracker.advance(world, step.command)?;
+        ctrl.command(0, &xi, &mut nu)?;
+        let zeta = plan.zeta_row(now)?;
+        o.t.push(t);
+        o.states.push(s);
+        o.raw_states.push(raw);
+        o.h.push(h.clone());
+        o.hand.push([hand.x, hand.y, hand.z]);
+        o.reference.push([zeta[0], zeta[1], zeta[2]]);
+        o.ee.push([xi[0], xi[1], xi[2]]);
+        err2 += (0..3).map(|i| (xi[i] - zeta[i]).powi(2)).sum::<f64>();
+        let report = tracker.advance(world, &nu)?;
+        o.saturated += usize::from(report.saturated != 0);
 
-        if grasp.is_none() && world.holding_object() {
-            grasp = Some(world.time());
+        if o.grasp.is_none() && world.holding_object() {
+            o.grasp = Some(world.time());
         }
         if let Some(hp) = world.human().map(|h| h.phase()) {
-            use robot_sim::HandPhase;
-            if hp == HandPhase::Waiting && t_wait.is_none() {
-                t_wait = Some(world.time());
-                state_at_wait = s;
-            }
-            if t_wait.is_some() && t_resume.is_none() && hp != HandPhase::Waiting {
-                t_resume = Some(world.time());
+            if hp == HandPhase::Waiting {
+                o.waiting += dt;
+                o.stopped_at.get_or_insert(world.time());
+            } else if o.stopped_at.is_some() && o.resumed_at.is_none() {
+                o.resumed_at = Some(world.time());
             }
         }
-        let gap = (hand - nalgebra::Vector3::new(xi[0], xi[1], xi[2])).norm();
-        closest = closest.min(gap);
-        if step.finished {
-            break;
+        // The true hand (not the capture) for the closest approach.
+        if let Some(true_hand) = world
+            .human()
+            .filter(|_| o.grasp.is_none())
+            .map(|h| *h.position())
+        {
+            let gap = (true_hand - Vector3::new(xi[0], xi[1], xi[2])).norm();
+            o.closest = o.closest.min(gap);
+        }
+        past.push(s);
+        if past.len() > PAST {
+            past.remove(0);
+        }
+        // The task's natural end: the final state held for its median duration.
+        if hsmm.is_final(s) {
+            final_steps += 1;
+            let median = filter.durations().get(s).map_or(1, |d| d.median_steps());
+            if final_steps >= median {
+                break;
+            }
+        } else {
+            final_steps = 0;
         }
     }
+    if o.grasp.is_some() && !o.closest.is_finite() {
+        o.closest = 0.0;
+    }
+    o.tracking_rms = (err2 / o.t.len().max(1) as f64).sqrt();
+    o.end_time = world.time();
     let (q, qd) = world.measured();
     tracker.state(world.arm().model(), q, qd, &mut xi)?;
-    Ok(Outcome {
-        table,
-        grasp,
-        proactive: match (t_wait, t_resume) {
-            (Some(a), Some(c)) => Some((a, state_at_wait, c)),
-            _ => None,
-        },
-        closest,
-        end_time: world.time(),
-        end_position: Vector3::new(xi[0], xi[1], xi[2]),
-        entries,
-    })
+    o.end_position = [xi[0], xi[1], xi[2]];
+    Ok(o)
 }

@@ -1,0 +1,557 @@
+//! The paper's figures (Fig. 2, 3, 5, 6, 7) and the trial statistics, as
+//! PNG files drawn by the `figures` crate from the demo's data.
+
+use super::handover::{Experiment, HandoverInput, Outcome, CONDITIONS};
+use super::pouring::{PourRep, Pouring, REPRODUCED};
+use super::trials::{HandoverStats, ABLATION};
+use crate::CliError;
+use figures::{
+    grey, lighten, state_color, Bar, Ellipse, Figure, Legend, Marker, Panel, Rgb, Series, Style,
+};
+use robot_sim::Speed;
+use std::path::Path;
+
+fn fig_err(e: figures::FigureError) -> CliError {
+    CliError::input(format!("figure: {e}"))
+}
+
+const RED: Rgb = Rgb(200, 30, 30);
+const BLACK: Rgb = Rgb(20, 20, 20);
+
+/// Renders every figure; returns `(path relative to out, caption)`.
+pub fn all(
+    out: &Path,
+    pour: &Pouring,
+    reps: &[PourRep],
+    exp: &Experiment,
+    shows: &[(&'static str, Outcome)],
+    trials: &[HandoverStats],
+) -> Result<Vec<(String, String)>, CliError> {
+    let mut done = Vec::new();
+    let mut save = |rel: &str, caption: &str, f: Figure| -> Result<(), CliError> {
+        f.save_png(out.join(rel)).map_err(fig_err)?;
+        done.push((rel.to_string(), caption.to_string()));
+        Ok(())
+    };
+    save(
+        "pouring/fig2_pouring_model.png",
+        "Fig. 2: pouring model, demonstrations, reproductions and duration densities",
+        fig2(pour, reps)?,
+    )?;
+    save(
+        "pouring/fig3_pouring_h.png",
+        "Fig. 3: h_t of the three pouring reproductions",
+        fig3(pour, reps),
+    )?;
+    save(
+        "handover/fig5_handover_model.png",
+        "Fig. 5: handover model (1-SD ellipses), demonstrations, hand paths and reproductions",
+        fig5(exp, shows)?,
+    )?;
+    save(
+        "handover/fig6_handover_h.png",
+        "Fig. 6: h_t and the followed state for a slow and a fast partner",
+        fig6(exp, shows),
+    )?;
+    save(
+        "handover/fig7_proactive.png",
+        "Fig. 7: proactive behaviour, the partner stops early; and the partner who never resumes",
+        fig7(exp, shows),
+    )?;
+    save(
+        "trials.png",
+        "Trials: success, time to handover and closest approach per condition and model",
+        trial_figure(trials),
+    )?;
+    Ok(done)
+}
+
+fn ellipse(g: &gauss::Gaussian, a: usize, b: usize, color: Rgb, label: Option<String>) -> Ellipse {
+    let (m, c) = (g.mean(), g.cov());
+    Ellipse {
+        center: [m[a], m[b]],
+        cov: [[c[(a, a)], c[(a, b)]], [c[(b, a)], c[(b, b)]]],
+        n_sd: 1.0,
+        color,
+        label,
+    }
+}
+
+/// Columns of a table by name.
+fn col(t: &model::Table, name: &str) -> Vec<f64> {
+    t.column_index(name)
+        .map_or_else(Vec::new, |i| t.rows.iter().map(|r| r[i]).collect())
+}
+
+fn over_time(v: &[f64], dt: f64) -> Vec<(f64, f64)> {
+    v.iter()
+        .enumerate()
+        .map(|(t, &x)| (t as f64 * dt, x))
+        .collect()
+}
+
+fn h_panel(title: String, h: &[Vec<f64>], dt: f64) -> Panel {
+    let mut p = Panel::new(title, "t (s)", "h_t,i");
+    let k = h.first().map_or(0, Vec::len);
+    for i in 0..k {
+        let pts = h
+            .iter()
+            .enumerate()
+            .map(|(t, r)| (t as f64 * dt, r[i]))
+            .collect();
+        p.series
+            .push(Series::line(pts, state_color(i)).labelled(format!("state {}", i + 1)));
+    }
+    p.y_range = Some((0.0, 1.05));
+    p
+}
+
+fn fig2(pour: &Pouring, reps: &[PourRep]) -> Result<Figure, CliError> {
+    let model = &pour.fitted.model;
+    let dt = model.dt();
+    let mut a = Panel::new(
+        "A: states (1 SD) over the demonstrations",
+        "q7 (rad)",
+        "dq7 (rad/s)",
+    );
+    let mut b = Panel::new(
+        "B: demonstrations (darker = heavier bottle)",
+        "t (s)",
+        "q7 (rad)",
+    );
+    for d in &pour.demos {
+        let q7 = col(&d.table, "q7");
+        let dq7: Vec<(f64, f64)> = q7.windows(2).map(|w| (w[0], (w[1] - w[0]) / dt)).collect();
+        let shade = grey(d.fill);
+        a.series
+            .push(Series::line(dq7, shade).styled(Style::Line, 1));
+        b.series.push(Series::line(over_time(&q7, dt), shade));
+    }
+    b.series[0].label = Some(format!(
+        "almost empty ({:.0} % full)",
+        100.0 * pour.demos[0].fill
+    ));
+    if let Some(s) = b.series.last_mut() {
+        s.label = Some("full".into());
+    }
+    b.legend = Legend::UpperRight;
+    for (i, g) in model.emissions().iter().enumerate() {
+        a.ellipses.push(ellipse(
+            g,
+            1,
+            3,
+            state_color(i),
+            Some(format!("state {}", i + 1)),
+        ));
+    }
+    a.legend = Legend::UpperLeft;
+    let mut c = Panel::new(
+        "C: reproductions on the arm (dashed: reference)",
+        "t (s)",
+        "q7 (rad)",
+    );
+    for (n, r) in reps.iter().enumerate() {
+        let color = grey(r.fill);
+        let name = REPRODUCED.get(n).map_or("", |x| x.0).replace('_', " ");
+        c.series.push(
+            Series::line(over_time(&r.q7, dt), color)
+                .labelled(format!("{name} (u = {:.1} N)", r.u0)),
+        );
+        c.series
+            .push(Series::line(over_time(&r.q7_ref, dt), color).styled(Style::Dashed, 1));
+    }
+    let mut d = Panel::new(
+        "D: duration densities per state (lighter = lighter bottle)",
+        "duration d (s)",
+        "N(log d | mu_i(u), var_i(u))",
+    );
+    for (n, r) in reps.iter().enumerate() {
+        let light = 0.6 * (1.0 - n as f64 / (reps.len().max(2) - 1) as f64);
+        for (i, (mu, var)) in pour.durations_at(r.u0)?.into_iter().enumerate() {
+            let pts = (1..=400)
+                .map(|s| {
+                    let dd = s as f64 * 0.5;
+                    let z = dd.ln() - mu;
+                    (
+                        dd * dt,
+                        (-0.5 * z * z / var).exp() / (std::f64::consts::TAU * var).sqrt(),
+                    )
+                })
+                .collect();
+            let mut s = Series::line(pts, lighten(state_color(i), light));
+            if n + 1 == reps.len() {
+                s.label = Some(format!("state {}", i + 1));
+            }
+            d.series.push(s);
+        }
+    }
+    d.x_range = Some((0.0, 5.0));
+    Ok(Figure::new(
+        "Fig. 2: pouring, model of 6 states, K^D = 1 durations on the wrist force",
+        vec![a, b, c, d],
+        2,
+    ))
+}
+
+fn fig3(pour: &Pouring, reps: &[PourRep]) -> Figure {
+    let dt = pour.fitted.model.dt();
+    let panels = reps
+        .iter()
+        .enumerate()
+        .map(|(n, r)| {
+            let name = REPRODUCED.get(n).map_or("", |x| x.0).replace('_', " ");
+            let mut p = h_panel(
+                format!(
+                    "{name} bottle (u = {:.1} N): {} steps",
+                    r.u0,
+                    r.states.len()
+                ),
+                &r.h,
+                dt,
+            );
+            p.x_range = Some((
+                0.0,
+                reps.iter().map(|r| r.states.len()).max().unwrap_or(1) as f64 * dt,
+            ));
+            p
+        })
+        .collect();
+    let mut f = Figure::new(
+        "Fig. 3: rescaled forward variable h_t,i of the pouring reproductions (no observations)",
+        panels,
+        1,
+    );
+    f.panel_size = (1100, 300);
+    f
+}
+
+fn speed_shade(s: Speed) -> Rgb {
+    match s {
+        Speed::Low => grey(1.0),
+        Speed::Medium => grey(0.55),
+        Speed::Fast => grey(0.1),
+    }
+}
+
+fn fig5(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Result<Figure, CliError> {
+    let model = &exp.position.fitted.model;
+    let dt = model.dt();
+    let axes = [("x", "y", 0, 1), ("x", "z", 0, 2), ("y", "z", 1, 2)];
+    let mut panels = Vec::new();
+    for (an, bn, a, b) in axes {
+        let mut p = Panel::new(
+            format!("A: states and demonstrations, {an}-{bn} view"),
+            format!("{an} (m)"),
+            format!("{bn} (m)"),
+        );
+        for (n, (_, _, t)) in exp.demos.iter().enumerate() {
+            let ee: Vec<(f64, f64)> = col(t, an).into_iter().zip(col(t, bn)).collect();
+            let hand: Vec<(f64, f64)> = col(t, &format!("u{a}"))
+                .into_iter()
+                .zip(col(t, &format!("u{b}")))
+                .collect();
+            let mut e = Series::line(ee, grey(0.6)).styled(Style::Line, 1);
+            let mut h = Series::line(hand, Rgb(230, 140, 60)).styled(Style::Dashed, 1);
+            if n == 0 {
+                e.label = Some("end-effector (demos)".into());
+                h.label = Some("partner's hand".into());
+            }
+            p.series.push(e);
+            p.series.push(h);
+        }
+        for (i, g) in model.emissions().iter().enumerate() {
+            p.ellipses.push(ellipse(g, a, b, state_color(i), None));
+        }
+        p.legend = Legend::LowerLeft;
+        panels.push(p);
+    }
+    let mut b = Panel::new(
+        "B: demonstrations (lighter = faster partner)",
+        "t (s)",
+        "distance of the end-effector from its start (m)",
+    );
+    for (speed, name, t) in &exp.demos {
+        let (x, y, z) = (col(t, "x"), col(t, "y"), col(t, "z"));
+        let d: Vec<f64> = (0..x.len())
+            .map(|i| ((x[i] - x[0]).powi(2) + (y[i] - y[0]).powi(2) + (z[i] - z[0]).powi(2)).sqrt())
+            .collect();
+        let mut s = Series::line(over_time(&d, dt), speed_shade(*speed));
+        if name.ends_with("_1") {
+            s.label = Some(format!("{} partner", speed.name()));
+        }
+        b.series.push(s);
+    }
+    b.legend = Legend::LowerRight;
+    let mut c = Panel::new(
+        "C: reproductions, distance to the partner's hand",
+        "t (s)",
+        "|hand - end-effector| (m)",
+    );
+    for (name, o) in shows.iter().filter(|(n, _)| n.starts_with("reactive")) {
+        let color = if name.ends_with("slow") {
+            state_color(0)
+        } else {
+            state_color(3)
+        };
+        let d: Vec<(f64, f64)> = (0..o.t.len())
+            .filter(|&i| o.grasp.is_none_or(|g| o.t[i] <= g))
+            .map(|i| (o.t[i], dist(&o.hand[i], &o.ee[i])))
+            .collect();
+        c.series
+            .push(Series::line(d, color).labelled(format!("{} partner", &name[9..])));
+        if let Some(g) = o.grasp {
+            c.markers.push(Marker {
+                x: g,
+                text: format!("grasp {g:.2} s"),
+                color,
+            });
+        }
+    }
+    c.series.push(
+        Series::line(
+            vec![
+                (0.0, 0.05),
+                (
+                    c.series
+                        .iter()
+                        .flat_map(|s| s.points.last())
+                        .map(|p| p.0)
+                        .fold(1.0, f64::max),
+                    0.05,
+                ),
+            ],
+            RED,
+        )
+        .styled(Style::Dashed, 1)
+        .labelled("grasp distance 5 cm"),
+    );
+    let mut d = Panel::new(
+        "C: reproductions on the arm, end-effector x",
+        "t (s)",
+        "x (m)",
+    );
+    for (name, o) in shows.iter().filter(|(n, _)| n.starts_with("reactive")) {
+        let color = if name.ends_with("slow") {
+            state_color(0)
+        } else {
+            state_color(3)
+        };
+        d.series.push(
+            Series::line(
+                o.t.iter().zip(&o.ee).map(|(t, e)| (*t, e[0])).collect(),
+                color,
+            )
+            .labelled(format!("{} (robot)", &name[9..])),
+        );
+        d.series.push(
+            Series::line(
+                o.t.iter().zip(&o.hand).map(|(t, e)| (*t, e[0])).collect(),
+                lighten(color, 0.5),
+            )
+            .styled(Style::Dashed, 2)
+            .labelled(format!("{} (hand)", &name[9..])),
+        );
+    }
+    d.legend = Legend::LowerLeft;
+    panels.extend([b, c, d]);
+    Ok(Figure::new("Fig. 5: handover and transport, 9 states over [x, dx], K^D = 2 durations on the 3-D hand position", panels, 3))
+}
+
+fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+fn state_panel(title: String, o: &Outcome) -> Panel {
+    let mut p = Panel::new(title, "t (s)", "state (1-based)");
+    p.series.push(
+        Series::line(
+            o.t.iter()
+                .zip(&o.raw_states)
+                .map(|(t, s)| (*t, *s as f64 + 1.0))
+                .collect(),
+            grey(0.3),
+        )
+        .styled(Style::Dashed, 1)
+        .labelled("argmax h_t"),
+    );
+    p.series.push(
+        Series::line(
+            o.t.iter()
+                .zip(&o.states)
+                .map(|(t, s)| (*t, *s as f64 + 1.0))
+                .collect(),
+            state_color(0),
+        )
+        .labelled("followed (SPEC 3)"),
+    );
+    p.y_range = Some((0.5, 9.5));
+    p.legend = Legend::LowerRight;
+    p
+}
+
+fn fig6(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Figure {
+    let dt = exp.position.fitted.model.dt();
+    let mut panels = Vec::new();
+    for (name, o) in shows.iter().filter(|(n, _)| n.starts_with("reactive")) {
+        let mut p = h_panel(format!("{} partner: h_t", &name[9..]), &o.h, dt);
+        if let Some(g) = o.grasp {
+            p.markers.push(Marker {
+                x: g,
+                text: "grasp".into(),
+                color: BLACK,
+            });
+        }
+        p.legend = Legend::Hidden;
+        p.x_range = Some((0.0, 8.0));
+        panels.push(p);
+        let mut s = state_panel(format!("{} partner: state sequence", &name[9..]), o);
+        s.x_range = Some((0.0, 8.0));
+        panels.push(s);
+    }
+    Figure::new("Fig. 6: rescaled forward variable h_t,i with the partner's hand as input (colours: states 1-9 as in Fig. 5)", panels, 2)
+}
+
+fn fig7(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Figure {
+    let dt = exp.position.fitted.model.dt();
+    let goal = exp.teacher.human.handover;
+    let mut panels = Vec::new();
+    for (name, o) in shows.iter().filter(|(n, _)| !n.starts_with("reactive")) {
+        let title = if *name == "proactive_stop" {
+            "partner stops early, resumes"
+        } else {
+            "partner stops early, never resumes"
+        };
+        let mut top = Panel::new(
+            format!("{title}: hand and robot"),
+            "t (s)",
+            "distance to the handover point (m)",
+        );
+        let g = [goal.x, goal.y, goal.z];
+        top.series.push(
+            Series::line(
+                o.t.iter()
+                    .zip(&o.hand)
+                    .map(|(t, h)| (*t, dist(h, &g)))
+                    .collect(),
+                Rgb(230, 140, 60),
+            )
+            .labelled("partner's hand"),
+        );
+        top.series.push(
+            Series::line(
+                o.t.iter()
+                    .zip(&o.ee)
+                    .map(|(t, e)| (*t, dist(e, &g)))
+                    .collect(),
+                state_color(0),
+            )
+            .labelled("end-effector"),
+        );
+        let mut h = h_panel(format!("{title}: h_t"), &o.h, dt);
+        h.legend = Legend::Hidden;
+        for p in [&mut top, &mut h] {
+            if let Some((left, d1)) = o.left_first {
+                p.markers.push(Marker {
+                    x: d1,
+                    text: format!("d1max {d1:.2} s"),
+                    color: RED,
+                });
+                p.markers.push(Marker {
+                    x: left,
+                    text: String::new(),
+                    color: state_color(1),
+                });
+            }
+            if let Some(s) = o.stopped_at {
+                p.markers.push(Marker {
+                    x: s,
+                    text: "stops".into(),
+                    color: grey(0.6),
+                });
+            }
+            if let Some(r) = o.resumed_at {
+                p.markers.push(Marker {
+                    x: r,
+                    text: "resumes".into(),
+                    color: grey(0.6),
+                });
+            }
+            if let Some(gr) = o.grasp {
+                p.markers.push(Marker {
+                    x: gr,
+                    text: "grasp".into(),
+                    color: BLACK,
+                });
+            }
+        }
+        let st = state_panel(format!("{title}: state sequence"), o);
+        panels.extend([top, h, st]);
+    }
+    Figure::new("Fig. 7: proactive behaviour: state 1 ends at the latest at d_1^max (red); the robot moves and the partner resumes", panels, 3)
+}
+
+fn trial_figure(trials: &[HandoverStats]) -> Figure {
+    let names: Vec<String> = CONDITIONS.iter().map(|c| c.name.to_string()).collect();
+    let mut panels = Vec::new();
+    let metrics: [(&str, &str, fn(&HandoverStats) -> f64); 3] = [
+        ("success rate", "share of partners", |t| t.success),
+        ("time to handover (successes)", "t (s)", |t| {
+            t.time_to_handover
+        }),
+        ("closest approach (mean)", "m", |t| t.closest_mean),
+    ];
+    for (title, unit, f) in metrics {
+        let mut p = Panel::new(title, "condition", unit);
+        p.categories = names.clone();
+        for (c, cond) in CONDITIONS.iter().enumerate() {
+            for (m, input) in ABLATION.iter().enumerate() {
+                let Some(t) = trials
+                    .iter()
+                    .find(|t| t.condition == cond.name && t.input == *input)
+                else {
+                    continue;
+                };
+                let v = f(t);
+                if v.is_finite() {
+                    let x0 = c as f64 - 0.36 + 0.24 * m as f64;
+                    p.bars.push(Bar {
+                        x0,
+                        x1: x0 + 0.22,
+                        height: v,
+                        color: state_color(m),
+                    });
+                }
+            }
+        }
+        for (m, input) in ABLATION.iter().enumerate() {
+            // Legend entries: a dot per model.
+            p.series.push(
+                Series::line(vec![(0.0, 0.0)], state_color(m))
+                    .styled(Style::Dots, 0)
+                    .labelled(model_label(*input)),
+            );
+        }
+        p.x_range = Some((-0.6, CONDITIONS.len() as f64 - 0.4));
+        p.legend = Legend::UpperRight;
+        panels.push(p);
+    }
+    if let Some(p) = panels.get_mut(0) {
+        p.y_range = Some((0.0, 1.35));
+    }
+    let n = trials.first().map_or(0, |t| t.n);
+    let mut f = Figure::new(
+        format!("Trials: {n} seeded partners per condition, the same partners for every model"),
+        panels,
+        1,
+    );
+    f.panel_size = (1100, 330);
+    f
+}
+
+fn model_label(i: HandoverInput) -> String {
+    match i {
+        HandoverInput::Position => "ADHSMM, 3-D hand (paper)".into(),
+        HandoverInput::DistanceSpeed => "ADHSMM, distance-speed".into(),
+        HandoverInput::None => "plain HSMM".into(),
+    }
+}

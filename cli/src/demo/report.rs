@@ -1,0 +1,482 @@
+//! The claims of sections 4.1.1 and 4.2.1 beside what was measured, written
+//! as `report.md` (figures inline), `report.json`, and a terminal table.
+
+use super::handover::{self, outcome_table, Condition, Experiment, HandoverInput, Outcome};
+use super::pouring::{PourRep, Pouring, EMPTY, FULL};
+use super::trials::{HandoverStats, PourStats, DELIVERED};
+use super::{save_table, DemoOptions, SEED};
+use crate::CliError;
+use robot_sim::{Speed, Stop};
+use serde_json::{json, Value};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// A claim of the paper and what the demo measured.
+#[derive(Debug, Clone)]
+pub struct Claim {
+    /// Section of the paper.
+    pub section: &'static str,
+    /// The paper's claim, in short.
+    pub claim: &'static str,
+    /// The measured value(s), in words and numbers.
+    pub measured: String,
+    /// Whether it holds here.
+    pub holds: bool,
+    /// The numbers, for `report.json`.
+    pub numbers: Value,
+}
+
+/// The showcase reproductions (Fig. 5C, 6, 7): name, condition.
+const SHOWCASE: [(&str, Condition); 4] = [
+    (
+        "reactive_slow",
+        Condition {
+            name: "slow",
+            speed: Speed::Low,
+            stop: None,
+        },
+    ),
+    (
+        "reactive_fast",
+        Condition {
+            name: "fast",
+            speed: Speed::Fast,
+            stop: None,
+        },
+    ),
+    (
+        "proactive_stop",
+        Condition {
+            name: "stops early",
+            speed: Speed::Medium,
+            stop: Some(Stop {
+                at: handover::EARLY_STOP,
+                resumes: true,
+            }),
+        },
+    ),
+    (
+        "never_resumes",
+        Condition {
+            name: "never resumes",
+            speed: Speed::Medium,
+            stop: Some(Stop {
+                at: handover::EARLY_STOP,
+                resumes: false,
+            }),
+        },
+    ),
+];
+
+/// Runs and writes (`<name>.csv`) the showcase reproductions with `input`.
+pub fn handover_showcase(
+    exp: &Experiment,
+    input: HandoverInput,
+    dir: &Path,
+) -> Result<Vec<(&'static str, Outcome)>, CliError> {
+    let mut out = Vec::new();
+    for (n, (name, c)) in SHOWCASE.iter().enumerate() {
+        let o = handover::reproduce_with(exp, input, c, SEED + 200 + n as u64)?;
+        save_table(dir, &format!("{name}.csv"), &outcome_table(&o)?)?;
+        out.push((*name, o));
+    }
+    Ok(out)
+}
+
+fn claim(
+    section: &'static str,
+    text: &'static str,
+    measured: String,
+    holds: bool,
+    numbers: Value,
+) -> Claim {
+    Claim {
+        section,
+        claim: text,
+        measured,
+        holds,
+        numbers,
+    }
+}
+
+/// Median duration `exp(mu)` (steps) of every state at input `u`.
+fn medians(p: &Pouring, u: f64) -> Result<Vec<f64>, CliError> {
+    Ok(p.durations_at(u)?.iter().map(|(mu, _)| mu.exp()).collect())
+}
+
+/// Every claim of 4.1.1 and 4.2.1, measured.
+pub fn claims(
+    pour: &Pouring,
+    reps: &[PourRep],
+    exp: &Experiment,
+    shows: &[(&'static str, Outcome)],
+    pour_trials: &PourStats,
+    hand_trials: &[HandoverStats],
+) -> Result<Vec<Claim>, CliError> {
+    let mut out = Vec::new();
+    let dt = pour.fitted.model.dt();
+    // 4.1.1 pouring.
+    out.push(claim(
+        "4.1.1",
+        "The Gaussians encode the local correlations between q7 and dq7 (Fig. 2A)",
+        format!(
+            "{:.1} % of the demonstrations' (q7, dq7) inside the 95 % region of their state",
+            100.0 * pour.within_95
+        ),
+        pour.within_95 >= 0.9,
+        json!({"within_95": pour.within_95}),
+    ));
+    let (u_empty, u_full) = (mean_u(pour, EMPTY), mean_u(pour, FULL));
+    let (de, df) = (medians(pour, u_empty)?, medians(pour, u_full)?);
+    let grows = (1..4).all(|i| df[i] > de[i]);
+    let fmt_states = |r: std::ops::Range<usize>| {
+        r.map(|i| format!("s{}: {:.0} -> {:.0}", i + 1, de[i], df[i]))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    out.push(claim(
+        "4.1.1",
+        "The durations of states 2-4 increase with the bottle's weight (Fig. 2D)",
+        format!(
+            "median durations (steps) almost empty -> full, {}",
+            fmt_states(1..4)
+        ),
+        grows,
+        json!({"median_steps_empty": de, "median_steps_full": df, "u_empty_N": u_empty, "u_full_N": u_full}),
+    ));
+    let change = |i: usize| (df[i] / de[i]).ln().abs();
+    let core = (1..4).map(change).fold(f64::INFINITY, f64::min);
+    let tail = (4..6).map(change).fold(0.0, f64::max);
+    out.push(claim(
+        "4.1.1",
+        "States 5-6 (rotating back) depend much less on the input than states 2-4",
+        format!(
+            "|log change| of the median, full vs almost empty: states 5-6 at most {tail:.2}, states 2-4 at least {core:.2}; {}",
+            fmt_states(4..6)
+        ),
+        tail < 0.5 * core,
+        json!({"max_log_change_5_6": tail, "min_log_change_2_4": core}),
+    ));
+    let steps: Vec<usize> = reps.iter().map(|r| r.states.len()).collect();
+    let core_t: Vec<f64> = reps
+        .iter()
+        .map(|r| r.states.iter().filter(|s| (1..4).contains(*s)).count() as f64 * dt)
+        .collect();
+    let demo_len = |fill: f64| -> Vec<usize> {
+        pour.demos
+            .iter()
+            .filter(|d| d.fill == fill)
+            .map(|d| d.table.rows.len())
+            .collect()
+    };
+    let (le, lf) = (demo_len(EMPTY), demo_len(FULL));
+    let between = steps.len() == 3
+        && steps[1] > le.iter().copied().max().unwrap_or(0)
+        && steps[1] < lf.iter().copied().min().unwrap_or(usize::MAX);
+    out.push(claim(
+        "4.1.1",
+        "Rotation and pouring last longer for a heavier bottle; the half-full bottle (not demonstrated) lies between",
+        format!(
+            "reproductions {} / {} / {} steps (almost empty / half / full), states 2-4 {:.2} / {:.2} / {:.2} s; demonstrations {le:?} and {lf:?} steps; {} trial bottles 0.1-1.0: correlation fill/duration {:.3}",
+            steps[0], steps[1], steps[2], core_t[0], core_t[1], core_t[2],
+            pour_trials.runs.len(), pour_trials.correlation()
+        ),
+        between && steps[0] < steps[1] && steps[1] < steps[2] && core_t[0] < core_t[1] && core_t[1] < core_t[2],
+        json!({"steps": steps, "states_2_4_s": core_t, "demo_steps_empty": le, "demo_steps_full": lf,
+               "trial_correlation": pour_trials.correlation()}),
+    ));
+    let max_rms = reps.iter().map(|r| r.rms).fold(0.0, f64::max);
+    let min_poured = reps
+        .iter()
+        .map(PourRep::poured_fraction)
+        .fold(1.0, f64::min);
+    out.push(claim(
+        "4.1.1",
+        "The movements are correctly generated by retrieval and tracking (Fig. 2C)",
+        format!(
+            "q7 tracking RMS at most {max_rms:.4} rad; poured at least {:.1} % of the liquid; trials: at least {:.1} % poured, RMS at most {:.4} rad, {:.1} saturated steps on average",
+            100.0 * min_poured,
+            100.0 * pour_trials.min_poured(),
+            pour_trials.max_rms(),
+            pour_trials.saturated()
+        ),
+        max_rms < 0.05 && min_poured > 0.9 && pour_trials.min_poured() > 0.9,
+        json!({"max_q7_rms_rad": max_rms, "min_poured_fraction": min_poured}),
+    ));
+    // 4.2.1.1 reactive.
+    out.push(claim(
+        "4.2.1.1",
+        "The model encodes the local correlations of the task-space variables (Fig. 5A)",
+        format!(
+            "{:.1} % of the demonstrations' [x, dx] inside the 95 % region of their state",
+            100.0 * exp.within_95
+        ),
+        exp.within_95 >= 0.9,
+        json!({"within_95": exp.within_95}),
+    ));
+    let show = |name: &str| shows.iter().find(|(n, _)| *n == name).map(|(_, o)| o);
+    let (slow, fast) = match (show("reactive_slow"), show("reactive_fast")) {
+        (Some(a), Some(b)) => (a, b),
+        _ => return Err(CliError::input("the reactive reproductions are missing")),
+    };
+    let ok = |o: &Outcome| o.grasp.is_some() && o.end_error < DELIVERED;
+    let hdt = exp.position.fitted.model.dt();
+    out.push(claim(
+        "4.2.1.1",
+        "The movement is correctly regenerated for two hand velocities (Fig. 5C)",
+        format!(
+            "slow: {}, closest approach {:.3} m, end {:.3} m from the destination; fast: {}, closest {:.3} m, end {:.3} m",
+            taken(slow), slow.closest, slow.end_error, taken(fast), fast.closest, fast.end_error
+        ),
+        ok(slow) && ok(fast),
+        json!({"slow_grasp_s": slow.grasp, "fast_grasp_s": fast.grasp, "slow_closest_m": slow.closest,
+               "fast_closest_m": fast.closest, "slow_end_error_m": slow.end_error, "fast_end_error_m": fast.end_error}),
+    ));
+    let all_states = |o: &Outcome| {
+        let mut seen: Vec<usize> = o.states.clone();
+        seen.dedup();
+        seen == (0..handover::STATES).collect::<Vec<_>>()
+    };
+    out.push(claim(
+        "4.2.1.1",
+        "The sequence of states is correctly generated in both cases (Fig. 6)",
+        format!(
+            "slow {}; fast {}; followed state went back {} times (argmax h_t went back {} times before SPEC 3's rule)",
+            slow.runs(), fast.runs(),
+            slow.backward_steps() + fast.backward_steps(),
+            slow.raw_backward_steps() + fast.raw_backward_steps()
+        ),
+        all_states(slow) && all_states(fast),
+        json!({"slow": slow.states, "fast": fast.states}),
+    ));
+    let (s13, f13) = (slow.time_in(0..3, hdt), fast.time_in(0..3, hdt));
+    out.push(claim(
+        "4.2.1.1",
+        "The first three states are shorter when the hand moves faster (Fig. 6)",
+        format!("time in states 1-3: slow {s13:.2} s, fast {f13:.2} s"),
+        f13 < s13,
+        json!({"slow_states_1_3_s": s13, "fast_states_1_3_s": f13}),
+    ));
+    let (s49, f49) = (slow.time_in(3..9, hdt), fast.time_in(3..9, hdt));
+    let rel = (s49 - f49).abs() / (0.5 * (s49 + f49)).max(1e-9);
+    out.push(claim(
+        "4.2.1.1",
+        "The hand's influence on the remaining states is negligible",
+        format!(
+            "time in states 4-9: slow {s49:.2} s, fast {f49:.2} s ({:.0} % apart)",
+            100.0 * rel
+        ),
+        rel < 0.2,
+        json!({"slow_states_4_9_s": s49, "fast_states_4_9_s": f49}),
+    ));
+    // 4.2.1.2 proactive.
+    let stop = show("proactive_stop").ok_or_else(|| CliError::input("no proactive run"))?;
+    let (left, d1) = stop.left_first.unwrap_or((f64::NAN, f64::NAN));
+    let stopped = stop.stopped_at.unwrap_or(f64::NAN);
+    let early = trial(hand_trials, "stops early", HandoverInput::Position);
+    out.push(claim(
+        "4.2.1.2",
+        "A partner stops while reaching: the robot leaves state 1 at the latest when its duration exceeds d_1^max (Fig. 7)",
+        format!(
+            "partner stopped at {stopped:.2} s; robot left state 1 at {left:.2} s, d_1^max = {d1:.2} s; trials: {:.0} % of {} partners left by d_1^max (mean {:.2} s vs {:.2} s)",
+            100.0 * early.map_or(f64::NAN, |t| t.left_by_d1max),
+            early.map_or(0, |t| t.n),
+            early.map_or(f64::NAN, |t| t.left_first),
+            early.map_or(f64::NAN, |t| t.d1max)
+        ),
+        left <= d1 + hdt + 1e-9 && stopped < left && early.is_some_and(|t| t.left_by_d1max == 1.0),
+        json!({"stopped_s": stop.stopped_at, "left_state_1_s": left, "d1max_s": d1}),
+    ));
+    out.push(claim(
+        "4.2.1.2",
+        "The robot moves on and guides the partner, who resumes; the task completes",
+        format!(
+            "partner resumed at {}, waited {:.2} s; {}, closest approach {:.3} m, end {:.3} m from the destination; trials: {:.0} % success",
+            stop.resumed_at.map_or("never".into(), |t| format!("{t:.2} s")),
+            stop.waiting, taken(stop), stop.closest, stop.end_error,
+            100.0 * early.map_or(f64::NAN, |t| t.success)
+        ),
+        stop.resumed_at.is_some() && ok(stop),
+        json!({"resumed_s": stop.resumed_at, "waiting_s": stop.waiting, "grasp_s": stop.grasp, "closest_m": stop.closest}),
+    ));
+    let never = show("never_resumes").ok_or_else(|| CliError::input("no never-resumes run"))?;
+    out.push(claim(
+        "4.2.1.2",
+        "Limitation: a partner who never resumes makes the robot finish the task without the object",
+        format!(
+            "{}; the robot ended at {:.2} s, {:.3} m from the destination, closest approach {:.3} m",
+            taken(never), never.end_time, never.end_error, never.closest
+        ),
+        never.grasp.is_none() && never.end_error < DELIVERED,
+        json!({"grasp_s": never.grasp, "end_s": never.end_time, "closest_m": never.closest}),
+    ));
+    Ok(out)
+}
+
+fn taken(o: &Outcome) -> String {
+    o.grasp.map_or("object NOT taken".into(), |g| {
+        format!("object taken at {g:.2} s")
+    })
+}
+
+fn mean_u(p: &Pouring, fill: f64) -> f64 {
+    let us: Vec<f64> = p
+        .demos
+        .iter()
+        .filter(|d| d.fill == fill)
+        .map(|d| d.u0)
+        .collect();
+    us.iter().sum::<f64>() / us.len().max(1) as f64
+}
+
+fn trial<'a>(
+    t: &'a [HandoverStats],
+    cond: &str,
+    input: HandoverInput,
+) -> Option<&'a HandoverStats> {
+    t.iter().find(|s| s.condition == cond && s.input == input)
+}
+
+fn cell(x: f64, digits: usize) -> String {
+    if x.is_finite() {
+        format!("{x:.digits$}")
+    } else {
+        "-".into()
+    }
+}
+
+/// Writes `report.md` and `report.json` under `out`; returns the terminal
+/// table of the claims.
+pub fn write(
+    out: &Path,
+    opts: &DemoOptions,
+    claims: &[Claim],
+    figures: &[(String, String)],
+    pour_trials: &PourStats,
+    hand_trials: &[HandoverStats],
+) -> Result<String, CliError> {
+    let holds = claims.iter().filter(|c| c.holds).count();
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# adhsmm demo: the experiments of Rozo et al. 2016, section 4\n"
+    );
+    let _ = writeln!(
+        md,
+        "Simulated WAM, scripted teachers and partners, seed {SEED}. Handover reproductions with the {} input; {} partners per condition, {} bottles.\n",
+        opts.handover_input.name(),
+        opts.trials,
+        pour_trials.runs.len()
+    );
+    let _ = writeln!(
+        md,
+        "## The paper's claims ({holds} of {} hold)\n",
+        claims.len()
+    );
+    let _ = writeln!(
+        md,
+        "| section | claim | measured | holds |\n|---|---|---|---|"
+    );
+    for c in claims {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} |",
+            c.section,
+            c.claim,
+            c.measured.replace('|', "/"),
+            if c.holds { "yes" } else { "**no**" }
+        );
+    }
+    let _ = writeln!(md, "\n## Trials over many partners (beyond the paper)\n");
+    let _ = writeln!(
+        md,
+        "Success: the object passed (gripper within 5 cm of the partner's hand, which never moves toward the gripper) and reached the destination (within {:.0} cm). Times in s, distances in m; the same partners for every model.\n",
+        100.0 * DELIVERED
+    );
+    let _ = writeln!(md, "| condition | model | success | handover (s) | closest mean / max (m) | partner waits (s) | left state 1 / d_1^max (s) | tracking RMS (m) | saturated steps | state went back (argmax) |\n|---|---|---|---|---|---|---|---|---|---|");
+    for t in hand_trials {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.0} % | {} | {} / {} | {} | {} / {} | {} | {} | {} ({}) |",
+            t.condition,
+            t.input.name(),
+            100.0 * t.success,
+            cell(t.time_to_handover, 2),
+            cell(t.closest_mean, 3),
+            cell(t.closest_max, 3),
+            cell(t.waiting, 2),
+            cell(t.left_first, 2),
+            cell(t.d1max, 2),
+            cell(t.tracking, 4),
+            cell(t.saturated, 1),
+            t.backward,
+            t.raw_backward
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nPouring, {} bottles filled from 0.1 to 1.0: correlation of fill and movement duration {:.3}, least poured {:.1} %, largest q7 RMS {:.4} rad, {:.1} saturated steps on average.\n",
+        pour_trials.runs.len(),
+        pour_trials.correlation(),
+        100.0 * pour_trials.min_poured(),
+        pour_trials.max_rms(),
+        pour_trials.saturated()
+    );
+    let _ = writeln!(md, "## Figures\n");
+    for (path, caption) in figures {
+        let _ = writeln!(md, "**{caption}**\n\n![{caption}]({path})\n");
+    }
+    std::fs::write(out.join("report.md"), md)
+        .map_err(|e| CliError::input(format!("report.md: {e}")))?;
+    let json = json!({
+        "seed": SEED,
+        "handover_input": opts.handover_input.name(),
+        "trials": opts.trials,
+        "claims": claims.iter().map(|c| json!({
+            "section": c.section, "claim": c.claim, "measured": c.measured, "holds": c.holds, "numbers": c.numbers
+        })).collect::<Vec<_>>(),
+        "handover_trials": hand_trials.iter().map(HandoverStats::json).collect::<Vec<_>>(),
+        "pouring_trials": pour_trials.json(),
+        "figures": figures.iter().map(|(p, c)| json!({"file": p, "caption": c})).collect::<Vec<_>>(),
+    });
+    let text = serde_json::to_string_pretty(&json)
+        .map_err(|e| CliError::input(format!("report.json: {e}")))?;
+    std::fs::write(out.join("report.json"), text + "\n")
+        .map_err(|e| CliError::input(format!("report.json: {e}")))?;
+    let mut table = String::new();
+    let _ = writeln!(
+        table,
+        "\nThe paper's claims, measured ({holds} of {} hold; details in {}):",
+        claims.len(),
+        out.join("report.md").display()
+    );
+    for c in claims {
+        let _ = writeln!(
+            table,
+            "  [{}] {:<8} {}\n               {}",
+            if c.holds { " ok " } else { "FAIL" },
+            c.section,
+            c.claim,
+            c.measured
+        );
+    }
+    let _ = writeln!(
+        table,
+        "\nTrials (success rate, paper's ADHSMM / distance-speed / plain HSMM):"
+    );
+    for cond in handover::CONDITIONS {
+        let rate = |i: HandoverInput| {
+            trial(hand_trials, cond.name, i)
+                .map_or("-".into(), |t| format!("{:.0} %", 100.0 * t.success))
+        };
+        let _ = writeln!(
+            table,
+            "  {:<14} {:>6} / {:>6} / {:>6}",
+            cond.name,
+            rate(HandoverInput::Position),
+            rate(HandoverInput::DistanceSpeed),
+            rate(HandoverInput::None)
+        );
+    }
+    Ok(table)
+}

@@ -1,0 +1,246 @@
+//! The handover-and-transport teacher (section 4.2): the robot guided to
+//! the partner's hand at the partner's pace, then along a path to a
+//! destination at the teacher's own pace; the input is the partner's hand
+//! position seen by motion capture.
+
+use super::{scale, steps_per_row, Wobble};
+use crate::arm::{Arm, DEFAULT_DT};
+use crate::control::operational_space;
+use crate::demonstration::Demonstration;
+use crate::error::{positive, SimError};
+use crate::human::{min_jerk, Human, HumanSpec, Speed};
+use crate::kinematics::Frames;
+use crate::wam::{ArmModel, RigidBody, Vector7};
+use crate::world::{barrett_hand, World};
+use gauss::Rng;
+use nalgebra::Vector3;
+
+/// The handover-and-transport teacher: approaches the partner's hand at the
+/// partner's pace, takes the object, and carries it along a path to a
+/// destination at its own pace.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandoverDemonstrator {
+    /// Start posture.
+    pub start: Vector7,
+    /// The grasp point in frame 7 (between the BarrettHand's fingers, m).
+    pub tool: Vector3<f64>,
+    /// The partner.
+    pub human: HumanSpec,
+    /// The object handed over, in frame 7 once grasped.
+    pub object: RigidBody,
+    /// The via point of the transport path (base frame, m).
+    pub via: Vector3<f64>,
+    /// Where the object goes (m).
+    pub destination: Vector3<f64>,
+    /// Standard deviation of the destination per axis and trial (m).
+    pub destination_jitter: f64,
+    /// Duration of the transport (s).
+    pub transport_duration: f64,
+    /// Relative standard deviation of the transport duration.
+    pub jitter: f64,
+    /// The teacher's lag behind the partner's hand (s).
+    pub lag: f64,
+    /// Amplitude of the path noise (m).
+    pub path_noise: f64,
+    /// Rest at the destination before the recording ends (s).
+    pub rest: f64,
+    /// Recording period (s), 0.04 in the paper.
+    pub record_dt: f64,
+    /// Longest trial before giving up (s).
+    pub max_time: f64,
+}
+
+impl Default for HandoverDemonstrator {
+    fn default() -> Self {
+        HandoverDemonstrator {
+            start: Vector7::from([0.3, 0.3, 0.0, 2.0, 0.0, -0.6, 0.0]),
+            tool: Vector3::new(0.0, 0.0, 0.12),
+            human: HumanSpec::default(),
+            // A screwdriver: 0.15 kg, 0.2 m long, across the fingers.
+            object: RigidBody::cylinder(
+                0.15,
+                0.012,
+                0.2,
+                Vector3::x(),
+                Vector3::new(0.0, 0.0, 0.12),
+            ),
+            via: Vector3::new(0.5, 0.35, 0.15),
+            destination: Vector3::new(0.3, 0.55, -0.15),
+            destination_jitter: 0.01,
+            transport_duration: 2.5,
+            jitter: 0.06,
+            lag: 0.15,
+            path_noise: 0.004,
+            rest: 0.4,
+            record_dt: 0.04,
+            max_time: 30.0,
+        }
+    }
+}
+
+/// A recorded handover demonstration and what happened in it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandoverDemo {
+    /// Columns `x,y,z,u0,u1,u2`: the end-effector position from the
+    /// measured joints and the partner's hand as seen by motion capture
+    /// (30 Hz, held over dropped frames), base frame (m).
+    pub demonstration: Demonstration,
+    /// Where this partner's hand started (m).
+    pub hand_start: Vector3<f64>,
+    /// This partner's handover point (m).
+    pub hand_goal: Vector3<f64>,
+    /// When the object passed to the robot (s).
+    pub grasp_time: f64,
+    /// The partner's reach duration in this trial (s).
+    pub reach_duration: f64,
+}
+
+impl HandoverDemonstrator {
+    /// The start of a handover trial: the arm at [`Self::start`] with the
+    /// grasp point [`Self::tool`] as its end-effector, and a partner `human`
+    /// at speed level `speed` holding [`Self::object`] (their trial's
+    /// variability drawn from `rng`). Used by [`Self::record`] and by
+    /// reproductions with a new partner (e.g. one who stops mid-way).
+    ///
+    /// # Errors
+    /// A non-finite tool point or invalid partner settings.
+    pub fn setup(&self, human: &HumanSpec, speed: Speed, rng: &mut Rng) -> Result<World, SimError> {
+        crate::error::all_finite("tool", self.tool.iter())?;
+        let mut model = ArmModel::wam7();
+        model.tool = self.tool;
+        let arm = Arm::new(model, self.start, DEFAULT_DT)?;
+        let mut world = World::new(arm, barrett_hand(), rng.next_u64())?;
+        world.set_human(Human::new(*human, speed, rng)?, self.object)?;
+        Ok(world)
+    }
+
+    /// Records one demonstration with a partner at speed level `speed`.
+    ///
+    /// # Errors
+    /// Invalid settings, a simulation failure, or [`SimError::Timeout`] if
+    /// the handover or the transport does not finish within `max_time`.
+    pub fn record(&self, speed: Speed, rng: &mut Rng) -> Result<HandoverDemo, SimError> {
+        let per_row = steps_per_row(self.record_dt)?;
+        positive("transport_duration", self.transport_duration)?;
+        positive("lag", self.lag)?;
+        positive("max_time", self.max_time)?;
+        crate::error::all_finite("via", self.via.iter())?;
+        crate::error::all_finite("destination", self.destination.iter())?;
+        let mut world = self.setup(&self.human, speed, rng)?;
+        let reach_duration = world.human().map_or(0.0, Human::reach_duration);
+        let (hand_start, hand_goal) = world
+            .human()
+            .map_or((self.human.start, self.human.handover), |h| {
+                (*h.start(), *h.goal())
+            });
+        let lag = self.lag * scale(rng, 0.2);
+        let transport = self.transport_duration * scale(rng, self.jitter);
+        let dest = self.destination
+            + Vector3::new(rng.normal(), rng.normal(), rng.normal()) * self.destination_jitter;
+        let wobble: [Wobble; 3] = std::array::from_fn(|_| Wobble::new(rng, self.path_noise));
+        let (kp, kd) = (150.0, 25.0);
+        let (null_kp, null_kd) = (10.0, 10.0);
+
+        let model = world.arm().model().clone();
+        let x0 = Frames::new(&model, &self.start).tool(&model);
+        let mut x_ref = x0;
+        let mut grasp: Option<(f64, Vector3<f64>)> = None;
+        let mut demo = Demonstration::new(&["x", "y", "z", "u0", "u1", "u2"]);
+        let dt = DEFAULT_DT;
+        let max_steps = (self.max_time / dt) as usize;
+        for k in 0..max_steps {
+            let t = k as f64 * dt;
+            let (q, qd) = (*world.measured().0, *world.measured().1);
+            let fr = Frames::new(&model, &q);
+            let x = fr.tool(&model);
+            if k % per_row == 0 {
+                let h = world.hand_measured().unwrap_or(hand_start);
+                demo.push(vec![x.x, x.y, x.z, h.x, h.y, h.z])?;
+            }
+            let v_ref;
+            match grasp {
+                None => {
+                    // Approach at the partner's pace, lagging behind it.
+                    let (s, hand) = world
+                        .human()
+                        .map_or((1.0, x0), |h| (h.progress(), *h.position()));
+                    let target = x0 + (hand - x0) * s;
+                    let noise = Vector3::from_fn(|i, _| wobble[i].at(t).0)
+                        * (std::f64::consts::PI * s).sin();
+                    v_ref = (target + noise - x_ref) / lag;
+                    x_ref += v_ref * dt;
+                    if world.holding_object() {
+                        grasp = Some((t, x_ref));
+                    }
+                }
+                Some((tg, xg)) => {
+                    let tau = (t - tg) / transport;
+                    if tau >= 1.0 + self.rest / transport {
+                        return Ok(HandoverDemo {
+                            demonstration: demo,
+                            hand_start,
+                            hand_goal,
+                            grasp_time: tg,
+                            reach_duration,
+                        });
+                    }
+                    // Quadratic Bezier through the via point, min-jerk timing.
+                    let (s, ds, _) = min_jerk(tau);
+                    let p =
+                        xg * (1.0 - s).powi(2) + self.via * (2.0 * s * (1.0 - s)) + dest * (s * s);
+                    let dp = (self.via - xg) * (2.0 * (1.0 - s)) + (dest - self.via) * (2.0 * s);
+                    x_ref = p;
+                    v_ref = dp * (ds / transport);
+                }
+            }
+            let v = fr.jacobian(&model).fixed_rows::<3>(0) * qd;
+            let xdd = (x_ref - x) * kp + (v_ref - v) * kd;
+            let qdd0 = (self.start - q) * null_kp - qd * null_kd;
+            let tau = operational_space(world.arm().model(), &q, &qd, &xdd, &qdd0)?;
+            world.step(&tau)?;
+        }
+        Err(SimError::Timeout {
+            what: if grasp.is_some() {
+                "handover demonstration (transport)"
+            } else {
+                "handover demonstration (the object never passed)"
+            },
+            seconds: self.max_time,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn handover_follows_the_hand_then_transports() {
+        let d = HandoverDemonstrator::default();
+        let mut rng = Rng::new(4);
+        let slow = d.record(Speed::Low, &mut rng).unwrap();
+        let fast = d.record(Speed::Fast, &mut rng).unwrap();
+        assert!(
+            slow.grasp_time > fast.grasp_time + 0.5,
+            "{} {}",
+            slow.grasp_time,
+            fast.grasp_time
+        );
+        for demo in [&slow, &fast] {
+            let rows = &demo.demonstration.rows;
+            let last = rows.last().unwrap();
+            let end = Vector3::new(last[0], last[1], last[2]);
+            assert!(
+                (end - d.destination).norm() < 0.05,
+                "{}",
+                (end - d.destination).norm()
+            );
+            // The transport after the grasp takes about the same time in both.
+            let after = rows.len() as f64 * 0.04 - demo.grasp_time;
+            assert!(
+                (after - d.transport_duration - d.rest).abs() < 0.5,
+                "{after}"
+            );
+        }
+    }
+}
