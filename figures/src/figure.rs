@@ -433,7 +433,7 @@ fn draw_panel(
             });
         }
     }
-    for m in &panel.markers {
+    for (n, m) in panel.markers.iter().enumerate() {
         let c = rgb(m.color);
         chart
             .draw_series(DashedLineSeries::new(
@@ -447,9 +447,10 @@ fn draw_panel(
         area.draw_text(
             &m.text,
             &(FAMILY, 14).into_font().color(&c),
+            // Successive markers' texts one line apart, so they never overlap.
             (
                 top.0 + 4 - area.get_base_pixel().0,
-                top.1 + 4 - area.get_base_pixel().1,
+                top.1 + 4 + 16 * n as i32 - area.get_base_pixel().1,
             ),
         )
         .map_err(s)?;
@@ -475,6 +476,8 @@ fn draw_panel(
 
 /// A tick label: short, without trailing zeros.
 fn tick(v: f64) -> String {
+    // Rounding noise around zero (e.g. -1.1e-16) is zero.
+    let v = if v.abs() < 1e-9 { 0.0 } else { v };
     let a = v.abs();
     let s = if a == 0.0 || (0.01..1e4).contains(&a) {
         format!("{v:.3}")
@@ -566,6 +569,7 @@ mod tests {
         assert_eq!(tick(0.5), "0.5");
         assert_eq!(tick(2.0), "2");
         assert_eq!(tick(0.0), "0");
+        assert_eq!(tick(-1.1e-16), "0");
         assert_eq!(tick(-1.25), "-1.25");
     }
 }

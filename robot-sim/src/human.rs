@@ -260,8 +260,9 @@ impl Human {
         };
         let plan = match (spec.stop, pause) {
             (Some(stop), _) => {
+                // A short move that stops: people who hesitate stop soon.
                 let at = start + (goal - start) * stop.at;
-                vec![seg(t0, start, at, part(reach_duration, stop.at))]
+                vec![seg(t0, start, at, 0.5 * reach_duration * stop.at.sqrt())]
             }
             (None, Some((f, p))) => {
                 let mid = start + (goal - start) * f;

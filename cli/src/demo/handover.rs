@@ -10,6 +10,7 @@ use hsmm::{fit, Adhsmm, Demo, Filter, FitOptions, Fitted};
 use lqr::{Controller, DoubleIntegrator, InfiniteHorizonTracker, Reference};
 use model::Table;
 use nalgebra::Vector3;
+use robot_sim::kinematics::Frames;
 use robot_sim::{
     HandPhase, HandoverDemonstrator, HumanSpec, Space, Speed, Stop, Tracker, World, DEFAULT_DT,
 };
@@ -26,9 +27,9 @@ const AHEAD: usize = 50;
 const MAX_TIME: f64 = 12.0;
 /// States K of the handover model (the paper's 9).
 pub const STATES: usize = 9;
-/// Where an early stop happens: a fifth of the way, while the robot is
+/// Where an early stop happens: a tenth of the way, while the robot is
 /// still in state 1 (Fig. 7).
-pub const EARLY_STOP: f64 = 0.2;
+pub const EARLY_STOP: f64 = 0.1;
 /// Where a midway stop happens.
 pub const MIDWAY_STOP: f64 = 0.5;
 
@@ -72,8 +73,6 @@ impl HandoverInput {
 
 /// A learned handover model and what reproduces it.
 pub struct Learned {
-    /// Which input its durations see.
-    pub input: HandoverInput,
     /// The fit (model file, segmentations).
     pub fitted: Fitted,
     hsmm: Adhsmm,
@@ -147,7 +146,6 @@ pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
         let hsmm = Adhsmm::from_model(&fitted.model);
         let retriever = Retriever::new(fitted.model.emissions(), 2, fitted.model.dt())?;
         Ok(Learned {
-            input,
             fitted,
             hsmm,
             retriever,
@@ -506,14 +504,15 @@ fn reproduce(
                 o.resumed_at = Some(world.time());
             }
         }
-        // The true hand (not the capture) for the closest approach.
+        // The true hand and gripper (not the sensors) for the closest approach.
         if let Some(true_hand) = world
             .human()
             .filter(|_| o.grasp.is_none())
             .map(|h| *h.position())
         {
-            let gap = (true_hand - Vector3::new(xi[0], xi[1], xi[2])).norm();
-            o.closest = o.closest.min(gap);
+            let arm = world.arm();
+            let gripper = Frames::new(arm.model(), arm.q()).tool(arm.model());
+            o.closest = o.closest.min((true_hand - gripper).norm());
         }
         past.push(s);
         if past.len() > PAST {
@@ -530,8 +529,9 @@ fn reproduce(
             final_steps = 0;
         }
     }
-    if o.grasp.is_some() && !o.closest.is_finite() {
-        o.closest = 0.0;
+    if o.grasp.is_some() {
+        // The object passed between two model steps, within grasp distance.
+        o.closest = o.closest.min(spec.grasp_distance);
     }
     o.tracking_rms = (err2 / o.t.len().max(1) as f64).sqrt();
     o.end_time = world.time();

@@ -20,10 +20,8 @@ pub const REPRODUCED: [(&str, f64); 3] =
 /// Control weight R = r I of the joint-space LQR (rad, s).
 const R: f64 = 1e-3;
 
-/// A demonstration: file name, fill level, input (N), the table `u0,q6,q7`.
+/// A demonstration: fill level, input (N), the table `u0,q6,q7`.
 pub struct PourDemo {
-    /// File stem (`empty_1` ... `full_3`).
-    pub name: String,
     /// Fill level in [0, 1].
     pub fill: f64,
     /// The vertical wrist force at the start (N).
@@ -99,10 +97,8 @@ pub fn learn(dir: &Path) -> Result<Pouring, CliError> {
         for n in 1..=3 {
             let rec = teacher.record(fill, &mut rng)?;
             let table = Table::from(rec.demonstration);
-            let name = format!("{kind}_{n}");
-            save_table(dir, &format!("{name}.csv"), &table)?;
+            save_table(dir, &format!("{kind}_{n}.csv"), &table)?;
             demos.push(PourDemo {
-                name,
                 fill,
                 u0: rec.u0,
                 table,

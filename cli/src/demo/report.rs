@@ -24,6 +24,8 @@ pub struct Claim {
     pub holds: bool,
     /// The numbers, for `report.json`.
     pub numbers: Value,
+    /// Why it does not hold (shown only then).
+    pub why: String,
 }
 
 /// The showcase reproductions (Fig. 5C, 6, 7): name, condition.
@@ -96,6 +98,16 @@ fn claim(
         measured,
         holds,
         numbers,
+        why: String::new(),
+    }
+}
+
+/// Sets the explanation of the last claim, kept only if it fails.
+fn because(claims: &mut [Claim], why: String) {
+    if let Some(c) = claims.last_mut() {
+        if !c.holds {
+            c.why = why;
+        }
     }
 }
 
@@ -144,6 +156,17 @@ pub fn claims(
         grows,
         json!({"median_steps_empty": de, "median_steps_full": df, "u_empty_N": u_empty, "u_full_N": u_full}),
     ));
+    let flat: Vec<String> = (1..4)
+        .filter(|&i| df[i] <= de[i] * 1.05)
+        .map(|i| (i + 1).to_string())
+        .collect();
+    because(
+        &mut out,
+        format!(
+            "state(s) {} do not lengthen: the segmentation learned here puts the rotation and the pour in states 2-3 (both lengthen) and lets state 4 begin the rotation back, which the teacher does at the same pace for every bottle",
+            flat.join(", ")
+        ),
+    );
     let change = |i: usize| (df[i] / de[i]).ln().abs();
     let core = (1..4).map(change).fold(f64::INFINITY, f64::min);
     let tail = (4..6).map(change).fold(0.0, f64::max);
@@ -157,6 +180,11 @@ pub fn claims(
         tail < 0.5 * core,
         json!({"max_log_change_5_6": tail, "min_log_change_2_4": core}),
     ));
+    let core23 = (1..3).map(change).fold(f64::INFINITY, f64::min);
+    because(
+        &mut out,
+        format!("state 4 is input-independent here (previous row); against states 2-3 (at least {core23:.2}) states 5-6 change {:.0} times less", core23 / tail.max(1e-9)),
+    );
     let steps: Vec<usize> = reps.iter().map(|r| r.states.len()).collect();
     let core_t: Vec<f64> = reps
         .iter()
@@ -232,6 +260,17 @@ pub fn claims(
         json!({"slow_grasp_s": slow.grasp, "fast_grasp_s": fast.grasp, "slow_closest_m": slow.closest,
                "fast_closest_m": fast.closest, "slow_end_error_m": slow.end_error, "fast_end_error_m": fast.end_error}),
     ));
+    let rate = |cond: &str, i: HandoverInput| {
+        trial(hand_trials, cond, i).map_or(f64::NAN, |t| 100.0 * t.success)
+    };
+    because(
+        &mut out,
+        format!(
+            "a partner is missed when the robot passes the handover pose before the hand is there: the 3-D position of hands that reach from anywhere within about 25 cm tells the model little of the partner's pace (trials with this input: slow {:.0} %, fast {:.0} %); the hand's distance and speed do (distance-speed variant: slow {:.0} %, fast {:.0} %)",
+            rate("slow", HandoverInput::Position), rate("fast", HandoverInput::Position),
+            rate("slow", HandoverInput::DistanceSpeed), rate("fast", HandoverInput::DistanceSpeed)
+        ),
+    );
     let all_states = |o: &Outcome| {
         let mut seen: Vec<usize> = o.states.clone();
         seen.dedup();
@@ -253,10 +292,17 @@ pub fn claims(
     out.push(claim(
         "4.2.1.1",
         "The first three states are shorter when the hand moves faster (Fig. 6)",
-        format!("time in states 1-3: slow {s13:.2} s, fast {f13:.2} s"),
-        f13 < s13,
+        format!(
+            "time in states 1-3: slow {s13:.2} s, fast {f13:.2} s (shorter by {:.0} %)",
+            100.0 * (1.0 - f13 / s13.max(1e-9))
+        ),
+        f13 < 0.85 * s13,
         json!({"slow_states_1_3_s": s13, "fast_states_1_3_s": f13}),
     ));
+    because(
+        &mut out,
+        "less than 15 % shorter: with this input the model barely tells the partners' paces apart (see the row above and the trials)".into(),
+    );
     let (s49, f49) = (slow.time_in(3..9, hdt), fast.time_in(3..9, hdt));
     let rel = (s49 - f49).abs() / (0.5 * (s49 + f49)).max(1e-9);
     out.push(claim(
@@ -287,6 +333,14 @@ pub fn claims(
         left <= d1 + hdt + 1e-9 && stopped < left && early.is_some_and(|t| t.left_by_d1max == 1.0),
         json!({"stopped_s": stop.stopped_at, "left_state_1_s": left, "d1max_s": d1}),
     ));
+    because(
+        &mut out,
+        if stopped >= left {
+            format!("this partner stopped at {stopped:.2} s, after the robot had left state 1 ({left:.2} s)")
+        } else {
+            "some trial partner left state 1 after d_1^max".into()
+        },
+    );
     out.push(claim(
         "4.2.1.2",
         "The robot moves on and guides the partner, who resumes; the task completes",
@@ -299,6 +353,13 @@ pub fn claims(
         stop.resumed_at.is_some() && ok(stop),
         json!({"resumed_s": stop.resumed_at, "waiting_s": stop.waiting, "grasp_s": stop.grasp, "closest_m": stop.closest}),
     ));
+    because(
+        &mut out,
+        format!(
+            "the partner resumed, but the robot had passed the handover pose before the hand arrived (closest approach {:.3} m > 5 cm): the model plans the timing of a partner who did not stop",
+            stop.closest
+        ),
+    );
     let never = show("never_resumes").ok_or_else(|| CliError::input("no never-resumes run"))?;
     out.push(claim(
         "4.2.1.2",
@@ -383,7 +444,11 @@ pub fn write(
             "| {} | {} | {} | {} |",
             c.section,
             c.claim,
-            c.measured.replace('|', "/"),
+            if c.holds {
+                c.measured.replace('|', "/")
+            } else {
+                format!("{}. *Why not:* {}", c.measured, c.why).replace('|', "/")
+            },
             if c.holds { "yes" } else { "**no**" }
         );
     }
@@ -433,7 +498,8 @@ pub fn write(
         "handover_input": opts.handover_input.name(),
         "trials": opts.trials,
         "claims": claims.iter().map(|c| json!({
-            "section": c.section, "claim": c.claim, "measured": c.measured, "holds": c.holds, "numbers": c.numbers
+            "section": c.section, "claim": c.claim, "measured": c.measured, "holds": c.holds,
+            "why_not": if c.holds { Value::Null } else { json!(c.why) }, "numbers": c.numbers
         })).collect::<Vec<_>>(),
         "handover_trials": hand_trials.iter().map(HandoverStats::json).collect::<Vec<_>>(),
         "pouring_trials": pour_trials.json(),
@@ -459,6 +525,9 @@ pub fn write(
             c.claim,
             c.measured
         );
+        if !c.holds {
+            let _ = writeln!(table, "               why not: {}", c.why);
+        }
     }
     let _ = writeln!(
         table,
