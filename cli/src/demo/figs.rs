@@ -490,10 +490,13 @@ fn fig7(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Figure {
     Figure::new("Fig. 7: proactive behaviour: state 1 ends at the latest at d_1^max (red); the robot moves and the partner resumes", panels, 3)
 }
 
+/// A number of a condition's trial statistics.
+type Metric = fn(&HandoverStats) -> f64;
+
 fn trial_figure(trials: &[HandoverStats]) -> Figure {
     let names: Vec<String> = CONDITIONS.iter().map(|c| c.name.to_string()).collect();
     let mut panels = Vec::new();
-    let metrics: [(&str, &str, fn(&HandoverStats) -> f64); 3] = [
+    let metrics: [(&str, &str, Metric); 3] = [
         ("success rate", "share of partners", |t| t.success),
         ("time to handover (successes)", "t (s)", |t| {
             t.time_to_handover
