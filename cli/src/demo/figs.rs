@@ -1,7 +1,7 @@
 //! The paper's figures (Fig. 2, 3, 5, 6, 7) and the trial statistics, as
 //! PNG files drawn by the `figures` crate from the demo's data.
 
-use super::handover::{Experiment, HandoverInput, Outcome, CONDITIONS};
+use super::handover::{Experiment, Outcome, CONDITIONS};
 use super::pouring::{PourRep, Pouring, REPRODUCED};
 use super::trials::{HandoverStats, ABLATION};
 use crate::CliError;
@@ -487,7 +487,7 @@ fn fig7(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Figure {
         let st = state_panel(format!("{title}: state sequence"), o);
         panels.extend([top, h, st]);
     }
-    Figure::new("Fig. 7: proactive behaviour: state 1 ends at the latest at d_1^max (red); the robot moves and the partner resumes", panels, 3)
+    Figure::new("Fig. 7: proactive behaviour: state 1 ends at the latest at d_1^max (red); the robot moves and the partner resumes. Bottom: with the wrist force gate the robot waits at the handover pose", panels, 3)
 }
 
 /// A number of a condition's trial statistics.
@@ -531,15 +531,19 @@ fn trial_figure(trials: &[HandoverStats]) -> Figure {
             p.series.push(
                 Series::line(vec![(0.0, 0.0)], state_color(m))
                     .styled(Style::Dots, 0)
-                    .labelled(model_label(*input)),
+                    .labelled(input.name()),
             );
         }
         p.x_range = Some((-0.6, CONDITIONS.len() as f64 - 0.4));
         p.legend = Legend::UpperRight;
         panels.push(p);
     }
-    if let Some(p) = panels.get_mut(0) {
-        p.y_range = Some((0.0, 1.35));
+    for (i, p) in panels.iter_mut().enumerate() {
+        if i == 0 {
+            p.y_range = Some((0.0, 1.5));
+        } else {
+            p.legend = Legend::Hidden;
+        }
     }
     let n = trials.first().map_or(0, |t| t.n);
     let mut f = Figure::new(
@@ -549,12 +553,4 @@ fn trial_figure(trials: &[HandoverStats]) -> Figure {
     );
     f.panel_size = (1100, 330);
     f
-}
-
-fn model_label(i: HandoverInput) -> String {
-    match i {
-        HandoverInput::Position => "ADHSMM, 3-D hand (paper)".into(),
-        HandoverInput::DistanceSpeed => "ADHSMM, distance-speed".into(),
-        HandoverInput::None => "plain HSMM".into(),
-    }
 }

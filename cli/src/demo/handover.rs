@@ -94,6 +94,9 @@ pub struct Experiment {
     /// Share of the demonstrations' observations `[x, dx]` inside the 95 %
     /// region of their Viterbi state's Gaussian.
     pub within_95: f64,
+    /// The state in which the demonstrations grasped the object (latest
+    /// over the demonstrations): the states after it are the transport.
+    pub grasp_state: usize,
 }
 
 impl Experiment {
@@ -115,9 +118,11 @@ pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
     let teacher = HandoverDemonstrator::default();
     let mut rng = Rng::new(SEED + 1);
     let mut demos = Vec::new();
+    let mut grasp_rows = Vec::new();
     for speed in Speed::ALL {
         for n in 1..=4 {
             let rec = teacher.record(speed, &mut rng)?;
+            grasp_rows.push((rec.grasp_time / teacher.record_dt).round() as usize);
             let name = format!("{}_{n}", speed.name());
             let table = Table::from(rec.demonstration);
             save_table(dir, &format!("{name}.csv"), &table)?;
@@ -166,7 +171,16 @@ pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
         .map(|(_, _, t)| Ok(Demo::from_table(&positions_and(t, &[])?, &[] as &[&str])?))
         .collect::<Result<_, CliError>>()?;
     let within = within_95(&position.fitted, &obs, &[0, 1, 2, 3, 4, 5])?;
+    let grasp_state = position
+        .fitted
+        .segmentations
+        .iter()
+        .zip(&grasp_rows)
+        .filter_map(|(path, &row)| path.get(row.min(path.len().saturating_sub(1))).copied())
+        .max()
+        .unwrap_or(0);
     Ok(Experiment {
+        grasp_state,
         teacher,
         demos,
         position,
@@ -363,13 +377,15 @@ impl Outcome {
     }
 }
 
-/// Runs a reproduction of `model` with a partner of condition `c` drawn
-/// from `seed`; the partner's table is written to `save` if given.
+/// Runs a reproduction of the model of `input` with a partner of
+/// condition `c` drawn from `seed`; `gated`: the robot does not enter the
+/// transport states before the wrist force-torque sensor feels the object.
 pub fn reproduce_with(
     exp: &Experiment,
     input: HandoverInput,
     c: &Condition,
     seed: u64,
+    gated: bool,
 ) -> Result<Outcome, CliError> {
     let spec = HumanSpec {
         stop: c.stop,
@@ -385,6 +401,7 @@ pub fn reproduce_with(
         input,
         &spec,
         learned.fitted.model.dt(),
+        gated.then_some((exp.grasp_state, exp.teacher.object.mass)),
     )?;
     out.end_error = (Vector3::from(out.end_position) - exp.teacher.destination).norm();
     Ok(out)
@@ -415,6 +432,50 @@ pub fn outcome_table(o: &Outcome) -> Result<Table, CliError> {
     Ok(table)
 }
 
+/// The wrist force-torque sensor deciding whether the hand holds the
+/// object: the vertical force above its value at the start by half the
+/// object's weight, on 3 consecutive model steps with the end-effector
+/// nearly still (so the hand's own inertia is not taken for a load).
+struct ObjectSense {
+    baseline: f64,
+    threshold: f64,
+    count: usize,
+}
+
+impl ObjectSense {
+    /// Consecutive readings needed.
+    const STEPS: usize = 3;
+    /// Largest end-effector speed at which a reading counts (m/s).
+    const STILL: f64 = 0.1;
+
+    fn new(world: &mut World, object_mass: f64) -> Self {
+        let n = 25;
+        let baseline = (0..n).map(|_| world.read_vertical_force()).sum::<f64>() / n as f64;
+        ObjectSense {
+            baseline,
+            threshold: 0.5 * object_mass * 9.81,
+            count: 0,
+        }
+    }
+
+    /// One reading, with the task-space state `xi = [x, dx]`.
+    fn read(&mut self, world: &mut World, xi: &[f64; 6]) {
+        let speed = (xi[3] * xi[3] + xi[4] * xi[4] + xi[5] * xi[5]).sqrt();
+        let load = world.read_vertical_force() - self.baseline;
+        if self.count < Self::STEPS {
+            self.count = if speed < Self::STILL && load > self.threshold {
+                self.count + 1
+            } else {
+                0
+            };
+        }
+    }
+
+    fn felt(&self) -> bool {
+        self.count >= Self::STEPS
+    }
+}
+
 /// The online loop: at every model step, the hand seen by motion capture
 /// conditions the durations, one filter step gives `h_t`, the followed state
 /// is `max(s_{t-1}, argmax h_t)` (SPEC 3, left-right), the next states are
@@ -427,8 +488,11 @@ fn reproduce(
     input: HandoverInput,
     spec: &HumanSpec,
     dt: f64,
+    gate: Option<(usize, f64)>,
 ) -> Result<Outcome, CliError> {
     let k = hsmm.num_states();
+    let mut feel = ObjectSense::new(world, gate.map_or(0.0, |g| g.1));
+    let gate = gate.map(|g| g.0);
     let tracker = Tracker::new(Space::Task, dt, DEFAULT_DT, *world.arm().q())?;
     let system = DoubleIntegrator::new(3, dt)?;
     let mut planner = RecedingHorizon::new(retriever.clone(), PAST + AHEAD)?;
@@ -457,7 +521,12 @@ fn reproduce(
         h.extend_from_slice(filter.step(None, &u)?.h);
         let raw = most_likely_state(&h);
         // SPEC 3: a left-right model's followed state never goes back.
-        let s = if step == 0 { raw } else { raw.max(followed) };
+        let mut s = if step == 0 { raw } else { raw.max(followed) };
+        // The gate: no transport before the wrist feels the object.
+        let cap = gate.filter(|_| !feel.felt());
+        if let Some(g) = cap {
+            s = s.min(g);
+        }
         if followed == 0 && s > 0 && o.left_first.is_none() {
             let d1 = filter.durations().first().map_or(0.0, |d| d.dmax_exact());
             o.left_first = Some((t, d1 * dt));
@@ -473,7 +542,7 @@ fn reproduce(
         for _ in 1..AHEAD {
             let next = ahead.step(None, &u)?;
             predicted = predicted.max(most_likely_state(next.h));
-            window.push(predicted);
+            window.push(cap.map_or(predicted, |g| predicted.min(g)));
         }
         let plan = planner.plan(&window, 1.0)?;
         let reference = Reference::new(3, 2, plan.zeta_row(now)?, plan.position_cov(now)?)?;
@@ -492,6 +561,7 @@ fn reproduce(
         err2 += (0..3).map(|i| (xi[i] - zeta[i]).powi(2)).sum::<f64>();
         let report = tracker.advance(world, &nu)?;
         o.saturated += usize::from(report.saturated != 0);
+        feel.read(world, &xi);
 
         if o.grasp.is_none() && world.holding_object() {
             o.grasp = Some(world.time());
@@ -518,7 +588,9 @@ fn reproduce(
         if past.len() > PAST {
             past.remove(0);
         }
-        // The task's natural end: the final state held for its median duration.
+        // The task's natural end: the final state held for its median
+        // duration (a gated robot that never feels the object waits until
+        // the longest reproduction time).
         if hsmm.is_final(s) {
             final_steps += 1;
             let median = filter.durations().get(s).map_or(1, |d| d.median_steps());

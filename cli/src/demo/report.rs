@@ -3,7 +3,7 @@
 
 use super::handover::{self, outcome_table, Condition, Experiment, HandoverInput, Outcome};
 use super::pouring::{PourRep, Pouring, EMPTY, FULL};
-use super::trials::{HandoverStats, PourStats, DELIVERED};
+use super::trials::{HandoverStats, PourStats, Variant, ABLATION, DELIVERED};
 use super::{save_table, DemoOptions, SEED};
 use crate::CliError;
 use robot_sim::{Speed, Stop};
@@ -28,8 +28,8 @@ pub struct Claim {
     pub why: String,
 }
 
-/// The showcase reproductions (Fig. 5C, 6, 7): name, condition.
-const SHOWCASE: [(&str, Condition); 4] = [
+/// The showcase reproductions (Fig. 5C, 6, 7): name, condition, gated.
+const SHOWCASE: [(&str, Condition, bool); 5] = [
     (
         "reactive_slow",
         Condition {
@@ -37,6 +37,7 @@ const SHOWCASE: [(&str, Condition); 4] = [
             speed: Speed::Low,
             stop: None,
         },
+        false,
     ),
     (
         "reactive_fast",
@@ -45,6 +46,7 @@ const SHOWCASE: [(&str, Condition); 4] = [
             speed: Speed::Fast,
             stop: None,
         },
+        false,
     ),
     (
         "proactive_stop",
@@ -56,6 +58,7 @@ const SHOWCASE: [(&str, Condition); 4] = [
                 resumes: true,
             }),
         },
+        false,
     ),
     (
         "never_resumes",
@@ -67,6 +70,19 @@ const SHOWCASE: [(&str, Condition); 4] = [
                 resumes: false,
             }),
         },
+        false,
+    ),
+    (
+        "never_resumes_gated",
+        Condition {
+            name: "never resumes",
+            speed: Speed::Medium,
+            stop: Some(Stop {
+                at: handover::EARLY_STOP,
+                resumes: false,
+            }),
+        },
+        true,
     ),
 ];
 
@@ -77,8 +93,10 @@ pub fn handover_showcase(
     dir: &Path,
 ) -> Result<Vec<(&'static str, Outcome)>, CliError> {
     let mut out = Vec::new();
-    for (n, (name, c)) in SHOWCASE.iter().enumerate() {
-        let o = handover::reproduce_with(exp, input, c, SEED + 200 + n as u64)?;
+    for (n, (name, c, gated)) in SHOWCASE.iter().enumerate() {
+        // The gated run meets the same partner as the ungated one before it.
+        let seed = SEED + 200 + n as u64 - u64::from(*gated);
+        let o = handover::reproduce_with(exp, input, c, seed, *gated)?;
         save_table(dir, &format!("{name}.csv"), &outcome_table(&o)?)?;
         out.push((*name, o));
     }
@@ -371,6 +389,42 @@ pub fn claims(
         never.grasp.is_none() && never.end_error < DELIVERED,
         json!({"grasp_s": never.grasp, "end_s": never.end_time, "closest_m": never.closest}),
     ));
+    let gated = show("never_resumes_gated").ok_or_else(|| CliError::input("no gated run"))?;
+    let held = gated
+        .states
+        .iter()
+        .copied()
+        .max()
+        .is_some_and(|s| s <= exp.grasp_state);
+    let gated_rate = |cond: &str| {
+        hand_trials
+            .iter()
+            .find(|t| {
+                t.condition == cond
+                    && t.input
+                        == Variant {
+                            input: HandoverInput::Position,
+                            gated: true,
+                        }
+            })
+            .map_or(f64::NAN, |t| 100.0 * t.success)
+    };
+    out.push(claim(
+        "beyond 4.2.1.2",
+        "The paper's suggestion: verify with another sensor before moving on; with a wrist force gate the robot does not transport an empty gripper",
+        format!(
+            "gated, partner never resumes: {}, highest state {} (transport starts after state {}), waited at the handover pose until {:.2} s; gated trials: slow {:.0} %, stops early {:.0} %, stops midway {:.0} % success",
+            taken(gated),
+            gated.states.iter().max().map_or(0, |s| s + 1),
+            exp.grasp_state + 1,
+            gated.end_time,
+            gated_rate("slow"),
+            gated_rate("stops early"),
+            gated_rate("stops midway")
+        ),
+        gated.grasp.is_none() && held,
+        json!({"grasp_state": exp.grasp_state, "highest_state": gated.states.iter().max(), "end_s": gated.end_time}),
+    ));
     Ok(out)
 }
 
@@ -395,7 +449,11 @@ fn trial<'a>(
     cond: &str,
     input: HandoverInput,
 ) -> Option<&'a HandoverStats> {
-    t.iter().find(|s| s.condition == cond && s.input == input)
+    let v = Variant {
+        input,
+        gated: false,
+    };
+    t.iter().find(|s| s.condition == cond && s.input == v)
 }
 
 fn cell(x: f64, digits: usize) -> String {
@@ -531,21 +589,31 @@ pub fn write(
     }
     let _ = writeln!(
         table,
-        "\nTrials (success rate, paper's ADHSMM / distance-speed / plain HSMM):"
+        "\nTrials (success rate per controller, {} partners each):\n  {:<14} {}",
+        hand_trials.first().map_or(0, |t| t.n),
+        "condition",
+        ABLATION
+            .iter()
+            .map(Variant::name)
+            .collect::<Vec<_>>()
+            .join(" | ")
     );
     for cond in handover::CONDITIONS {
-        let rate = |i: HandoverInput| {
-            trial(hand_trials, cond.name, i)
-                .map_or("-".into(), |t| format!("{:.0} %", 100.0 * t.success))
-        };
-        let _ = writeln!(
-            table,
-            "  {:<14} {:>6} / {:>6} / {:>6}",
-            cond.name,
-            rate(HandoverInput::Position),
-            rate(HandoverInput::DistanceSpeed),
-            rate(HandoverInput::None)
-        );
+        let rates: Vec<String> = ABLATION
+            .iter()
+            .map(|v| {
+                hand_trials
+                    .iter()
+                    .find(|t| t.condition == cond.name && t.input == *v)
+                    .map_or("-".into(), |t| format!("{:.0} %", 100.0 * t.success))
+            })
+            .collect();
+        let cells: Vec<String> = rates
+            .iter()
+            .zip(ABLATION.iter())
+            .map(|(r, v)| format!("{r:>w$}", w = v.name().len()))
+            .collect();
+        let _ = writeln!(table, "  {:<14} {}", cond.name, cells.join(" | "));
     }
     Ok(table)
 }

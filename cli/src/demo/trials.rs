@@ -9,11 +9,53 @@ use super::SEED;
 use crate::CliError;
 use serde_json::{json, Value};
 
-/// Models compared on the same partners.
-pub const ABLATION: [HandoverInput; 3] = [
-    HandoverInput::Position,
-    HandoverInput::DistanceSpeed,
-    HandoverInput::None,
+/// A controller compared in the trials: a model's input and whether the
+/// transport waits for the wrist to feel the object.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Variant {
+    /// The duration input.
+    pub input: HandoverInput,
+    /// The force-torque gate (beyond the paper, 4.2.1.2's suggestion).
+    pub gated: bool,
+}
+
+impl Variant {
+    /// The paper's ADHSMM, ungated.
+    pub const PAPER: Variant = Variant {
+        input: HandoverInput::Position,
+        gated: false,
+    };
+
+    /// Name in tables and legends.
+    pub fn name(&self) -> String {
+        let base = match self.input {
+            HandoverInput::Position => "ADHSMM, 3-D hand (paper)",
+            HandoverInput::DistanceSpeed => "ADHSMM, distance-speed",
+            HandoverInput::None => "plain HSMM",
+        };
+        if self.gated {
+            format!("{base} + F/T gate")
+        } else {
+            base.into()
+        }
+    }
+}
+
+/// Controllers compared on the same partners.
+pub const ABLATION: [Variant; 4] = [
+    Variant::PAPER,
+    Variant {
+        input: HandoverInput::DistanceSpeed,
+        gated: false,
+    },
+    Variant {
+        input: HandoverInput::None,
+        gated: false,
+    },
+    Variant {
+        input: HandoverInput::Position,
+        gated: true,
+    },
 ];
 
 /// A handover trial succeeds when the object passed (the gripper within
@@ -25,8 +67,8 @@ pub const DELIVERED: f64 = 0.05;
 pub struct HandoverStats {
     /// Condition name.
     pub condition: &'static str,
-    /// Model.
-    pub input: HandoverInput,
+    /// Controller.
+    pub input: Variant,
     /// Partners.
     pub n: usize,
     /// Share of partners whose object passed and reached the destination.
@@ -56,7 +98,7 @@ pub struct HandoverStats {
 }
 
 impl HandoverStats {
-    fn from_runs(c: &Condition, input: HandoverInput, runs: &[Outcome], dt: f64) -> Self {
+    fn from_runs(c: &Condition, input: Variant, runs: &[Outcome], dt: f64) -> Self {
         let n = runs.len().max(1) as f64;
         let ok: Vec<&Outcome> = runs
             .iter()
@@ -194,7 +236,8 @@ pub fn handover(exp: &Experiment, n: usize) -> Result<Vec<HandoverStats>, CliErr
         .collect();
     let runs = parallel(jobs.len(), |j| {
         let (c, m, p) = jobs[j];
-        reproduce_with(exp, ABLATION[m], &CONDITIONS[c], partner_seed(c, p))
+        let v = ABLATION[m];
+        reproduce_with(exp, v.input, &CONDITIONS[c], partner_seed(c, p), v.gated)
     })?;
     let mut out = Vec::new();
     for (c, cond) in CONDITIONS.iter().enumerate() {
