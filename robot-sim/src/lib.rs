@@ -19,8 +19,9 @@
 //!   frames, a bottle that pours past its fill level's pouring angle, a
 //!   partner who reaches from their own start to their own handover point
 //!   along minimum-jerk paths and may wait mid-way.
-//! - Demonstrators ([`demonstrator`]: pouring and handover) write [`Demonstration`]s: the CSV
-//!   files that `adhsmm fit` reads (SPEC sections 7-8).
+//! - Demonstrators ([`demonstrator`]: pouring and handover) record each
+//!   demonstration as a [`Table`]: the CSV files that `adhsmm fit` reads
+//!   (SPEC sections 7-8).
 //!
 //! ```
 //! use gauss::Rng;
@@ -31,7 +32,7 @@
 //! // Pouring with a full bottle: columns u0 (input), q6, q7.
 //! let pour = PouringDemonstrator::default().record(1.0, &mut rng)?;
 //! let mut csv = Vec::new();
-//! pour.demonstration.write_csv(&mut csv)?;
+//! pour.demonstration.write_to(&mut csv).unwrap();
 //! assert!(String::from_utf8(csv).unwrap().starts_with("u0,q6,q7\n"));
 //! assert!(pour.poured > 0.7);
 //! // Handover with a fast partner: columns x,y,z, then u0,u1,u2 (the hand).
@@ -53,7 +54,6 @@
 pub mod arm;
 pub mod bottle;
 pub mod control;
-pub mod demonstration;
 pub mod demonstrator;
 pub mod dynamics;
 mod error;
@@ -66,7 +66,7 @@ pub mod world;
 pub use arm::{Arm, StepReport, DEFAULT_DT};
 pub use bottle::{Bottle, BottleSpec};
 pub use control::{run_closed_loop, Gains, PdController, Space, Trace, Tracker};
-pub use demonstration::Demonstration;
+pub use csv_table::Table;
 pub use demonstrator::{HandoverDemo, HandoverDemonstrator, PouringDemo, PouringDemonstrator};
 pub use error::SimError;
 pub use human::{HandPhase, Human, HumanSpec, Speed, Stop};

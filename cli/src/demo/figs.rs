@@ -78,7 +78,7 @@ fn ellipse(g: &gauss::Gaussian, a: usize, b: usize, color: Rgb, label: Option<St
 }
 
 /// Columns of a table by name.
-fn col(t: &model::Table, name: &str) -> Vec<f64> {
+fn col(t: &csv_table::Table, name: &str) -> Vec<f64> {
     t.column_index(name)
         .map_or_else(Vec::new, |i| t.rows.iter().map(|r| r[i]).collect())
 }

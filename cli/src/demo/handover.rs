@@ -5,10 +5,13 @@
 
 use super::{create_dir, most_likely_state, save_model, save_table, within_95, SEED};
 use crate::CliError;
+use csv_table::Table;
+use duration::{DurationDistribution as _, DurationKind};
+use gauss::Gaussian;
 use gauss::Rng;
-use hsmm::{fit, Adhsmm, Demo, Filter, FitOptions, Fitted};
+use hsmm::{fit, Adhsmm, Filter, FitOptions, Fitted, Recording};
 use lqr::{Controller, DoubleIntegrator, InfiniteHorizonTracker, Reference};
-use model::Table;
+use model_file::ModelFile;
 use nalgebra::Vector3;
 use robot_sim::kinematics::Frames;
 use robot_sim::{
@@ -74,7 +77,7 @@ impl HandoverInput {
 /// A learned handover model and what reproduces it.
 pub struct Learned {
     /// The fit (model file, segmentations).
-    pub fitted: Fitted,
+    pub fitted: Fitted<Gaussian, DurationKind>,
     hsmm: Adhsmm,
     retriever: Retriever,
 }
@@ -124,7 +127,7 @@ pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
             let rec = teacher.record(speed, &mut rng)?;
             grasp_rows.push((rec.grasp_time / teacher.record_dt).round() as usize);
             let name = format!("{}_{n}", speed.name());
-            let table = Table::from(rec.demonstration);
+            let table = rec.demonstration;
             save_table(dir, &format!("{name}.csv"), &table)?;
             demos.push((speed, name, table));
         }
@@ -141,14 +144,14 @@ pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
                 HandoverInput::DistanceSpeed => with_hand_distance(table, &teacher.human.handover)?,
                 _ => positions_and(table, cols)?,
             };
-            data.push(Demo::from_table(&table, cols)?);
+            data.push(Recording::from_table(&table, cols)?);
         }
         let mut options = FitOptions::new(STATES, 2, teacher.record_dt)?.with_seed(SEED);
         if !cols.is_empty() {
             options = options.with_duration_components(components)?;
         }
-        let fitted = fit(&data, &options)?;
-        let hsmm = Adhsmm::from_model(&fitted.model);
+        let fitted = fit::<Gaussian, DurationKind>(&data, &options)?;
+        let hsmm = fitted.model.hsmm().clone();
         let retriever = Retriever::new(fitted.model.emissions(), 2, fitted.model.dt())?;
         Ok(Learned {
             fitted,
@@ -159,16 +162,25 @@ pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
     let position = fit_with(HandoverInput::Position)?;
     let distance_speed = fit_with(HandoverInput::DistanceSpeed)?;
     let plain = fit_with(HandoverInput::None)?;
-    save_model(dir, "model.json", &position.fitted.model)?;
+    save_model(dir, "model.json", &ModelFile::from_fitted(&position.fitted))?;
     save_model(
         dir,
         "model_distance_speed.json",
-        &distance_speed.fitted.model,
+        &ModelFile::from_fitted(&distance_speed.fitted),
     )?;
-    save_model(dir, "model_hsmm.json", &plain.fitted.model)?;
-    let obs: Vec<Demo> = demos
+    save_model(
+        dir,
+        "model_hsmm.json",
+        &ModelFile::from_fitted(&plain.fitted),
+    )?;
+    let obs: Vec<Recording> = demos
         .iter()
-        .map(|(_, _, t)| Ok(Demo::from_table(&positions_and(t, &[])?, &[] as &[&str])?))
+        .map(|(_, _, t)| {
+            Ok(Recording::from_table(
+                &positions_and(t, &[])?,
+                &[] as &[&str],
+            )?)
+        })
         .collect::<Result<_, CliError>>()?;
     let within = within_95(&position.fitted, &obs, &[0, 1, 2, 3, 4, 5])?;
     let grasp_state = position

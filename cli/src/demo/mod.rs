@@ -29,8 +29,11 @@ mod trials;
 pub use handover::HandoverInput;
 
 use crate::CliError;
-use hsmm::{most_likely_state, Demo, Fitted};
-use model::{Model, Table};
+use csv_table::Table;
+use duration::DurationKind;
+use gauss::Gaussian;
+use hsmm::{most_likely_state, Fitted, Recording};
+use model_file::ModelFile;
 use std::io::Write as _;
 use std::path::Path;
 use std::time::Instant;
@@ -146,7 +149,7 @@ fn save_table(dir: &Path, name: &str, table: &Table) -> Result<(), CliError> {
 }
 
 /// Writes a model file under `dir`.
-fn save_model(dir: &Path, name: &str, model: &Model) -> Result<(), CliError> {
+fn save_model(dir: &Path, name: &str, model: &ModelFile) -> Result<(), CliError> {
     Ok(model.save(dir.join(name))?)
 }
 
@@ -157,7 +160,11 @@ const CHI2_95: [f64; 6] = [3.841, 5.991, 7.815, 9.488, 11.070, 12.592];
 /// Share of the observations of `demos` (components `dims` of `zeta_t`)
 /// inside the 95 % region of the Gaussian of their Viterbi state: how well
 /// the states encode the demonstrations (Fig. 2A, 5A).
-fn within_95(fitted: &Fitted, demos: &[Demo], dims: &[usize]) -> Result<f64, CliError> {
+fn within_95(
+    fitted: &Fitted<Gaussian, DurationKind>,
+    demos: &[Recording],
+    dims: &[usize],
+) -> Result<f64, CliError> {
     let model = &fitted.model;
     let limit = dims
         .len()

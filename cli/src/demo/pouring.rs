@@ -3,9 +3,12 @@
 use super::{create_dir, most_likely_state, save_model, save_table, within_95, SEED};
 use crate::gains;
 use crate::CliError;
+use csv_table::Table;
+use duration::DurationKind;
+use gauss::Gaussian;
 use gauss::Rng;
-use hsmm::{fit, forward, reproduction_states, Adhsmm, Demo, FitOptions, Fitted, Inputs};
-use model::Table;
+use hsmm::{fit, forward, reproduction_states, Adhsmm, FitOptions, Fitted, Inputs, Recording};
+use model_file::ModelFile;
 use robot_sim::{run_closed_loop, PouringDemonstrator, Space, Tracker, DEFAULT_DT};
 use std::path::Path;
 use trajectory::Retriever;
@@ -37,7 +40,7 @@ pub struct Pouring {
     /// The six demonstrations.
     pub demos: Vec<PourDemo>,
     /// The fit.
-    pub fitted: Fitted,
+    pub fitted: Fitted<Gaussian, DurationKind>,
     hsmm: Adhsmm,
     retriever: Retriever,
     /// Share of the demonstrations' `(q7, dq7)` inside the 95 % region of
@@ -96,7 +99,7 @@ pub fn learn(dir: &Path) -> Result<Pouring, CliError> {
     for (kind, fill) in [("empty", EMPTY), ("full", FULL)] {
         for n in 1..=3 {
             let rec = teacher.record(fill, &mut rng)?;
-            let table = Table::from(rec.demonstration);
+            let table = rec.demonstration;
             save_table(dir, &format!("{kind}_{n}.csv"), &table)?;
             demos.push(PourDemo {
                 fill,
@@ -107,16 +110,16 @@ pub fn learn(dir: &Path) -> Result<Pouring, CliError> {
     }
     let data = demos
         .iter()
-        .map(|d| Demo::from_table(&d.table, &["u0"]))
+        .map(|d| Recording::from_table(&d.table, &["u0"]))
         .collect::<Result<Vec<_>, _>>()?;
     let options = FitOptions::new(6, 2, teacher.record_dt)?
         .with_duration_components(1)?
         .with_seed(SEED);
-    let fitted = fit(&data, &options)?;
-    save_model(dir, "model.json", &fitted.model)?;
+    let fitted = fit::<Gaussian, DurationKind>(&data, &options)?;
+    save_model(dir, "model.json", &ModelFile::from_fitted(&fitted))?;
     let model = &fitted.model;
-    let hsmm = Adhsmm::from_model(model);
-    let retriever = Retriever::new(model.emissions(), model.nb_deriv(), model.dt())?;
+    let hsmm = model.hsmm().clone();
+    let retriever = Retriever::new(model.emissions(), model.nb_deriv().get(), model.dt())?;
     let within = within_95(&fitted, &data, &[1, 3])?;
     Ok(Pouring {
         teacher,

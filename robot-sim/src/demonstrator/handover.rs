@@ -6,12 +6,12 @@
 use super::{scale, steps_per_row, Wobble};
 use crate::arm::{Arm, DEFAULT_DT};
 use crate::control::operational_space;
-use crate::demonstration::Demonstration;
 use crate::error::{positive, SimError};
 use crate::human::{min_jerk, Human, HumanSpec, Speed};
 use crate::kinematics::Frames;
 use crate::wam::{ArmModel, RigidBody, Vector7};
 use crate::world::{barrett_hand, World};
+use csv_table::Table;
 use gauss::Rng;
 use nalgebra::Vector3;
 
@@ -84,7 +84,7 @@ pub struct HandoverDemo {
     /// Columns `x,y,z,u0,u1,u2`: the end-effector position from the
     /// measured joints and the partner's hand as seen by motion capture
     /// (30 Hz, held over dropped frames), base frame (m).
-    pub demonstration: Demonstration,
+    pub demonstration: Table,
     /// Where this partner's hand started (m).
     pub hand_start: Vector3<f64>,
     /// This partner's handover point (m).
@@ -145,7 +145,7 @@ impl HandoverDemonstrator {
         let x0 = Frames::new(&model, &self.start).tool(&model);
         let mut x_ref = x0;
         let mut grasp: Option<(f64, Vector3<f64>)> = None;
-        let mut demo = Demonstration::new(&["x", "y", "z", "u0", "u1", "u2"]);
+        let mut demo = Table::with_header(["x", "y", "z", "u0", "u1", "u2"]);
         let dt = DEFAULT_DT;
         let max_steps = (self.max_time / dt) as usize;
         for k in 0..max_steps {

@@ -5,13 +5,13 @@ use super::{scale, steps_per_row, Wobble};
 use crate::arm::{Arm, DEFAULT_DT};
 use crate::bottle::{Bottle, BottleSpec};
 use crate::control::computed_torque;
-use crate::demonstration::Demonstration;
 use crate::error::{positive, SimError};
 use crate::human::min_jerk;
 use crate::kinematics::Frames;
 use crate::sensors::Wrench;
 use crate::wam::{ArmModel, Vector7};
 use crate::world::{barrett_hand, World};
+use csv_table::Table;
 use gauss::Rng;
 
 /// The pouring teacher: rotates the bottle with joint 7, lets joint 6 give
@@ -93,7 +93,7 @@ pub fn upright_q7(model: &ArmModel, q: &Vector7, bottle: &BottleSpec) -> f64 {
 pub struct PouringDemo {
     /// Columns `u0,q6,q7`: the initial vertical force (constant column) and
     /// the measured angles of joints 6 and 7 (the paper's 1-based names).
-    pub demonstration: Demonstration,
+    pub demonstration: Table,
     /// Vertical wrist force at the start, sensor tared with the bare hand (N).
     pub u0: f64,
     /// Liquid poured (kg).
@@ -201,7 +201,7 @@ impl PouringDemonstrator {
         let wobble = Wobble::new(rng, self.path_noise);
         let (q6_0, q7_0) = (self.start[5], self.start[6]);
 
-        let mut demo = Demonstration::new(&["u0", "q6", "q7"]);
+        let mut demo = Table::with_header(["u0", "q6", "q7"]);
         let mut positions = Vec::new();
         let mut phase = PourPhase::Rest;
         let mut t_phase = 0.0;
