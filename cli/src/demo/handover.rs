@@ -1,24 +1,25 @@
-//! The handover and transport experiment (section 4.2, Fig. 5-7): the
-//! forward variable computed online from the partner's hand, the next steps'
-//! states predicted from it, a receding-horizon retrieval and the LQR of
-//! eq. (21)-(22) every 0.04 s, the arm driven in task space at 500 Hz.
+//! The handover and transport experiment (section 4.2, Fig. 5-7): every
+//! 0.04 s the partner's hand seen by motion capture is the input of the
+//! library's [`OnlineController`] (forward variable, predicted states,
+//! receding-horizon retrieval, the LQR of eq. 21-22), whose command drives
+//! the arm in task space at 500 Hz.
 
 use super::{create_dir, most_likely_state, save_model, save_table, within_95, SEED};
 use crate::CliError;
 use csv_table::Table;
-use duration::{DurationDistribution as _, DurationKind};
+use duration::DurationKind;
 use gauss::Gaussian;
 use gauss::Rng;
-use hsmm::{fit, Adhsmm, Filter, FitOptions, Fitted, Recording};
-use lqr::{Controller, DoubleIntegrator, InfiniteHorizonTracker, Reference};
+use hsmm::{fit, Adhsmm, FitOptions, Fitted, Recording};
 use model_file::ModelFile;
 use nalgebra::Vector3;
+use online::{OnlineController, OnlineOptions};
 use robot_sim::kinematics::Frames;
 use robot_sim::{
     HandPhase, HandoverDemonstrator, HumanSpec, Space, Speed, Stop, Tracker, World, DEFAULT_DT,
 };
 use std::path::Path;
-use trajectory::{RecedingHorizon, Retriever};
+use trajectory::Retriever;
 
 /// Control weight R = r I of the task-space LQR (m, s).
 const R: f64 = 1e-3;
@@ -488,11 +489,12 @@ impl ObjectSense {
     }
 }
 
-/// The online loop: at every model step, the hand seen by motion capture
-/// conditions the durations, one filter step gives `h_t`, the followed state
-/// is `max(s_{t-1}, argmax h_t)` (SPEC 3, left-right), the next states are
-/// predicted by running a copy of the filter ahead with the hand held, the
-/// window is re-planned and the LQR gain of its current step drives the arm.
+/// The online loop: at every model step the hand seen by motion capture is
+/// the input of the [`OnlineController`] (filter, predictor, receding
+/// retrieval, LQR gain; SPEC 3's monotone state), whose command drives the
+/// arm. With a gate `(grasp state, object mass)`, the controller is paused
+/// (the arm held at the last reference) when it is about to leave the grasp
+/// state before the wrist feels the object, and resumes once it does.
 fn reproduce(
     hsmm: &Adhsmm,
     retriever: &Retriever,
@@ -502,71 +504,70 @@ fn reproduce(
     dt: f64,
     gate: Option<(usize, f64)>,
 ) -> Result<Outcome, CliError> {
-    let k = hsmm.num_states();
     let mut feel = ObjectSense::new(world, gate.map_or(0.0, |g| g.1));
     let gate = gate.map(|g| g.0);
     let tracker = Tracker::new(Space::Task, dt, DEFAULT_DT, *world.arm().q())?;
-    let system = DoubleIntegrator::new(3, dt)?;
-    let mut planner = RecedingHorizon::new(retriever.clone(), PAST + AHEAD)?;
-    let mut filter = Filter::new(hsmm);
-    let mut ahead = Filter::new(hsmm);
-    let mut h = Vec::with_capacity(k);
-    let mut past: Vec<usize> = Vec::with_capacity(PAST + 1);
-    let mut window = Vec::with_capacity(PAST + AHEAD);
+    let options = OnlineOptions::new(R)?.with_window(PAST, AHEAD)?;
+    let mut ctrl = OnlineController::new(hsmm, retriever.clone(), options)?;
     let mut xi = [0.0; 6];
-    let mut nu = [0.0; 3];
     let mut o = Outcome {
         closest: f64::INFINITY,
         ..Outcome::default()
     };
-    let mut final_steps = 0usize;
     let mut history = HandHistory::default();
-    let mut followed = 0usize;
     let mut err2 = 0.0;
     let start = world.human().map_or(spec.start, |h| *h.start());
+    // While paused: the last state, h, reference and the hold command.
+    let mut paused = false;
+    let mut last: Option<(usize, Vec<f64>, [f64; 6])> = None;
+    let mut nu = [0.0; 3];
     let steps = (MAX_TIME / dt) as usize;
-    for step in 0..steps {
+    for _ in 0..steps {
         let t = world.time();
         let hand = world.hand_measured().unwrap_or(start);
         let u = input.input(&hand, &spec.handover, &mut history);
-        h.clear();
-        h.extend_from_slice(filter.step(None, &u)?.h);
-        let raw = most_likely_state(&h);
-        // SPEC 3: a left-right model's followed state never goes back.
-        let mut s = if step == 0 { raw } else { raw.max(followed) };
-        // The gate: no transport before the wrist feels the object.
-        let cap = gate.filter(|_| !feel.felt());
-        if let Some(g) = cap {
-            s = s.min(g);
-        }
-        if followed == 0 && s > 0 && o.left_first.is_none() {
-            let d1 = filter.durations().first().map_or(0.0, |d| d.dmax_exact());
-            o.left_first = Some((t, d1 * dt));
-        }
-        followed = s;
-        // Predict the next states with the hand held where it is now.
-        ahead.clone_from(&filter);
-        window.clear();
-        window.extend_from_slice(&past);
-        let now = window.len();
-        window.push(s);
-        let mut predicted = s;
-        for _ in 1..AHEAD {
-            let next = ahead.step(None, &u)?;
-            predicted = predicted.max(most_likely_state(next.h));
-            window.push(cap.map_or(predicted, |g| predicted.min(g)));
-        }
-        let plan = planner.plan(&window, 1.0)?;
-        let reference = Reference::new(3, 2, plan.zeta_row(now)?, plan.position_cov(now)?)?;
-        let mut ctrl = InfiniteHorizonTracker::new(&system, &reference, R, false)?;
         let (q, qd) = world.measured();
         tracker.state(world.arm().model(), q, qd, &mut xi)?;
-        ctrl.command(0, &xi, &mut nu)?;
-        let zeta = plan.zeta_row(now)?;
+        if paused && feel.felt() {
+            paused = false;
+        }
+        let (s, h, zeta, finished) = match (&last, paused) {
+            (Some((s, h, r)), true) => {
+                // Hold the last reference: a critically damped PD.
+                for i in 0..3 {
+                    nu[i] = HOLD_KP * (r[i] - xi[i]) - HOLD_KD * xi[3 + i];
+                }
+                (*s, h.clone(), *r, false)
+            }
+            _ => {
+                let step = ctrl.step(None, &u, &xi)?;
+                nu.copy_from_slice(step.command);
+                let mut r = [0.0; 6];
+                r.copy_from_slice(&step.reference[..6]);
+                (step.state, step.h.to_vec(), r, step.finished)
+            }
+        };
+        let raw = most_likely_state(&h);
+        if o.left_first.is_none() && s > 0 {
+            let d1 = ctrl
+                .filter()
+                .durations()
+                .first()
+                .map_or(0.0, |d| d.dmax_exact());
+            o.left_first = Some((t, d1 * dt));
+        }
+        // About to leave the grasp state without the object: pause.
+        if let Some(g) = gate {
+            let next = ctrl.window().get(PAST.min(ctrl.steps() - 1) + 1).copied();
+            if !paused && s == g && next.is_some_and(|n| n > g) && !feel.felt() {
+                paused = true;
+            }
+        }
+        last = Some((s, h.clone(), zeta));
         o.t.push(t);
         o.states.push(s);
         o.raw_states.push(raw);
-        o.h.push(h.clone());
+        o.h.push(h);
         o.hand.push([hand.x, hand.y, hand.z]);
         o.reference.push([zeta[0], zeta[1], zeta[2]]);
         o.ee.push([xi[0], xi[1], xi[2]]);
@@ -596,21 +597,10 @@ fn reproduce(
             let gripper = Frames::new(arm.model(), arm.q()).tool(arm.model());
             o.closest = o.closest.min((true_hand - gripper).norm());
         }
-        past.push(s);
-        if past.len() > PAST {
-            past.remove(0);
-        }
-        // The task's natural end: the final state held for its median
-        // duration (a gated robot that never feels the object waits until
-        // the longest reproduction time).
-        if hsmm.is_final(s) {
-            final_steps += 1;
-            let median = filter.durations().get(s).map_or(1, |d| d.median_steps());
-            if final_steps >= median {
-                break;
-            }
-        } else {
-            final_steps = 0;
+        // The task's natural end (SPEC 8); a paused robot waits until the
+        // longest reproduction time.
+        if finished {
+            break;
         }
     }
     if o.grasp.is_some() {
@@ -624,3 +614,8 @@ fn reproduce(
     o.end_position = [xi[0], xi[1], xi[2]];
     Ok(o)
 }
+
+/// Gains of the hold while paused (1/s^2, 1/s): critically damped, 0.5 s.
+const HOLD_KP: f64 = 16.0;
+/// Damping of the hold (1/s).
+const HOLD_KD: f64 = 8.0;
