@@ -11,21 +11,34 @@ use model_file::AdhsmmModel as Model;
 pub fn run(model: &Model, inputs: &Inputs, out: &mut Csv) -> Result<(), CliError> {
     out.header(["t", "state", "mu", "var", "dmax"].map(String::from))?;
     for t in 0..inputs.len() {
-        let u = inputs
-            .at(t)
-            .ok_or_else(|| CliError::input(format!("{}: no row {t}", inputs.source())))?;
-        for (i, d) in model.durations().iter().enumerate() {
-            let c = d.condition(u).map_err(|e| {
-                CliError::input(format!("{} row {}: state {i}: {e}", inputs.source(), t + 2))
-            })?;
+        for (i, [mu, var, dmax]) in at(model, inputs, t)?.into_iter().enumerate() {
             out.row_mixed(&[
                 Cell::Int(t as u64),
                 Cell::Int(i as u64),
-                Cell::Num(c.mu()),
-                Cell::Num(c.var()),
-                Cell::Whole(c.dmax_exact()),
+                Cell::Num(mu),
+                Cell::Num(var),
+                Cell::Whole(dmax),
             ])?;
         }
     }
     Ok(())
+}
+
+/// `[mu, var, dmax]` of every state at step `t`: eq. (5)-(9) at `u_t`, and
+/// `dmax` of SPEC section 2 with all its digits (a whole number).
+pub fn at(model: &Model, inputs: &Inputs, t: usize) -> Result<Vec<[f64; 3]>, CliError> {
+    let u = inputs
+        .at(t)
+        .ok_or_else(|| CliError::input(format!("{}: no row {t}", inputs.source())))?;
+    model
+        .durations()
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            let c = d.condition(u).map_err(|e| {
+                CliError::input(format!("{} row {}: state {i}: {e}", inputs.source(), t + 2))
+            })?;
+            Ok([c.mu(), c.var(), c.dmax_exact()])
+        })
+        .collect()
 }

@@ -44,17 +44,29 @@ pub fn run(args: &FitArgs) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
     if args.demos.is_empty() {
         return Err(CliError::input("no demonstration file given"));
     }
+    let tables = args
+        .demos
+        .iter()
+        .map(|p| Ok((p.display().to_string(), Table::read(p)?)))
+        .collect::<Result<Vec<_>, CliError>>()?;
+    from_tables(args, &tables)
+}
+
+/// Fits the model to demonstrations already parsed, each named for its
+/// errors (`args.demos` and `args.out` are not read).
+pub fn from_tables(
+    args: &FitArgs,
+    tables: &[(String, Table)],
+) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
     let options = FitOptions::new(args.states, args.nb_deriv, args.dt)?
         .with_duration_components(args.duration_components)?
         .with_topology(args.topology)
         .with_seed(args.seed);
-    let demos = args
-        .demos
+    let demos = tables
         .iter()
-        .map(|p| {
-            let table = Table::read(p)?;
-            Recording::from_table(&table, &args.input_cols)
-                .map_err(|e| CliError::input(format!("{}: {e}", p.display())))
+        .map(|(name, table)| {
+            Recording::from_table(table, &args.input_cols)
+                .map_err(|e| CliError::input(format!("{name}: {e}")))
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(fit::<Gaussian, DurationKind>(&demos, &options)?)

@@ -4,23 +4,26 @@ use crate::inputs::Inputs;
 use crate::output::Csv;
 use crate::CliError;
 use csv_table::Table;
-use hsmm::forward_rows;
+use hsmm::{forward_rows, StateProbabilities};
 use model_file::AdhsmmModel as Model;
 use std::path::Path;
 
 /// Reads an observation file: `E` columns (SPEC section 7).
 pub fn read_observations(path: &Path, model: &Model) -> Result<Vec<Vec<f64>>, CliError> {
-    let table = Table::read(path)?;
+    observations(Table::read(path)?, &path.display().to_string(), model)
+}
+
+/// As [`read_observations`], from a parsed table; `source` names it in errors.
+pub fn observations(table: Table, source: &str, model: &Model) -> Result<Vec<Vec<f64>>, CliError> {
     let e = model.emission_dim();
     if table.width() != e {
         return Err(CliError::input(format!(
-            "{}: {} columns, the model's observations have E = {e}",
-            path.display(),
+            "{source}: {} columns, the model's observations have E = {e}",
             table.width()
         )));
     }
     if table.rows.is_empty() {
-        return Err(CliError::input(format!("{}: no data row", path.display())));
+        return Err(CliError::input(format!("{source}: no data row")));
     }
     Ok(table.rows)
 }
@@ -60,6 +63,21 @@ pub fn run(
     steps: Option<usize>,
     out: &mut Csv,
 ) -> Result<(), CliError> {
+    let h = compute(model, observations, inputs, steps)?;
+    out.header((0..model.num_states()).map(|i| format!("h{i}")))?;
+    for row in h.rows() {
+        out.row(row)?;
+    }
+    Ok(())
+}
+
+/// `h_t` of eq. (3) for every step of the run ([`length`] steps).
+pub fn compute(
+    model: &Model,
+    observations: Option<&[Vec<f64>]>,
+    inputs: Option<&Inputs>,
+    steps: Option<usize>,
+) -> Result<StateProbabilities, CliError> {
     let t = length(observations, inputs, steps)?;
     if let Some(u) = inputs {
         if !u.is_constant() && u.len() != t {
@@ -71,10 +89,10 @@ pub fn run(
         }
     }
     let hsmm = model.hsmm().clone();
-    let h = forward_rows(&hsmm, observations, inputs.map(Inputs::rows), Some(t))?;
-    out.header((0..model.num_states()).map(|i| format!("h{i}")))?;
-    for row in h.rows() {
-        out.row(row)?;
-    }
-    Ok(())
+    Ok(forward_rows(
+        &hsmm,
+        observations,
+        inputs.map(Inputs::rows),
+        Some(t),
+    )?)
 }

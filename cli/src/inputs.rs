@@ -49,6 +49,11 @@ impl Inputs {
         self.rows.len()
     }
 
+    /// Never true (an input has at least one row).
+    pub fn is_empty(&self) -> bool {
+        self.rows.is_empty()
+    }
+
     /// Whether the input is one row, held for every step.
     pub fn is_constant(&self) -> bool {
         self.rows.len() == 1

@@ -2,23 +2,11 @@
 //! Results go to standard output as CSV; errors to standard error as one
 //! line, exit code 2.
 
-mod demo;
-mod durations;
-mod error;
-mod fit;
-mod forward;
-mod gains;
-mod inputs;
-mod output;
-mod reproduce;
-mod retrieve;
-mod states;
-
+use adhsmm_cli::{
+    demo, durations, fit, forward, gains, reproduce, retrieve, CliError, Csv, Inputs,
+};
 use clap::{Parser, Subcommand};
-use error::CliError;
-use inputs::Inputs;
 use model_file::{AdhsmmFile, ModelFile};
-use output::Csv;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

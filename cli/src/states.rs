@@ -7,8 +7,11 @@ use std::path::Path;
 
 /// Reads a state sequence for a model of `k` states.
 pub fn read(path: &Path, k: usize) -> Result<Vec<usize>, CliError> {
-    let name = path.display().to_string();
-    let table = Table::read(path)?;
+    from_table(&Table::read(path)?, &path.display().to_string(), k)
+}
+
+/// As [`read`], from a parsed table; `name` names it in errors.
+pub fn from_table(table: &Table, name: &str, k: usize) -> Result<Vec<usize>, CliError> {
     if table.width() != 1 {
         return Err(CliError::input(format!(
             "{name}: {} columns, a state file has one",
