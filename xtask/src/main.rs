@@ -1,5 +1,5 @@
 //! Developer tasks:
-//! - `cargo xtask ci`: exactly what CI runs (`.ci/run`);
+//! - `cargo xtask ci`: exactly what CI runs (`.ci/run`, the Python package too);
 //! - `cargo xtask bench [FILTER]`: every criterion bench of the workspace,
 //!   then the CLI scaling check;
 //! - `cargo xtask scaling`: `adhsmm retrieve` run time at T = 2*10^4 and
@@ -138,7 +138,7 @@ fn main() -> ExitCode {
         Some("scaling") => scaling(&root, &cargo),
         _ => {
             eprintln!("usage: cargo xtask <ci | bench [FILTER] | scaling>");
-            eprintln!("  ci       run .ci/run: cargo test --workspace, cargo fmt --check, cargo clippy -D warnings");
+            eprintln!("  ci       run .ci/run: cargo test --workspace, cargo fmt --check, cargo clippy -D warnings, the Python tests");
             eprintln!("  bench    run the criterion benches of every crate (optionally those matching FILTER), then scaling");
             eprintln!("  scaling  time adhsmm retrieve at T = 2e4 and 2e5 steps: linear growth");
             return ExitCode::from(2);

@@ -1,0 +1,22 @@
+"""The adaptive-duration hidden semi-Markov model (ADHSMM) of Rozo, Silverio,
+Calinon and Caldwell (2016), "Learning Controllers for Reactive and Proactive
+Behaviors in Human-Robot Collaboration", with numpy arrays in and out.
+
+The functions are those of the ``adhsmm`` command line, on arrays instead of
+CSV files: the same numbers to the last bit, the same model file byte for
+byte, and the same one-line error messages, raised as ``ValueError``.
+
+- :func:`fit` learns a :class:`Model` from demonstrations (``adhsmm fit``),
+  :func:`load` reads a model file, :meth:`Model.save` writes one.
+- :meth:`Model.durations` (eq. 5-9), :meth:`Model.forward` (eq. 2-3),
+  :meth:`Model.reproduce`, :meth:`Model.retrieve` (eq. 13-20),
+  :meth:`Model.lqr_gains` (eq. 21-22).
+- :class:`Filter` is the online forward filter, one step of eq. (3) per call.
+
+Error messages count the rows of an array as the CLI counts the lines of its
+CSV files: the first row is line 2 (line 1 is the header).
+"""
+
+from ._adhsmm import Filter, Model, fit, load
+
+__all__ = ["Filter", "Model", "fit", "load"]

@@ -1,0 +1,138 @@
+"""Type stubs of the compiled module ``adhsmm._adhsmm`` (re-exported by ``adhsmm``).
+
+Equation numbers are those of Rozo, Silverio, Calinon, Caldwell (2016).
+Every array returned is float64 unless said otherwise; every error on bad
+input is a ``ValueError`` carrying the CLI's one-line message.
+"""
+
+from os import PathLike
+from typing import Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+ArrayLike = npt.ArrayLike
+Float = npt.NDArray[np.float64]
+Path = Union[str, PathLike]
+
+class Model:
+    """An ADHSMM as the model file ``adhsmm/1`` holds it: priors, transitions,
+    Gaussian emissions over ``zeta = [x, dx, ddx]`` (eq. 12) and durations,
+    lognormal or conditioned on an input u by GMR (eq. 5-9)."""
+
+    @property
+    def num_states(self) -> int:
+        """Number of states K."""
+    @property
+    def nb_deriv(self) -> int:
+        """Derivative blocks per observation: 1 (x), 2 (x, dx) or 3 (x, dx, ddx); eq. (10)-(12)."""
+    @property
+    def dt(self) -> float:
+        """Time step of the demonstrations (s)."""
+    @property
+    def input_dim(self) -> int:
+        """Dimension of the duration input u (0: no input)."""
+    @property
+    def dim(self) -> int:
+        """Position dimension D."""
+    @property
+    def emission_dim(self) -> int:
+        """Observation dimension E = D * nb_deriv."""
+    @property
+    def prior(self) -> Float:
+        """Initial state probabilities Pi, shape (K,), read-only."""
+    @property
+    def transition(self) -> Float:
+        """Transition matrix a_{i,j}, shape (K, K), read-only (rows sum to 1, or are all 0 for a final state)."""
+    @property
+    def means(self) -> Float:
+        """Emission means mu_i over [x, dx, ddx] (eq. 12), shape (K, E), read-only."""
+    @property
+    def covariances(self) -> Float:
+        """Emission covariances Sigma_i (eq. 12), shape (K, E, E), read-only."""
+    def save(self, path: Path) -> None:
+        """Writes the model file: the CLI's ``adhsmm/1`` file, byte for byte."""
+    def to_json(self) -> str:
+        """The model file's text."""
+    def durations(self, u: Optional[ArrayLike] = None) -> Tuple[Float, Float, Float]:
+        """Per state, given the input vector ``u`` (None for a model without input):
+        the mean and variance of log d by GMR (eq. 5-9) and
+        ``dmax = max(1, floor(exp(mu + 2 sqrt(var))))`` (a whole number, as float64);
+        each of shape (K,). As ``adhsmm durations``."""
+    def forward(
+        self,
+        obs: Optional[ArrayLike] = None,
+        inputs: Optional[ArrayLike] = None,
+        steps: Optional[int] = None,
+    ) -> Float:
+        """The rescaled forward variable ``h_t = alpha_t / sum_k alpha_{t,k}`` of
+        eq. (2)-(3), shape (T, K). ``obs``: (T, E) observations [x, dx, ddx]
+        (None: every N = 1); ``inputs``: (T, input_dim), or one row (1-D or
+        (1, input_dim)) held for every step. T = rows of obs, else of a
+        several-row input, else ``steps``, as ``adhsmm forward``; a forward
+        variable that vanishes is a ValueError naming the step."""
+    def reproduce(
+        self,
+        inputs: Optional[ArrayLike] = None,
+        steps: Optional[int] = None,
+        scale: float = 1.0,
+    ) -> Tuple[npt.NDArray[np.int64], Float, Float]:
+        """``adhsmm reproduce``: the state sequence ``argmax_i h_{t,i}`` of eq. (3)
+        without observations (ties to the lower index), run for ``steps``,
+        else the rows of a several-row input, else to the task's natural end;
+        then its trajectory as :meth:`retrieve`. Returns states (T,) int64,
+        reference (T, E), covariance (T, D, D)."""
+    def retrieve(self, states: ArrayLike, scale: float = 1.0) -> Tuple[Float, Float]:
+        """The most likely trajectory of a state sequence (0-based, shape (T,)):
+        ``x_hat = (Phi' W Phi)^-1 Phi' W mu_s`` (eq. 19) and its covariance
+        ``scale * (Phi' W Phi)^-1`` (eq. 20). Returns the reference
+        ``zeta_hat_t = [x, dx, ddx]`` (T, E), derivatives not defined at the
+        end set to 0, and the position block ``Sigma^x_t`` (T, D, D)."""
+    def lqr_gains(self, states: ArrayLike, r: float, scale: float = 1.0) -> Float:
+        """Infinite-horizon LQR gains ``K_t = (R + B' P_t B)^-1 B' P_t A`` on the
+        double integrator, ``Q_t = diag((Sigma^x_t)^-1, 0)``, ``R = r I``
+        (eq. 21-22), tracking the retrieved trajectory; shape (T, D, 2D).
+        The command is ``nu_t = K_t ([x_hat_t, dx_hat_t] - xi_t)``."""
+
+class Filter:
+    """The online forward filter (eq. 3), one step per call, for a user's own
+    robot loop. Memory O(K^2 + sum_i dmax_i), no allocation per step."""
+
+    def __init__(self, model: Model) -> None: ...
+    def step(
+        self, observation: Optional[ArrayLike] = None, input: Optional[ArrayLike] = None
+    ) -> Float:
+        """Advances one step: ``h_t`` of eq. (3), shape (K,), given the observation
+        ``zeta_t`` (E,) (None: every N_{t,i} = 1) and the input ``u_t``
+        (input_dim,) (None for a model without input). When every alpha_t is
+        0, the last h is returned and :attr:`vanished` is True."""
+    @property
+    def h(self) -> Float:
+        """The last h (the prior before the first step), shape (K,)."""
+    @property
+    def vanished(self) -> bool:
+        """Whether the last step found every alpha_t = 0 (h was kept)."""
+    @property
+    def steps(self) -> int:
+        """Number of steps done."""
+
+def fit(
+    demos: Sequence[ArrayLike],
+    states: int,
+    nb_deriv: int,
+    dt: float,
+    input_cols: Optional[Sequence[int]] = None,
+    duration_components: int = 1,
+    topology: str = "left-right",
+    seed: int = 0,
+) -> Model:
+    """``adhsmm fit``: learns a model from demonstrations, each a 2-D array
+    (rows = time steps, at ``dt``). The columns ``input_cols`` are the input
+    u, all others positions (D of them); velocities and accelerations are
+    forward differences (eq. 10-11). Durations: lognormal without input, a
+    GMM of ``duration_components`` components over [u, log d] with one
+    (eq. 5-9). ``topology``: "left-right" or "full". Same seed, same data:
+    the same model, byte for byte."""
+
+def load(path: Path) -> Model:
+    """Reads and validates a model file ``adhsmm/1``."""

@@ -1,0 +1,494 @@
+//! `adhsmm._adhsmm`: the Python bindings of the ADHSMM toolkit (Rozo et al.
+//! 2016). A thin layer: every function converts numpy arrays to the rows
+//! the `adhsmm` command reads from its CSV files and calls the same
+//! function of `adhsmm_cli` the command calls, so the numbers are the same
+//! bits and the errors (raised as `ValueError`) the same one-line messages.
+//! Long computations run without the GIL.
+
+use adhsmm_cli::{durations, fit, forward, gains, reproduce, retrieve, states, CliError, Inputs};
+use hsmm::{Adhsmm, Topology};
+use model::{ModelError, Table};
+use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// A float64 array of any shape, and one of shape (K,).
+type Array<'py> = Bound<'py, PyArrayDyn<f64>>;
+type Vector<'py> = Bound<'py, PyArray1<f64>>;
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// `obj` as a float64 array: its values in row-major order and its shape.
+fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<usize>)> {
+    let arr = obj
+        .py()
+        .import("numpy")?
+        .call_method1("asarray", (obj, "float64"))
+        .map_err(|e| value_error(format!("{name}: {e}")))?
+        .cast_into::<PyArrayDyn<f64>>()?;
+    let view = arr.readonly();
+    let view = view.as_array();
+    Ok((view.iter().copied().collect(), view.shape().to_vec()))
+}
+
+/// Refuses non-finite values as the CLI refuses them in a CSV file, rows
+/// counted as the file's lines (the first row is line 2, after the header).
+fn finite(rows: Vec<Vec<f64>>, name: &str) -> PyResult<Vec<Vec<f64>>> {
+    for (t, row) in rows.iter().enumerate() {
+        if let Some(c) = row.iter().position(|v| !v.is_finite()) {
+            return Err(value_error(ModelError::Csv {
+                source_name: name.into(),
+                line: t + 2,
+                reason: format!("column {}: {:?} is not a finite number", c + 1, row[c]),
+            }));
+        }
+    }
+    Ok(rows)
+}
+
+fn wrong_ndim(name: &str, ndim: usize, expected: &str) -> PyErr {
+    value_error(format!("{name}: a {ndim}-D array, expected {expected}"))
+}
+
+/// `obj` as rows: a 2-D array (rows = time steps), or, where `one_row`,
+/// a 1-D array as a single row.
+fn rows(obj: &Bound<'_, PyAny>, name: &str, one_row: bool) -> PyResult<Vec<Vec<f64>>> {
+    let (data, shape) = float_array(obj, name)?;
+    let rows = match *shape.as_slice() {
+        [_] if one_row => vec![data],
+        [_, 0] => vec![Vec::new(); shape[0]],
+        [_, w] => data.chunks(w).map(<[f64]>::to_vec).collect(),
+        _ => {
+            let expected = if one_row { "1-D or 2-D" } else { "2-D" };
+            return Err(wrong_ndim(name, shape.len(), expected));
+        }
+    };
+    finite(rows, name)
+}
+
+/// `obj` as one vector (a 1-D array).
+fn vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    let (data, shape) = float_array(obj, name)?;
+    if shape.len() != 1 {
+        return Err(wrong_ndim(name, shape.len(), "1-D"));
+    }
+    Ok(finite(vec![data], name)?.remove(0))
+}
+
+/// Rows as the CSV table the CLI would read: columns named by their index.
+fn table(rows: Vec<Vec<f64>>) -> Table {
+    let width = rows.first().map_or(0, Vec::len);
+    Table {
+        header: (0..width).map(|j| j.to_string()).collect(),
+        rows,
+    }
+}
+
+/// A count or seed given from Python (a negative number is a `ValueError`).
+fn whole<T: TryFrom<i128>>(value: i128, name: &str) -> PyResult<T> {
+    T::try_from(value).map_err(|_| value_error(format!("{name}: {value} is out of range")))
+}
+
+fn input_rows(inputs: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<Table>> {
+    inputs.map(|u| rows(u, name, true).map(table)).transpose()
+}
+
+fn read_inputs(
+    inputs: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    model: &model::Model,
+) -> PyResult<Option<Inputs>> {
+    input_rows(inputs, name)?
+        .map(|t| Inputs::from_table(t, name, model).map_err(value_error))
+        .transpose()
+}
+
+fn read_states(states: &Bound<'_, PyAny>, model: &model::Model) -> PyResult<Vec<usize>> {
+    let (data, shape) = float_array(states, "states")?;
+    if shape.len() != 1 {
+        return Err(wrong_ndim("states", shape.len(), "1-D"));
+    }
+    let t = table(finite(
+        data.into_iter().map(|s| vec![s]).collect(),
+        "states",
+    )?);
+    states::from_table(&t, "states", model.num_states()).map_err(value_error)
+}
+
+/// `data` (row-major) as an array of `shape`.
+fn array<'py>(py: Python<'py>, data: Vec<f64>, shape: &[usize]) -> PyResult<Array<'py>> {
+    PyArray1::from_vec(py, data).reshape(shape)
+}
+
+/// A read-only copy of `data` (row-major) as an array of `shape`.
+fn frozen<'py>(py: Python<'py>, data: Vec<f64>, shape: &[usize]) -> PyResult<Array<'py>> {
+    let a = array(py, data, shape)?;
+    a.call_method1("setflags", (false,))?;
+    Ok(a)
+}
+
+/// A trajectory as `(reference (T, E), covariance (T, D, D))`.
+fn trajectory_arrays<'py>(
+    py: Python<'py>,
+    traj: &trajectory::Trajectory,
+) -> PyResult<(Array<'py>, Array<'py>)> {
+    let (t, d, e) = (traj.len(), traj.dim(), traj.emission_dim());
+    Ok((
+        array(py, traj.zeta_hat().to_vec(), &[t, e])?,
+        array(py, traj.position_covariances().to_vec(), &[t, d, d])?,
+    ))
+}
+
+/// An ADHSMM as the model file `adhsmm/1` holds it (eq. 2-9, 12).
+#[pyclass(module = "adhsmm", frozen)]
+struct Model {
+    inner: Arc<model::Model>,
+}
+
+#[pymethods]
+impl Model {
+    /// Number of states K.
+    #[getter]
+    fn num_states(&self) -> usize {
+        self.inner.num_states()
+    }
+
+    /// Derivative blocks per observation (1: x, 2: x, dx, 3: x, dx, ddx; eq. 10-12).
+    #[getter]
+    fn nb_deriv(&self) -> usize {
+        self.inner.nb_deriv()
+    }
+
+    /// Time step of the demonstrations (s).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.dt()
+    }
+
+    /// Dimension of the duration input u (0 without input).
+    #[getter]
+    fn input_dim(&self) -> usize {
+        self.inner.input_dim()
+    }
+
+    /// Position dimension D.
+    #[getter]
+    fn dim(&self) -> usize {
+        self.inner.position_dim()
+    }
+
+    /// Observation dimension E = D * nb_deriv.
+    #[getter]
+    fn emission_dim(&self) -> usize {
+        self.inner.emission_dim()
+    }
+
+    /// Initial state probabilities Pi, shape (K,).
+    #[getter]
+    fn prior<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
+        let k = self.inner.num_states();
+        frozen(py, self.inner.prior().to_vec(), &[k])
+    }
+
+    /// Transition matrix a_{i,j}, shape (K, K).
+    #[getter]
+    fn transition<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
+        let k = self.inner.num_states();
+        frozen(py, self.inner.transition().concat(), &[k, k])
+    }
+
+    /// Emission means mu_i over [x, dx, ddx] (eq. 12), shape (K, E).
+    #[getter]
+    fn means<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
+        let (k, e) = (self.inner.num_states(), self.inner.emission_dim());
+        let data = self
+            .inner
+            .emissions()
+            .iter()
+            .flat_map(|g| g.mean().iter().copied())
+            .collect();
+        frozen(py, data, &[k, e])
+    }
+
+    /// Emission covariances Sigma_i (eq. 12), shape (K, E, E).
+    #[getter]
+    fn covariances<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
+        let (k, e) = (self.inner.num_states(), self.inner.emission_dim());
+        // nalgebra is column-major; a covariance is symmetric, but copy row by row anyway.
+        let data = self
+            .inner
+            .emissions()
+            .iter()
+            .flat_map(|g| g.cov().transpose().iter().copied().collect::<Vec<_>>())
+            .collect();
+        frozen(py, data, &[k, e, e])
+    }
+
+    /// Writes the model file (the CLI's `adhsmm/1` file, byte for byte).
+    fn save(&self, path: PathBuf) -> PyResult<()> {
+        self.inner.save(&path).map_err(value_error)
+    }
+
+    /// The model file's text.
+    fn to_json(&self) -> String {
+        self.inner.to_json()
+    }
+
+    /// The duration of every state given the input u (eq. 5-9): mean and
+    /// variance of log d, and dmax (SPEC 2), each of shape (K,).
+    #[pyo3(signature = (u=None))]
+    fn durations<'py>(
+        &self,
+        py: Python<'py>,
+        u: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Vector<'py>, Vector<'py>, Vector<'py>)> {
+        let u = match u {
+            Some(u) => vec![vector(u, "u")?],
+            None => vec![Vec::new()],
+        };
+        let inputs = Inputs::from_table(table(u), "u", &self.inner).map_err(value_error)?;
+        let rows = durations::at(&self.inner, &inputs, 0).map_err(value_error)?;
+        let col = |j: usize| PyArray1::from_vec(py, rows.iter().map(|r| r[j]).collect());
+        Ok((col(0), col(1), col(2)))
+    }
+
+    /// The rescaled forward variable h_t of eq. (2)-(3), shape (T, K);
+    /// T = rows of obs, else of a several-row input, else steps.
+    #[pyo3(signature = (obs=None, inputs=None, steps=None))]
+    fn forward<'py>(
+        &self,
+        py: Python<'py>,
+        obs: Option<&Bound<'py, PyAny>>,
+        inputs: Option<&Bound<'py, PyAny>>,
+        steps: Option<i128>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let m = &self.inner;
+        let obs = obs
+            .map(|o| {
+                forward::observations(table(rows(o, "obs", false)?), "obs", m).map_err(value_error)
+            })
+            .transpose()?;
+        let inputs = read_inputs(inputs, "inputs", m)?;
+        let steps = steps.map(|s| whole(s, "steps")).transpose()?;
+        let h = py
+            .detach(|| forward::compute(m, obs.as_deref(), inputs.as_ref(), steps))
+            .map_err(value_error)?;
+        let k = m.num_states();
+        let data: Vec<f64> = h.rows().flatten().copied().collect();
+        PyArray1::from_vec(py, data).reshape([h.len(), k])
+    }
+
+    /// The state sequence without observations (argmax of h_t, eq. 3) and
+    /// its retrieved trajectory (eq. 19-20): states (T,), reference (T, E),
+    /// covariance (T, D, D).
+    #[pyo3(signature = (inputs=None, steps=None, scale=1.0))]
+    fn reproduce<'py>(
+        &self,
+        py: Python<'py>,
+        inputs: Option<&Bound<'py, PyAny>>,
+        steps: Option<i128>,
+        scale: f64,
+    ) -> PyResult<(Bound<'py, PyArray1<i64>>, Array<'py>, Array<'py>)> {
+        let m = &self.inner;
+        let inputs = read_inputs(inputs, "inputs", m)?;
+        let steps = steps.map(|s| whole(s, "steps")).transpose()?;
+        let (states, traj) = py
+            .detach(|| -> Result<_, CliError> {
+                let rep = reproduce::states(m, inputs.as_ref(), steps)?;
+                let traj = retrieve::retrieve(m, &rep.states, scale)?;
+                Ok((rep.states, traj))
+            })
+            .map_err(value_error)?;
+        let states = PyArray1::from_vec(py, states.iter().map(|&s| s as i64).collect());
+        let (reference, cov) = trajectory_arrays(py, &traj)?;
+        Ok((states, reference, cov))
+    }
+
+    /// The most likely trajectory of a state sequence and its covariance
+    /// (eq. 19-20, covariance scaled by sigma = scale): reference (T, E)
+    /// [x, dx, ddx] and the position block Sigma^x_t (T, D, D).
+    #[pyo3(signature = (states, scale=1.0))]
+    fn retrieve<'py>(
+        &self,
+        py: Python<'py>,
+        states: &Bound<'py, PyAny>,
+        scale: f64,
+    ) -> PyResult<(Array<'py>, Array<'py>)> {
+        let m = &self.inner;
+        let states = read_states(states, m)?;
+        let traj = py
+            .detach(|| retrieve::retrieve(m, &states, scale))
+            .map_err(value_error)?;
+        trajectory_arrays(py, &traj)
+    }
+
+    /// Infinite-horizon LQR gains K_t (eq. 21-22, Q_t = diag((Sigma^x_t)^-1, 0),
+    /// R = r I) tracking the retrieved trajectory, shape (T, D, 2D).
+    #[pyo3(signature = (states, r, scale=1.0))]
+    fn lqr_gains<'py>(
+        &self,
+        py: Python<'py>,
+        states: &Bound<'py, PyAny>,
+        r: f64,
+        scale: f64,
+    ) -> PyResult<Array<'py>> {
+        let m = &self.inner;
+        let states = read_states(states, m)?;
+        let (t, d) = (states.len(), m.position_dim());
+        let k = py
+            .detach(|| -> Result<Vec<f64>, CliError> {
+                let traj = retrieve::retrieve(m, &states, scale)?;
+                Ok(gains::tracker(&traj, m.dt(), r, false)?.gains().to_vec())
+            })
+            .map_err(value_error)?;
+        array(py, k, &[t, d, 2 * d])
+    }
+
+    fn __repr__(&self) -> String {
+        let m = &self.inner;
+        format!(
+            "adhsmm.Model(num_states={}, dim={}, nb_deriv={}, dt={:?}, input_dim={})",
+            m.num_states(),
+            m.position_dim(),
+            m.nb_deriv(),
+            m.dt(),
+            m.input_dim()
+        )
+    }
+}
+
+/// The online forward filter: one step of eq. (3) per call.
+#[pyclass(module = "adhsmm")]
+struct Filter {
+    // Declared first, so dropped before the model it borrows.
+    filter: hsmm::Filter<'static, gauss::Gaussian, duration::Duration>,
+    vanished: bool,
+    _model: Arc<Adhsmm>,
+}
+
+#[pymethods]
+impl Filter {
+    #[new]
+    fn new(model: &Model) -> Self {
+        let hsmm = Arc::new(Adhsmm::from_model(&model.inner));
+        // SAFETY: the Adhsmm lives on the heap behind an Arc that this
+        // struct owns and drops after `filter` (field order); it is never
+        // mutated or moved, so the reference stays valid as long as `filter`.
+        let borrowed: &'static Adhsmm = unsafe { &*Arc::as_ptr(&hsmm) };
+        Filter {
+            filter: hsmm::Filter::new(borrowed),
+            vanished: false,
+            _model: hsmm,
+        }
+    }
+
+    /// Advances one step: h_t of eq. (3) given the observation zeta_t
+    /// (None: every N_{t,i} = 1) and the input u_t (None for a model
+    /// without input), shape (K,). When every alpha_t is 0 the last h is
+    /// returned and `vanished` is True.
+    #[pyo3(signature = (observation=None, input=None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        observation: Option<&Bound<'py, PyAny>>,
+        input: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Vector<'py>> {
+        let x = observation.map(|o| vector(o, "observation")).transpose()?;
+        let u = input.map(|u| vector(u, "input")).transpose()?;
+        let step = self
+            .filter
+            .step(x.as_deref(), u.as_deref().unwrap_or_default())
+            .map_err(value_error)?;
+        self.vanished = step.vanished;
+        Ok(PyArray1::from_slice(py, step.h))
+    }
+
+    /// The last h (the prior before the first step), shape (K,).
+    #[getter]
+    fn h<'py>(&self, py: Python<'py>) -> Vector<'py> {
+        PyArray1::from_slice(py, self.filter.h())
+    }
+
+    /// Whether the last step found every alpha_t = 0 (h was kept).
+    #[getter]
+    fn vanished(&self) -> bool {
+        self.vanished
+    }
+
+    /// Number of steps done.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.filter.steps()
+    }
+}
+
+/// Learns a model from demonstrations (`adhsmm fit`): each a 2-D array,
+/// rows = time steps; the columns `input_cols` are the input u, all others
+/// positions; velocities and accelerations by forward differences (eq. 10-11).
+#[pyfunction]
+#[pyo3(name = "fit", signature = (demos, states, nb_deriv, dt, input_cols=None, duration_components=1, topology="left-right", seed=0))]
+#[allow(clippy::too_many_arguments)]
+fn fit_model(
+    py: Python<'_>,
+    demos: Vec<Bound<'_, PyAny>>,
+    states: i128,
+    nb_deriv: i128,
+    dt: f64,
+    input_cols: Option<Vec<i128>>,
+    duration_components: i128,
+    topology: &str,
+    seed: i128,
+) -> PyResult<Model> {
+    let args = fit::FitArgs {
+        states: whole(states, "states")?,
+        nb_deriv: whole(nb_deriv, "nb_deriv")?,
+        dt,
+        duration_components: whole(duration_components, "duration_components")?,
+        input_cols: input_cols
+            .unwrap_or_default()
+            .iter()
+            .map(|c| c.to_string())
+            .collect(),
+        topology: topology.parse::<Topology>().map_err(value_error)?,
+        seed: whole(seed, "seed")?,
+        out: PathBuf::new(),
+        demos: Vec::new(),
+    };
+    if demos.is_empty() {
+        return Err(value_error("no demonstration given"));
+    }
+    let tables = demos
+        .iter()
+        .enumerate()
+        .map(|(n, d)| {
+            let name = format!("demos[{n}]");
+            Ok((name.clone(), table(rows(d, &name, false)?)))
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    let fitted = py
+        .detach(|| fit::from_tables(&args, &tables))
+        .map_err(value_error)?;
+    Ok(Model {
+        inner: Arc::new(fitted.model),
+    })
+}
+
+/// Reads a model file (`adhsmm/1`, validated as the CLI does).
+#[pyfunction]
+fn load(path: PathBuf) -> PyResult<Model> {
+    let m = model::Model::load(&path).map_err(value_error)?;
+    Ok(Model { inner: Arc::new(m) })
+}
+
+#[pymodule]
+fn _adhsmm(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Model>()?;
+    m.add_class::<Filter>()?;
+    m.add_function(wrap_pyfunction!(fit_model, m)?)?;
+    m.add_function(wrap_pyfunction!(load, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,150 @@
+"""Bad input raises ValueError with the message the CLI prints for the same
+input (a file's path replaced by the argument's name), never a crash."""
+
+import json
+
+import numpy as np
+import pytest
+
+import adhsmm
+from conftest import write_csv
+
+
+def refused(call, *args, **kwargs):
+    with pytest.raises(ValueError) as e:
+        call(*args, **kwargs)
+    message = str(e.value)
+    assert "\n" not in message and message
+    return message
+
+
+def test_bad_model_files(files, tmp_path, cli):
+    doc = json.loads(files["lasa_model"].read_text())
+    doc["emissions"][3]["cov"] = [[1.0, 2.0], [2.0, 1.0]] + doc["emissions"][3]["cov"][2:]
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(doc))
+    expected = cli.error("forward", "--model", bad, "--steps", 3)
+    assert "emissions[3].cov" in expected
+    assert refused(adhsmm.load, bad) == expected
+    missing = tmp_path / "missing.json"
+    assert refused(adhsmm.load, missing) == cli.error("forward", "--model", missing, "--steps", 3)
+    text = tmp_path / "text.json"
+    text.write_text("not json")
+    assert refused(adhsmm.load, str(text)) == cli.error("forward", "--model", text, "--steps", 3)
+
+
+def test_forward_errors(files, tmp_path, cli):
+    m = files["reach_model"]
+    model = adhsmm.load(m)
+    obs = np.zeros((5, 3))
+    opath = write_csv(tmp_path / "obs", ["a", "b", "c"], obs)
+    assert refused(model.forward, obs=obs) == cli.error(
+        "forward", "--model", m, "--obs", opath
+    ).replace(str(opath), "obs")
+    u = np.ones((4, 1))
+    upath = write_csv(tmp_path / "inputs", ["u"], u)
+    assert refused(model.forward, inputs=u, steps=7) == cli.error(
+        "forward", "--model", m, "--input", upath, "--steps", 7
+    )
+    assert refused(model.forward, inputs=np.ones((4, 2))) == cli.error(
+        "forward", "--model", m,
+        "--input", write_csv(tmp_path / "inputs", ["u", "v"], np.ones((4, 2))),
+    ).replace(str(tmp_path / "inputs"), "inputs")
+    assert refused(model.forward) == cli.error("forward", "--model", m)
+    assert refused(model.forward, inputs=[1.0], steps=0) == cli.error(
+        "forward", "--model", m, "--input", write_csv(tmp_path / "u1", ["u"], [[1.0]]),
+        "--steps", 0,
+    )
+    lasa = adhsmm.load(files["lasa_model"])
+    assert refused(lasa.forward, steps=20000) == cli.error(
+        "forward", "--model", files["lasa_model"], "--steps", 20000
+    )
+    assert "vanish" in refused(lasa.forward, steps=20000)
+    # Not CSV-expressible: values the CLI's parser refuses, shapes, types.
+    assert "is not a finite number" in refused(model.forward, inputs=[[1.0], [np.nan]])
+    assert "inputs line 3" in refused(model.forward, inputs=[[1.0], [np.nan]])
+    assert "3-D" in refused(model.forward, obs=np.zeros((2, 2, 2)))
+    assert "obs" in refused(model.forward, obs=[["a", "b"]])
+    assert "steps" in refused(model.forward, inputs=[1.0], steps=-1)
+
+
+def test_retrieve_and_lqr_errors(files, tmp_path, cli):
+    m = files["lasa_model"]
+    model = adhsmm.load(m)
+    states = np.array([0, 1, 6, 2])
+    spath = write_csv(tmp_path / "states", ["state"], states[:, None])
+    expected = cli.error("retrieve", "--model", m, "--states", spath)
+    assert refused(model.retrieve, states) == expected.replace(str(spath), "states")
+    assert refused(model.retrieve, [0, 1.5]).startswith("states line 3")
+    assert refused(model.retrieve, [0, -1]).startswith("states line 3")
+    assert "1-D" in refused(model.retrieve, [[0, 1]])
+    ok = write_csv(tmp_path / "ok", ["state"], [[0], [1], [1]])
+    assert refused(model.retrieve, [0, 1, 1], scale=-1.0) == cli.error(
+        "retrieve", "--model", m, "--states", ok, "--scale", -1
+    )
+    assert refused(model.lqr_gains, [0, 1, 1], 0.0) == cli.error(
+        "lqr", "--model", m, "--states", ok, "--r", 0
+    )
+    assert refused(model.lqr_gains, [0, 1, 1], float("nan")) == cli.error(
+        "lqr", "--model", m, "--states", ok, "--r", "NaN"
+    )
+
+
+def test_durations_and_reproduce_errors(files, tmp_path, cli):
+    m = files["reach_model"]
+    model = adhsmm.load(m)
+    upath = write_csv(tmp_path / "u", ["u", "v"], [[1.0, 2.0]])
+    assert refused(model.durations, [1.0, 2.0]) == cli.error(
+        "durations", "--model", m, "--input", upath
+    ).replace(str(upath), "u")
+    assert "u: 0 columns" in refused(model.durations)
+    huge = write_csv(tmp_path / "huge", ["u"], [[1e300]])
+    assert refused(model.durations, [1e300]) == cli.error(
+        "durations", "--model", m, "--input", huge
+    ).replace(str(huge), "u")
+    lasa = files["lasa_model"]
+    assert refused(adhsmm.load(lasa).reproduce, steps=0) == cli.error(
+        "reproduce", "--model", lasa, "--steps", 0
+    )
+    assert refused(model.reproduce, inputs=[[1.0, 2.0]]) == cli.error(
+        "reproduce", "--model", m, "--input", upath
+    ).replace(str(upath), "inputs")
+
+
+def test_fit_errors(files, tmp_path, cli):
+    demos = files["lasa_demos"]
+    dt = files["lasa_dt"]
+    fargs = ["--dt", dt, "--out", tmp_path / "x.json", *files["lasa_files"]]
+    assert refused(adhsmm.fit, demos, 0, 2, dt) == cli.error(
+        "fit", "--states", 0, "--nb-deriv", 2, *fargs
+    )
+    assert refused(adhsmm.fit, demos, 4, 4, dt) == cli.error(
+        "fit", "--states", 4, "--nb-deriv", 4, *fargs
+    )
+    assert refused(adhsmm.fit, demos, 4, 2, -1.0) == cli.error(
+        "fit", "--states", 4, "--nb-deriv", 2, "--dt", -1, "--out", tmp_path / "x.json",
+        *files["lasa_files"],
+    )
+    assert refused(adhsmm.fit, demos, 4, 2, dt, duration_components=0) == cli.error(
+        "fit", "--states", 4, "--nb-deriv", 2, "--duration-components", 0, *fargs
+    )
+    assert "topology" in refused(adhsmm.fit, demos, 4, 2, dt, topology="ring")
+    assert refused(adhsmm.fit, demos, 4, 2, dt, input_cols=[5]) == cli.error(
+        "fit", "--states", 4, "--nb-deriv", 2, "--input-cols", "5", *fargs
+    ).replace(str(files["lasa_files"][0]), "demos[0]")
+    assert refused(adhsmm.fit, [], 4, 2, dt) == "no demonstration given"
+    assert "states" in refused(adhsmm.fit, demos, -3, 2, dt)
+    assert "demos[1]" in refused(adhsmm.fit, [demos[0], demos[1][:, 0]], 4, 2, dt)
+    assert "demos[0] line 2" in refused(adhsmm.fit, [np.full((30, 2), np.inf)], 2, 2, dt)
+
+
+def test_filter_errors(files):
+    model = adhsmm.load(files["reach_model"])
+    f = adhsmm.Filter(model)
+    assert "input" in refused(f.step)
+    assert "observation" in refused(f.step, [1.0, 2.0, 3.0], [1.0])
+    assert "observation" in refused(f.step, [np.nan, 0.0], [1.0])
+    # Refused steps leave the filter as it was.
+    assert f.steps == 0
+    f.step([0.0, 0.0], [1.0])
+    assert f.steps == 1
