@@ -173,7 +173,7 @@ def test_long_computations_release_the_gil(files):
     done = threading.Event()
     ticks = []
 
-    states = np.repeat(np.arange(6), 20000)
+    states = np.repeat(np.arange(6), 50000)
 
     def work():
         model.retrieve(states)
