@@ -54,20 +54,20 @@ fn wrong_ndim(name: &str, ndim: usize, expected: &str) -> PyErr {
     value_error(format!("{name}: a {ndim}-D array, expected {expected}"))
 }
 
-/// `obj` as rows: a 2-D array (rows = time steps), or, where `one_row`,
-/// a 1-D array as a single row.
-fn rows(obj: &Bound<'_, PyAny>, name: &str, one_row: bool) -> PyResult<Vec<Vec<f64>>> {
+/// `obj` as the CSV table the CLI would read: a 2-D array (rows = time
+/// steps), or, where `one_row`, a 1-D array as a single row.
+fn rows(obj: &Bound<'_, PyAny>, name: &str, one_row: bool) -> PyResult<Table> {
     let (data, shape) = float_array(obj, name)?;
-    let rows = match *shape.as_slice() {
-        [_] if one_row => vec![data],
-        [_, 0] => vec![Vec::new(); shape[0]],
-        [_, w] => data.chunks(w).map(<[f64]>::to_vec).collect(),
+    let (rows, width) = match *shape.as_slice() {
+        [w] if one_row => (vec![data], w),
+        [n, 0] => (vec![Vec::new(); n], 0),
+        [_, w] => (data.chunks(w).map(<[f64]>::to_vec).collect(), w),
         _ => {
             let expected = if one_row { "1-D or 2-D" } else { "2-D" };
             return Err(wrong_ndim(name, shape.len(), expected));
         }
     };
-    finite(rows, name)
+    Ok(table(finite(rows, name)?, width))
 }
 
 /// `obj` as one vector (a 1-D array).
@@ -79,9 +79,8 @@ fn vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
     Ok(finite(vec![data], name)?.remove(0))
 }
 
-/// Rows as the CSV table the CLI would read: columns named by their index.
-fn table(rows: Vec<Vec<f64>>) -> Table {
-    let width = rows.first().map_or(0, Vec::len);
+/// Rows of `width` values as a CSV table: columns named by their index.
+fn table(rows: Vec<Vec<f64>>, width: usize) -> Table {
     Table {
         header: (0..width).map(|j| j.to_string()).collect(),
         rows,
@@ -94,7 +93,7 @@ fn whole<T: TryFrom<i128>>(value: i128, name: &str) -> PyResult<T> {
 }
 
 fn input_rows(inputs: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<Table>> {
-    inputs.map(|u| rows(u, name, true).map(table)).transpose()
+    inputs.map(|u| rows(u, name, true)).transpose()
 }
 
 fn read_inputs(
@@ -112,10 +111,10 @@ fn read_states(states: &Bound<'_, PyAny>, model: &model::Model) -> PyResult<Vec<
     if shape.len() != 1 {
         return Err(wrong_ndim("states", shape.len(), "1-D"));
     }
-    let t = table(finite(
-        data.into_iter().map(|s| vec![s]).collect(),
-        "states",
-    )?);
+    let t = table(
+        finite(data.into_iter().map(|s| vec![s]).collect(), "states")?,
+        1,
+    );
     states::from_table(&t, "states", model.num_states()).map_err(value_error)
 }
 
@@ -247,10 +246,12 @@ impl Model {
         u: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Vector<'py>, Vector<'py>, Vector<'py>)> {
         let u = match u {
-            Some(u) => vec![vector(u, "u")?],
-            None => vec![Vec::new()],
+            Some(u) => vector(u, "u")?,
+            None => Vec::new(),
         };
-        let inputs = Inputs::from_table(table(u), "u", &self.inner).map_err(value_error)?;
+        let width = u.len();
+        let inputs =
+            Inputs::from_table(table(vec![u], width), "u", &self.inner).map_err(value_error)?;
         let rows = durations::at(&self.inner, &inputs, 0).map_err(value_error)?;
         let col = |j: usize| PyArray1::from_vec(py, rows.iter().map(|r| r[j]).collect());
         Ok((col(0), col(1), col(2)))
@@ -268,9 +269,7 @@ impl Model {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let m = &self.inner;
         let obs = obs
-            .map(|o| {
-                forward::observations(table(rows(o, "obs", false)?), "obs", m).map_err(value_error)
-            })
+            .map(|o| forward::observations(rows(o, "obs", false)?, "obs", m).map_err(value_error))
             .transpose()?;
         let inputs = read_inputs(inputs, "inputs", m)?;
         let steps = steps.map(|s| whole(s, "steps")).transpose()?;
@@ -466,7 +465,8 @@ fn fit_model(
         .enumerate()
         .map(|(n, d)| {
             let name = format!("demos[{n}]");
-            Ok((name.clone(), table(rows(d, &name, false)?)))
+            let t = rows(d, &name, false)?;
+            Ok((name, t))
         })
         .collect::<PyResult<Vec<_>>>()?;
     let fitted = py

@@ -148,3 +148,17 @@ def test_filter_errors(files):
     assert f.steps == 0
     f.step([0.0, 0.0], [1.0])
     assert f.steps == 1
+
+
+def test_empty_arrays_are_files_without_rows(files, tmp_path, cli):
+    m = files["lasa_model"]
+    model = adhsmm.load(m)
+    opath = write_csv(tmp_path / "obs", ["a", "b", "c", "d"], np.zeros((0, 4)))
+    assert refused(model.forward, obs=np.zeros((0, 4))) == cli.error(
+        "forward", "--model", m, "--obs", opath
+    ).replace(str(opath), "obs")
+    spath = tmp_path / "states"
+    spath.write_text("state\n")
+    assert refused(model.retrieve, []) == cli.error(
+        "retrieve", "--model", m, "--states", spath
+    ).replace(str(spath), "states")
