@@ -6,8 +6,9 @@
 //! Long computations run without the GIL.
 
 use adhsmm_cli::{durations, fit, forward, gains, reproduce, retrieve, states, CliError, Inputs};
+use csv_table::{CsvError, Table};
 use hsmm::{Adhsmm, Topology};
-use model::{ModelError, Table};
+use model_file::{AdhsmmModel, ModelFile};
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -40,7 +41,7 @@ fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<us
 fn finite(rows: Vec<Vec<f64>>, name: &str) -> PyResult<Vec<Vec<f64>>> {
     for (t, row) in rows.iter().enumerate() {
         if let Some(c) = row.iter().position(|v| !v.is_finite()) {
-            return Err(value_error(ModelError::Csv {
+            return Err(value_error(CsvError::Csv {
                 source_name: name.into(),
                 line: t + 2,
                 reason: format!("column {}: {:?} is not a finite number", c + 1, row[c]),
@@ -99,14 +100,14 @@ fn input_rows(inputs: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<
 fn read_inputs(
     inputs: Option<&Bound<'_, PyAny>>,
     name: &str,
-    model: &model::Model,
+    model: &AdhsmmModel,
 ) -> PyResult<Option<Inputs>> {
     input_rows(inputs, name)?
         .map(|t| Inputs::from_table(t, name, model).map_err(value_error))
         .transpose()
 }
 
-fn read_states(states: &Bound<'_, PyAny>, model: &model::Model) -> PyResult<Vec<usize>> {
+fn read_states(states: &Bound<'_, PyAny>, model: &AdhsmmModel) -> PyResult<Vec<usize>> {
     let (data, shape) = float_array(states, "states")?;
     if shape.len() != 1 {
         return Err(wrong_ndim("states", shape.len(), "1-D"));
@@ -145,7 +146,7 @@ fn trajectory_arrays<'py>(
 /// An ADHSMM as the model file `adhsmm/1` holds it (eq. 2-9, 12).
 #[pyclass(module = "adhsmm", frozen)]
 struct Model {
-    inner: Arc<model::Model>,
+    inner: Arc<ModelFile>,
 }
 
 #[pymethods]
@@ -153,59 +154,63 @@ impl Model {
     /// Number of states K.
     #[getter]
     fn num_states(&self) -> usize {
-        self.inner.num_states()
+        self.inner.model.num_states()
     }
 
     /// Derivative blocks per observation (1: x, 2: x, dx, 3: x, dx, ddx; eq. 10-12).
     #[getter]
     fn nb_deriv(&self) -> usize {
-        self.inner.nb_deriv()
+        self.inner.model.nb_deriv().get()
     }
 
     /// Time step of the demonstrations (s).
     #[getter]
     fn dt(&self) -> f64 {
-        self.inner.dt()
+        self.inner.model.dt()
     }
 
     /// Dimension of the duration input u (0 without input).
     #[getter]
     fn input_dim(&self) -> usize {
-        self.inner.input_dim()
+        self.inner.model.input_dim()
     }
 
     /// Position dimension D.
     #[getter]
     fn dim(&self) -> usize {
-        self.inner.position_dim()
+        self.inner.model.position_dim()
     }
 
     /// Observation dimension E = D * nb_deriv.
     #[getter]
     fn emission_dim(&self) -> usize {
-        self.inner.emission_dim()
+        self.inner.model.emission_dim()
     }
 
     /// Initial state probabilities Pi, shape (K,).
     #[getter]
     fn prior<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
-        let k = self.inner.num_states();
-        frozen(py, self.inner.prior().to_vec(), &[k])
+        let k = self.inner.model.num_states();
+        frozen(py, self.inner.model.prior().to_vec(), &[k])
     }
 
     /// Transition matrix a_{i,j}, shape (K, K).
     #[getter]
     fn transition<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
-        let k = self.inner.num_states();
-        frozen(py, self.inner.transition().concat(), &[k, k])
+        let k = self.inner.model.num_states();
+        frozen(py, self.inner.model.transition().concat(), &[k, k])
     }
 
     /// Emission means mu_i over [x, dx, ddx] (eq. 12), shape (K, E).
     #[getter]
     fn means<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
-        let (k, e) = (self.inner.num_states(), self.inner.emission_dim());
+        let (k, e) = (
+            self.inner.model.num_states(),
+            self.inner.model.emission_dim(),
+        );
         let data = self
             .inner
+            .model
             .emissions()
             .iter()
             .flat_map(|g| g.mean().iter().copied())
@@ -216,10 +221,14 @@ impl Model {
     /// Emission covariances Sigma_i (eq. 12), shape (K, E, E).
     #[getter]
     fn covariances<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
-        let (k, e) = (self.inner.num_states(), self.inner.emission_dim());
+        let (k, e) = (
+            self.inner.model.num_states(),
+            self.inner.model.emission_dim(),
+        );
         // nalgebra is column-major; a covariance is symmetric, but copy row by row anyway.
         let data = self
             .inner
+            .model
             .emissions()
             .iter()
             .flat_map(|g| g.cov().transpose().iter().copied().collect::<Vec<_>>())
@@ -250,9 +259,9 @@ impl Model {
             None => Vec::new(),
         };
         let width = u.len();
-        let inputs =
-            Inputs::from_table(table(vec![u], width), "u", &self.inner).map_err(value_error)?;
-        let rows = durations::at(&self.inner, &inputs, 0).map_err(value_error)?;
+        let inputs = Inputs::from_table(table(vec![u], width), "u", &self.inner.model)
+            .map_err(value_error)?;
+        let rows = durations::at(&self.inner.model, &inputs, 0).map_err(value_error)?;
         let col = |j: usize| PyArray1::from_vec(py, rows.iter().map(|r| r[j]).collect());
         Ok((col(0), col(1), col(2)))
     }
@@ -267,7 +276,7 @@ impl Model {
         inputs: Option<&Bound<'py, PyAny>>,
         steps: Option<i128>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let m = &self.inner;
+        let m = &self.inner.model;
         let obs = obs
             .map(|o| forward::observations(rows(o, "obs", false)?, "obs", m).map_err(value_error))
             .transpose()?;
@@ -292,7 +301,7 @@ impl Model {
         steps: Option<i128>,
         scale: f64,
     ) -> PyResult<(Bound<'py, PyArray1<i64>>, Array<'py>, Array<'py>)> {
-        let m = &self.inner;
+        let m = &self.inner.model;
         let inputs = read_inputs(inputs, "inputs", m)?;
         let steps = steps.map(|s| whole(s, "steps")).transpose()?;
         let (states, traj) = py
@@ -317,7 +326,7 @@ impl Model {
         states: &Bound<'py, PyAny>,
         scale: f64,
     ) -> PyResult<(Array<'py>, Array<'py>)> {
-        let m = &self.inner;
+        let m = &self.inner.model;
         let states = read_states(states, m)?;
         let traj = py
             .detach(|| retrieve::retrieve(m, &states, scale))
@@ -335,7 +344,7 @@ impl Model {
         r: f64,
         scale: f64,
     ) -> PyResult<Array<'py>> {
-        let m = &self.inner;
+        let m = &self.inner.model;
         let states = read_states(states, m)?;
         let (t, d) = (states.len(), m.position_dim());
         let k = py
@@ -348,12 +357,12 @@ impl Model {
     }
 
     fn __repr__(&self) -> String {
-        let m = &self.inner;
+        let m = &self.inner.model;
         format!(
             "adhsmm.Model(num_states={}, dim={}, nb_deriv={}, dt={:?}, input_dim={})",
             m.num_states(),
             m.position_dim(),
-            m.nb_deriv(),
+            m.nb_deriv().get(),
             m.dt(),
             m.input_dim()
         )
@@ -363,25 +372,26 @@ impl Model {
 /// The online forward filter: one step of eq. (3) per call.
 #[pyclass(module = "adhsmm")]
 struct Filter {
-    // Declared first, so dropped before the model it borrows.
-    filter: hsmm::Filter<'static, gauss::Gaussian, duration::Duration>,
+    // Declared first, so dropped before the model file it borrows.
+    filter: hsmm::Filter<'static, gauss::Gaussian, duration::DurationKind>,
     vanished: bool,
-    _model: Arc<Adhsmm>,
+    _model: Arc<ModelFile>,
 }
 
 #[pymethods]
 impl Filter {
     #[new]
     fn new(model: &Model) -> Self {
-        let hsmm = Arc::new(Adhsmm::from_model(&model.inner));
-        // SAFETY: the Adhsmm lives on the heap behind an Arc that this
-        // struct owns and drops after `filter` (field order); it is never
-        // mutated or moved, so the reference stays valid as long as `filter`.
-        let borrowed: &'static Adhsmm = unsafe { &*Arc::as_ptr(&hsmm) };
+        let file = Arc::clone(&model.inner);
+        // SAFETY: the model file lives on the heap behind an Arc that this
+        // struct owns and drops after `filter` (field order); it is shared
+        // read-only (never mutated or moved), so the reference stays valid
+        // as long as `filter`.
+        let hsmm: &'static Adhsmm = unsafe { (*Arc::as_ptr(&file)).model.hsmm() };
         Filter {
-            filter: hsmm::Filter::new(borrowed),
+            filter: hsmm::Filter::new(hsmm),
             vanished: false,
-            _model: hsmm,
+            _model: file,
         }
     }
 
@@ -473,14 +483,14 @@ fn fit_model(
         .detach(|| fit::from_tables(&args, &tables))
         .map_err(value_error)?;
     Ok(Model {
-        inner: Arc::new(fitted.model),
+        inner: Arc::new(ModelFile::from_fitted(&fitted)),
     })
 }
 
 /// Reads a model file (`adhsmm/1`, validated as the CLI does).
 #[pyfunction]
 fn load(path: PathBuf) -> PyResult<Model> {
-    let m = model::Model::load(&path).map_err(value_error)?;
+    let m = ModelFile::load(&path).map_err(value_error)?;
     Ok(Model { inner: Arc::new(m) })
 }
 
