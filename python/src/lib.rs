@@ -247,7 +247,8 @@ impl Model {
     }
 
     /// The duration of every state given the input u (eq. 5-9): mean and
-    /// variance of log d, and dmax (SPEC 2), each of shape (K,).
+    /// variance of log d, and dmax = max(1, floor(exp(mu + 2 sqrt(var)))),
+    /// each of shape (K,).
     #[pyo3(signature = (u=None))]
     fn durations<'py>(
         &self,

@@ -75,7 +75,8 @@ def cli():
 
 
 def write_csv(path, header, rows):
-    """A CSV file as SPEC 7 has it, numbers at full precision (repr)."""
+    """A CSV file as the CLI reads it: a header row, then one row per step,
+    numbers at full precision (repr)."""
     rows = np.atleast_2d(np.asarray(rows, dtype=np.float64))
     with open(path, "w") as f:
         f.write(",".join(header) + "\n")
