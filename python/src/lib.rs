@@ -8,7 +8,7 @@
 use adhsmm_cli::{durations, fit, forward, gains, reproduce, retrieve, states, CliError, Inputs};
 use csv_table::{CsvError, Table};
 use hsmm::{Adhsmm, Topology};
-use model_file::{AdhsmmModel, ModelFile};
+use model_file::{AdhsmmFile, AdhsmmModel};
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -136,7 +136,7 @@ fn trajectory_arrays<'py>(
     py: Python<'py>,
     traj: &trajectory::Trajectory,
 ) -> PyResult<(Array<'py>, Array<'py>)> {
-    let (t, d, e) = (traj.len(), traj.dim(), traj.emission_dim());
+    let (t, d, e) = (traj.len(), traj.position_dim(), traj.emission_dim());
     Ok((
         array(py, traj.zeta_hat().to_vec(), &[t, e])?,
         array(py, traj.position_covariances().to_vec(), &[t, d, d])?,
@@ -146,7 +146,7 @@ fn trajectory_arrays<'py>(
 /// An ADHSMM as the model file `adhsmm/1` holds it (eq. 2-9, 12).
 #[pyclass(module = "adhsmm", frozen)]
 struct Model {
-    inner: Arc<ModelFile>,
+    inner: Arc<AdhsmmFile>,
 }
 
 #[pymethods]
@@ -376,7 +376,7 @@ struct Filter {
     // Declared first, so dropped before the model file it borrows.
     filter: hsmm::Filter<'static, gauss::Gaussian, duration::DurationKind>,
     vanished: bool,
-    _model: Arc<ModelFile>,
+    _model: Arc<AdhsmmFile>,
 }
 
 #[pymethods]
@@ -484,14 +484,14 @@ fn fit_model(
         .detach(|| fit::from_tables(&args, &tables))
         .map_err(value_error)?;
     Ok(Model {
-        inner: Arc::new(ModelFile::from_fitted(&fitted)),
+        inner: Arc::new(AdhsmmFile::from_fitted(&fitted)),
     })
 }
 
 /// Reads a model file (`adhsmm/1`, validated as the CLI does).
 #[pyfunction]
 fn load(path: PathBuf) -> PyResult<Model> {
-    let m = ModelFile::load(&path).map_err(value_error)?;
+    let m = AdhsmmFile::load(&path).map_err(value_error)?;
     Ok(Model { inner: Arc::new(m) })
 }
 
