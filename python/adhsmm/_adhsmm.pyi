@@ -116,6 +116,55 @@ class Filter:
     def steps(self) -> int:
         """Number of steps done."""
 
+class OnlineController:
+    """The paper's online controller (section 3.3, 4.2), one control period
+    per call: a step of the forward filter (eq. 3, durations conditioned on
+    the input), a look-ahead predictor (the filter run ahead without
+    observations, input held) giving the next ``ahead`` states, a
+    receding-horizon retrieval (eq. 19-20) over the last ``past`` and the
+    predicted states (covariance scaled by ``scale``), and the LQR command
+    of eq. (21)-(22) on the double integrator with ``R = r I`` (plus the
+    feed-forward ``ddx_hat_t`` when ``feedforward`` and nb_deriv = 3)."""
+
+    def __init__(
+        self,
+        model: Model,
+        r: float,
+        past: int = 10,
+        ahead: int = 50,
+        scale: float = 1.0,
+        feedforward: bool = False,
+    ) -> None: ...
+    def step(
+        self,
+        plant_state: ArrayLike,
+        observation: Optional[ArrayLike] = None,
+        input: Optional[ArrayLike] = None,
+    ) -> Float:
+        """One control period: the measured plant state ``xi_t = [x, dx]`` (2D,),
+        the observation ``zeta_t`` (E,) or None (every N = 1) and the input
+        ``u_t`` (input_dim,) or None give the command
+        ``nu_t = K_t ([x_hat_t, dx_hat_t] - xi_t)`` (D,), an acceleration."""
+    @property
+    def state(self) -> Optional[int]:
+        """The state followed at the last step (None before the first): in a
+        left-right model ``s_t = max(s_{t-1}, argmax_i h_t,i)``, else the argmax."""
+    @property
+    def h(self) -> Float:
+        """h_t of the last step (eq. 3), shape (K,); empty before the first."""
+    @property
+    def reference(self) -> Float:
+        """The reference ``zeta_hat_t`` of the last step (E,), from the re-planned window."""
+    @property
+    def vanished(self) -> bool:
+        """Whether every alpha_t was 0 at the last step (the state is held)."""
+    @property
+    def finished(self) -> bool:
+        """Whether the task's natural end was reached at the last step."""
+    @property
+    def steps(self) -> int:
+        """Number of steps done."""
+
 def fit(
     demos: Sequence[ArrayLike],
     states: int,

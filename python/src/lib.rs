@@ -15,6 +15,8 @@ use pyo3::prelude::*;
 use std::path::PathBuf;
 use std::sync::Arc;
 
+mod online;
+
 /// A float64 array of any shape, and one of shape (K,).
 type Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 type Vector<'py> = Bound<'py, PyArray1<f64>>;
@@ -499,6 +501,7 @@ fn load(path: PathBuf) -> PyResult<Model> {
 fn _adhsmm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add_class::<Filter>()?;
+    m.add_class::<online::OnlineController>()?;
     m.add_function(wrap_pyfunction!(fit_model, m)?)?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     Ok(())

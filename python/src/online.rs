@@ -1,0 +1,132 @@
+//! `adhsmm.OnlineController`: the paper's online controller (section 3.3,
+//! 4.2), one control period per call, for a user's own robot loop.
+
+use crate::{value_error, vector, whole, Model, Vector};
+use model_file::{AdhsmmFile, AdhsmmModel};
+use numpy::PyArray1;
+use online::{OnlineController as Controller, OnlineOptions};
+use pyo3::prelude::*;
+use std::sync::Arc;
+
+/// What the last step gave.
+#[derive(Default)]
+struct Last {
+    state: Option<usize>,
+    h: Vec<f64>,
+    reference: Vec<f64>,
+    vanished: bool,
+    finished: bool,
+}
+
+/// Every control period: one step of the forward filter (eq. 3, durations
+/// conditioned on the input), a look-ahead predictor (the filter run ahead
+/// without observations, the input held), a receding-horizon retrieval
+/// (eq. 19-20) over `past` + `ahead` steps, and the infinite-horizon LQR
+/// command (eq. 21-22) on the double integrator.
+#[pyclass(module = "adhsmm")]
+pub struct OnlineController {
+    // Declared first, so dropped before the model file it borrows.
+    ctrl: Controller<'static, gauss::Gaussian, duration::DurationKind>,
+    last: Last,
+    _model: Arc<AdhsmmFile>,
+}
+
+#[pymethods]
+impl OnlineController {
+    #[new]
+    #[pyo3(signature = (model, r, past=10, ahead=50, scale=1.0, feedforward=false))]
+    fn new(
+        model: &Model,
+        r: f64,
+        past: i128,
+        ahead: i128,
+        scale: f64,
+        feedforward: bool,
+    ) -> PyResult<Self> {
+        let (past, ahead) = (whole(past, "past")?, whole(ahead, "ahead")?);
+        let options = OnlineOptions::new(r)
+            .and_then(|o| o.with_window(past, ahead))
+            .and_then(|o| o.with_scale(scale))
+            .map_err(value_error)?
+            .with_feedforward(feedforward);
+        let file = Arc::clone(&model.inner);
+        // SAFETY: as for `Filter`: the model file lives on the heap behind
+        // an Arc that this struct owns and drops after `ctrl` (field
+        // order); it is shared read-only, never mutated or moved.
+        let m: &'static AdhsmmModel = unsafe { &(*Arc::as_ptr(&file)).model };
+        let ctrl = Controller::from_model(m, options).map_err(value_error)?;
+        Ok(OnlineController {
+            ctrl,
+            last: Last::default(),
+            _model: file,
+        })
+    }
+
+    /// One control period: the measured plant state xi_t = [x, dx] (2D,),
+    /// the observation zeta_t (E,) or None (every N = 1) and the input u_t
+    /// (None without input) give the command nu_t (D,), an acceleration:
+    /// nu_t = K_t ([x_hat_t, dx_hat_t] - xi_t) (eq. 21-22).
+    #[pyo3(signature = (plant_state, observation=None, input=None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        plant_state: &Bound<'py, PyAny>,
+        observation: Option<&Bound<'py, PyAny>>,
+        input: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Vector<'py>> {
+        let xi = vector(plant_state, "plant_state")?;
+        let x = observation.map(|o| vector(o, "observation")).transpose()?;
+        let u = input.map(|u| vector(u, "input")).transpose()?;
+        let s = self
+            .ctrl
+            .step(x.as_deref(), u.as_deref().unwrap_or_default(), &xi)
+            .map_err(value_error)?;
+        self.last = Last {
+            state: Some(s.state),
+            h: s.h.to_vec(),
+            reference: s.reference.to_vec(),
+            vanished: s.vanished,
+            finished: s.finished,
+        };
+        Ok(PyArray1::from_slice(py, s.command))
+    }
+
+    /// The state followed at the last step (None before the first): in a
+    /// left-right model s_t = max(s_{t-1}, argmax_i h_t,i), else the argmax.
+    #[getter]
+    fn state(&self) -> Option<usize> {
+        self.last.state
+    }
+
+    /// h_t of the last step (eq. 3), shape (K,); empty before the first.
+    #[getter]
+    fn h<'py>(&self, py: Python<'py>) -> Vector<'py> {
+        PyArray1::from_slice(py, &self.last.h)
+    }
+
+    /// The reference zeta_hat_t = [x, dx, ddx] of the last step (E,), from
+    /// the re-planned window (eq. 19); empty before the first.
+    #[getter]
+    fn reference<'py>(&self, py: Python<'py>) -> Vector<'py> {
+        PyArray1::from_slice(py, &self.last.reference)
+    }
+
+    /// Whether every alpha_t was 0 at the last step (the state is held).
+    #[getter]
+    fn vanished(&self) -> bool {
+        self.last.vanished
+    }
+
+    /// Whether the task's natural end was reached at the last step (a final
+    /// state most likely for its median duration).
+    #[getter]
+    fn finished(&self) -> bool {
+        self.last.finished
+    }
+
+    /// Number of steps done.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.ctrl.steps()
+    }
+}

@@ -1,0 +1,61 @@
+"""The online controller in a user's own loop: a double integrator driven
+by its commands follows the learned shape to its natural end."""
+
+import numpy as np
+import pytest
+
+import adhsmm
+from conftest import same
+
+
+def test_controller_drives_a_double_integrator_along_the_shape(files):
+    model = adhsmm.load(files["lasa_model"])
+    dt, d = model.dt, model.dim
+    ctrl = adhsmm.OnlineController(model, r=1e-4)
+    assert ctrl.state is None and ctrl.steps == 0
+    free = adhsmm.Filter(model)
+    start = files["lasa_demos"][0][0]
+    x, dx = start.copy(), np.zeros(d)
+    states, path = [], []
+    for t in range(5000):
+        nu = ctrl.step(np.concatenate([x, dx]))
+        assert nu.shape == (d,) and np.all(np.isfinite(nu))
+        # The controller's filter is the online filter (no observation).
+        if t < 50:
+            same(ctrl.h, free.step())
+        assert ctrl.reference.shape == (model.emission_dim,)
+        states.append(ctrl.state)
+        x, dx = x + dt * dx + 0.5 * dt * dt * nu, dx + dt * nu
+        path.append(x.copy())
+        if ctrl.finished:
+            break
+    assert ctrl.finished and ctrl.steps == len(states)
+    assert states == sorted(states) and states[-1] == model.num_states - 1
+    # The arm went along the demonstrated shape to near its end (the
+    # natural end comes once the final state has lasted its median).
+    demos = files["lasa_demos"]
+    end = np.mean([demo[-1] for demo in demos], axis=0)
+    extent = np.ptp(np.vstack(demos), axis=0).max()
+    assert np.linalg.norm(path[-1] - end) < 0.1 * extent
+    near = [min(np.linalg.norm(demo - p, axis=1).min() for demo in demos) for p in path]
+    assert np.mean(near) < 0.03 * extent, np.mean(near) / extent
+
+
+def test_controller_errors(files):
+    model = adhsmm.load(files["reach_model"])
+    with pytest.raises(ValueError, match="r"):
+        adhsmm.OnlineController(model, r=0.0)
+    with pytest.raises(ValueError, match="window"):
+        adhsmm.OnlineController(model, r=1.0, ahead=0)
+    with pytest.raises(ValueError, match="past"):
+        adhsmm.OnlineController(model, r=1.0, past=-1)
+    ctrl = adhsmm.OnlineController(model, r=1e-3)
+    with pytest.raises(ValueError, match="plant state"):
+        ctrl.step([0.0, 0.0, 0.0], input=[1.0])
+    with pytest.raises(ValueError, match="input"):
+        ctrl.step([0.0, 0.0])
+    with pytest.raises(ValueError, match="plant_state"):
+        ctrl.step([np.nan, 0.0], input=[1.0])
+    assert ctrl.steps == 0
+    assert ctrl.step([0.0, 0.0], input=[1.0]).shape == (1,)
+    assert ctrl.steps == 1
