@@ -25,7 +25,7 @@ pub fn run(model: &Model, inputs: &Inputs, out: &mut Csv) -> Result<(), CliError
 }
 
 /// `[mu, var, dmax]` of every state at step `t`: eq. (5)-(9) at `u_t`, and
-/// `dmax` of SPEC section 2 with all its digits (a whole number).
+/// `dmax` (docs/CONVENTIONS.md, section 2) with all its digits (a whole number).
 pub fn at(model: &Model, inputs: &Inputs, t: usize) -> Result<Vec<[f64; 3]>, CliError> {
     let u = inputs
         .at(t)

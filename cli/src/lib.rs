@@ -1,4 +1,4 @@
-//! The subcommands of `adhsmm` (SPEC section 8) as functions: the binary
+//! The subcommands of `adhsmm` (docs/CONVENTIONS.md, section 8) as functions: the binary
 //! parses the arguments and calls them; the Python package (`python/`)
 //! calls the same functions on arrays, so both give the same numbers and
 //! the same one-line error messages.
