@@ -4,15 +4,52 @@ use crate::CliError;
 use csv_table::Table;
 use duration::DurationKind;
 use gauss::Gaussian;
-use hsmm::{fit, FitOptions, Fitted, Recording, Topology};
+use hsmm::{fit, FitOptions, Fitted, Recording, StatesSelection, Topology};
 use std::path::PathBuf;
+use std::str::FromStr;
+
+/// `--states`: a number K, or `auto[:MIN-MAX]` (default range 2-12).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum States {
+    /// K states.
+    Fixed(usize),
+    /// The K in `min..=max` of the lowest BIC.
+    Auto { min: usize, max: usize },
+}
+
+/// The range `auto` tries without one.
+const AUTO_RANGE: (usize, usize) = (2, 12);
+
+impl FromStr for States {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("{s:?} is not a number of states or auto[:MIN-MAX]");
+        let Some(rest) = s.strip_prefix("auto") else {
+            return s.parse().map(States::Fixed).map_err(|_| bad());
+        };
+        let (min, max) = match rest.strip_prefix(':') {
+            None if rest.is_empty() => AUTO_RANGE,
+            None => return Err(bad()),
+            Some(range) => {
+                let (a, b) = range.split_once('-').ok_or_else(bad)?;
+                (a.parse().map_err(|_| bad())?, b.parse().map_err(|_| bad())?)
+            }
+        };
+        if min == 0 || min > max {
+            return Err(format!("{s:?}: the range must be 1 <= MIN <= MAX"));
+        }
+        Ok(States::Auto { min, max })
+    }
+}
 
 /// What `adhsmm fit` was asked.
 #[derive(clap::Args, Debug)]
 pub struct FitArgs {
-    /// Number of states K.
+    /// Number of states K, or `auto[:MIN-MAX]`: the K of the lowest BIC
+    /// (`-2 ln L + p ln N`, L the HSMM likelihood, p the free parameters, N
+    /// the observations) among MIN..=MAX (default 2-12).
     #[arg(long)]
-    pub states: usize,
+    pub states: States,
     /// Derivative blocks per observation: 1 (x), 2 (x, dx) or 3 (x, dx, ddx).
     #[arg(long = "nb-deriv")]
     pub nb_deriv: usize,
@@ -39,7 +76,9 @@ pub struct FitArgs {
     pub demos: Vec<PathBuf>,
 }
 
-/// Reads the demonstrations and fits the model.
+/// Reads the demonstrations and fits the model; with `--states auto`, every
+/// K of the range, the table of candidates to stderr, and the choice in the
+/// model file's `training.states_selection`.
 pub fn run(args: &FitArgs) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
     if args.demos.is_empty() {
         return Err(CliError::input("no demonstration file given"));
@@ -58,7 +97,11 @@ pub fn from_tables(
     args: &FitArgs,
     tables: &[(String, Table)],
 ) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
-    let options = FitOptions::new(args.states, args.nb_deriv, args.dt)?
+    let (min, max) = match args.states {
+        States::Fixed(k) => (k, k),
+        States::Auto { min, max } => (min, max),
+    };
+    let options = FitOptions::new(min, args.nb_deriv, args.dt)?
         .with_duration_components(args.duration_components)?
         .with_topology(args.topology)
         .with_seed(args.seed);
@@ -69,5 +112,37 @@ pub fn from_tables(
                 .map_err(|e| CliError::input(format!("{name}: {e}")))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(fit::<Gaussian, DurationKind>(&demos, &options)?)
+    if let States::Fixed(_) = args.states {
+        return Ok(fit::<Gaussian, DurationKind>(&demos, &options)?);
+    }
+    eprintln!("adhsmm fit: choosing K by BIC = -2 ln L + p ln N (HSMM likelihood)");
+    eprintln!("K,log_likelihood,parameters,bic");
+    let mut best: Option<Fitted<Gaussian, DurationKind>> = None;
+    let mut candidates = Vec::new();
+    for k in min..=max {
+        match fit::<Gaussian, DurationKind>(&demos, &options.clone().with_states(k)?) {
+            Ok(f) => {
+                let (ll, p, bic) = (f.report.log_likelihood, f.report.parameters, f.bic());
+                eprintln!("{k},{ll},{p},{bic}");
+                candidates.push((k, Ok((ll, p, bic))));
+                if best.as_ref().is_none_or(|b| bic < b.bic()) {
+                    best = Some(f);
+                }
+            }
+            Err(e) => {
+                eprintln!("{k},,,failed: {e}");
+                candidates.push((k, Err(e.to_string())));
+            }
+        }
+    }
+    let mut best =
+        best.ok_or_else(|| CliError::input(format!("no K in {min}-{max} could be fitted")))?;
+    let chosen = best.report.states;
+    eprintln!("adhsmm fit: chose K = {chosen} (lowest BIC)");
+    best.report.states_selection = Some(StatesSelection {
+        criterion: "BIC = -2 ln L + p ln N, L the HSMM likelihood of the demonstrations, p the free parameters, N the observations",
+        candidates,
+        chosen,
+    });
+    Ok(best)
 }

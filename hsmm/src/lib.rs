@@ -32,6 +32,7 @@
 //! # Ok::<(), hsmm::HsmmError>(())
 //! ```
 
+mod em;
 mod emission;
 mod error;
 mod filter;
@@ -39,17 +40,25 @@ mod forward;
 mod hmm;
 pub mod learn;
 mod reproduce;
+mod segment;
 mod semi_markov;
 
+pub use em::{semi_markov_em, EmReport, EmSettings, Sequence};
 pub use emission::{Emission, FitEmission, SuffStat};
 pub use error::HsmmError;
 pub use filter::{Filter, FilterStep, HISTORY_FACTOR, MIN_HISTORY};
 pub use forward::{forward, forward_rows, Inputs, StateProbabilities, TabulatedDuration};
 pub use hmm::{BaumWelchOptions, BaumWelchReport, Hmm, Posterior};
 pub use learn::{
-    fit, visits, FitOptions, Fitted, Recording, Topology, TrainingReport, Visit, FIT_METHOD,
+    fit, parameter_count, visits, FitOptions, Fitted, Recording, StatesSelection, Topology,
+    TrainingReport, Visit, DURATION_VAR_MAX, FIT_METHOD, FIT_METHOD_SEMI_MARKOV, OBJECTIVE,
+    START_ITERATIONS,
 };
 pub use reproduce::{
     most_likely_state, reproduction_states, End, NaturalEnd, Reproduction, MAX_NATURAL_STEPS,
+};
+pub use segment::{
+    forward_backward, forward_backward_segments, viterbi, SegmentData, SegmentModel,
+    SegmentPosterior,
 };
 pub use semi_markov::{Adhsmm, Hsmm, Model};

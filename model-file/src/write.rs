@@ -141,7 +141,7 @@ fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
 
 /// The `training` object of a fitted model (serde_json orders its keys).
 pub(crate) fn training(report: &TrainingReport) -> Value {
-    let entries: [(&str, Value); 15] = [
+    let mut entries: Vec<(&str, Value)> = vec![
         ("method", json!(report.method)),
         ("states", json!(report.states)),
         ("topology", json!(report.topology.to_string())),
@@ -164,6 +164,38 @@ pub(crate) fn training(report: &TrainingReport) -> Value {
         ("duration_var_floor", json!(report.duration_var_floor)),
         ("visits", json!(report.visits)),
     ];
+    if let Some(objective) = report.objective {
+        entries.extend([
+            ("objective", json!(objective)),
+            ("objective_value", json!(report.objective_value)),
+            ("restarts", json!(report.restarts)),
+            ("best_start", json!(report.best_start)),
+            ("hmm_iterations", json!(report.hmm_iterations)),
+            ("hmm_log_likelihood", json!(report.hmm_log_likelihood)),
+            ("duration_var_max", json!(report.duration_var_max)),
+            ("parameters", json!(report.parameters)),
+        ]);
+    }
+    if let Some(sel) = &report.states_selection {
+        let candidates: Vec<Value> = sel
+            .candidates
+            .iter()
+            .map(|(k, c)| match c {
+                Ok((ll, p, bic)) => json!({
+                    "states": k, "log_likelihood": ll, "parameters": p, "bic": bic
+                }),
+                Err(e) => json!({ "states": k, "error": e }),
+            })
+            .collect();
+        entries.push((
+            "states_selection",
+            json!({
+                "criterion": sel.criterion,
+                "candidates": candidates,
+                "chosen": sel.chosen,
+            }),
+        ));
+    }
     let mut training = Map::new();
     for (key, v) in entries {
         training.insert(key.into(), v);

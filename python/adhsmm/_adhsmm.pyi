@@ -167,7 +167,7 @@ class OnlineController:
 
 def fit(
     demos: Sequence[ArrayLike],
-    states: int,
+    states: Union[int, str],
     nb_deriv: int,
     dt: float,
     input_cols: Optional[Sequence[int]] = None,
@@ -180,8 +180,10 @@ def fit(
     u, all others positions (D of them); velocities and accelerations are
     forward differences (eq. 10-11). Durations: lognormal without input, a
     GMM of ``duration_components`` components over [u, log d] with one
-    (eq. 5-9). ``topology``: "left-right" or "full". Same seed, same data:
-    the same model, byte for byte."""
+    (eq. 5-9). ``states``: K, or ``"auto"`` / ``"auto:MIN-MAX"`` to choose K
+    by BIC on the HSMM likelihood (the candidates' table goes to stderr, the
+    choice to the model's training record). ``topology``: "left-right" or
+    "full". Same seed, same data: the same model, byte for byte."""
 
 def load(path: Path) -> Model:
     """Reads and validates a model file ``adhsmm/1``."""

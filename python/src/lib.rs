@@ -95,6 +95,25 @@ fn whole<T: TryFrom<i128>>(value: i128, name: &str) -> PyResult<T> {
     T::try_from(value).map_err(|_| value_error(format!("{name}: {value} is out of range")))
 }
 
+/// `states`: a whole number K, or `"auto"` / `"auto:MIN-MAX"` (K by BIC, as
+/// `adhsmm fit --states auto`).
+fn states_arg(states: &Bound<'_, PyAny>) -> PyResult<fit::States> {
+    if let Ok(text) = states.extract::<String>() {
+        if !text.starts_with("auto") {
+            return Err(value_error(format!(
+                "states: {text:?} is not a number of states or auto[:MIN-MAX]"
+            )));
+        }
+        return text
+            .parse()
+            .map_err(|e: String| value_error(format!("states: {e}")));
+    }
+    let k: i128 = states
+        .extract()
+        .map_err(|_| value_error("states: expected a whole number or \"auto[:MIN-MAX]\""))?;
+    Ok(fit::States::Fixed(whole(k, "states")?))
+}
+
 fn input_rows(inputs: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<Table>> {
     inputs.map(|u| rows(u, name, true)).transpose()
 }
@@ -447,7 +466,7 @@ impl Filter {
 fn fit_model(
     py: Python<'_>,
     demos: Vec<Bound<'_, PyAny>>,
-    states: i128,
+    states: &Bound<'_, PyAny>,
     nb_deriv: i128,
     dt: f64,
     input_cols: Option<Vec<i128>>,
@@ -456,7 +475,7 @@ fn fit_model(
     seed: i128,
 ) -> PyResult<Model> {
     let args = fit::FitArgs {
-        states: whole(states, "states")?,
+        states: states_arg(states)?,
         nb_deriv: whole(nb_deriv, "nb_deriv")?,
         dt,
         duration_components: whole(duration_components, "duration_components")?,

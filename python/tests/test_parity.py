@@ -187,3 +187,14 @@ def test_long_computations_release_the_gil(files):
     t.join()
     # With the GIL held through the computation this thread could not run.
     assert len(ticks) > 20, len(ticks)
+
+
+def test_fit_auto_states_matches_the_cli(files, tmp_path, cli):
+    cli_auto = tmp_path / "auto.json"
+    cli.ok(
+        "fit", "--states", "auto:2-3", "--nb-deriv", 2, "--dt", 0.04,
+        "--input-cols", "u", "--out", cli_auto, *files["reach_files"],
+    )
+    py_auto = adhsmm.fit(files["reach_demos"], "auto:2-3", 2, 0.04, input_cols=[0])
+    assert py_auto.to_json().encode() == cli_auto.read_bytes()
+    assert json.loads(py_auto.to_json())["training"]["states_selection"]["chosen"] in (2, 3)

@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 
+pub mod lasa;
+
 /// The repository's data folder (`data/` at the workspace root), where the
 /// LASA handwriting demonstrations live.
 pub fn repo_data() -> PathBuf {

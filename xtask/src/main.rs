@@ -4,7 +4,11 @@
 //!   then the CLI scaling check;
 //! - `cargo xtask scaling`: `adhsmm retrieve` run time at T = 2*10^4 and
 //!   2*10^5 steps (D = 3, nb_deriv = 3), output included: it must grow
-//!   linearly (ratio at most ~14).
+//!   linearly (ratio at most ~14);
+//! - `cargo xtask lasa [SHAPE..] [--states K,..]`: the LASA benchmark table
+//!   (fit, reproduce and score every handwriting shape at K = 6..24).
+
+mod lasa;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -19,7 +23,7 @@ fn workspace_root() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("."))
 }
 
-fn status(cmd: &mut Command) -> Result<(), String> {
+pub(crate) fn status(cmd: &mut Command) -> Result<(), String> {
     match cmd.status() {
         Ok(s) if s.success() => Ok(()),
         Ok(s) => Err(format!("{cmd:?} failed: {s}")),
@@ -136,11 +140,13 @@ fn main() -> ExitCode {
             status(&mut cmd).and_then(|()| scaling(&root, &cargo))
         }
         Some("scaling") => scaling(&root, &cargo),
+        Some("lasa") => lasa::run(&root, &cargo, &args[1..]),
         _ => {
-            eprintln!("usage: cargo xtask <ci | bench [FILTER] | scaling>");
+            eprintln!("usage: cargo xtask <ci | bench [FILTER] | scaling | lasa [SHAPE..] [--states K,..]>");
             eprintln!("  ci       run .ci/run: cargo test --workspace, cargo fmt --check, cargo clippy -D warnings, the Python tests");
             eprintln!("  bench    run the criterion benches of every crate (optionally those matching FILTER), then scaling");
             eprintln!("  scaling  time adhsmm retrieve at T = 2e4 and 2e5 steps: linear growth");
+            eprintln!("  lasa     the LASA table: path error, RMSE ratio, length ratio, states in order, fit time");
             return ExitCode::from(2);
         }
     };

@@ -11,6 +11,14 @@
 //! geometric for an HMM); priors and transitions of the HSMM are counted
 //! from the segmentations (self-transitions 0; a state never left is final).
 //!
+//! For the model file's types (Gaussian emissions, lognormal or GMM
+//! durations) that model is then the first of several seeded starts of the
+//! semi-Markov EM ([`crate::semi_markov_em`]: explicit-duration
+//! forward-backward, emissions and durations learnt under the HSMM itself);
+//! the others start from random splits of each recording (left-right) or
+//! k-means with other seeds (full); the best objective is kept, and the
+//! recordings are segmented by the explicit-duration Viterbi path.
+//!
 //! Modules: [`options`] (what to fit), [`recording`] (the training data),
 //! [`segment`] (visits and the counts of the segmentations), this pipeline.
 pub mod options;
@@ -21,12 +29,18 @@ pub use options::{FitOptions, Topology};
 pub use recording::Recording;
 pub use segment::{visits, Visit};
 
+use crate::em::{best_of_starts, segmentations as segment_paths, EmSettings, Sequence};
 use crate::hmm::{BaumWelchOptions, Hmm};
-use crate::{FitEmission, Hsmm, HsmmError, Model};
-use duration::{DurationFitOptions, FitDuration};
-use gauss::{kmeans, EmOptions};
+use crate::{Adhsmm, FitEmission, Hsmm, HsmmError, Model};
+use duration::{DurationFitOptions, DurationKind, FitDuration};
+use gauss::{kmeans, EmOptions, Gaussian};
+use nalgebra::{DMatrix, DVector};
 use segment::segment_statistics;
+use std::any::{Any, TypeId};
 use std::fmt;
+
+pub use crate::em::START_ITERATIONS;
+pub use options::DURATION_VAR_MAX;
 
 /// How [`fit`] trained a model: the `training` object of the model file.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,25 +61,68 @@ pub struct TrainingReport {
     pub recordings: usize,
     /// Observations in all.
     pub observations: usize,
-    /// Baum-Welch iterations run.
+    /// Baum-Welch iterations of the HMM initialisation.
+    pub hmm_iterations: usize,
+    /// HMM log-likelihood of the observations after Baum-Welch.
+    pub hmm_log_likelihood: f64,
+    /// What the semi-Markov EM climbed ([`OBJECTIVE`]; `None`: no
+    /// semi-Markov stage, for emission or duration types other than the
+    /// model file's).
+    pub objective: Option<&'static str>,
+    /// Its value for the returned model.
+    pub objective_value: f64,
+    /// Seeded starts of the semi-Markov EM.
+    pub restarts: usize,
+    /// The start whose result was kept (0: the HMM initialisation).
+    pub best_start: usize,
+    /// Semi-Markov EM iterations (the kept start's, all told; without the
+    /// semi-Markov stage, Baum-Welch's).
     pub iterations: usize,
-    /// Whether Baum-Welch converged.
+    /// Whether it reached its tolerance.
     pub converged: bool,
-    /// Total HMM log-likelihood of the observations.
+    /// Log-likelihood of the observations under the returned model (the
+    /// HSMM's; without the semi-Markov stage, the HMM's).
     pub log_likelihood: f64,
+    /// Free parameters of the model ([`parameter_count`]; for BIC).
+    pub parameters: usize,
     /// Emission regulariser (relative to the data's variance).
     pub emission_regularization: f64,
     /// Duration regulariser (relative to the pooled variance of `[u, log d]`).
     pub duration_regularization: f64,
     /// Least conditional variance of `log d`.
     pub duration_var_floor: f64,
+    /// Largest conditional variance of `log d` in the semi-Markov EM.
+    pub duration_var_max: f64,
     /// Visits per state.
     pub visits: Vec<usize>,
+    /// How K was chosen, when it was (`fit --states auto`).
+    pub states_selection: Option<StatesSelection>,
 }
+
+/// How `fit --states auto` chose K: the criterion, every candidate tried
+/// and the choice.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StatesSelection {
+    /// The criterion, in words.
+    pub criterion: &'static str,
+    /// `(K, Ok((log-likelihood, parameters, BIC)) or Err(why it failed))`.
+    pub candidates: Vec<(usize, Result<(f64, usize, f64), String>)>,
+    /// The K chosen.
+    pub chosen: usize,
+}
+
+/// What the semi-Markov EM climbs (recorded in the model file).
+pub const OBJECTIVE: &str =
+    "HSMM log-likelihood of the demonstrations plus the log-priors of the regularisers (MAP)";
 
 /// What [`fit`] says it did.
 pub const FIT_METHOD: &str =
     "HMM Baum-Welch (topology fixed), Viterbi segmentation, duration fit per state";
+
+/// What [`fit`] says it did with the semi-Markov stage.
+pub const FIT_METHOD_SEMI_MARKOV: &str =
+    "HMM Baum-Welch (topology fixed) and Viterbi segmentation as the first start, \
+     then semi-Markov EM (explicit-duration forward-backward), best of the seeded starts";
 
 /// The result of [`fit`]: the model and how it was trained.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,24 +131,61 @@ pub struct Fitted<E, D> {
     pub model: Model<E, D>,
     /// How it was trained.
     pub report: TrainingReport,
-    /// The Viterbi segmentation of every recording.
+    /// The Viterbi segmentation of every recording (explicit-duration after
+    /// the semi-Markov stage).
     pub segmentations: Vec<Vec<usize>>,
+    /// The semi-Markov objective after every iteration of the kept start
+    /// (empty without the semi-Markov stage): never decreasing.
+    pub history: Vec<f64>,
+    /// Whether the semi-Markov EM stopped at an M-step that would have
+    /// lowered the objective (round-off; see [`crate::semi_markov_em`]).
+    pub stopped_on_decrease: bool,
+}
+
+impl<E, D> Fitted<E, D> {
+    /// The Bayesian information criterion `-2 ln L + p ln N` of the
+    /// model's likelihood (lower is better).
+    pub fn bic(&self) -> f64 {
+        let r = &self.report;
+        -2.0 * r.log_likelihood + r.parameters as f64 * (r.observations as f64).ln()
+    }
 }
 
 impl<E, D> fmt::Display for Fitted<E, D> {
     /// The short training summary `adhsmm fit` prints to stderr.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let r = &self.report;
-        write!(
-            f,
-            "{} states from {} demos: Baum-Welch {} iterations ({}), log-likelihood {:.6}, visits per state {:?}",
-            r.states,
-            self.segmentations.len(),
-            r.iterations,
-            if r.converged { "converged" } else { "not converged" },
-            r.log_likelihood,
-            r.visits
-        )
+        let state = if r.converged {
+            "converged"
+        } else if self.stopped_on_decrease {
+            "stopped: the next M-step would lower the objective"
+        } else {
+            "not converged"
+        };
+        match r.objective {
+            Some(_) => write!(
+                f,
+                "{} states from {} demos: HMM Baum-Welch {} iterations, then semi-Markov EM {} iterations ({state}, best of {} starts: {}), objective {:.6} (penalised HSMM log-likelihood), log-likelihood {:.6}, visits per state {:?}",
+                r.states,
+                self.segmentations.len(),
+                r.hmm_iterations,
+                r.iterations,
+                r.restarts,
+                r.best_start,
+                r.objective_value,
+                r.log_likelihood,
+                r.visits
+            ),
+            None => write!(
+                f,
+                "{} states from {} demos: Baum-Welch {} iterations ({state}), log-likelihood {:.6}, visits per state {:?}",
+                r.states,
+                self.segmentations.len(),
+                r.iterations,
+                r.log_likelihood,
+                r.visits
+            ),
+        }
     }
 }
 
@@ -106,7 +200,7 @@ impl<E, D> fmt::Display for Fitted<E, D> {
 /// observations than states, a state that no initial segment or no Viterbi
 /// visit covers; [`HsmmError::DurationFit`] for a state with fewer visits
 /// than duration components; [`HsmmError::EmissionFit`].
-pub fn fit<E: FitEmission, D: FitDuration>(
+pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
     recordings: &[Recording],
     options: &FitOptions,
 ) -> Result<Fitted<E, D>, HsmmError> {
@@ -143,11 +237,12 @@ pub fn fit<E: FitEmission, D: FitDuration>(
     let all: Vec<&[f64]> = obs.iter().flatten().map(|x| x.as_slice()).collect();
     let emission_prior = E::data_prior(&all, e, options.emission_regularization, k);
 
-    let mut hmm = initial_hmm::<E>(&obs, &all, &emission_prior, options)?;
+    let labels = initial_labels(&obs, &all, options, 0)?;
+    let mut hmm = initial_hmm::<E>(&obs, &all, &emission_prior, &labels, options)?;
     let bw = BaumWelchOptions {
         max_iterations: options.max_iterations,
         tolerance: options.tolerance,
-        emission_prior,
+        emission_prior: emission_prior.clone(),
     };
     let report = hmm.baum_welch(&obs, &bw)?;
 
@@ -178,9 +273,9 @@ pub fn fit<E: FitEmission, D: FitDuration>(
                 .map_err(|source| HsmmError::DurationFit { state: i, source })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let hsmm = Hsmm::new(prior, counts, hmm.emissions().to_vec(), durations)?;
-    let model = Model::new(hsmm, nb_deriv, options.dt)?;
-    let report = TrainingReport {
+    let visit_counts: Vec<usize> = samples.iter().map(|s| s.len()).collect();
+    let mut hsmm = Hsmm::new(prior, counts, hmm.emissions().to_vec(), durations)?;
+    let mut report = TrainingReport {
         method: FIT_METHOD,
         states: k,
         topology: options.topology,
@@ -193,62 +288,250 @@ pub fn fit<E: FitEmission, D: FitDuration>(
         input_dim: m,
         recordings: recordings.len(),
         observations: total,
+        hmm_iterations: report.iterations,
+        hmm_log_likelihood: report.log_likelihood,
+        objective: None,
+        objective_value: report.log_likelihood,
+        restarts: 0,
+        best_start: 0,
         iterations: report.iterations,
         converged: report.converged,
         log_likelihood: report.log_likelihood,
+        parameters: 0,
         emission_regularization: options.emission_regularization,
         duration_regularization: options.duration_regularization,
         duration_var_floor: options.duration_var_floor,
-        visits: samples.iter().map(|s| s.len()).collect(),
+        duration_var_max: options.duration_var_max,
+        visits: visit_counts,
+        states_selection: None,
     };
+    let mut history = Vec::new();
+    let mut stopped_on_decrease = false;
+    if TypeId::of::<(E, D)>() == TypeId::of::<(Gaussian, DurationKind)>() {
+        // The semi-Markov stage (module doc), for the model file's types.
+        let mut first = Some(hsmm);
+        let starts = (0..options.restarts).map(|r| {
+            if let Some(h) = first.take() {
+                return Ok(h);
+            }
+            let labels = initial_labels(&obs, &all, options, r)?;
+            let emissions = label_emissions::<E>(&labels, &all, &emission_prior, k)?;
+            let (prior, counts, samples) = segment_statistics(k, &labels, recordings)?;
+            let durations = samples
+                .iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    D::fit_visits(s, m, &duration_options)
+                        .map_err(|source| HsmmError::DurationFit { state: i, source })
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            Hsmm::new(prior, counts, emissions, durations)
+        });
+        let starts = starts.map(|s| s.and_then(|h| cast::<_, Adhsmm>(h)));
+        let psi = cast::<_, DMatrix<f64>>(emission_prior.clone())?;
+        let components = if m == 0 {
+            1
+        } else {
+            options.duration_components
+        };
+        let pooled_scale = duration_options
+            .em
+            .variance_scale
+            .clone()
+            .unwrap_or_default();
+        let duration_psi = samples
+            .iter()
+            .map(|s| {
+                let n = s.len() as f64 / components as f64;
+                DMatrix::from_diagonal(&DVector::from_iterator(
+                    m + 1,
+                    pooled_scale
+                        .iter()
+                        .map(|v| options.duration_regularization * v * n),
+                ))
+            })
+            .collect();
+        let seqs: Vec<Sequence> = obs
+            .iter()
+            .zip(recordings)
+            .map(|(o, r)| Sequence {
+                obs: o,
+                inputs: &r.inputs,
+            })
+            .collect();
+        let settings = EmSettings {
+            max_iterations: options.em_iterations,
+            tolerance: options.em_tolerance,
+            psi,
+            duration_psi,
+            duration_var_floor: options.duration_var_floor,
+            duration_var_max: options.duration_var_max,
+            end_in_last: options.topology == Topology::LeftRight,
+        };
+        let (best, em, best_start) =
+            best_of_starts(starts, &seqs, &settings, options.em_iterations)?;
+        segmentations = segment_paths(&best, &seqs, settings.end_in_last)?;
+        report.method = FIT_METHOD_SEMI_MARKOV;
+        report.objective = Some(OBJECTIVE);
+        report.objective_value = em.objective();
+        report.restarts = options.restarts;
+        report.best_start = best_start;
+        report.iterations = em.iterations;
+        report.converged = em.converged;
+        report.log_likelihood = em.log_likelihood;
+        report.visits = (0..k)
+            .map(|i| {
+                segmentations
+                    .iter()
+                    .map(|p| visits(p).iter().filter(|v| v.state == i).count())
+                    .sum()
+            })
+            .collect();
+        report.parameters = parameter_count(&best);
+        history = em.history;
+        stopped_on_decrease = em.stopped_on_decrease;
+        hsmm = cast::<_, Hsmm<E, D>>(best)?;
+    }
+    let model = Model::new(hsmm, nb_deriv, options.dt)?;
     Ok(Fitted {
         model,
         report,
         segmentations,
+        history,
+        stopped_on_decrease,
     })
 }
 
-/// The HMM Baum-Welch starts from (left-right: K equal segments per demo;
-/// full: k-means labels).
-fn initial_hmm<E: FitEmission>(
+/// `a` as the type `B` it is (checked by the caller through `TypeId`).
+///
+/// # Errors
+/// [`HsmmError::Data`] if `A` is not `B` after all.
+fn cast<A: 'static, B: 'static>(a: A) -> Result<B, HsmmError> {
+    (Box::new(a) as Box<dyn Any>)
+        .downcast::<B>()
+        .map(|b| *b)
+        .map_err(|_| HsmmError::Data("internal: semi-Markov stage on other model types".into()))
+}
+
+/// Free parameters of an HSMM (for BIC): per state the emission mean and
+/// covariance, the duration model (lognormal 2; GMM weights, means and
+/// covariances), plus the prior and transition entries that are neither 0
+/// nor forced by a row summing to 1.
+pub fn parameter_count(model: &Adhsmm) -> usize {
+    let e = model.emission_dim();
+    let k = model.num_states();
+    let free = |row: &[f64]| row.iter().filter(|&&a| a > 0.0).count().saturating_sub(1);
+    let dur: usize = model
+        .durations()
+        .iter()
+        .map(|d| match d {
+            DurationKind::Lognormal(_) => 2,
+            DurationKind::Gmm(g) => {
+                let n = g.gmm().dim();
+                g.gmm().len() * (1 + n + n * (n + 1) / 2) - 1
+            }
+        })
+        .sum();
+    k * (e + e * (e + 1) / 2)
+        + dur
+        + free(model.prior())
+        + model.transition().iter().map(|r| free(r)).sum::<usize>()
+}
+
+/// The initial segmentation of start `r` (left-right: start 0 K equal
+/// segments per recording, the others seeded random splits; full: k-means
+/// labels, seeded by `seed + r`).
+fn initial_labels(
     obs: &[Vec<Vec<f64>>],
     all: &[&[f64]],
-    emission_prior: &E::Prior,
     options: &FitOptions,
-) -> Result<Hmm<E>, HsmmError> {
+    r: usize,
+) -> Result<Vec<Vec<usize>>, HsmmError> {
     let k = options.states;
-    let labels: Vec<Vec<usize>> = match options.topology {
-        Topology::LeftRight => obs
+    Ok(match options.topology {
+        Topology::LeftRight if r == 0 => obs
             .iter()
             .map(|o| (0..o.len()).map(|t| t * k / o.len()).collect())
             .collect(),
+        Topology::LeftRight => {
+            let lens: Vec<usize> = obs.iter().map(Vec::len).collect();
+            random_splits(&lens, k, options.seed, r)
+        }
         Topology::Full => {
-            let flat = kmeans(all, k, options.seed)?;
+            let flat = kmeans(all, k, options.seed.wrapping_add(r as u64))?;
             let mut it = flat.into_iter();
             obs.iter()
                 .map(|o| it.by_ref().take(o.len()).collect())
                 .collect()
         }
-    };
+    })
+}
+
+/// Left-right segmentations of sequences of `lens` steps into `k` segments
+/// of random lengths (log-normally spread about the equal split, sd 1 in
+/// `ln`, each at least one step where the sequence allows), seeded by
+/// `(seed, r)`.
+fn random_splits(lens: &[usize], k: usize, seed: u64, r: usize) -> Vec<Vec<usize>> {
+    let mut rng = gauss::Rng::new(seed ^ (r as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    lens.iter()
+        .map(|&len| {
+            let w: Vec<f64> = (0..k).map(|_| rng.normal().exp()).collect();
+            let total: f64 = w.iter().sum();
+            let mut path = Vec::with_capacity(len);
+            let mut acc = 0.0;
+            for (i, wi) in w.iter().enumerate() {
+                acc += wi;
+                // Segment i ends at round(len * acc / total), leaving a step
+                // for each later state and taking one itself.
+                let room = len.saturating_sub(k - 1 - i);
+                let end = ((len as f64 * acc / total).round() as usize)
+                    .clamp((path.len() + 1).min(room), room);
+                path.resize(end, i);
+            }
+            path.resize(len, k - 1);
+            path
+        })
+        .collect()
+}
+
+/// Each state's emission fitted to the observations its label holds.
+fn label_emissions<E: FitEmission>(
+    labels: &[Vec<usize>],
+    all: &[&[f64]],
+    emission_prior: &E::Prior,
+    k: usize,
+) -> Result<Vec<E>, HsmmError> {
     let flat: Vec<usize> = labels.iter().flatten().copied().collect();
     let dim = all.first().map_or(0, |x| x.len());
-    let mut emissions = Vec::with_capacity(k);
-    for i in 0..k {
-        let w: Vec<f64> = flat.iter().map(|&l| f64::from(u8::from(l == i))).collect();
-        if w.iter().all(|&x| x == 0.0) {
-            return Err(HsmmError::Data(format!(
-                "state {i} gets no observation in the initial segmentation: the demos are too short for K = {k} states"
-            )));
-        }
-        emissions.push(
-            E::fit_weighted(all, &w, dim, emission_prior).map_err(|source| {
-                HsmmError::EmissionFit {
-                    state: i,
-                    source: Box::new(source),
-                }
-            })?,
-        );
-    }
+    (0..k)
+        .map(|i| {
+            let w: Vec<f64> = flat.iter().map(|&l| f64::from(u8::from(l == i))).collect();
+            if w.iter().all(|&x| x == 0.0) {
+                return Err(HsmmError::Data(format!(
+                    "state {i} gets no observation in the initial segmentation: the demos are too short for K = {k} states"
+                )));
+            }
+            E::fit_weighted(all, &w, dim, emission_prior).map_err(|source| HsmmError::EmissionFit {
+                state: i,
+                source: Box::new(source),
+            })
+        })
+        .collect()
+}
+
+/// The HMM Baum-Welch starts from: emissions of the initial `labels`;
+/// left-right: stay probabilities from the mean segment length; full:
+/// counts of the labels' transitions.
+fn initial_hmm<E: FitEmission>(
+    obs: &[Vec<Vec<f64>>],
+    all: &[&[f64]],
+    emission_prior: &E::Prior,
+    labels: &[Vec<usize>],
+    options: &FitOptions,
+) -> Result<Hmm<E>, HsmmError> {
+    let k = options.states;
+    let flat: Vec<usize> = labels.iter().flatten().copied().collect();
+    let emissions = label_emissions::<E>(labels, all, emission_prior, k)?;
     let (prior, transition) = match options.topology {
         Topology::LeftRight => {
             let mut prior = vec![0.0; k];
@@ -271,7 +554,7 @@ fn initial_hmm<E: FitEmission>(
             // every transition stays possible.
             let mut prior = vec![1.0; k];
             let mut a = vec![vec![1.0; k]; k];
-            for l in &labels {
+            for l in labels {
                 prior[l[0]] += 1.0;
                 for w in l.windows(2) {
                     a[w[0]][w[1]] += 1.0;

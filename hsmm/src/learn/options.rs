@@ -51,7 +51,20 @@ pub struct FitOptions {
     pub(crate) emission_regularization: f64,
     pub(crate) duration_regularization: f64,
     pub(crate) duration_var_floor: f64,
+    pub(crate) duration_var_max: f64,
+    pub(crate) restarts: usize,
+    pub(crate) em_iterations: usize,
+    pub(crate) em_tolerance: f64,
 }
+
+/// Default largest variance of `ln d` (sd 0.22: durations within a factor
+/// 1.56 of the median at 2 sd). Maximum likelihood alone lets a state whose
+/// emissions fit better when it is skipped in some demonstrations take
+/// durations spread over a factor of 50 (sd 2 was measured on the LASA
+/// shapes at K = 16); without observations the forward variable then
+/// diffuses and its argmax jumps over states (issue 9). The bound keeps the
+/// timing of every state as consistent as the demonstrations' own.
+pub const DURATION_VAR_MAX: f64 = 0.05;
 
 pub(crate) fn positive(name: &'static str, x: f64, zero_ok: bool) -> Result<f64, HsmmError> {
     if x.is_finite() && (x > 0.0 || (zero_ok && x == 0.0)) {
@@ -101,6 +114,10 @@ impl FitOptions {
             emission_regularization: 1e-3,
             duration_regularization: 1e-2,
             duration_var_floor: 1e-2,
+            duration_var_max: DURATION_VAR_MAX,
+            restarts: 4,
+            em_iterations: 100,
+            em_tolerance: 1e-7,
         })
     }
 
@@ -163,6 +180,59 @@ impl FitOptions {
         self.emission_regularization = positive("emission_regularization", emission, false)?;
         self.duration_regularization = positive("duration_regularization", duration, true)?;
         self.duration_var_floor = positive("duration_var_floor", var_floor, false)?;
+        Ok(self)
+    }
+
+    /// The largest variance of `ln d` (conditional, for a GMM duration)
+    /// the semi-Markov EM gives a state (default [`DURATION_VAR_MAX`]; the
+    /// floor wins where larger).
+    ///
+    /// # Errors
+    /// A non-positive or non-finite value.
+    pub fn with_duration_var_max(mut self, var_max: f64) -> Result<Self, HsmmError> {
+        self.duration_var_max = positive("duration_var_max", var_max, false)?;
+        Ok(self)
+    }
+
+    /// Semi-Markov EM: `restarts` seeded starts (the first from the HMM
+    /// Baum-Welch, the others from random splits of each demo; at least 1),
+    /// each run [`super::START_ITERATIONS`] iterations, the best objective
+    /// continued to at most `max_iterations`, stopping at a relative gain of
+    /// `tolerance`. Defaults: 4 starts, 100 iterations, 1e-7.
+    ///
+    /// # Errors
+    /// `restarts = 0`; a negative or non-finite tolerance.
+    pub fn with_semi_markov(
+        mut self,
+        restarts: usize,
+        max_iterations: usize,
+        tolerance: f64,
+    ) -> Result<Self, HsmmError> {
+        if restarts == 0 {
+            return Err(HsmmError::InvalidOption {
+                name: "restarts",
+                reason: "must be at least 1".into(),
+            });
+        }
+        self.em_tolerance = positive("em_tolerance", tolerance, true)?;
+        self.restarts = restarts;
+        self.em_iterations = max_iterations;
+        Ok(self)
+    }
+
+    /// K states instead of the ones given at construction (`fit --states
+    /// auto` tries several).
+    ///
+    /// # Errors
+    /// `states = 0`.
+    pub fn with_states(mut self, states: usize) -> Result<Self, HsmmError> {
+        if states == 0 {
+            return Err(HsmmError::InvalidOption {
+                name: "states",
+                reason: "must be at least 1".into(),
+            });
+        }
+        self.states = states;
         Ok(self)
     }
 

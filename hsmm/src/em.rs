@@ -1,0 +1,633 @@
+//! Semi-Markov EM: emissions, durations, priors and transitions of an HSMM
+//! learnt under the HSMM itself (Guédon 2003; Yu 2010, section 3.1), with
+//! the explicit-duration forward-backward of [`crate::segment`] as E-step.
+//!
+//! M-step: each emission from the state posteriors `P(s_t = i | zeta)`;
+//! each duration from the segment posteriors `P(i occupies [t-d+1, t] |
+//! zeta)`: lognormal by the weighted moments of `ln d`, GMM-conditioned by
+//! weighted EM over `[u averaged over the segment, ln d]`; prior and
+//! transitions from the expected first states and segment-to-segment
+//! transitions (a zero stays zero, a state never left stays final).
+//!
+//! The objective is the penalised log-likelihood the M-step maximises:
+//! `sum_n ln P(zeta^n) - 1/2 sum_i tr(Psi Sigma_i^-1) - 1/2 sum_i
+//! tr(Psi^D_i Sigma^D_i^-1)` (the MAP priors of the regularisers, as in
+//! `gauss::Gmm::fit`). It never decreases: each iteration first tries the
+//! plain weighted fits; where those would lower it (a duration's dmax
+//! shrinking below durations that still carry posterior weight; the GMM
+//! step maximising the joint density of `[u, ln d]`, not the conditional
+//! one the model uses), it takes the exact M-step instead (lognormal
+//! durations keep their dmax, GMM durations stay), which cannot. Should
+//! round-off make even that one fall, the run ends there
+//! ([`EmReport::stopped_on_decrease`]).
+use crate::segment::{forward_backward_segments, viterbi, SegmentData, SegmentModel};
+use crate::{Adhsmm, Emission, FitEmission, HsmmError};
+use duration::{
+    DurationDistribution, DurationKind, DurationModel, GmmDuration, LogDuration, Lognormal,
+};
+use gauss::{Gaussian, Gmm, SuffStats};
+use nalgebra::DMatrix;
+
+/// One demonstration as the EM reads it: observations `zeta_t` and the
+/// input `u_t` of each of them (`inputs[t]` empty without input).
+#[derive(Debug, Clone, Copy)]
+pub struct Sequence<'a> {
+    /// `zeta_t`, T rows of E.
+    pub obs: &'a [Vec<f64>],
+    /// `u_t`, at least T rows (the extra ones are ignored).
+    pub inputs: &'a [Vec<f64>],
+}
+
+/// Settings of [`semi_markov_em`] (checked by the caller, `fit`'s options).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EmSettings {
+    /// Most M-steps.
+    pub max_iterations: usize,
+    /// Stop when an iteration raises the objective by at most
+    /// `tolerance * max(1, |objective|)`.
+    pub tolerance: f64,
+    /// Prior scatter of every emission (E x E).
+    pub psi: DMatrix<f64>,
+    /// Prior scatter of each state's duration model over `[u, ln d]`
+    /// (`(m + 1) x (m + 1)` per component; a lognormal reads the last entry).
+    pub duration_psi: Vec<DMatrix<f64>>,
+    /// Least variance of `ln d` (conditional, for a GMM component).
+    pub duration_var_floor: f64,
+    /// Largest variance of `ln d` (conditional, for a GMM component); the
+    /// floor wins where it is larger.
+    pub duration_var_max: f64,
+    /// Every sequence ends in the last state (left-right: a demonstration is
+    /// a complete execution of the task); otherwise in any state.
+    pub end_in_last: bool,
+}
+
+/// What [`semi_markov_em`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EmReport {
+    /// M-steps accepted.
+    pub iterations: usize,
+    /// Whether the tolerance was reached before the cap.
+    pub converged: bool,
+    /// An M-step that would have lowered the objective was refused.
+    pub stopped_on_decrease: bool,
+    /// `sum_n ln P(zeta^n)` under the returned model.
+    pub log_likelihood: f64,
+    /// The objective after the initialisation and after every accepted
+    /// M-step: never decreasing (beyond round-off, 1e-9 relative); the last
+    /// one is the returned model's.
+    pub history: Vec<f64>,
+}
+
+impl EmReport {
+    /// The objective of the returned model.
+    pub fn objective(&self) -> f64 {
+        self.history.last().copied().unwrap_or(f64::NEG_INFINITY)
+    }
+}
+
+/// The expected statistics of one E-step.
+struct Expectation {
+    log_likelihood: f64,
+    /// Per state, the posterior `P(s_t = i)` of every observation, in the
+    /// order of the sequences.
+    gamma: Vec<Vec<f64>>,
+    first: Vec<f64>,
+    transitions: Vec<Vec<f64>>,
+    /// Per state: total weight, weighted sum and sum of squares of `ln d`.
+    moments: Vec<[f64; 3]>,
+    /// Per state reading an input: weighted samples `[u.., ln d]`.
+    samples: Vec<Vec<(Vec<f64>, f64)>>,
+}
+
+/// `ln` of every entry, `-inf` for 0.
+fn ln_all(p: &[f64]) -> Vec<f64> {
+    p.iter().map(|x| x.ln()).collect()
+}
+
+/// The T x K log-emissions and conditioned durations of one sequence.
+fn terms(model: &Adhsmm, seq: &Sequence) -> Result<(Vec<f64>, Vec<LogDuration>), HsmmError> {
+    let k = model.num_states();
+    let mut log_emission = Vec::with_capacity(seq.obs.len() * k);
+    let mut durations: Vec<LogDuration> = Vec::with_capacity(seq.obs.len() * k);
+    for (t, z) in seq.obs.iter().enumerate() {
+        if z.len() != model.emission_dim() {
+            return Err(HsmmError::Dimension {
+                what: format!("step {t}: observation"),
+                expected: model.emission_dim(),
+                found: z.len(),
+            });
+        }
+        for e in model.emissions() {
+            log_emission.push(e.log_likelihood(z));
+        }
+        let u = seq.inputs.get(t).map_or(&[][..], |u| u.as_slice());
+        if t > 0 && seq.inputs.get(t - 1).map(|v| v.as_slice()) == Some(u) {
+            durations.extend_from_within((t - 1) * k..t * k);
+            continue;
+        }
+        for (i, d) in model.durations().iter().enumerate() {
+            durations.push(d.condition(u).map_err(|source| HsmmError::DurationAt {
+                step: t,
+                state: i,
+                source,
+            })?);
+        }
+    }
+    Ok((log_emission, durations))
+}
+
+/// The log-space parts of the model the recursion reads.
+fn log_parts(model: &Adhsmm, end_in_last: bool) -> (Vec<f64>, Vec<Vec<f64>>, Vec<f64>) {
+    let k = model.num_states();
+    let log_prior = ln_all(model.prior());
+    let log_transition = model.transition().iter().map(|r| ln_all(r)).collect();
+    let log_end = (0..k)
+        .map(|i| {
+            if !end_in_last || i + 1 == k {
+                0.0
+            } else {
+                f64::NEG_INFINITY
+            }
+        })
+        .collect();
+    (log_prior, log_transition, log_end)
+}
+
+/// `-1/2 tr(psi Sigma^-1)`.
+fn log_prior_term(psi: &DMatrix<f64>, g: &Gaussian) -> f64 {
+    -0.5 * (psi * g.precision()).trace()
+}
+
+/// The objective's prior part (see the module doc).
+fn log_prior(model: &Adhsmm, settings: &EmSettings) -> f64 {
+    let em: f64 = model
+        .emissions()
+        .iter()
+        .map(|g| log_prior_term(&settings.psi, g))
+        .sum();
+    let dur: f64 = model
+        .durations()
+        .iter()
+        .zip(&settings.duration_psi)
+        .map(|(d, psi)| match d {
+            DurationKind::Lognormal(l) => {
+                let n = psi.nrows();
+                -0.5 * psi[(n - 1, n - 1)] / l.var()
+            }
+            DurationKind::Gmm(g) => g
+                .gmm()
+                .components()
+                .iter()
+                .map(|c| log_prior_term(psi, c))
+                .sum(),
+        })
+        .sum();
+    em + dur
+}
+
+/// The E-step over every sequence.
+fn expectation(
+    model: &Adhsmm,
+    seqs: &[Sequence],
+    settings: &EmSettings,
+) -> Result<Expectation, HsmmError> {
+    let k = model.num_states();
+    let (log_prior, log_transition, log_end) = log_parts(model, settings.end_in_last);
+    let parts = SegmentModel {
+        log_prior: &log_prior,
+        log_transition: &log_transition,
+        log_end: &log_end,
+    };
+    let total: usize = seqs.iter().map(|s| s.obs.len()).sum();
+    let reads_input: Vec<bool> = model
+        .durations()
+        .iter()
+        .map(|d| d.input_dim() > 0)
+        .collect();
+    let m = model.input_dim();
+    let mut out = Expectation {
+        log_likelihood: 0.0,
+        gamma: vec![Vec::with_capacity(total); k],
+        first: vec![0.0; k],
+        transitions: vec![vec![0.0; k]; k],
+        moments: vec![[0.0; 3]; k],
+        samples: vec![Vec::new(); k],
+    };
+    for (n, seq) in seqs.iter().enumerate() {
+        let (log_emission, durations) = terms(model, seq)?;
+        let data = SegmentData {
+            log_emission: &log_emission,
+            durations: &durations,
+        };
+        // Prefix sums of the inputs, for u averaged over a segment.
+        let mut cum = vec![vec![0.0; m]; seq.obs.len() + 1];
+        for t in 0..seq.obs.len() {
+            for j in 0..m {
+                cum[t + 1][j] = cum[t][j] + seq.inputs.get(t).map_or(0.0, |u| u[j]);
+            }
+        }
+        let ln_d: Vec<f64> = (0..=seq.obs.len()).map(|d| (d as f64).ln()).collect();
+        let (moments, samples) = (&mut out.moments, &mut out.samples);
+        let post = forward_backward_segments(&parts, &data, 0.0, |i, s, d, w| {
+            let l = ln_d[d];
+            let mo = &mut moments[i];
+            mo[0] += w;
+            mo[1] += w * l;
+            mo[2] += w * l * l;
+            if reads_input[i] && w > SAMPLE_WEIGHT_FLOOR {
+                let mut x: Vec<f64> = (0..m)
+                    .map(|j| (cum[s + d][j] - cum[s][j]) / d as f64)
+                    .collect();
+                x.push(l);
+                samples[i].push((x, w));
+            }
+        })
+        .map_err(|e| HsmmError::Data(format!("demo {n}: {e}")))?;
+        out.log_likelihood += post.log_likelihood;
+        let gamma = post.state_posteriors();
+        for (i, g) in out.gamma.iter_mut().enumerate() {
+            g.extend(gamma.iter().skip(i).step_by(k));
+        }
+        for (f, p) in out.first.iter_mut().zip(post.first_state()) {
+            *f += p;
+        }
+        for (row, add) in out
+            .transitions
+            .iter_mut()
+            .zip(post.transition_counts(&log_transition))
+        {
+            row.iter_mut().zip(add).for_each(|(a, b)| *a += b);
+        }
+    }
+    Ok(out)
+}
+
+/// Segments lighter than this do not enter the GMM duration step (their
+/// total weight is negligible; they would only cost memory).
+const SAMPLE_WEIGHT_FLOOR: f64 = 1e-6;
+
+/// Weighted EM iterations of a duration GMM per M-step.
+const GMM_STEPS: usize = 5;
+
+/// A lognormal from weighted moments of `ln d`: the MAP estimate under
+/// `exp(-psi / (2 var))` with `floor <= var <= cap`; with `keep_dmax = Some(L)`,
+/// also `mu + 2 sqrt(var) >= L`, so that dmax does not fall below `exp(L)`.
+///
+/// Without that constraint the step can drop durations that still carry
+/// posterior weight out of the support (weight 0 beyond dmax, SPEC section
+/// 2) and lower the likelihood; with it, it is the exact M-step. On the
+/// boundary `mu = L - 2 s` the objective `-W ln s - (A + W (m - mu)^2) /
+/// (2 s^2)` (`A` the scatter plus `psi`, `m` the weighted mean) is largest
+/// at `s = sqrt(2 c^2 + A / W) - c`, `c = L - m`.
+fn lognormal_step(
+    mo: [f64; 3],
+    psi: f64,
+    (floor, cap): (f64, f64),
+    keep_dmax: Option<f64>,
+) -> Result<Lognormal, HsmmError> {
+    let cap = cap.max(floor);
+    let [w, s, ss] = mo;
+    if w <= 0.0 {
+        return Err(HsmmError::Data("no segment has a positive weight".into()));
+    }
+    let mean = s / w;
+    let a = (ss - s * mean).max(0.0) + psi;
+    let var = (a / w).clamp(floor, cap);
+    match keep_dmax {
+        Some(l) if mean + 2.0 * var.sqrt() < l => {
+            let c = l - mean;
+            let sd = ((2.0 * c * c + a / w).sqrt() - c).clamp(floor.sqrt(), cap.sqrt());
+            Ok(Lognormal::new(l - 2.0 * sd, sd * sd)?)
+        }
+        _ => Ok(Lognormal::new(mean, var)?),
+    }
+}
+
+/// Weighted EM on `[u, ln d]` from `gmm`, each component's conditional
+/// variance of `ln d` kept in `[floor, cap]`.
+fn gmm_step(
+    gmm: &Gmm,
+    samples: &[(Vec<f64>, f64)],
+    psi: &DMatrix<f64>,
+    (floor, cap): (f64, f64),
+) -> Result<GmmDuration, HsmmError> {
+    let mut current = gmm.clone();
+    let mut resp = vec![0.0; current.len()];
+    for _ in 0..GMM_STEPS {
+        let dim = current.dim();
+        let mut stats = vec![SuffStats::new(dim); current.len()];
+        for (x, w) in samples {
+            for (r, (c, lw)) in resp
+                .iter_mut()
+                .zip(current.components().iter().zip(current.log_weights()))
+            {
+                *r = lw + c.log_pdf_unchecked(x);
+            }
+            let norm = gauss::log_sum_exp(&resp);
+            for (st, r) in stats.iter_mut().zip(&resp) {
+                st.observe(x, w * (r - norm).exp());
+            }
+        }
+        let total: f64 = stats.iter().map(SuffStats::weight).sum();
+        let mut weights = Vec::new();
+        let mut comps = Vec::new();
+        for st in stats.iter().filter(|s| s.weight() > 1e-12 * total) {
+            weights.push(st.weight() / total);
+            comps.push(st.to_gaussian(psi)?);
+        }
+        current = Gmm::new(weights, comps)?;
+        resp.truncate(current.len());
+    }
+    let m = current.dim() - 1;
+    let mut comps = Vec::with_capacity(current.len());
+    for c in current.components() {
+        comps.push(bound_conditional(c, m, floor, cap)?);
+    }
+    Ok(GmmDuration::new(Gmm::new(
+        current.weights().to_vec(),
+        comps,
+    )?)?)
+}
+
+/// `c` with the conditional variance of its last coordinate given the
+/// first `m` moved into `[floor, cap]` (the floor wins).
+pub(crate) fn bound_conditional(
+    c: &Gaussian,
+    m: usize,
+    floor: f64,
+    cap: f64,
+) -> Result<Gaussian, gauss::GaussError> {
+    let cov = c.cov();
+    let suu = cov.view((0, 0), (m, m)).into_owned();
+    let sud = cov.view((0, m), (m, 1)).into_owned();
+    let cond = match suu.cholesky() {
+        Some(ch) => cov[(m, m)] - (sud.transpose() * ch.solve(&sud))[(0, 0)],
+        None => 0.0,
+    };
+    let mut cov = cov.clone();
+    let target = cond.clamp(floor, cap.max(floor));
+    cov[(m, m)] += target - cond;
+    Gaussian::new(c.mean().clone(), cov)
+}
+
+/// Row-normalised counts; a row of (numerically) zero counts stays all 0.
+fn normalised(counts: &[f64]) -> Vec<f64> {
+    let s: f64 = counts.iter().sum();
+    if s > 1e-300 {
+        counts.iter().map(|c| c / s).collect()
+    } else {
+        vec![0.0; counts.len()]
+    }
+}
+
+/// The M-step (see the module doc). `exact`: the lognormal durations keep
+/// their dmax ([`lognormal_step`]) and the GMM ones are kept as they are,
+/// a step that cannot lower the objective; otherwise the plain weighted
+/// fits, which usually climb further.
+fn maximisation(
+    model: &Adhsmm,
+    ex: &Expectation,
+    seqs: &[Sequence],
+    settings: &EmSettings,
+    exact: bool,
+) -> Result<Adhsmm, HsmmError> {
+    let all: Vec<&[f64]> = seqs
+        .iter()
+        .flat_map(|s| s.obs.iter().map(Vec::as_slice))
+        .collect();
+    let emissions = ex
+        .gamma
+        .iter()
+        .enumerate()
+        .map(|(i, g)| {
+            Gaussian::fit_weighted(&all, g, settings.psi.nrows(), &settings.psi).map_err(|source| {
+                HsmmError::EmissionFit {
+                    state: i,
+                    source: Box::new(source),
+                }
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let bounds = (settings.duration_var_floor, settings.duration_var_max);
+    let durations = model
+        .durations()
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            let psi = &settings.duration_psi[i];
+            let n = psi.nrows();
+            let fitted: Result<DurationKind, HsmmError> = match d {
+                DurationKind::Lognormal(l) => {
+                    // A hair above ln(dmax), so that floor(exp(.)) is dmax again.
+                    let keep = exact.then(|| {
+                        let dmax = l.condition(&[]).map_or(1, |c| c.dmax()) as f64;
+                        dmax.ln() + 1e-12
+                    });
+                    lognormal_step(ex.moments[i], psi[(n - 1, n - 1)], bounds, keep)
+                        .map(DurationKind::from)
+                }
+                DurationKind::Gmm(_) if exact => Ok(d.clone()),
+                DurationKind::Gmm(g) => {
+                    gmm_step(g.gmm(), &ex.samples[i], psi, bounds).map(DurationKind::from)
+                }
+            };
+            fitted.map_err(|e| match e {
+                HsmmError::Duration(source) => HsmmError::DurationFit { state: i, source },
+                other => HsmmError::Data(format!("state {i}: duration model: {other}")),
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let prior = normalised(&ex.first);
+    let transition = ex.transitions.iter().map(|r| normalised(r)).collect();
+    Adhsmm::new(prior, transition, emissions, durations)
+}
+
+/// Runs the semi-Markov EM from `init` until the objective gains at most
+/// the tolerance (see the module doc); returns the model of the best
+/// objective reached.
+///
+/// # Errors
+/// [`HsmmError::Data`] for no sequence, a `duration_psi` not of K entries,
+/// or a sequence no segmentation explains; the errors of conditioning the
+/// durations and of the M-step fits.
+pub fn semi_markov_em(
+    init: Adhsmm,
+    seqs: &[Sequence],
+    settings: &EmSettings,
+) -> Result<(Adhsmm, EmReport), HsmmError> {
+    if seqs.is_empty() {
+        return Err(HsmmError::Data("no demonstration".into()));
+    }
+    if settings.duration_psi.len() != init.num_states() {
+        return Err(HsmmError::Data(format!(
+            "{} duration priors for K = {} states",
+            settings.duration_psi.len(),
+            init.num_states()
+        )));
+    }
+    let mut model = init;
+    let mut ex = expectation(&model, seqs, settings)?;
+    let mut objective = ex.log_likelihood + log_prior(&model, settings);
+    let mut report = EmReport {
+        iterations: 0,
+        converged: false,
+        stopped_on_decrease: false,
+        log_likelihood: ex.log_likelihood,
+        history: vec![objective],
+    };
+    while report.iterations < settings.max_iterations {
+        // Round-off of the sums over T x K x dmax terms is not a decrease.
+        let slack = 1e-9 * objective.abs().max(1.0);
+        let mut next = maximisation(&model, &ex, seqs, settings, false)?;
+        let mut next_ex = expectation(&next, seqs, settings);
+        let mut next_objective = next_ex.as_ref().map_or(f64::NEG_INFINITY, |e| {
+            e.log_likelihood + log_prior(&next, settings)
+        });
+        if !(next_objective >= objective - slack) {
+            next = maximisation(&model, &ex, seqs, settings, true)?;
+            next_ex = expectation(&next, seqs, settings);
+            next_objective = next_ex.as_ref().map_or(f64::NEG_INFINITY, |e| {
+                e.log_likelihood + log_prior(&next, settings)
+            });
+        }
+        let next_ex = match next_ex {
+            Ok(e) if next_objective >= objective - slack => e,
+            _ => {
+                report.stopped_on_decrease = true;
+                break;
+            }
+        };
+        let gain = next_objective - objective;
+        model = next;
+        ex = next_ex;
+        objective = next_objective;
+        report.iterations += 1;
+        report.log_likelihood = ex.log_likelihood;
+        report.history.push(objective);
+        if gain <= settings.tolerance * objective.abs().max(1.0) {
+            report.converged = true;
+            break;
+        }
+    }
+    Ok((model, report))
+}
+
+/// The explicit-duration Viterbi path of every sequence under `model`.
+///
+/// # Errors
+/// As [`semi_markov_em`].
+pub fn segmentations(
+    model: &Adhsmm,
+    seqs: &[Sequence],
+    end_in_last: bool,
+) -> Result<Vec<Vec<usize>>, HsmmError> {
+    let (log_prior, log_transition, log_end) = log_parts(model, end_in_last);
+    let parts = SegmentModel {
+        log_prior: &log_prior,
+        log_transition: &log_transition,
+        log_end: &log_end,
+    };
+    seqs.iter()
+        .enumerate()
+        .map(|(n, seq)| {
+            let (log_emission, durations) = terms(model, seq)?;
+            let data = SegmentData {
+                log_emission: &log_emission,
+                durations: &durations,
+            };
+            viterbi(&parts, &data)
+                .map(|(p, _)| p)
+                .map_err(|e| HsmmError::Data(format!("demo {n}: {e}")))
+        })
+        .collect()
+}
+
+/// The semi-Markov EM from each start ([`START_ITERATIONS`] iterations
+/// each), the best objective (ties: the earlier start) continued to at most
+/// `max_iterations` in all: the model, its report and the index of its
+/// start. Each start's durations are first brought within the variance
+/// bounds of `settings`. A start that fails is passed over.
+///
+/// # Errors
+/// The first start's error when every start fails.
+pub(crate) fn best_of_starts(
+    starts: impl Iterator<Item = Result<Adhsmm, HsmmError>>,
+    seqs: &[Sequence],
+    settings: &EmSettings,
+    max_iterations: usize,
+) -> Result<(Adhsmm, EmReport, usize), HsmmError> {
+    let mut short = settings.clone();
+    short.max_iterations = START_ITERATIONS.min(max_iterations);
+    let mut best: Option<(Adhsmm, EmReport, usize)> = None;
+    let mut first_error = None;
+    for (r, start) in starts.enumerate() {
+        let run = start
+            .and_then(|m| bounded(m, settings))
+            .and_then(|m| semi_markov_em(m, seqs, &short));
+        match run {
+            Ok((model, em)) => {
+                if best
+                    .as_ref()
+                    .is_none_or(|b| em.objective() > b.1.objective())
+                {
+                    best = Some((model, em, r));
+                }
+            }
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    let Some((model, mut em, r)) = best else {
+        return Err(first_error.unwrap_or_else(|| HsmmError::Data("no start".into())));
+    };
+    if em.converged || em.stopped_on_decrease || em.iterations >= max_iterations {
+        return Ok((model, em, r));
+    }
+    let mut rest = settings.clone();
+    rest.max_iterations = max_iterations - em.iterations;
+    let (model, more) = semi_markov_em(model, seqs, &rest)?;
+    em.iterations += more.iterations;
+    em.converged = more.converged;
+    em.stopped_on_decrease = more.stopped_on_decrease;
+    em.log_likelihood = more.log_likelihood;
+    em.history.extend_from_slice(&more.history[1..]);
+    Ok((model, em, r))
+}
+
+/// Iterations each start of the semi-Markov EM runs before the best one is
+/// continued.
+pub const START_ITERATIONS: usize = 8;
+
+/// `model` with every duration's (conditional) variance of `ln d` moved
+/// into the bounds of `settings`.
+fn bounded(model: Adhsmm, settings: &EmSettings) -> Result<Adhsmm, HsmmError> {
+    let (floor, cap) = (settings.duration_var_floor, settings.duration_var_max);
+    let durations = model
+        .durations()
+        .iter()
+        .map(|d| -> Result<DurationKind, HsmmError> {
+            Ok(match d {
+                DurationKind::Lognormal(l) => {
+                    Lognormal::new(l.mu(), l.var().clamp(floor, cap.max(floor)))?.into()
+                }
+                DurationKind::Gmm(g) => {
+                    let m = g.gmm().dim() - 1;
+                    let comps = g
+                        .gmm()
+                        .components()
+                        .iter()
+                        .map(|c| bound_conditional(c, m, floor, cap))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    GmmDuration::new(Gmm::new(g.gmm().weights().to_vec(), comps)?)?.into()
+                }
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Adhsmm::new(
+        model.prior().to_vec(),
+        model.transition().to_vec(),
+        model.emissions().to_vec(),
+        durations,
+    )
+}

@@ -1,0 +1,514 @@
+//! The explicit-duration forward-backward of an HSMM over one observed
+//! sequence (Guédon 2003; Yu 2010, "Hidden semi-Markov models", section 3)
+//! and its Viterbi counterpart, in log space: the E-step of the semi-Markov
+//! EM ([`crate::em`]).
+//!
+//! The duration weights are those of the forward variable (eq. 2-3, SPEC
+//! sections 2-3): `N(ln d | mu_hat_i, var_hat_i)` for `1 <= d <= dmax_i`,
+//! conditioned on the input of the step where the segment ends; so learning
+//! and the forward filter are one model. Cost O(T · K · dmax) time, O(T · K)
+//! memory.
+use crate::HsmmError;
+use duration::{DurationDistribution, LogDuration};
+use gauss::log_sum_exp;
+
+/// The parts of an HSMM the recursion reads, in log space.
+#[derive(Debug, Clone, Copy)]
+pub struct SegmentModel<'a> {
+    /// `ln Pi_i` (K).
+    pub log_prior: &'a [f64],
+    /// `ln a_{j,i}`, row `j` = from state `j` (K x K).
+    pub log_transition: &'a [Vec<f64>],
+    /// `0` for a state a sequence may end in, `-inf` otherwise (K).
+    pub log_end: &'a [f64],
+}
+
+/// One sequence: `log_emission[t * K + i] = ln N(zeta_t | state i)` and
+/// `durations[t * K + i]`, the duration distribution of state `i`
+/// conditioned on `u_t` (T x K each).
+#[derive(Debug, Clone, Copy)]
+pub struct SegmentData<'a> {
+    /// `ln N_{t,i}`, T rows of K.
+    pub log_emission: &'a [f64],
+    /// `P_i(ln d | u_t)`, T rows of K.
+    pub durations: &'a [LogDuration],
+}
+
+/// A conditioned duration with its constants hoisted out of the loops over
+/// d: `ln N(ln d | mu, var) = log_norm + c (ln d - mu)^2`, `c = -1/(2 var)`.
+#[derive(Debug, Clone, Copy)]
+struct Weight {
+    mu: f64,
+    c: f64,
+    log_norm: f64,
+    dmax: usize,
+}
+
+impl Weight {
+    fn new(dist: &LogDuration) -> Self {
+        Weight {
+            mu: dist.mu(),
+            c: -0.5 / dist.var(),
+            log_norm: -0.5 * (gauss::gaussian::LN_2PI + dist.var().ln()),
+            dmax: dist.dmax(),
+        }
+    }
+
+    /// `ln` of the weight of `d` steps (SPEC section 2), `-inf` beyond dmax.
+    #[inline]
+    fn at(&self, ln_d: &[f64], d: usize) -> f64 {
+        if d > self.dmax {
+            f64::NEG_INFINITY
+        } else {
+            let z = ln_d[d] - self.mu;
+            self.log_norm + self.c * z * z
+        }
+    }
+}
+
+/// The forward and backward quantities of one sequence (all T x K, log):
+/// `start[t]`: a segment starts at t, with `zeta_0..zeta_{t-1}`;
+/// `end[t]`: a segment ends at t, with `zeta_0..zeta_t`;
+/// `start_back[t]`: `zeta_t..zeta_{T-1}` given a segment starts at t;
+/// `end_back[t]`: `zeta_{t+1}..zeta_{T-1}` given a segment ends at t.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmentPosterior {
+    k: usize,
+    len: usize,
+    start: Vec<f64>,
+    end: Vec<f64>,
+    start_back: Vec<f64>,
+    end_back: Vec<f64>,
+    /// `ln P(zeta_0..zeta_{T-1})` under the HSMM.
+    pub log_likelihood: f64,
+}
+
+fn check(model: &SegmentModel, data: &SegmentData) -> Result<(usize, usize), HsmmError> {
+    let k = model.log_prior.len();
+    if k == 0
+        || model.log_transition.len() != k
+        || model.log_transition.iter().any(|r| r.len() != k)
+        || model.log_end.len() != k
+    {
+        return Err(HsmmError::Data(format!(
+            "segment model: prior of {k} states but transitions or end flags of another size"
+        )));
+    }
+    let t = data.log_emission.len() / k;
+    if t == 0 || data.log_emission.len() != t * k || data.durations.len() != t * k {
+        return Err(HsmmError::Data(format!(
+            "segment data: {} emission and {} duration terms, expected T x {k} each with T >= 1",
+            data.log_emission.len(),
+            data.durations.len()
+        )));
+    }
+    if let Some(s) = data.log_emission.iter().position(|x| !x.is_finite()) {
+        return Err(HsmmError::NonFinite {
+            what: format!("step {}: log-emission of state {}", s / k, s % k),
+        });
+    }
+    Ok((k, t))
+}
+
+/// `cum[t * K + i] = sum_{s < t} ln N_{s,i}` ((T + 1) x K) and `ln d` for
+/// `d = 0..=T`.
+fn prefix(k: usize, len: usize, log_emission: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let mut cum = vec![0.0; (len + 1) * k];
+    for t in 0..len {
+        for i in 0..k {
+            cum[(t + 1) * k + i] = cum[t * k + i] + log_emission[t * k + i];
+        }
+    }
+    let ln_d = (0..=len).map(|d| (d as f64).ln()).collect();
+    (cum, ln_d)
+}
+
+/// Longest duration any step allows state `i`, capped at `len`.
+fn longest(data: &SegmentData, k: usize, len: usize) -> Vec<usize> {
+    let mut out = vec![1; k];
+    for (n, d) in data.durations.iter().enumerate() {
+        out[n % k] = out[n % k].max(d.dmax().min(len));
+    }
+    out
+}
+
+/// The explicit-duration forward-backward of one sequence.
+///
+/// # Errors
+/// [`HsmmError::Data`] for inconsistent sizes or when no segmentation has a
+/// positive probability (the sequence outlasts every state's dmax, or
+/// cannot end in a state allowed to end it); [`HsmmError::NonFinite`] for a
+/// log-emission that is not finite.
+pub fn forward_backward(
+    model: &SegmentModel,
+    data: &SegmentData,
+) -> Result<SegmentPosterior, HsmmError> {
+    forward_backward_segments(model, data, f64::INFINITY, |_, _, _, _| {})
+}
+
+/// [`forward_backward`], calling `f(i, start, d, w)` on the way for every
+/// segment of state `i` over steps `start..start + d` whose posterior
+/// `w = P(i occupies exactly those steps | zeta)` exceeds `min_weight`
+/// (`f64::INFINITY`: none; the weights are then not computed).
+///
+/// # Errors
+/// As [`forward_backward`].
+pub fn forward_backward_segments(
+    model: &SegmentModel,
+    data: &SegmentData,
+    min_weight: f64,
+    mut f: impl FnMut(usize, usize, usize, f64),
+) -> Result<SegmentPosterior, HsmmError> {
+    let (k, len) = check(model, data)?;
+    let weights: Vec<Weight> = data.durations.iter().map(Weight::new).collect();
+    let (cum, ln_d) = prefix(k, len, data.log_emission);
+    let longest = longest(data, k, len);
+    let at = |t: usize, i: usize| t * k + i;
+    let mut start = vec![f64::NEG_INFINITY; len * k];
+    let mut end = vec![f64::NEG_INFINITY; len * k];
+    let mut buf = vec![0.0; len.max(k)];
+    for t in 0..len {
+        for i in 0..k {
+            start[at(t, i)] = if t == 0 {
+                model.log_prior[i]
+            } else {
+                for j in 0..k {
+                    buf[j] = end[at(t - 1, j)] + model.log_transition[j][i];
+                }
+                log_sum_exp(&buf[..k])
+            };
+        }
+        for i in 0..k {
+            let w = &weights[at(t, i)];
+            let dm = w.dmax.min(t + 1);
+            let top = cum[at(t + 1, i)];
+            for d in 1..=dm {
+                let s = t + 1 - d;
+                buf[d - 1] = start[at(s, i)] + w.at(&ln_d, d) + top - cum[at(s, i)];
+            }
+            end[at(t, i)] = log_sum_exp(&buf[..dm]);
+        }
+    }
+    let log_likelihood = log_sum_exp(
+        &(0..k)
+            .map(|i| end[at(len - 1, i)] + model.log_end[i])
+            .collect::<Vec<_>>(),
+    );
+    if !log_likelihood.is_finite() {
+        return Err(HsmmError::Data(format!(
+            "no segmentation of the {len} steps has a positive probability \
+             (log-likelihood {log_likelihood}): the durations are too short for the sequence or \
+             it cannot reach a state allowed to end it"
+        )));
+    }
+    let mut start_back = vec![f64::NEG_INFINITY; len * k];
+    let mut end_back = vec![f64::NEG_INFINITY; len * k];
+    for t in (0..len).rev() {
+        for i in 0..k {
+            end_back[at(t, i)] = if t + 1 == len {
+                model.log_end[i]
+            } else {
+                for j in 0..k {
+                    buf[j] = model.log_transition[i][j] + start_back[at(t + 1, j)];
+                }
+                log_sum_exp(&buf[..k])
+            };
+        }
+        for i in 0..k {
+            let dm = longest[i].min(len - t);
+            let base = cum[at(t, i)];
+            for d in 1..=dm {
+                let e = t + d - 1;
+                buf[d - 1] =
+                    weights[at(e, i)].at(&ln_d, d) + cum[at(e + 1, i)] - base + end_back[at(e, i)];
+            }
+            start_back[at(t, i)] = log_sum_exp(&buf[..dm]);
+            let lead = start[at(t, i)] - log_likelihood;
+            if min_weight.is_finite() && lead > f64::NEG_INFINITY {
+                for (d, b) in buf[..dm].iter().enumerate() {
+                    let w = (lead + b).exp();
+                    if w > min_weight {
+                        f(i, t, d + 1, w);
+                    }
+                }
+            }
+        }
+    }
+    Ok(SegmentPosterior {
+        k,
+        len,
+        start,
+        end,
+        start_back,
+        end_back,
+        log_likelihood,
+    })
+}
+
+impl SegmentPosterior {
+    /// Number of steps T.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Never true (T >= 1).
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// `P(s_t = i | zeta)`, T rows of K: the segments starting at or before
+    /// t minus those ending before t, each row renormalised (the running
+    /// sums drift by round-off, ~1e-9 over 10^4 segments).
+    pub fn state_posteriors(&self) -> Vec<f64> {
+        let (k, ll) = (self.k, self.log_likelihood);
+        let mut out = vec![0.0; self.len * k];
+        let mut open = vec![0.0; k];
+        for t in 0..self.len {
+            for (i, o) in open.iter_mut().enumerate() {
+                let n = t * k + i;
+                *o += (self.start[n] + self.start_back[n] - ll).exp();
+                out[n] = o.clamp(0.0, 1.0);
+                *o -= (self.end[n] + self.end_back[n] - ll).exp();
+            }
+            let row = &mut out[t * k..(t + 1) * k];
+            let sum: f64 = row.iter().sum();
+            if sum > 0.0 {
+                row.iter_mut().for_each(|x| *x /= sum);
+            }
+        }
+        out
+    }
+
+    /// `P(the first segment is state i | zeta)` (K).
+    pub fn first_state(&self) -> Vec<f64> {
+        (0..self.k)
+            .map(|i| (self.start[i] + self.start_back[i] - self.log_likelihood).exp())
+            .collect()
+    }
+
+    /// Expected transition counts `sum_t P(segment of j ends at t - 1,
+    /// segment of i starts at t | zeta)`, K rows of K (row = from).
+    pub fn transition_counts(&self, log_transition: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        let k = self.k;
+        let mut out = vec![vec![0.0; k]; k];
+        for t in 1..self.len {
+            for (j, row) in out.iter_mut().enumerate() {
+                let e = self.end[(t - 1) * k + j] - self.log_likelihood;
+                for (i, x) in row.iter_mut().enumerate() {
+                    *x += (e + log_transition[j][i] + self.start_back[t * k + i]).exp();
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The most likely segmentation (explicit-duration Viterbi): the state of
+/// every step and the log-probability of the path with the sequence.
+///
+/// # Errors
+/// As [`forward_backward`].
+pub fn viterbi(model: &SegmentModel, data: &SegmentData) -> Result<(Vec<usize>, f64), HsmmError> {
+    let (k, len) = check(model, data)?;
+    let (cum, ln_d) = prefix(k, len, data.log_emission);
+    let weights: Vec<Weight> = data.durations.iter().map(Weight::new).collect();
+    let at = |t: usize, i: usize| t * k + i;
+    let mut start = vec![f64::NEG_INFINITY; len * k];
+    let mut from = vec![usize::MAX; len * k];
+    let mut end = vec![f64::NEG_INFINITY; len * k];
+    let mut dur = vec![0usize; len * k];
+    for t in 0..len {
+        for i in 0..k {
+            if t == 0 {
+                start[at(t, i)] = model.log_prior[i];
+            } else {
+                for j in 0..k {
+                    let v = end[at(t - 1, j)] + model.log_transition[j][i];
+                    if v > start[at(t, i)] {
+                        start[at(t, i)] = v;
+                        from[at(t, i)] = j;
+                    }
+                }
+            }
+        }
+        for i in 0..k {
+            let w = &weights[at(t, i)];
+            let top = cum[at(t + 1, i)];
+            for d in 1..=w.dmax.min(t + 1) {
+                let s = t + 1 - d;
+                let v = start[at(s, i)] + w.at(&ln_d, d) + top - cum[at(s, i)];
+                if v > end[at(t, i)] {
+                    end[at(t, i)] = v;
+                    dur[at(t, i)] = d;
+                }
+            }
+        }
+    }
+    let (mut i, best) = (0..k)
+        .map(|i| (i, end[at(len - 1, i)] + model.log_end[i]))
+        .fold((0, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
+    if !best.is_finite() {
+        return Err(HsmmError::Data(format!(
+            "no segmentation of the {len} steps has a positive probability"
+        )));
+    }
+    let mut path = vec![0; len];
+    let mut t = len - 1;
+    loop {
+        let d = dur[at(t, i)];
+        let s = t + 1 - d;
+        path[s..=t].fill(i);
+        if s == 0 {
+            break;
+        }
+        i = from[at(s, i)];
+        t = s - 1;
+    }
+    Ok((path, best))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Every segmentation of `len` steps over `k` states, by brute force:
+    /// `(path, ln P(path, zeta))`.
+    fn brute_force(model: &SegmentModel, data: &SegmentData, k: usize) -> Vec<(Vec<usize>, f64)> {
+        let len = data.log_emission.len() / k;
+        let mut out = Vec::new();
+        let mut stack = vec![(Vec::<usize>::new(), 0.0f64)];
+        let ln_d: Vec<f64> = (0..=len).map(|d| (d as f64).ln()).collect();
+        while let Some((path, lp)) = stack.pop() {
+            let t0 = path.len();
+            let prev = path.last().copied();
+            for i in 0..k {
+                let enter = match prev {
+                    None => model.log_prior[i],
+                    Some(j) => model.log_transition[j][i],
+                };
+                for d in 1..=len - t0 {
+                    let e = t0 + d - 1;
+                    let w = Weight::new(&data.durations[e * k + i]).at(&ln_d, d);
+                    let em: f64 = (t0..=e).map(|s| data.log_emission[s * k + i]).sum();
+                    let mut p = path.clone();
+                    p.extend(std::iter::repeat_n(i, d));
+                    let v = lp + enter + w + em;
+                    if v == f64::NEG_INFINITY {
+                        continue;
+                    }
+                    if e + 1 == len {
+                        if model.log_end[i] == 0.0 {
+                            out.push((p, v));
+                        }
+                    } else {
+                        stack.push((p, v));
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        /// Likelihood, state posteriors and Viterbi agree with the sum and
+        /// max over every segmentation; segment posteriors sum to the
+        /// expected number of segments and cover every step once.
+        #[test]
+        fn matches_brute_force(
+            len in 1usize..7,
+            k in 1usize..4,
+            seed in 0u64..1000,
+            left_right in any::<bool>(),
+        ) {
+            let mut r = gauss::Rng::new(seed);
+            let log_emission: Vec<f64> = (0..len * k).map(|_| r.normal() * 3.0).collect();
+            let durations: Vec<LogDuration> = (0..len * k)
+                .map(|_| LogDuration::new(r.uniform_in(-0.5, 1.5), r.uniform_in(0.05, 1.0)).unwrap())
+                .collect();
+            let mut log_prior = vec![f64::NEG_INFINITY; k];
+            let mut log_transition = vec![vec![f64::NEG_INFINITY; k]; k];
+            let mut log_end = vec![0.0; k];
+            if left_right {
+                log_prior[0] = 0.0;
+                for (i, row) in log_transition.iter_mut().enumerate().take(k - 1) {
+                    row[i + 1] = 0.0;
+                }
+                log_end = vec![f64::NEG_INFINITY; k];
+                log_end[k - 1] = 0.0;
+            } else {
+                log_prior.fill(-(k as f64).ln());
+                for (j, row) in log_transition.iter_mut().enumerate() {
+                    for (i, a) in row.iter_mut().enumerate() {
+                        if i != j && k > 1 {
+                            *a = -((k - 1) as f64).ln();
+                        }
+                    }
+                }
+            }
+            let model = SegmentModel { log_prior: &log_prior, log_transition: &log_transition, log_end: &log_end };
+            let data = SegmentData { log_emission: &log_emission, durations: &durations };
+            let all = brute_force(&model, &data, k);
+            let mut segments = Vec::new();
+            let fb = forward_backward_segments(&model, &data, 0.0, |i, s, d, w| segments.push((i, s, d, w)));
+            if all.is_empty() {
+                prop_assert!(fb.is_err());
+                prop_assert!(viterbi(&model, &data).is_err());
+                return Ok(());
+            }
+            let fb = fb.unwrap();
+            let ll = log_sum_exp(&all.iter().map(|p| p.1).collect::<Vec<_>>());
+            prop_assert!((fb.log_likelihood - ll).abs() < 1e-9 * ll.abs().max(1.0));
+            let gamma = fb.state_posteriors();
+            for t in 0..len {
+                for i in 0..k {
+                    let p: f64 = all.iter().filter(|(p, _)| p[t] == i).map(|(_, v)| (v - ll).exp()).sum();
+                    prop_assert!((gamma[t * k + i] - p).abs() < 1e-9);
+                }
+            }
+            let mut cover = vec![0.0; len];
+            for &(_, s, d, w) in &segments {
+                cover[s..s + d].iter_mut().for_each(|c| *c += w);
+            }
+            prop_assert!(cover.iter().all(|c| (c - 1.0).abs() < 1e-9), "{:?}", cover);
+            let (path, best) = viterbi(&model, &data).unwrap();
+            let top = all.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+            prop_assert!((best - top).abs() < 1e-9 * top.abs().max(1.0));
+            let own = all.iter().find(|(p, _)| *p == path).map(|p| p.1);
+            prop_assert!(own.is_some_and(|v| (v - top).abs() < 1e-9 * top.abs().max(1.0)));
+            let first = fb.first_state();
+            prop_assert!((first.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+            let xi = fb.transition_counts(&log_transition);
+            let counted: f64 = xi.iter().flatten().sum::<f64>() + 1.0;
+            let expected: f64 = segments.iter().map(|s| s.3).sum();
+            prop_assert!((counted - expected).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn long_sequences_do_not_underflow() {
+        let (k, len) = (2, 20_000);
+        let log_emission: Vec<f64> = (0..len * k).map(|n| -30.0 - (n % 3) as f64).collect();
+        let durations = vec![LogDuration::new(3.0, 0.1).unwrap(); len * k];
+        let lp = [0.0, f64::NEG_INFINITY];
+        let la = vec![vec![f64::NEG_INFINITY, 0.0], vec![0.0, f64::NEG_INFINITY]];
+        let model = SegmentModel {
+            log_prior: &lp,
+            log_transition: &la,
+            log_end: &[0.0, 0.0],
+        };
+        let data = SegmentData {
+            log_emission: &log_emission,
+            durations: &durations,
+        };
+        let fb = forward_backward(&model, &data).unwrap();
+        assert!(fb.log_likelihood.is_finite() && fb.log_likelihood < -30.0 * len as f64);
+        let g = fb.state_posteriors();
+        assert!(g.iter().all(|x| x.is_finite()));
+        let worst = (0..len)
+            .map(|t| (g[2 * t] + g[2 * t + 1] - 1.0).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-9, "{worst} {:?}", &g[2 * len - 6..]);
+    }
+}

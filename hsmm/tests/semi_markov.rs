@@ -1,0 +1,138 @@
+//! The semi-Markov EM of `fit` on demonstrations sampled from known HSMMs:
+//! its objective never decreases, and the learned durations recover the
+//! generating ones (lognormal, input-conditioned, and from noisy demos with
+//! very unequal durations, where the seeded starts matter).
+
+use duration::{DurationKind, DurationModel};
+use gauss::{Gaussian, Rng};
+use hsmm::{FitOptions, Fitted, Recording};
+use proptest::prelude::*;
+
+/// A left-right demo: state i held for a duration drawn from
+/// `exp(mu_i(u) + sd N(0,1))` steps, at level `levels[i]` plus noise; the
+/// input `u` on every row (none when `None`). Returns the demo and its
+/// durations.
+fn sample(
+    r: &mut Rng,
+    levels: &[f64],
+    mu: impl Fn(usize) -> f64,
+    sd: f64,
+    noise: f64,
+    u: Option<f64>,
+) -> (Recording, Vec<usize>) {
+    let mut x = Vec::new();
+    let mut ds = Vec::new();
+    for (i, &level) in levels.iter().enumerate() {
+        let d = (mu(i) + sd * r.normal()).exp().round().max(1.0) as usize;
+        ds.push(d);
+        for _ in 0..d {
+            x.push(vec![level + noise * r.normal()]);
+        }
+    }
+    let n = x.len();
+    let inputs = u.map_or(Vec::new(), |u| vec![vec![u]; n]);
+    (Recording::new(x, inputs).unwrap(), ds)
+}
+
+/// `fit` with the model file's types.
+fn fit(demos: &[Recording], options: &FitOptions) -> Fitted<Gaussian, DurationKind> {
+    hsmm::fit::<Gaussian, DurationKind>(demos, options).unwrap()
+}
+
+/// `mu` of each state's duration at input `u`.
+fn learned_mu(fitted: &Fitted<Gaussian, DurationKind>, u: &[f64]) -> Vec<f64> {
+    fitted
+        .model
+        .durations()
+        .iter()
+        .map(|d| d.condition(u).unwrap().mu())
+        .collect()
+}
+
+fn assert_never_decreases(history: &[f64]) {
+    for w in history.windows(2) {
+        assert!(
+            w[1] >= w[0] - 1e-9 * w[0].abs().max(1.0),
+            "objective fell from {} to {}",
+            w[0],
+            w[1]
+        );
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(4))]
+    /// Lognormal durations: the objective never decreases over the
+    /// iterations and the learned mean log-durations are within 0.12 (13 %
+    /// on the median) of the generating ones.
+    #[test]
+    fn objective_never_decreases_and_lognormal_durations_come_back(
+        seed in 0u64..1000,
+        mus in proptest::collection::vec(2.0f64..3.2, 4),
+    ) {
+        let mut r = Rng::new(seed);
+        let levels = [0.0, 1.0, 2.0, 3.0];
+        let demos: Vec<Recording> = (0..20)
+            .map(|_| sample(&mut r, &levels, |i| mus[i], 0.15, 0.3, None).0)
+            .collect();
+        let options = FitOptions::new(4, 1, 1.0).unwrap().with_seed(seed);
+        let fitted = fit(&demos, &options);
+        assert_never_decreases(&fitted.history);
+        prop_assert!(fitted.history.len() >= 2);
+        for (i, (got, want)) in learned_mu(&fitted, &[]).iter().zip(&mus).enumerate() {
+            prop_assert!((got - want).abs() < 0.12, "state {i}: mu {got} for {want}");
+        }
+    }
+}
+
+/// Input-conditioned durations `ln d = a_i + b_i u`: the learned GMMs,
+/// conditioned at two inputs, give the generating means within 0.1.
+#[test]
+fn input_conditioned_durations_come_back() {
+    let mut r = Rng::new(5);
+    let (a, b) = ([2.2, 2.8, 2.4], [0.0, -0.4, 0.5]);
+    let mu = |i: usize, u: f64| a[i] + b[i] * u;
+    let levels = [0.0, 1.0, 2.0];
+    let demos: Vec<Recording> = (0..24)
+        .map(|n| {
+            let u = (n % 6) as f64 / 5.0 * 2.0;
+            sample(&mut r, &levels, |i| mu(i, u), 0.08, 0.25, Some(u)).0
+        })
+        .collect();
+    let options = FitOptions::new(3, 1, 1.0).unwrap();
+    let fitted = fit(&demos, &options);
+    assert_never_decreases(&fitted.history);
+    for u in [0.4, 1.6] {
+        for (i, got) in learned_mu(&fitted, &[u]).iter().enumerate() {
+            let want = mu(i, u);
+            assert!(
+                (got - want).abs() < 0.1,
+                "u = {u}, state {i}: mu {got} for {want}"
+            );
+        }
+    }
+}
+
+/// Noisy demos (emission noise as large as the gap between neighbouring
+/// levels) of very unequal durations: with the seeded starts every state's
+/// median duration comes back within 25 %.
+#[test]
+fn seeded_starts_recover_unequal_durations_from_noisy_demos() {
+    let mut r = Rng::new(9);
+    let medians = [8.0f64, 60.0, 15.0, 90.0, 25.0];
+    let levels = [0.0, 1.0, 0.0, 1.0, 2.0];
+    let demos: Vec<Recording> = (0..10)
+        .map(|_| sample(&mut r, &levels, |i| medians[i].ln(), 0.1, 0.8, None).0)
+        .collect();
+    let options = FitOptions::new(5, 1, 1.0).unwrap().with_seed(3);
+    let fitted = fit(&demos, &options);
+    assert_never_decreases(&fitted.history);
+    for (i, (mu, want)) in learned_mu(&fitted, &[]).iter().zip(medians).enumerate() {
+        let got = mu.exp();
+        assert!(
+            (got / want - 1.0).abs() <= 0.25,
+            "state {i}: median {got:.1} steps for {want} ({fitted})"
+        );
+    }
+    eprintln!("{fitted}");
+}
