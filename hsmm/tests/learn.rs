@@ -241,10 +241,13 @@ fn the_geometric_hmm_is_fitted_and_reproduced_like_the_others() {
     let median = model.durations()[2].condition(&[]).unwrap().median_steps();
     let held = rep.states.iter().rev().take_while(|&&s| s == 2).count();
     assert_eq!(held, median);
-    // Same segmentation path as the lognormal fit: the emissions do not depend on D.
+    // The same HMM initialisation as the lognormal fit: Baum-Welch does not
+    // depend on D (the lognormal fit then goes on with the semi-Markov EM,
+    // which learns emissions and durations jointly, issue 9).
     let ln = fit::<Gaussian, DurationKind>(&demos, &opts).unwrap();
-    assert_eq!(ln.segmentations, fitted.segmentations);
-    assert_eq!(ln.model.emissions(), fitted.model.emissions());
+    assert_eq!(ln.report.hmm_iterations, fitted.report.iterations);
+    assert_eq!(ln.report.hmm_log_likelihood, fitted.report.log_likelihood);
+    assert!(ln.report.objective.is_some() && fitted.report.objective.is_none());
 }
 
 #[test]

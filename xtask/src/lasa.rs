@@ -1,11 +1,12 @@
-//! `cargo xtask lasa [SHAPE..] [--states K,K..]`: the LASA benchmark table
+//! `cargo xtask lasa [SHAPE..] [--states K,K..] [--var-max V]`: the LASA benchmark table
 //! of issue 9. Every shape of `data/lasa/` fitted at K = 6, 8, 12, 16, 24
 //! (left-right, nb_deriv 2, dt of the data's README, seed 1), reproduced
 //! without observations, and scored: path error (% of the extent),
 //! time-normalised RMSE over the demonstrations' own, length ratio, states
 //! visited in order, fit time. Built in release (it re-runs itself so).
 
-use adhsmm_tests::lasa::{load, score, SHAPES, STATES};
+use adhsmm_tests::lasa::{load, score_with, SHAPES, STATES};
+use hsmm::FitOptions;
 use std::path::Path;
 use std::process::Command;
 
@@ -30,9 +31,16 @@ pub fn run(root: &Path, cargo: &str, args: &[String]) -> Result<(), String> {
     }
     let mut shapes: Vec<&str> = Vec::new();
     let mut states: Vec<usize> = STATES.to_vec();
+    let mut var_max = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
-        if a == "--states" {
+        if a == "--var-max" {
+            let v = it.next().ok_or("--var-max needs a number")?;
+            var_max = Some(
+                v.parse::<f64>()
+                    .map_err(|_| format!("--var-max: {v:?} is not a number"))?,
+            );
+        } else if a == "--states" {
             let list = it.next().ok_or("--states needs a list, e.g. 8,16")?;
             states = list
                 .split(',')
@@ -60,7 +68,15 @@ pub fn run(root: &Path, cargo: &str, args: &[String]) -> Result<(), String> {
         }
         let shape = load(name, dt)?;
         for &k in &states {
-            match score(&shape, k, 1) {
+            let mut options = FitOptions::new(k, 2, dt)
+                .map_err(|e| e.to_string())?
+                .with_seed(1);
+            if let Some(v) = var_max {
+                options = options
+                    .with_duration_var_max(v)
+                    .map_err(|e| e.to_string())?;
+            }
+            match score_with(&shape, &options) {
                 Ok(s) => {
                     if !s.passes() {
                         failures += 1;

@@ -142,7 +142,7 @@ fn main() -> ExitCode {
         Some("scaling") => scaling(&root, &cargo),
         Some("lasa") => lasa::run(&root, &cargo, &args[1..]),
         _ => {
-            eprintln!("usage: cargo xtask <ci | bench [FILTER] | scaling | lasa [SHAPE..] [--states K,..]>");
+            eprintln!("usage: cargo xtask <ci | bench [FILTER] | scaling | lasa [SHAPE..] [--states K,..] [--var-max V]>");
             eprintln!("  ci       run .ci/run: cargo test --workspace, cargo fmt --check, cargo clippy -D warnings, the Python tests");
             eprintln!("  bench    run the criterion benches of every crate (optionally those matching FILTER), then scaling");
             eprintln!("  scaling  time adhsmm retrieve at T = 2e4 and 2e5 steps: linear growth");
