@@ -483,7 +483,7 @@ pub fn semi_markov_em(
         let mut next_objective = next_ex.as_ref().map_or(f64::NEG_INFINITY, |e| {
             e.log_likelihood + log_prior(&next, settings)
         });
-        if !(next_objective >= objective - slack) {
+        if next_objective.is_nan() || next_objective < objective - slack {
             next = maximisation(&model, &ex, seqs, settings, true)?;
             next_ex = expectation(&next, seqs, settings);
             next_objective = next_ex.as_ref().map_or(f64::NEG_INFINITY, |e| {

@@ -185,7 +185,7 @@ pub fn score_with(shape: &Shape, options: &FitOptions) -> Result<Score, String> 
         .iter()
         .map(|p| {
             x.iter()
-                .map(|q| mean_distance(&[p.clone()], &[q.clone()]))
+                .map(|q| mean_distance(std::slice::from_ref(p), std::slice::from_ref(q)))
                 .fold(f64::INFINITY, f64::min)
         })
         .sum::<f64>()

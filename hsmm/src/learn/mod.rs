@@ -105,11 +105,15 @@ pub struct TrainingReport {
 pub struct StatesSelection {
     /// The criterion, in words.
     pub criterion: &'static str,
-    /// `(K, Ok((log-likelihood, parameters, BIC)) or Err(why it failed))`.
-    pub candidates: Vec<(usize, Result<(f64, usize, f64), String>)>,
+    /// Every K tried and what it gave.
+    pub candidates: Vec<(usize, Candidate)>,
     /// The K chosen.
     pub chosen: usize,
 }
+
+/// A candidate K of [`StatesSelection`]: `(log-likelihood, parameters,
+/// BIC)`, or why it could not be fitted.
+pub type Candidate = Result<(f64, usize, f64), String>;
 
 /// What the semi-Markov EM climbs (recorded in the model file).
 pub const OBJECTIVE: &str =
@@ -327,7 +331,7 @@ pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
                 .collect::<Result<Vec<_>, _>>()?;
             Hsmm::new(prior, counts, emissions, durations)
         });
-        let starts = starts.map(|s| s.and_then(|h| cast::<_, Adhsmm>(h)));
+        let starts = starts.map(|s| s.and_then(cast::<_, Adhsmm>));
         let psi = cast::<_, DMatrix<f64>>(emission_prior.clone())?;
         let components = if m == 0 {
             1
