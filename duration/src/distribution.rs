@@ -29,6 +29,23 @@ pub trait DurationDistribution {
         }
         n.max(1)
     }
+
+    /// The table of eq. (3)'s sum over d: `out[j] = self.log_weight(j + 1)`,
+    /// bit for bit. Implementors may override it for speed.
+    fn fill_log_weights(&self, out: &mut [f64]) {
+        for (j, o) in out.iter_mut().enumerate() {
+            *o = self.log_weight(j + 1);
+        }
+    }
+}
+
+/// `ln d` for `d < LN_TABLE`, computed once: the lognormal weight table
+/// reads it instead of calling `ln` per entry.
+const LN_TABLE: usize = 4096;
+
+fn ln_table() -> &'static [f64] {
+    static TABLE: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| (0..LN_TABLE).map(|d| (d as f64).ln()).collect())
 }
 
 /// The normal distribution of `log d` for one state at one step:
@@ -124,6 +141,26 @@ impl DurationDistribution for LogDuration {
             self.log_density_at(d as f64)
         }
     }
+
+    /// As the default, with `ln d` read from a table (vectorises).
+    fn fill_log_weights(&self, out: &mut [f64]) {
+        let (mu, var, log_norm) = (self.mu, self.var, self.log_norm);
+        let weight = |ln_d: f64| {
+            let z = ln_d - mu;
+            log_norm - 0.5 * z * z / var
+        };
+        let table = &ln_table()[1..];
+        let (head, tail) = out.split_at_mut(out.len().min(table.len()));
+        for (o, &l) in head.iter_mut().zip(table) {
+            *o = weight(l);
+        }
+        for (j, o) in tail.iter_mut().enumerate() {
+            *o = weight(((j + LN_TABLE) as f64).ln());
+        }
+        for o in out.iter_mut().skip(self.dmax) {
+            *o = f64::NEG_INFINITY;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -157,6 +194,21 @@ mod tests {
         let expected =
             -0.5 * (2.0 * std::f64::consts::PI * 0.1f64).ln() - (5f64.ln() - 2.0).powi(2) / 0.2;
         assert!((d.log_weight(5) - expected).abs() < 1e-13);
+    }
+
+    #[test]
+    fn tables_equal_log_weights_bit_for_bit() {
+        for d in [
+            LogDuration::new(3.1, 0.07).unwrap(),
+            LogDuration::new(8.4, 0.01).unwrap(),
+            LogDuration::new(-5.0, 0.01).unwrap(),
+        ] {
+            let mut out = vec![0.0; d.dmax() + 3];
+            d.fill_log_weights(&mut out);
+            for (j, o) in out.iter().enumerate() {
+                assert_eq!(o.to_bits(), d.log_weight(j + 1).to_bits(), "d = {}", j + 1);
+            }
+        }
     }
 
     proptest! {

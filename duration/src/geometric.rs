@@ -84,6 +84,16 @@ impl DurationDistribution for GeometricDistribution {
             ((0.5f64.ln() / self.log_stay).ceil() as usize).clamp(1, self.dmax)
         }
     }
+
+    fn fill_log_weights(&self, out: &mut [f64]) {
+        for (j, o) in out.iter_mut().enumerate() {
+            *o = match j {
+                0 => self.log_leave,
+                j if j < self.dmax => self.log_leave + j as f64 * self.log_stay,
+                _ => f64::NEG_INFINITY,
+            };
+        }
+    }
 }
 
 impl DurationModel for Geometric {
@@ -115,5 +125,10 @@ mod tests {
         );
         assert!(Geometric::new(1.0).is_err() && Geometric::new(-0.1).is_err());
         assert!(Geometric::new(1.0 - 1e-12).is_err());
+        let mut out = vec![0.0; g.dmax() + 2];
+        g.fill_log_weights(&mut out);
+        for (j, o) in out.iter().enumerate() {
+            assert_eq!(o.to_bits(), g.log_weight(j + 1).to_bits());
+        }
     }
 }

@@ -55,8 +55,11 @@ pub fn log_sum_exp(xs: &[f64]) -> f64 {
 /// fitted by Chebyshev interpolation (0.15 ulp); `2^k` from integer bits as
 /// `2^(k + 54)`, with the `2^-54` folded into the coefficients so that the
 /// scale stays normal down to `k = -1076`.
+///
+/// Public for the linear-space forward recursion, which tabulates
+/// `exp(ln w - max ln w)` in bulk.
 #[inline(always)]
-fn exp_nonpositive(x: f64) -> f64 {
+pub fn exp_nonpositive(x: f64) -> f64 {
     const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
     const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000); // 21 trailing zero bits
     const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);

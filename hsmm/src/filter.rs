@@ -1,5 +1,5 @@
 //! The online forward filter: one step of eq. (3) per call (SPEC section 3).
-use crate::forward::{Recursion, TabulatedDuration};
+use crate::forward::{Kernel, Recursion};
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 
@@ -31,6 +31,7 @@ pub struct FilterStep<'a> {
 pub struct Filter<'m, E, D: DurationModel> {
     model: &'m Hsmm<E, D>,
     history: Option<usize>,
+    kernel: Kernel,
     recursion: Option<Recursion>,
     durations: Vec<D::Distribution>,
     last_input: Vec<f64>,
@@ -49,6 +50,7 @@ where
         Filter {
             model: self.model,
             history: self.history,
+            kernel: self.kernel,
             recursion: self.recursion.clone(),
             durations: self.durations.clone(),
             last_input: self.last_input.clone(),
@@ -61,6 +63,7 @@ where
     fn clone_from(&mut self, source: &Self) {
         self.model = source.model;
         self.history = source.history;
+        self.kernel = source.kernel;
         self.recursion.clone_from(&source.recursion);
         self.durations.clone_from(&source.durations);
         self.last_input.clone_from(&source.last_input);
@@ -70,15 +73,13 @@ where
     }
 }
 
-impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D>
-where
-    D::Distribution: TabulatedDuration,
-{
+impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
     /// A filter before step 0, with the default history.
     pub fn new(model: &'m Hsmm<E, D>) -> Self {
         Filter {
             model,
             history: None,
+            kernel: Kernel::default(),
             recursion: None,
             durations: Vec::with_capacity(model.num_states()),
             last_input: Vec::with_capacity(model.input_dim()),
@@ -103,6 +104,17 @@ where
             history: Some(history),
             ..Self::new(model)
         })
+    }
+
+    /// This filter's model and history, before step 0, computing eq. (3)
+    /// with `kernel` ([`Kernel::Linear`] by default; [`Kernel::Log`] is the
+    /// reference).
+    pub fn with_kernel(self, kernel: Kernel) -> Self {
+        Filter {
+            kernel,
+            history: self.history,
+            ..Self::new(self.model)
+        }
     }
 
     /// The model filtered.
@@ -223,6 +235,7 @@ where
                     })
                     .collect();
                 slot.insert(Recursion::new(
+                    self.kernel,
                     self.model.prior(),
                     self.model.transition(),
                     &history,

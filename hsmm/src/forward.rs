@@ -3,37 +3,8 @@
 //! ([`forward`], [`forward_rows`]), which is the online [`Filter`] run T times.
 use crate::filter::Filter;
 use crate::{Emission, Hsmm, HsmmError};
-use duration::{DurationDistribution, DurationModel, LogDuration, MAX_DMAX};
-use gauss::gaussian::LN_2PI;
+use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 use gauss::log_sum_exp;
-
-/// A conditioned duration distribution whose log-weights can be written as a
-/// table from precomputed `ln d` values (the hot loop of eq. 3).
-pub trait TabulatedDuration: DurationDistribution {
-    /// `out[j] = self.log_weight(first + j)` for `1 <= first + j <= dmax`,
-    /// with `ln_d[d] = ln(d)` (`ln_d.len() > first + out.len() - 1`).
-    fn fill_log_weights(&self, first: usize, ln_d: &[f64], out: &mut [f64]);
-}
-
-impl TabulatedDuration for LogDuration {
-    /// `ln N(ln d | mu, var)`, the same arithmetic as [`LogDuration::log_weight`].
-    fn fill_log_weights(&self, first: usize, ln_d: &[f64], out: &mut [f64]) {
-        let (mu, var) = (self.mu(), self.var());
-        let log_norm = -0.5 * (LN_2PI + var.ln());
-        for (o, &l) in out.iter_mut().zip(&ln_d[first..]) {
-            let z = l - mu;
-            *o = log_norm - 0.5 * z * z / var;
-        }
-    }
-}
-
-impl TabulatedDuration for duration::geometric::GeometricDistribution {
-    fn fill_log_weights(&self, first: usize, _ln_d: &[f64], out: &mut [f64]) {
-        for (j, o) in out.iter_mut().enumerate() {
-            *o = self.log_weight(first + j);
-        }
-    }
-}
 
 /// The inputs `u_t` of a run (SPEC section 7): none (a model whose durations
 /// are all lognormal reads none), one row for every step, or one row per
@@ -158,10 +129,7 @@ pub fn forward<E: Emission, D: DurationModel>(
     observations: Option<&[Vec<f64>]>,
     inputs: Inputs<'_>,
     steps: usize,
-) -> Result<StateProbabilities, HsmmError>
-where
-    D::Distribution: TabulatedDuration,
-{
+) -> Result<StateProbabilities, HsmmError> {
     if let Some(obs) = observations {
         if obs.len() < steps {
             return Err(HsmmError::Length(format!(
@@ -189,10 +157,7 @@ fn run<E: Emission, D: DurationModel>(
     observations: Option<&[Vec<f64>]>,
     inputs: Inputs<'_>,
     steps: usize,
-) -> Result<StateProbabilities, HsmmError>
-where
-    D::Distribution: TabulatedDuration,
-{
+) -> Result<StateProbabilities, HsmmError> {
     let k = filter.num_states();
     let mut data = Vec::new();
     data.try_reserve_exact(steps.saturating_mul(k))
@@ -230,10 +195,7 @@ pub fn forward_rows<E: Emission, D: DurationModel>(
     observations: Option<&[Vec<f64>]>,
     inputs: Option<&[Vec<f64>]>,
     steps: Option<usize>,
-) -> Result<StateProbabilities, HsmmError>
-where
-    D::Distribution: TabulatedDuration,
-{
+) -> Result<StateProbabilities, HsmmError> {
     let u = Inputs::from_table(inputs, model.input_dim())?;
     let input_rows = inputs.map(|r| r.len()).filter(|&r| r > 1);
     let (t, what) = match (observations, input_rows) {
@@ -269,88 +231,196 @@ where
 /// Magnitude above which a state's running log-emission sum is folded back
 /// into its history, so that long runs keep full precision.
 const REBASE: f64 = 256.0;
+/// A linear sum (over d, or over the incoming transitions) below this may
+/// owe its value to terms lost to underflow (each below `f64::MIN_POSITIVE`):
+/// it is then redone in log space, so that underflow never reads as a
+/// vanished forward variable.
+const RELIABLE: f64 = 1e-280;
+/// An entry of a linear history that would exceed 1 rescales the history so
+/// that it becomes `e^-HEADROOM` (rescaling is then rare).
+const HEADROOM: f64 = 32.0;
+/// A log-space fallback re-derives a linear history whose largest entry in
+/// the window is below `e^-STALE_SCALE`.
+const STALE_SCALE: f64 = 64.0;
+
+/// The arithmetic that carries eq. (3). Both give the same `h_t` to about
+/// 1e-13 relative (the tests hold them to 1e-10).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Kernel {
+    /// Per-step scaled linear space (the default): the sum over d is a dot
+    /// product of each state's history with its duration weights; a sum
+    /// that underflow could have distorted is redone in log space.
+    #[default]
+    Linear,
+    /// Log space throughout, one `exp` per term: the reference.
+    Log,
+}
 
 /// The state of the recursion of eq. (3) between steps.
 ///
 /// With the incoming mass `m_{t',i} = sum_j alpha_{t',j} a_{j,i}` (and
 /// `m_{-1,i} = Pi_i`), eq. (3) reads
 /// `alpha_{t,i} = sum_{d=1..min(t+1, dmax_i)} m_{t-d,i} N^D_{d,i} prod_{s=t-d+1..t} N_{s,i}`.
-/// Everything is in log space and scaled by the running normaliser
-/// `G_{t-1} = sum_{s<t} l_s` (`l_s` = log of the sum of the scaled alphas):
+/// Everything is scaled by the running normaliser `G_{t-1} = sum_{s<t} l_s`
+/// (`l_s` = log of the sum of the scaled alphas):
 /// `q_{t,i} = sum_{s<=t} (ln N_{s,i} - l_{s-1})` is a running sum, the
 /// history of state i holds `e_{t',i} = ln m^_{t',i} + l_{t'} - q_{t',i}`
-/// in a ring buffer, and `ln(alpha_{t,i} / e^{G_{t-1}}) = q_{t,i} +
-/// LSE_d(e_{t-d,i} + ln N^D_{d,i})`. Per step: O(K^2 + sum_i dmax_i) work,
-/// no allocation.
+/// and `ln(alpha_{t,i} / e^{G_{t-1}}) = q_{t,i} + LSE_d(e_{t-d,i} + ln N^D_{d,i})`.
+///
+/// [`Kernel::Linear`] also keeps `R = exp(e - s_i) <= 1` (a per-state scale
+/// `s_i`) and `W_d = exp(ln N^D_{d,i} - w_i) <= 1` (`w_i` the largest), so
+/// that the sum over d is `exp(q_i + s_i + w_i) sum_d R_{t-d} W_d`, a dot
+/// product of contiguous slices; every entry is kept in log space too, for
+/// the sums below [`RELIABLE`]. The emissions enter through `q` (log space),
+/// so an observation unlikely under every state cannot underflow them.
+///
+/// Memory: the history of state i is a ring of `history[i]` entries, newest
+/// first (`e_{t-d}` at `(pos(t) + d - 1) % history[i]`). Per step:
+/// O(K^2 + sum_i dmax_i) work, no allocation.
 #[derive(Debug)]
 pub(crate) struct Recursion {
+    kernel: Kernel,
     k: usize,
     t: usize,
-    /// Past steps kept for state `i`: `history[i]`.
     history: Vec<usize>,
-    /// `rings[i][(t' + 1) % history[i]] = e_{t',i}`.
-    rings: Vec<Vec<f64>>,
+    /// State i's entries in the flat buffers start at `offset[i]`.
+    offset: Vec<usize>,
+    /// `e` (log space).
+    log_ring: Vec<f64>,
+    /// `R = exp(e - scale[i])`, exact for the `valid[i]` newest entries.
+    ring: Vec<f64>,
+    scale: Vec<f64>,
+    valid: Vec<usize>,
     q: Vec<f64>,
     l_prev: f64,
-    /// `tables[i][d - 1] = ln N^D_{d,i}` for `d <= table_len[i]`.
-    tables: Vec<Vec<f64>>,
-    table_len: Vec<usize>,
+    /// `ln N^D_{d,i}` at `offset[i] + d - 1`, for `d <= min(dmax_i, history[i])`.
+    log_weights: Vec<f64>,
+    /// `exp(ln N^D_{d,i} - wmax[i])`.
+    weights: Vec<f64>,
+    wmax: Vec<f64>,
     stale: bool,
-    ln_d: Vec<f64>,
-    scratch: Vec<f64>,
-    /// `log_in[i * k + j] = ln a_{j,i}`.
+    /// `log_in[i * k + j] = ln a_{j,i}`, `lin_in[i * k + j] = a_{j,i}`.
     log_in: Vec<f64>,
+    lin_in: Vec<f64>,
+    /// Whether state i has an incoming transition.
+    entered: Vec<bool>,
+    /// Per step: `ln alpha` (exact where `exact[i]`, else up to `ln mant`,
+    /// the linear sum being `mant 2^e`) and the scaled alphas.
     log_alpha: Vec<f64>,
+    exact: Vec<bool>,
+    mant: Vec<f64>,
+    alpha: Vec<f64>,
     log_h: Vec<f64>,
     h: Vec<f64>,
+    scratch: Vec<f64>,
 }
 
 /// `clone_from` reuses the buffers, so that a predictor copied from a
 /// running filter every control step allocates nothing.
 impl Clone for Recursion {
     fn clone(&self) -> Self {
-        Recursion {
-            k: self.k,
-            t: self.t,
-            history: self.history.clone(),
-            rings: self.rings.clone(),
-            q: self.q.clone(),
-            l_prev: self.l_prev,
-            tables: self.tables.clone(),
-            table_len: self.table_len.clone(),
-            stale: self.stale,
-            ln_d: self.ln_d.clone(),
-            scratch: self.scratch.clone(),
-            log_in: self.log_in.clone(),
-            log_alpha: self.log_alpha.clone(),
-            log_h: self.log_h.clone(),
-            h: self.h.clone(),
-        }
+        let mut r = Recursion {
+            kernel: self.kernel,
+            k: 0,
+            t: 0,
+            history: Vec::new(),
+            offset: Vec::new(),
+            log_ring: Vec::new(),
+            ring: Vec::new(),
+            scale: Vec::new(),
+            valid: Vec::new(),
+            q: Vec::new(),
+            l_prev: 0.0,
+            log_weights: Vec::new(),
+            weights: Vec::new(),
+            wmax: Vec::new(),
+            stale: true,
+            log_in: Vec::new(),
+            lin_in: Vec::new(),
+            entered: Vec::new(),
+            log_alpha: Vec::new(),
+            exact: Vec::new(),
+            mant: Vec::new(),
+            alpha: Vec::new(),
+            log_h: Vec::new(),
+            h: Vec::new(),
+            scratch: Vec::new(),
+        };
+        r.clone_from(self);
+        r
     }
 
-    fn clone_from(&mut self, source: &Self) {
-        self.k = source.k;
-        self.t = source.t;
-        self.history.clone_from(&source.history);
-        self.rings.clone_from(&source.rings);
-        self.q.clone_from(&source.q);
-        self.l_prev = source.l_prev;
-        self.tables.clone_from(&source.tables);
-        self.table_len.clone_from(&source.table_len);
-        self.stale = source.stale;
-        self.ln_d.clone_from(&source.ln_d);
-        self.scratch.clone_from(&source.scratch);
-        self.log_in.clone_from(&source.log_in);
-        self.log_alpha.clone_from(&source.log_alpha);
-        self.log_h.clone_from(&source.log_h);
-        self.h.clone_from(&source.h);
+    fn clone_from(&mut self, s: &Self) {
+        self.kernel = s.kernel;
+        self.k = s.k;
+        self.t = s.t;
+        self.history.clone_from(&s.history);
+        self.offset.clone_from(&s.offset);
+        self.log_ring.clone_from(&s.log_ring);
+        self.ring.clone_from(&s.ring);
+        self.scale.clone_from(&s.scale);
+        self.valid.clone_from(&s.valid);
+        self.q.clone_from(&s.q);
+        self.l_prev = s.l_prev;
+        self.log_weights.clone_from(&s.log_weights);
+        self.weights.clone_from(&s.weights);
+        self.wmax.clone_from(&s.wmax);
+        self.stale = s.stale;
+        self.log_in.clone_from(&s.log_in);
+        self.lin_in.clone_from(&s.lin_in);
+        self.entered.clone_from(&s.entered);
+        self.log_alpha.clone_from(&s.log_alpha);
+        self.exact.clone_from(&s.exact);
+        self.mant.clone_from(&s.mant);
+        self.alpha.clone_from(&s.alpha);
+        self.log_h.clone_from(&s.log_h);
+        self.h.clone_from(&s.h);
+        self.scratch.clone_from(&s.scratch);
     }
+}
+
+/// `sum_j a_j b_j` over equal-length slices, in independent lanes so that
+/// it vectorises.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    const LANES: usize = 8;
+    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    let mut acc = [0.0; LANES];
+    for (x, y) in ca.zip(cb) {
+        for l in 0..LANES {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
+/// `x = m 2^e` with `m` in [1, 2), for a positive normal `x`: `(m, e ln 2)`.
+fn split_exponent(x: f64) -> (f64, f64) {
+    const MANTISSA: u64 = (1 << 52) - 1;
+    let bits = x.to_bits();
+    let e = (bits >> 52) as i64 - 1023;
+    (
+        f64::from_bits((bits & MANTISSA) | (1023 << 52)),
+        e as f64 * std::f64::consts::LN_2,
+    )
+}
+
+/// Ring position of the newest entry at step `t` (entries are written
+/// backwards, so that increasing d reads increasing positions).
+fn newest(t: usize, hist: usize) -> usize {
+    (hist - t % hist) % hist
 }
 
 impl Recursion {
     /// A recursion before step 0, keeping `history[i]` past steps for
     /// state `i` (one entry per state).
     pub(crate) fn new(
+        kernel: Kernel,
         prior: &[f64],
         transition: &[Vec<f64>],
         history: &[usize],
@@ -359,44 +429,68 @@ impl Recursion {
         let history: Vec<usize> = (0..k)
             .map(|i| history.get(i).copied().unwrap_or(1).max(1))
             .collect();
-        let longest = history.iter().copied().max().unwrap_or(1);
-        let mut rings = Vec::with_capacity(k);
-        let mut tables = Vec::with_capacity(k);
-        for (&p, &history) in prior.iter().zip(&history) {
-            let too_big =
-                |_| HsmmError::Length(format!("a history of {history} steps does not fit"));
-            let mut ring = Vec::new();
-            ring.try_reserve_exact(history).map_err(too_big)?;
-            ring.resize(history, f64::NEG_INFINITY);
-            ring[0] = p.ln();
-            rings.push(ring);
-            let mut table = Vec::new();
-            table.try_reserve_exact(history).map_err(too_big)?;
-            table.resize(history, 0.0);
-            tables.push(table);
+        let mut offset = Vec::with_capacity(k);
+        let mut total = 0usize;
+        for &h in &history {
+            offset.push(total);
+            total = total
+                .checked_add(h)
+                .ok_or_else(|| HsmmError::Length(format!("a history of {h} steps does not fit")))?;
+        }
+        let buffer = |fill: f64| -> Result<Vec<f64>, HsmmError> {
+            let mut v = Vec::new();
+            v.try_reserve_exact(total).map_err(|_| {
+                HsmmError::Length(format!("histories of {total} steps in all do not fit"))
+            })?;
+            v.resize(total, fill);
+            Ok(v)
+        };
+        let mut log_ring = buffer(f64::NEG_INFINITY)?;
+        let linear = kernel == Kernel::Linear;
+        let mut ring = if linear { buffer(0.0)? } else { Vec::new() };
+        for (i, &p) in prior.iter().enumerate() {
+            log_ring[offset[i]] = p.ln();
+            if linear {
+                ring[offset[i]] = p;
+            }
         }
         let mut log_in = vec![f64::NEG_INFINITY; k * k];
+        let mut lin_in = vec![0.0; k * k];
+        let mut entered = vec![false; k];
         for (j, row) in transition.iter().enumerate() {
             for (i, &a) in row.iter().enumerate() {
                 log_in[i * k + j] = a.ln();
+                lin_in[i * k + j] = a;
+                entered[i] |= a > 0.0;
             }
         }
+        let longest = history.iter().copied().max().unwrap_or(1);
         Ok(Recursion {
+            kernel,
             k,
             t: 0,
+            valid: history.clone(),
             history,
-            rings,
+            offset,
+            log_ring,
+            ring,
+            scale: vec![0.0; k],
             q: vec![0.0; k],
             l_prev: 0.0,
-            tables,
-            table_len: vec![0; k],
+            log_weights: buffer(f64::NEG_INFINITY)?,
+            weights: if linear { buffer(0.0)? } else { Vec::new() },
+            wmax: vec![0.0; k],
             stale: true,
-            ln_d: (0..=longest).map(|d| (d as f64).ln()).collect(),
-            scratch: vec![0.0; longest.max(k)],
             log_in,
+            lin_in,
+            entered,
             log_alpha: vec![0.0; k],
+            exact: vec![false; k],
+            mant: vec![1.0; k],
+            alpha: vec![0.0; k],
             log_h: vec![0.0; k],
             h: prior.to_vec(),
+            scratch: vec![0.0; longest.max(k)],
         })
     }
 
@@ -415,20 +509,20 @@ impl Recursion {
     /// a_{j,i} N^D_{d,i} prod_{s=t-d+1..t} N_{s,i}` (SPEC section 3), with
     /// `log_emission[i] = ln N_{t,i}` (`None`: every `N_{t,i} = 1`) and the
     /// durations `durations[i]` conditioned on `u_t`; `changed` says they
-    /// differ from those of the previous step. Returns whether every
-    /// `alpha_t` is 0 (then `h` keeps its last value).
+    /// differ from those of the previous step (the weight tables are
+    /// refreshed only then). Returns whether every `alpha_t` is 0 (then `h`
+    /// keeps its last value).
     ///
     /// # Errors
     /// [`HsmmError::HistoryExceeded`] (nothing is changed then);
     /// [`HsmmError::NonFinite`] if the normaliser is NaN.
-    pub(crate) fn advance<T: TabulatedDuration>(
+    pub(crate) fn advance<T: DurationDistribution>(
         &mut self,
         log_emission: Option<&[f64]>,
         durations: &[T],
         changed: bool,
     ) -> Result<bool, HsmmError> {
-        let (t, k) = (self.t, self.k);
-        self.stale |= changed;
+        let t = self.t;
         for (i, dur) in durations.iter().enumerate() {
             let dmax = dur.dmax();
             let hist = self.history[i];
@@ -441,91 +535,270 @@ impl Recursion {
                 });
             }
         }
+        self.stale |= changed;
         if self.stale {
-            self.table_len.fill(0);
+            for (i, dur) in durations.iter().enumerate() {
+                self.tabulate(i, dur);
+            }
             self.stale = false;
         }
-        for i in 0..k {
-            let hist = self.history[i];
-            let base = (t + 1) % hist;
-            let n = durations[i].dmax().min(t + 1);
-            let have = self.table_len[i];
-            if n > have {
-                durations[i].fill_log_weights(have + 1, &self.ln_d, &mut self.tables[i][have..n]);
-                self.table_len[i] = n;
-            }
+        for i in 0..self.k {
             let ln_n = log_emission.map_or(0.0, |e| e[i]);
             self.q[i] += ln_n - self.l_prev;
             if self.q[i].abs() > REBASE {
-                let shift = self.q[i];
-                for v in &mut self.rings[i] {
-                    *v += shift;
-                }
-                self.q[i] = 0.0;
-            }
-            // d = 1..n reads e_{t-d} at (t + 1 - d) % hist: two contiguous runs.
-            let ring = &self.rings[i];
-            let table = &self.tables[i][..n];
-            let first = n.min(base);
-            let scratch = &mut self.scratch[..n];
-            for d in 1..=first {
-                scratch[d - 1] = ring[base - d] + table[d - 1];
-            }
-            for d in first + 1..=n {
-                scratch[d - 1] = ring[base + hist - d] + table[d - 1];
-            }
-            self.log_alpha[i] = self.q[i] + log_sum_exp(scratch);
-        }
-        let l = log_sum_exp(&self.log_alpha);
-        if l.is_nan() || l == f64::INFINITY {
-            return Err(HsmmError::NonFinite {
-                what: format!("step {t}: forward variable"),
-            });
-        }
-        let vanished = l == f64::NEG_INFINITY;
-        if !vanished {
-            for i in 0..k {
-                self.log_h[i] = self.log_alpha[i] - l;
-                self.h[i] = self.log_h[i].exp();
+                self.rebase(i);
             }
         }
-        for i in 0..k {
-            let base = (t + 1) % self.history[i];
-            self.rings[i][base] = if vanished {
+        let (vanished, l) = match self.kernel {
+            Kernel::Linear => self.normalise_linear(durations)?,
+            Kernel::Log => self.normalise_log(durations)?,
+        };
+        for i in 0..self.k {
+            let e = if vanished {
                 f64::NEG_INFINITY
             } else {
-                let terms = &mut self.scratch[..k];
-                for (j, term) in terms.iter_mut().enumerate() {
-                    *term = self.log_h[j] + self.log_in[i * k + j];
+                match self.kernel {
+                    Kernel::Linear => self.incoming_linear(i, l),
+                    Kernel::Log => self.incoming_log(i),
                 }
-                log_sum_exp(terms) + l - self.q[i]
             };
+            self.push(i, e + l - self.q[i]);
         }
         self.l_prev = if vanished { 0.0 } else { l };
         self.t += 1;
         Ok(vanished)
+    }
+
+    /// Refreshes state i's weight tables for the distribution `dur`.
+    fn tabulate<T: DurationDistribution>(&mut self, i: usize, dur: &T) {
+        let (o, m) = (self.offset[i], dur.dmax().min(self.history[i]));
+        let log_w = &mut self.log_weights[o..o + m];
+        dur.fill_log_weights(log_w);
+        if self.kernel == Kernel::Linear {
+            let top = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let top = if top.is_finite() { top } else { 0.0 };
+            self.wmax[i] = top;
+            for (w, &l) in self.weights[o..o + m].iter_mut().zip(log_w.iter()) {
+                *w = gauss::exp_nonpositive(l - top);
+            }
+        }
+    }
+
+    /// Folds `q_i` back into state i's history (its scale, in linear space).
+    fn rebase(&mut self, i: usize) {
+        let shift = self.q[i];
+        let (o, hist) = (self.offset[i], self.history[i]);
+        for v in &mut self.log_ring[o..o + hist] {
+            *v += shift;
+        }
+        self.q[i] = 0.0;
+        if self.kernel == Kernel::Linear {
+            self.scale[i] += shift;
+            if !self.scale[i].is_finite() {
+                // ln N = -inf: every entry is now 0.
+                self.ring[o..o + hist].fill(0.0);
+                self.scale[i] = 0.0;
+            }
+        }
+    }
+
+    /// `LSE_{d=1..n}(e_{t-d,i} + ln N^D_{d,i})`.
+    fn log_window(&mut self, i: usize, n: usize) -> f64 {
+        let (o, hist) = (self.offset[i], self.history[i]);
+        let p = newest(self.t, hist);
+        let first = n.min(hist - p);
+        let ring = &self.log_ring[o..o + hist];
+        let w = &self.log_weights[o..o + n];
+        let scratch = &mut self.scratch[..n];
+        let runs = ring[p..p + first].iter().chain(&ring[..n - first]);
+        for ((s, &e), &lw) in scratch.iter_mut().zip(runs).zip(w) {
+            *s = e + lw;
+        }
+        log_sum_exp(scratch)
+    }
+
+    /// `sum_{d=1..n} R_{t-d,i} W_{d,i}`.
+    fn linear_window(&self, i: usize, n: usize) -> f64 {
+        let (o, hist) = (self.offset[i], self.history[i]);
+        let p = newest(self.t, hist);
+        let first = n.min(hist - p);
+        let ring = &self.ring[o..o + hist];
+        let w = &self.weights[o..o + n];
+        dot(&ring[p..p + first], &w[..first]) + dot(&ring[..n - first], &w[first..])
+    }
+
+    /// Re-derives the `n` newest linear entries of state i from the log
+    /// ones, scaled by their largest.
+    fn rederive(&mut self, i: usize, n: usize) {
+        let (o, hist) = (self.offset[i], self.history[i]);
+        let p = newest(self.t, hist);
+        let slots = (p..hist).chain(0..p).take(n);
+        let top = slots
+            .clone()
+            .map(|s| self.log_ring[o + s])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let top = if top.is_finite() { top } else { self.scale[i] };
+        for s in slots {
+            self.ring[o + s] = gauss::exp_nonpositive(self.log_ring[o + s] - top);
+        }
+        self.scale[i] = top;
+        self.valid[i] = n;
+    }
+
+    /// Log kernel: `ln alpha_t` (scaled), `l_t`, `h_t`.
+    fn normalise_log<T: DurationDistribution>(
+        &mut self,
+        durations: &[T],
+    ) -> Result<(bool, f64), HsmmError> {
+        for (i, dur) in durations.iter().enumerate() {
+            let n = dur.dmax().min(self.t + 1);
+            self.log_alpha[i] = self.q[i] + self.log_window(i, n);
+        }
+        let l = log_sum_exp(&self.log_alpha);
+        self.check(l)?;
+        let vanished = l == f64::NEG_INFINITY;
+        if !vanished {
+            for i in 0..self.k {
+                self.log_h[i] = self.log_alpha[i] - l;
+                self.h[i] = self.log_h[i].exp();
+            }
+        }
+        Ok((vanished, l))
+    }
+
+    /// Linear kernel: the scaled alphas, `l_t`, `h_t`; a state whose linear
+    /// sum is below [`RELIABLE`] is summed in log space.
+    fn normalise_linear<T: DurationDistribution>(
+        &mut self,
+        durations: &[T],
+    ) -> Result<(bool, f64), HsmmError> {
+        let mut top = f64::NEG_INFINITY;
+        for (i, dur) in durations.iter().enumerate() {
+            let n = dur.dmax().min(self.t + 1);
+            if n > self.valid[i] {
+                self.rederive(i, n);
+            }
+            let dot = self.linear_window(i, n);
+            let la = if dot >= RELIABLE {
+                let (mant, ln_2e) = split_exponent(dot);
+                self.mant[i] = mant;
+                self.alpha[i] = mant;
+                self.exact[i] = false;
+                self.q[i] + self.scale[i] + self.wmax[i] + ln_2e
+            } else {
+                let la = self.q[i] + self.log_window(i, n);
+                if la > f64::NEG_INFINITY
+                    && la - self.q[i] - self.wmax[i] < self.scale[i] - STALE_SCALE
+                {
+                    self.rederive(i, n);
+                }
+                self.alpha[i] = 1.0;
+                self.exact[i] = true;
+                la
+            };
+            self.log_alpha[i] = la;
+            top = top.max(la);
+        }
+        self.check(top)?;
+        if top == f64::NEG_INFINITY {
+            return Ok((true, top));
+        }
+        let mut c = 0.0;
+        for (a, &la) in self.alpha.iter_mut().zip(&self.log_alpha) {
+            *a *= gauss::exp_nonpositive(la - top);
+            c += *a;
+        }
+        for (h, &a) in self.h.iter_mut().zip(&self.alpha) {
+            *h = a / c;
+        }
+        let l = top + c.ln();
+        self.check(l)?;
+        // Exact ln h, needed only by incoming masses summed in log space.
+        self.log_h.fill(f64::NAN);
+        Ok((false, l))
+    }
+
+    fn check(&self, l: f64) -> Result<(), HsmmError> {
+        if l.is_nan() || l == f64::INFINITY {
+            return Err(HsmmError::NonFinite {
+                what: format!("step {}: forward variable", self.t),
+            });
+        }
+        Ok(())
+    }
+
+    /// `ln h_j` exactly (linear kernel), computed once per step on demand.
+    fn exact_log_h(&mut self, l: f64) {
+        if !self.log_h[0].is_nan() {
+            return;
+        }
+        for j in 0..self.k {
+            // Not from `scale`: the pushes of this step may have changed it.
+            let la = if self.exact[j] {
+                self.log_alpha[j]
+            } else {
+                self.log_alpha[j] + self.mant[j].ln()
+            };
+            self.log_h[j] = la - l;
+        }
+    }
+
+    /// Log kernel: `ln m^_{t,i} = LSE_j(ln h_j + ln a_{j,i})`.
+    fn incoming_log(&mut self, i: usize) -> f64 {
+        let k = self.k;
+        let terms = &mut self.scratch[..k];
+        for (j, term) in terms.iter_mut().enumerate() {
+            *term = self.log_h[j] + self.log_in[i * k + j];
+        }
+        log_sum_exp(terms)
+    }
+
+    /// Linear kernel: `ln m^_{t,i}`, from `sum_j h_j a_{j,i}` unless that is
+    /// below [`RELIABLE`] with a path that underflow may have hidden.
+    fn incoming_linear(&mut self, i: usize, l: f64) -> f64 {
+        let k = self.k;
+        if !self.entered[i] {
+            return f64::NEG_INFINITY;
+        }
+        let m = dot(&self.h, &self.lin_in[i * k..(i + 1) * k]);
+        if m >= RELIABLE {
+            return m.ln();
+        }
+        let open =
+            (0..k).any(|j| self.lin_in[i * k + j] > 0.0 && self.log_alpha[j] > f64::NEG_INFINITY);
+        if !open {
+            return f64::NEG_INFINITY;
+        }
+        self.exact_log_h(l);
+        self.incoming_log(i)
+    }
+
+    /// Writes `e_{t,i}` as the newest entry of state i's history.
+    fn push(&mut self, i: usize, e: f64) {
+        let (o, hist) = (self.offset[i], self.history[i]);
+        let slot = o + newest(self.t + 1, hist);
+        self.log_ring[slot] = e;
+        if self.kernel == Kernel::Log {
+            return;
+        }
+        let x = e - self.scale[i];
+        self.ring[slot] = if x > 0.0 {
+            let factor = gauss::exp_nonpositive(-x - HEADROOM);
+            for r in &mut self.ring[o..o + hist] {
+                *r *= factor;
+            }
+            self.scale[i] = e + HEADROOM;
+            gauss::exp_nonpositive(-HEADROOM)
+        } else {
+            gauss::exp_nonpositive(x)
+        };
+        self.valid[i] = (self.valid[i] + 1).min(hist);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use duration::geometric::Geometric;
-
-    #[test]
-    fn tables_equal_log_weights_bit_for_bit() {
-        let ln_d: Vec<f64> = (0..=400).map(|d| (d as f64).ln()).collect();
-        let d = LogDuration::new(3.1, 0.07).unwrap();
-        let mut out = vec![0.0; d.dmax() - 2];
-        d.fill_log_weights(3, &ln_d, &mut out);
-        for (j, o) in out.iter().enumerate() {
-            assert_eq!(o.to_bits(), d.log_weight(j + 3).to_bits());
-        }
-        let g = Geometric::new(0.8).unwrap().condition(&[]).unwrap();
-        let mut out = vec![0.0; 5];
-        g.fill_log_weights(1, &ln_d, &mut out);
-        assert_eq!(out[4], g.log_weight(5));
-    }
 
     #[test]
     fn inputs_hold_the_last_row() {

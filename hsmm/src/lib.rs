@@ -44,7 +44,7 @@ mod semi_markov;
 pub use emission::{Emission, FitEmission, SuffStat};
 pub use error::HsmmError;
 pub use filter::{Filter, FilterStep, HISTORY_FACTOR, MIN_HISTORY};
-pub use forward::{forward, forward_rows, Inputs, StateProbabilities, TabulatedDuration};
+pub use forward::{forward, forward_rows, Inputs, Kernel, StateProbabilities};
 pub use hmm::{BaumWelchOptions, BaumWelchReport, Hmm, Posterior};
 pub use learn::{
     fit, visits, FitOptions, Fitted, Recording, Topology, TrainingReport, Visit, FIT_METHOD,
