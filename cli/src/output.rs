@@ -1,6 +1,7 @@
 //! CSV on standard output: header first, numbers at full precision.
 
-use csv_table::format_number;
+use csv_table::push_number;
+use std::fmt::Write as _;
 use std::io::Write;
 
 /// One output cell: an integer (step, state), a whole number held as an
@@ -37,7 +38,7 @@ impl<'a> Csv<'a> {
             if i > 0 {
                 self.line.push(',');
             }
-            self.line.push_str(&format_number(*x));
+            push_number(&mut self.line, *x);
         }
         self.line.push('\n');
         self.w.write_all(self.line.as_bytes())
@@ -50,9 +51,14 @@ impl<'a> Csv<'a> {
                 self.line.push(',');
             }
             match c {
-                Cell::Int(v) => self.line.push_str(&v.to_string()),
-                Cell::Whole(x) => self.line.push_str(&format!("{x:.0}")),
-                Cell::Num(x) => self.line.push_str(&format_number(*x)),
+                // Writing to a String cannot fail.
+                Cell::Int(v) => {
+                    let _ = write!(self.line, "{v}");
+                }
+                Cell::Whole(x) => {
+                    let _ = write!(self.line, "{x:.0}");
+                }
+                Cell::Num(x) => push_number(&mut self.line, *x),
             }
         }
         self.line.push('\n');

@@ -37,7 +37,17 @@ pub struct Table {
 /// Formats a number with full precision (the shortest text that reads back
 /// to the same `f64`).
 pub fn format_number(x: f64) -> String {
-    format!("{x:?}")
+    let mut s = String::new();
+    push_number(&mut s, x);
+    s
+}
+
+/// Appends [`format_number`]'s text to `line`, without allocating beyond
+/// `line`'s growth (the writers reuse one line buffer).
+pub fn push_number(line: &mut String, x: f64) {
+    use std::fmt::Write as _;
+    // Writing to a String cannot fail.
+    let _ = write!(line, "{x:?}");
 }
 
 impl Table {
@@ -127,6 +137,7 @@ impl Table {
     pub fn read(path: impl AsRef<Path>) -> Result<Self, CsvError> {
         let path = path.as_ref();
         let name = path.display().to_string();
+        // One buffered read of the whole file; fields are parsed in place.
         let text = std::fs::read_to_string(path).map_err(|e| CsvError::Io {
             path: name.clone(),
             reason: e.to_string(),
@@ -227,7 +238,7 @@ pub fn write<W: Write, S: AsRef<str>, R: AsRef<[f64]>>(
             if i > 0 {
                 line.push(',');
             }
-            line.push_str(&format_number(*x));
+            push_number(&mut line, *x);
         }
         line.push('\n');
         w.write_all(line.as_bytes())?;
@@ -275,6 +286,17 @@ mod tests {
             t.write_to(&mut buf).unwrap();
             let back = Table::parse(std::str::from_utf8(&buf).unwrap(), "t").unwrap();
             prop_assert_eq!(back, t);
+        }
+
+        #[test]
+        fn numbers_read_back_bit_for_bit(bits in any::<u64>()) {
+            let x = f64::from_bits(bits);
+            prop_assume!(x.is_finite());
+            let mut line = String::from("x,");
+            push_number(&mut line, x);
+            prop_assert_eq!(&line[2..], format!("{x:?}"));
+            let back: f64 = line[2..].parse().unwrap();
+            prop_assert_eq!(back.to_bits(), x.to_bits());
         }
     }
 }
