@@ -230,7 +230,7 @@ pub fn forward_rows<E: Emission, D: DurationModel>(
 
 /// Magnitude above which a state's running log-emission sum is folded back
 /// into its history, so that long runs keep full precision.
-const REBASE: f64 = 256.0;
+const REBASE: f64 = 4096.0;
 /// A linear sum (over d, or over the incoming transitions) below this may
 /// owe its value to terms lost to underflow (each below `f64::MIN_POSITIVE`):
 /// it is then redone in log space, so that underflow never reads as a
@@ -553,7 +553,7 @@ impl Recursion {
             Kernel::Linear => self.normalise_linear(durations)?,
             Kernel::Log => self.normalise_log(durations)?,
         };
-        for i in 0..self.k {
+        for (i, dur) in durations.iter().enumerate() {
             let e = if vanished {
                 f64::NEG_INFINITY
             } else {
@@ -562,7 +562,7 @@ impl Recursion {
                     Kernel::Log => self.incoming_log(i),
                 }
             };
-            self.push(i, e + l - self.q[i]);
+            self.push(i, e + l - self.q[i], dur.dmax().min(t + 1));
         }
         self.l_prev = if vanished { 0.0 } else { l };
         self.t += 1;
@@ -773,8 +773,9 @@ impl Recursion {
         self.incoming_log(i)
     }
 
-    /// Writes `e_{t,i}` as the newest entry of state i's history.
-    fn push(&mut self, i: usize, e: f64) {
+    /// Writes `e_{t,i}` as the newest entry of state i's history (`window`:
+    /// the entries step t read).
+    fn push(&mut self, i: usize, e: f64, window: usize) {
         let (o, hist) = (self.offset[i], self.history[i]);
         let slot = o + newest(self.t + 1, hist);
         self.log_ring[slot] = e;
@@ -783,10 +784,17 @@ impl Recursion {
         }
         let x = e - self.scale[i];
         self.ring[slot] = if x > 0.0 {
+            // Rescale the entries the next step can read (the window of
+            // this one); older ones are re-derived if a longer dmax needs them.
             let factor = gauss::exp_nonpositive(-x - HEADROOM);
-            for r in &mut self.ring[o..o + hist] {
+            let keep = self.valid[i].min(window);
+            let p = newest(self.t, hist);
+            let first = keep.min(hist - p);
+            let (head, tail) = self.ring[o..o + hist].split_at_mut(p);
+            for r in tail[..first].iter_mut().chain(&mut head[..keep - first]) {
                 *r *= factor;
             }
+            self.valid[i] = keep;
             self.scale[i] = e + HEADROOM;
             gauss::exp_nonpositive(-HEADROOM)
         } else {

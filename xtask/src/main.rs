@@ -1,10 +1,13 @@
 //! Developer tasks:
 //! - `cargo xtask ci`: exactly what CI runs (`.ci/run`, the Python package too);
-//! - `cargo xtask bench [FILTER]`: every criterion bench of the workspace,
-//!   then the CLI scaling check;
+//! - `cargo xtask bench [FILTER]`: every criterion bench of the workspace in
+//!   a quick mode and the CLI timings, summed up in one table
+//!   (`target/bench-summary.md`; see `bench.rs`);
 //! - `cargo xtask scaling`: `adhsmm retrieve` run time at T = 2*10^4 and
 //!   2*10^5 steps (D = 3, nb_deriv = 3), output included: it must grow
 //!   linearly (ratio at most ~14).
+
+mod bench;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -19,7 +22,7 @@ fn workspace_root() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("."))
 }
 
-fn status(cmd: &mut Command) -> Result<(), String> {
+pub(crate) fn status(cmd: &mut Command) -> Result<(), String> {
     match cmd.status() {
         Ok(s) if s.success() => Ok(()),
         Ok(s) => Err(format!("{cmd:?} failed: {s}")),
@@ -29,7 +32,7 @@ fn status(cmd: &mut Command) -> Result<(), String> {
 
 /// A 3-state model over [x, dx, ddx] in 3 dimensions, and a state file of
 /// `steps` rows cycling through the states.
-fn write_problem(dir: &Path, steps: usize) -> Result<(PathBuf, PathBuf), String> {
+pub(crate) fn write_problem(dir: &Path, steps: usize) -> Result<(PathBuf, PathBuf), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let e: usize = 9;
     let mut emissions = Vec::new();
@@ -127,19 +130,12 @@ fn main() -> ExitCode {
                 .arg(root.join(".ci/run"))
                 .current_dir(&root),
         ),
-        Some("bench") => {
-            let mut cmd = Command::new(&cargo);
-            cmd.current_dir(&root).args(["bench", "--workspace"]);
-            if let Some(filter) = args.get(1) {
-                cmd.args(["--", filter]);
-            }
-            status(&mut cmd).and_then(|()| scaling(&root, &cargo))
-        }
+        Some("bench") => bench::run(&root, &cargo, args.get(1).map(String::as_str)),
         Some("scaling") => scaling(&root, &cargo),
         _ => {
             eprintln!("usage: cargo xtask <ci | bench [FILTER] | scaling>");
             eprintln!("  ci       run .ci/run: cargo test --workspace, cargo fmt --check, cargo clippy -D warnings, the Python tests");
-            eprintln!("  bench    run the criterion benches of every crate (optionally those matching FILTER), then scaling");
+            eprintln!("  bench    the criterion benches (optionally those matching FILTER), quick mode, and the CLI timings: one table, target/bench-summary.md");
             eprintln!("  scaling  time adhsmm retrieve at T = 2e4 and 2e5 steps: linear growth");
             return ExitCode::from(2);
         }
