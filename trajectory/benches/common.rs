@@ -5,8 +5,16 @@ use gauss::Gaussian;
 use nalgebra::{DMatrix, DVector};
 use trajectory::Retriever;
 
+pub const D: usize = 3;
+pub const NB: usize = 3;
+pub const DT: f64 = 0.01;
+
 pub fn retriever() -> Retriever {
-    let (d, nb, dt) = (3usize, 3usize, 0.01f64);
+    Retriever::new(&emissions(), NB, DT).expect("bench model")
+}
+
+pub fn emissions() -> Vec<Gaussian> {
+    let (d, nb, dt) = (D, NB, DT);
     let e = d * nb;
     let emissions: Vec<Gaussian> = (0..6)
         .map(|i| {
@@ -30,10 +38,62 @@ pub fn retriever() -> Retriever {
             Gaussian::new(mean, cov).expect("bench model")
         })
         .collect();
-    Retriever::new(&emissions, nb, dt).expect("bench model")
+    emissions
 }
 
 /// `len` steps visiting the 6 states left to right, `len / 6` steps each.
 pub fn states(len: usize) -> Vec<usize> {
     (0..len).map(|t| (t * 6 / len).min(5)).collect()
+}
+
+/// The baseline of `cargo xtask bench` (what PbD toolboxes do): eq. (19)-(20)
+/// with dense matrices. `Phi' W Phi` and `Phi' W mu` are accumulated from
+/// the per-step blocks (border rule of SPEC section 4), then a dense
+/// Cholesky solve and the dense inverse, whose diagonal D x D blocks are the
+/// position covariances. Returns x and the blocks.
+#[allow(dead_code)]
+pub fn dense_retrieve(emissions: &[Gaussian], states: &[usize]) -> (DVector<f64>, Vec<f64>) {
+    let (d, nb, dt) = (D, NB, DT);
+    let len = states.len();
+    let n = len * d;
+    let coef = [
+        vec![1.0],
+        vec![-1.0 / dt, 1.0 / dt],
+        vec![1.0 / (dt * dt), -2.0 / (dt * dt), 1.0 / (dt * dt)],
+    ];
+    let mut a = DMatrix::zeros(n, n);
+    let mut b = DVector::zeros(n);
+    for (t, &s) in states.iter().enumerate() {
+        let m = nb.min(len - t);
+        // Local Phi: (m d) x (m d) over x_t..x_{t+m-1}.
+        let phi = DMatrix::from_fn(m * d, m * d, |r, c| {
+            if r % d == c % d {
+                coef[r / d].get(c / d).copied().unwrap_or(0.0)
+            } else {
+                0.0
+            }
+        });
+        let g = &emissions[s];
+        let sub = g.cov().view((0, 0), (m * d, m * d)).into_owned();
+        let w = sub.try_inverse().expect("SPD");
+        let pw = phi.transpose() * &w;
+        let block = &pw * &phi;
+        let rhs = &pw * g.mean().rows(0, m * d);
+        let mut view = a.view_mut((t * d, t * d), (m * d, m * d));
+        view += &block;
+        let mut bv = b.rows_mut(t * d, m * d);
+        bv += &rhs;
+    }
+    let chol = a.cholesky().expect("SPD");
+    let x = chol.solve(&b);
+    let inv = chol.inverse();
+    let mut blocks = Vec::with_capacity(len * d * d);
+    for t in 0..len {
+        for r in 0..d {
+            for c in 0..d {
+                blocks.push(inv[(t * d + r, t * d + c)]);
+            }
+        }
+    }
+    (x, blocks)
 }

@@ -1,20 +1,41 @@
-//! Linear growth of batch retrieval: T = 2*10^4 and 2*10^5, D = 3, nb_deriv = 3.
+//! Batch retrieval with the covariance blocks (eq. 19-20), D = 3,
+//! nb_deriv = 3, T = 10^3..10^6, and the dense baseline of `cargo xtask
+//! bench` (dense solve + dense inverse) at T = 125..500, in the same run.
+//! Naming as read by `cargo xtask bench`: group = operation, function =
+//! `adhsmm` or `baseline`, parameter = T, throughput = T steps.
 
-use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
-use std::time::Duration;
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
 mod common;
 
 fn retrieve(c: &mut Criterion) {
     let retriever = common::retriever();
-    let mut group = c.benchmark_group("retrieve_D3_nb3");
-    group
-        .sample_size(10)
-        .measurement_time(Duration::from_secs(8));
-    for len in [20_000usize, 200_000] {
+    let mut group = c.benchmark_group("retrieval D=3, nb_deriv=3, with covariance blocks");
+    group.sample_size(10);
+    for len in [1_000usize, 10_000, 100_000, 1_000_000] {
         let states = common::states(len);
-        group.bench_with_input(BenchmarkId::from_parameter(len), &states, |b, states| {
+        group.throughput(Throughput::Elements(len as u64));
+        group.bench_with_input(BenchmarkId::new("adhsmm", len), &states, |b, states| {
             b.iter(|| black_box(retriever.retrieve(states, 1.0).expect("retrieve").len()))
+        });
+    }
+    let emissions = common::emissions();
+    // The baseline computes the same retrieval.
+    let states = common::states(125);
+    let (x, blocks) = common::dense_retrieve(&emissions, &states);
+    let ours = retriever.retrieve(&states, 1.0).expect("retrieve");
+    let close = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .all(|(p, q)| (p - q).abs() <= 1e-6 * q.abs().max(1e-3))
+    };
+    assert!(close(ours.positions(), x.as_slice()) && close(ours.position_covariances(), &blocks));
+    group.sampling_mode(criterion::SamplingMode::Flat);
+    for len in [125usize, 250, 500] {
+        let states = common::states(len);
+        group.throughput(Throughput::Elements(len as u64));
+        group.bench_with_input(BenchmarkId::new("baseline", len), &states, |b, states| {
+            b.iter(|| black_box(common::dense_retrieve(&emissions, states).1[0]))
         });
     }
     group.finish();
