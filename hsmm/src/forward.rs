@@ -791,7 +791,11 @@ impl Recursion {
             let p = newest(self.t, hist);
             let first = keep.min(hist - p);
             let (head, tail) = self.ring[o..o + hist].split_at_mut(p);
-            for r in tail[..first].iter_mut().chain(&mut head[..keep - first]) {
+            // Two plain loops (a chained iterator would not vectorise).
+            for r in &mut tail[..first] {
+                *r *= factor;
+            }
+            for r in &mut head[..keep - first] {
                 *r *= factor;
             }
             self.valid[i] = keep;
