@@ -7,7 +7,7 @@
 //! `adhsmm` (ours) or `baseline`, parameter = size; the throughput is the
 //! number of steps an iteration runs.
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use duration::{DurationKind, DurationDistribution, DurationModel, GmmDuration, Lognormal};
+use duration::{DurationDistribution, DurationKind, DurationModel, GmmDuration, Lognormal};
 use gauss::{Gaussian, Gmm};
 use hsmm::{forward, Adhsmm, Emission, Filter, Inputs, Kernel};
 

@@ -2,7 +2,7 @@
 //! paper's Fig. 3, 6, 7): `s_t = argmax_i h_{t,i}` of the forward variable
 //! without observations, driven by the input.
 use crate::filter::Filter;
-use crate::forward::{Inputs, TabulatedDuration};
+use crate::forward::Inputs;
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 
@@ -58,10 +58,7 @@ pub fn reproduction_states<E: Emission, D: DurationModel>(
     model: &Hsmm<E, D>,
     inputs: Option<&[Vec<f64>]>,
     steps: Option<usize>,
-) -> Result<Reproduction, HsmmError>
-where
-    D::Distribution: TabulatedDuration,
-{
+) -> Result<Reproduction, HsmmError> {
     let u = Inputs::from_table(inputs, model.input_dim())?;
     let length = match (steps, u.rows()) {
         (Some(0), _) => return Err(HsmmError::Length("--steps must be at least 1".into())),
@@ -142,10 +139,7 @@ fn run<E: Emission, D: DurationModel>(
     mut filter: Filter<'_, E, D>,
     u: Inputs<'_>,
     length: Option<usize>,
-) -> Result<Reproduction, HsmmError>
-where
-    D::Distribution: TabulatedDuration,
-{
+) -> Result<Reproduction, HsmmError> {
     let limit = length.unwrap_or(MAX_NATURAL_STEPS);
     let mut states = Vec::new();
     states

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{normalise, random_model, random_rows, reference_log_alpha};
-use duration::{Duration, Lognormal};
+use duration::{DurationKind, Lognormal};
 use gauss::{Gaussian, Rng};
 use hsmm::{forward, Adhsmm, Filter, HsmmError, Inputs, Kernel};
 use proptest::prelude::*;
@@ -58,7 +58,7 @@ fn model(prior: Vec<f64>, a: Vec<Vec<f64>>, means: &[f64], durations: &[(f64, f6
         .collect();
     let du = durations
         .iter()
-        .map(|&(mu, var)| Duration::from(Lognormal::new(mu, var).unwrap()))
+        .map(|&(mu, var)| DurationKind::from(Lognormal::new(mu, var).unwrap()))
         .collect();
     Adhsmm::new(prior, a, em, du).unwrap()
 }

@@ -6,7 +6,7 @@ use duration::{
 };
 use gauss::{GaussianView, Rng};
 use hsmm::{fit, reproduction_states, Emission, End, FitEmission, FitOptions, HsmmError};
-use hsmm::{Recording, SuffStat, TabulatedDuration};
+use hsmm::{Recording, SuffStat};
 use nalgebra::{DMatrix, DVector};
 use trajectory::Retriever;
 
@@ -107,14 +107,6 @@ impl DurationDistribution for Uniform {
             -(self.0 as f64).ln()
         } else {
             f64::NEG_INFINITY
-        }
-    }
-}
-
-impl TabulatedDuration for Uniform {
-    fn fill_log_weights(&self, first: usize, _: &[f64], out: &mut [f64]) {
-        for (j, o) in out.iter_mut().enumerate() {
-            *o = self.log_weight(first + j);
         }
     }
 }
