@@ -117,10 +117,7 @@ impl NaturalEnd {
         &mut self,
         filter: &Filter<'_, E, D>,
         state: usize,
-    ) -> bool
-    where
-        D::Distribution: TabulatedDuration,
-    {
+    ) -> bool {
         self.run = if self.last == Some(state) {
             self.run + 1
         } else {

@@ -4,7 +4,7 @@
 use crate::OnlineError;
 use duration::DurationModel;
 use gauss::GaussianView;
-use hsmm::{most_likely_state, Emission, Filter, Hsmm, Model, NaturalEnd, TabulatedDuration};
+use hsmm::{most_likely_state, Emission, Filter, Hsmm, Model, NaturalEnd};
 use lqr::{Controller, DoubleIntegrator, LqrTracker, Reference};
 use trajectory::{RecedingHorizon, Retriever, Trajectory};
 
@@ -138,7 +138,7 @@ pub struct OnlineController<'m, E, D: DurationModel> {
 
 impl<'m, E: Emission + GaussianView, D: DurationModel> OnlineController<'m, E, D>
 where
-    D::Distribution: TabulatedDuration + Clone,
+    D::Distribution: Clone,
 {
     /// The controller of a model with its sampling: the retrieval uses its
     /// emissions, `nb_deriv` and `dt`.
@@ -153,7 +153,7 @@ where
 
 impl<'m, E: Emission, D: DurationModel> OnlineController<'m, E, D>
 where
-    D::Distribution: TabulatedDuration + Clone,
+    D::Distribution: Clone,
 {
     /// The controller of `model`, retrieving with `retriever` (built from
     /// the model's emissions, its `nb_deriv` and `dt`; the LQR runs on the
