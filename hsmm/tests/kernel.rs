@@ -4,9 +4,9 @@
 //! forward variable, and a vanished one is still detected.
 mod common;
 
-use common::{normalise, random_model, random_rows, reference_log_alpha};
+use common::{model as random_model, normalise, reference_log_alpha, rows};
 use duration::{DurationKind, Lognormal};
-use gauss::{Gaussian, Rng};
+use gauss::Gaussian;
 use hsmm::{forward, Adhsmm, Filter, HsmmError, Inputs, Kernel};
 use proptest::prelude::*;
 
@@ -71,35 +71,37 @@ proptest! {
     /// ordinary and outlier observations.
     #[test]
     fn linear_agrees_with_log_and_eq3(
-        seed in any::<u64>(),
-        k in 1usize..=4,
-        input_dim in 0usize..=1,
-        left_right in any::<bool>(),
-        obs_scale in prop_oneof![Just(0.0), Just(1.0), Just(30.0)],
-        varying in any::<bool>(),
-        steps in 5usize..=24,
+        (model, obs, inputs, obs_scale) in (
+            1usize..=4,
+            0usize..=1,
+            any::<bool>(),
+            prop_oneof![Just(0.0), Just(1.0), Just(30.0)],
+            any::<bool>(),
+            5usize..=24,
+        )
+            .prop_flat_map(|(k, input_dim, left_right, scale, varying, steps)| (
+                random_model(k, 2, input_dim, left_right),
+                rows(steps, 2, scale),
+                rows(if varying { steps } else { 1 }, 1, 1.0),
+                Just(scale),
+            )),
     ) {
-        let mut r = Rng::new(seed);
-        let model = random_model(&mut r, k, 2, input_dim, left_right);
-        let obs = random_rows(&mut r, steps, 2, obs_scale);
+        let steps = obs.len();
         let obs = (obs_scale > 0.0).then_some(obs.as_slice());
-        let inputs = random_rows(&mut r, if varying { steps } else { 1 }, 1, 1.0);
         let reference = reference_log_alpha(&model, obs, &inputs, steps);
         both_kernels(&model, obs, &inputs, steps, Some(&reference))?;
     }
 
     /// dmax = 1 everywhere (an HMM-like chain of one-step visits) and K = 1.
     #[test]
-    fn dmax_one_and_a_single_state(seed in any::<u64>(), with_obs in any::<bool>()) {
-        let mut r = Rng::new(seed);
-        let obs = random_rows(&mut r, 30, 1, 3.0);
+    fn dmax_one_and_a_single_state(obs in rows(30, 1, 3.0), with_obs in any::<bool>(), mu in -1.0f64..3.0) {
         let obs = with_obs.then_some(obs.as_slice());
         let third = 1.0 / 3.0;
         let full = vec![vec![0.0, 0.5, 0.5], vec![0.5, 0.0, 0.5], vec![0.5, 0.5, 0.0]];
         let short = model(vec![third; 3], full, &[0.0, 1.0, 2.0], &[(-1.0, 0.01); 3]);
         let reference = reference_log_alpha(&short, obs, &[vec![]], 30);
         prop_assert_eq!(both_kernels(&short, obs, &[vec![]], 30, Some(&reference))?, None);
-        let single = model(vec![1.0], vec![vec![1.0]], &[0.5], &[(r.uniform_in(-1.0, 3.0), 0.05)]);
+        let single = model(vec![1.0], vec![vec![1.0]], &[0.5], &[(mu, 0.05)]);
         let reference = reference_log_alpha(&single, obs, &[vec![]], 30);
         both_kernels(&single, obs, &[vec![]], 30, Some(&reference))?;
     }
@@ -121,8 +123,9 @@ fn a_million_steps() {
         &[(9f64.ln(), 0.05), (14f64.ln(), 0.05), (6f64.ln(), 0.05)],
     );
     let steps = 1_000_000;
-    let mut r = Rng::new(3);
-    let obs = random_rows(&mut r, steps, 1, 2.0);
+    let obs: Vec<Vec<f64>> = (0..steps)
+        .map(|t| vec![2.0 * (t as f64 * 0.7).sin() + (t as f64 * 0.013).cos()])
+        .collect();
     for o in [None, Some(obs.as_slice())] {
         assert_eq!(both_kernels(&m, o, &[vec![]], steps, None).unwrap(), None);
     }
