@@ -47,7 +47,7 @@ pub use em::{semi_markov_em, EmReport, EmSettings, Sequence};
 pub use emission::{Emission, FitEmission, SuffStat};
 pub use error::HsmmError;
 pub use filter::{Filter, FilterStep, HISTORY_FACTOR, MIN_HISTORY};
-pub use forward::{forward, forward_rows, Inputs, StateProbabilities, TabulatedDuration};
+pub use forward::{forward, forward_rows, Inputs, Kernel, StateProbabilities};
 pub use hmm::{BaumWelchOptions, BaumWelchReport, Hmm, Posterior};
 pub use learn::{
     fit, parameter_count, visits, FitOptions, Fitted, Recording, StatesSelection, Topology,

@@ -1,7 +1,8 @@
 //! Developer tasks:
 //! - `cargo xtask ci`: exactly what CI runs (`.ci/run`, the Python package too);
-//! - `cargo xtask bench [FILTER]`: every criterion bench of the workspace,
-//!   then the CLI scaling check;
+//! - `cargo xtask bench [FILTER]`: every criterion bench of the workspace in
+//!   a quick mode and the CLI timings, summed up in one table
+//!   (`target/bench-summary.md`; see `bench.rs`);
 //! - `cargo xtask scaling`: `adhsmm retrieve` run time at T = 2*10^4 and
 //!   2*10^5 steps (D = 3, nb_deriv = 3), output included: it must grow
 //!   linearly (ratio at most ~14);
@@ -9,6 +10,8 @@
 //!   (fit, reproduce and score every handwriting shape at K = 6..24).
 
 mod lasa;
+
+mod bench;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -33,7 +36,7 @@ pub(crate) fn status(cmd: &mut Command) -> Result<(), String> {
 
 /// A 3-state model over [x, dx, ddx] in 3 dimensions, and a state file of
 /// `steps` rows cycling through the states.
-fn write_problem(dir: &Path, steps: usize) -> Result<(PathBuf, PathBuf), String> {
+pub(crate) fn write_problem(dir: &Path, steps: usize) -> Result<(PathBuf, PathBuf), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let e: usize = 9;
     let mut emissions = Vec::new();
@@ -131,20 +134,13 @@ fn main() -> ExitCode {
                 .arg(root.join(".ci/run"))
                 .current_dir(&root),
         ),
-        Some("bench") => {
-            let mut cmd = Command::new(&cargo);
-            cmd.current_dir(&root).args(["bench", "--workspace"]);
-            if let Some(filter) = args.get(1) {
-                cmd.args(["--", filter]);
-            }
-            status(&mut cmd).and_then(|()| scaling(&root, &cargo))
-        }
+        Some("bench") => bench::run(&root, &cargo, args.get(1).map(String::as_str)),
         Some("scaling") => scaling(&root, &cargo),
         Some("lasa") => lasa::run(&root, &cargo, &args[1..]),
         _ => {
             eprintln!("usage: cargo xtask <ci | bench [FILTER] | scaling | lasa [SHAPE..] [--states K,..] [--var-max V]>");
             eprintln!("  ci       run .ci/run: cargo test --workspace, cargo fmt --check, cargo clippy -D warnings, the Python tests");
-            eprintln!("  bench    run the criterion benches of every crate (optionally those matching FILTER), then scaling");
+            eprintln!("  bench    the criterion benches (optionally those matching FILTER), quick mode, and the CLI timings: one table, target/bench-summary.md");
             eprintln!("  scaling  time adhsmm retrieve at T = 2e4 and 2e5 steps: linear growth");
             eprintln!("  lasa     the LASA table: path error, RMSE ratio, length ratio, states in order, fit time");
             return ExitCode::from(2);
