@@ -8,11 +8,23 @@ use model_file::AdhsmmModel as Model;
 
 /// Rows `t,state,mu,var,dmax` (SPEC section 8): eq. (5)-(9) at `u_t` and
 /// `dmax` of SPEC section 2, for every step of `inputs` and every state.
+/// Every row is conditioned once before anything is written, so that a bad
+/// row late in the input leaves standard output empty.
 pub fn run(model: &Model, inputs: &Inputs, out: &mut Csv) -> Result<(), CliError> {
+    each(model, inputs, |_| Ok(()))?;
     out.header(["t", "state", "mu", "var", "dmax"].map(String::from))?;
+    each(model, inputs, |cells| Ok(out.row_mixed(cells)?))
+}
+
+/// Calls `f` with the cells of every (step, state) in order.
+fn each(
+    model: &Model,
+    inputs: &Inputs,
+    mut f: impl FnMut(&[Cell]) -> Result<(), CliError>,
+) -> Result<(), CliError> {
     for t in 0..inputs.len() {
         for (i, [mu, var, dmax]) in at(model, inputs, t)?.into_iter().enumerate() {
-            out.row_mixed(&[
+            f(&[
                 Cell::Int(t as u64),
                 Cell::Int(i as u64),
                 Cell::Num(mu),

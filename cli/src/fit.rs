@@ -83,6 +83,17 @@ pub fn run(args: &FitArgs) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
     if args.demos.is_empty() {
         return Err(CliError::input("no demonstration file given"));
     }
+    let out = std::fs::canonicalize(&args.out).ok();
+    if let Some(p) = args
+        .demos
+        .iter()
+        .find(|p| out.is_some() && std::fs::canonicalize(p).ok() == out)
+    {
+        return Err(CliError::input(format!(
+            "--out {} is one of the demonstrations",
+            p.display()
+        )));
+    }
     let tables = args
         .demos
         .iter()
@@ -97,6 +108,18 @@ pub fn from_tables(
     args: &FitArgs,
     tables: &[(String, Table)],
 ) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
+    if let Some((i, c)) = args
+        .input_cols
+        .iter()
+        .enumerate()
+        .find(|(i, c)| args.input_cols[..*i].contains(c))
+    {
+        return Err(CliError::input(format!(
+            "--input-cols: {c:?} given twice (entries {} and {})",
+            args.input_cols.iter().position(|x| x == c).unwrap_or(0) + 1,
+            i + 1
+        )));
+    }
     let (min, max) = match args.states {
         States::Fixed(k) => (k, k),
         States::Auto { min, max } => (min, max),
@@ -105,9 +128,22 @@ pub fn from_tables(
         .with_duration_components(args.duration_components)?
         .with_topology(args.topology)
         .with_seed(args.seed);
+    let mut first: Option<(&str, &[String])> = None;
     let demos = tables
         .iter()
         .map(|(name, table)| {
+            match first {
+                None => first = Some((name, &table.header)),
+                Some((q, header)) if header != table.header.as_slice() => {
+                    return Err(CliError::input(format!(
+                        "{name}: columns {} differ from those of {q} ({}): every demonstration \
+                         names the same columns in the same order",
+                        table.header.join(","),
+                        header.join(",")
+                    )))
+                }
+                Some(_) => {}
+            }
             Recording::from_table(table, &args.input_cols)
                 .map_err(|e| CliError::input(format!("{name}: {e}")))
         })

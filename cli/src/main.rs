@@ -44,7 +44,7 @@ enum Command {
         #[arg(long)]
         input: Option<PathBuf>,
         /// Number of steps, when neither observations nor a several-row input set it.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         steps: Option<usize>,
     },
     /// Learn a model file from demonstrations (one CSV file each).
@@ -58,7 +58,7 @@ enum Command {
         #[arg(long)]
         input: Option<PathBuf>,
         /// Number of steps (else the input's rows, else the task's natural end).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         steps: Option<usize>,
         /// Covariance scale sigma of eq. (20), > 0.
         #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
@@ -197,32 +197,57 @@ fn one_line(text: &str) -> String {
     }
 }
 
+/// Longest message printed on standard error, in characters.
+const MAX_MESSAGE: usize = 200;
+
+/// Longest word kept whole in a message (a value echoed from a file).
+const MAX_WORD: usize = 48;
+
+/// A message as one line of at most [`MAX_MESSAGE`] characters: control
+/// characters escaped (`\n` in a path), long words shortened with their
+/// length, then the whole cut with its length.
+fn printable(msg: &str) -> String {
+    let mut escaped = String::with_capacity(msg.len());
+    for c in msg.chars() {
+        if c.is_control() {
+            escaped.extend(c.escape_default());
+        } else {
+            escaped.push(c);
+        }
+    }
+    let shorten = |s: &str, keep: usize| -> String {
+        let n = s.chars().count();
+        if n <= keep + 16 {
+            return s.to_string();
+        }
+        let head: String = s.chars().take(keep).collect();
+        format!("{head}... ({n} characters)")
+    };
+    let words: Vec<String> = escaped.split(' ').map(|w| shorten(w, MAX_WORD)).collect();
+    shorten(&words.join(" "), MAX_MESSAGE - 24)
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
             use clap::error::ErrorKind;
-            if matches!(
-                e.kind(),
-                ErrorKind::DisplayHelp
-                    | ErrorKind::DisplayVersion
-                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
-            ) {
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
                 let _ = e.print();
-                return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                    ExitCode::from(2)
-                } else {
-                    ExitCode::SUCCESS
-                };
+                return ExitCode::SUCCESS;
             }
-            eprintln!("adhsmm: {}", one_line(&e.render().to_string()));
+            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                eprintln!("adhsmm: no command (durations, forward, fit, reproduce, retrieve, lqr, demo); see adhsmm --help");
+                return ExitCode::from(2);
+            }
+            eprintln!("adhsmm: {}", printable(&one_line(&e.render().to_string())));
             return ExitCode::from(2);
         }
     };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("adhsmm: {e}");
+            eprintln!("adhsmm: {}", printable(&e.to_string()));
             ExitCode::from(2)
         }
     }

@@ -4,7 +4,7 @@
 use crate::inputs::Inputs;
 use crate::output::Csv;
 use crate::{retrieve, CliError};
-use hsmm::{reproduction_states, Reproduction};
+use hsmm::{reproduction_states_within, End, HsmmError, Reproduction, MAX_NATURAL_STEPS};
 use model_file::AdhsmmModel as Model;
 
 /// The reproduction's state sequence.
@@ -13,8 +13,28 @@ pub fn states(
     inputs: Option<&Inputs>,
     steps: Option<usize>,
 ) -> Result<Reproduction, CliError> {
+    let length = steps.or(inputs.filter(|u| !u.is_constant()).map(Inputs::len));
+    let n = length.unwrap_or(MAX_NATURAL_STEPS);
+    let u0 = inputs.and_then(|u| u.at(0)).unwrap_or(&[]);
+    let bytes = crate::retrieve::memory(model, n) + crate::forward::filter_memory(model, u0);
+    csv_table::limits::check_budget(&format!("reproducing {n} steps"), bytes)?;
     let hsmm = model.hsmm().clone();
-    Ok(reproduction_states(&hsmm, inputs.map(Inputs::rows), steps)?)
+    let budget = csv_table::limits::work_budget();
+    let rep = reproduction_states_within(&hsmm, inputs.map(Inputs::rows), steps, budget).map_err(
+        |e| match e {
+            HsmmError::WorkBudget { .. } => CliError::input(format!(
+                "{e}; give fewer --steps or raise {} (millions)",
+                csv_table::limits::WORK_BUDGET_VAR
+            )),
+            e => e.into(),
+        },
+    )?;
+    if rep.end == End::Limit {
+        eprintln!(
+            "adhsmm reproduce: no natural end within {MAX_NATURAL_STEPS} steps; stopped there"
+        );
+    }
+    Ok(rep)
 }
 
 /// Rows `state`, then the columns of `retrieve`.

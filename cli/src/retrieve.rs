@@ -29,10 +29,32 @@ pub fn from_files(
     Ok((model, traj))
 }
 
-/// Retrieves the trajectory of `states` under `model` (SPEC section 4).
+/// Bytes that retrieving `steps` steps of `model` needs: the band of
+/// `R` (`T D x nb_deriv D`), `x_hat`, `zeta_hat`, `Sigma^x` and the states.
+pub fn memory(model: &Model, steps: usize) -> u64 {
+    let (d, e) = (model.position_dim() as u64, model.emission_dim() as u64);
+    (steps as u64).saturating_mul(8 * (d * e + d + e + d * d + 1))
+}
+
+/// Retrieves the trajectory of `states` under `model` (SPEC section 4),
+/// within the memory budget; a covariance that `scale` makes underflow to 0
+/// is refused rather than printed.
 pub fn retrieve(model: &Model, states: &[usize], scale: f64) -> Result<Trajectory, CliError> {
+    let what = format!("retrieving {} steps", states.len());
+    csv_table::limits::check_budget(&what, memory(model, states.len()))?;
     let retriever = Retriever::new(model.emissions(), model.nb_deriv().get(), model.dt())?;
-    Ok(retriever.retrieve(states, scale)?)
+    let mut traj = Trajectory::with_capacity(retriever.phi(), states.len())?;
+    retriever.retrieve_into(states, scale, &mut traj)?;
+    let d = traj.position_dim();
+    let cov = traj.position_covariances();
+    if let Some(t) =
+        (0..traj.len()).find(|t| (0..d).any(|i| cov[(t * d + i) * d + i] < f64::MIN_POSITIVE))
+    {
+        return Err(CliError::input(format!(
+            "--scale {scale:e} makes the position covariance of step {t} underflow (below 2.2e-308)"
+        )));
+    }
+    Ok(traj)
 }
 
 /// Writes one row per step: `zeta_hat_t` then `Sigma^x_t`, after `lead`

@@ -6,6 +6,10 @@ use std::io::Write;
 use std::path::Path;
 use thiserror::Error;
 
+#[cfg(test)]
+mod fuzz;
+pub mod limits;
+
 /// Errors of reading, parsing and writing CSV tables.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
@@ -19,6 +23,13 @@ pub enum CsvError {
         source_name: String,
         line: usize,
         reason: String,
+    },
+    /// A run or a file would need more memory than the budget allows.
+    #[error("{what} needs about {needed_mib} MiB, over the memory budget of {budget_mib} MiB (set ADHSMM_MEMORY_MB to change it)")]
+    Budget {
+        what: String,
+        needed_mib: u64,
+        budget_mib: u64,
     },
     /// A CSV file as a whole is unusable (no header, no rows...).
     #[error("{source_name}: {reason}")]
@@ -87,7 +98,27 @@ impl Table {
         } else {
             header
         };
+        if !header.is_empty() && header.iter().all(|h| h.parse::<f64>().is_ok()) {
+            return Err(CsvError::Csv {
+                source_name: source_name.into(),
+                line: 1,
+                reason: "the header is all numbers: the first row must name the columns".into(),
+            });
+        }
+        // A row costs its numbers plus a Vec (pointer, length, capacity, and
+        // the allocator's header): refuse before allocating past the budget.
+        let nb_rows = text.bytes().filter(|&b| b == b'\n').count() as u64 + 1;
+        let row_bytes = 8 * header.len().max(1) as u64 + 40;
+        crate::limits::check_budget(
+            &format!("{source_name} ({nb_rows} rows)"),
+            nb_rows.saturating_mul(row_bytes),
+        )?;
         let mut rows = Vec::new();
+        rows.try_reserve_exact(nb_rows as usize)
+            .map_err(|_| CsvError::CsvFile {
+                source_name: source_name.into(),
+                reason: format!("{nb_rows} rows do not fit in memory"),
+            })?;
         let mut blank_at: Option<usize> = None;
         for (i, line) in lines {
             let line_no = i + 1;
@@ -137,10 +168,10 @@ impl Table {
     pub fn read(path: impl AsRef<Path>) -> Result<Self, CsvError> {
         let path = path.as_ref();
         let name = path.display().to_string();
-        // One buffered read of the whole file; fields are parsed in place.
-        let text = std::fs::read_to_string(path).map_err(|e| CsvError::Io {
+        // One bounded read of the whole file; fields are parsed in place.
+        let text = limits::read_text(path).map_err(|reason| CsvError::Io {
             path: name.clone(),
-            reason: e.to_string(),
+            reason,
         })?;
         Self::parse(&text, &name)
     }

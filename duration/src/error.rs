@@ -14,6 +14,10 @@ pub enum DurationError {
     /// The input `u` holds NaN or an infinity.
     #[error("input is not finite")]
     NonFiniteInput,
+    /// The input `u` is finite, but so far from the training data that
+    /// eq. (5)-(9) overflow.
+    #[error("input u = {input} is too far from the training data: GMR of log d overflows")]
+    InputTooFar { input: String },
     /// A parameter is out of its range.
     #[error("{name}: {reason}")]
     InvalidParameter { name: &'static str, reason: String },

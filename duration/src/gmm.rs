@@ -76,6 +76,11 @@ impl DurationModel for GmmDuration {
             return Err(DurationError::NonFiniteInput);
         }
         let (mu, var) = self.gmr.condition_scalar(u)?;
+        if !(mu.is_finite() && var.is_finite()) {
+            return Err(DurationError::InputTooFar {
+                input: format!("{u:?}"),
+            });
+        }
         LogDuration::new(mu, var)
     }
 }

@@ -26,6 +26,15 @@ pub enum HsmmError {
     /// Every `alpha_t` is 0 (SPEC section 3): reported by the batch API.
     #[error("step {step}: forward variable vanished (every state outlasted its dmax)")]
     Vanished { step: usize },
+    /// A run passed its budget of duration terms (`sum_t sum_i min(dmax_i, t+1)`).
+    #[error(
+        "step {step}: over the work budget of {max_terms} duration terms (dmax up to {dmax:e})"
+    )]
+    WorkBudget {
+        step: usize,
+        max_terms: u64,
+        dmax: f64,
+    },
     /// A `dmax` needs more past steps than the filter retained.
     #[error(
         "step {step}: state {state} has dmax = {dmax}, beyond the {history} steps of history \

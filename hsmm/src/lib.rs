@@ -55,7 +55,8 @@ pub use learn::{
     START_ITERATIONS,
 };
 pub use reproduce::{
-    most_likely_state, reproduction_states, End, NaturalEnd, Reproduction, MAX_NATURAL_STEPS,
+    most_likely_state, reproduction_states, reproduction_states_within, End, NaturalEnd,
+    Reproduction, MAX_NATURAL_STEPS,
 };
 pub use segment::{
     forward_backward, forward_backward_segments, viterbi, SegmentData, SegmentModel,

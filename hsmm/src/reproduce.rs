@@ -58,7 +58,29 @@ pub fn reproduction_states<E: Emission, D: DurationModel>(
     model: &Hsmm<E, D>,
     inputs: Option<&[Vec<f64>]>,
     steps: Option<usize>,
-) -> Result<Reproduction, HsmmError> {
+) -> Result<Reproduction, HsmmError>
+where
+    D::Distribution: TabulatedDuration,
+{
+    reproduction_states_within(model, inputs, steps, u64::MAX)
+}
+
+/// [`reproduction_states`], stopped with [`HsmmError::WorkBudget`] once the
+/// duration terms of eq. (3) summed over the steps run,
+/// `sum_t sum_i min(dmax_i, t + 1)`, pass `max_terms` (a run's time follows
+/// that sum, so a huge `dmax` cannot run for minutes).
+///
+/// # Errors
+/// Those of [`reproduction_states`], and [`HsmmError::WorkBudget`].
+pub fn reproduction_states_within<E: Emission, D: DurationModel>(
+    model: &Hsmm<E, D>,
+    inputs: Option<&[Vec<f64>]>,
+    steps: Option<usize>,
+    max_terms: u64,
+) -> Result<Reproduction, HsmmError>
+where
+    D::Distribution: TabulatedDuration,
+{
     let u = Inputs::from_table(inputs, model.input_dim())?;
     let length = match (steps, u.rows()) {
         (Some(0), _) => return Err(HsmmError::Length("--steps must be at least 1".into())),
@@ -74,10 +96,10 @@ pub fn reproduction_states<E: Emission, D: DurationModel>(
             None
         }
     };
-    match run(Filter::new(model), u, length) {
+    match run(Filter::new(model), u, length, max_terms) {
         Err(HsmmError::HistoryExceeded { .. }) => {
             let history = length.unwrap_or(MAX_NATURAL_STEPS).min(MAX_DMAX as usize);
-            run(Filter::with_history(model, history)?, u, length)
+            run(Filter::with_history(model, history)?, u, length, max_terms)
         }
         other => other,
     }
@@ -136,14 +158,32 @@ fn run<E: Emission, D: DurationModel>(
     mut filter: Filter<'_, E, D>,
     u: Inputs<'_>,
     length: Option<usize>,
-) -> Result<Reproduction, HsmmError> {
+    max_terms: u64,
+) -> Result<Reproduction, HsmmError>
+where
+    D::Distribution: TabulatedDuration,
+{
     let limit = length.unwrap_or(MAX_NATURAL_STEPS);
+    let mut terms = 0u64;
     let mut states = Vec::new();
     states
         .try_reserve_exact(limit)
         .map_err(|_| HsmmError::Length(format!("{limit} steps do not fit in memory")))?;
     let mut end = NaturalEnd::new();
     for t in 0..limit {
+        // The durations of the previous step stand for this step's.
+        let mut dmax = 0.0f64;
+        for d in filter.durations() {
+            dmax = dmax.max(d.dmax() as f64);
+            terms = terms.saturating_add(d.dmax().min(t + 1) as u64);
+        }
+        if terms > max_terms {
+            return Err(HsmmError::WorkBudget {
+                step: t,
+                max_terms,
+                dmax,
+            });
+        }
         let step = filter.step(None, u.at(t))?;
         if step.vanished {
             return match (length, states.last()) {

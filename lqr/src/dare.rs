@@ -4,7 +4,8 @@
 use crate::system::DoubleIntegrator;
 use crate::LqrError;
 use nalgebra::{
-    allocator::Allocator, DMatrix, DefaultAllocator, DimMin, Matrix1x2, Matrix2, OMatrix, Schur,
+    allocator::Allocator, Complex, DMatrix, DefaultAllocator, DimMin, Matrix1x2, Matrix2, OMatrix,
+    Schur,
 };
 
 /// Most doubling steps: step `k` accounts for `2^k` Riccati steps.
@@ -128,10 +129,130 @@ pub fn solve_axis(
     let (a, b) = (sys.axis_a(), sys.axis_b());
     let g = b * b.transpose() / r;
     let h = Matrix2::new(q, 0.0, 0.0, 0.0);
-    let p = solve_g(&a, &g, &h)?.x;
+    let p = match solve_g(&a, &g, &h) {
+        Ok(sol) => sol.x,
+        // Doubling fails only when the closed loop is within rounding of the
+        // unit circle (r tiny or huge against q dt^4): the closed form holds.
+        Err(_) => return axis_closed_form(sys.dt(), q, r),
+    };
     let bt_p = b.transpose() * p;
     let s = r + (bt_p * b)[0];
     Ok((p, bt_p * a / s))
+}
+
+/// The axis DARE in closed form, for every `rho = q dt^4 / r` in the
+/// floating-point range. With `y = [x, dt v]`, `w = dt^2 nu` the axis is
+/// `A = [[1, 1], [0, 1]]`, `b = [1/2, 1]`, `Q = diag(rho, 0)`, `R = 1`; the
+/// closed-loop poles `z = 1 - e` are the stable roots of the return
+/// difference `(z-1)^2 (1/z-1)^2 + rho (z+1)(1/z+1)/4 = 0`, i.e. of
+/// `e^2 - delta e + delta = 0` with `delta^2 - (rho/4) delta + rho = 0`,
+/// written so that nothing cancels or overflows. Then `k1 = e1 e2`,
+/// `k2 = e1 + e2 - k1/2`, and `P` follows from the DARE's entries.
+///
+/// # Errors
+/// [`LqrError::OutOfRange`] when `rho` or `P` is not a normal `f64`.
+fn axis_closed_form(dt: f64, q: f64, r: f64) -> Result<(Matrix2<f64>, Matrix1x2<f64>), LqrError> {
+    let dt2 = dt * dt;
+    let mut rho = q / r * dt2 * dt2;
+    let ln_rho = q.ln() - r.ln() + 4.0 * dt.ln();
+    if !rho.is_normal() {
+        rho = ln_rho.exp();
+    }
+    if !rho.is_normal() || !(-460.0..690.0).contains(&ln_rho) {
+        return axis_asymptotic(dt, q, r, ln_rho);
+    }
+    let c = |re: f64, im: f64| Complex::new(re, im);
+    // delta_a, delta_b and gamma = delta/4 - 1 for each, without cancellation.
+    let (roots, gammas) = if rho <= 64.0 {
+        let im = rho.sqrt() * (1.0 - rho / 64.0).sqrt();
+        let (da, db) = (c(rho / 8.0, im), c(rho / 8.0, -im));
+        ([da, db], [da / 4.0 - 1.0, db / 4.0 - 1.0])
+    } else {
+        let da = rho / 8.0 + rho.sqrt() * (rho / 64.0 - 1.0).sqrt();
+        let gb = 4.0 / ((0.5 + (0.25 - 16.0 / rho).sqrt()) * da);
+        (
+            [c(da, 0.0), c(rho / da, 0.0)],
+            [c(da / 4.0 - 1.0, 0.0), c(gb, 0.0)],
+        )
+    };
+    let mut e = [c(0.0, 0.0); 2];
+    for (k, (delta, gamma)) in roots.iter().zip(gammas.iter()).enumerate() {
+        let (half, root) = (delta / 2.0, delta.sqrt() * gamma.sqrt());
+        let big = if (half + root).norm() >= (half - root).norm() {
+            half + root
+        } else {
+            half - root
+        };
+        // delta / big without |big|^2, which overflows for a huge rho.
+        let n = big.norm();
+        let small = (delta / n) * (big / n).conj();
+        // |1 - e| < 1 iff 2 Re(e) > |e|^2: compare that margin, not |z| ~ 1.
+        let margin = |x: Complex<f64>| 2.0 * x.re - x.norm_sqr();
+        e[k] = if margin(big) > margin(small) {
+            big
+        } else {
+            small
+        };
+    }
+    let k1 = (e[0] * e[1]).re;
+    let k2 = (e[0] + e[1]).re - 0.5 * k1;
+    // 1 + b'Pb = rho / k1^2 from the (1,1) entry; p, s, t from the others.
+    let cc = rho / (k1 * k1);
+    let p = cc * k1 * k2;
+    let s = 0.5 * cc * k2 * (k2 - k1);
+    let t = cc * k2 - 0.5 * p - 1.5 * s;
+    let scale = r / dt2 / dt2;
+    let pm = Matrix2::new(scale * p, scale * s * dt, scale * s * dt, scale * t * dt2);
+    let km = Matrix1x2::new(k1 / dt2, k2 / dt);
+    finite_or_range(pm, km, dt, q, r)
+}
+
+/// The axis DARE for `rho = q dt^4 / r` below `1e-200` or beyond the `f64`
+/// range, to leading order (exact in `f64`: the next terms are `rho^(1/4)`
+/// or `rho^(-1/2)` smaller). Small `rho`: `k1 = rho^(1/2)`,
+/// `k2 = sqrt(2) rho^(1/4)`, `1 + b'Pb = 1`, so `p = k1 k2`, `s = k1`,
+/// `t = k2`; huge `rho`: poles at 0 and -1, `k1 = k2 = 2`, `P = diag(q, 0)`.
+/// Computed through logarithms so that only a result out of range fails.
+fn axis_asymptotic(
+    dt: f64,
+    q: f64,
+    r: f64,
+    ln_rho: f64,
+) -> Result<(Matrix2<f64>, Matrix1x2<f64>), LqrError> {
+    let (ln_r, ln_dt) = (r.ln(), dt.ln());
+    let (pm, km) = if ln_rho < 0.0 {
+        let (l1, l2) = (0.5 * ln_rho, 0.25 * ln_rho + std::f64::consts::LN_2 / 2.0);
+        let p12 = (ln_r - 3.0 * ln_dt + l1).exp();
+        let pm = Matrix2::new(
+            (ln_r - 4.0 * ln_dt + l1 + l2).exp(),
+            p12,
+            p12,
+            (ln_r - 2.0 * ln_dt + l2).exp(),
+        );
+        let km = Matrix1x2::new((l1 - 2.0 * ln_dt).exp(), (l2 - ln_dt).exp());
+        (pm, km)
+    } else {
+        let km = Matrix1x2::new(2.0 / (dt * dt), 2.0 / dt);
+        (Matrix2::new(q, 0.0, 0.0, 0.0), km)
+    };
+    finite_or_range(pm, km, dt, q, r)
+}
+
+/// `(P, K)` if every entry is finite and the gains positive, else the
+/// numbers that made them leave the floating-point range.
+fn finite_or_range(
+    pm: Matrix2<f64>,
+    km: Matrix1x2<f64>,
+    dt: f64,
+    q: f64,
+    r: f64,
+) -> Result<(Matrix2<f64>, Matrix1x2<f64>), LqrError> {
+    if pm.iter().chain(km.iter()).all(|v| v.is_finite()) && km.iter().all(|&v| v > 0.0) {
+        return Ok((pm, km));
+    }
+    Err(LqrError::OutOfRange(format!(
+        "DARE: q = {q:e}, r = {r:e}, dt = {dt:e} make P or K leave the floating-point range"
+    )))
 }
 
 /// A stabilising solution of the DARE in `G`-form with its diagnostics.
@@ -309,4 +430,85 @@ fn check_psd(what: &str, m: &DMatrix<f64>) -> Result<(), LqrError> {
         return Err(not_definite(what, "positive semi-definite"));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Relative residual of the axis DARE `P = A'PA - A'Pb (r + b'Pb)^-1 b'PA + Q`.
+    fn axis_residual(sys: &DoubleIntegrator, q: f64, r: f64, p: &Matrix2<f64>) -> f64 {
+        let (a, b) = (sys.axis_a(), sys.axis_b());
+        let s = r + (b.transpose() * p * b)[0];
+        let bpa = b.transpose() * p * a / s.sqrt();
+        let qm = Matrix2::new(q, 0.0, 0.0, 0.0);
+        let res = a.transpose() * p * a - p - bpa.transpose() * bpa + qm;
+        res.norm() / (p.norm() + q)
+    }
+
+    #[test]
+    fn closed_form_matches_doubling_in_the_normal_range() {
+        for dt in [0.002, 0.04, 1.0] {
+            for r in [1e-6, 1e-2, 1.0, 1e3] {
+                for q in [1.0, 1e2, 1e4] {
+                    let sys = DoubleIntegrator::new(1, dt).unwrap();
+                    let (a, b) = (sys.axis_a(), sys.axis_b());
+                    let g = b * b.transpose() / r;
+                    let p = solve_g(&a, &g, &Matrix2::new(q, 0.0, 0.0, 0.0)).unwrap().x;
+                    let (pc, kc) = axis_closed_form(dt, q, r).unwrap();
+                    assert!((pc - p).norm() < 1e-8 * p.norm(), "dt {dt} r {r} q {q}");
+                    let (_, k) = solve_axis(&sys, q, r).unwrap();
+                    assert!((kc - k).norm() < 1e-8 * k.norm(), "dt {dt} r {r} q {q}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_positive_r_has_a_stabilising_gain() {
+        let sys = DoubleIntegrator::new(1, 0.04).unwrap();
+        for r in [1e-300f64, 1e-100, 1e-16, 1e-12, 1e20, 1e100, 1e250] {
+            // q = 1e301 as well: a covariance scaled by 1e-300.
+            let (p, k) = solve_axis(&sys, 1e301, r.max(1.0)).unwrap();
+            assert!(
+                p.iter().chain(k.iter()).all(|v| v.is_finite()),
+                "r {r:e}: {k}"
+            );
+            let (p, k) = solve_axis(&sys, 100.0, r).unwrap();
+            assert!(k.iter().all(|v| v.is_finite() && *v > 0.0), "r {r:e}: {k}");
+            let res = axis_residual(&sys, 100.0, r, &p);
+            assert!(res < 1e-9, "r {r:e}: residual {res:e}, P {p}");
+            // Closed loop A - bK: trace and determinant of a stable 2x2.
+            let (kx, kv, dt) = (k[0], k[1], 0.04);
+            let tr = 2.0 - 0.5 * dt * dt * kx - dt * kv;
+            let det = 1.0 - dt * kv + 0.5 * dt * dt * kx;
+            assert!(
+                det <= 1.0 && tr.abs() <= 1.0 + det,
+                "r {r:e}: tr {tr} det {det}"
+            );
+        }
+        // Small r: the cheap-control limit, one pole tending to -1.
+        let (_, k) = solve_axis(&sys, 1.0, 1e-16).unwrap();
+        assert!((k[0] * 0.04 * 0.04 - 2.0).abs() < 1e-3, "{k}");
+        // Huge r: k1 = sqrt(q / r) asymptotically.
+        let (_, k) = solve_axis(&sys, 1.0, 1e100).unwrap();
+        assert!((k[0] / 1e-50 - 1.0).abs() < 1e-6, "{k}");
+    }
+
+    #[test]
+    fn out_of_range_is_said() {
+        let sys = DoubleIntegrator::new(1, 1e-3).unwrap();
+        // rho = 1e-612: the asymptotic gain k1 = sqrt(q / r), still finite.
+        let (_, k) = solve_axis(&sys, 1e-300, 1e300).unwrap();
+        assert!((k[0] / 1e-300 - 1.0).abs() < 1e-12, "{k}");
+        // P22 = sqrt(2) r^(3/4) q^(1/4) / dt overflows.
+        let tiny = DoubleIntegrator::new(1, 1e-100).unwrap();
+        let e = solve_axis(&tiny, 1.0, 1e308).unwrap_err();
+        assert!(
+            e.to_string().contains("leave the floating-point range"),
+            "{e}"
+        );
+        let e = DoubleIntegrator::new(1, 1e300).unwrap_err();
+        assert_eq!(e.to_string(), "dt = 1e300 makes B = [dt^2/2, dt] overflow");
+    }
 }

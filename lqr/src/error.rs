@@ -12,7 +12,7 @@ pub enum LqrError {
         found: usize,
     },
     /// A scalar parameter is out of its range.
-    #[error("{name}: {reason}, got {value}")]
+    #[error("{name}: {reason}, got {}", crate::error::short(*value))]
     Parameter {
         name: &'static str,
         reason: &'static str,
@@ -44,7 +44,20 @@ pub enum LqrError {
         #[source]
         source: Box<LqrError>,
     },
+    /// A valid problem whose numbers leave the floating-point range.
+    #[error("{0}")]
+    OutOfRange(String),
     /// Something that needs at least one element has none.
     #[error("{0}: empty")]
     Empty(&'static str),
+}
+
+/// A number as `Display` prints it, or in exponent form when that would be
+/// long (`1e300`, not 301 digits).
+pub(crate) fn short(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-5..1e16).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    }
 }

@@ -20,12 +20,18 @@ impl DoubleIntegrator {
     /// [`LqrError::Parameter`] for a non-positive or non-finite `dt`,
     /// [`LqrError::Dimension`] for `d = 0`.
     pub fn new(d: usize, dt: f64) -> Result<Self, LqrError> {
-        if !(dt > 0.0 && dt.is_finite() && (dt * dt).is_normal()) {
+        if !(dt > 0.0 && dt.is_finite()) {
             return Err(LqrError::Parameter {
                 name: "dt",
                 reason: "must be finite and > 0",
                 value: dt,
             });
+        }
+        if !(0.5 * dt * dt).is_normal() {
+            let how = if dt > 1.0 { "overflow" } else { "underflow" };
+            return Err(LqrError::OutOfRange(format!(
+                "dt = {dt:e} makes B = [dt^2/2, dt] {how}"
+            )));
         }
         if d == 0 {
             return Err(LqrError::Dimension {

@@ -93,9 +93,9 @@ impl<D: FileDuration> ModelFile<D> {
     /// [`Self::from_json`].
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ModelError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+        let text = csv_table::limits::read_text(path).map_err(|reason| ModelError::Io {
             path: path.display().to_string(),
-            reason: e.to_string(),
+            reason,
         })?;
         Self::from_json(&text).map_err(|e| ModelError::InFile {
             path: path.display().to_string(),
@@ -111,16 +111,31 @@ impl<D: FileDuration> ModelFile<D> {
         write::to_json(self)
     }
 
-    /// Writes the model file.
+    /// Writes the model file atomically: a temporary file beside it, then
+    /// renamed over it, so that a failure never leaves half a file.
     ///
     /// # Errors
     /// [`ModelError::Io`] naming the file.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), ModelError> {
         let path = path.as_ref();
-        std::fs::write(path, self.to_json()).map_err(|e| ModelError::Io {
+        let io = |e: std::io::Error| ModelError::Io {
             path: path.display().to_string(),
             reason: e.to_string(),
-        })
+        };
+        let name = path.file_name().ok_or_else(|| ModelError::Io {
+            path: path.display().to_string(),
+            reason: "not a file name".into(),
+        })?;
+        let mut tmp_name = std::ffi::OsString::from(".");
+        tmp_name.push(name);
+        tmp_name.push(format!(".tmp-{}", std::process::id()));
+        let tmp = path.with_file_name(tmp_name);
+        std::fs::write(&tmp, self.to_json())
+            .and_then(|()| std::fs::rename(&tmp, path))
+            .map_err(|e| {
+                let _ = std::fs::remove_file(&tmp);
+                io(e)
+            })
     }
 }
 

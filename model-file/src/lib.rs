@@ -23,6 +23,8 @@
 mod durations;
 mod error;
 mod file;
+#[cfg(test)]
+mod fuzz;
 mod read;
 mod write;
 

@@ -33,6 +33,10 @@ pub enum TrajectoryError {
         #[source]
         source: GaussError,
     },
+    /// An emission's mean is finite but overflows once whitened by its
+    /// covariance (`L^-1 mu`, eq. 19).
+    #[error("emissions[{index}].mean: too large for its covariance (L^-1 mean overflows)")]
+    MeanOverflow { index: usize },
     /// The state sequence is empty.
     #[error("states: empty state sequence (T = 0)")]
     EmptyStates,

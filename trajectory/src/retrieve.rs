@@ -85,8 +85,11 @@ impl Retriever {
                 let qr = a.qr();
                 qr.q_tr_mul(&mut b);
                 let r = qr.r();
-                if r.iter().chain(b.iter()).any(|v| !v.is_finite()) {
+                if r.iter().any(|v| !v.is_finite()) {
                     return Err(fail(GaussError::NonFinite));
+                }
+                if b.iter().any(|v| !v.is_finite()) {
+                    return Err(TrajectoryError::MeanOverflow { index });
                 }
                 rows.push(r.transpose().as_slice().to_vec());
                 rhs.push(b.as_slice().to_vec());

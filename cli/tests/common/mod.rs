@@ -32,8 +32,18 @@ where
     I: IntoIterator<Item = S>,
     S: AsRef<std::ffi::OsStr>,
 {
+    adhsmm_env(args, &[])
+}
+
+/// Runs `adhsmm` with `args` and the environment variables `env` added.
+pub fn adhsmm_env<I, S>(args: I, env: &[(&str, &str)]) -> Run
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<std::ffi::OsStr>,
+{
     let out = Command::new(env!("CARGO_BIN_EXE_adhsmm"))
         .args(args)
+        .envs(env.iter().copied())
         .output()
         .expect("the adhsmm binary runs");
     Run {

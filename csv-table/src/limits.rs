@@ -1,0 +1,131 @@
+//! What the readers and the commands refuse rather than exhaust: a size cap
+//! on every file read, and a memory budget that a run's estimated working
+//! set must fit (configurable through [`MEMORY_BUDGET_VAR`]).
+
+use crate::CsvError;
+use std::io::Read;
+use std::path::Path;
+
+/// Largest file a reader accepts, in bytes (256 MiB). A device or a pipe is
+/// read up to this bound and no further.
+pub const MAX_FILE_BYTES: u64 = 256 << 20;
+
+/// Default memory budget of one command, in MiB.
+pub const DEFAULT_MEMORY_BUDGET_MIB: u64 = 512;
+
+/// Environment variable overriding the memory budget, in MiB.
+pub const MEMORY_BUDGET_VAR: &str = "ADHSMM_MEMORY_MB";
+
+/// The memory budget in bytes: [`MEMORY_BUDGET_VAR`] if it holds a positive
+/// whole number of MiB, else [`DEFAULT_MEMORY_BUDGET_MIB`].
+pub fn memory_budget() -> u64 {
+    std::env::var(MEMORY_BUDGET_VAR)
+        .ok()
+        .and_then(|v| v.trim().parse::<u64>().ok())
+        .filter(|&m| m > 0)
+        .unwrap_or(DEFAULT_MEMORY_BUDGET_MIB)
+        .saturating_mul(1 << 20)
+}
+
+/// Default work budget of a reproduction, in millions of duration terms
+/// (`sum_t sum_i min(dmax_i, t + 1)`, a few seconds of filtering).
+pub const DEFAULT_WORK_BUDGET_MTERMS: u64 = 500;
+
+/// Environment variable overriding the work budget, in millions of terms.
+pub const WORK_BUDGET_VAR: &str = "ADHSMM_WORK_MTERMS";
+
+/// The work budget in duration terms: [`WORK_BUDGET_VAR`] if it holds a
+/// positive whole number, else [`DEFAULT_WORK_BUDGET_MTERMS`], times 10^6.
+pub fn work_budget() -> u64 {
+    std::env::var(WORK_BUDGET_VAR)
+        .ok()
+        .and_then(|v| v.trim().parse::<u64>().ok())
+        .filter(|&m| m > 0)
+        .unwrap_or(DEFAULT_WORK_BUDGET_MTERMS)
+        .saturating_mul(1_000_000)
+}
+
+/// Refuses `what` when its estimated `bytes` exceed the memory budget.
+///
+/// # Errors
+/// [`CsvError::Budget`] naming the estimate, the budget and how to change it.
+pub fn check_budget(what: &str, bytes: u64) -> Result<(), CsvError> {
+    let budget = memory_budget();
+    if bytes > budget {
+        return Err(CsvError::Budget {
+            what: what.into(),
+            needed_mib: bytes.div_ceil(1 << 20),
+            budget_mib: budget >> 20,
+        });
+    }
+    Ok(())
+}
+
+/// The text of a file, refused past [`MAX_FILE_BYTES`] (a device is read to
+/// that bound only), without a leading UTF-8 byte order mark. The one
+/// bounded reader of the workspace's files (CSV and model files).
+///
+/// # Errors
+/// Why the file is unusable (unreadable, too large, not UTF-8), for the
+/// caller to name the file.
+pub fn read_text(path: &Path) -> Result<String, String> {
+    let too_large = || {
+        format!(
+            "larger than the {} MiB a file may have",
+            MAX_FILE_BYTES >> 20
+        )
+    };
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let len = file.metadata().map(|m| m.len()).unwrap_or(0);
+    if len > MAX_FILE_BYTES {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::new();
+    bytes
+        .try_reserve_exact(len as usize)
+        .map_err(|_| "not enough memory to read it".to_string())?;
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(too_large());
+    }
+    let start = if bytes.starts_with(b"\xEF\xBB\xBF") {
+        3
+    } else {
+        0
+    };
+    bytes.drain(..start);
+    String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "not UTF-8 text (byte {})",
+            e.utf8_error().valid_up_to() + start
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn devices_are_read_to_the_cap_only() {
+        let e = read_text(Path::new("/dev/zero")).unwrap_err();
+        assert!(e.contains("larger than the 256 MiB"), "{e}");
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_dropped() {
+        let path = std::env::temp_dir().join(format!("limits-bom-{}.csv", std::process::id()));
+        std::fs::write(&path, b"\xEF\xBB\xBFa\n1\n").unwrap();
+        assert_eq!(read_text(&path).unwrap(), "a\n1\n");
+        std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn the_budget_is_named() {
+        let e = check_budget("x", u64::MAX).unwrap_err().to_string();
+        assert!(e.contains(MEMORY_BUDGET_VAR), "{e}");
+        assert!(check_budget("x", 1).is_ok());
+    }
+}
