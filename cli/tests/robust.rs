@@ -180,6 +180,17 @@ fn messages_are_one_short_line_naming_the_right_field() {
     assert_refused(&run, "u.csv row 3: state 1: input u = [1e300] is too far");
     // ... and nothing was written before the bad row was found.
     assert!(run.stdout.is_empty(), "{:?}", run.stdout);
+    // A valid but huge log-duration mean is said to overflow, in short.
+    let m = write(
+        &dir,
+        "mu.json",
+        &model(LOGNORMAL).replace("\"mu\": 2.3", "\"mu\": 1e300"),
+    );
+    let run = adhsmm(["durations", "--model", s(&m), "--input", s(&u)]);
+    assert_refused(
+        &run,
+        "durations[0]: maximum duration exp(1e300) overflows an f64",
+    );
     // A 5 KB field is shortened with its length.
     let long = "x".repeat(5000);
     let m = write(

@@ -22,9 +22,19 @@ pub enum DurationError {
     #[error("{name}: {reason}")]
     InvalidParameter { name: &'static str, reason: String },
     /// `exp(mu + 2 sqrt(var))` overflows an `f64`.
-    #[error("maximum duration exp({exponent}) overflows")]
+    #[error("maximum duration exp({}) overflows an f64 (mu + 2 sqrt(var) above 709.78)", short(*exponent))]
     DmaxTooLarge { exponent: f64 },
     /// There are fewer duration samples than the fit needs.
     #[error("too few duration samples: {found}, need at least {needed}")]
     TooFewSamples { found: usize, needed: usize },
+}
+
+/// A number as `Display` prints it, or in exponent form when that would be
+/// long (`1e300`, not 301 digits).
+fn short(x: f64) -> String {
+    if x.is_finite() && x.abs() >= 1e16 {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    }
 }
