@@ -120,6 +120,22 @@ pub fn from_tables(
             i + 1
         )));
     }
+    // The covariance of the k-th difference scales as dt^-2k (eq. 10-11).
+    let k = args.nb_deriv.saturating_sub(1).min(2) as i32;
+    let dt2k = args.dt.powi(2 * k);
+    if args.dt > 0.0
+        && args.dt.is_finite()
+        && k > 0
+        && !(dt2k.is_normal() && dt2k.recip().is_normal())
+    {
+        return Err(CliError::input(format!(
+            "--dt {:e} with --nb-deriv {} puts dt^{} = {dt2k:e} out of range: the derivatives' \
+             covariances would overflow or underflow",
+            args.dt,
+            args.nb_deriv,
+            2 * k
+        )));
+    }
     let (min, max) = match args.states {
         States::Fixed(k) => (k, k),
         States::Auto { min, max } => (min, max),

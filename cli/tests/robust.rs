@@ -309,6 +309,23 @@ fn judgement_calls_are_settled() {
     assert_refused(&run, "given twice");
     let run = fit(&out, &["--input-cols", "u0"], &[&d1, &d3]);
     assert_refused(&run, "differ from those of");
+    // A dt that makes the velocities' covariance underflow is said so.
+    let run = adhsmm([
+        "fit",
+        "--states",
+        "2",
+        "--nb-deriv",
+        "2",
+        "--dt",
+        "1e300",
+        "--out",
+        s(&out),
+        s(&d1),
+    ]);
+    assert_refused(
+        &run,
+        "--dt 1e300 with --nb-deriv 2 puts dt^2 = inf out of range",
+    );
     let run = fit(&out, &["--input-cols", "u0"], &[&d1, &d2]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert!(out.exists());
