@@ -4,7 +4,7 @@ use crate::inputs::Inputs;
 use crate::output::Csv;
 use crate::CliError;
 use csv_table::Table;
-use hsmm::{forward_rows, StateProbabilities};
+use hsmm::{forward_rows, HsmmError, StateProbabilities};
 use model_file::AdhsmmModel as Model;
 use std::path::Path;
 
@@ -107,10 +107,17 @@ pub fn compute(
     let bytes = (t as u64).saturating_mul(8 * k) + filter_memory(model, u0);
     csv_table::limits::check_budget(&what, bytes)?;
     let hsmm = model.hsmm().clone();
-    Ok(forward_rows(
-        &hsmm,
-        observations,
-        inputs.map(Inputs::rows),
-        Some(t),
-    )?)
+    forward_rows(&hsmm, observations, inputs.map(Inputs::rows), Some(t)).map_err(|e| {
+        // A vanishing caused by an observation no emission can have said so.
+        let unseen = |x: &[f64]| {
+            (model.emissions().iter()).all(|g| g.log_pdf_unchecked(x) == f64::NEG_INFINITY)
+        };
+        match (e, observations) {
+            (HsmmError::Vanished { step }, Some(o)) if unseen(&o[step]) => CliError::input(format!(
+                "observations line {}: zero density under every state's emission (too far from all)",
+                step + 2
+            )),
+            (e, _) => e.into(),
+        }
+    })
 }

@@ -180,6 +180,14 @@ fn messages_are_one_short_line_naming_the_right_field() {
     assert_refused(&run, "u.csv row 3: state 1: input u = [1e300] is too far");
     // ... and nothing was written before the bad row was found.
     assert!(run.stdout.is_empty(), "{:?}", run.stdout);
+    // An observation no emission can have is named, not blamed on dmax.
+    let obs = write(&dir, "obs.csv", "x0\n0.5\n1e300\n");
+    let m = write(&dir, "ok.json", &model(LOGNORMAL));
+    let run = adhsmm(["forward", "--model", s(&m), "--obs", s(&obs)]);
+    assert_refused(
+        &run,
+        "observations line 3: zero density under every state's emission",
+    );
     // A valid but huge log-duration mean is said to overflow, in short.
     let m = write(
         &dir,
