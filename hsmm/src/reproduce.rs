@@ -58,10 +58,7 @@ pub fn reproduction_states<E: Emission, D: DurationModel>(
     model: &Hsmm<E, D>,
     inputs: Option<&[Vec<f64>]>,
     steps: Option<usize>,
-) -> Result<Reproduction, HsmmError>
-where
-    D::Distribution: TabulatedDuration,
-{
+) -> Result<Reproduction, HsmmError> {
     reproduction_states_within(model, inputs, steps, u64::MAX)
 }
 
@@ -77,10 +74,7 @@ pub fn reproduction_states_within<E: Emission, D: DurationModel>(
     inputs: Option<&[Vec<f64>]>,
     steps: Option<usize>,
     max_terms: u64,
-) -> Result<Reproduction, HsmmError>
-where
-    D::Distribution: TabulatedDuration,
-{
+) -> Result<Reproduction, HsmmError> {
     let u = Inputs::from_table(inputs, model.input_dim())?;
     let length = match (steps, u.rows()) {
         (Some(0), _) => return Err(HsmmError::Length("--steps must be at least 1".into())),
@@ -159,10 +153,7 @@ fn run<E: Emission, D: DurationModel>(
     u: Inputs<'_>,
     length: Option<usize>,
     max_terms: u64,
-) -> Result<Reproduction, HsmmError>
-where
-    D::Distribution: TabulatedDuration,
-{
+) -> Result<Reproduction, HsmmError> {
     let limit = length.unwrap_or(MAX_NATURAL_STEPS);
     let mut terms = 0u64;
     let mut states = Vec::new();
