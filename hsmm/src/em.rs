@@ -76,6 +76,9 @@ pub struct EmReport {
     /// M-step: never decreasing (beyond round-off, 1e-9 relative); the last
     /// one is the returned model's.
     pub history: Vec<f64>,
+    /// The cap on the variance of `ln d` was lifted (only its floor kept)
+    /// because with it some demonstration had no feasible segmentation.
+    pub variance_cap_lifted: bool,
 }
 
 impl EmReport {
@@ -242,7 +245,10 @@ fn expectation(
                 samples[i].push((x, w));
             }
         })
-        .map_err(|e| HsmmError::Data(format!("demo {n}: {e}")))?;
+        .map_err(|e| match e {
+            HsmmError::Infeasible(m) => HsmmError::Infeasible(format!("demo {n}: {m}")),
+            e => HsmmError::Data(format!("demo {n}: {e}")),
+        })?;
         out.log_likelihood += post.log_likelihood;
         let gamma = post.state_posteriors();
         for (i, g) in out.gamma.iter_mut().enumerate() {
@@ -474,6 +480,7 @@ pub fn semi_markov_em(
         stopped_on_decrease: false,
         log_likelihood: ex.log_likelihood,
         history: vec![objective],
+        variance_cap_lifted: false,
     };
     while report.iterations < settings.max_iterations {
         // Round-off of the sums over T x K x dmax terms is not a decrease.
@@ -535,9 +542,10 @@ pub fn segmentations(
                 log_emission: &log_emission,
                 durations: &durations,
             };
-            viterbi(&parts, &data)
-                .map(|(p, _)| p)
-                .map_err(|e| HsmmError::Data(format!("demo {n}: {e}")))
+            viterbi(&parts, &data).map(|(p, _)| p).map_err(|e| match e {
+                HsmmError::Infeasible(m) => HsmmError::Infeasible(format!("demo {n}: {m}")),
+                e => HsmmError::Data(format!("demo {n}: {e}")),
+            })
         })
         .collect()
 }
@@ -556,21 +564,35 @@ pub(crate) fn best_of_starts(
     settings: &EmSettings,
     max_iterations: usize,
 ) -> Result<(Adhsmm, EmReport, usize), HsmmError> {
-    let mut short = settings.clone();
-    short.max_iterations = START_ITERATIONS.min(max_iterations);
-    let mut best: Option<(Adhsmm, EmReport, usize)> = None;
+    // Without the cap on the variance of ln d (only its floor): for a start
+    // whose capped durations leave some demonstration without a feasible
+    // segmentation (a demonstration much slower than the others).
+    let mut uncapped = settings.clone();
+    uncapped.duration_var_max = f64::INFINITY;
+    let mut best: Option<(Adhsmm, EmReport, usize, &EmSettings)> = None;
     let mut first_error = None;
     for (r, start) in starts.enumerate() {
-        let run = start
-            .and_then(|m| bounded(m, settings))
-            .and_then(|m| semi_markov_em(m, seqs, &short));
+        let run = start.and_then(|m| {
+            let capped = bounded(m.clone(), settings)
+                .and_then(|b| semi_markov_em(b, seqs, &short(settings, max_iterations)))
+                .map(|(model, em)| (model, em, settings));
+            match capped {
+                Err(HsmmError::Infeasible(_)) => bounded(m, &uncapped)
+                    .and_then(|b| semi_markov_em(b, seqs, &short(&uncapped, max_iterations)))
+                    .map(|(model, mut em)| {
+                        em.variance_cap_lifted = true;
+                        (model, em, &uncapped)
+                    }),
+                other => other,
+            }
+        });
         match run {
-            Ok((model, em)) => {
+            Ok((model, em, used)) => {
                 if best
                     .as_ref()
                     .is_none_or(|b| em.objective() > b.1.objective())
                 {
-                    best = Some((model, em, r));
+                    best = Some((model, em, r, used));
                 }
             }
             Err(e) => {
@@ -578,13 +600,13 @@ pub(crate) fn best_of_starts(
             }
         }
     }
-    let Some((model, mut em, r)) = best else {
+    let Some((model, mut em, r, used)) = best else {
         return Err(first_error.unwrap_or_else(|| HsmmError::Data("no start".into())));
     };
     if em.converged || em.stopped_on_decrease || em.iterations >= max_iterations {
         return Ok((model, em, r));
     }
-    let mut rest = settings.clone();
+    let mut rest = used.clone();
     rest.max_iterations = max_iterations - em.iterations;
     let (model, more) = semi_markov_em(model, seqs, &rest)?;
     em.iterations += more.iterations;
@@ -593,6 +615,13 @@ pub(crate) fn best_of_starts(
     em.log_likelihood = more.log_likelihood;
     em.history.extend_from_slice(&more.history[1..]);
     Ok((model, em, r))
+}
+
+/// `settings` limited to the iterations a start runs.
+fn short(settings: &EmSettings, max_iterations: usize) -> EmSettings {
+    let mut short = settings.clone();
+    short.max_iterations = START_ITERATIONS.min(max_iterations);
+    short
 }
 
 /// Iterations each start of the semi-Markov EM runs before the best one is

@@ -66,6 +66,11 @@ pub enum HsmmError {
     /// what is missing (`demo 2: 3 rows, fewer than nb_deriv = 3`).
     #[error("{0}")]
     Data(String),
+    /// No segmentation of a demonstration has a positive probability under
+    /// the model (its durations are too short for it, or it cannot reach a
+    /// state allowed to end it); the message names the demonstration.
+    #[error("{0}")]
+    Infeasible(String),
     /// A state's duration model could not be fitted.
     #[error("state {state}: duration model: {source}")]
     DurationFit { state: usize, source: DurationError },

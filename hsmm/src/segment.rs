@@ -135,7 +135,7 @@ fn longest(data: &SegmentData, k: usize, len: usize) -> Vec<usize> {
 /// The explicit-duration forward-backward of one sequence.
 ///
 /// # Errors
-/// [`HsmmError::Data`] for inconsistent sizes or when no segmentation has a
+/// [`HsmmError::Data`] for inconsistent sizes, [`HsmmError::Infeasible`] when no segmentation has a
 /// positive probability (the sequence outlasts every state's dmax, or
 /// cannot end in a state allowed to end it); [`HsmmError::NonFinite`] for a
 /// log-emission that is not finite.
@@ -195,7 +195,7 @@ pub fn forward_backward_segments(
             .collect::<Vec<_>>(),
     );
     if !log_likelihood.is_finite() {
-        return Err(HsmmError::Data(format!(
+        return Err(HsmmError::Infeasible(format!(
             "no segmentation of the {len} steps has a positive probability \
              (log-likelihood {log_likelihood}): the durations are too short for the sequence or \
              it cannot reach a state allowed to end it"
@@ -348,7 +348,7 @@ pub fn viterbi(model: &SegmentModel, data: &SegmentData) -> Result<(Vec<usize>, 
         .map(|i| (i, end[at(len - 1, i)] + model.log_end[i]))
         .fold((0, f64::NEG_INFINITY), |a, b| if b.1 > a.1 { b } else { a });
     if !best.is_finite() {
-        return Err(HsmmError::Data(format!(
+        return Err(HsmmError::Infeasible(format!(
             "no segmentation of the {len} steps has a positive probability"
         )));
     }

@@ -147,7 +147,14 @@ pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
             };
             data.push(Recording::from_table(&table, cols)?);
         }
-        let mut options = FitOptions::new(STATES, 2, teacher.record_dt)?.with_seed(SEED);
+        // No cap on the variance of log d: the partners' pace varies by
+        // design (slow, medium, fast), so a state's durations spread with it;
+        // the cap (made for demonstrations of one pace, such as handwriting)
+        // would leave the slowest demonstrations without a feasible
+        // segmentation or make the hesitant partner's state 1 too short.
+        let mut options = FitOptions::new(STATES, 2, teacher.record_dt)?
+            .with_seed(SEED)
+            .with_duration_var_max(f64::MAX)?;
         if !cols.is_empty() {
             options = options.with_duration_components(components)?;
         }

@@ -93,6 +93,9 @@ pub struct TrainingReport {
     pub duration_var_floor: f64,
     /// Largest conditional variance of `log d` in the semi-Markov EM.
     pub duration_var_max: f64,
+    /// That cap was lifted (only the floor kept) because with it some
+    /// demonstration had no feasible segmentation.
+    pub duration_var_max_lifted: bool,
     /// Visits per state.
     pub visits: Vec<usize>,
     /// How K was chosen, when it was (`fit --states auto`).
@@ -169,7 +172,7 @@ impl<E, D> fmt::Display for Fitted<E, D> {
         match r.objective {
             Some(_) => write!(
                 f,
-                "{} states from {} demos: HMM Baum-Welch {} iterations, then semi-Markov EM {} iterations ({state}, best of {} starts: {}), objective {:.6} (penalised HSMM log-likelihood), log-likelihood {:.6}, visits per state {:?}",
+                "{} states from {} demos: HMM Baum-Welch {} iterations, then semi-Markov EM {} iterations ({state}, best of {} starts: {}), objective {:.6} (penalised HSMM log-likelihood), log-likelihood {:.6}, visits per state {:?}{}",
                 r.states,
                 self.segmentations.len(),
                 r.hmm_iterations,
@@ -178,7 +181,12 @@ impl<E, D> fmt::Display for Fitted<E, D> {
                 r.best_start,
                 r.objective_value,
                 r.log_likelihood,
-                r.visits
+                r.visits,
+                if r.duration_var_max_lifted {
+                    "; the cap on the variance of log d was lifted: with it a demonstration had no feasible segmentation"
+                } else {
+                    ""
+                }
             ),
             None => write!(
                 f,
@@ -306,6 +314,7 @@ pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
         duration_regularization: options.duration_regularization,
         duration_var_floor: options.duration_var_floor,
         duration_var_max: options.duration_var_max,
+        duration_var_max_lifted: false,
         visits: visit_counts,
         states_selection: None,
     };
@@ -380,6 +389,7 @@ pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
         report.objective_value = em.objective();
         report.restarts = options.restarts;
         report.best_start = best_start;
+        report.duration_var_max_lifted = em.variance_cap_lifted;
         report.iterations = em.iterations;
         report.converged = em.converged;
         report.log_likelihood = em.log_likelihood;
