@@ -1,0 +1,26 @@
+//! Runnable examples of the ADHSMM toolkit, each a pipeline from
+//! demonstrations to the simulated arm through the crates' traits
+//! (see the README's "Architecture"):
+//!
+//! - [`user_model`]: a user's own emission ([`StudentT`]) and duration
+//!   model ([`DurationTable`]) -> `fit` -> reproduction -> retrieval -> LQR
+//!   -> the arm in joint space (`cargo run -p adhsmm-examples --example
+//!   user_model`).
+//! - [`hmm`]: the crate's geometric-duration HMM
+//!   (`fit::<Gaussian, Geometric>`) -> reproduction -> the model file and
+//!   back -> retrieval -> LQR -> the arm in task space (`--example hmm`).
+//!
+//! The `examples/` targets print what [`user_model::run`] and [`hmm::run`]
+//! did; the crate's tests run the same functions.
+
+pub mod arm;
+mod duration_table;
+mod error;
+pub mod hmm;
+mod student_t;
+pub mod teacher;
+pub mod user_model;
+
+pub use duration_table::{DurationTable, FLOOR, KERNEL_WIDTH};
+pub use error::ExampleError;
+pub use student_t::{StudentT, FITTED_NU};
