@@ -49,7 +49,7 @@ pub fn wam() -> Result<World, ExampleError> {
 /// Those of [`Tracker::new`] and [`Tracker::state`].
 pub fn measure(world: &World, space: &Space, dt: f64) -> Result<Vec<f64>, ExampleError> {
     let tracker = Tracker::new(space.clone(), dt, DEFAULT_DT, Vector7::from(START))?;
-    let d = tracker.dim();
+    let d = tracker.command_dim();
     let mut xi = vec![0.0; 2 * d];
     let (q, qd) = world.measured();
     tracker.state(world.arm().model(), q, qd, &mut xi)?;

@@ -1,7 +1,7 @@
 //! The multivariate normal with a Cholesky factor.
 
 use crate::rng::Rng;
-use crate::scratch::Scratch;
+use crate::scratch::{whitened_norm_sq, Scratch};
 use crate::GaussError;
 use nalgebra::{DMatrix, DVector};
 
@@ -134,20 +134,9 @@ impl Gaussian {
     /// (checked in debug builds; [`Self::log_pdf`] checks always).
     pub fn mahalanobis_sq_unchecked(&self, x: &[f64]) -> f64 {
         debug_assert_eq!(x.len(), self.dim());
-        let n = self.dim();
-        let mut scratch = Scratch::new();
-        let z = scratch.get(n);
-        let mut acc = 0.0;
-        for i in 0..n {
-            let mut s = x[i] - self.mean[i];
-            for (k, zk) in z.iter().enumerate().take(i) {
-                s -= self.chol[(i, k)] * zk;
-            }
-            let zi = s / self.chol[(i, i)];
-            z[i] = zi;
-            acc += zi * zi;
-        }
-        acc
+        whitened_norm_sq(x, self.mean.as_slice(), self.dim(), |i, k| {
+            self.chol[(i, k)]
+        })
     }
 
     /// `ln N(x | mean, cov)`.

@@ -2,7 +2,7 @@
 //! (Rozo et al. 2016, eq. 5-9).
 
 use crate::gmm::Gmm;
-use crate::scratch::Scratch;
+use crate::scratch::{whitened_norm_sq, Scratch};
 use crate::GaussError;
 use crate::LogSumExp;
 
@@ -100,18 +100,7 @@ impl Gmr {
     /// `ln(pi_j N(u | mu^U_j, Sigma^U_j))`, the unnormalised log of eq. (9).
     fn log_gate(&self, c: &Component, u: &[f64]) -> f64 {
         let m = self.input_dim;
-        let mut scratch = Scratch::new();
-        let z = scratch.get(m);
-        let mut quad = 0.0;
-        for i in 0..m {
-            let mut s = u[i] - c.mu_u[i];
-            for (k, zk) in z.iter().enumerate().take(i) {
-                s -= c.chol_u[i * m + k] * zk;
-            }
-            let zi = s / c.chol_u[i * m + i];
-            z[i] = zi;
-            quad += zi * zi;
-        }
+        let quad = whitened_norm_sq(u, &c.mu_u, m, |i, k| c.chol_u[i * m + k]);
         c.log_weight + c.log_norm_u - 0.5 * quad
     }
 

@@ -29,6 +29,31 @@ impl Scratch {
     }
 }
 
+/// `z' z` for `L z = x - mean` (the squared Mahalanobis distance when `L`
+/// is the Cholesky factor of the covariance), by forward substitution over
+/// the first `n` values; `l(i, k)` reads the lower triangle of `L`. No
+/// allocation for `n <= STACK`.
+pub(crate) fn whitened_norm_sq(
+    x: &[f64],
+    mean: &[f64],
+    n: usize,
+    l: impl Fn(usize, usize) -> f64,
+) -> f64 {
+    let mut scratch = Scratch::new();
+    let z = scratch.get(n);
+    let mut acc = 0.0;
+    for i in 0..n {
+        let mut s = x[i] - mean[i];
+        for (k, zk) in z.iter().enumerate().take(i) {
+            s -= l(i, k) * zk;
+        }
+        let zi = s / l(i, i);
+        z[i] = zi;
+        acc += zi * zi;
+    }
+    acc
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -39,5 +64,13 @@ mod tests {
         assert_eq!(s.get(3).len(), 3);
         assert!(s.get(3).iter().all(|&x| x == 0.0));
         assert_eq!(s.get(40).len(), 40);
+    }
+
+    #[test]
+    fn whitening_by_a_triangular_factor() {
+        // L = [[2, 0], [1, 1]]: z = [1, 2] for x - mean = [2, 3].
+        let l = [[2.0, 0.0], [1.0, 1.0]];
+        let q = whitened_norm_sq(&[3.0, 4.0], &[1.0, 1.0], 2, |i, k| l[i][k]);
+        assert_eq!(q, 5.0);
     }
 }

@@ -191,8 +191,9 @@ impl Tracker {
         Ok(self)
     }
 
-    /// `D`: the number of commanded values (the state has `2 D`).
-    pub fn dim(&self) -> usize {
+    /// `D`: the number of commanded values, as [`Controller::command_dim`]
+    /// (the state has `2 D`).
+    pub fn command_dim(&self) -> usize {
         match &self.space {
             Space::Joint(j) => j.len(),
             Space::Task => 3,
@@ -216,7 +217,7 @@ impl Tracker {
         out: &mut [f64],
     ) -> Result<(), SimError> {
         check_joints(&[("q", q), ("qd", qd)])?;
-        let d = self.dim();
+        let d = self.command_dim();
         if out.len() != 2 * d {
             return Err(SimError::Dimension {
                 what: "tracker state".into(),
@@ -253,10 +254,10 @@ impl Tracker {
         qd: &Vector7,
         nu: &[f64],
     ) -> Result<Vector7, SimError> {
-        if nu.len() != self.dim() {
+        if nu.len() != self.command_dim() {
             return Err(SimError::Dimension {
                 what: "command".into(),
-                expected: self.dim(),
+                expected: self.command_dim(),
                 found: nu.len(),
             });
         }
@@ -326,7 +327,7 @@ pub fn run_closed_loop<C: Controller>(
     controller: &mut C,
     steps: usize,
 ) -> Result<Trace, SimError> {
-    let d = tracker.dim();
+    let d = tracker.command_dim();
     if controller.state_dim() != 2 * d || controller.command_dim() != d {
         return Err(SimError::Dimension {
             what: "controller state_dim / command_dim vs tracker 2D / D".into(),
