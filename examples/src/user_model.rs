@@ -7,7 +7,7 @@ use crate::teacher::ViaPointTeacher;
 use crate::{DurationTable, ExampleError, StudentT};
 use duration::DurationDistribution;
 use gauss::Rng;
-use hsmm::{fit, reproduction_states, End, FitOptions};
+use hsmm::{fit, reproduction_states, End, FitOptions, Fitted};
 use robot_sim::Space;
 use std::fmt;
 use trajectory::Retriever;
@@ -56,23 +56,34 @@ pub fn teacher() -> ViaPointTeacher {
     }
 }
 
-/// Fits a Student-t-emission HSMM with tabulated durations to five
-/// demonstrations (seed `seed`), reproduces it to its natural end, retrieves
-/// the reference and tracks it on the arm.
+/// Five demonstrations of the [`teacher`] (seed `seed`) and the
+/// Student-t-emission HSMM with tabulated durations fitted to them, with
+/// the demonstrations' lengths.
 ///
 /// # Errors
-/// Those of each layer; [`ExampleError::Check`] when the reproduction does
-/// not reach the natural end.
-pub fn run(seed: u64) -> Result<UserModelRun, ExampleError> {
+/// Those of the teacher and of [`fit`].
+pub fn fit_demonstrations(
+    seed: u64,
+) -> Result<(Fitted<StudentT, DurationTable>, Vec<usize>), ExampleError> {
     let mut rng = Rng::new(seed);
     let teacher = teacher();
     let demos = (0..5)
         .map(|_| teacher.record(&mut rng))
         .collect::<Result<Vec<_>, _>>()?;
-
     // The observations are [q, dq] (nb_deriv = 2): velocities by differences.
     let options = FitOptions::new(STATES, 2, DT)?.with_seed(seed);
     let fitted = fit::<StudentT, DurationTable>(&demos, &options)?;
+    Ok((fitted, demos.iter().map(|d| d.len()).collect()))
+}
+
+/// Fits the model ([`fit_demonstrations`]), reproduces it to its natural
+/// end, retrieves the reference and tracks it on the arm.
+///
+/// # Errors
+/// Those of each layer; [`ExampleError::Check`] when the reproduction does
+/// not reach the natural end.
+pub fn run(seed: u64) -> Result<UserModelRun, ExampleError> {
+    let (fitted, demo_steps) = fit_demonstrations(seed)?;
     let model = &fitted.model;
 
     let rep = reproduction_states(model.hsmm(), None, None)?;
@@ -103,7 +114,7 @@ pub fn run(seed: u64) -> Result<UserModelRun, ExampleError> {
             .collect(),
         steps: rep.states.len(),
         end: rep.end,
-        demo_steps: demos.iter().map(|d| d.len()).collect(),
+        demo_steps,
         tracking,
     })
 }
