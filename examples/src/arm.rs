@@ -2,7 +2,7 @@
 //! (eq. 21-22, `Q_t = (Sigma^x_t)^-1`) and the simulated 7-DOF WAM that it
 //! drives, in joint or task space, through robot-sim's [`Tracker`].
 use crate::ExampleError;
-use lqr::{DoubleIntegrator, InfiniteHorizonTracker, Reference};
+use lqr::{DoubleIntegrator, LqrTracker, Reference};
 use robot_sim::{
     run_closed_loop, world::barrett_hand, Arm, ArmModel, Space, Tracker, Vector7, World, DEFAULT_DT,
 };
@@ -78,7 +78,7 @@ pub fn track(
         traj.position_covariances(),
     )?;
     let mut lqr =
-        InfiniteHorizonTracker::new(&DoubleIntegrator::new(d, dt)?, &reference, r, false)?;
+        LqrTracker::infinite_horizon(DoubleIntegrator::new(d, dt)?, &reference, r, false)?;
     let tracker = Tracker::new(space.clone(), dt, DEFAULT_DT, Vector7::from(START))?;
     let trace = run_closed_loop(world, &tracker, &mut lqr, traj.len())?;
     let x = traj.positions();

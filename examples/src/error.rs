@@ -22,6 +22,9 @@ pub enum ExampleError {
     /// The LQR could not be built.
     #[error(transparent)]
     Lqr(#[from] lqr::LqrError),
+    /// The online controller failed.
+    #[error(transparent)]
+    Online(#[from] online::OnlineError),
     /// The simulated arm failed.
     #[error(transparent)]
     Sim(#[from] robot_sim::SimError),

@@ -9,14 +9,18 @@
 //! - [`hmm`]: the crate's geometric-duration HMM
 //!   (`fit::<Gaussian, Geometric>`) -> reproduction -> the model file and
 //!   back -> retrieval -> LQR -> the arm in task space (`--example hmm`).
+//! - [`online_loop`]: the user's model driving the arm online through
+//!   `online::OnlineController`, the filter observing the arm
+//!   (`--example online`).
 //!
-//! The `examples/` targets print what [`user_model::run`] and [`hmm::run`]
-//! did; the crate's tests run the same functions.
+//! The `examples/` targets print what [`user_model::run`], [`hmm::run`] and
+//! [`online_loop::run`] did; the crate's tests run the same functions.
 
 pub mod arm;
 mod duration_table;
 mod error;
 pub mod hmm;
+pub mod online_loop;
 mod student_t;
 pub mod teacher;
 pub mod user_model;

@@ -1,7 +1,7 @@
 //! The examples' pipelines, run as the `examples/` targets run them, with
 //! what each one shows checked.
 use adhsmm_examples::arm::{distance, START};
-use adhsmm_examples::{hmm, user_model};
+use adhsmm_examples::{hmm, online_loop, user_model};
 use duration::Geometric;
 use hsmm::End;
 use model_file::ModelFile;
@@ -56,4 +56,17 @@ fn the_hmm_goes_through_its_model_file_and_drives_the_tool_to_the_goal() {
     assert!(t.rms < 5e-3 && t.final_error < 5e-3, "{run}");
     // The reference ends at the demonstrations' goal.
     assert!(distance(&run.reference_end, &run.goal) < 5e-3, "{run}");
+}
+
+#[test]
+fn the_user_model_drives_the_arm_online_through_every_state_to_the_natural_end() {
+    let run = online_loop::run(7).unwrap();
+    let longest = run.demo_steps.iter().max().copied().unwrap();
+    assert!(run.steps > longest / 2 && run.steps < 2 * longest, "{run}");
+    // A left-right model: every state in order, none skipped, none revisited.
+    let mut order = run.states.clone();
+    order.dedup();
+    assert_eq!(order, (0..user_model::STATES).collect::<Vec<_>>(), "{run}");
+    assert_eq!(run.vanished_steps, 0, "{run}");
+    assert!(run.final_error < 0.01, "{run}");
 }
