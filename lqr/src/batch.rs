@@ -24,7 +24,7 @@ pub(crate) fn finite_horizon(
     feedforward: &mut [f64],
 ) -> Result<(), LqrError> {
     let (a, b) = (system.a(), system.b());
-    let (n, m, d) = (a.nrows(), b.ncols(), reference.dim());
+    let (n, m, d) = (a.nrows(), b.ncols(), reference.position_dim());
     let len = reference.len();
     let rm = DMatrix::identity(m, m) * r;
     let weight = |t: usize| {

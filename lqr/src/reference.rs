@@ -127,8 +127,8 @@ impl Reference {
         Ok(())
     }
 
-    /// Number of axes `D`.
-    pub fn dim(&self) -> usize {
+    /// Number of axes `D` (of a position; the state has `2 D`).
+    pub fn position_dim(&self) -> usize {
         self.d
     }
 

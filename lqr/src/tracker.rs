@@ -99,7 +99,9 @@ impl LqrTracker {
                 value: 1.0,
             });
         }
-        let d = system.as_double_integrator().map_or(0, |di| di.dim());
+        let d = system
+            .as_double_integrator()
+            .map_or(0, |di| di.position_dim());
         let mut tracker = LqrTracker {
             system,
             r,
@@ -134,10 +136,10 @@ impl LqrTracker {
         let (n, m, d) = (
             self.system.state_dim(),
             self.system.command_dim(),
-            reference.dim(),
+            reference.position_dim(),
         );
         match self.system.as_double_integrator() {
-            Some(di) => check_len("reference D", di.dim(), d)?,
+            Some(di) => check_len("reference D", di.position_dim(), d)?,
             None if n % d != 0 => {
                 return Err(LqrError::Dimension {
                     what: "system state (a whole number of blocks of the reference's D)",
@@ -189,7 +191,7 @@ impl LqrTracker {
         let (n, m, d) = (
             self.system.state_dim(),
             self.system.command_dim(),
-            reference.dim(),
+            reference.position_dim(),
         );
         let g = &mut self.gains[t * m * n..(t + 1) * m * n];
         let Some(di) = self.system.as_double_integrator() else {
