@@ -11,7 +11,9 @@
 //!   byte for byte;
 //! - `proptest` (feature `proptest-support`): the strategies that every
 //!   crate's property tests draw from (SPD matrices, probability vectors,
-//!   transition matrices, Gaussians, GMMs).
+//!   transition matrices, Gaussians, GMMs);
+//! - `alloc_count` (feature `alloc-count`): a counting global allocator for
+//!   the tests that a hot loop allocates nothing.
 //!
 //! ```
 //! use gauss::Gaussian;
@@ -23,6 +25,8 @@
 //! # Ok::<(), gauss::GaussError>(())
 //! ```
 
+#[cfg(feature = "alloc-count")]
+pub mod alloc_count;
 mod error;
 pub mod gaussian;
 pub mod gmm;
