@@ -3,12 +3,12 @@
 //! ignores the input (like the lognormal); three impls plug it in:
 //! [`duration::DurationModel`] and [`duration::DurationDistribution`] (the
 //! forward variable and the reproduction's natural end) and
-//! [`duration::FitDuration`] (`fit`). [`hsmm::TabulatedDuration`] is the
-//! filter's bulk read of the log-weights, here a copy of the table.
+//! [`duration::FitDuration`] (`fit`). The bulk read of the log-weights
+//! that the forward variable makes, `fill_log_weights`, is overridden by a
+//! copy of the table.
 use duration::{
     DurationDistribution, DurationError, DurationFitOptions, DurationModel, FitDuration,
 };
-use hsmm::TabulatedDuration;
 
 /// `P(d)` for `d = 1..=dmax`, `dmax` the table's length, 0 beyond.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,14 +70,12 @@ impl DurationDistribution for DurationTable {
             .copied()
             .unwrap_or(f64::NEG_INFINITY)
     }
-}
 
-impl TabulatedDuration for DurationTable {
-    /// A slice of the table itself.
-    fn fill_log_weights(&self, first: usize, _ln_d: &[f64], out: &mut [f64]) {
-        for (j, o) in out.iter_mut().enumerate() {
-            *o = self.log_weight(first + j);
-        }
+    /// A copy of the table, `-inf` past `dmax`.
+    fn fill_log_weights(&self, out: &mut [f64]) {
+        let n = out.len().min(self.log_p.len());
+        out[..n].copy_from_slice(&self.log_p[..n]);
+        out[n..].fill(f64::NEG_INFINITY);
     }
 }
 
@@ -163,7 +161,7 @@ mod tests {
         assert_eq!(t.log_weight(3), f64::NEG_INFINITY);
         assert_eq!(t.median_steps(), 2);
         let mut out = [0.0; 3];
-        t.fill_log_weights(1, &[], &mut out);
+        t.fill_log_weights(&mut out);
         assert_eq!(out, [t.log_weight(1), t.log_weight(2), f64::NEG_INFINITY]);
         for bad in [&[][..], &[0.0, 0.0], &[1.0, -1.0], &[f64::NAN]] {
             assert!(DurationTable::new(bad).is_err(), "{bad:?}");
