@@ -6,8 +6,8 @@ use crate::CliError;
 use duration::DurationModel;
 use model_file::AdhsmmModel as Model;
 
-/// Rows `t,state,mu,var,dmax` (SPEC section 8): eq. (5)-(9) at `u_t` and
-/// `dmax` of SPEC section 2, for every step of `inputs` and every state.
+/// Rows `t,state,mu,var,dmax` (conventions section 8): eq. (5)-(9) at `u_t` and
+/// `dmax` of conventions section 2, for every step of `inputs` and every state.
 /// Every row is conditioned once before anything is written, so that a bad
 /// row late in the input leaves standard output empty.
 pub fn run(model: &Model, inputs: &Inputs, out: &mut Csv) -> Result<(), CliError> {

@@ -1,4 +1,4 @@
-//! `adhsmm fit`: learn a model file from demonstrations (SPEC section 8).
+//! `adhsmm fit`: learn a model file from demonstrations (conventions section 8).
 
 use crate::CliError;
 use csv_table::Table;

@@ -8,7 +8,7 @@ use hsmm::{forward_rows, HsmmError, StateProbabilities};
 use model_file::AdhsmmModel as Model;
 use std::path::Path;
 
-/// Reads an observation file: `E` columns (SPEC section 7).
+/// Reads an observation file: `E` columns (conventions section 7).
 pub fn read_observations(path: &Path, model: &Model) -> Result<Vec<Vec<f64>>, CliError> {
     observations(Table::read(path)?, &path.display().to_string(), model)
 }
@@ -28,7 +28,7 @@ pub fn observations(table: Table, source: &str, model: &Model) -> Result<Vec<Vec
     Ok(table.rows)
 }
 
-/// The number of steps of a run (SPEC section 8): the rows of the
+/// The number of steps of a run (conventions section 8): the rows of the
 /// observations, else of a several-row input, else `steps`. A one-row input
 /// is constant and sets no length; a `steps` that disagrees with the rows
 /// that set the length is refused rather than silently ignored.

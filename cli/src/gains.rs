@@ -1,4 +1,4 @@
-//! `adhsmm lqr`: the infinite-horizon LQR gain of every step (SPEC section 5).
+//! `adhsmm lqr`: the infinite-horizon LQR gain of every step (conventions section 5).
 
 use crate::output::Csv;
 use crate::CliError;

@@ -1,4 +1,4 @@
-//! Reading the input file `U` (SPEC section 7): `input_dim` columns, one row
+//! Reading the input file `U` (conventions section 7): `input_dim` columns, one row
 //! per step, or a single row for a constant input.
 
 use crate::CliError;

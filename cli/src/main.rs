@@ -1,4 +1,4 @@
-//! `adhsmm`: the command line of the ADHSMM toolkit (SPEC section 8).
+//! `adhsmm`: the command line of the ADHSMM toolkit (conventions section 8).
 //! Results go to standard output as CSV; errors to standard error as one
 //! line, exit code 2.
 

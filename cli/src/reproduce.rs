@@ -1,5 +1,5 @@
 //! `adhsmm reproduce`: the state sequence without observations, then its
-//! trajectory (SPEC sections 4 and 8).
+//! trajectory (conventions sections 4 and 8).
 
 use crate::inputs::Inputs;
 use crate::output::Csv;

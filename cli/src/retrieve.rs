@@ -36,7 +36,7 @@ pub fn memory(model: &Model, steps: usize) -> u64 {
     (steps as u64).saturating_mul(8 * (d * e + d + e + d * d + 1))
 }
 
-/// Retrieves the trajectory of `states` under `model` (SPEC section 4),
+/// Retrieves the trajectory of `states` under `model` (conventions section 4),
 /// within the memory budget; a covariance that `scale` makes underflow to 0
 /// is refused rather than printed.
 pub fn retrieve(model: &Model, states: &[usize], scale: f64) -> Result<Trajectory, CliError> {

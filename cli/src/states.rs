@@ -1,4 +1,4 @@
-//! Reading the state file `S` (SPEC section 7): one column of 0-based state
+//! Reading the state file `S` (conventions section 7): one column of 0-based state
 //! indices, one row per step.
 
 use crate::CliError;

@@ -1,5 +1,5 @@
 //! `adhsmm durations` against an independent, textbook implementation of
-//! eq. (5)-(9) and SPEC's dmax, on random models.
+//! eq. (5)-(9) and the conventions' dmax, on random models.
 
 mod common;
 use common::*;
@@ -77,7 +77,7 @@ fn agrees_with_textbook_gmr_and_spec_dmax() {
                 "t {} state {}: var {} vs {}",
                 t, i, row[3], var
             );
-            // dmax from the values printed, exactly as SPEC section 2 says.
+            // dmax from the values printed, exactly as conventions section 2 says.
             let dmax = ((row[2] + 2.0 * row[3].sqrt()).exp().floor()).max(1.0);
             prop_assert_eq!(row[4], dmax, "t {} state {}", t, i);
             checked.set(checked.get() + 1);

@@ -1,4 +1,4 @@
-//! `adhsmm forward` against a straightforward implementation of SPEC's
+//! `adhsmm forward` against a straightforward implementation of the conventions'
 //! eq. (3), written here from the formula: O(T^2 K^2), log space, no
 //! running sums, no ring buffers.
 
@@ -27,7 +27,7 @@ fn log_normal_pdf(x: &DVector<f64>, mean: &DVector<f64>, cov: &DMatrix<f64>) -> 
     -0.5 * (quad + n * (2.0 * std::f64::consts::PI).ln() + cov.determinant().ln())
 }
 
-/// SPEC section 3, literally:
+/// conventions section 3, literally:
 /// `alpha_{t,i} = [t+1 <= dmax_i] Pi_i N^D_{t+1,i} prod_{s=0..t} N_{s,i}
 ///  + sum_{d=1..min(t, dmax_i)} sum_j alpha_{t-d,j} a_{j,i} N^D_{d,i} prod_{s=t-d+1..t} N_{s,i}`,
 /// durations conditioned on `u_t`; `h_t = alpha_t / sum_k alpha_{t,k}`.

@@ -1,5 +1,5 @@
 //! `adhsmm retrieve` against a dense weighted least squares of eq. (19)-(20)
-//! with SPEC's border rule, on random models and state sequences.
+//! with the conventions' border rule, on random models and state sequences.
 
 mod common;
 use common::*;

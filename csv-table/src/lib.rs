@@ -1,6 +1,9 @@
-//! The CSV files of SPEC section 7: comma separated, one header row, then
+//! The CSV files of conventions section 7: comma separated, one header row, then
 //! one row per time step, numbers only. The one CSV reader and writer of the
 //! workspace (observations, inputs, states, demonstrations).
+//!
+//! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
+//! the conventions every crate, the CLI and outside tools share.
 
 use std::io::Write;
 use std::path::Path;

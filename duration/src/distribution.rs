@@ -12,7 +12,7 @@ pub trait DurationDistribution {
     fn log_weight(&self, d: usize) -> f64;
 
     /// The median duration in whole steps (>= 1): the natural end of a
-    /// reproduction holds a final state this long (SPEC section 8).
+    /// reproduction holds a final state this long (conventions section 8).
     ///
     /// The default is the least `d` whose normalised cumulative weight over
     /// `1..=dmax` reaches 1/2 (`O(dmax)`); a closed form may override it.
@@ -49,7 +49,7 @@ fn ln_table() -> &'static [f64] {
 }
 
 /// The normal distribution of `log d` for one state at one step:
-/// `mu_hat`, `var_hat` of eq. (5)-(6) and `dmax` of SPEC section 2.
+/// `mu_hat`, `var_hat` of eq. (5)-(6) and `dmax` of conventions section 2.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LogDuration {
     mu: f64,
@@ -62,7 +62,7 @@ pub struct LogDuration {
 impl LogDuration {
     /// From the mean and variance of `log d` (`var > 0`, both finite).
     ///
-    /// `dmax = max(1, floor(exp(mu + 2 sqrt(var))))` (SPEC section 2).
+    /// `dmax = max(1, floor(exp(mu + 2 sqrt(var))))` (conventions section 2).
     ///
     /// # Errors
     /// [`DurationError::InvalidParameter`] for a non-finite `mu` or a
@@ -106,14 +106,14 @@ impl LogDuration {
         self.var
     }
 
-    /// `dmax` exactly as SPEC section 2 defines it, as an integer-valued
+    /// `dmax` exactly as conventions section 2 defines it, as an integer-valued
     /// `f64` (exact even where it exceeds `usize`; print it with `{:.0}`).
     pub fn dmax_exact(&self) -> f64 {
         self.dmax_exact
     }
 
     /// `ln N(log d | mu, var)` for any positive real `d` (no 1/d factor,
-    /// SPEC section 2), ignoring `dmax`.
+    /// conventions section 2), ignoring `dmax`.
     pub fn log_density_at(&self, d: f64) -> f64 {
         let z = d.ln() - self.mu;
         self.log_norm - 0.5 * z * z / self.var
@@ -126,14 +126,14 @@ impl DurationDistribution for LogDuration {
     }
 
     /// The median duration in whole steps, `max(1, round(exp(mu)))`
-    /// (SPEC section 8, the natural end of `reproduce`). It can exceed `dmax`
-    /// by one when `var` is tiny; SPEC keeps it as is.
+    /// (conventions section 8, the natural end of `reproduce`). It can exceed `dmax`
+    /// by one when `var` is tiny; the conventions keep it as is.
     fn median_steps(&self) -> usize {
         // exp(mu) <= exp(mu + 2 sqrt(var)), finite; the cast saturates.
         (self.mu.exp().round() as usize).max(1)
     }
 
-    /// `ln N(log d | mu, var)` for `1 <= d <= dmax` (eq. 2, SPEC section 2).
+    /// `ln N(log d | mu, var)` for `1 <= d <= dmax` (eq. 2, conventions section 2).
     fn log_weight(&self, d: usize) -> f64 {
         if d == 0 || d > self.dmax {
             f64::NEG_INFINITY

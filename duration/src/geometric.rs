@@ -1,6 +1,6 @@
 //! Geometric durations, `P(d) = a^{d-1} (1 - a)` (eq. 1): the implicit
 //! duration model of an HMM with self-transition `a`, so that the HMM is the
-//! HSMM special case with these durations (SPEC section 3).
+//! HSMM special case with these durations (conventions section 3).
 use crate::distribution::DurationDistribution;
 use crate::model::DurationModel;
 use crate::{DurationError, MAX_DMAX};

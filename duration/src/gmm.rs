@@ -7,7 +7,7 @@ use crate::DurationError;
 use gauss::{EmOptions, Gmm, Gmr};
 
 /// `P(log d | u)` from a GMM over `[u, log d]` (input first, log-duration
-/// last; SPEC section 2 `gmm`).
+/// last; conventions section 2 `gmm`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct GmmDuration {
     gmm: Gmm,
@@ -31,7 +31,7 @@ impl GmmDuration {
         &self.gmm
     }
 
-    /// Fits the joint GMM by EM to samples `[u..., log d]` (SPEC section 8:
+    /// Fits the joint GMM by EM to samples `[u..., log d]` (conventions section 8:
     /// one per visit of the state, `u` averaged over the visit).
     ///
     /// # Errors

@@ -1,5 +1,8 @@
 //! State-duration models of the ADHSMM (Rozo et al. 2016, section 3.1.1,
-//! eq. 4-9; SPEC section 2).
+//! eq. 4-9; conventions section 2).
+//!
+//! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
+//! the conventions every crate, the CLI and outside tools share.
 //!
 //! A [`DurationModel`], conditioned on the input `u_t`, gives a
 //! [`LogDuration`]: the mean and variance of `log d`, the weight

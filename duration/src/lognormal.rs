@@ -5,7 +5,7 @@ use crate::model::DurationModel;
 use crate::DurationError;
 use gauss::{EmOptions, Gmm};
 
-/// `log d ~ N(mu, var)` (the HSMM of eq. 2; SPEC section 2 `lognormal`).
+/// `log d ~ N(mu, var)` (the HSMM of eq. 2; conventions section 2 `lognormal`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lognormal {
     distribution: LogDuration,

@@ -24,7 +24,7 @@ pub trait DurationModel {
     fn condition(&self, u: &[f64]) -> Result<Self::Distribution, DurationError>;
 }
 
-/// The duration models of SPEC section 2: `lognormal` or `gmm`.
+/// The duration models of conventions section 2: `lognormal` or `gmm`.
 #[derive(Debug, Clone, PartialEq)]
 pub enum DurationKind {
     /// Fixed `N(log d | mu, var)`.

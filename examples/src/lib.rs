@@ -2,6 +2,9 @@
 //! demonstrations to the simulated arm through the crates' traits
 //! (see the README's "Architecture"):
 //!
+//! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
+//! the conventions every crate, the CLI and outside tools share.
+//!
 //! - [`user_model`]: a user's own emission ([`StudentT`]) and duration
 //!   model ([`DurationTable`]) -> `fit` -> reproduction -> retrieval -> LQR
 //!   -> the arm in joint space (`cargo run -p adhsmm-examples --example

@@ -3,6 +3,9 @@
 //! titled axes. Rendered with plotters and a bundled font (DejaVu Sans,
 //! `fonts/`), so a figure renders on a machine without system fonts.
 //!
+//! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
+//! the conventions every crate, the CLI and outside tools share.
+//!
 //! ```
 //! use figures::{state_color, Ellipse, Figure, Panel, Series};
 //! let mut p = Panel::new("state 1 over a demonstration", "q7 (rad)", "dq7 (rad/s)");

@@ -1,5 +1,8 @@
 //! Gaussian primitives shared by the ADHSMM crates.
 //!
+//! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
+//! the conventions every crate, the CLI and outside tools share.
+//!
 //! - [`Gaussian`]: full-covariance multivariate normal with a Cholesky factor
 //!   (log-density, marginals, conditioning, eq. 7-8 of Rozo et al. 2016);
 //! - [`SuffStats`]: weighted sufficient statistics, the M-step of every EM;

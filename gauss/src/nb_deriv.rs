@@ -1,5 +1,5 @@
 //! `nb_deriv`: how many blocks `[x, dx, ddx]` an observation stacks
-//! (position, + velocity, + acceleration; SPEC section 1), checked here once.
+//! (position, + velocity, + acceleration; conventions section 1), checked here once.
 use std::fmt;
 use thiserror::Error;
 

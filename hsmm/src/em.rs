@@ -280,7 +280,7 @@ const GMM_STEPS: usize = 5;
 /// also `mu + 2 sqrt(var) >= L`, so that dmax does not fall below `exp(L)`.
 ///
 /// Without that constraint the step can drop durations that still carry
-/// posterior weight out of the support (weight 0 beyond dmax, SPEC section
+/// posterior weight out of the support (weight 0 beyond dmax, conventions section
 /// 2) and lower the likelihood; with it, it is the exact M-step. On the
 /// boundary `mu = L - 2 s` the objective `-W ln s - (A + W (m - mu)^2) /
 /// (2 s^2)` (`A` the scatter plus `psi`, `m` the weighted mean) is largest

@@ -1,7 +1,7 @@
 //! State emissions `N_{s,i}` of eq. (2): evaluation ([`Emission`]) and,
 //! separately, estimation from weighted samples ([`FitEmission`], after the
 //! observe / merge / solve pattern of sufficient statistics), with their
-//! Gaussian full-covariance form (SPEC section 1).
+//! Gaussian full-covariance form (conventions section 1).
 use crate::HsmmError;
 use gauss::gmm::variance_scale;
 use gauss::{GaussError, Gaussian, SuffStats};

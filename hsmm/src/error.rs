@@ -23,7 +23,7 @@ pub enum HsmmError {
         state: usize,
         source: DurationError,
     },
-    /// Every `alpha_t` is 0 (SPEC section 3): reported by the batch API.
+    /// Every `alpha_t` is 0 (conventions section 3): reported by the batch API.
     #[error("step {step}: forward variable vanished (every state outlasted its dmax)")]
     Vanished { step: usize },
     /// A run passed its budget of duration terms (`sum_t sum_i min(dmax_i, t+1)`).

@@ -1,4 +1,4 @@
-//! The online forward filter: one step of eq. (3) per call (SPEC section 3).
+//! The online forward filter: one step of eq. (3) per call (conventions section 3).
 use crate::forward::{Kernel, Recursion};
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};

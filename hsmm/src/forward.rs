@@ -1,4 +1,4 @@
-//! The forward variable of the HSMM, eq. (2)-(3) as SPEC section 3 states
+//! The forward variable of the HSMM, eq. (2)-(3) as conventions section 3 states
 //! it: the recursion itself (`Recursion::advance`) and the batch API
 //! ([`forward`], [`forward_rows`]), which is the online [`Filter`] run T times.
 use crate::filter::Filter;
@@ -6,7 +6,7 @@ use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 use gauss::log_sum_exp;
 
-/// The inputs `u_t` of a run (SPEC section 7): none (a model whose durations
+/// The inputs `u_t` of a run (conventions section 7): none (a model whose durations
 /// are all lognormal reads none), one row for every step, or one row per
 /// step, the last row held for the steps past the end.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -115,7 +115,7 @@ impl StateProbabilities {
 
 /// `h_t = alpha_t / sum_k alpha_{t,k}` of eq. (2)-(3) for `t = 0..steps`,
 /// observations `zeta_t = observations[t]` or, without observations, every
-/// `N_{s,i} = 1` (SPEC section 3); durations at step t conditioned on
+/// `N_{s,i} = 1` (conventions section 3); durations at step t conditioned on
 /// `inputs.at(t)`. Exactly the online [`Filter`] run `steps` times (the same
 /// bits); the history is enlarged to `min(steps, MAX_DMAX)` when a `dmax`
 /// outgrows the default, so the result is always exact.
@@ -176,7 +176,7 @@ fn run<E: Emission, D: DurationModel>(
     })
 }
 
-/// `adhsmm forward` (SPEC section 8): `h_t` for every step, from the rows of
+/// `adhsmm forward` (conventions section 8): `h_t` for every step, from the rows of
 /// an observation table, an input table and a step count, any of them
 /// optional.
 ///
@@ -506,7 +506,7 @@ impl Recursion {
 
     /// One step of eq. (3): `alpha_{t,i} = [t+1 <= dmax_i] Pi_i N^D_{t+1,i}
     /// prod_{s=0..t} N_{s,i} + sum_{d=1..min(t, dmax_i)} sum_j alpha_{t-d,j}
-    /// a_{j,i} N^D_{d,i} prod_{s=t-d+1..t} N_{s,i}` (SPEC section 3), with
+    /// a_{j,i} N^D_{d,i} prod_{s=t-d+1..t} N_{s,i}` (conventions section 3), with
     /// `log_emission[i] = ln N_{t,i}` (`None`: every `N_{t,i} = 1`) and the
     /// durations `durations[i]` conditioned on `u_t`; `changed` says they
     /// differ from those of the previous step (the weight tables are

@@ -1,6 +1,9 @@
-//! HMM, HSMM and ADHSMM (Rozo et al. 2016, section 3.1; SPEC sections 1-3
+//! HMM, HSMM and ADHSMM (Rozo et al. 2016, section 3.1; conventions sections 1-3
 //! and 8): emissions, the forward variable of eq. (2)-(3) computed online,
 //! learning from demonstrations and the state sequence of a reproduction.
+//!
+//! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
+//! the conventions every crate, the CLI and outside tools share.
 //!
 //! One code path serves the three models: [`Hsmm`] is generic over the
 //! [`Emission`] and the [`duration::DurationModel`] (lognormal: HSMM;

@@ -1,4 +1,4 @@
-//! The state sequence of a reproduction (SPEC section 8 `reproduce`; the
+//! The state sequence of a reproduction (conventions section 8 `reproduce`; the
 //! paper's Fig. 3, 6, 7): `s_t = argmax_i h_{t,i}` of the forward variable
 //! without observations, driven by the input.
 use crate::filter::Filter;
@@ -34,7 +34,7 @@ pub struct Reproduction {
     pub end: End,
 }
 
-/// The state sequence of `adhsmm reproduce` (SPEC section 8).
+/// The state sequence of `adhsmm reproduce` (conventions section 8).
 ///
 /// `s_t = argmax_i h_{t,i}` (ties to the lower index) of eq. (3) without
 /// observations, durations conditioned on the input of step t (`inputs`: as
@@ -99,7 +99,7 @@ pub fn reproduction_states_within<E: Emission, D: DurationModel>(
     }
 }
 
-/// `argmax_i h_i`, ties to the lower index (SPEC section 8); 0 for an empty `h`.
+/// `argmax_i h_i`, ties to the lower index (conventions section 8); 0 for an empty `h`.
 pub fn most_likely_state(h: &[f64]) -> usize {
     let mut best = 0;
     for (i, &x) in h.iter().enumerate() {
@@ -110,7 +110,7 @@ pub fn most_likely_state(h: &[f64]) -> usize {
     best
 }
 
-/// The task's natural end (SPEC section 8), one step at a time: it is
+/// The task's natural end (conventions section 8), one step at a time: it is
 /// reached once a final state (transition row all 0) has been the followed
 /// state for its median duration ([`DurationDistribution::median_steps`]
 /// at the input of the step) consecutive steps. The one rule that

@@ -3,7 +3,7 @@
 //! and its Viterbi counterpart, in log space: the E-step of the semi-Markov
 //! EM ([`crate::em`]).
 //!
-//! The duration weights are those of the forward variable (eq. 2-3, SPEC
+//! The duration weights are those of the forward variable (eq. 2-3, the conventions
 //! sections 2-3): `N(ln d | mu_hat_i, var_hat_i)` for `1 <= d <= dmax_i`,
 //! conditioned on the input of the step where the segment ends; so learning
 //! and the forward filter are one model. Cost O(T · K · dmax) time, O(T · K)
@@ -54,7 +54,7 @@ impl Weight {
         }
     }
 
-    /// `ln` of the weight of `d` steps (SPEC section 2), `-inf` beyond dmax.
+    /// `ln` of the weight of `d` steps (conventions section 2), `-inf` beyond dmax.
     #[inline]
     fn at(&self, ln_d: &[f64], d: usize) -> f64 {
         if d > self.dmax {

@@ -8,7 +8,7 @@ use gauss::{Gaussian, NbDeriv, SimplexError};
 /// An HSMM (Rozo et al. 2016, section 3.1): `Pi_i`, `a_{j,i}`, emissions
 /// `N_{s,i}` and duration models `P_i(log d | u)`.
 ///
-/// The transition matrix is used as given (SPEC section 3: the
+/// The transition matrix is used as given (conventions section 3: the
 /// self-transitions of an HSMM are 0; a non-zero `a_{i,i}` is kept in
 /// eq. 3 as written). A row of zeros marks a final state.
 #[derive(Debug, Clone, PartialEq)]
@@ -151,7 +151,7 @@ impl<E: Emission, D: DurationModel> Hsmm<E, D> {
 }
 
 /// A model with the sampling of its observations: `nb_deriv` blocks
-/// `[x, dx, ddx]` a step `dt` seconds apart (SPEC section 1). What
+/// `[x, dx, ddx]` a step `dt` seconds apart (conventions section 1). What
 /// [`crate::fit`] returns and the model file stores.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model<E, D> {

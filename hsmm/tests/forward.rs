@@ -1,4 +1,4 @@
-//! The forward variable against an independent implementation of SPEC's
+//! The forward variable against an independent implementation of the conventions'
 //! eq. (3), a brute-force sum over segmentations, and its invariants.
 mod common;
 
@@ -76,7 +76,7 @@ fn check_against_reference(
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(32))]
 
-    /// SPEC eq. (3) by an independent O(T^2 K^2) implementation, to 1e-8:
+    /// conventions eq. (3) by an independent O(T^2 K^2) implementation, to 1e-8:
     /// lognormal and GMM durations, constant and time-varying inputs, with
     /// and without observations, left-right and full topologies.
     #[test]

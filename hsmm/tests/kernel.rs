@@ -1,5 +1,5 @@
 //! The linear-space kernel of eq. (3) against the log-space reference and
-//! SPEC's eq. (3) written out, to 1e-10 relative: long runs, outlier
+//! The conventions' eq. (3) written out, to 1e-10 relative: long runs, outlier
 //! observations, dmax = 1, K = 1; underflow never reads as a vanished
 //! forward variable, and a vanished one is still detected.
 mod common;

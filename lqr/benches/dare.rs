@@ -1,4 +1,4 @@
-//! The DARE of SPEC section 5 at state size 6 (D = 3 double integrator,
+//! The DARE of conventions section 5 at state size 6 (D = 3 double integrator,
 //! `Q` from a position covariance, `R = r I`), as `cargo xtask bench`
 //! reads it: group = operation, function `adhsmm`, parameter = state size.
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};

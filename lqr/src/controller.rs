@@ -8,7 +8,7 @@
 ///
 /// For the trackers of this crate on the double integrator the state is
 /// `xi = [x, dx]` (`2D` values) and the command the acceleration `nu` (`D`
-/// values) of SPEC section 5. The command is written into a caller's buffer
+/// values) of conventions section 5. The command is written into a caller's buffer
 /// so that a control loop allocates nothing per step.
 pub trait Controller {
     /// The error a command can fail with.

@@ -35,7 +35,7 @@ pub struct DareSolution {
 
 /// Solves the DARE for `(A, B, Q, R)`: `A` `n x n`, `B` `n x m`, `Q`
 /// symmetric positive semi-definite, `R` symmetric positive definite
-/// (SPEC section 5 gain `K = (R + B'PB)^-1 B'PA`), by structured doubling.
+/// (conventions section 5 gain `K = (R + B'PB)^-1 B'PA`), by structured doubling.
 ///
 /// # Errors
 /// [`LqrError::Dimension`], [`LqrError::NonFinite`], [`LqrError::NotDefinite`]
@@ -81,7 +81,7 @@ pub fn solve_dare(
     })
 }
 
-/// `K = (R + B'PB)^-1 B'PA` (SPEC section 5).
+/// `K = (R + B'PB)^-1 B'PA` (conventions section 5).
 ///
 /// # Errors
 /// [`LqrError::NotDefinite`] when `R + B'PB` is not positive definite,
@@ -107,7 +107,7 @@ pub fn gain(
 }
 
 /// The DARE of one axis of the double integrator with `Q = diag(q, 0)`,
-/// `R = r` (SPEC section 5 after diagonalising `Q`): `P` and `K = [k_x, k_v]`.
+/// `R = r` (conventions section 5 after diagonalising `Q`): `P` and `K = [k_x, k_v]`.
 ///
 /// # Errors
 /// [`LqrError::Parameter`] for `q` or `r` not positive and finite, and the

@@ -1,10 +1,13 @@
 //! LQR tracking controllers for the ADHSMM toolkit (Rozo et al. 2016,
-//! section 3.2, eq. 21-22; SPEC section 5): the [`Controller`] trait that the
+//! section 3.2, eq. 21-22; conventions section 5): the [`Controller`] trait that the
 //! robot simulator drives, a [`LinearSystem`] `(A, B)` (the
 //! [`DoubleIntegrator`] is one), a DARE solver, and one gain-schedule
 //! tracker, [`LqrTracker`], with `Q_t = diag((Sigma^x_t)^-1, 0)`: built with
 //! infinite-horizon gains per step or as the finite-horizon batch LQR, and
 //! re-planned in place for a new [`Reference`].
+//!
+//! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
+//! the conventions every crate, the CLI and outside tools share.
 //!
 //! The DARE is solved by the structured doubling algorithm (SDA, Chu, Fan,
 //! Lin 2005): each step needs one LU factorisation of `I + G H` and doubles
@@ -13,7 +16,7 @@
 //! where the plain recursion needs 10^5), it needs no ordered Schur form
 //! (which nalgebra does not offer), works with `R^-1` only through
 //! `G = B R^-1 B'` (a Cholesky solve, so a badly scaled `R` is harmless) and
-//! accepts a `Q` that is only positive semi-definite (SPEC's zero velocity
+//! accepts a `Q` that is only positive semi-definite (the conventions' zero velocity
 //! block). Every solution is checked: residual and closed-loop spectral
 //! radius < 1, else an error.
 //!

@@ -1,4 +1,4 @@
-//! The reference a tracker follows: a retrieved trajectory's rows (SPEC
+//! The reference a tracker follows: a retrieved trajectory's rows (the conventions
 //! section 4) and position covariances, replaceable in place.
 
 use crate::dare::is_symmetric;
@@ -14,7 +14,7 @@ use nalgebra::{
 ///
 /// A system whose state is `k` blocks of `D` (`[x]`, `[x, dx]`, ...) tracks
 /// the first `k` blocks of `zeta_hat_t` (a missing block counts as 0) with
-/// `Q_t = diag((Sigma^x_t)^-1, 0)` (eq. 22, SPEC section 5).
+/// `Q_t = diag((Sigma^x_t)^-1, 0)` (eq. 22, conventions section 5).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reference {
     d: usize,
@@ -30,7 +30,7 @@ pub struct Reference {
 
 impl Reference {
     /// From `zeta_hat` (`T` rows of `D * nb_deriv` values `[x, dx, ddx]`,
-    /// row-major, SPEC section 4) and the position covariances (`T` blocks
+    /// row-major, conventions section 4) and the position covariances (`T` blocks
     /// of `D x D`, row-major).
     ///
     /// # Errors

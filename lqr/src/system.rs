@@ -1,10 +1,10 @@
 //! The linear systems a tracker controls: any `(A, B)`, and the discrete
-//! double integrator of SPEC section 5.
+//! double integrator of conventions section 5.
 
 use crate::LqrError;
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 
-/// Per-axis discrete double integrator with zero-order hold (SPEC section 5):
+/// Per-axis discrete double integrator with zero-order hold (conventions section 5):
 /// state `xi = [x, dx]` in `R^{2D}`, input `nu` (acceleration) in `R^D`,
 /// `A = [[I, dt I], [0, I]]`, `B = [[dt^2/2 I], [dt I]]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -102,7 +102,7 @@ impl DoubleIntegrator {
 /// A discrete linear system `xi_{t+1} = A xi_t + B nu_t` (`A` `n x n`, `B`
 /// `n x m`). Built from any `(A, B)` by [`LinearSystem::new`], or from a
 /// [`DoubleIntegrator`], whose structure the trackers use for their exact
-/// per-axis fast path (SPEC section 5).
+/// per-axis fast path (conventions section 5).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearSystem {
     a: DMatrix<f64>,
@@ -135,7 +135,7 @@ impl LinearSystem {
         })
     }
 
-    /// The double integrator of `d` axes and time step `dt` (SPEC section 5).
+    /// The double integrator of `d` axes and time step `dt` (conventions section 5).
     ///
     /// # Errors
     /// Those of [`DoubleIntegrator::new`].

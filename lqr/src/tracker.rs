@@ -1,4 +1,4 @@
-//! One gain-schedule tracker over a linear system (eq. 21-22, SPEC section
+//! One gain-schedule tracker over a linear system (eq. 21-22, conventions section
 //! 5): infinite-horizon gains per step or the finite-horizon batch LQR.
 
 use crate::batch::finite_horizon;
@@ -13,7 +13,7 @@ use nalgebra::DMatrix;
 /// with `Q_t = diag((Sigma^x_t)^-1, 0)` (eq. 22) and `R = r I`.
 ///
 /// - [`LqrTracker::infinite_horizon`]: `K_t` from the stabilising DARE
-///   solution of each step (SPEC section 5), `f_t = ddx_hat_t` or 0. On
+///   solution of each step (conventions section 5), `f_t = ddx_hat_t` or 0. On
 ///   the double integrator `A`, `B` and `R` are invariant under
 ///   `xi -> (I_2 (x) U') xi` for an orthogonal `U`, so with
 ///   `Sigma^x_t = U diag(s) U'` the DARE splits into `D` two-state DAREs
@@ -186,7 +186,7 @@ impl LqrTracker {
         Ok(())
     }
 
-    /// `K_t` of SPEC section 5 into `self.gains`.
+    /// `K_t` of conventions section 5 into `self.gains`.
     fn infinite_gain(&mut self, reference: &Reference, t: usize) -> Result<(), LqrError> {
         let (n, m, d) = (
             self.system.state_dim(),
@@ -232,7 +232,7 @@ impl LqrTracker {
         &self.system
     }
 
-    /// All gains: `T` blocks `K_t` of `m x n`, each row-major (SPEC section
+    /// All gains: `T` blocks `K_t` of `m x n`, each row-major (conventions section
     /// 8), for `nu_t = K_t (target_t - xi_t) + f_t`.
     pub fn gains(&self) -> &[f64] {
         &self.gains[..self.len * self.block()]

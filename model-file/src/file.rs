@@ -1,4 +1,4 @@
-//! The model file `adhsmm/1` (SPEC section 6): the validated model
+//! The model file `adhsmm/1` (conventions section 6): the validated model
 //! ([`hsmm::Model`] of Gaussian emissions and lognormal or GMM durations)
 //! and the extra top-level fields it carries (training metadata).
 
@@ -79,7 +79,7 @@ impl<D: FileDuration> ModelFile<D> {
     ///
     /// # Errors
     /// [`ModelError::Json`] for text that is not JSON, [`ModelError::Field`]
-    /// naming the field for anything SPEC section 6 refuses.
+    /// naming the field for anything conventions section 6 refuses.
     pub fn from_json(text: &str) -> Result<Self, ModelError> {
         let value: Value =
             serde_json::from_str(text).map_err(|e| ModelError::Json(e.to_string()))?;

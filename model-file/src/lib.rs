@@ -1,6 +1,9 @@
-//! The model interchange file `adhsmm/1` of the ADHSMM toolkit (SPEC section 6).
+//! The model interchange file `adhsmm/1` of the ADHSMM toolkit (conventions section 6).
 //!
-//! Loading validates everything SPEC lists and names the offending field
+//! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
+//! the conventions every crate, the CLI and outside tools share.
+//!
+//! Loading validates everything the conventions list and names the offending field
 //! (`emissions[3].cov: not positive definite`); saving then loading gives
 //! back the same numbers, bit for bit.
 //!

@@ -73,7 +73,7 @@ impl OnlineOptions {
         Ok(self)
     }
 
-    /// Adds the retrieved `ddx_hat_t` to the command (SPEC section 5;
+    /// Adds the retrieved `ddx_hat_t` to the command (conventions section 5;
     /// needs `nb_deriv = 3`, else it is 0).
     pub fn with_feedforward(mut self, feedforward: bool) -> Self {
         self.feedforward = feedforward;
@@ -86,18 +86,18 @@ impl OnlineOptions {
 pub struct OnlineStep<'a> {
     /// The step index, from 0.
     pub step: usize,
-    /// The state followed (SPEC section 3, last rule).
+    /// The state followed (conventions section 3, last rule).
     pub state: usize,
     /// `h_t` of eq. (3); the last defined `h` when `vanished`.
     pub h: &'a [f64],
-    /// The reference of this step, `zeta_hat_t` (`D nb_deriv` values, SPEC
+    /// The reference of this step, `zeta_hat_t` (`D nb_deriv` values, the conventions
     /// section 4) of the re-planned window.
     pub reference: &'a [f64],
     /// The command `nu_t` (`D` values, an acceleration).
     pub command: &'a [f64],
     /// Every `alpha_t` is 0 (the sequence outran every `dmax`): the state is held.
     pub vanished: bool,
-    /// The task's natural end is reached at this step (SPEC section 8).
+    /// The task's natural end is reached at this step (conventions section 8).
     pub finished: bool,
 }
 
@@ -109,7 +109,7 @@ pub struct OnlineStep<'a> {
 /// states, and the infinite-horizon LQR gain of the current step (eq.
 /// 21-22) on the double integrator: `nu_t = K_t ([x_hat_t, dx_hat_t] - xi_t)`.
 ///
-/// The state followed is SPEC section 3's: in a left-right model (no
+/// The state followed is conventions section 3's: in a left-right model (no
 /// transition to a lower state) `s_t = max(s_{t-1}, argmax_i h_t,i)`, so
 /// the reference never returns to an earlier state when a new input
 /// re-shapes the durations; otherwise `argmax_i h_t,i` (ties to the lower
@@ -339,7 +339,7 @@ where
     }
 }
 
-/// SPEC section 3's state: `max(last, argmax h)` in a left-right model,
+/// conventions section 3's state: `max(last, argmax h)` in a left-right model,
 /// else `argmax h` (ties to the lower index).
 fn follow(left_right: bool, last: Option<usize>, h: &[f64]) -> usize {
     let best = most_likely_state(h);

@@ -6,6 +6,9 @@
 //! the task's natural end; [`OnlineController::step`] turns an input and
 //! the measured plant state into a command without allocating.
 //!
+//! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
+//! the conventions every crate, the CLI and outside tools share.
+//!
 //! ```
 //! use duration::{DurationKind, Lognormal};
 //! use gauss::Gaussian;

@@ -1,5 +1,5 @@
 //! The online controller: the same commands as the pipeline written out by
-//! hand, SPEC section 3's followed state, the natural end, a vanished
+//! hand, conventions section 3's followed state, the natural end, a vanished
 //! forward variable, and refused arguments.
 
 mod common;

@@ -4,6 +4,9 @@
 //! function of `adhsmm_cli` the command calls, so the numbers are the same
 //! bits and the errors (raised as `ValueError`) the same one-line messages.
 //! Long computations run without the GIL.
+//!
+//! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
+//! the conventions every crate, the CLI and outside tools share.
 
 use adhsmm_cli::{durations, fit, forward, gains, reproduce, retrieve, states, CliError, Inputs};
 use csv_table::{CsvError, Table};

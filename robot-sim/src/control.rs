@@ -1,5 +1,5 @@
 //! Tracking control: a command that is an acceleration (the double
-//! integrator of SPEC section 5) turned into joint torques, in joint space by
+//! integrator of conventions section 5) turned into joint torques, in joint space by
 //! computed torque and in task space (end-effector position) by the
 //! operational-space formulation with gravity compensation and null-space
 //! damping. [`run_closed_loop`] drives any [`lqr::Controller`].

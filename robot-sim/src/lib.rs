@@ -3,6 +3,9 @@
 //! demonstrations of the paper's two experiments (Rozo et al. 2016,
 //! section 4: 4.1 pouring, 4.2 handover and transportation).
 //!
+//! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
+//! the conventions every crate, the CLI and outside tools share.
+//!
 //! - The arm ([`wam`], [`kinematics`], [`dynamics`], [`arm`]): Barrett's
 //!   published DH table and link inertias (sources in [`wam`]), forward
 //!   kinematics, geometric Jacobian, Newton-Euler inverse dynamics,
@@ -10,7 +13,7 @@
 //!   factor, viscous friction, RK4 at 500 Hz with joint stops and torque
 //!   saturation.
 //! - Control ([`control`]): acceleration commands (the double integrator of
-//!   SPEC section 5) turned into torques in joint space (computed torque) or
+//!   conventions section 5) turned into torques in joint space (computed torque) or
 //!   task space (operational space, null-space damping); any
 //!   [`lqr::Controller`] runs at the model rate (0.04 s) with the command
 //!   held over the 20 integration steps of each model step.
@@ -21,7 +24,7 @@
 //!   along minimum-jerk paths and may wait mid-way.
 //! - Demonstrators ([`demonstrator`]: pouring and handover) record each
 //!   demonstration as a [`Table`]: the CSV files that `adhsmm fit` reads
-//!   (SPEC sections 7-8).
+//!   (conventions sections 7-8).
 //!
 //! ```
 //! use gauss::Rng;

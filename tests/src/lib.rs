@@ -1,5 +1,8 @@
 //! Cross-crate integration tests live in `tests/`; this library holds their
 //! shared helpers.
+//!
+//! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
+//! the conventions every crate, the CLI and outside tools share.
 
 use std::path::PathBuf;
 

@@ -1,9 +1,12 @@
 //! Trajectory retrieval with dynamic features (Rozo et al. 2016, section
-//! 3.2, eq. 12-20; SPEC section 4): given a state sequence, the most likely
+//! 3.2, eq. 12-20; conventions section 4): given a state sequence, the most likely
 //! trajectory and its covariance, in O(T) by a banded QR of the whitened
 //! system (footnote 5; `Phi' W Phi` is never formed) and selected inversion.
 //!
-//! - [`Phi`]: the operator of eq. (12)-(14) with SPEC's border rule;
+//! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
+//! the conventions every crate, the CLI and outside tools share.
+//!
+//! - [`Phi`]: the operator of eq. (12)-(14) with the conventions' border rule;
 //! - [`Retriever`]: built once from the emissions, it solves eq. (19)-(20)
 //!   for any state sequence into a [`Trajectory`] (`zeta_hat_t`,
 //!   `Sigma^x_t` and the band of the covariance);

@@ -1,4 +1,4 @@
-//! The dynamic-feature operator `Phi` of eq. (12)-(14) with SPEC's border rule.
+//! The dynamic-feature operator `Phi` of eq. (12)-(14) with the conventions' border rule.
 
 use crate::TrajectoryError;
 use gauss::NbDeriv;
@@ -6,8 +6,8 @@ use nalgebra::DMatrix;
 
 /// The operator `zeta = Phi x` (eq. 12-14) for `D` dimensions and
 /// `nb_deriv` blocks `[x_t, dx_t, ddx_t]` of forward differences (eq. 10-11,
-/// SPEC section 1). At step `t` of `T` the derivative of order `k` exists
-/// only if `t + k <= T - 1` (SPEC section 4).
+/// conventions section 1). At step `t` of `T` the derivative of order `k` exists
+/// only if `t + k <= T - 1` (conventions section 4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Phi {
     d: usize,
@@ -71,7 +71,7 @@ impl Phi {
     }
 
     /// Number of derivative blocks kept at step `t` of `len` (border rule,
-    /// SPEC section 4): `min(nb_deriv, len - t)`, at least 1 for `t < len`.
+    /// conventions section 4): `min(nb_deriv, len - t)`, at least 1 for `t < len`.
     pub fn kept(&self, t: usize, len: usize) -> usize {
         self.nb_deriv.get().min(len.saturating_sub(t))
     }
@@ -109,8 +109,8 @@ impl Phi {
 
     /// `zeta = Phi x` for a trajectory of `x.len() / D` positions (row-major,
     /// `D` values per step): `T` rows of `E` values, the derivatives that need
-    /// samples past the end set to 0 (SPEC section 4). Also the forward
-    /// differences of a demonstration (SPEC section 1).
+    /// samples past the end set to 0 (conventions section 4). Also the forward
+    /// differences of a demonstration (conventions section 1).
     ///
     /// # Errors
     /// [`TrajectoryError::Length`] when `x.len()` is not a positive multiple of `D`.

@@ -7,7 +7,7 @@ use crate::TrajectoryError;
 /// Retrieval over a sliding window of at most `H` predicted states (e.g. the
 /// most likely states of the forward variable for the next `H` steps), so
 /// that a controller can re-plan every step. The window's last step follows
-/// SPEC's border rule like any trajectory end. Storage for `H` steps is
+/// The conventions' border rule like any trajectory end. Storage for `H` steps is
 /// allocated once, at construction.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RecedingHorizon {

@@ -12,7 +12,7 @@ use nalgebra::DMatrix;
 ///
 /// For state `i` and `m` kept derivative blocks, with `C_m` the local
 /// operator of eq. (12) and `L L'` the Cholesky factorisation of the leading
-/// `mD x mD` sub-block of `Sigma_i` (SPEC section 4's border rule), it stores
+/// `mD x mD` sub-block of `Sigma_i` (conventions section 4's border rule), it stores
 /// `R_{i,m}` and `Q' L^-1 mu_{i,m}` for the QR factorisation
 /// `L^-1 C_m = Q R_{i,m}` (`Q' L^-1` whitens as well as `L^-1`, and makes the
 /// rows upper triangular). Step `t` contributes these rows, acting on
@@ -30,7 +30,7 @@ pub struct Retriever {
 
 impl Retriever {
     /// Validates the emissions (dimension `E = D * nb_deriv`, position block
-    /// first, SPEC section 1) and precomputes the whitened rows of every
+    /// first, conventions section 1) and precomputes the whitened rows of every
     /// border case.
     ///
     /// # Errors
@@ -119,7 +119,7 @@ impl Retriever {
     }
 
     /// Most likely trajectory for the state sequence `states` (eq. 19) and
-    /// its covariance `scale * (Phi' W Phi)^-1` (eq. 20), SPEC section 4.
+    /// its covariance `scale * (Phi' W Phi)^-1` (eq. 20), conventions section 4.
     ///
     /// # Errors
     /// [`TrajectoryError::EmptyStates`], [`TrajectoryError::StateOutOfRange`],
@@ -307,7 +307,7 @@ impl Trajectory {
 
     /// `zeta_hat_t = (Phi x_hat)_t` for every step: `T` rows of `E` values
     /// `[x, dx, ddx]`, row-major, with the derivatives not defined at the
-    /// end set to 0 (SPEC section 4).
+    /// end set to 0 (conventions section 4).
     pub fn zeta_hat(&self) -> &[f64] {
         &self.zeta
     }

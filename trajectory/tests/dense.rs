@@ -1,5 +1,5 @@
 //! The banded retrieval against a dense weighted least squares of eq. (19)-(20)
-//! with SPEC's border rule, written independently of the crate's internals.
+//! with the conventions' border rule, written independently of the crate's internals.
 
 use gauss::proptest::{dvector, gaussian, spd};
 use gauss::Gaussian;

@@ -382,7 +382,7 @@ fn state_panel(title: String, o: &Outcome) -> Panel {
                 .collect(),
             state_color(0),
         )
-        .labelled("followed (SPEC 3)"),
+        .labelled("followed (conventions section 3)"),
     );
     p.y_range = Some((0.5, 9.5));
     p.legend = Legend::LowerRight;

@@ -329,7 +329,7 @@ pub const CONDITIONS: [Condition; 6] = [
 pub struct Outcome {
     /// Time of each step (s).
     pub t: Vec<f64>,
-    /// The followed state (SPEC 3's monotone rule).
+    /// The followed state (conventions section 3's monotone rule).
     pub states: Vec<usize>,
     /// `argmax_i h_t,i` before the rule.
     pub raw_states: Vec<usize>,
@@ -368,7 +368,7 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// Steps where the followed state went back (0 under SPEC 3's rule).
+    /// Steps where the followed state went back (0 under conventions section 3's rule).
     pub fn backward_steps(&self) -> usize {
         self.states.windows(2).filter(|w| w[1] < w[0]).count()
     }
@@ -498,7 +498,7 @@ impl ObjectSense {
 
 /// The online loop: at every model step the hand seen by motion capture is
 /// the input of the [`OnlineController`] (filter, predictor, receding
-/// retrieval, LQR gain; SPEC 3's monotone state), whose command drives the
+/// retrieval, LQR gain; conventions section 3's monotone state), whose command drives the
 /// arm. With a gate `(grasp state, object mass)`, the controller is paused
 /// (the arm held at the last reference) when it is about to leave the grasp
 /// state before the wrist feels the object, and resumes once it does.
@@ -604,7 +604,7 @@ fn reproduce(
             let gripper = Frames::new(arm.model(), arm.q()).tool(arm.model());
             o.closest = o.closest.min((true_hand - gripper).norm());
         }
-        // The task's natural end (SPEC 8); a paused robot waits until the
+        // The task's natural end (conventions section 8); a paused robot waits until the
         // longest reproduction time.
         if finished {
             break;

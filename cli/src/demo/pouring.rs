@@ -55,7 +55,7 @@ pub struct PourRep {
     pub fill: f64,
     /// The input sensed (N).
     pub u0: f64,
-    /// States without observations (SPEC 3).
+    /// States without observations (conventions section 3).
     pub states: Vec<usize>,
     /// `h_t` without observations.
     pub h: Vec<Vec<f64>>,

@@ -298,7 +298,7 @@ pub fn claims(
         "4.2.1.1",
         "The sequence of states is correctly generated in both cases (Fig. 6)",
         format!(
-            "slow {}; fast {}; followed state went back {} times (argmax h_t went back {} times before SPEC 3's rule)",
+            "slow {}; fast {}; followed state went back {} times (argmax h_t went back {} times before conventions section 3's rule)",
             slow.runs(), fast.runs(),
             slow.backward_steps() + fast.backward_steps(),
             slow.raw_backward_steps() + fast.raw_backward_steps()

@@ -91,7 +91,7 @@ pub struct HandoverStats {
     pub tracking: f64,
     /// Mean saturated steps.
     pub saturated: f64,
-    /// Steps where the followed state went back, over all runs (0 by SPEC 3).
+    /// Steps where the followed state went back, over all runs (0 by conventions section 3).
     pub backward: usize,
     /// Steps where `argmax h` went back, over all runs.
     pub raw_backward: usize,

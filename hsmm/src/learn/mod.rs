@@ -1,5 +1,5 @@
 //! Learning an HSMM from demonstrations (Rozo et al. 2016, section 4;
-//! SPEC sections 1 and 8 `fit`).
+//! conventions sections 1 and 8 `fit`).
 //!
 //! Observations `zeta_t = [x_t, dx_t, ddx_t]` by forward differences; the
 //! emissions are initialised like PbD practice (left-right: K equal time
@@ -202,7 +202,7 @@ impl<E, D> fmt::Display for Fitted<E, D> {
 }
 
 /// Fits an HSMM with emissions `E` and durations `D` to recordings (see the
-/// module doc; SPEC section 8 `fit`): `fit::<Gaussian, DurationKind>` is the
+/// module doc; conventions section 8 `fit`): `fit::<Gaussian, DurationKind>` is the
 /// ADHSMM of the model file, `fit::<Gaussian, Geometric>` an HMM.
 /// Deterministic: the same recordings and options give the same model.
 ///

@@ -1,5 +1,5 @@
 //! A demonstration as training data: positions and inputs, one row a step,
-//! and its observations `zeta_t = [x_t, dx_t, ddx_t]` (SPEC section 1).
+//! and its observations `zeta_t = [x_t, dx_t, ddx_t]` (conventions section 1).
 use crate::HsmmError;
 use csv_table::Table;
 use gauss::NbDeriv;
@@ -52,7 +52,7 @@ impl Recording {
     }
 
     /// A recording from a CSV table: the columns named in `input_cols` are the
-    /// input u (in that order), all others positions (SPEC section 8).
+    /// input u (in that order), all others positions (conventions section 8).
     ///
     /// # Errors
     /// A named column missing from the header; those of [`Recording::new`].
@@ -98,7 +98,7 @@ impl Recording {
         self.inputs[0].len()
     }
 
-    /// `zeta_t = [x_t, dx_t, ddx_t]` (SPEC section 1) for the rows that have
+    /// `zeta_t = [x_t, dx_t, ddx_t]` (conventions section 1) for the rows that have
     /// every difference: `len - (nb_deriv - 1)` of them.
     pub fn observations(&self, nb_deriv: NbDeriv, dt: f64) -> Vec<Vec<f64>> {
         let nb_deriv = nb_deriv.get();

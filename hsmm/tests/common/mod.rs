@@ -1,5 +1,5 @@
 //! Shared test helpers: random models and an independent, straightforward
-//! O(T^2 K^2) implementation of SPEC section 3, eq. (3).
+//! O(T^2 K^2) implementation of conventions section 3, eq. (3).
 #![allow(dead_code, clippy::int_plus_one, clippy::needless_range_loop)]
 use duration::proptest::{gmm_duration, lognormal};
 use duration::{DurationDistribution, DurationKind, DurationModel};
@@ -73,7 +73,7 @@ pub fn rows(t: usize, dim: usize, scale: f64) -> impl Strategy<Value = Vec<Vec<f
     vec(vec(normal().prop_map(move |z| scale * z), dim), t)
 }
 
-/// `ln alpha_{t,i}` for `t < T` by SPEC eq. (3) as written, every product
+/// `ln alpha_{t,i}` for `t < T` by conventions eq. (3) as written, every product
 /// recomputed; `None` rows where every alpha is 0.
 pub fn reference_log_alpha(
     model: &Adhsmm,

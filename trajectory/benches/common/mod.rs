@@ -48,7 +48,7 @@ pub fn states(len: usize) -> Vec<usize> {
 
 /// The baseline of `cargo xtask bench` (what PbD toolboxes do): eq. (19)-(20)
 /// with dense matrices. `Phi' W Phi` and `Phi' W mu` are accumulated from
-/// the per-step blocks (border rule of SPEC section 4), then a dense
+/// the per-step blocks (border rule of conventions section 4), then a dense
 /// Cholesky solve and the dense inverse, whose diagonal D x D blocks are the
 /// position covariances. Returns x and the blocks.
 #[allow(dead_code)]
