@@ -1,10 +1,11 @@
 //! The online controller of section 3.3 and 4.2: filter -> predictor ->
 //! receding-horizon retrieval -> LQR gains, one control period per call.
 
+use crate::fault::{Faults, InputUse, SafeStop, Sample};
 use crate::OnlineError;
 use duration::DurationModel;
 use gauss::GaussianView;
-use hsmm::{most_likely_state, Emission, Filter, Hsmm, Model, NaturalEnd};
+use hsmm::{most_likely_state, Emission, Filter, Hsmm, HsmmError, Model, NaturalEnd};
 use lqr::{Controller, DoubleIntegrator, LqrTracker, Reference};
 use trajectory::{RecedingHorizon, Retriever, Trajectory};
 
@@ -16,11 +17,14 @@ pub struct OnlineOptions {
     ahead: usize,
     scale: f64,
     feedforward: bool,
+    input_hold: usize,
+    max_command: f64,
 }
 
 impl OnlineOptions {
     /// Control weight `R = r I` (eq. 21), a window of 10 past and 50
-    /// planned steps, `scale` 1, no feed-forward.
+    /// planned steps, `scale` 1, no feed-forward, an input held 25 periods
+    /// (1 s at 0.04 s) when it fails, no command limit.
     ///
     /// # Errors
     /// [`OnlineError::InvalidOption`] for `r` not positive and finite.
@@ -37,7 +41,32 @@ impl OnlineOptions {
             ahead: 50,
             scale: 1.0,
             feedforward: false,
+            input_hold: 25,
+            max_command: f64::INFINITY,
         })
+    }
+
+    /// Periods for which [`OnlineController::step_sensed`] holds the last
+    /// valid input over missing or invalid ones before falling back (the
+    /// policy of [`crate::fault`]); 0 falls back at once.
+    pub fn with_input_hold(mut self, periods: usize) -> Self {
+        self.input_hold = periods;
+        self
+    }
+
+    /// Clips every entry of the command to `[-max, max]` (an acceleration).
+    ///
+    /// # Errors
+    /// [`OnlineError::InvalidOption`] for `max` not positive (infinity: no limit).
+    pub fn with_max_command(mut self, max: f64) -> Result<Self, OnlineError> {
+        if max.is_nan() || max <= 0.0 {
+            return Err(OnlineError::InvalidOption {
+                name: "max_command",
+                reason: "must be > 0",
+            });
+        }
+        self.max_command = max;
+        Ok(self)
     }
 
     /// The re-planning window: the states of the last `past` steps (for
@@ -99,6 +128,9 @@ pub struct OnlineStep<'a> {
     pub vanished: bool,
     /// The task's natural end is reached at this step (SPEC section 8).
     pub finished: bool,
+    /// The sensor faults met and what was done ([`crate::fault`]); always
+    /// [`Faults::NONE`] from [`OnlineController::step`].
+    pub faults: Faults,
 }
 
 /// The paper's online controller (section 3.3, used in 4.2): every control
@@ -134,6 +166,13 @@ pub struct OnlineController<'m, E, D: DurationModel> {
     command: Vec<f64>,
     end: NaturalEnd,
     steps: usize,
+    dt: f64,
+    input: Vec<f64>,
+    valid_input: bool,
+    input_age: usize,
+    fallback: Option<Vec<f64>>,
+    input_range: Option<(Vec<f64>, Vec<f64>)>,
+    hold_reference: Vec<f64>,
 }
 
 impl<'m, E: Emission + GaussianView, D: DurationModel> OnlineController<'m, E, D>
@@ -189,7 +228,6 @@ where
         let system = DoubleIntegrator::new(d, dt)?;
         let tracker =
             LqrTracker::infinite_horizon(system, &reference, options.r, options.feedforward)?;
-        let k = model.num_states();
         let left_right = model
             .transition()
             .iter()
@@ -208,11 +246,78 @@ where
             past: Vec::with_capacity(options.past + 1),
             window: Vec::with_capacity(window),
             state: None,
-            h: vec![0.0; k],
+            h: model.prior().to_vec(),
             command: vec![0.0; d],
             end: NaturalEnd::new(),
             steps: 0,
+            dt,
+            input: vec![0.0; model.input_dim()],
+            valid_input: model.input_dim() == 0,
+            input_age: 0,
+            fallback: None,
+            input_range: None,
+            hold_reference: vec![0.0; d * nb_deriv],
         })
+    }
+
+    /// The input that conditions the durations once a failed input has
+    /// been held past the hold time (or before any valid input), e.g. the
+    /// mean input of the demonstrations.
+    ///
+    /// # Errors
+    /// [`OnlineError::Dimension`] / [`OnlineError::NonFinite`] for a bad input.
+    pub fn set_fallback_input(&mut self, input: &[f64]) -> Result<(), OnlineError> {
+        self.check_input("fallback input", input)?;
+        self.fallback = Some(input.to_vec());
+        Ok(())
+    }
+
+    /// The range `[low, high]` (per entry) outside which an input sample of
+    /// [`OnlineController::step_sensed`] is invalid (a spike) and treated
+    /// as missing.
+    ///
+    /// # Errors
+    /// [`OnlineError::Dimension`] for bounds of the wrong size,
+    /// [`OnlineError::InvalidOption`] for NaN bounds or `low > high`.
+    pub fn set_input_range(&mut self, low: &[f64], high: &[f64]) -> Result<(), OnlineError> {
+        for (what, v) in [("input range low", low), ("input range high", high)] {
+            let expected = self.input.len();
+            if v.len() != expected {
+                return Err(OnlineError::Dimension {
+                    step: self.steps,
+                    what,
+                    expected,
+                    found: v.len(),
+                });
+            }
+        }
+        if low.iter().zip(high).any(|(l, h)| l.is_nan() || h.is_nan() || l > h) {
+            return Err(OnlineError::InvalidOption {
+                name: "input range",
+                reason: "needs low <= high, not NaN",
+            });
+        }
+        self.input_range = Some((low.to_vec(), high.to_vec()));
+        Ok(())
+    }
+
+    fn check_input(&self, what: &'static str, input: &[f64]) -> Result<(), OnlineError> {
+        let expected = self.input.len();
+        if input.len() != expected {
+            return Err(OnlineError::Dimension {
+                step: self.steps,
+                what,
+                expected,
+                found: input.len(),
+            });
+        }
+        if input.iter().any(|v| !v.is_finite()) {
+            return Err(OnlineError::NonFinite {
+                step: self.steps,
+                what,
+            });
+        }
+        Ok(())
     }
 
     /// One control period: `observation` (`None`: the filter runs without
@@ -253,9 +358,186 @@ where
                 what: "plant state",
             });
         }
-        let now = self.filter.step(observation, input)?;
-        let vanished = now.vanished;
-        self.h.copy_from_slice(now.h);
+        if input.iter().any(|v| !v.is_finite()) {
+            return Err(OnlineError::NonFinite {
+                step,
+                what: "input",
+            });
+        }
+        self.input.copy_from_slice(input);
+        (self.valid_input, self.input_age) = (true, 0);
+        self.advance(observation, plant_state, None)
+    }
+
+    /// One control period with faulty sensors: like [`Self::step`], but a
+    /// sample may be missing, stale or invalid, and the plant state may
+    /// hold NaN; the fault policy of [`crate::fault`] applies and the
+    /// result reports it in [`OnlineStep::faults`]. The command is always
+    /// finite and within [`OnlineOptions::with_max_command`].
+    /// `observation: None` means the controller is run without observations
+    /// (not a fault); `Some(Sample::Missing)` is a dropped one.
+    ///
+    /// # Errors
+    /// [`OnlineError::Dimension`] for a sample or plant state of the wrong
+    /// size (a wiring error, not a sensor fault); the retrieval's and LQR's
+    /// errors.
+    pub fn step_sensed(
+        &mut self,
+        observation: Option<Sample<'_>>,
+        input: Sample<'_>,
+        plant_state: &[f64],
+    ) -> Result<OnlineStep<'_>, OnlineError> {
+        let step = self.steps;
+        let model = self.filter.model();
+        let e = model.emission_dim();
+        let m = self.input.len();
+        let sizes = [
+            ("observation", e, observation.and_then(|o| o.values())),
+            ("input", m, input.values()),
+            ("plant state", 2 * self.d, Some(plant_state)),
+        ];
+        for (what, expected, v) in sizes {
+            if let Some(v) = v.filter(|v| v.len() != expected) {
+                return Err(OnlineError::Dimension {
+                    step,
+                    what,
+                    expected,
+                    found: v.len(),
+                });
+            }
+        }
+        let mut faults = Faults::NONE;
+        let observation = match observation {
+            None => None,
+            // An observation that no state can have (every likelihood 0)
+            // would make the forward variable vanish for good: an outlier.
+            Some(Sample::Fresh(x))
+                if x.iter().all(|v| v.is_finite())
+                    && model
+                        .emissions()
+                        .iter()
+                        .any(|em| em.log_likelihood(x).is_finite()) =>
+            {
+                Some(x)
+            }
+            Some(_) => {
+                faults.observation_skipped = true;
+                None
+            }
+        };
+        faults.input = self.resolve_input(input);
+        if faults.input == InputUse::None {
+            faults.safe_stop = Some(SafeStop::NoInput);
+            self.steps += 1;
+            let d = self.d;
+            self.hold_reference.fill(0.0);
+            if plant_state[..d].iter().all(|v| v.is_finite()) {
+                self.hold_reference[..d].copy_from_slice(&plant_state[..d]);
+            }
+            self.safe_stop(plant_state, &mut faults);
+            return Ok(OnlineStep {
+                step,
+                state: self.state.unwrap_or(0),
+                h: &self.h,
+                reference: &self.hold_reference,
+                command: &self.command,
+                vanished: false,
+                finished: false,
+                faults,
+            });
+        }
+        self.advance(observation, plant_state, Some(faults))
+    }
+
+    /// Puts the input to use this period in `self.input` (the policy of
+    /// [`crate::fault`]).
+    fn resolve_input(&mut self, input: Sample<'_>) -> InputUse {
+        let valid = |x: &[f64]| {
+            x.iter().all(|v| v.is_finite())
+                && self.input_range.as_ref().is_none_or(|(lo, hi)| {
+                    x.iter()
+                        .zip(lo.iter().zip(hi))
+                        .all(|(v, (l, h))| (*l..=*h).contains(v))
+                })
+        };
+        match input {
+            Sample::Fresh(x) if valid(x) => {
+                self.input.copy_from_slice(x);
+                self.valid_input = true;
+                self.input_age = 0;
+                return InputUse::Fresh;
+            }
+            Sample::Stale(x) if valid(x) && !self.valid_input => {
+                // A repeated reading before any fresh one is still the best known.
+                self.input.copy_from_slice(x);
+                self.valid_input = true;
+                self.input_age = 1;
+            }
+            _ => self.input_age = self.input_age.saturating_add(1),
+        }
+        if self.valid_input && self.input_age <= self.options.input_hold {
+            return InputUse::Held {
+                age: self.input_age,
+            };
+        }
+        match &self.fallback {
+            Some(f) => {
+                self.input.copy_from_slice(f);
+                InputUse::Fallback
+            }
+            None if self.valid_input => InputUse::Fallback,
+            None => InputUse::None,
+        }
+    }
+
+    /// The safe-stop command: `-dx / dt` (the double integrator at rest one
+    /// period later), 0 where `dx` is not finite, clipped to the limit.
+    fn safe_stop(&mut self, plant_state: &[f64], faults: &mut Faults) {
+        let (d, dt) = (self.d, self.dt);
+        for (c, v) in self.command.iter_mut().zip(&plant_state[d..]) {
+            *c = if v.is_finite() { -v / dt } else { 0.0 };
+        }
+        self.clip(faults);
+    }
+
+    fn clip(&mut self, faults: &mut Faults) {
+        let max = self.options.max_command;
+        for c in &mut self.command {
+            if c.abs() > max {
+                *c = c.clamp(-max, max);
+                faults.command_clipped = true;
+            }
+        }
+    }
+
+    /// Filter, predictor, plan and command of one period, with the input in
+    /// `self.input`. `faults` is `None` for [`Self::step`] (strict: an
+    /// observation the filter refuses is an error), else the faults met so
+    /// far (lenient: such an observation is skipped).
+    fn advance(
+        &mut self,
+        observation: Option<&[f64]>,
+        plant_state: &[f64],
+        faults: Option<Faults>,
+    ) -> Result<OnlineStep<'_>, OnlineError> {
+        let step = self.steps;
+        let lenient = faults.is_some();
+        let mut faults = faults.unwrap_or(Faults::NONE);
+        // The filter is unchanged when it refuses an observation (one whose
+        // likelihood is not finite): a lenient step goes on without it.
+        let vanished = match self.filter.step(observation, &self.input) {
+            Ok(now) => {
+                self.h.copy_from_slice(now.h);
+                now.vanished
+            }
+            Err(HsmmError::NonFinite { .. }) if lenient && observation.is_some() => {
+                faults.observation_skipped = true;
+                let now = self.filter.step(None, &self.input)?;
+                self.h.copy_from_slice(now.h);
+                now.vanished
+            }
+            Err(e) => return Err(e.into()),
+        };
         let state = self.follow(self.state, &self.h);
         self.state = Some(state);
         self.steps += 1;
@@ -269,7 +551,7 @@ where
         self.window.push(state);
         let mut predicted = state;
         for _ in 1..self.options.ahead {
-            let next = self.ahead.step(None, input)?;
+            let next = self.ahead.step(None, &self.input)?;
             predicted = follow(self.left_right, Some(predicted), next.h);
             self.window.push(predicted);
         }
@@ -278,7 +560,19 @@ where
         self.reference
             .assign(self.d, self.nb_deriv, reference, plan.position_cov(at)?)?;
         self.tracker.set_reference(&self.reference)?;
-        self.tracker.command(plant_state, &mut self.command)?;
+        if plant_state.iter().all(|v| v.is_finite()) {
+            self.tracker.command(plant_state, &mut self.command)?;
+            if self.command.iter().any(|v| !v.is_finite()) {
+                faults.safe_stop = Some(SafeStop::Command);
+            }
+        } else {
+            faults.safe_stop = Some(SafeStop::PlantState);
+        }
+        if faults.safe_stop.is_some() {
+            self.safe_stop(plant_state, &mut faults);
+        } else {
+            self.clip(&mut faults);
+        }
 
         if self.options.past > 0 {
             if self.past.len() == self.options.past {
@@ -290,10 +584,11 @@ where
             step,
             state,
             h: &self.h,
-            reference,
+            reference: self.planner.last_plan().zeta_row(at)?,
             command: &self.command,
             vanished,
             finished,
+            faults,
         })
     }
 

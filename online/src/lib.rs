@@ -34,6 +34,8 @@
 
 mod controller;
 mod error;
+pub mod fault;
 
 pub use controller::{OnlineController, OnlineOptions, OnlineStep};
 pub use error::OnlineError;
+pub use fault::{Faults, InputUse, SafeStop, Sample};

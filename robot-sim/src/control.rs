@@ -279,15 +279,17 @@ impl Tracker {
     }
 
     /// Runs one model step: holds `nu` for [`Tracker::substeps`] integration
-    /// steps, recomputing the torque from the latest joint readings each step.
+    /// steps, recomputing the torque from the latest finite joint readings
+    /// each step ([`World::measured_finite`]: a NaN reading is held over).
     /// Returns the union of the steps' reports.
     ///
     /// # Errors
-    /// See [`Tracker::torque`] and [`World::step`].
+    /// See [`Tracker::torque`] and [`World::step`]: a command that is not
+    /// finite is refused before any step, so it never reaches the dynamics.
     pub fn advance(&self, world: &mut World, nu: &[f64]) -> Result<StepReport, SimError> {
         let mut report = StepReport::default();
         for _ in 0..self.substeps {
-            let (q, qd) = world.measured();
+            let (q, qd) = world.measured_finite();
             let tau = self.torque(world.arm().model(), q, qd, nu)?;
             let r = world.step(&tau)?;
             report.saturated |= r.saturated;
@@ -498,5 +500,35 @@ mod tests {
         assert!(tracker
             .torque(w.arm().model(), &q0, &q0, &[f64::NAN, 0.0, 0.0])
             .is_err());
+    }
+
+    #[test]
+    fn a_nan_command_never_reaches_the_arm_and_nan_readings_are_held_over() {
+        use crate::faults::{FaultSchedule, FaultWindow, SensorFault};
+        let q0 = Vector7::from([0.0, 0.6, 0.0, 1.7, 0.0, -0.73, 0.4]);
+        let mut w = world(q0, Vector3::zeros());
+        let tracker = Tracker::new(Space::Joint(vec![5, 6]), 0.04, DEFAULT_DT, q0).unwrap();
+        for nu in [[f64::NAN, 0.0], [0.0, f64::INFINITY]] {
+            assert!(tracker.advance(&mut w, &nu).is_err());
+            assert_eq!((w.time(), *w.arm().q()), (0.0, q0), "the arm did not move");
+        }
+        let nan = FaultWindow {
+            fault: SensorFault::JointNan,
+            start: 0.01,
+            end: 0.05,
+        };
+        w.set_faults(FaultSchedule::new(vec![nan]).unwrap());
+        let mut saw_nan = false;
+        for _ in 0..5 {
+            tracker.advance(&mut w, &[0.0, 0.0]).unwrap();
+            saw_nan |= w.time() < 0.05 && w.measured().0[0].is_nan();
+            assert!(w.measured_finite().0.iter().all(|v| v.is_finite()));
+        }
+        assert!(w.measured().0.iter().all(|v| v.is_finite()));
+        assert!(
+            (w.arm().q() - q0).norm() < 1e-3,
+            "held still through the NaN readings"
+        );
+        assert!(saw_nan);
     }
 }

@@ -18,7 +18,9 @@
 //!   joints, a wrist force-torque sensor, 30 Hz motion capture with dropped
 //!   frames, a bottle that pours past its fill level's pouring angle, a
 //!   partner who reaches from their own start to their own handover point
-//!   along minimum-jerk paths and may wait mid-way.
+//!   along minimum-jerk paths and may wait mid-way;
+//!   sensor faults ([`faults`]: dropped, frozen and NaN frames, a lost
+//!   tracker, wrist force spikes, NaN joint readings) from a seeded schedule.
 //! - Demonstrators ([`demonstrator`]: pouring and handover) record each
 //!   demonstration as a [`Table`]: the CSV files that `adhsmm fit` reads
 //!   (SPEC sections 7-8).
@@ -57,6 +59,7 @@ pub mod control;
 pub mod demonstrator;
 pub mod dynamics;
 mod error;
+pub mod faults;
 pub mod human;
 pub mod kinematics;
 pub mod sensors;
@@ -69,6 +72,7 @@ pub use control::{run_closed_loop, Gains, PdController, Space, Trace, Tracker};
 pub use csv_table::Table;
 pub use demonstrator::{HandoverDemo, HandoverDemonstrator, PouringDemo, PouringDemonstrator};
 pub use error::SimError;
+pub use faults::{FaultSchedule, FaultWindow, SensorFault};
 pub use human::{HandPhase, Human, HumanSpec, Speed, Stop};
 pub use wam::{ArmModel, Matrix7, RigidBody, Vector7, NJ};
 pub use world::World;

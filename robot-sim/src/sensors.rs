@@ -6,6 +6,7 @@ use nalgebra::Vector3;
 
 use crate::arm::Arm;
 use crate::error::{finite, non_negative, positive, SimError};
+use crate::faults::{FaultSchedule, SensorFault};
 use crate::kinematics::{link_motions, Frames};
 use crate::wam::{Vector7, NJ};
 
@@ -144,6 +145,20 @@ pub struct MocapFrame {
     pub position: Option<Vector3<f64>>,
 }
 
+/// The state of the hand as motion capture last gave it, for a consumer
+/// that must tell fresh readings from faults.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MocapReading {
+    /// The last frame carried a position that differs from the one before
+    /// (it may hold NaN under a fault).
+    Fresh(Vector3<f64>),
+    /// The last frame repeated the previous position bit for bit (a frozen
+    /// frame; real frames carry noise and never repeat exactly).
+    Repeated(Vector3<f64>),
+    /// The last frame was dropped, or none came yet.
+    Dropped,
+}
+
 /// A marker-based motion-capture system (the paper's OptiTrack at 30 fps).
 ///
 /// Frames come at a fixed rate; each carries the true position plus white
@@ -158,6 +173,7 @@ pub struct MotionCapture {
     next_t: f64,
     dropped_last: bool,
     latest: Option<Vector3<f64>>,
+    reading: MocapReading,
     dropped: usize,
     frames: usize,
 }
@@ -173,6 +189,7 @@ impl MotionCapture {
             next_t: 0.0,
             dropped_last: false,
             latest: None,
+            reading: MocapReading::Dropped,
             dropped: 0,
             frames: 0,
         }
@@ -223,6 +240,22 @@ impl MotionCapture {
         truth: &Vector3<f64>,
         rng: &mut Rng,
     ) -> Result<Option<MocapFrame>, SimError> {
+        self.update_with(t, truth, rng, &FaultSchedule::none())
+    }
+
+    /// [`MotionCapture::update`] under the faults of `faults` active at the
+    /// frame's time: a drop gives no position, a freeze repeats the last
+    /// position received, a NaN fault gives a NaN position.
+    ///
+    /// # Errors
+    /// A non-finite `t` or `truth`.
+    pub fn update_with(
+        &mut self,
+        t: f64,
+        truth: &Vector3<f64>,
+        rng: &mut Rng,
+        faults: &FaultSchedule,
+    ) -> Result<Option<MocapFrame>, SimError> {
         finite("mocap t", t)?;
         crate::error::all_finite("mocap truth", truth.iter())?;
         if t + 1e-12 < self.next_t {
@@ -237,14 +270,35 @@ impl MotionCapture {
             self.drop_prob
         };
         self.dropped_last = rng.uniform() < p_drop;
-        let position = if self.dropped_last {
-            self.dropped += 1;
+        let mut position = if self.dropped_last {
             None
         } else {
-            let p = truth + noise3(rng, self.noise_std);
-            self.latest = Some(p);
-            Some(p)
+            Some(truth + noise3(rng, self.noise_std))
         };
+        if faults.is_active(frame_t, SensorFault::MocapDrop) {
+            position = None;
+        } else if faults.is_active(frame_t, SensorFault::MocapFreeze) && self.latest.is_some() {
+            position = self.latest;
+        } else if faults.is_active(frame_t, SensorFault::MocapNan) {
+            position = Some(Vector3::repeat(f64::NAN));
+        }
+        self.reading = match position {
+            None => {
+                self.dropped += 1;
+                MocapReading::Dropped
+            }
+            Some(p)
+                if self
+                    .latest
+                    .is_some_and(|l| l.iter().zip(&p).all(|(a, b)| a.to_bits() == b.to_bits())) =>
+            {
+                MocapReading::Repeated(p)
+            }
+            Some(p) => MocapReading::Fresh(p),
+        };
+        if position.is_some() {
+            self.latest = position;
+        }
         Ok(Some(MocapFrame {
             t: frame_t,
             position,
@@ -254,6 +308,11 @@ impl MotionCapture {
     /// The last position received (held over dropped frames).
     pub fn latest(&self) -> Option<Vector3<f64>> {
         self.latest
+    }
+
+    /// What the last frame gave.
+    pub fn reading(&self) -> MocapReading {
+        self.reading
     }
 
     /// Frames produced and frames dropped so far.
@@ -305,5 +364,40 @@ mod tests {
         assert!(m.update(f64::NAN, &truth, &mut rng).is_err());
         assert!(MotionCapture::new(0.0, 0.0, 0.0, 0.0).is_err());
         assert!(MotionCapture::new(30.0, 0.0, 1.0, 0.0).is_err());
+    }
+
+    #[test]
+    fn mocap_faults_drop_freeze_and_poison_frames() {
+        use crate::faults::FaultWindow;
+        let w = |fault, start, end| FaultWindow { fault, start, end };
+        let faults = FaultSchedule::new(vec![
+            w(SensorFault::MocapDrop, 1.0, 2.0),
+            w(SensorFault::MocapFreeze, 3.0, 3.5),
+            w(SensorFault::MocapNan, 4.0, 4.05),
+        ])
+        .unwrap();
+        let mut m = MotionCapture::new(30.0, 1e-3, 0.0, 0.0).unwrap();
+        let mut rng = Rng::new(5);
+        let truth = Vector3::new(0.5, 0.0, 1.0);
+        let mut seen = Vec::new();
+        for k in 0..2500 {
+            let t = k as f64 * 0.002;
+            if let Some(f) = m.update_with(t, &truth, &mut rng, &faults).unwrap() {
+                seen.push((f.t, m.reading()));
+            }
+        }
+        for (t, r) in seen {
+            let fresh = matches!(r, MocapReading::Fresh(p) if p.iter().all(|v| v.is_finite()));
+            match t {
+                t if (1.0..2.0).contains(&t) => assert_eq!(r, MocapReading::Dropped, "{t}"),
+                t if (3.0..3.5).contains(&t) => {
+                    assert!(matches!(r, MocapReading::Repeated(_)), "{t}")
+                }
+                t if (4.0..4.05).contains(&t) => {
+                    assert!(matches!(r, MocapReading::Fresh(p) if p.x.is_nan()), "{t}")
+                }
+                t => assert!(fresh, "{t} {r:?}"),
+            }
+        }
     }
 }

@@ -8,6 +8,7 @@ use nalgebra::Vector3;
 use crate::arm::{Arm, StepReport};
 use crate::bottle::Bottle;
 use crate::error::SimError;
+use crate::faults::{FaultSchedule, SensorFault};
 use crate::human::{HandPhase, Human};
 use crate::kinematics::Frames;
 use crate::sensors::{ForceTorqueSensor, JointSensor, MotionCapture, Wrench};
@@ -41,6 +42,9 @@ pub struct World {
     rng: Rng,
     q_meas: Vector7,
     qd_meas: Vector7,
+    q_valid: Vector7,
+    qd_valid: Vector7,
+    faults: FaultSchedule,
 }
 
 impl World {
@@ -68,7 +72,22 @@ impl World {
             rng,
             q_meas,
             qd_meas,
+            q_valid: q_meas,
+            qd_valid: qd_meas,
+            faults: FaultSchedule::none(),
         })
+    }
+
+    /// Injects the sensor faults of `faults` from now on (by simulated
+    /// time): NaN joint readings, wrist force spikes, and motion-capture
+    /// faults of the partner's hand.
+    pub fn set_faults(&mut self, faults: FaultSchedule) {
+        self.faults = faults;
+    }
+
+    /// The fault schedule.
+    pub fn faults(&self) -> &FaultSchedule {
+        &self.faults
     }
 
     /// Replaces the joint sensor.
@@ -119,9 +138,16 @@ impl World {
         self.arm.time()
     }
 
-    /// The joint sensor's latest `(q, qd)` reading.
+    /// The joint sensor's latest `(q, qd)` reading (NaN under a
+    /// [`SensorFault::JointNan`]).
     pub fn measured(&self) -> (&Vector7, &Vector7) {
         (&self.q_meas, &self.qd_meas)
+    }
+
+    /// The latest finite joint reading: [`World::measured`] held over NaN
+    /// readings (what the low-level torque loop uses).
+    pub fn measured_finite(&self) -> (&Vector7, &Vector7) {
+        (&self.q_valid, &self.qd_valid)
     }
 
     /// The bottle in the hand, if any.
@@ -151,7 +177,9 @@ impl World {
 
     /// A reading of the wrist force-torque sensor (frame 7).
     pub fn read_wrench(&mut self) -> Wrench {
-        self.ft_sensor.read(&self.arm, &mut self.rng)
+        let mut w = self.ft_sensor.read(&self.arm, &mut self.rng);
+        w.force.z += self.faults.force_spike(self.arm.time());
+        w
     }
 
     /// The vertical force (base z, up) of a fresh force-torque reading (N).
@@ -189,14 +217,20 @@ impl World {
                 payload_changed = true;
             }
             let truth = *h.position();
-            self.mocap.update(t, &truth, &mut self.rng)?;
+            self.mocap
+                .update_with(t, &truth, &mut self.rng, &self.faults)?;
         }
         if payload_changed {
             self.refresh_payload();
         }
         let (q, qd) = self.joint_sensor.read(&self.arm, &mut self.rng);
-        self.q_meas = q;
-        self.qd_meas = qd;
+        if self.faults.is_active(t, SensorFault::JointNan) {
+            self.q_meas = Vector7::repeat(f64::NAN);
+            self.qd_meas = Vector7::repeat(f64::NAN);
+        } else {
+            (self.q_meas, self.qd_meas) = (q, qd);
+            (self.q_valid, self.qd_valid) = (q, qd);
+        }
         Ok(report)
     }
 }
