@@ -280,18 +280,13 @@ where
     /// [`OnlineError::Dimension`] for bounds of the wrong size,
     /// [`OnlineError::InvalidOption`] for NaN bounds or `low > high`.
     pub fn set_input_range(&mut self, low: &[f64], high: &[f64]) -> Result<(), OnlineError> {
-        for (what, v) in [("input range low", low), ("input range high", high)] {
-            let expected = self.input.len();
-            if v.len() != expected {
-                return Err(OnlineError::Dimension {
-                    step: self.steps,
-                    what,
-                    expected,
-                    found: v.len(),
-                });
-            }
-        }
-        if low.iter().zip(high).any(|(l, h)| l.is_nan() || h.is_nan() || l > h) {
+        self.check_len("input range low", low)?;
+        self.check_len("input range high", high)?;
+        if low
+            .iter()
+            .zip(high)
+            .any(|(l, h)| l.is_nan() || h.is_nan() || l > h)
+        {
             return Err(OnlineError::InvalidOption {
                 name: "input range",
                 reason: "needs low <= high, not NaN",
@@ -301,16 +296,21 @@ where
         Ok(())
     }
 
-    fn check_input(&self, what: &'static str, input: &[f64]) -> Result<(), OnlineError> {
+    fn check_len(&self, what: &'static str, v: &[f64]) -> Result<(), OnlineError> {
         let expected = self.input.len();
-        if input.len() != expected {
+        if v.len() != expected {
             return Err(OnlineError::Dimension {
                 step: self.steps,
                 what,
                 expected,
-                found: input.len(),
+                found: v.len(),
             });
         }
+        Ok(())
+    }
+
+    fn check_input(&self, what: &'static str, input: &[f64]) -> Result<(), OnlineError> {
+        self.check_len(what, input)?;
         if input.iter().any(|v| !v.is_finite()) {
             return Err(OnlineError::NonFinite {
                 step: self.steps,
@@ -596,7 +596,8 @@ where
         follow(self.left_right, last, h)
     }
 
-    /// Steps done.
+    /// Control periods done (those of a [`SafeStop::NoInput`] included,
+    /// which do not step the filter).
     pub fn steps(&self) -> usize {
         self.steps
     }

@@ -5,6 +5,11 @@
 //! receding-horizon retrieval (eq. 19-20), the LQR gains (eq. 21-22) and
 //! the task's natural end; [`OnlineController::step`] turns an input and
 //! the measured plant state into a command without allocating.
+//! [`OnlineController::step_sensed`] takes samples that may be missing,
+//! stale or invalid ([`Sample`]) and applies the fault policy of
+//! [`fault`]: observations skipped, inputs held then replaced by a
+//! fallback, a safe stop for a plant state that is not finite, a command
+//! always finite and within its limit; [`OnlineStep::faults`] says which.
 //!
 //! ```
 //! use duration::{DurationKind, Lognormal};
