@@ -16,7 +16,9 @@
 //!   ([`crate::OnlineController::set_fallback_input`], e.g. the training
 //!   mean: the model's nominal timing) or, without one, stay conditioned on
 //!   the last valid input. With no valid input yet and no fallback, the
-//!   step is a safe stop and the filter waits.
+//!   step is a safe stop and the filter waits: the step reports the last
+//!   state followed (0 before any), the last `h` (the prior before any),
+//!   and a reference at rest at the measured position.
 //! - **Plant state** not finite: the filter and the plan advance, the
 //!   command is a safe stop.
 //! - **Forward variable vanished** (every `alpha_t = 0`): the last `h` is
