@@ -3,7 +3,7 @@
 //! workspace (observations, inputs, states, demonstrations).
 //!
 //! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
-//! the conventions every crate, the CLI and outside tools share.
+//! The conventions every crate, the CLI and outside tools share.
 
 use std::io::Write;
 use std::path::Path;

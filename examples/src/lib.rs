@@ -3,7 +3,7 @@
 //! (see the README's "Architecture"):
 //!
 //! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
-//! the conventions every crate, the CLI and outside tools share.
+//! The conventions every crate, the CLI and outside tools share.
 //!
 //! - [`user_model`]: a user's own emission ([`StudentT`]) and duration
 //!   model ([`DurationTable`]) -> `fit` -> reproduction -> retrieval -> LQR

@@ -4,7 +4,7 @@
 //! `fonts/`), so a figure renders on a machine without system fonts.
 //!
 //! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
-//! the conventions every crate, the CLI and outside tools share.
+//! The conventions every crate, the CLI and outside tools share.
 //!
 //! ```
 //! use figures::{state_color, Ellipse, Figure, Panel, Series};

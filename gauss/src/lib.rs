@@ -1,7 +1,7 @@
 //! Gaussian primitives shared by the ADHSMM crates.
 //!
 //! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
-//! the conventions every crate, the CLI and outside tools share.
+//! The conventions every crate, the CLI and outside tools share.
 //!
 //! - [`Gaussian`]: full-covariance multivariate normal with a Cholesky factor
 //!   (log-density, marginals, conditioning, eq. 7-8 of Rozo et al. 2016);

@@ -3,7 +3,7 @@
 //! learning from demonstrations and the state sequence of a reproduction.
 //!
 //! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
-//! the conventions every crate, the CLI and outside tools share.
+//! The conventions every crate, the CLI and outside tools share.
 //!
 //! One code path serves the three models: [`Hsmm`] is generic over the
 //! [`Emission`] and the [`duration::DurationModel`] (lognormal: HSMM;

@@ -7,7 +7,7 @@
 //! re-planned in place for a new [`Reference`].
 //!
 //! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
-//! the conventions every crate, the CLI and outside tools share.
+//! The conventions every crate, the CLI and outside tools share.
 //!
 //! The DARE is solved by the structured doubling algorithm (SDA, Chu, Fan,
 //! Lin 2005): each step needs one LU factorisation of `I + G H` and doubles

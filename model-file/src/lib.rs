@@ -1,7 +1,7 @@
 //! The model interchange file `adhsmm/1` of the ADHSMM toolkit (conventions section 6).
 //!
 //! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
-//! the conventions every crate, the CLI and outside tools share.
+//! The conventions every crate, the CLI and outside tools share.
 //!
 //! Loading validates everything the conventions list and names the offending field
 //! (`emissions[3].cov: not positive definite`); saving then loading gives

@@ -36,3 +36,43 @@ fn online_steps_do_not_allocate() {
     assert!(states > 0 && nu.iter().all(|v| v.is_finite()));
     assert_eq!(n, 0, "allocations during 299 online steps");
 }
+
+#[test]
+fn faulty_steps_do_not_allocate() {
+    use online::Sample;
+    let model = common::model();
+    let options = OnlineOptions::new(1e-3)
+        .unwrap()
+        .with_window(10, 50)
+        .unwrap()
+        .with_input_hold(3)
+        .with_max_command(1.0)
+        .unwrap();
+    let mut ctrl = OnlineController::new(&model, common::retriever(&model), options).unwrap();
+    ctrl.set_fallback_input(&[0.5, 0.0]).unwrap();
+    ctrl.set_input_range(&[-1.0, -1.0], &[2.0, 1.0]).unwrap();
+    let plant = lqr::DoubleIntegrator::new(3, common::DT).unwrap();
+    let mut xi = [0.0; 6];
+    let mut nu = [0.0; 3];
+    nu.copy_from_slice(ctrl.step(None, &[1.0, 0.0], &xi).unwrap().command);
+    let nan = [f64::NAN; 6];
+    let ((), n) = allocations(|| {
+        for t in 1..300 {
+            let u = [1.0 - t as f64 / 300.0, 0.3 * (t as f64 * 0.1).sin()];
+            let spike = [u[0], 9.0];
+            plant.step(&mut xi, &nu).unwrap();
+            let (input, observation, plant_state) = match t % 7 {
+                0 => (Sample::Missing, Sample::Fresh(&xi), &xi),
+                1 => (Sample::Fresh(&spike), Sample::Missing, &xi),
+                2 => (Sample::Stale(&u), Sample::Fresh(&nan), &nan),
+                _ => (Sample::Fresh(&u), Sample::Stale(&xi), &xi),
+            };
+            let step = ctrl
+                .step_sensed(Some(observation), input, plant_state)
+                .unwrap();
+            nu.copy_from_slice(step.command);
+        }
+    });
+    assert!(nu.iter().all(|v| v.is_finite()));
+    assert_eq!(n, 0, "allocations during 299 faulty steps");
+}

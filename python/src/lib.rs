@@ -6,7 +6,7 @@
 //! Long computations run without the GIL.
 //!
 //! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
-//! the conventions every crate, the CLI and outside tools share.
+//! The conventions every crate, the CLI and outside tools share.
 
 use adhsmm_cli::{durations, fit, forward, gains, reproduce, retrieve, states, CliError, Inputs};
 use csv_table::{CsvError, Table};

@@ -2,7 +2,7 @@
 //! shared helpers.
 //!
 //! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
-//! the conventions every crate, the CLI and outside tools share.
+//! The conventions every crate, the CLI and outside tools share.
 
 use std::path::PathBuf;
 

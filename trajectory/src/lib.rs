@@ -4,7 +4,7 @@
 //! system (footnote 5; `Phi' W Phi` is never formed) and selected inversion.
 //!
 //! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
-//! the conventions every crate, the CLI and outside tools share.
+//! The conventions every crate, the CLI and outside tools share.
 //!
 //! - [`Phi`]: the operator of eq. (12)-(14) with the conventions' border rule;
 //! - [`Retriever`]: built once from the emissions, it solves eq. (19)-(20)
