@@ -42,3 +42,33 @@ impl CliError {
         CliError::Input(msg.into())
     }
 }
+
+/// Longest message printed on standard error, in characters.
+const MAX_MESSAGE: usize = 200;
+
+/// Longest word kept whole in a message (a value echoed from a file).
+const MAX_WORD: usize = 48;
+
+/// A message as one line of at most [`MAX_MESSAGE`] characters: control
+/// characters escaped (`\n` in a path), long words shortened with their
+/// length, then the whole cut with its length.
+pub fn printable(msg: &str) -> String {
+    let mut escaped = String::with_capacity(msg.len());
+    for c in msg.chars() {
+        if c.is_control() {
+            escaped.extend(c.escape_default());
+        } else {
+            escaped.push(c);
+        }
+    }
+    let shorten = |s: &str, keep: usize| -> String {
+        let n = s.chars().count();
+        if n <= keep + 16 {
+            return s.to_string();
+        }
+        let head: String = s.chars().take(keep).collect();
+        format!("{head}... ({n} characters)")
+    };
+    let words: Vec<String> = escaped.split(' ').map(|w| shorten(w, MAX_WORD)).collect();
+    shorten(&words.join(" "), MAX_MESSAGE - 24)
+}

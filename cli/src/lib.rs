@@ -15,6 +15,6 @@ pub mod reproduce;
 pub mod retrieve;
 pub mod states;
 
-pub use error::CliError;
+pub use error::{printable, CliError};
 pub use inputs::Inputs;
 pub use output::Csv;

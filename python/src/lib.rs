@@ -24,8 +24,10 @@ mod online;
 type Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 type Vector<'py> = Bound<'py, PyArray1<f64>>;
 
+/// A `ValueError` with the message the CLI would print (one line, control
+/// characters escaped, long words and the whole shortened with their length).
 fn value_error(e: impl std::fmt::Display) -> PyErr {
-    PyValueError::new_err(e.to_string())
+    PyValueError::new_err(adhsmm_cli::printable(&e.to_string()))
 }
 
 /// `obj` as a float64 array: its values in row-major order and its shape.

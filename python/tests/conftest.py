@@ -66,7 +66,27 @@ class Cli:
         lines = err.strip().splitlines()
         assert len(lines) == 1, err
         assert lines[0].startswith("adhsmm: ")
-        return lines[0][len("adhsmm: "):]
+        return Printed(lines[0][len("adhsmm: "):])
+
+
+# The CLI prints a word longer than 64 characters (a long path) as its first
+# 48 characters, "...", and its length (adhsmm_cli::printable).
+LONG_WORD, KEPT = 64, 48
+
+
+class Printed(str):
+    """A message as the CLI printed it: `replace(path, name)` also replaces
+    the shortened form in which a long path was printed (alone or followed
+    by a colon), so that a message about a file can be compared with the
+    Python one about the argument."""
+
+    def replace(self, old, new, count=-1):
+        out = str(self)
+        for suffix in (":", ""):
+            word = old + suffix
+            if len(word) > LONG_WORD:
+                out = out.replace(f"{word[:KEPT]}... ({len(word)} characters)", new + suffix)
+        return Printed(str.replace(out, old, new, count))
 
 
 @pytest.fixture(scope="session")
