@@ -277,14 +277,7 @@ pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
         },
         var_floor: options.duration_var_floor,
     };
-    let durations = samples
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            D::fit_visits(s, m, &duration_options)
-                .map_err(|source| HsmmError::DurationFit { state: i, source })
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let durations = fit_durations::<D>(&samples, m, &duration_options)?;
     let visit_counts: Vec<usize> = samples.iter().map(|s| s.len()).collect();
     let mut hsmm = Hsmm::new(prior, counts, hmm.emissions().to_vec(), durations)?;
     let mut report = TrainingReport {
@@ -330,14 +323,7 @@ pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
             let labels = initial_labels(&obs, &all, options, r)?;
             let emissions = label_emissions::<E>(&labels, &all, &emission_prior, k)?;
             let (prior, counts, samples) = segment_statistics(k, &labels, recordings)?;
-            let durations = samples
-                .iter()
-                .enumerate()
-                .map(|(i, s)| {
-                    D::fit_visits(s, m, &duration_options)
-                        .map_err(|source| HsmmError::DurationFit { state: i, source })
-                })
-                .collect::<Result<Vec<_>, _>>()?;
+            let durations = fit_durations::<D>(&samples, m, &duration_options)?;
             Hsmm::new(prior, counts, emissions, durations)
         });
         let starts = starts.map(|s| s.and_then(cast::<_, Adhsmm>));
@@ -584,4 +570,20 @@ fn initial_hmm<E: FitEmission>(
         }
     };
     Hmm::new(prior, transition, emissions)
+}
+
+/// Each state's duration model fitted to its visits' `[u, log d]` samples.
+fn fit_durations<D: FitDuration>(
+    samples: &[Vec<Vec<f64>>],
+    input_dim: usize,
+    options: &DurationFitOptions,
+) -> Result<Vec<D>, HsmmError> {
+    samples
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            D::fit_visits(s, input_dim, options)
+                .map_err(|source| HsmmError::DurationFit { state: i, source })
+        })
+        .collect()
 }
