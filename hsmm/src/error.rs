@@ -84,3 +84,23 @@ pub enum HsmmError {
     #[error("{0}")]
     Length(String),
 }
+
+/// Checks that `row` has `expected` finite values; `what` names it in the
+/// error (formatted only on failure, so that an online step stays cheap).
+pub(crate) fn check_row(
+    row: &[f64],
+    expected: usize,
+    what: impl Fn() -> String,
+) -> Result<(), HsmmError> {
+    if row.len() != expected {
+        return Err(HsmmError::Dimension {
+            what: what(),
+            expected,
+            found: row.len(),
+        });
+    }
+    if row.iter().any(|v| !v.is_finite()) {
+        return Err(HsmmError::NonFinite { what: what() });
+    }
+    Ok(())
+}

@@ -1,4 +1,5 @@
 //! The online forward filter: one step of eq. (3) per call (conventions section 3).
+use crate::error::check_row;
 use crate::forward::{Kernel, Recursion};
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
@@ -175,19 +176,9 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
             });
         }
         if let Some(x) = observation {
-            let e = self.model.emission_dim();
-            if x.len() != e {
-                return Err(HsmmError::Dimension {
-                    what: format!("step {t}: observation"),
-                    expected: e,
-                    found: x.len(),
-                });
-            }
-            if x.iter().any(|v| !v.is_finite()) {
-                return Err(HsmmError::NonFinite {
-                    what: format!("step {t}: observation"),
-                });
-            }
+            check_row(x, self.model.emission_dim(), || {
+                format!("step {t}: observation")
+            })?;
             for (i, (l, em)) in self
                 .log_emission
                 .iter_mut()

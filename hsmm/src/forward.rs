@@ -1,6 +1,7 @@
 //! The forward variable of the HSMM, eq. (2)-(3) as conventions section 3 states
 //! it: the recursion itself (`Recursion::advance`) and the batch API
 //! ([`forward`], [`forward_rows`]), which is the online [`Filter`] run T times.
+use crate::error::check_row;
 use crate::filter::Filter;
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
@@ -41,18 +42,7 @@ impl<'a> Inputs<'a> {
         }
         if input_dim > 0 {
             for (t, r) in rows.iter().enumerate() {
-                if r.len() != input_dim {
-                    return Err(HsmmError::Dimension {
-                        what: format!("input row {t}"),
-                        expected: input_dim,
-                        found: r.len(),
-                    });
-                }
-                if r.iter().any(|x| !x.is_finite()) {
-                    return Err(HsmmError::NonFinite {
-                        what: format!("input row {t}"),
-                    });
-                }
+                check_row(r, input_dim, || format!("input row {t}"))?;
             }
         }
         Ok(match rows {

@@ -1,6 +1,7 @@
 //! The hidden Markov model (Rozo et al. 2016, section 3.1, eq. 1): forward-
 //! backward in log space, Viterbi, Baum-Welch with the topology fixed (a zero
 //! transition stays zero), and its view as an HSMM with geometric durations.
+use crate::error::check_row;
 use crate::{Emission, FitEmission, Hsmm, HsmmError};
 use duration::geometric::Geometric;
 use gauss::log_sum_exp;
@@ -111,18 +112,7 @@ impl<E: Emission> Hmm<E> {
         let e = self.emissions[0].emission_dim();
         let mut out = Vec::with_capacity(obs.len() * self.num_states());
         for (t, x) in obs.iter().enumerate() {
-            if x.len() != e {
-                return Err(HsmmError::Dimension {
-                    what: format!("observation {t}"),
-                    expected: e,
-                    found: x.len(),
-                });
-            }
-            if x.iter().any(|v| !v.is_finite()) {
-                return Err(HsmmError::NonFinite {
-                    what: format!("observation {t}"),
-                });
-            }
+            check_row(x, e, || format!("observation {t}"))?;
             out.extend(self.emissions.iter().map(|m| m.log_likelihood(x)));
         }
         Ok(out)
