@@ -30,6 +30,12 @@ pub trait DurationDistribution {
         n.max(1)
     }
 
+    /// Whether the model was conditioned on an input clamped to its learned
+    /// range ([`crate::LearnedRange`]) rather than on the input given.
+    fn clamped(&self) -> bool {
+        false
+    }
+
     /// The table of eq. (3)'s sum over d: `out[j] = self.log_weight(j + 1)`,
     /// bit for bit. Implementors may override it for speed.
     fn fill_log_weights(&self, out: &mut [f64]) {
@@ -57,6 +63,7 @@ pub struct LogDuration {
     dmax: usize,
     dmax_exact: f64,
     log_norm: f64,
+    clamped: bool,
 }
 
 impl LogDuration {
@@ -93,7 +100,16 @@ impl LogDuration {
             dmax: raw as usize,
             dmax_exact: raw,
             log_norm: -0.5 * (LN_2PI + var.ln()),
+            clamped: false,
         })
+    }
+
+    /// The same distribution, marked as conditioned on a clamped input.
+    pub(crate) fn with_clamped(self) -> Self {
+        LogDuration {
+            clamped: true,
+            ..self
+        }
     }
 
     /// Mean of `log d`.
@@ -123,6 +139,10 @@ impl LogDuration {
 impl DurationDistribution for LogDuration {
     fn dmax(&self) -> usize {
         self.dmax
+    }
+
+    fn clamped(&self) -> bool {
+        self.clamped
     }
 
     /// The median duration in whole steps, `max(1, round(exp(mu)))`

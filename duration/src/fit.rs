@@ -2,7 +2,7 @@
 //! section 4): the visits of the Viterbi segmentation, each as
 //! `[u averaged over the visit, ln(visit length)]`.
 use crate::geometric::Geometric;
-use crate::{DurationError, DurationKind, DurationModel, GmmDuration, Lognormal};
+use crate::{DurationError, DurationKind, DurationModel, GmmDuration, LearnedRange, Lognormal};
 use gauss::{EmOptions, Gaussian, Gmm};
 
 /// Options of every state's duration fit.
@@ -32,7 +32,7 @@ pub trait FitDuration: DurationModel + Sized {
 
 impl FitDuration for Lognormal {
     /// Mean and variance of `ln d` ([`Lognormal::fit`]), the variance raised
-    /// to the floor. Any input is ignored.
+    /// to the floor, and the visits' range of `ln d`. Any input is ignored.
     fn fit_visits(
         visits: &[Vec<f64>],
         input_dim: usize,
@@ -40,14 +40,17 @@ impl FitDuration for Lognormal {
     ) -> Result<Self, DurationError> {
         let logs: Vec<f64> = visits.iter().map(|s| s[input_dim]).collect();
         let ln = Lognormal::fit(&logs, &options.em)?;
-        Lognormal::new(ln.mu(), ln.var().max(options.var_floor))
+        let ln = Lognormal::new(ln.mu(), ln.var().max(options.var_floor))?;
+        let logs: Vec<Vec<f64>> = logs.into_iter().map(|x| vec![x]).collect();
+        with_range(ln, &logs, 0, Lognormal::with_learned_range)
     }
 }
 
 impl FitDuration for GmmDuration {
     /// A GMM over `[u, log d]` by EM ([`GmmDuration::fit`]); where a
     /// component's conditional variance of `log d` given `u` is below the
-    /// floor, its `log d` variance is raised by the difference.
+    /// floor, its `log d` variance is raised by the difference. The model
+    /// records the visits' [`LearnedRange`].
     fn fit_visits(
         visits: &[Vec<f64>],
         input_dim: usize,
@@ -71,7 +74,21 @@ impl FitDuration for GmmDuration {
             }
             comps.push(Gaussian::new(c.mean().clone(), cov)?);
         }
-        GmmDuration::new(Gmm::new(g.gmm().weights().to_vec(), comps)?)
+        let g = GmmDuration::new(Gmm::new(g.gmm().weights().to_vec(), comps)?)?;
+        with_range(g, visits, m, GmmDuration::with_learned_range)
+    }
+}
+
+/// `model` with the [`LearnedRange`] of `visits` when they have one.
+fn with_range<M>(
+    model: M,
+    visits: &[Vec<f64>],
+    input_dim: usize,
+    set: impl FnOnce(M, LearnedRange) -> Result<M, DurationError>,
+) -> Result<M, DurationError> {
+    match LearnedRange::of_visits(visits, input_dim) {
+        Some(range) => set(model, range),
+        None => Ok(model),
     }
 }
 
@@ -136,10 +153,46 @@ mod tests {
     }
 
     #[test]
+    fn gmm_fit_records_its_range_and_clamps_far_inputs() {
+        // Visits of 10 + 2u steps for u in 5..=16.
+        let visits: Vec<Vec<f64>> = (0..12)
+            .map(|i| {
+                let u = 5.0 + i as f64;
+                vec![u, (10.0 + 2.0 * u).ln() + 0.01 * (i % 3) as f64]
+            })
+            .collect();
+        let g = GmmDuration::fit_visits(&visits, 1, &options()).unwrap();
+        let r = g.learned_range().unwrap();
+        assert_eq!(r.input(), &[[5.0, 16.0]]);
+        assert_eq!(r.log_d(), [20f64.ln(), 42f64.ln() + 0.02]);
+        let inside = g.condition(&[16.0]).unwrap();
+        let edge = g.condition(&[16.0 + 5.5]).unwrap();
+        assert!(!inside.clamped() && !edge.clamped());
+        // Beyond the margin the input is clamped: the same distribution
+        // as at the bound, and it says so.
+        for far in [22.0, 1e6, 1e300] {
+            let d = g.condition(&[far]).unwrap();
+            assert!(d.clamped());
+            assert_eq!(
+                (d.mu(), d.var(), d.dmax()),
+                (edge.mu(), edge.var(), edge.dmax())
+            );
+        }
+        assert!(g.condition(&[-1e300]).unwrap().clamped());
+        // Without the range, GMR extrapolates (and overflows far away).
+        let bare = GmmDuration::new(g.gmm().clone()).unwrap();
+        assert!(bare
+            .condition(&[100.0])
+            .is_ok_and(|d| !d.clamped() && d.mu() > edge.mu()));
+        assert!(bare.condition(&[1e300]).is_err());
+    }
+
+    #[test]
     fn lognormal_fit_floors_the_variance() {
         let visits = vec![vec![2.0], vec![2.0]];
         let l = Lognormal::fit_visits(&visits, 0, &options()).unwrap();
         assert!((l.mu() - 2.0).abs() < 1e-12 && l.var() >= 1e-2);
+        assert_eq!(l.learned_range().map(|r| r.log_d()), Some([2.0, 2.0]));
         let k = DurationKind::fit_visits(&visits, 0, &options()).unwrap();
         assert_eq!(k, DurationKind::Lognormal(l));
     }

@@ -3,7 +3,7 @@
 
 use crate::distribution::LogDuration;
 use crate::model::DurationModel;
-use crate::DurationError;
+use crate::{DurationError, LearnedRange};
 use gauss::{EmOptions, Gmm, Gmr};
 
 /// `P(log d | u)` from a GMM over `[u, log d]` (input first, log-duration
@@ -12,6 +12,7 @@ use gauss::{EmOptions, Gmm, Gmr};
 pub struct GmmDuration {
     gmm: Gmm,
     gmr: Gmr,
+    range: Option<LearnedRange>,
 }
 
 impl GmmDuration {
@@ -23,7 +24,33 @@ impl GmmDuration {
     pub fn new(gmm: Gmm) -> Result<Self, DurationError> {
         let input_dim = gmm.dim().saturating_sub(1);
         let gmr = Gmr::new(&gmm, input_dim)?;
-        Ok(GmmDuration { gmm, gmr })
+        Ok(GmmDuration {
+            gmm,
+            gmr,
+            range: None,
+        })
+    }
+
+    /// This model with the range of its training visits: conditioning then
+    /// clamps the input to [`LearnedRange::input_bounds`] first.
+    ///
+    /// # Errors
+    /// [`DurationError::InputDimension`] when the range has not `input_dim`
+    /// input entries.
+    pub fn with_learned_range(mut self, range: LearnedRange) -> Result<Self, DurationError> {
+        if range.input().len() != self.input_dim() {
+            return Err(DurationError::InputDimension {
+                expected: self.input_dim(),
+                found: range.input().len(),
+            });
+        }
+        self.range = Some(range);
+        Ok(self)
+    }
+
+    /// The range of the training visits, if known.
+    pub fn learned_range(&self) -> Option<&LearnedRange> {
+        self.range.as_ref()
     }
 
     /// The joint mixture over `[u, log d]`, exactly as given.
@@ -62,7 +89,9 @@ impl DurationModel for GmmDuration {
         self.gmr.input_dim()
     }
 
-    /// `N(mu_hat, var_hat)` of eq. (5)-(6), responsibilities of eq. (9) in log space.
+    /// `N(mu_hat, var_hat)` of eq. (5)-(6), responsibilities of eq. (9) in
+    /// log space; with a [`LearnedRange`], at the input clamped to its
+    /// bounds (the distribution then says [`LogDuration::clamped`]).
     fn condition(&self, u: &[f64]) -> Result<LogDuration, DurationError> {
         let m = self.gmr.input_dim();
         if u.len() < m {
@@ -75,12 +104,33 @@ impl DurationModel for GmmDuration {
         if u.iter().any(|x| !x.is_finite()) {
             return Err(DurationError::NonFiniteInput);
         }
-        let (mu, var) = self.gmr.condition_scalar(u)?;
+        // The clamped input, on the stack for up to 8 values (an online
+        // step allocates nothing).
+        let (mut small, mut large) = ([0.0; 8], Vec::new());
+        let clamped = match &self.range {
+            Some(r) if r.outside(u).is_some() => {
+                let buf = if m <= small.len() {
+                    &mut small[..m]
+                } else {
+                    large.resize(m, 0.0);
+                    &mut large[..]
+                };
+                r.clamp_into(u, buf);
+                Some(&*buf)
+            }
+            _ => None,
+        };
+        let (mu, var) = self.gmr.condition_scalar(clamped.unwrap_or(u))?;
         if !(mu.is_finite() && var.is_finite()) {
             return Err(DurationError::InputTooFar {
                 input: format!("{u:?}"),
             });
         }
-        LogDuration::new(mu, var)
+        let d = LogDuration::new(mu, var)?;
+        Ok(if clamped.is_some() {
+            d.with_clamped()
+        } else {
+            d
+        })
     }
 }

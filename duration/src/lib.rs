@@ -33,6 +33,7 @@ mod lognormal;
 mod model;
 #[cfg(any(test, feature = "proptest-support"))]
 pub mod proptest;
+mod range;
 
 pub use distribution::{DurationDistribution, LogDuration};
 pub use error::DurationError;
@@ -41,6 +42,7 @@ pub use geometric::{Geometric, GeometricDistribution};
 pub use gmm::GmmDuration;
 pub use lognormal::Lognormal;
 pub use model::{DurationKind, DurationModel};
+pub use range::{LearnedRange, RANGE_MARGIN};
 
 /// Largest `dmax` a forward variable may allocate for, in time steps (10^7:
 /// over four days at the demonstration rate of 0.04 s). The distributions

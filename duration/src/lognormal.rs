@@ -2,13 +2,14 @@
 
 use crate::distribution::LogDuration;
 use crate::model::DurationModel;
-use crate::DurationError;
+use crate::{DurationError, LearnedRange};
 use gauss::{EmOptions, Gmm};
 
 /// `log d ~ N(mu, var)` (the HSMM of eq. 2; conventions section 2 `lognormal`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Lognormal {
     distribution: LogDuration,
+    range: Option<LearnedRange>,
 }
 
 impl Lognormal {
@@ -19,7 +20,29 @@ impl Lognormal {
     pub fn new(mu: f64, var: f64) -> Result<Self, DurationError> {
         Ok(Lognormal {
             distribution: LogDuration::new(mu, var)?,
+            range: None,
         })
+    }
+
+    /// This model with the range of its training visits' `log d` (a record
+    /// only: the model reads no input, so nothing is clamped).
+    ///
+    /// # Errors
+    /// [`DurationError::InputDimension`] when the range has input entries.
+    pub fn with_learned_range(mut self, range: LearnedRange) -> Result<Self, DurationError> {
+        if !range.input().is_empty() {
+            return Err(DurationError::InputDimension {
+                expected: 0,
+                found: range.input().len(),
+            });
+        }
+        self.range = Some(range);
+        Ok(self)
+    }
+
+    /// The range of the training visits, if known.
+    pub fn learned_range(&self) -> Option<&LearnedRange> {
+        self.range.as_ref()
     }
 
     /// Mean of `log d`.

@@ -3,7 +3,7 @@
 use crate::distribution::{DurationDistribution, LogDuration};
 use crate::gmm::GmmDuration;
 use crate::lognormal::Lognormal;
-use crate::DurationError;
+use crate::{DurationError, LearnedRange};
 
 /// A state's duration model: conditioned on the input `u_t`, a distribution
 /// over the number of steps spent in the state.
@@ -31,6 +31,16 @@ pub enum DurationKind {
     Lognormal(Lognormal),
     /// A GMM over `[u, log d]` conditioned on `u` (eq. 5-9).
     Gmm(GmmDuration),
+}
+
+impl DurationKind {
+    /// The range of the training visits, if the model records it.
+    pub fn learned_range(&self) -> Option<&LearnedRange> {
+        match self {
+            DurationKind::Lognormal(m) => m.learned_range(),
+            DurationKind::Gmm(m) => m.learned_range(),
+        }
+    }
 }
 
 impl From<Lognormal> for DurationKind {
