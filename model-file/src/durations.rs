@@ -2,7 +2,7 @@
 //! is written and read.
 use crate::read::{array, gaussian, get, integer, join, matrix, number, object, vector};
 use crate::ModelError;
-use duration::{DurationKind, DurationModel, Geometric, GmmDuration, Lognormal};
+use duration::{DurationKind, DurationModel, Geometric, GmmDuration, LearnedRange, Lognormal};
 use gauss::{check_simplex, Gmm, SimplexError};
 use serde_json::Value;
 
@@ -23,17 +23,77 @@ fn numbers(v: &[f64]) -> Value {
     Value::Array(v.iter().map(|&x| Value::from(x)).collect())
 }
 
+/// `learned_range` (beyond the contract): `{"log_d": [min, max]}`, and for a
+/// `gmm` `"input": [[min, max], ...]`, one pair per input value.
+fn range_field(range: &LearnedRange, with_input: bool) -> (&'static str, Value) {
+    let mut obj = serde_json::Map::new();
+    obj.insert("log_d".into(), numbers(&range.log_d()));
+    if with_input {
+        let pairs = range.input().iter().map(|p| numbers(p)).collect();
+        obj.insert("input".into(), Value::Array(pairs));
+    }
+    ("learned_range", Value::Object(obj))
+}
+
+/// Parses the optional `learned_range` of `durations[i]` with `input_dim`
+/// input pairs (none for a lognormal).
+fn parse_range(
+    obj: &serde_json::Map<String, Value>,
+    path: &str,
+    input_dim: usize,
+) -> Result<Option<LearnedRange>, ModelError> {
+    let Some(v) = obj.get("learned_range") else {
+        return Ok(None);
+    };
+    let path = join(path, "learned_range");
+    let r = object(v, &path)?;
+    let pair = |v: &Value, p: &str| -> Result<[f64; 2], ModelError> {
+        let x = vector(v, p, Some(2))?;
+        if x[0] > x[1] {
+            return Err(ModelError::field(p, "min above max"));
+        }
+        Ok([x[0], x[1]])
+    };
+    let log_d = pair(get(r, &path, "log_d")?, &join(&path, "log_d"))?;
+    let input_path = join(&path, "input");
+    let input = match (r.get("input"), input_dim) {
+        (None, 0) => Vec::new(),
+        (None, _) => return Err(ModelError::field(input_path, "missing")),
+        (Some(v), m) => {
+            let a = array(v, &input_path)?;
+            if a.len() != m {
+                let reason = match m {
+                    0 => format!("{} entries, but a lognormal reads no input", a.len()),
+                    m => format!("{} entries, expected {m} (input_dim)", a.len()),
+                };
+                return Err(ModelError::field(input_path, reason));
+            }
+            a.iter()
+                .enumerate()
+                .map(|(j, v)| pair(v, &format!("{input_path}[{j}]")))
+                .collect::<Result<_, _>>()?
+        }
+    };
+    LearnedRange::new(log_d, input)
+        .map(Some)
+        .map_err(|e| ModelError::field(path, e.to_string()))
+}
+
 impl FileDuration for DurationKind {
     fn fields(&self) -> Vec<(&'static str, Value)> {
         match self {
-            DurationKind::Lognormal(l) => vec![
-                ("type", Value::from("lognormal")),
-                ("mu", Value::from(l.mu())),
-                ("var", Value::from(l.var())),
-            ],
+            DurationKind::Lognormal(l) => {
+                let mut fields = vec![
+                    ("type", Value::from("lognormal")),
+                    ("mu", Value::from(l.mu())),
+                    ("var", Value::from(l.var())),
+                ];
+                fields.extend(l.learned_range().map(|r| range_field(r, false)));
+                fields
+            }
             DurationKind::Gmm(g) => {
                 let comps = g.gmm().components();
-                vec![
+                let mut fields = vec![
                     ("type", Value::from("gmm")),
                     ("input_dim", Value::from(g.input_dim())),
                     ("weights", numbers(g.gmm().weights())),
@@ -63,7 +123,9 @@ impl FileDuration for DurationKind {
                                 .collect(),
                         ),
                     ),
-                ]
+                ];
+                fields.extend(g.learned_range().map(|r| range_field(r, true)));
+                fields
             }
         }
     }
@@ -81,9 +143,15 @@ impl FileDuration for DurationKind {
                         format!("{var} is not positive"),
                     ));
                 }
-                Lognormal::new(mu, var)
-                    .map(DurationKind::from)
-                    .map_err(|e| ModelError::field(path, e.to_string()))
+                let range = parse_range(obj, path, 0)?;
+                let ln =
+                    Lognormal::new(mu, var).map_err(|e| ModelError::field(path, e.to_string()))?;
+                match range {
+                    Some(r) => ln.with_learned_range(r),
+                    None => Ok(ln),
+                }
+                .map(DurationKind::from)
+                .map_err(|e| ModelError::field(join(path, "learned_range"), e.to_string()))
             }
             Some("gmm") => {
                 let input_dim = integer(get(obj, path, "input_dim")?, &join(path, "input_dim"))?;
@@ -128,9 +196,15 @@ impl FileDuration for DurationKind {
                 }
                 let gmm = Gmm::new(weights, comps)
                     .map_err(|e| ModelError::field(join(path, "weights"), e.to_string()))?;
-                GmmDuration::new(gmm)
-                    .map(DurationKind::from)
-                    .map_err(|e| ModelError::field(covs_path, e.to_string()))
+                let range = parse_range(obj, path, input_dim)?;
+                let g = GmmDuration::new(gmm)
+                    .map_err(|e| ModelError::field(covs_path, e.to_string()))?;
+                match range {
+                    Some(r) => g.with_learned_range(r),
+                    None => Ok(g),
+                }
+                .map(DurationKind::from)
+                .map_err(|e| ModelError::field(join(path, "learned_range"), e.to_string()))
             }
             _ => Err(ModelError::field(
                 join(path, "type"),

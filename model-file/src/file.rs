@@ -149,6 +149,7 @@ mod tests {
     use nalgebra::DMatrix;
     use proptest::collection::vec;
     use proptest::prelude::*;
+    use serde_json::json;
 
     const EXAMPLE: &str = r#"{
       "format": "adhsmm/1", "nb_deriv": 2, "dt": 0.04,
@@ -289,6 +290,61 @@ mod tests {
         );
         // A final state may have an all-zero row anywhere; extra fields anywhere are ignored.
         assert!(with(|v| v["emissions"][0]["note"] = "x".into()).is_ok());
+    }
+
+    #[test]
+    fn learned_ranges_round_trip_and_are_checked() {
+        let range = json!({"log_d": [1.8, 2.4], "input": [[11.0, 14.0]]});
+        let file = with(|v| {
+            v["durations"][0]["learned_range"] = json!({"log_d": [2.0, 2.6]});
+            v["durations"][1]["learned_range"] = range.clone();
+        })
+        .unwrap();
+        let d = file.model.durations();
+        assert_eq!(d[0].learned_range().map(|r| r.log_d()), Some([2.0, 2.6]));
+        assert_eq!(d[1].learned_range().unwrap().input(), &[[11.0, 14.0]]);
+        let text = file.to_json();
+        assert!(
+            text.contains(
+                r#""learned_range": {
+        "input": [
+          [11.0, 14.0]
+        ],
+        "log_d": [1.8, 2.4]
+      }"#
+            ),
+            "{text}"
+        );
+        assert_eq!(AdhsmmFile::from_json(&text).unwrap(), file);
+        // Without the field, the file writes back as before.
+        let plain = AdhsmmFile::from_json(EXAMPLE).unwrap();
+        assert!(plain
+            .model
+            .durations()
+            .iter()
+            .all(|d| d.learned_range().is_none()));
+        assert!(!plain.to_json().contains("learned_range"));
+        let bad = |r: Value| err(|v| v["durations"][1]["learned_range"] = r);
+        assert_eq!(
+            bad(json!({"log_d": [2.4, 1.8], "input": [[11.0, 14.0]]})),
+            "durations[1].learned_range.log_d: min above max"
+        );
+        assert_eq!(
+            bad(json!({"log_d": [1.8, 2.4]})),
+            "durations[1].learned_range.input: missing"
+        );
+        assert_eq!(
+            bad(json!({"log_d": [1.8, 2.4], "input": []})),
+            "durations[1].learned_range.input: 0 entries, expected 1 (input_dim)"
+        );
+        assert_eq!(
+            bad(json!({"log_d": [1.8], "input": [[11.0, 14.0]]})),
+            "durations[1].learned_range.log_d: 1 values, expected 2"
+        );
+        assert_eq!(
+            err(|v| v["durations"][0]["learned_range"] = range.clone()),
+            "durations[0].learned_range.input: 1 entries, but a lognormal reads no input"
+        );
     }
 
     #[test]

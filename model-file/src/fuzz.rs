@@ -11,7 +11,8 @@ const EXAMPLE: &str = r#"{"format": "adhsmm/1", "nb_deriv": 2, "dt": 0.04,
                 {"mean": [0.5, 0.1], "cov": [[0.02, 0.001], [0.001, 0.02]]}],
   "durations": [{"type": "lognormal", "mu": 2.3, "var": 0.05},
                 {"type": "gmm", "input_dim": 1, "weights": [1.0],
-                 "means": [[12.5, 2.1]], "covs": [[[0.4, 0.02], [0.02, 0.03]]]}]}"#;
+                 "means": [[12.5, 2.1]], "covs": [[[0.4, 0.02], [0.02, 0.03]]],
+                 "learned_range": {"log_d": [1.8, 2.4], "input": [[11.0, 14.0]]}}]}"#;
 
 /// Numbers a hostile file might hold.
 const EXTREMES: [&str; 14] = [
