@@ -17,6 +17,9 @@ pub struct FilterStep<'a> {
     pub h: &'a [f64],
     /// Every `alpha_t` is 0: the sequence has outrun every state's `dmax`.
     pub vanished: bool,
+    /// Some state's duration was conditioned on the input clamped to its
+    /// learned range (`durations()[i].clamped()` says which).
+    pub clamped: bool,
 }
 
 /// The forward variable of eq. (3) computed online, step by step.
@@ -246,6 +249,7 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
         Ok(FilterStep {
             h: rec.h(),
             vanished,
+            clamped: self.durations.iter().any(DurationDistribution::clamped),
         })
     }
 

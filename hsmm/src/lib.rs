@@ -42,6 +42,7 @@ mod filter;
 mod forward;
 mod hmm;
 pub mod learn;
+mod learned;
 mod reproduce;
 mod segment;
 mod semi_markov;
@@ -57,6 +58,7 @@ pub use learn::{
     TrainingReport, Visit, DURATION_VAR_MAX, FIT_METHOD, FIT_METHOD_SEMI_MARKOV, OBJECTIVE,
     START_ITERATIONS,
 };
+pub use learned::with_learned_ranges;
 pub use reproduce::{
     most_likely_state, reproduction_states, reproduction_states_within, End, NaturalEnd,
     Reproduction, MAX_NATURAL_STEPS,

@@ -128,6 +128,9 @@ pub struct OnlineStep<'a> {
     pub vanished: bool,
     /// The task's natural end is reached at this step (conventions section 8).
     pub finished: bool,
+    /// A state's duration was conditioned on the input clamped to its
+    /// learned range ([`hsmm::FilterStep::clamped`]).
+    pub clamped: bool,
     /// The sensor faults met and what was done ([`crate::fault`]); always
     /// [`Faults::NONE`] from [`OnlineController::step`].
     pub faults: Faults,
@@ -443,6 +446,7 @@ where
                 command: &self.command,
                 vanished: false,
                 finished: false,
+                clamped: false,
                 faults,
             });
         }
@@ -525,16 +529,16 @@ where
         let mut faults = faults.unwrap_or(Faults::NONE);
         // The filter is unchanged when it refuses an observation (one whose
         // likelihood is not finite): a lenient step goes on without it.
-        let vanished = match self.filter.step(observation, &self.input) {
+        let (vanished, clamped) = match self.filter.step(observation, &self.input) {
             Ok(now) => {
                 self.h.copy_from_slice(now.h);
-                now.vanished
+                (now.vanished, now.clamped)
             }
             Err(HsmmError::NonFinite { .. }) if lenient && observation.is_some() => {
                 faults.observation_skipped = true;
                 let now = self.filter.step(None, &self.input)?;
                 self.h.copy_from_slice(now.h);
-                now.vanished
+                (now.vanished, now.clamped)
             }
             Err(e) => return Err(e.into()),
         };
@@ -588,6 +592,7 @@ where
             command: &self.command,
             vanished,
             finished,
+            clamped,
             faults,
         })
     }

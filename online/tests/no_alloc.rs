@@ -76,3 +76,52 @@ fn faulty_steps_do_not_allocate() {
     assert!(nu.iter().all(|v| v.is_finite()));
     assert_eq!(n, 0, "allocations during 299 faulty steps");
 }
+
+/// [`common::model`] whose durations learned u0 in [0, 1] and u1 in [-0.3, 0.3].
+fn model_with_ranges() -> hsmm::Adhsmm {
+    use duration::{DurationKind, LearnedRange};
+    let m = common::model();
+    let range = LearnedRange::new([2.0, 3.3], vec![[0.0, 1.0], [-0.3, 0.3]]).unwrap();
+    let durations = m
+        .durations()
+        .iter()
+        .map(|d| match d {
+            DurationKind::Gmm(g) => g.clone().with_learned_range(range.clone()).unwrap().into(),
+            d => d.clone(),
+        })
+        .collect();
+    let (prior, transition) = (m.prior().to_vec(), m.transition().to_vec());
+    hsmm::Adhsmm::new(prior, transition, m.emissions().to_vec(), durations).unwrap()
+}
+
+#[test]
+fn steps_clamped_to_the_learned_range_are_reported_and_do_not_allocate() {
+    let model = model_with_ranges();
+    let options = OnlineOptions::new(1e-3).unwrap();
+    let mut ctrl = OnlineController::new(&model, common::retriever(&model), options).unwrap();
+    let plant = lqr::DoubleIntegrator::new(3, common::DT).unwrap();
+    let mut xi = [0.0; 6];
+    let mut nu = [0.0; 3];
+    let first = ctrl.step(None, &[0.5, 0.0], &xi).unwrap();
+    assert!(!first.clamped);
+    nu.copy_from_slice(first.command);
+    let (clamped, n) = allocations(|| {
+        let mut clamped = 0;
+        for t in 1..200 {
+            // Every third input far outside u0 in [-0.5, 1.5] (the range +- 50 %).
+            let u = if t % 3 == 0 {
+                [1e6 + t as f64, 0.0]
+            } else {
+                [0.5, 0.1 * (t as f64).sin()]
+            };
+            plant.step(&mut xi, &nu).unwrap();
+            let step = ctrl.step(None, &u, &xi).unwrap();
+            assert_eq!(step.clamped, t % 3 == 0, "step {t}");
+            clamped += usize::from(step.clamped);
+            nu.copy_from_slice(step.command);
+        }
+        clamped
+    });
+    assert!(clamped == 66 && nu.iter().all(|v| v.is_finite()));
+    assert_eq!(n, 0, "allocations during 199 steps, 66 of them clamped");
+}

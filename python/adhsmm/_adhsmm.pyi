@@ -113,6 +113,9 @@ class Filter:
     def vanished(self) -> bool:
         """Whether the last step found every alpha_t = 0 (h was kept)."""
     @property
+    def clamped(self) -> bool:
+        """Whether the last step conditioned a duration on the input clamped to the learned range."""
+    @property
     def steps(self) -> int:
         """Number of steps done."""
 
@@ -161,6 +164,9 @@ class OnlineController:
     @property
     def finished(self) -> bool:
         """Whether the task's natural end was reached at the last step."""
+    @property
+    def clamped(self) -> bool:
+        """Whether the last step conditioned a duration on the input clamped to the learned range."""
     @property
     def steps(self) -> int:
         """Number of steps done."""

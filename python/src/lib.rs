@@ -402,6 +402,7 @@ struct Filter {
     // Declared first, so dropped before the model file it borrows.
     filter: hsmm::Filter<'static, gauss::Gaussian, duration::DurationKind>,
     vanished: bool,
+    clamped: bool,
     _model: Arc<AdhsmmFile>,
 }
 
@@ -418,6 +419,7 @@ impl Filter {
         Filter {
             filter: hsmm::Filter::new(hsmm),
             vanished: false,
+            clamped: false,
             _model: file,
         }
     }
@@ -439,7 +441,7 @@ impl Filter {
             .filter
             .step(x.as_deref(), u.as_deref().unwrap_or_default())
             .map_err(value_error)?;
-        self.vanished = step.vanished;
+        (self.vanished, self.clamped) = (step.vanished, step.clamped);
         Ok(PyArray1::from_slice(py, step.h))
     }
 
@@ -453,6 +455,13 @@ impl Filter {
     #[getter]
     fn vanished(&self) -> bool {
         self.vanished
+    }
+
+    /// Whether the last step conditioned a duration on the input clamped to
+    /// the range learned in training (the model file's `learned_range`).
+    #[getter]
+    fn clamped(&self) -> bool {
+        self.clamped
     }
 
     /// Number of steps done.

@@ -16,6 +16,7 @@ struct Last {
     reference: Vec<f64>,
     vanished: bool,
     finished: bool,
+    clamped: bool,
 }
 
 /// Every control period: one step of the forward filter (eq. 3, durations
@@ -87,6 +88,7 @@ impl OnlineController {
             reference: s.reference.to_vec(),
             vanished: s.vanished,
             finished: s.finished,
+            clamped: s.clamped,
         };
         Ok(PyArray1::from_slice(py, s.command))
     }
@@ -122,6 +124,13 @@ impl OnlineController {
     #[getter]
     fn finished(&self) -> bool {
         self.last.finished
+    }
+
+    /// Whether the last step conditioned a duration on the input clamped to
+    /// the range learned in training (the model file's `learned_range`).
+    #[getter]
+    fn clamped(&self) -> bool {
+        self.last.clamped
     }
 
     /// Number of steps done.

@@ -59,3 +59,14 @@ def test_controller_errors(files):
     assert ctrl.steps == 0
     assert ctrl.step([0.0, 0.0], input=[1.0]).shape == (1,)
     assert ctrl.steps == 1
+
+
+def test_inputs_far_outside_the_learned_range_are_clamped_and_said(files):
+    model = adhsmm.load(files["reach_model"])
+    for far, expected in [(1.0, False), (1e6, True)]:
+        free = adhsmm.Filter(model)
+        free.step(input=[far])
+        assert free.clamped is expected
+        ctrl = adhsmm.OnlineController(model, r=1e-3)
+        nu = ctrl.step([0.0, 0.0], input=[far])
+        assert ctrl.clamped is expected and np.all(np.isfinite(nu))
