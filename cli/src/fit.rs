@@ -54,7 +54,7 @@ pub struct FitArgs {
     #[arg(long = "nb-deriv")]
     pub nb_deriv: usize,
     /// Time step of the demonstrations (s).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub dt: f64,
     /// Components K^D of each state's duration GMM over [u, log d].
     #[arg(long = "duration-components", default_value_t = 1)]
@@ -165,14 +165,14 @@ pub fn from_tables(
         })
         .collect::<Result<Vec<_>, _>>()?;
     if let States::Fixed(_) = args.states {
-        return Ok(fit::<Gaussian, DurationKind>(&demos, &options)?);
+        return fit_recordings(&demos, &options);
     }
     eprintln!("adhsmm fit: choosing K by BIC = -2 ln L + p ln N (HSMM likelihood)");
     eprintln!("K,log_likelihood,parameters,bic");
     let mut best: Option<Fitted<Gaussian, DurationKind>> = None;
     let mut candidates = Vec::new();
     for k in min..=max {
-        match fit::<Gaussian, DurationKind>(&demos, &options.clone().with_states(k)?) {
+        match fit_recordings(&demos, &options.clone().with_states(k)?) {
             Ok(f) => {
                 let (ll, p, bic) = (f.report.log_likelihood, f.report.parameters, f.bic());
                 eprintln!("{k},{ll},{p},{bic}");
@@ -197,4 +197,14 @@ pub fn from_tables(
         chosen,
     });
     Ok(best)
+}
+
+/// The ADHSMM fitted to `demos` ([`hsmm::fit`]), each duration recording
+/// the range of its training visits ([`hsmm::with_learned_ranges`]).
+pub fn fit_recordings(
+    demos: &[Recording],
+    options: &FitOptions,
+) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
+    let fitted = fit::<Gaussian, DurationKind>(demos, options)?;
+    Ok(hsmm::with_learned_ranges(fitted, demos)?)
 }

@@ -10,6 +10,7 @@ use std::path::Path;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Inputs {
     rows: Vec<Vec<f64>>,
+    names: Vec<String>,
     source: String,
 }
 
@@ -40,6 +41,7 @@ impl Inputs {
         };
         Ok(Inputs {
             rows,
+            names: table.header,
             source: source.into(),
         })
     }
@@ -67,6 +69,46 @@ impl Inputs {
     /// Where the input came from.
     pub fn source(&self) -> &str {
         &self.source
+    }
+
+    /// The note a command prints once on stderr when some row lies outside
+    /// a state's learned input range (by more than [`duration::RANGE_MARGIN`]),
+    /// so that its duration is conditioned on the input clamped: the first
+    /// such row, state and input value, and the range.
+    pub fn clamp_note(&self, model: &Model) -> Option<String> {
+        let ranges: Vec<(usize, &duration::LearnedRange)> = (model.durations().iter())
+            .enumerate()
+            .filter_map(|(i, d)| d.learned_range().map(|r| (i, r)))
+            .filter(|(_, r)| !r.input().is_empty())
+            .collect();
+        let (t, (i, r), j) = self.rows.iter().enumerate().find_map(|(t, u)| {
+            ranges
+                .iter()
+                .find_map(|&(i, r)| r.outside(u).map(|j| (t, (i, r), j)))
+        })?;
+        let [lo, hi] = r.input()[j];
+        // Six significant digits, in the CSV's number style.
+        let n = |x: f64| {
+            let x: f64 = format!("{x:.5e}").parse().unwrap_or(x);
+            format!("{x:?}")
+        };
+        let name = self
+            .names
+            .get(j)
+            .map_or_else(|| format!("u{j}"), Clone::clone);
+        // The file name only: the path is the user's own --input.
+        let file = Path::new(&self.source)
+            .file_name()
+            .map_or_else(|| self.source.clone(), |f| f.to_string_lossy().into_owned());
+        Some(format!(
+            "{file} row {}: {name} = {} is outside [{}, {}], learned by state {i}; \
+             durations clamp inputs to learned ranges +- {}% of their width",
+            t + 2,
+            n(self.rows[t][j]),
+            n(lo),
+            n(hi),
+            duration::RANGE_MARGIN * 100.0,
+        ))
     }
 
     /// `u_t`: row `t`, the single row of a constant input, or `None` past

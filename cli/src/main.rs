@@ -44,7 +44,7 @@ enum Command {
         #[arg(long)]
         input: Option<PathBuf>,
         /// Number of steps, when neither observations nor a several-row input set it.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         steps: Option<usize>,
     },
     /// Learn a model file from demonstrations (one CSV file each).
@@ -58,10 +58,10 @@ enum Command {
         #[arg(long)]
         input: Option<PathBuf>,
         /// Number of steps (else the input's rows, else the task's natural end).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         steps: Option<usize>,
         /// Covariance scale sigma of eq. (20), > 0.
-        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
         scale: f64,
     },
     /// The most likely trajectory of a state sequence and its covariance (eq. 19-20).
@@ -73,7 +73,7 @@ enum Command {
         #[arg(long)]
         states: PathBuf,
         /// Covariance scale sigma of eq. (20), > 0.
-        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
         scale: f64,
     },
     /// Infinite-horizon LQR gains K_t tracking the retrieved trajectory (eq. 21-22).
@@ -85,10 +85,10 @@ enum Command {
         #[arg(long)]
         states: PathBuf,
         /// Control weight: R = r I, r > 0.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         r: f64,
         /// Covariance scale sigma of eq. (20), > 0.
-        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
         scale: f64,
     },
     /// The experiments of the paper on the simulated arm: pouring, handover (reactive and proactive), trials, figures and a report.
@@ -108,11 +108,14 @@ enum Command {
 fn run(cli: Cli) -> Result<(), CliError> {
     let stdout = std::io::stdout();
     let mut out = Csv::new(stdout.lock());
+    // Said once on stderr, after a run that succeeded.
+    let mut note = None;
     match cli.command {
         Command::Durations { model, input } => {
             let model = AdhsmmFile::load(&model)?.model;
             let inputs = Inputs::read(&input, &model)?;
             durations::run(&model, &inputs, &mut out)?;
+            note = inputs.clamp_note(&model).map(|n| ("durations", n));
         }
         Command::Retrieve {
             model,
@@ -134,6 +137,9 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 .transpose()?;
             let inputs = input.map(|p| Inputs::read(&p, &model)).transpose()?;
             forward::run(&model, obs.as_deref(), inputs.as_ref(), steps, &mut out)?;
+            note = inputs
+                .and_then(|u| u.clamp_note(&model))
+                .map(|n| ("forward", n));
         }
         Command::Fit(args) => {
             let fitted = fit::run(&args)?;
@@ -149,6 +155,9 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let model = AdhsmmFile::load(&model)?.model;
             let inputs = input.map(|p| Inputs::read(&p, &model)).transpose()?;
             reproduce::run(&model, inputs.as_ref(), steps, scale, &mut out)?;
+            note = inputs
+                .and_then(|u| u.clamp_note(&model))
+                .map(|n| ("reproduce", n));
         }
         Command::Demo {
             out: dir,
@@ -174,6 +183,9 @@ fn run(cli: Cli) -> Result<(), CliError> {
         }
     }
     out.finish()?;
+    if let Some((command, note)) = note {
+        eprintln!("adhsmm {command}: {}", adhsmm_cli::printable(&note));
+    }
     Ok(())
 }
 

@@ -242,6 +242,18 @@ fn judgement_calls_are_settled() {
     // A negative count is an invalid value, not an unknown flag.
     let run = adhsmm(["forward", "--model", s(&m), "--steps", "-1"]);
     assert_refused(&run, "invalid value '-1' for '--steps");
+    // A value starting with '-' is the option's value, not a flag; a
+    // scale that makes the covariance underflow is refused.
+    let states = write(&dir, "s.csv", "s\n0\n1\n");
+    let retrieve = |scale: &str| {
+        let args = ["--states", s(&states), "--scale", scale];
+        adhsmm([&["retrieve", "--model", s(&m)][..], &args].concat())
+    };
+    assert_refused(&retrieve("-inf"), "scale: must be finite and > 0, got -inf");
+    assert_refused(
+        &retrieve("5e-324"),
+        "position covariance of step 0 underflow",
+    );
     // No arguments: one line.
     let run = adhsmm(Vec::<&str>::new());
     assert_refused(&run, "no command");
@@ -268,18 +280,6 @@ fn judgement_calls_are_settled() {
     let bare = write(&dir, "bare.csv", "0\n1\n");
     let run = adhsmm(["retrieve", "--model", s(&m), "--states", s(&bare)]);
     assert_refused(&run, "the header is all numbers");
-    // A scale that makes the covariance underflow is refused.
-    let states = write(&dir, "s.csv", "s\n0\n1\n");
-    let run = adhsmm([
-        "retrieve",
-        "--model",
-        s(&m),
-        "--states",
-        s(&states),
-        "--scale",
-        "5e-324",
-    ]);
-    assert_refused(&run, "position covariance of step 0 underflow");
     // fit: --out among the demos, repeated input columns, differing headers.
     let demo = |name: &str, header: &str| {
         let rows: String = (0..40)
@@ -348,6 +348,93 @@ fn judgement_calls_are_settled() {
         })
         .count();
     assert_eq!(leftovers, 0);
+}
+
+/// Demonstrations `u,x` of a 1-D reach whose middle hold lasts about
+/// `10 + 10 u` steps, for u in [0.5, 2.5]; and the model `fit` learns from them.
+fn reach_model(dir: &Path) -> std::path::PathBuf {
+    let mut paths = Vec::new();
+    for (n, u) in [0.5, 1.0, 1.5, 2.0, 2.5, 0.8].into_iter().enumerate() {
+        let hold = (10.0 + 10.0 * u) as usize + n % 2;
+        let ramp = |a: f64, t: usize| a + t as f64 / 11.0;
+        let x: Vec<f64> = (0..12)
+            .map(|t| ramp(0.0, t))
+            .chain(std::iter::repeat_n(1.0, hold))
+            .chain((0..12).map(|t| ramp(1.0, t)))
+            .enumerate()
+            .map(|(t, x)| x + 0.002 * ((t * 7 + n) as f64).sin())
+            .collect();
+        let body: String = x.iter().map(|x| format!("{u:?},{x:?}\n")).collect();
+        paths.push(write(dir, &format!("r{n}.csv"), &format!("u,x\n{body}")));
+    }
+    let out = dir.join("reach.json");
+    let mut args = vec!["fit", "--states", "3", "--nb-deriv", "2", "--dt", "0.04"];
+    args.extend(["--input-cols", "u", "--seed", "5", "--out", s(&out)]);
+    args.extend(paths.iter().map(|p| s(p)));
+    let run = adhsmm(args);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    out
+}
+
+#[test]
+fn durations_stay_within_what_was_learned() {
+    let dir = scratch("robust-learned-range");
+    let m = reach_model(&dir);
+    let text = std::fs::read_to_string(&m).unwrap();
+    assert_eq!(text.matches("\"learned_range\"").count(), 3, "{text}");
+    // Far outside the learned u in [0.5, 2.5]: the durations are those of
+    // u clamped to the range +- 50 % of its width, and stderr says so once.
+    let far = write(&dir, "far.csv", "u\n1000\n");
+    let edge = write(&dir, "edge.csv", "u\n3.5\n");
+    let start = Instant::now();
+    let run = adhsmm(["reproduce", "--model", s(&m), "--input", s(&far)]);
+    assert!(start.elapsed() < Duration::from_secs(10));
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert_eq!(
+        run.stderr,
+        "adhsmm reproduce: far.csv row 2: u = 1000.0 is outside [0.5, 2.5], learned by state 0; \
+         durations clamp inputs to learned ranges +- 50% of their width\n"
+    );
+    assert_short(&run);
+    let at_edge = adhsmm(["reproduce", "--model", s(&m), "--input", s(&edge)]);
+    assert_eq!((at_edge.code, at_edge.stderr.as_str()), (0, ""));
+    assert_eq!(run.stdout, at_edge.stdout);
+    for command in ["durations", "forward"] {
+        let many = write(&dir, "many.csv", "u\n1.0\n-1e300\n2000\n");
+        let run = adhsmm([command, "--model", s(&m), "--input", s(&many)]);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let note = format!("adhsmm {command}: many.csv row 3: u = -1e300 is outside [0.5, 2.5]");
+        assert!(run.stderr.starts_with(&note), "{}", run.stderr);
+        assert_short(&run);
+    }
+    // The same model without the field: GMR extrapolates log d linearly.
+    let bare = write(
+        &dir,
+        "bare.json",
+        &serde_json::to_string(&{
+            let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+            for d in v["durations"].as_array_mut().unwrap() {
+                d.as_object_mut().unwrap().remove("learned_range");
+            }
+            v
+        })
+        .unwrap(),
+    );
+    let (run, clamped) = (
+        adhsmm(["durations", "--model", s(&bare), "--input", s(&far)]),
+        adhsmm(["durations", "--model", s(&m), "--input", s(&far)]),
+    );
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let dmax = |r: &Run| {
+        let (_, rows) = common::parse_csv(&r.stdout);
+        rows.iter().map(|r| r[4]).fold(0.0, f64::max)
+    };
+    assert!(
+        dmax(&run) > 1e9 && dmax(&clamped) < 1e3,
+        "{} {}",
+        dmax(&run),
+        dmax(&clamped)
+    );
 }
 
 proptest! {

@@ -10,7 +10,7 @@ use csv_table::Table;
 use duration::DurationKind;
 use gauss::Gaussian;
 use gauss::Rng;
-use hsmm::{fit, Adhsmm, FitOptions, Fitted, Recording};
+use hsmm::{Adhsmm, FitOptions, Fitted, Recording};
 use model_file::ModelFile;
 use nalgebra::Vector3;
 use online::{OnlineController, OnlineOptions};
@@ -158,7 +158,7 @@ pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
         if !cols.is_empty() {
             options = options.with_duration_components(components)?;
         }
-        let fitted = fit::<Gaussian, DurationKind>(&data, &options)?;
+        let fitted = crate::fit::fit_recordings(&data, &options)?;
         let hsmm = fitted.model.hsmm().clone();
         let retriever = Retriever::new(fitted.model.emissions(), 2, fitted.model.dt())?;
         Ok(Learned {

@@ -7,7 +7,7 @@ use csv_table::Table;
 use duration::DurationKind;
 use gauss::Gaussian;
 use gauss::Rng;
-use hsmm::{fit, forward, reproduction_states, Adhsmm, FitOptions, Fitted, Inputs, Recording};
+use hsmm::{forward, reproduction_states, Adhsmm, FitOptions, Fitted, Inputs, Recording};
 use model_file::ModelFile;
 use robot_sim::{run_closed_loop, PouringDemonstrator, Space, Tracker, DEFAULT_DT};
 use std::path::Path;
@@ -115,7 +115,7 @@ pub fn learn(dir: &Path) -> Result<Pouring, CliError> {
     let options = FitOptions::new(6, 2, teacher.record_dt)?
         .with_duration_components(1)?
         .with_seed(SEED);
-    let fitted = fit::<Gaussian, DurationKind>(&data, &options)?;
+    let fitted = crate::fit::fit_recordings(&data, &options)?;
     save_model(dir, "model.json", &ModelFile::from_fitted(&fitted))?;
     let model = &fitted.model;
     let hsmm = model.hsmm().clone();
