@@ -7,7 +7,9 @@
 //! A [`DurationModel`], conditioned on the input `u_t`, gives a
 //! [`LogDuration`]: the mean and variance of `log d`, the weight
 //! `N(log d | mu_hat, var_hat)` of any duration `d` (eq. 2) and
-//! `dmax = max(1, floor(exp(mu_hat + 2 sqrt(var_hat))))`.
+//! `dmax = max(1, floor(exp(mu_hat + 2 sqrt(var_hat))))`. A GMM duration
+//! that records the [`LearnedRange`] of its training visits clamps an input
+//! far outside it before eq. (5)-(9) (the conventions' "Beyond the contract").
 //!
 //! ```
 //! use duration::{DurationDistribution, DurationModel, GmmDuration};

@@ -98,10 +98,19 @@ def test_durations_and_reproduce_errors(files, tmp_path, cli):
         "durations", "--model", m, "--input", upath
     ).replace(str(upath), "u")
     assert "u: 0 columns" in refused(model.durations)
+    # Without its learned range, an input that far overflows eq. (5)-(9) ...
+    doc = json.loads(m.read_text())
+    for d in doc["durations"]:
+        del d["learned_range"]
+    bare = tmp_path / "bare.json"
+    bare.write_text(json.dumps(doc))
     huge = write_csv(tmp_path / "huge", ["u"], [[1e300]])
-    assert refused(model.durations, [1e300]) == cli.error(
-        "durations", "--model", m, "--input", huge
+    assert refused(adhsmm.load(bare).durations, [1e300]) == cli.error(
+        "durations", "--model", bare, "--input", huge
     ).replace(str(huge), "u")
+    # ... with it, the input is clamped to the range + 50 % of its width.
+    far = model.durations([1e300])
+    assert np.all(np.isfinite(far)) and np.array_equal(far, model.durations([1e6]))
     lasa = files["lasa_model"]
     assert refused(adhsmm.load(lasa).reproduce, steps=0) == cli.error(
         "reproduce", "--model", lasa, "--steps", 0
