@@ -98,9 +98,29 @@ pub struct Experiment {
     /// Share of the demonstrations' observations `[x, dx]` inside the 95 %
     /// region of their Viterbi state's Gaussian.
     pub within_95: f64,
-    /// The state in which the demonstrations grasped the object (latest
-    /// over the demonstrations): the states after it are the transport.
+    /// The state in which the demonstrations grasped the object: the state
+    /// of the last row recorded before the object passed, in most of the
+    /// demonstrations; the states after it are the transport.
     pub grasp_state: usize,
+}
+
+/// The state most demonstrations were in at their last row before the object
+/// passed (`rows[n]` in `paths[n]`), the lower one on a tie: where the
+/// gripper waits at the handover pose. (The latest over the demonstrations
+/// would be the first transport state whenever one demonstration entered it
+/// just before the grasp.)
+fn grasp_state(paths: &[Vec<usize>], rows: &[usize], num_states: usize) -> usize {
+    let mut votes = vec![0usize; num_states];
+    for (path, &row) in paths.iter().zip(rows) {
+        if let Some(&s) = path.get(row.min(path.len().saturating_sub(1))) {
+            if let Some(v) = votes.get_mut(s) {
+                *v += 1;
+            }
+        }
+    }
+    (0..num_states)
+        .max_by_key(|&s| (votes[s], std::cmp::Reverse(s)))
+        .unwrap_or(0)
 }
 
 impl Experiment {
@@ -126,7 +146,9 @@ pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
     for speed in Speed::ALL {
         for n in 1..=4 {
             let rec = teacher.record(speed, &mut rng)?;
-            grasp_rows.push((rec.grasp_time / teacher.record_dt).round() as usize);
+            // The last row recorded before the object passed.
+            grasp_rows
+                .push(((rec.grasp_time / teacher.record_dt).ceil() as usize).saturating_sub(1));
             let name = format!("{}_{n}", speed.name());
             let table = rec.demonstration;
             save_table(dir, &format!("{name}.csv"), &table)?;
@@ -191,14 +213,11 @@ pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
         })
         .collect::<Result<_, CliError>>()?;
     let within = within_95(&position.fitted, &obs, &[0, 1, 2, 3, 4, 5])?;
-    let grasp_state = position
-        .fitted
-        .segmentations
-        .iter()
-        .zip(&grasp_rows)
-        .filter_map(|(path, &row)| path.get(row.min(path.len().saturating_sub(1))).copied())
-        .max()
-        .unwrap_or(0);
+    let grasp_state = grasp_state(
+        &position.fitted.segmentations,
+        &grasp_rows,
+        position.fitted.model.hsmm().num_states(),
+    );
     Ok(Experiment {
         grasp_state,
         teacher,
@@ -626,3 +645,24 @@ fn reproduce(
 const HOLD_KP: f64 = 16.0;
 /// Damping of the hold (1/s).
 const HOLD_KD: f64 = 8.0;
+
+#[cfg(test)]
+mod tests {
+    use super::grasp_state;
+
+    #[test]
+    fn the_grasp_state_is_the_one_most_demonstrations_grasp_in() {
+        // Three demonstrations grasp at the end of state 3; one entered
+        // state 4 a step before its grasp.
+        let path = |change: usize, len: usize| -> Vec<usize> {
+            (0..len).map(|t| if t < change { 3 } else { 4 }).collect()
+        };
+        let paths = [path(10, 20), path(12, 20), path(8, 20), path(5, 20)];
+        assert_eq!(grasp_state(&paths, &[9, 11, 7, 6], 9), 3);
+        // A tie goes to the earlier state; a row past the end reads the last.
+        assert_eq!(grasp_state(&paths[..2], &[9, 15], 9), 3);
+        assert_eq!(grasp_state(&paths[..1], &[50], 9), 4);
+        // A state outside the model is not counted.
+        assert_eq!(grasp_state(&[vec![12, 12]], &[1], 9), 0);
+    }
+}
