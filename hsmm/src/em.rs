@@ -231,7 +231,7 @@ fn expectation(
         }
         let ln_d: Vec<f64> = (0..=seq.obs.len()).map(|d| (d as f64).ln()).collect();
         let (moments, samples) = (&mut out.moments, &mut out.samples);
-        let post = forward_backward_segments(&parts, &data, 0.0, |i, s, d, w| {
+        let post = forward_backward_segments(&parts, &data, SEGMENT_WEIGHT_FLOOR, |i, s, d, w| {
             let l = ln_d[d];
             let mo = &mut moments[i];
             mo[0] += w;
@@ -267,6 +267,10 @@ fn expectation(
     }
     Ok(out)
 }
+
+/// Segments lighter than this enter no moment (at most T x dmax of them
+/// per state: far below round-off of the sums).
+const SEGMENT_WEIGHT_FLOOR: f64 = 1e-20;
 
 /// Segments lighter than this do not enter the GMM duration step (their
 /// total weight is negligible; they would only cost memory).
@@ -461,6 +465,17 @@ pub fn semi_markov_em(
     seqs: &[Sequence],
     settings: &EmSettings,
 ) -> Result<(Adhsmm, EmReport), HsmmError> {
+    semi_markov_em_while(init, seqs, settings, |_, _, _| true)
+}
+
+/// [`semi_markov_em`], ended early (not converged) once `go_on(objective,
+/// last gain, iterations)` says no after an iteration.
+fn semi_markov_em_while(
+    init: Adhsmm,
+    seqs: &[Sequence],
+    settings: &EmSettings,
+    go_on: impl Fn(f64, f64, usize) -> bool,
+) -> Result<(Adhsmm, EmReport), HsmmError> {
     if seqs.is_empty() {
         return Err(HsmmError::Data("no demonstration".into()));
     }
@@ -513,6 +528,9 @@ pub fn semi_markov_em(
         report.history.push(objective);
         if gain <= settings.tolerance * objective.abs().max(1.0) {
             report.converged = true;
+            break;
+        }
+        if !go_on(objective, gain, report.iterations) {
             break;
         }
     }
@@ -569,29 +587,58 @@ pub(crate) fn best_of_starts(
     // segmentation (a demonstration much slower than the others).
     let mut uncapped = settings.clone();
     uncapped.duration_var_max = f64::INFINITY;
+    // A start that kept the cap beats any that lifted it (the lifted one
+    // climbs a less constrained objective); then the objective.
+    let rank = |e: &EmReport| (!e.variance_cap_lifted, OrdF64(e.objective()));
     let mut best: Option<(Adhsmm, EmReport, usize, &EmSettings)> = None;
     let mut first_error = None;
     for (r, start) in starts.enumerate() {
+        // A start is given up once it cannot reach the best objective so
+        // far even if every remaining iteration gained as much as its last
+        // (EM's gains shrink): it would not be kept anyway.
+        let to_beat = best.as_ref().map_or(f64::NEG_INFINITY, |b| b.1.objective());
+        let runs = START_ITERATIONS.min(max_iterations);
+        let go_on = |objective: f64, gain: f64, done: usize| {
+            objective + gain * runs.saturating_sub(done) as f64 >= to_beat
+        };
+        let capped = short(settings, max_iterations);
         let run = start.and_then(|m| {
-            let capped = bounded(m.clone(), settings)
-                .and_then(|b| semi_markov_em(b, seqs, &short(settings, max_iterations)))
+            let first = bounded(m.clone(), settings)
+                .and_then(|b| semi_markov_em_while(b, seqs, &capped, go_on));
+            let Err(HsmmError::Infeasible(_)) = first else {
+                return first.map(|(model, em)| (model, em, settings));
+            };
+            // Some demonstration has no segmentation under the capped
+            // start: (a) its durations stretched; (b) trained without the
+            // cap, then capped again (kept uncapped, flagged, only if that
+            // is infeasible too); the better objective.
+            let stretched = bounded(m.clone(), settings)
+                .and_then(|b| stretched(&b, seqs, &capped, go_on))
                 .map(|(model, em)| (model, em, settings));
-            match capped {
-                Err(HsmmError::Infeasible(_)) => bounded(m, &uncapped)
-                    .and_then(|b| semi_markov_em(b, seqs, &short(&uncapped, max_iterations)))
-                    .map(|(model, mut em)| {
-                        em.variance_cap_lifted = true;
-                        (model, em, &uncapped)
-                    }),
-                other => other,
+            let recapped = bounded(m, &uncapped)
+                .and_then(|b| {
+                    semi_markov_em_while(b, seqs, &short(&uncapped, max_iterations), go_on)
+                })
+                .and_then(|(model, mut em)| {
+                    match bounded(model.clone(), settings)
+                        .and_then(|b| semi_markov_em_while(b, seqs, &capped, go_on))
+                    {
+                        Err(HsmmError::Infeasible(_)) => {
+                            em.variance_cap_lifted = true;
+                            Ok((model, em, &uncapped))
+                        }
+                        other => other.map(|(model, em)| (model, em, settings)),
+                    }
+                });
+            match (stretched, recapped) {
+                (Ok(a), Ok(b)) => Ok(if rank(&b.1) > rank(&a.1) { b } else { a }),
+                (Ok(a), Err(_)) => Ok(a),
+                (Err(_), b) => b,
             }
         });
         match run {
             Ok((model, em, used)) => {
-                if best
-                    .as_ref()
-                    .is_none_or(|b| em.objective() > b.1.objective())
-                {
+                if best.as_ref().is_none_or(|b| rank(&em) > rank(&b.1)) {
                     best = Some((model, em, r, used));
                 }
             }
@@ -617,6 +664,97 @@ pub(crate) fn best_of_starts(
     Ok((model, em, r))
 }
 
+/// Longest stretch of a start's durations tried before the cap on their
+/// variance is lifted: `STRETCH^STRETCHES` ~ 3.8 times.
+const STRETCHES: i32 = 6;
+/// Factor of each stretch.
+const STRETCH: f64 = 1.25;
+
+/// [`semi_markov_em_while`] from `start` with every duration stretched by
+/// `STRETCH^n` (the mean of `ln d` raised by `n ln STRETCH`, [`shifted`]),
+/// the least `n <= STRETCHES` that gives every sequence a feasible
+/// segmentation.
+///
+/// # Errors
+/// Those of [`semi_markov_em_while`]; [`HsmmError::Infeasible`] when no
+/// stretch helps.
+fn stretched(
+    start: &Adhsmm,
+    seqs: &[Sequence],
+    settings: &EmSettings,
+    go_on: impl Fn(f64, f64, usize) -> bool,
+) -> Result<(Adhsmm, EmReport), HsmmError> {
+    let mut out = Err(HsmmError::Infeasible("no stretch tried".into()));
+    for n in 1..=STRETCHES {
+        out = shifted(start, f64::from(n) * STRETCH.ln())
+            .and_then(|s| semi_markov_em_while(s, seqs, settings, &go_on));
+        if !matches!(out, Err(HsmmError::Infeasible(_))) {
+            break;
+        }
+    }
+    out
+}
+
+/// An `f64` ordered by `total_cmp` (objectives are finite).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct OrdF64(f64);
+
+impl PartialOrd for OrdF64 {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.0.total_cmp(&other.0))
+    }
+}
+
+/// `model` with the mean of every duration's `ln d` raised by `delta`
+/// (lognormal: `mu`; GMM: each component's mean of `ln d`, so that every
+/// conditional mean moves by `delta` and the variances stay).
+fn shifted(model: &Adhsmm, delta: f64) -> Result<Adhsmm, HsmmError> {
+    map_durations(
+        model.clone(),
+        |l| Lognormal::new(l.mu() + delta, l.var()),
+        |c, m| {
+            let mut mean = c.mean().clone();
+            mean[m] += delta;
+            Gaussian::new(mean, c.cov().clone())
+        },
+    )
+}
+
+/// `model` with each lognormal duration replaced by `lognormal(it)` and
+/// each component of a GMM duration over `[u (m values), ln d]` by
+/// `component(it, m)`.
+fn map_durations(
+    model: Adhsmm,
+    lognormal: impl Fn(&Lognormal) -> Result<Lognormal, duration::DurationError>,
+    component: impl Fn(&Gaussian, usize) -> Result<Gaussian, gauss::GaussError>,
+) -> Result<Adhsmm, HsmmError> {
+    let durations = model
+        .durations()
+        .iter()
+        .map(|d| -> Result<DurationKind, HsmmError> {
+            Ok(match d {
+                DurationKind::Lognormal(l) => lognormal(l)?.into(),
+                DurationKind::Gmm(g) => {
+                    let m = g.gmm().dim() - 1;
+                    let comps = g
+                        .gmm()
+                        .components()
+                        .iter()
+                        .map(|c| component(c, m))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    GmmDuration::new(Gmm::new(g.gmm().weights().to_vec(), comps)?)?.into()
+                }
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Adhsmm::new(
+        model.prior().to_vec(),
+        model.transition().to_vec(),
+        model.emissions().to_vec(),
+        durations,
+    )
+}
+
 /// `settings` limited to the iterations a start runs.
 fn short(settings: &EmSettings, max_iterations: usize) -> EmSettings {
     let mut short = settings.clone();
@@ -632,31 +770,9 @@ pub const START_ITERATIONS: usize = 8;
 /// into the bounds of `settings`.
 fn bounded(model: Adhsmm, settings: &EmSettings) -> Result<Adhsmm, HsmmError> {
     let (floor, cap) = (settings.duration_var_floor, settings.duration_var_max);
-    let durations = model
-        .durations()
-        .iter()
-        .map(|d| -> Result<DurationKind, HsmmError> {
-            Ok(match d {
-                DurationKind::Lognormal(l) => {
-                    Lognormal::new(l.mu(), l.var().clamp(floor, cap.max(floor)))?.into()
-                }
-                DurationKind::Gmm(g) => {
-                    let m = g.gmm().dim() - 1;
-                    let comps = g
-                        .gmm()
-                        .components()
-                        .iter()
-                        .map(|c| bound_conditional(c, m, floor, cap))
-                        .collect::<Result<Vec<_>, _>>()?;
-                    GmmDuration::new(Gmm::new(g.gmm().weights().to_vec(), comps)?)?.into()
-                }
-            })
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    Adhsmm::new(
-        model.prior().to_vec(),
-        model.transition().to_vec(),
-        model.emissions().to_vec(),
-        durations,
+    map_durations(
+        model,
+        |l| Lognormal::new(l.mu(), l.var().clamp(floor, cap.max(floor))),
+        |c, m| bound_conditional(c, m, floor, cap),
     )
 }

@@ -56,7 +56,7 @@ pub use hmm::{BaumWelchOptions, BaumWelchReport, Hmm, Posterior};
 pub use learn::{
     fit, parameter_count, visits, FitOptions, Fitted, Recording, StatesSelection, Topology,
     TrainingReport, Visit, DURATION_VAR_MAX, FIT_METHOD, FIT_METHOD_SEMI_MARKOV, OBJECTIVE,
-    START_ITERATIONS,
+    START_ITERATIONS, VAR_PER_STATE,
 };
 pub use learned::with_learned_ranges;
 pub use reproduce::{

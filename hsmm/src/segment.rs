@@ -12,6 +12,29 @@ use crate::HsmmError;
 use duration::{DurationDistribution, LogDuration};
 use gauss::log_sum_exp;
 
+/// Terms of a sum more than this below its largest term (`e^-46` ~ 1e-20
+/// relative) are left out: at most `T` of them change a sum by less than
+/// round-off, and each would cost an `exp`.
+const NEGLIGIBLE: f64 = 46.0;
+
+/// `ln sum_n exp(xs_n)` without the terms [`NEGLIGIBLE`] below the largest
+/// (`-inf` for none finite): one pass of comparisons, an `exp` only per
+/// term that counts. The segments of a state the data do not support
+/// (most of the `T x dmax`) cost no `exp`.
+fn log_sum_exp_pruned(xs: &[f64]) -> f64 {
+    let max = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !max.is_finite() {
+        return max;
+    }
+    let floor = max - NEGLIGIBLE;
+    let sum: f64 = xs
+        .iter()
+        .filter(|&&x| x > floor)
+        .map(|&x| (x - max).exp())
+        .sum();
+    max + sum.ln()
+}
+
 /// The parts of an HSMM the recursion reads, in log space.
 #[derive(Debug, Clone, Copy)]
 pub struct SegmentModel<'a> {
@@ -132,6 +155,29 @@ fn longest(data: &SegmentData, k: usize, len: usize) -> Vec<usize> {
     out
 }
 
+/// Per state whose duration weight is the same at every step (no input,
+/// or an input that does not change), its `ln N^D_d` for `d = 0..=min(dmax,
+/// len)` (`d = 0` unused); `None` where it varies (computed per term).
+fn tables(weights: &[Weight], ln_d: &[f64], k: usize, len: usize) -> Vec<Option<Vec<f64>>> {
+    (0..k)
+        .map(|i| {
+            let w0 = weights[i];
+            let same = |w: &Weight| w.mu == w0.mu && w.c == w0.c && w.dmax == w0.dmax;
+            weights.iter().skip(i).step_by(k).all(same).then(|| {
+                (0..=w0.dmax.min(len))
+                    .map(|d| {
+                        if d == 0 {
+                            f64::NEG_INFINITY
+                        } else {
+                            w0.at(ln_d, d)
+                        }
+                    })
+                    .collect()
+            })
+        })
+        .collect()
+}
+
 /// The explicit-duration forward-backward of one sequence.
 ///
 /// # Errors
@@ -163,9 +209,14 @@ pub fn forward_backward_segments(
     let weights: Vec<Weight> = data.durations.iter().map(Weight::new).collect();
     let (cum, ln_d) = prefix(k, len, data.log_emission);
     let longest = longest(data, k, len);
+    let tables = tables(&weights, &ln_d, k, len);
     let at = |t: usize, i: usize| t * k + i;
     let mut start = vec![f64::NEG_INFINITY; len * k];
     let mut end = vec![f64::NEG_INFINITY; len * k];
+    // State-major (contiguous over time for the sums over d): forward,
+    // `start - cum` at the segment's first step; backward, `cum + end_back`
+    // at its last.
+    let mut x = vec![f64::NEG_INFINITY; len * k];
     let mut buf = vec![0.0; len.max(k)];
     for t in 0..len {
         for i in 0..k {
@@ -175,18 +226,30 @@ pub fn forward_backward_segments(
                 for j in 0..k {
                     buf[j] = end[at(t - 1, j)] + model.log_transition[j][i];
                 }
-                log_sum_exp(&buf[..k])
+                log_sum_exp_pruned(&buf[..k])
             };
+            x[i * len + t] = start[at(t, i)] - cum[at(t, i)];
         }
         for i in 0..k {
             let w = &weights[at(t, i)];
             let dm = w.dmax.min(t + 1);
-            let top = cum[at(t + 1, i)];
-            for d in 1..=dm {
-                let s = t + 1 - d;
-                buf[d - 1] = start[at(s, i)] + w.at(&ln_d, d) + top - cum[at(s, i)];
+            let lo = t + 1 - dm;
+            // Segment from s = lo + n to t: d = dm - n.
+            let xs = &x[i * len + lo..=i * len + t];
+            let out = &mut buf[..dm];
+            match &tables[i] {
+                Some(lw) => out
+                    .iter_mut()
+                    .zip(xs)
+                    .zip(lw[1..=dm].iter().rev())
+                    .for_each(|((o, x), l)| *o = x + l),
+                None => out
+                    .iter_mut()
+                    .zip(xs)
+                    .enumerate()
+                    .for_each(|(n, (o, x))| *o = x + w.at(&ln_d, dm - n)),
             }
-            end[at(t, i)] = log_sum_exp(&buf[..dm]);
+            end[at(t, i)] = cum[at(t + 1, i)] + log_sum_exp_pruned(out);
         }
     }
     let log_likelihood = log_sum_exp(
@@ -211,24 +274,38 @@ pub fn forward_backward_segments(
                 for j in 0..k {
                     buf[j] = model.log_transition[i][j] + start_back[at(t + 1, j)];
                 }
-                log_sum_exp(&buf[..k])
+                log_sum_exp_pruned(&buf[..k])
             };
+            // Reuses x: the forward pass is done with it.
+            x[i * len + t] = cum[at(t + 1, i)] + end_back[at(t, i)];
         }
         for i in 0..k {
             let dm = longest[i].min(len - t);
             let base = cum[at(t, i)];
-            for d in 1..=dm {
-                let e = t + d - 1;
-                buf[d - 1] =
-                    weights[at(e, i)].at(&ln_d, d) + cum[at(e + 1, i)] - base + end_back[at(e, i)];
+            // Segment from t to e = t + n: d = n + 1.
+            let ys = &x[i * len + t..i * len + t + dm];
+            let out = &mut buf[..dm];
+            match &tables[i] {
+                Some(lw) => out
+                    .iter_mut()
+                    .zip(ys)
+                    .zip(&lw[1..=dm])
+                    .for_each(|((o, y), l)| *o = l + y - base),
+                None => out.iter_mut().zip(ys).enumerate().for_each(|(n, (o, y))| {
+                    *o = weights[at(t + n, i)].at(&ln_d, n + 1) + y - base;
+                }),
             }
-            start_back[at(t, i)] = log_sum_exp(&buf[..dm]);
+            start_back[at(t, i)] = log_sum_exp_pruned(out);
             let lead = start[at(t, i)] - log_likelihood;
             if min_weight.is_finite() && lead > f64::NEG_INFINITY {
-                for (d, b) in buf[..dm].iter().enumerate() {
-                    let w = (lead + b).exp();
-                    if w > min_weight {
-                        f(i, t, d + 1, w);
+                // ln w > ln(min_weight) first, so that light segments cost no exp.
+                let floor = min_weight.ln() - lead;
+                for (d, &b) in buf[..dm].iter().enumerate() {
+                    if b > floor {
+                        let w = (lead + b).exp();
+                        if w > min_weight {
+                            f(i, t, d + 1, w);
+                        }
                     }
                 }
             }
@@ -294,8 +371,14 @@ impl SegmentPosterior {
         for t in 1..self.len {
             for (j, row) in out.iter_mut().enumerate() {
                 let e = self.end[(t - 1) * k + j] - self.log_likelihood;
+                if e == f64::NEG_INFINITY {
+                    continue;
+                }
                 for (i, x) in row.iter_mut().enumerate() {
-                    *x += (e + log_transition[j][i] + self.start_back[t * k + i]).exp();
+                    let la = log_transition[j][i];
+                    if la > f64::NEG_INFINITY {
+                        *x += (e + la + self.start_back[t * k + i]).exp();
+                    }
                 }
             }
         }

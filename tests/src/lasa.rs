@@ -160,6 +160,10 @@ pub fn score_with(shape: &Shape, options: &FitOptions) -> Result<Score, String> 
     }
     let rep = reproduction_states(model.hsmm(), None, None)
         .map_err(|e| format!("{} K={k}: reproduce: {e}", shape.name))?;
+    if std::env::var_os("LASA_DEBUG").is_some() {
+        let lens: Vec<usize> = visits(&rep.states).iter().map(|v| v.len).collect();
+        eprintln!("  reproduction {:?} = {}", lens, rep.states.len());
+    }
     let d = shape.demos[0][0].len();
     let traj = Retriever::new(model.emissions(), 2, shape.dt)
         .and_then(|r| r.retrieve(&rep.states, 1.0))

@@ -40,7 +40,7 @@ use std::any::{Any, TypeId};
 use std::fmt;
 
 pub use crate::em::START_ITERATIONS;
-pub use options::DURATION_VAR_MAX;
+pub use options::{DURATION_VAR_MAX, VAR_PER_STATE};
 
 /// How [`fit`] trained a model: the `training` object of the model file.
 #[derive(Debug, Clone, PartialEq)]
@@ -91,7 +91,8 @@ pub struct TrainingReport {
     pub duration_regularization: f64,
     /// Least conditional variance of `log d`.
     pub duration_var_floor: f64,
-    /// Largest conditional variance of `log d` in the semi-Markov EM.
+    /// Largest conditional variance of `log d` in the semi-Markov EM (the
+    /// option's, or the default from the data).
     pub duration_var_max: f64,
     /// That cap was lifted (only the floor kept) because with it some
     /// demonstration had no feasible segmentation.
@@ -249,6 +250,9 @@ pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
     let all: Vec<&[f64]> = obs.iter().flatten().map(|x| x.as_slice()).collect();
     let emission_prior = E::data_prior(&all, e, options.emission_regularization, k);
 
+    let var_max = options
+        .duration_var_max
+        .unwrap_or_else(|| default_var_max(&obs, k, options.duration_var_floor));
     let labels = initial_labels(&obs, &all, options, 0)?;
     let mut hmm = initial_hmm::<E>(&obs, &all, &emission_prior, &labels, options)?;
     let bw = BaumWelchOptions {
@@ -306,7 +310,7 @@ pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
         emission_regularization: options.emission_regularization,
         duration_regularization: options.duration_regularization,
         duration_var_floor: options.duration_var_floor,
-        duration_var_max: options.duration_var_max,
+        duration_var_max: var_max,
         duration_var_max_lifted: false,
         visits: visit_counts,
         states_selection: None,
@@ -364,7 +368,7 @@ pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
             psi,
             duration_psi,
             duration_var_floor: options.duration_var_floor,
-            duration_var_max: options.duration_var_max,
+            duration_var_max: var_max,
             end_in_last: options.topology == Topology::LeftRight,
         };
         let (best, em, best_start) =
@@ -400,6 +404,23 @@ pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
         history,
         stopped_on_decrease,
     })
+}
+
+/// The default cap on the variance of `ln d` (see
+/// [`FitOptions::with_duration_var_max`]): `min(DURATION_VAR_MAX,
+/// VAR_PER_STATE * K * v)`, `v` the sample variance of the recordings'
+/// log-lengths, at least `floor`; [`DURATION_VAR_MAX`] for one recording.
+fn default_var_max(obs: &[Vec<Vec<f64>>], k: usize, floor: f64) -> f64 {
+    let n = obs.len();
+    if n < 2 {
+        return DURATION_VAR_MAX;
+    }
+    let logs: Vec<f64> = obs.iter().map(|o| (o.len() as f64).ln()).collect();
+    let mean = logs.iter().sum::<f64>() / n as f64;
+    let v = logs.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    (options::VAR_PER_STATE * k as f64 * v)
+        .min(DURATION_VAR_MAX)
+        .max(floor)
 }
 
 /// `a` as the type `B` it is (checked by the caller through `TypeId`).

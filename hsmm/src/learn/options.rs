@@ -51,20 +51,26 @@ pub struct FitOptions {
     pub(crate) emission_regularization: f64,
     pub(crate) duration_regularization: f64,
     pub(crate) duration_var_floor: f64,
-    pub(crate) duration_var_max: f64,
+    /// `None`: from the data ([`FitOptions::with_duration_var_max`]).
+    pub(crate) duration_var_max: Option<f64>,
     pub(crate) restarts: usize,
     pub(crate) em_iterations: usize,
     pub(crate) em_tolerance: f64,
 }
 
-/// Default largest variance of `ln d` (sd 0.22: durations within a factor
-/// 1.56 of the median at 2 sd). Maximum likelihood alone lets a state whose
-/// emissions fit better when it is skipped in some demonstrations take
-/// durations spread over a factor of 50 (sd 2 was measured on the LASA
-/// shapes at K = 16); without observations the forward variable then
-/// diffuses and its argmax jumps over states (issue 9). The bound keeps the
-/// timing of every state as consistent as the demonstrations' own.
+/// Largest variance of `ln d` by default (sd 0.22: durations within a
+/// factor 1.56 of the median at 2 sd), lowered by the data
+/// ([`FitOptions::with_duration_var_max`]). Maximum likelihood alone lets a
+/// state whose emissions fit better when it is skipped in some
+/// demonstrations take durations spread over a factor of 50 (sd 2 was
+/// measured on the LASA shapes at K = 16); without observations the forward
+/// variable then diffuses and its argmax jumps over states (issue 9).
 pub const DURATION_VAR_MAX: f64 = 0.05;
+
+/// Margin of the default cap on the variance of `ln d` over `K` times the
+/// variance of the demonstrations' log-lengths
+/// ([`FitOptions::with_duration_var_max`]).
+pub const VAR_PER_STATE: f64 = 2.0;
 
 pub(crate) fn positive(name: &'static str, x: f64, zero_ok: bool) -> Result<f64, HsmmError> {
     if x.is_finite() && (x > 0.0 || (zero_ok && x == 0.0)) {
@@ -114,7 +120,7 @@ impl FitOptions {
             emission_regularization: 1e-3,
             duration_regularization: 1e-2,
             duration_var_floor: 1e-2,
-            duration_var_max: DURATION_VAR_MAX,
+            duration_var_max: None,
             restarts: 4,
             em_iterations: 100,
             em_tolerance: 1e-7,
@@ -184,13 +190,21 @@ impl FitOptions {
     }
 
     /// The largest variance of `ln d` (conditional, for a GMM duration)
-    /// the semi-Markov EM gives a state (default [`DURATION_VAR_MAX`]; the
-    /// floor wins where larger).
+    /// the semi-Markov EM gives a state (the floor wins where larger).
+    ///
+    /// Default: `min(DURATION_VAR_MAX, VAR_PER_STATE * K * v)`, `v` the
+    /// variance of the log-lengths of the demonstrations ([`DURATION_VAR_MAX`]
+    /// for a single one): the K states' durations add up to a
+    /// demonstration's, so states whose log-durations varied independently
+    /// by `var` would spread the totals' by about `var / K` or more; a state
+    /// timed less consistently than the totals allow is an artefact of the
+    /// segmentation, and the reproduction without observations lags or
+    /// leads more, the larger the variance (README, "How `fit` learns").
     ///
     /// # Errors
     /// A non-positive or non-finite value.
     pub fn with_duration_var_max(mut self, var_max: f64) -> Result<Self, HsmmError> {
-        self.duration_var_max = positive("duration_var_max", var_max, false)?;
+        self.duration_var_max = Some(positive("duration_var_max", var_max, false)?);
         Ok(self)
     }
 
