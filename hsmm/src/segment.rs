@@ -22,7 +22,19 @@ const NEGLIGIBLE: f64 = 46.0;
 /// term that counts. The segments of a state the data do not support
 /// (most of the `T x dmax`) cost no `exp`.
 fn log_sum_exp_pruned(xs: &[f64]) -> f64 {
-    let max = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    // Independent lanes, so that the comparisons vectorise.
+    const LANES: usize = 4;
+    let chunks = xs.chunks_exact(LANES);
+    let mut lanes = [f64::NEG_INFINITY; LANES];
+    for &x in chunks.remainder() {
+        lanes[0] = if x > lanes[0] { x } else { lanes[0] };
+    }
+    for c in chunks {
+        for (m, &x) in lanes.iter_mut().zip(c) {
+            *m = if x > *m { x } else { *m };
+        }
+    }
+    let max = lanes.into_iter().fold(f64::NEG_INFINITY, f64::max);
     if !max.is_finite() {
         return max;
     }

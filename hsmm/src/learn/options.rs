@@ -123,7 +123,7 @@ impl FitOptions {
             duration_var_max: None,
             restarts: 4,
             em_iterations: 100,
-            em_tolerance: 1e-7,
+            em_tolerance: 1e-6,
         })
     }
 
@@ -212,7 +212,7 @@ impl FitOptions {
     /// Baum-Welch, the others from random splits of each demo; at least 1),
     /// each run [`super::START_ITERATIONS`] iterations, the best objective
     /// continued to at most `max_iterations`, stopping at a relative gain of
-    /// `tolerance`. Defaults: 4 starts, 100 iterations, 1e-7.
+    /// `tolerance`. Defaults: 4 starts, 100 iterations, 1e-6.
     ///
     /// # Errors
     /// `restarts = 0`; a negative or non-finite tolerance.
