@@ -57,11 +57,226 @@ pub fn format_number(x: f64) -> String {
 }
 
 /// Appends [`format_number`]'s text to `line`, without allocating beyond
-/// `line`'s growth (the writers reuse one line buffer).
+/// `line`'s growth (the writers reuse one line buffer): exactly the bytes
+/// of `format!("{x:?}")` (conventions section 8), laid out by
+/// [`debug_layout`] from the shortest round-trip digits of `zmij`.
 pub fn push_number(line: &mut String, x: f64) {
-    use std::fmt::Write as _;
-    // Writing to a String cannot fail.
-    let _ = write!(line, "{x:?}");
+    let abs = x.abs();
+    // zmij's fixed notation (decimal exponents -5..=15) is `{:?}`'s over
+    // 1e-4 <= |x| < 1e16; only a possible tie needs a second look.
+    if (1e-4..1e16).contains(&abs) && !may_tie(x) {
+        line.push_str(zmij::Buffer::new().format_finite(x));
+        return;
+    }
+    let mut buf = [0u8; NUMBER_BYTES];
+    let n = debug_layout(x, &mut buf);
+    line.extend(buf[..n].iter().map(|&b| char::from(b)));
+}
+
+/// `|x| = m 2^e` with `m` odd (`m = 0` for 0 and non-finite numbers).
+fn odd_mantissa(x: f64) -> (u64, i32) {
+    let bits = x.to_bits();
+    let (exp, frac) = ((bits >> 52) & 0x7ff, bits & ((1 << 52) - 1));
+    let (m, e) = match exp {
+        0 => (frac, -1074i32),
+        0x7ff => (0, 0),
+        _ => (frac | (1 << 52), exp as i32 - 1075),
+    };
+    if m == 0 {
+        return (0, 0);
+    }
+    let tz = m.trailing_zeros();
+    (m >> tz, e + tz as i32)
+}
+
+/// Whether [`is_midpoint_above`] can hold for some digits: a midpoint
+/// `N 10^p` (`N < 10^19` odd) equals `m 2^e` only for `e = p` in -27..=23
+/// (`5^-p <= N`, resp. `5^p <= m < 2^53`).
+fn may_tie(x: f64) -> bool {
+    let (m, e) = odd_mantissa(x);
+    m != 0 && (-27..=23).contains(&e)
+}
+
+/// Longest text [`debug_layout`] writes: sign, 17 digits, a point and
+/// 16 leading zeros (`-0.0000` .. at 1e-4), or an exponent.
+const NUMBER_BYTES: usize = 48;
+
+/// Whether `|x|` is exactly `0.d1..dn5 * 10^k`, the midpoint between the
+/// `n`-digit decimals `0.d1..dn * 10^k` and the next one up.
+fn is_midpoint_above(x: f64, digits: &[u8], k: i32) -> bool {
+    let (m, e) = odd_mantissa(x);
+    if m == 0 || digits.len() > 18 {
+        return false;
+    }
+    // The midpoint N 10^p, N = 10 D + 5 odd: equal to m 2^e only if e = p
+    // and m = N 5^p (p >= 0), N = m 5^-p (p < 0).
+    let p = k - digits.len() as i32 - 1;
+    if e != p {
+        return false;
+    }
+    let n = digits
+        .iter()
+        .fold(0u128, |a, &c| a * 10 + u128::from(c - b'0'))
+        * 10
+        + 5;
+    let pow5 = |q: u32| 5u128.checked_pow(q);
+    if p >= 0 {
+        pow5(p as u32)
+            .and_then(|f| f.checked_mul(n))
+            .is_some_and(|v| v == u128::from(m))
+    } else {
+        pow5(p.unsigned_abs())
+            .and_then(|f| f.checked_mul(u128::from(m)))
+            .is_some_and(|v| v == n)
+    }
+}
+
+/// Writes `x` as Rust's `{:?}` does into `out`, returning the length:
+/// shortest round-trip digits (the same as core's, which are the unique
+/// shortest, closest to `x`), decimal notation for `1e-4 <= |x| < 1e16`
+/// and for 0 (`-0.0`, `1.0`, `0.0001`, `1234.5`), else `d.ddde-7` /
+/// `1e16` (no `+`, no leading zeros in the exponent); `NaN`, `inf`, `-inf`.
+fn debug_layout(x: f64, out: &mut [u8; NUMBER_BYTES]) -> usize {
+    let special: &[u8] = if x.is_nan() {
+        b"NaN"
+    } else if x == f64::INFINITY {
+        b"inf"
+    } else if x == f64::NEG_INFINITY {
+        b"-inf"
+    } else if x == 0.0 {
+        if x.is_sign_negative() {
+            b"-0.0"
+        } else {
+            b"0.0"
+        }
+    } else {
+        b""
+    };
+    if !special.is_empty() {
+        out[..special.len()].copy_from_slice(special);
+        return special.len();
+    }
+    // The digits and decimal exponent of zmij's text, whatever its layout:
+    // x = 0.d1 d2 .. dn * 10^k.
+    let mut zb = zmij::Buffer::new();
+    let text = zb.format_finite(x).as_bytes();
+    let mut digits = [0u8; 20];
+    let (mut n, mut k, mut seen_point) = (0usize, 0i32, false);
+    let mut rest = text;
+    while let Some((&c, tail)) = rest.split_first() {
+        match c {
+            b'0'..=b'9' => {
+                if n == 0 && c == b'0' {
+                    // A leading zero: only shifts the point when after it.
+                    if seen_point {
+                        k -= 1;
+                    }
+                } else if n < digits.len() {
+                    digits[n] = c;
+                    n += 1;
+                    if !seen_point {
+                        k += 1;
+                    }
+                }
+            }
+            b'.' => seen_point = true,
+            b'e' | b'E' => {
+                rest = tail;
+                break;
+            }
+            _ => {}
+        }
+        rest = tail;
+    }
+    let (neg_exp, exp_digits) = match rest.split_first() {
+        Some((b'-', t)) => (true, t),
+        Some((b'+', t)) => (false, t),
+        _ => (false, rest),
+    };
+    let e10 = exp_digits
+        .iter()
+        .fold(0i32, |a, &c| a * 10 + i32::from(c - b'0'));
+    k += if neg_exp { -e10 } else { e10 };
+    // Trailing zeros are not significant (e.g. "100.0").
+    while n > 1 && digits[n - 1] == b'0' {
+        n -= 1;
+    }
+    // An exact tie between two shortest candidates: zmij keeps the lower
+    // digits, core the upper ones (1000000000000000.25 prints as ...0.3).
+    if is_midpoint_above(x, &digits[..n], k) {
+        let mut i = n;
+        loop {
+            if i == 0 {
+                // All nines: 10^n, one digit more before the point.
+                digits[0] = b'1';
+                n = 1;
+                k += 1;
+                break;
+            }
+            i -= 1;
+            if digits[i] == b'9' {
+                digits[i] = b'0';
+            } else {
+                digits[i] += 1;
+                n = i + 1;
+                break;
+            }
+        }
+    }
+    let digits = &digits[..n];
+    let mut len = 0;
+    let mut put = |bytes: &[u8]| {
+        out[len..len + bytes.len()].copy_from_slice(bytes);
+        len += bytes.len();
+    };
+    if x < 0.0 {
+        put(b"-");
+    }
+    let abs = x.abs();
+    if (1e-4..1e16).contains(&abs) {
+        let nd = n as i32;
+        if k <= 0 {
+            put(b"0.");
+            for _ in 0..-k {
+                put(b"0");
+            }
+            put(digits);
+        } else if k < nd {
+            put(&digits[..k as usize]);
+            put(b".");
+            put(&digits[k as usize..]);
+        } else {
+            put(digits);
+            for _ in 0..k - nd {
+                put(b"0");
+            }
+            put(b".0");
+        }
+    } else {
+        put(&digits[..1]);
+        if n > 1 {
+            put(b".");
+            put(&digits[1..]);
+        }
+        put(b"e");
+        let e = k - 1;
+        if e < 0 {
+            put(b"-");
+        }
+        let mut eb = [0u8; 4];
+        let mut m = e.unsigned_abs();
+        let mut i = eb.len();
+        loop {
+            i -= 1;
+            eb[i] = b'0' + (m % 10) as u8;
+            m /= 10;
+            if m == 0 {
+                break;
+            }
+        }
+        put(&eb[i..]);
+    }
+    len
 }
 
 impl Table {
@@ -311,6 +526,49 @@ mod tests {
         assert!(Table::parse("a,,b\n", "h.csv").is_err());
     }
 
+    #[test]
+    fn boundaries_are_laid_out_as_debug() {
+        let mut cases = vec![
+            0.0,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            f64::MIN,
+            f64::EPSILON,
+            f64::from_bits(1),
+            f64::from_bits((1 << 52) - 1),
+            0.1,
+            0.3,
+            2.0 / 3.0,
+            123456789012345680.0,
+            9007199254740993.0,
+        ];
+        for b in [1e16, 1e-4, 1e-5, 1e15, 1e17, 1.0, 10.0] {
+            for db in -3i64..=3 {
+                let x = f64::from_bits((b as f64).to_bits().wrapping_add_signed(db));
+                cases.extend([x, -x]);
+            }
+        }
+        for p in -325..=309 {
+            let x: f64 = format!("1e{p}").parse().unwrap();
+            cases.extend([x, -x, 3.0 * x, 0.5 * x]);
+        }
+        for i in 0..2000u64 {
+            cases.extend([i as f64, (i as f64) * 1e12, (1u64 << 53) as f64 - i as f64]);
+        }
+        for x in cases {
+            assert_eq!(
+                format_number(x),
+                format!("{x:?}"),
+                "bits {:#x}",
+                x.to_bits()
+            );
+        }
+    }
+
     proptest! {
         #[test]
         fn write_then_parse_is_exact(rows in proptest::collection::vec(proptest::collection::vec(-1e300f64..1e300, 3), 0..20)) {
@@ -320,6 +578,37 @@ mod tests {
             t.write_to(&mut buf).unwrap();
             let back = Table::parse(std::str::from_utf8(&buf).unwrap(), "t").unwrap();
             prop_assert_eq!(back, t);
+        }
+
+        #[test]
+        fn numbers_are_laid_out_as_debug(
+            bits in any::<u64>(),
+            small in 0u64..(1 << 52),
+            int in -1e17f64..1e17,
+            p in -330i32..310,
+            m in (1u64 << 52)..(1 << 53),
+            sh in -8i32..12,
+        ) {
+            // Random bit patterns, subnormals, integer-valued floats,
+            // neighbours of powers of ten, and 17-digit numbers with few
+            // fraction bits (where two shortest candidates can tie).
+            let ten = format!("1e{p}").parse::<f64>().unwrap();
+            let tie = m as f64 * 2f64.powi(sh);
+            let cases = [
+                f64::from_bits(bits),
+                f64::from_bits(small),
+                -f64::from_bits(small),
+                int.trunc(),
+                ten,
+                -ten,
+                f64::from_bits(ten.to_bits().wrapping_add(1)),
+                f64::from_bits(ten.to_bits().wrapping_sub(1)),
+                tie,
+                -tie,
+            ];
+            for x in cases {
+                prop_assert_eq!(format_number(x), format!("{x:?}"), "bits {:#x}", x.to_bits());
+            }
         }
 
         #[test]
