@@ -546,7 +546,7 @@ mod tests {
             123456789012345680.0,
             9007199254740993.0,
         ];
-        for b in [1e16, 1e-4, 1e-5, 1e15, 1e17, 1.0, 10.0] {
+        for b in [1e16f64, 1e-4, 1e-5, 1e15, 1e17, 1.0, 10.0] {
             for db in -3i64..=3 {
                 let x = f64::from_bits(b.to_bits().wrapping_add_signed(db));
                 cases.extend([x, -x]);
