@@ -112,7 +112,49 @@ impl BandSpd {
         debug_assert!((0..k).all(|r| a[r * width..][..r.min(width)].iter().all(|&v| v == 0.0)));
         self.emit(col, y)?;
         self.end = self.end.max(col + width);
-        let ext = self.end - col;
+        // The interior of a retrieval: a full square block reaching exactly
+        // the window's end. The same arithmetic, in the same order, with the
+        // sizes known to the compiler for the small bandwidths of D <= 3.
+        let full = k == w + 1 && width == w + 1 && self.end == col + width;
+        match (w, full) {
+            (2, true) => self.reduce_full::<3>(col, a, b, y),
+            (3, true) => self.reduce_full::<4>(col, a, b, y),
+            (5, true) => self.reduce_full::<6>(col, a, b, y),
+            (8, true) => self.reduce_full::<9>(col, a, b, y),
+            _ => self.reduce(col, a, b, y),
+        }
+        Ok(())
+    }
+
+    /// [`Self::reduce`] for a full block, `k = width = ext = ST = w + 1`,
+    /// on the stack with sizes known to the compiler: the same arithmetic
+    /// in the same order (the same bits). The block is held by columns.
+    #[inline(always)]
+    fn reduce_full<const ST: usize>(&mut self, col: usize, a: &[f64], b: &[f64], y: &mut [f64]) {
+        debug_assert!(self.w + 1 == ST && ST <= 9 && a.len() == ST * ST && b.len() == ST);
+        let mut cols = [[0.0f64; ST]; ST];
+        for (r, row) in a.chunks_exact(ST).enumerate().take(ST) {
+            for (c, &v) in row.iter().enumerate() {
+                cols[c][r] = v;
+            }
+        }
+        let mut bn = [0.0f64; ST];
+        bn.copy_from_slice(&b[..ST]);
+        let window = &mut self.data[col * ST..(col + ST) * ST];
+        let y = &mut y[col..col + ST];
+        // Column by column, each with its sizes known (J beyond ST: no-op).
+        macro_rules! columns {
+            ($($j:literal)*) => {
+                $(reduce_column::<ST, $j>(&mut cols, &mut bn, window, y);)*
+            };
+        }
+        columns!(0 1 2 3 4 5 6 7 8);
+    }
+
+    /// The Householder reduction of [`Self::add_rows`], any block shape.
+    fn reduce(&mut self, col: usize, a: &[f64], b: &[f64], y: &mut [f64]) {
+        let (w, k) = (self.w, b.len());
+        let (width, ext) = (a.len() / k.max(1), self.end - col);
         let (st, h) = (w + 1, w + 2);
         for (r, row) in self.new.chunks_exact_mut(h).take(k).enumerate() {
             row[..width].copy_from_slice(&a[r * width..(r + 1) * width]);
@@ -169,7 +211,6 @@ impl BandSpd {
                 row[w + 1] -= vr * gb;
             }
         }
-        Ok(())
     }
 
     /// Makes the remaining rows of `R` final (see [`Self::add_rows`]).
@@ -215,11 +256,29 @@ impl BandSpd {
         debug_assert_eq!(y.len(), n);
         for i in (0..n).rev() {
             let len = (i + w).min(n - 1) - i;
+            // Rows of the interior with the sizes known to the compiler.
+            match (w, len == w) {
+                (2, true) => self.invert_row(y, i, 3, 2),
+                (3, true) => self.invert_row(y, i, 4, 3),
+                (5, true) => self.invert_row(y, i, 6, 5),
+                (8, true) => self.invert_row(y, i, 9, 8),
+                _ => self.invert_row(y, i, st, len),
+            }
+            done(i, self, y);
+        }
+    }
+
+    /// Row `i` of [`Self::invert_backward`] (`st = w + 1`, `len` entries off
+    /// the diagonal).
+    #[inline(always)]
+    fn invert_row(&mut self, y: &mut [f64], i: usize, st: usize, len: usize) {
+        {
             let (head, below) = self.data.split_at_mut((i + 1) * st);
-            let row = &mut head[i * st..];
+            let row = &mut head[i * st..(i + 1) * st];
+            let below = &below[..len * st];
             let rii = row[0];
             // Row i of R off the diagonal, saved before it is overwritten.
-            let (r, s) = self.scratch.split_at_mut(w + 1);
+            let (r, s) = self.scratch.split_at_mut(st);
             let (r, s) = (&mut r[..len], &mut s[..len]);
             r.copy_from_slice(&row[1..=len]);
             let dot: f64 = r.iter().zip(&y[i + 1..=i + len]).map(|(a, b)| a * b).sum();
@@ -242,8 +301,61 @@ impl BandSpd {
             }
             let t: f64 = r.iter().zip(&row[1..=len]).map(|(a, b)| a * b).sum();
             row[0] = (1.0 / rii - t) / rii;
-            done(i, self, y);
         }
+    }
+}
+
+/// Column `J` of [`BandSpd::reduce_full`]: the reflection mapping
+/// `[R(J, J); column J of the block]` to `[beta; 0]` (see
+/// [`BandSpd::reduce`]), applied to the columns right of it, to the
+/// window's rows of `R` and to the right-hand sides.
+#[inline(always)]
+fn reduce_column<const ST: usize, const J: usize>(
+    cols: &mut [[f64; ST]; ST],
+    bn: &mut [f64; ST],
+    window: &mut [f64],
+    y: &mut [f64],
+) {
+    if J >= ST {
+        return;
+    }
+    let (done, rest) = cols.split_at_mut(J + 1);
+    let v = &mut done[J][..=J];
+    let amax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if amax == 0.0 {
+        return;
+    }
+    let top = &mut window[J * ST..J * ST + ST - J];
+    let x0 = top[0];
+    let amax = amax.max(x0.abs());
+    let inv = 1.0 / amax;
+    let sq: f64 = v.iter().map(|x| (x * inv) * (x * inv)).sum();
+    let norm = amax * ((x0 * inv) * (x0 * inv) + sq).sqrt();
+    let beta = if x0 >= 0.0 { -norm } else { norm };
+    let tau = (beta - x0) / beta;
+    let f = 1.0 / (x0 - beta);
+    v.iter_mut().for_each(|x| *x *= f);
+    top[0] = beta;
+    for (x, c) in top[1..].iter_mut().zip(rest.iter_mut()) {
+        let c = &mut c[..=J];
+        let mut g = *x;
+        for (vr, cr) in v.iter().zip(c.iter()) {
+            g += vr * cr;
+        }
+        let g = g * tau;
+        *x -= g;
+        for (cr, vr) in c.iter_mut().zip(v.iter()) {
+            *cr -= vr * g;
+        }
+    }
+    let mut gb = y[J];
+    for (vr, br) in v.iter().zip(bn.iter()) {
+        gb += vr * br;
+    }
+    gb *= tau;
+    y[J] -= gb;
+    for (br, vr) in bn.iter_mut().zip(v.iter()) {
+        *br -= vr * gb;
     }
 }
 
