@@ -25,7 +25,8 @@ pub struct DareSolution {
     pub p: DMatrix<f64>,
     /// `K = (R + B'PB)^-1 B'PA` (`m x n`), so that `nu = -K xi`.
     pub k: DMatrix<f64>,
-    /// Doubling steps used.
+    /// Doubling steps used (0 when the double integrator was solved axis
+    /// by axis).
     pub iterations: usize,
     /// Relative residual `||res||_F / (||P||_F + ||Q||_F)`.
     pub residual: f64,
@@ -35,7 +36,9 @@ pub struct DareSolution {
 
 /// Solves the DARE for `(A, B, Q, R)`: `A` `n x n`, `B` `n x m`, `Q`
 /// symmetric positive semi-definite, `R` symmetric positive definite
-/// (conventions section 5 gain `K = (R + B'PB)^-1 B'PA`), by structured doubling.
+/// (conventions section 5 gain `K = (R + B'PB)^-1 B'PA`), by structured doubling;
+/// the tracker's problem (double integrator, `Q` on the positions only,
+/// `R = r I`) axis by axis in the eigenbasis of `Q`.
 ///
 /// # Errors
 /// [`LqrError::Dimension`], [`LqrError::NonFinite`], [`LqrError::NotDefinite`]
@@ -62,6 +65,20 @@ pub fn solve_dare(
             return Err(LqrError::NonFinite { what: what.into() });
         }
     }
+    if let Some(sol) = double_integrator(a, b, q, r) {
+        return Ok(sol);
+    }
+    solve_doubling(a, b, q, r)
+}
+
+/// [`solve_dare`] by structured doubling on the whole system (inputs'
+/// shapes and finiteness checked by the caller).
+fn solve_doubling(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<DareSolution, LqrError> {
     check_psd("Q", q)?;
     let chol_r = symmetric("R", r)?
         .clone()
@@ -78,6 +95,78 @@ pub fn solve_dare(
         iterations: sol.iterations,
         residual: sol.residual,
         spectral_radius: sol.radius,
+    })
+}
+
+/// [`solve_dare`] for the double integrator of conventions section 5 with
+/// `Q = [[W, 0], [0, 0]]`, `W` symmetric positive definite, and `R = r I`
+/// (the tracker's problem, eq. 21-22): in the eigenbasis `W = U diag(w) U'`
+/// the DARE splits into `D` axis DAREs ([`solve_axis`]), and
+/// `P = (I_2 (x) U) diag(P_i) (I_2 (x) U)'`, `K` likewise. The residual is
+/// the axes' (an orthogonal change of basis keeps Frobenius norms) and the
+/// closed loop's spectrum is the union of theirs. `None` when the problem
+/// does not have this form, or an axis fails: the general doubling decides.
+fn double_integrator(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Option<DareSolution> {
+    let (n, d) = (a.nrows(), b.ncols());
+    if n != 2 * d || d > 3 {
+        return None;
+    }
+    let rr = r[(0, 0)];
+    let r_is_scalar = (0..d).all(|i| (0..d).all(|j| r[(i, j)] == if i == j { rr } else { 0.0 }));
+    let sys = DoubleIntegrator::new(d, b[(d, 0)]).ok()?;
+    if !r_is_scalar || &sys.a() != a || &sys.b() != b {
+        return None;
+    }
+    let w_only = (0..n).all(|i| (0..n).all(|j| (i < d && j < d) || q[(i, j)] == 0.0));
+    let w = q.view((0, 0), (d, d)).transpose();
+    if !w_only || w.iter().any(|v| !v.is_finite()) || !is_symmetric(d, w.as_slice()) {
+        return None;
+    }
+    let (mut u, mut values) = ([0.0; 9], [0.0; 3]);
+    crate::reference::eigen_into(d, w.as_slice(), &mut u[..d * d], &mut values[..d]);
+    let mut axes = [(Matrix2::zeros(), Matrix1x2::zeros()); 3];
+    let (mut res2, mut p2, mut q2, mut radius) = (0.0, 0.0, 0.0, 0.0f64);
+    let (a1, b1) = (sys.axis_a(), sys.axis_b());
+    for (axis, &wi) in axes.iter_mut().zip(&values[..d]) {
+        // Positive definite W only (else: the general path's checks).
+        *axis = solve_axis(&sys, wi, rr).ok()?;
+        let (pa, ka) = *axis;
+        let s = rr + (b1.transpose() * pa * b1)[0];
+        let bpa = b1.transpose() * pa * a1;
+        let res = a1.transpose() * pa * a1 - pa - bpa.transpose() * bpa / s
+            + Matrix2::new(wi, 0.0, 0.0, 0.0);
+        res2 += res.norm_squared();
+        p2 += pa.norm_squared();
+        q2 += wi * wi;
+        let c = a1 - b1 * ka;
+        radius = radius.max(radius_2x2(c[(0, 0)], c[(0, 1)], c[(1, 0)], c[(1, 1)]));
+    }
+    let residual = res2.sqrt() / (p2.sqrt() + q2.sqrt()).max(f64::MIN_POSITIVE);
+    if !(residual <= RESIDUAL_TOLERANCE && radius < 1.0) {
+        return None;
+    }
+    // U diag(x_i) U' entry (row, col); U column-major (axis i = column i).
+    let rotate = |row: usize, col: usize, x: &dyn Fn(usize) -> f64| {
+        (0..d).fold(0.0, |acc, i| acc + u[i * d + row] * x(i) * u[i * d + col])
+    };
+    let p = DMatrix::from_fn(n, n, |row, col| {
+        let (bi, bj) = (row / d, col / d);
+        rotate(row % d, col % d, &|i| axes[i].0[(bi, bj)])
+    });
+    let k = DMatrix::from_fn(d, n, |row, col| {
+        rotate(row, col % d, &|i| axes[i].1[col / d])
+    });
+    Some(DareSolution {
+        p,
+        k,
+        iterations: 0,
+        residual,
+        spectral_radius: radius,
     })
 }
 
@@ -444,6 +533,36 @@ mod tests {
         let qm = Matrix2::new(q, 0.0, 0.0, 0.0);
         let res = a.transpose() * p * a - p - bpa.transpose() * bpa + qm;
         res.norm() / (p.norm() + q)
+    }
+
+    #[test]
+    fn axis_by_axis_matches_doubling_on_the_whole_system() {
+        let covs: [&[f64]; 3] = [
+            &[2e-4, 5e-5, 0.0, 5e-5, 3e-4, 2e-5, 0.0, 2e-5, 1e-4],
+            &[1e-2, 2e-3, 2e-3, 5e-3],
+            &[3e-3],
+        ];
+        for cov in covs {
+            let d = (cov.len() as f64).sqrt() as usize;
+            let w = DMatrix::from_row_slice(d, d, cov).try_inverse().unwrap();
+            let mut q = DMatrix::zeros(2 * d, 2 * d);
+            q.view_mut((0, 0), (d, d))
+                .copy_from(&((&w + w.transpose()) * 0.5));
+            for dt in [0.002, 0.01, 0.04] {
+                for r in [1e-6, 1e-2, 1.0] {
+                    let sys = DoubleIntegrator::new(d, dt).unwrap();
+                    let (a, b) = (sys.a(), sys.b());
+                    let rm = DMatrix::identity(d, d) * r;
+                    let fast = solve_dare(&a, &b, &q, &rm).unwrap();
+                    let full = solve_doubling(&a, &b, &q, &rm).unwrap();
+                    assert_eq!(fast.iterations, 0);
+                    assert!((&fast.p - &full.p).norm() < 1e-8 * full.p.norm());
+                    assert!((&fast.k - &full.k).norm() < 1e-8 * full.k.norm());
+                    assert!((fast.spectral_radius - full.spectral_radius).abs() < 1e-9);
+                    assert!(fast.residual <= RESIDUAL_TOLERANCE);
+                }
+            }
+        }
     }
 
     #[test]

@@ -113,12 +113,7 @@ impl Reference {
             }
             let values = &mut self.variances[t * d..(t + 1) * d];
             let basis = &mut self.basis[t * d * d..(t + 1) * d * d];
-            match d {
-                1 => eigen(U1, cov, basis, values),
-                2 => eigen(U2, cov, basis, values),
-                3 => eigen(U3, cov, basis, values),
-                _ => eigen(Dyn(d), cov, basis, values),
-            }
+            eigen_into(d, cov, basis, values);
             if values.iter().any(|&s| !(s > 0.0 && (1.0 / s).is_finite())) {
                 return Err(not("positive definite"));
             }
@@ -174,6 +169,17 @@ impl Reference {
         (0..d).fold(0.0, |acc, i| {
             acc + u[i * d + row] * (1.0 / s[i]) * u[i * d + col]
         })
+    }
+}
+
+/// [`eigen`] at the size of `cov` (`d x d`, row-major): fixed size for
+/// `d <= 3`.
+pub(crate) fn eigen_into(d: usize, cov: &[f64], basis: &mut [f64], values: &mut [f64]) {
+    match d {
+        1 => eigen(U1, cov, basis, values),
+        2 => eigen(U2, cov, basis, values),
+        3 => eigen(U3, cov, basis, values),
+        _ => eigen(Dyn(d), cov, basis, values),
     }
 }
 
