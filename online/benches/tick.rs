@@ -1,33 +1,39 @@
-//! One online tick (filter step with a new input, look-ahead prediction,
-//! receding-horizon retrieval, gains), as `cargo xtask bench` reads it.
-//! The model is the small handover-like one of `online/tests/common`
-//! (K = 3, 3-D positions and velocities, GMM durations on a 2-D input),
-//! not the K = 9 handover model of the demo.
-use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use online::{OnlineController, OnlineOptions};
+//! The online tick on the demo's handover model (K = 9, `data/handover/`):
+//! filter step with a new hand position (durations re-conditioned),
+//! look-ahead prediction, receding-horizon retrieval over the demo's window
+//! (10 past, 50 ahead) and the gains of the current step. One iteration is
+//! a whole reproduction along a demonstration's hand path (a fresh
+//! controller each, built outside the timing), so that every phase of the
+//! task is in the median; throughput = ticks, so `cargo xtask bench`'s
+//! "per step" is one tick (group = operation, function `adhsmm`,
+//! parameter = ticks).
+use criterion::{
+    black_box, criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput,
+};
+use online::OnlineController;
 
-#[path = "../tests/common/mod.rs"]
-mod common;
+#[path = "../tests/common/handover.rs"]
+#[allow(dead_code)]
+mod handover;
 
 fn tick(c: &mut Criterion) {
-    let model = common::model();
-    let options = OnlineOptions::new(1e-3)
-        .expect("options")
-        .with_window(10, 50)
-        .expect("window");
-    let mut ctrl =
-        OnlineController::new(&model, common::retriever(&model), options).expect("controller");
+    let model = handover::model();
+    let hand = handover::hand_path();
     let xi = [0.0; 6];
-    let mut t = 0usize;
-    let mut group = c.benchmark_group("online tick, handover-like model K=3, input changing");
-    group.throughput(Throughput::Elements(1));
-    group.bench_function(BenchmarkId::new("adhsmm", 60), |b| {
-        b.iter(|| {
-            // A new input every tick.
-            t = (t + 1) % 40;
-            let u = [1.0 - t as f64 / 40.0, 0.3 * (t as f64 * 0.1).sin()];
-            black_box(ctrl.step(None, &u, &xi).expect("step").command[0])
-        })
+    let mut group = c.benchmark_group("online tick, handover model K=9, new hand position");
+    group.throughput(Throughput::Elements(hand.len() as u64));
+    group.bench_function(BenchmarkId::new("adhsmm", hand.len()), |b| {
+        b.iter_batched_ref(
+            || OnlineController::from_model(&model, handover::options()).expect("controller"),
+            |ctrl| {
+                let mut sum = 0.0;
+                for u in &hand {
+                    sum += ctrl.step(None, u, &xi).expect("step").command[0];
+                }
+                black_box(sum)
+            },
+            BatchSize::LargeInput,
+        )
     });
     group.finish();
 }

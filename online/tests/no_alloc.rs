@@ -2,6 +2,9 @@
 //! with an input that changes every step (durations re-conditioned).
 
 mod common;
+#[path = "common/handover.rs"]
+#[allow(dead_code)]
+mod handover;
 use gauss::alloc_count::{allocations, CountingAllocator};
 use online::{OnlineController, OnlineOptions};
 
@@ -35,6 +38,34 @@ fn online_steps_do_not_allocate() {
     });
     assert!(states > 0 && nu.iter().all(|v| v.is_finite()));
     assert_eq!(n, 0, "allocations during 299 online steps");
+}
+
+#[test]
+fn handover_ticks_do_not_allocate() {
+    // The demo's K = 9 model, the partner's hand as the input: filter step,
+    // prediction, receding-horizon retrieval and gains, every tick.
+    let model = handover::model();
+    let hand = handover::hand_path();
+    let mut ctrl = OnlineController::from_model(&model, handover::options()).unwrap();
+    let plant = lqr::DoubleIntegrator::new(3, handover::DT).unwrap();
+    let mut xi = [0.0; 6];
+    let mut nu = [0.0; 3];
+    nu.copy_from_slice(ctrl.step(None, &hand[0], &xi).unwrap().command);
+    let (states, n) = allocations(|| {
+        let mut last = 0;
+        for u in &hand[1..] {
+            plant.step(&mut xi, &nu).unwrap();
+            let step = ctrl.step(None, u, &xi).unwrap();
+            nu.copy_from_slice(step.command);
+            last = step.state;
+        }
+        last
+    });
+    assert!(
+        states > 0 && nu.iter().all(|v| v.is_finite()),
+        "state {states}"
+    );
+    assert_eq!(n, 0, "allocations during {} handover ticks", hand.len() - 1);
 }
 
 #[test]
