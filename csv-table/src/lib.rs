@@ -68,6 +68,10 @@ pub fn push_number(line: &mut String, x: f64) {
         line.push_str(zmij::Buffer::new().format_finite(x));
         return;
     }
+    if x == 0.0 {
+        line.push_str(if x.is_sign_negative() { "-0.0" } else { "0.0" });
+        return;
+    }
     let mut buf = [0u8; NUMBER_BYTES];
     let n = debug_layout(x, &mut buf);
     line.extend(buf[..n].iter().map(|&b| char::from(b)));
