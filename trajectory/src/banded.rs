@@ -26,6 +26,9 @@ pub(crate) struct BandSpd {
     base: usize,
     /// One past the last column any row so far reaches.
     end: usize,
+    /// Tests: every block through the code for any shape.
+    #[cfg(test)]
+    generic_only: bool,
 }
 
 /// Equal when the matrices held are (the workspace is not compared).
@@ -44,6 +47,18 @@ pub(crate) struct NotPositiveDefinite {
 }
 
 impl BandSpd {
+    /// Whether the fixed-size code for the interior blocks is bypassed
+    /// (tests compare it with the code for any shape, bit for bit).
+    #[cfg(not(test))]
+    const fn generic_only(&self) -> bool {
+        false
+    }
+
+    #[cfg(test)]
+    const fn generic_only(&self) -> bool {
+        self.generic_only
+    }
+
     /// Starts the QR of an `? x n` matrix whose `R` has half-bandwidth `w`,
     /// reusing the storage (no allocation once it is large enough).
     pub(crate) fn reset(&mut self, n: usize, w: usize) {
@@ -116,7 +131,7 @@ impl BandSpd {
         // the window's end. The same arithmetic, in the same order, with the
         // sizes known to the compiler for the small bandwidths of D <= 3.
         let full = k == w + 1 && width == w + 1 && self.end == col + width;
-        match (w, full) {
+        match (w, full && !self.generic_only()) {
             (2, true) => self.reduce_full::<3>(col, a, b, y),
             (3, true) => self.reduce_full::<4>(col, a, b, y),
             (5, true) => self.reduce_full::<6>(col, a, b, y),
@@ -257,7 +272,7 @@ impl BandSpd {
         for i in (0..n).rev() {
             let len = (i + w).min(n - 1) - i;
             // Rows of the interior with the sizes known to the compiler.
-            match (w, len == w) {
+            match (w, len == w && !self.generic_only()) {
                 (2, true) => self.invert_row(y, i, 3, 2),
                 (3, true) => self.invert_row(y, i, 4, 3),
                 (5, true) => self.invert_row(y, i, 6, 5),
@@ -433,6 +448,49 @@ mod tests {
                         "({}, {}): {} vs {}", i, j, band.get(i, j), inv[(i, j)]);
                 }
             }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        #[test]
+        fn fixed_size_blocks_give_the_same_bits(
+            w in prop::sample::select(vec![2usize, 3, 5, 8]),
+            steps in 1usize..12,
+            vals in proptest::collection::vec(-1.0f64..1.0, 90),
+        ) {
+            // Retrieval's shape: a full (w+1)-square block every `d` columns.
+            let d = if w == 8 || w == 5 { 3 } else { w.min(2) };
+            let n = (steps - 1) * d + w + 1;
+            let mut it = vals.iter().cycle();
+            let blocks: Vec<(Vec<f64>, Vec<f64>)> = (0..steps)
+                .map(|_| {
+                    let st = w + 1;
+                    let a = (0..st * st)
+                        .map(|i| match (i / st).cmp(&(i % st)) {
+                            Ordering::Less => *it.next().unwrap(),
+                            Ordering::Equal => 2.0 + it.next().unwrap(),
+                            Ordering::Greater => 0.0,
+                        })
+                        .collect();
+                    (a, (0..st).map(|_| *it.next().unwrap()).collect())
+                })
+                .collect();
+            let run = |generic_only: bool| {
+                let mut band = BandSpd::default();
+                band.reset(n, w);
+                band.generic_only = generic_only;
+                let mut y = vec![0.0; n];
+                for (t, (a, b)) in blocks.iter().enumerate() {
+                    band.add_rows(t * d, a, b, &mut y).unwrap();
+                }
+                band.finish(&mut y).unwrap();
+                let r = band.data.clone();
+                band.invert_backward(&mut y, |_, _, _| {});
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                (bits(&r), bits(&band.data), bits(&y))
+            };
+            prop_assert_eq!(run(false), run(true));
         }
     }
 
