@@ -26,6 +26,9 @@ pub(crate) struct BandSpd {
     base: usize,
     /// One past the last column any row so far reaches.
     end: usize,
+    /// Rows of `R` zeroed since [`Self::reset`] (those below may hold an
+    /// earlier problem's numbers).
+    zeroed: usize,
     /// Tests: every block through the code for any shape.
     #[cfg(test)]
     generic_only: bool,
@@ -62,9 +65,15 @@ impl BandSpd {
     /// Starts the QR of an `? x n` matrix whose `R` has half-bandwidth `w`,
     /// reusing the storage (no allocation once it is large enough).
     pub(crate) fn reset(&mut self, n: usize, w: usize) {
-        (self.n, self.w, self.base, self.end) = (n, w, 0, 0);
+        (self.n, self.w, self.base, self.end, self.zeroed) = (n, w, 0, 0, 0);
+        // The rows of R are zeroed as the window reaches them (`zero_rows`).
+        let len = n * (w + 1);
+        if self.data.len() >= len {
+            self.data.truncate(len);
+        } else {
+            self.data.resize(len, 0.0);
+        }
         for (v, len) in [
-            (&mut self.data, n * (w + 1)),
             (&mut self.new, (w + 1) * (w + 2)),
             (&mut self.scratch, 2 * (w + 1)),
         ] {
@@ -127,6 +136,7 @@ impl BandSpd {
         debug_assert!((0..k).all(|r| a[r * width..][..r.min(width)].iter().all(|&v| v == 0.0)));
         self.emit(col, y)?;
         self.end = self.end.max(col + width);
+        self.zero_rows(self.end);
         // The interior of a retrieval: a full square block reaching exactly
         // the window's end. The same arithmetic, in the same order, with the
         // sizes known to the compiler for the small bandwidths of D <= 3.
@@ -236,10 +246,21 @@ impl BandSpd {
         self.emit(self.n, y)
     }
 
+    /// Zeroes the rows of `R` from `zeroed` up to `upto` (a row is zero
+    /// until the window reaches it).
+    fn zero_rows(&mut self, upto: usize) {
+        if upto > self.zeroed {
+            let st = self.w + 1;
+            self.data[self.zeroed * st..upto * st].fill(0.0);
+            self.zeroed = upto;
+        }
+    }
+
     /// Makes rows `base .. upto` of `R` final: diagonal made positive (a row
     /// sign flip, with its entry of `Q'b`, is orthogonal; `R'` is then the
     /// Cholesky factor of `A`), and checked.
     fn emit(&mut self, upto: usize, y: &mut [f64]) -> Result<(), NotPositiveDefinite> {
+        self.zero_rows(upto);
         let (base, st) = (self.base, self.w + 1);
         let rows = self.data[base * st..upto * st].chunks_exact_mut(st);
         for ((i, row), yi) in (base..).zip(rows).zip(&mut y[base..upto]) {
