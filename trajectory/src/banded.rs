@@ -71,7 +71,10 @@ impl BandSpd {
         if self.data.len() >= len {
             self.data.truncate(len);
         } else {
+            // Grown storage: zeroed in one pass.
+            self.data.clear();
             self.data.resize(len, 0.0);
+            self.zeroed = n;
         }
         for (v, len) in [
             (&mut self.new, (w + 1) * (w + 2)),
@@ -153,15 +156,13 @@ impl BandSpd {
 
     /// [`Self::reduce`] for a full block, `k = width = ext = ST = w + 1`,
     /// on the stack with sizes known to the compiler: the same arithmetic
-    /// in the same order (the same bits). The block is held by columns.
+    /// in the same order (the same bits).
     #[inline(always)]
     fn reduce_full<const ST: usize>(&mut self, col: usize, a: &[f64], b: &[f64], y: &mut [f64]) {
         debug_assert!(self.w + 1 == ST && ST <= 9 && a.len() == ST * ST && b.len() == ST);
-        let mut cols = [[0.0f64; ST]; ST];
-        for (r, row) in a.chunks_exact(ST).enumerate().take(ST) {
-            for (c, &v) in row.iter().enumerate() {
-                cols[c][r] = v;
-            }
+        let mut rows = [[0.0f64; ST]; ST];
+        for (row, a) in rows.iter_mut().zip(a.chunks_exact(ST)) {
+            row.copy_from_slice(a);
         }
         let mut bn = [0.0f64; ST];
         bn.copy_from_slice(&b[..ST]);
@@ -170,7 +171,7 @@ impl BandSpd {
         // Column by column, each with its sizes known (J beyond ST: no-op).
         macro_rules! columns {
             ($($j:literal)*) => {
-                $(reduce_column::<ST, $j>(&mut cols, &mut bn, window, y);)*
+                $(reduce_column::<ST, $j>(&mut rows, &mut bn, window, y);)*
             };
         }
         columns!(0 1 2 3 4 5 6 7 8);
@@ -344,10 +345,11 @@ impl BandSpd {
 /// Column `J` of [`BandSpd::reduce_full`]: the reflection mapping
 /// `[R(J, J); column J of the block]` to `[beta; 0]` (see
 /// [`BandSpd::reduce`]), applied to the columns right of it, to the
-/// window's rows of `R` and to the right-hand sides.
+/// window's rows of `R` and to the right-hand sides. Rows `0 ..= J` of the
+/// block are the only nonzero ones in column `J` and beyond.
 #[inline(always)]
 fn reduce_column<const ST: usize, const J: usize>(
-    cols: &mut [[f64; ST]; ST],
+    rows: &mut [[f64; ST]; ST],
     bn: &mut [f64; ST],
     window: &mut [f64],
     y: &mut [f64],
@@ -355,8 +357,12 @@ fn reduce_column<const ST: usize, const J: usize>(
     if J >= ST {
         return;
     }
-    let (done, rest) = cols.split_at_mut(J + 1);
-    let v = &mut done[J][..=J];
+    let rows = &mut rows[..=J];
+    let mut v = [0.0f64; ST];
+    let v = &mut v[..=J];
+    for (vr, row) in v.iter_mut().zip(rows.iter()) {
+        *vr = row[J];
+    }
     let amax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     if amax == 0.0 {
         return;
@@ -372,20 +378,24 @@ fn reduce_column<const ST: usize, const J: usize>(
     let f = 1.0 / (x0 - beta);
     v.iter_mut().for_each(|x| *x *= f);
     top[0] = beta;
-    for (x, c) in top[1..].iter_mut().zip(rest.iter_mut()) {
-        let c = &mut c[..=J];
-        let mut g = *x;
-        for (vr, cr) in v.iter().zip(c.iter()) {
-            g += vr * cr;
-        }
-        let g = g * tau;
-        *x -= g;
-        for (cr, vr) in c.iter_mut().zip(v.iter()) {
-            *cr -= vr * g;
+    // g = tau (R(J, .) + v' block), over the columns right of J.
+    let mut g = [0.0f64; ST];
+    let g = &mut g[J + 1..];
+    g.copy_from_slice(&top[1..]);
+    for (vr, row) in v.iter().zip(rows.iter()) {
+        for (gc, x) in g.iter_mut().zip(&row[J + 1..]) {
+            *gc += vr * x;
         }
     }
+    g.iter_mut().for_each(|x| *x *= tau);
+    for (x, gc) in top[1..].iter_mut().zip(g.iter()) {
+        *x -= gc;
+    }
     let mut gb = y[J];
-    for (vr, br) in v.iter().zip(bn.iter()) {
+    for ((vr, row), br) in v.iter().zip(rows.iter_mut()).zip(bn.iter()) {
+        for (x, gc) in row[J + 1..].iter_mut().zip(g.iter()) {
+            *x -= vr * gc;
+        }
         gb += vr * br;
     }
     gb *= tau;

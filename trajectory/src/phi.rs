@@ -94,12 +94,33 @@ impl Phi {
     /// `D` values; the derivatives not defined at the end are set to 0.
     /// `out` gets `E` values. Sizes are the caller's duty (crate-internal).
     pub(crate) fn apply_step(&self, x: &[f64], len: usize, t: usize, out: &mut [f64]) {
-        let d = self.d;
+        // The common sizes with their loops known to the compiler.
+        match (self.d, self.nb_deriv.get()) {
+            (3, 3) => self.apply_step_sized(x, len, t, out, 3, 3),
+            (3, 2) => self.apply_step_sized(x, len, t, out, 3, 2),
+            (2, 3) => self.apply_step_sized(x, len, t, out, 2, 3),
+            (2, 2) => self.apply_step_sized(x, len, t, out, 2, 2),
+            (d, nb) => self.apply_step_sized(x, len, t, out, d, nb),
+        }
+    }
+
+    #[inline(always)]
+    fn apply_step_sized(
+        &self,
+        x: &[f64],
+        len: usize,
+        t: usize,
+        out: &mut [f64],
+        d: usize,
+        nb: usize,
+    ) {
         let m = self.kept(t, len);
-        for k in 0..self.nb_deriv.get() {
+        for k in 0..nb {
             for p in 0..d {
                 out[k * d + p] = if k < m {
-                    (0..=k).map(|j| self.coef[k][j] * x[(t + j) * d + p]).sum()
+                    (0..k + 1)
+                        .map(|j| self.coef[k][j] * x[(t + j) * d + p])
+                        .sum()
                 } else {
                     0.0
                 };
