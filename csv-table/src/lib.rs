@@ -72,9 +72,32 @@ pub fn push_number(line: &mut String, x: f64) {
         line.push_str(if x.is_sign_negative() { "-0.0" } else { "0.0" });
         return;
     }
+    // zmij's exponent notation (`1.5e-07`, `1e+16`) is `{:?}`'s but for the
+    // exponent's sign and leading zeros.
+    if abs.is_finite() && !may_tie(x) {
+        let mut zb = zmij::Buffer::new();
+        if let Some((mantissa, exp)) = zb.format_finite(x).split_once('e') {
+            line.push_str(mantissa);
+            line.push('e');
+            let (neg, digits) = match exp.as_bytes().first() {
+                Some(b'-') => (true, &exp[1..]),
+                Some(b'+') => (false, &exp[1..]),
+                _ => (false, exp),
+            };
+            if neg {
+                line.push('-');
+            }
+            let digits = digits.trim_start_matches('0');
+            line.push_str(if digits.is_empty() { "0" } else { digits });
+            return;
+        }
+    }
     let mut buf = [0u8; NUMBER_BYTES];
     let n = debug_layout(x, &mut buf);
-    line.extend(buf[..n].iter().map(|&b| char::from(b)));
+    // ASCII only: the check cannot fail.
+    if let Ok(text) = std::str::from_utf8(&buf[..n]) {
+        line.push_str(text);
+    }
 }
 
 /// `|x| = m 2^e` with `m` odd (`m = 0` for 0 and non-finite numbers).
