@@ -92,7 +92,7 @@ impl FitOptions {
     /// Baum-Welch iterations (tolerance 1e-8 relative), emission regulariser
     /// 1e-3 (relative to the data's variance) and duration regulariser 1e-2
     /// (relative to the variance of `[u, log d]` pooled over all states,
-    /// as in [`gauss::Gmm::fit`]), log-duration variance floor 1e-2.
+    /// as in [`gauss::Gmm::fit`]), log-duration variance floor 5e-3.
     ///
     /// # Errors
     /// [`HsmmError::InvalidOption`] for `states = 0`, `nb_deriv` outside
@@ -119,7 +119,7 @@ impl FitOptions {
             tolerance: 1e-8,
             emission_regularization: 1e-3,
             duration_regularization: 1e-2,
-            duration_var_floor: 1e-2,
+            duration_var_floor: 5e-3,
             duration_var_max: None,
             restarts: 4,
             em_iterations: 100,
