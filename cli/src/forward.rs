@@ -55,17 +55,15 @@ pub fn length(
     }
 }
 
-/// Bytes the forward filter keeps by default: per state a history of
-/// `max(HISTORY_FACTOR dmax_i(u_0), MIN_HISTORY)` steps, at most `MAX_DMAX`,
-/// of two numbers each (hsmm's `Filter`).
-pub fn filter_memory(model: &Model, u0: &[f64]) -> u64 {
+/// Bytes the forward filter keeps over `steps` steps, with the `dmax_i`
+/// of `u_0` ([`hsmm::state_memory`]: it follows `min(dmax_i, steps)`).
+pub fn filter_memory(model: &Model, u0: &[f64], steps: u64) -> u64 {
     use duration::DurationModel;
-    let history = |d: &duration::DurationKind| {
+    let state = |d: &duration::DurationKind| {
         let dmax = d.condition(u0).map(|c| c.dmax_exact()).unwrap_or(0.0);
-        let steps = (hsmm::HISTORY_FACTOR as f64 * dmax).max(hsmm::MIN_HISTORY as f64);
-        steps.min(duration::MAX_DMAX as f64) as u64
+        hsmm::state_memory(dmax, steps)
     };
-    model.durations().iter().map(|d| 16 * history(d)).sum()
+    model.durations().iter().map(state).sum()
 }
 
 /// Rows `h0..h{K-1}`, one per step.
@@ -104,7 +102,7 @@ pub fn compute(
     let k = model.num_states() as u64;
     let what = format!("{t} steps of the forward variable");
     let u0 = inputs.and_then(|u| u.at(0)).unwrap_or(&[]);
-    let bytes = (t as u64).saturating_mul(8 * k) + filter_memory(model, u0);
+    let bytes = (t as u64).saturating_mul(8 * k) + filter_memory(model, u0, t as u64);
     csv_table::limits::check_budget(&what, bytes)?;
     let hsmm = model.hsmm().clone();
     forward_rows(&hsmm, observations, inputs.map(Inputs::rows), Some(t)).map_err(|e| {

@@ -38,7 +38,7 @@ pub enum HsmmError {
     /// A `dmax` needs more past steps than the filter retained.
     #[error(
         "step {step}: state {state} has dmax = {dmax}, beyond the {history} steps of history \
-         the filter retains (raise the history length)"
+         the filter retains"
     )]
     HistoryExceeded {
         step: usize,

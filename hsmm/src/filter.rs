@@ -1,13 +1,28 @@
 //! The online forward filter: one step of eq. (3) per call (conventions section 3).
 use crate::error::check_row;
-use crate::forward::{Kernel, Recursion};
+use crate::forward::{Kernel, Recursion, Retain};
 use crate::{Emission, Hsmm, HsmmError};
-use duration::{DurationDistribution, DurationModel, MAX_DMAX};
+use duration::{DurationModel, MAX_DMAX};
 
-/// Default history of a state: this many times its `dmax` at the first input...
+/// Default history of a state: this many times the largest `dmax` it has had...
 pub const HISTORY_FACTOR: usize = 4;
 /// ...and at least this many steps.
 pub const MIN_HISTORY: usize = 256;
+
+/// An upper bound on the bytes a [`Filter`] with the default history holds
+/// for one state of maximum duration `dmax` (exact as an `f64`, however
+/// large) after `steps` steps: its history buffers (three numbers per slot,
+/// at most `2 (history + 1)` and `4 (steps + 2)` slots) and its weight
+/// tables (two numbers per duration, at most `dmax` and `2 steps + 256`).
+pub fn state_memory(dmax: f64, steps: u64) -> u64 {
+    let history = (HISTORY_FACTOR as f64 * dmax)
+        .max(MIN_HISTORY as f64)
+        .min(MAX_DMAX as f64) as u64;
+    let slots = (2 * (history + 1)).min(steps.saturating_add(2).saturating_mul(4));
+    let window = steps.min(history);
+    let table = dmax.min(window.saturating_mul(2).saturating_add(256) as f64) as u64;
+    24 * slots + 16 * table + 8 * table.min(steps)
+}
 
 /// What one [`Filter::step`] gives.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,13 +39,17 @@ pub struct FilterStep<'a> {
 
 /// The forward variable of eq. (3) computed online, step by step.
 ///
-/// Memory O(K^2 + sum_i history_i), work per step O(K^2 + sum_i dmax_i),
-/// no allocation after the first step (the duration models may allocate
-/// when conditioned on a changed input). The history of state `i` (the past
-/// steps it keeps) is, by default, `max(HISTORY_FACTOR * dmax_i(u_0),
-/// MIN_HISTORY)` capped at `MAX_DMAX`, so memory is O(K^2 + sum_i dmax_i);
-/// a `dmax` that later needs more steps than were kept is an error naming
-/// the state and step.
+/// Work per step O(K^2 + sum_i min(dmax_i, t + 1)). Memory
+/// O(K^2 + sum_i min(history_i, t + 1)): the buffers grow with the run
+/// (fallibly: a growth that fails is an error, never an abort), so a
+/// one-step run takes a few kilobytes whatever `dmax` is; no allocation
+/// once they have grown (the duration models may allocate when
+/// conditioned on a changed input). The history of state `i` (the past
+/// steps it keeps) is, by default, `max(HISTORY_FACTOR * dmax_i,
+/// MIN_HISTORY)` for the largest `dmax_i` it has had, capped at
+/// `MAX_DMAX`; a `dmax` that needs older steps than were kept (one that
+/// grew after the history filled, or one beyond `MAX_DMAX` once the run
+/// is that long) is an error naming the state and step.
 #[derive(Debug)]
 pub struct Filter<'m, E, D: DurationModel> {
     model: &'m Hsmm<E, D>,
@@ -151,7 +170,8 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
     /// # Errors
     /// [`HsmmError::Dimension`] / [`HsmmError::NonFinite`] for a bad
     /// observation or input, [`HsmmError::DurationAt`] when a duration model
-    /// cannot be conditioned, [`HsmmError::HistoryExceeded`]. The filter is
+    /// cannot be conditioned, [`HsmmError::HistoryExceeded`],
+    /// [`HsmmError::Length`] when a history cannot grow. The filter is
     /// unchanged by these errors and may be stepped again.
     pub fn step(
         &mut self,
@@ -216,30 +236,19 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
         let rec = match &mut self.recursion {
             Some(r) => r,
             slot @ None => {
-                let history: Vec<usize> = self
-                    .durations
-                    .iter()
-                    .map(|d| {
-                        self.history.unwrap_or_else(|| {
-                            HISTORY_FACTOR
-                                .saturating_mul(d.dmax())
-                                .max(MIN_HISTORY)
-                                .min(MAX_DMAX as usize)
-                        })
-                    })
-                    .collect();
+                let retain = self.history.map_or(Retain::Default, Retain::Fixed);
                 slot.insert(Recursion::new(
                     self.kernel,
                     self.model.prior(),
                     self.model.transition(),
-                    &history,
-                )?)
+                    retain,
+                ))
             }
         };
         let log_emission = observation.map(|_| self.log_emission.as_slice());
         let vanished = match rec.advance(log_emission, &self.durations, changed) {
             Ok(v) => v,
-            Err(e @ HsmmError::HistoryExceeded { .. }) => return Err(e),
+            Err(e @ (HsmmError::HistoryExceeded { .. } | HsmmError::Length(_))) => return Err(e),
             Err(e) => {
                 self.failed = true;
                 return Err(e);
@@ -256,5 +265,96 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
     /// Number of steps done.
     pub fn steps(&self) -> usize {
         self.recursion.as_ref().map_or(0, |r| r.steps())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Adhsmm;
+    use duration::{DurationDistribution, DurationKind, Lognormal};
+    use gauss::Gaussian;
+
+    /// Two states in a cycle; the second's `log d ~ N(mu, var)`.
+    fn cycle(mu: f64, var: f64) -> Adhsmm {
+        let em = (0..2)
+            .map(|i| Gaussian::from_slices(&[f64::from(i)], &[0.3]).unwrap())
+            .collect();
+        let du = [(2.0, 0.1), (mu, var)]
+            .map(|(m, v)| DurationKind::from(Lognormal::new(m, v).unwrap()))
+            .to_vec();
+        let a = vec![vec![0.0, 1.0], vec![1.0, 0.0]];
+        Adhsmm::new(vec![0.5, 0.5], a, em, du).unwrap()
+    }
+
+    fn held(f: &Filter<'_, Gaussian, DurationKind>) -> usize {
+        f.recursion.as_ref().map_or(0, |r| r.values_held())
+    }
+
+    /// The bound of `state_memory` over the model's states, in values.
+    fn bound(m: &Adhsmm, steps: u64) -> usize {
+        let dmax = |d: &DurationKind| d.condition(&[]).unwrap().dmax() as f64;
+        let bytes: u64 = m
+            .durations()
+            .iter()
+            .map(|d| state_memory(dmax(d), steps))
+            .sum();
+        bytes as usize / 8
+    }
+
+    /// dmax ~ 10^6, 10^12 and 10^304: one step holds about a thousand
+    /// values; 3000 steps, within `state_memory`, agree with the log kernel.
+    #[test]
+    fn memory_follows_the_run_not_dmax() {
+        for (mu, var) in [(10.0, 4.0), (20.0, 14.0), (680.0, 100.0)] {
+            let m = cycle(mu, var);
+            let mut lin = Filter::new(&m);
+            let mut log = Filter::new(&m).with_kernel(Kernel::Log);
+            lin.step(Some(&[0.2]), &[]).unwrap();
+            log.step(Some(&[0.2]), &[]).unwrap();
+            assert!(held(&lin) <= 1200, "mu = {mu}: {} values", held(&lin));
+            assert!(held(&lin) <= bound(&m, 1), "mu = {mu}");
+            for t in 1..3000 {
+                let x = [(t as f64 * 0.1).sin()];
+                let (a, b) = (
+                    lin.step(Some(&x), &[]).unwrap(),
+                    log.step(Some(&x), &[]).unwrap(),
+                );
+                for (p, q) in a.h.iter().zip(b.h) {
+                    let close = (p - q).abs() <= 1e-10 * p.max(*q) || p.max(*q) < 1e-290;
+                    assert!(close, "mu = {mu}, step {t}: {:?} vs {:?}", a.h, b.h);
+                }
+            }
+            assert!(held(&lin) <= bound(&m, 3000), "mu = {mu}: {}", held(&lin));
+        }
+    }
+
+    /// A long run with short durations keeps a bounded history.
+    #[test]
+    fn memory_stays_flat_once_the_history_is_full() {
+        let m = cycle(1.5, 0.05);
+        let mut f = Filter::new(&m);
+        for _ in 0..5_000 {
+            f.step(None, &[]).unwrap();
+        }
+        let at_5000 = held(&f);
+        for _ in 0..20_000 {
+            f.step(None, &[]).unwrap();
+        }
+        assert_eq!(held(&f), at_5000);
+        assert!(at_5000 <= bound(&m, 25_000));
+    }
+
+    #[test]
+    fn state_memory_follows_min_of_dmax_and_steps() {
+        assert!(state_memory(1e300, 1) < 8_000);
+        assert!(state_memory(f64::INFINITY, 1) < 8_000);
+        assert_eq!(state_memory(100.0, 10_000), state_memory(100.0, 1_000_000));
+        assert!(state_memory(1e12, 1_000) < state_memory(1e12, 100_000));
+        // Capped by MAX_DMAX whatever the step count.
+        assert_eq!(
+            state_memory(1e12, u64::MAX),
+            state_memory(1e12, 4 * MAX_DMAX)
+        );
     }
 }

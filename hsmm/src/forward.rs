@@ -2,7 +2,8 @@
 //! it: the recursion itself (`Recursion::advance`) and the batch API
 //! ([`forward`], [`forward_rows`]), which is the online [`Filter`] run T times.
 use crate::error::check_row;
-use crate::filter::Filter;
+use crate::filter::{Filter, HISTORY_FACTOR, MIN_HISTORY};
+use crate::simd::{dot, exp_above_cut, exp_shifted, CUT};
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 use gauss::log_sum_exp;
@@ -221,17 +222,22 @@ pub fn forward_rows<E: Emission, D: DurationModel>(
 /// Magnitude above which a state's running log-emission sum is folded back
 /// into its history, so that long runs keep full precision.
 const REBASE: f64 = 4096.0;
-/// A linear sum (over d, or over the incoming transitions) below this may
-/// owe its value to terms lost to underflow (each below `f64::MIN_POSITIVE`):
-/// it is then redone in log space, so that underflow never reads as a
-/// vanished forward variable.
-const RELIABLE: f64 = 1e-280;
+/// A linear sum (over d, or over the incoming transitions) below this
+/// (`2^-400`) may owe its value to terms lost to [`CUT`] (each below
+/// `2 K CUT`, so at most `dmax 2K 2^-111` of it): it is then redone in log
+/// space, so that underflow never reads as a vanished forward variable.
+const RELIABLE: f64 = f64::from_bits((1023 - 400) << 52);
 /// An entry of a linear history that would exceed 1 rescales the history so
 /// that it becomes `e^-HEADROOM` (rescaling is then rare).
 const HEADROOM: f64 = 32.0;
 /// A log-space fallback re-derives a linear history whose largest entry in
 /// the window is below `e^-STALE_SCALE`.
 const STALE_SCALE: f64 = 64.0;
+/// A weight table first holds `min(dmax, MIN_TABLE)` entries, then doubles
+/// whenever a step needs more.
+const MIN_TABLE: usize = 256;
+/// Slots of a history buffer before its first growth.
+const MIN_SLOTS: usize = 8;
 
 /// The arithmetic that carries eq. (3). Both give the same `h_t` to about
 /// 1e-13 relative (the tests hold them to 1e-10).
@@ -244,6 +250,320 @@ pub enum Kernel {
     Linear,
     /// Log space throughout, one `exp` per term: the reference.
     Log,
+}
+
+/// How many past steps each state retains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Retain {
+    /// `max(HISTORY_FACTOR dmax_i, MIN_HISTORY)` for the largest `dmax_i`
+    /// seen so far, at most `MAX_DMAX`.
+    Default,
+    /// This many (at least 1).
+    Fixed(usize),
+}
+
+impl Retain {
+    fn steps(self, dmax: usize) -> usize {
+        match self {
+            Retain::Fixed(h) => h.max(1),
+            Retain::Default => HISTORY_FACTOR
+                .saturating_mul(dmax)
+                .max(MIN_HISTORY)
+                .min(MAX_DMAX as usize),
+        }
+    }
+}
+
+/// One state's part of the recursion: its past entries `e_{t-1,i},
+/// e_{t-2,i}, ...` and its duration-weight tables.
+///
+/// The entries occupy slots `head..head + len` of the buffers, newest
+/// first, so that the sum over d reads them forwards; a new entry goes to
+/// `head - 1`, and when `head` reaches 0 the entries move to the end of the
+/// buffer, which doubles first when it is less than twice their number
+/// (at most `2 (keep + 1)` slots, so memory follows `min(steps, keep)`).
+#[derive(Debug, Default)]
+struct Lane {
+    /// Entry `e = off + ln m` (`m` = 1 where it was summed in log space;
+    /// the log kernel keeps no `m`), so that a step takes no logarithm.
+    off: Vec<f64>,
+    m: Vec<f64>,
+    /// `R = exp(e - scale)`, exact for the `valid` newest entries, of
+    /// which those past the `live` newest are 0 (a history that decays
+    /// fast, as under observations unlikely for the state, is summed over
+    /// its few live entries).
+    lin: Vec<f64>,
+    head: usize,
+    len: usize,
+    keep: usize,
+    scale: f64,
+    valid: usize,
+    live: usize,
+    /// `q_{t,i}`.
+    q: f64,
+    /// `ln N^D_{d,i}` at `d - 1` and `W_d = exp(ln N^D_{d,i} - wmax)` for
+    /// `d <= tab` (the distribution of the last step).
+    log_w: Vec<f64>,
+    w: Vec<f64>,
+    wmax: f64,
+    tab: usize,
+}
+
+/// `clone_from` reuses the buffers (a predictor copied every control step).
+impl Clone for Lane {
+    fn clone(&self) -> Self {
+        let mut l = Lane::default();
+        l.clone_from(self);
+        l
+    }
+
+    fn clone_from(&mut self, s: &Self) {
+        self.off.clone_from(&s.off);
+        self.m.clone_from(&s.m);
+        self.lin.clone_from(&s.lin);
+        self.head = s.head;
+        self.len = s.len;
+        self.keep = s.keep;
+        self.scale = s.scale;
+        self.valid = s.valid;
+        self.live = s.live;
+        self.q = s.q;
+        self.log_w.clone_from(&s.log_w);
+        self.w.clone_from(&s.w);
+        self.wmax = s.wmax;
+        self.tab = s.tab;
+    }
+}
+
+/// A zeroed buffer of `n` values, or an error naming what did not fit.
+fn try_zeros(n: usize, what: impl Fn() -> String) -> Result<Vec<f64>, HsmmError> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n)
+        .map_err(|_| HsmmError::Length(format!("{} does not fit in memory", what())))?;
+    v.resize(n, 0.0);
+    Ok(v)
+}
+
+/// Grows `v` to at least `n` values (fallibly).
+fn try_grow(v: &mut Vec<f64>, n: usize, what: impl Fn() -> String) -> Result<(), HsmmError> {
+    if v.len() < n {
+        v.try_reserve_exact(n - v.len())
+            .map_err(|_| HsmmError::Length(format!("{} does not fit in memory", what())))?;
+        v.resize(n, 0.0);
+    }
+    Ok(())
+}
+
+impl Lane {
+    /// A history holding `e_{-1} = ln p` (the prior of eq. 3).
+    fn new(p: f64, keep: usize, linear: bool) -> Self {
+        let head = MIN_SLOTS - 1;
+        let buffer = |x: f64, used: bool| {
+            let mut v = if used {
+                vec![0.0; MIN_SLOTS]
+            } else {
+                Vec::new()
+            };
+            if used {
+                v[head] = x;
+            }
+            v
+        };
+        Lane {
+            off: buffer(p.ln(), true),
+            m: buffer(1.0, linear),
+            lin: buffer(if p >= CUT { p } else { 0.0 }, linear),
+            head,
+            len: 1,
+            keep,
+            valid: 1,
+            live: 1,
+            ..Lane::default()
+        }
+    }
+
+    /// Entry `k` (0 = newest) in log space.
+    fn entry(&self, k: usize) -> f64 {
+        let s = self.head + k;
+        match self.m.get(s) {
+            Some(m) => self.off[s] + m.ln(),
+            None => self.off[s],
+        }
+    }
+
+    /// Makes room for one more entry (`head >= 1`), keeping every entry.
+    fn make_room(&mut self, what: impl Fn() -> String) -> Result<(), HsmmError> {
+        if self.head > 0 {
+            return Ok(());
+        }
+        let n = self.len;
+        let slots = self.off.len();
+        let cap = self.keep.saturating_add(1).saturating_mul(2);
+        let wanted = n.saturating_add(1).saturating_mul(2).min(cap);
+        let to = if slots >= wanted {
+            slots
+        } else {
+            slots.saturating_mul(2).max(wanted).max(MIN_SLOTS).min(cap)
+        };
+        let what = || format!("{}: a history of {to} steps", what());
+        for buf in [&mut self.off, &mut self.m, &mut self.lin] {
+            if buf.is_empty() {
+                continue;
+            }
+            if to > slots {
+                let mut grown = try_zeros(to, what)?;
+                grown[to - n..].copy_from_slice(&buf[..n]);
+                *buf = grown;
+            } else {
+                buf.copy_within(..n, to - n);
+            }
+        }
+        self.head = to - n;
+        Ok(())
+    }
+
+    /// Takes the slot of a new newest entry (after [`Lane::make_room`]).
+    fn advance_head(&mut self) -> usize {
+        self.head -= 1;
+        self.len = (self.len + 1).min(self.keep);
+        self.head
+    }
+
+    /// The table size that covers `n` durations of a distribution whose
+    /// tables hold `tab` entries: `None` if they suffice.
+    fn table_target(tab: usize, n: usize, dmax: usize) -> Option<usize> {
+        (n > tab).then(|| dmax.min(n.max(2 * tab).max(MIN_TABLE)))
+    }
+
+    /// Refreshes the tables for `m` durations of `dur` (already reserved).
+    fn tabulate<T: DurationDistribution>(&mut self, dur: &T, m: usize, linear: bool) {
+        let log_w = &mut self.log_w[..m];
+        dur.fill_log_weights(log_w);
+        self.tab = m;
+        if linear {
+            let top = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let top = if top.is_finite() { top } else { 0.0 };
+            self.wmax = top;
+            exp_shifted(&mut self.w[..m], log_w, top);
+        }
+    }
+
+    /// Folds `q` back into the history (its scale, in linear space).
+    fn rebase(&mut self) {
+        let shift = self.q;
+        let held = self.head..self.head + self.len;
+        for v in &mut self.off[held.clone()] {
+            *v += shift;
+        }
+        self.q = 0.0;
+        if !self.lin.is_empty() {
+            self.scale += shift;
+            if !self.scale.is_finite() {
+                // ln N = -inf: every entry is now 0.
+                self.lin[held].fill(0.0);
+                self.scale = 0.0;
+                self.live = 0;
+            }
+        }
+    }
+
+    /// `LSE_{d=1..n}(e_{t-d} + ln N^D_d)`.
+    fn log_window(&self, n: usize, scratch: &mut [f64]) -> f64 {
+        let scratch = &mut scratch[..n];
+        for (k, (s, &lw)) in scratch.iter_mut().zip(&self.log_w[..n]).enumerate() {
+            *s = self.entry(k) + lw;
+        }
+        log_sum_exp(scratch)
+    }
+
+    /// `sum_{d=1..n} R_{t-d} W_d` (for `n <= valid`).
+    fn linear_window(&self, n: usize) -> f64 {
+        let n = n.min(self.live);
+        dot(&self.lin[self.head..self.head + n], &self.w[..n])
+    }
+
+    /// Sets `live` to `n` less the zeros at the old end of those entries.
+    fn trim(&mut self, n: usize) {
+        let r = &self.lin[self.head..self.head + n];
+        self.live = r.iter().rposition(|&x| x != 0.0).map_or(0, |p| p + 1);
+    }
+
+    /// Re-derives the `n` newest linear entries from the log ones, scaled
+    /// by their largest.
+    fn rederive(&mut self, n: usize) {
+        let top = (0..n)
+            .map(|k| self.entry(k))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let top = if top.is_finite() { top } else { self.scale };
+        for k in 0..n {
+            self.lin[self.head + k] = exp_above_cut(self.entry(k) - top);
+        }
+        self.scale = top;
+        self.valid = n;
+        self.trim(n);
+    }
+
+    /// `exp(off - scale) m`, the linear form of a new entry if the scale
+    /// holds it (`off <= scale`), else infinity.
+    fn linear_entry(&self, off: f64, m: f64) -> f64 {
+        let z = off - self.scale;
+        if z <= 0.0 {
+            let x = exp_above_cut(z) * m;
+            if x >= CUT {
+                x
+            } else {
+                0.0
+            }
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Log kernel: writes `e` as the newest entry.
+    fn push_log(&mut self, e: f64) {
+        let s = self.advance_head();
+        self.off[s] = e;
+    }
+
+    /// Linear kernel: writes `e = off + ln m` as the newest entry
+    /// (`window`: the entries this step read; `x`: [`Lane::linear_entry`]).
+    fn push_linear(&mut self, off: f64, m: f64, x: f64, window: usize) {
+        let s = self.advance_head();
+        self.off[s] = off;
+        self.m[s] = m;
+        self.lin[s] = if x <= 1.0 {
+            x
+        } else {
+            // e = y + ln(mant), ln(mant) in [0, ln 2): no logarithm taken.
+            let (mant, ln_2e) = if m >= f64::MIN_POSITIVE {
+                split_exponent(m)
+            } else {
+                (1.0, m.ln())
+            };
+            let y = off + ln_2e;
+            if y + std::f64::consts::LN_2 > self.scale {
+                // Rescale the entries the next step can read (the window of
+                // this one; older ones are re-derived if a longer dmax
+                // needs them), the new one to at most e^-HEADROOM.
+                let scale = y + std::f64::consts::LN_2 + HEADROOM;
+                let factor = exp_above_cut(self.scale - scale);
+                let keep = self.valid.min(window);
+                self.valid = keep;
+                let live = &mut self.lin[s + 1..s + 1 + self.live.min(keep)];
+                // Entries that would fall below the cut are zeroed before
+                // the product, which then never underflows.
+                let least = CUT / factor;
+                for r in live.iter_mut() {
+                    *r = if *r >= least { *r } else { 0.0 } * factor;
+                }
+                self.live = live.iter().rposition(|&x| x != 0.0).map_or(0, |p| p + 1);
+                self.scale = scale;
+            }
+            mant * exp_above_cut(y - self.scale)
+        };
+        self.valid = (self.valid + 1).min(self.len);
+        self.live = (self.live + 1).min(self.valid);
+    }
 }
 
 /// The state of the recursion of eq. (3) between steps.
@@ -264,129 +584,38 @@ pub enum Kernel {
 /// the sums below [`RELIABLE`]. The emissions enter through `q` (log space),
 /// so an observation unlikely under every state cannot underflow them.
 ///
-/// Memory: the history of state i is a ring of `history[i]` entries, newest
-/// first (`e_{t-d}` at `(pos(t) + d - 1) % history[i]`). Per step:
-/// O(K^2 + sum_i dmax_i) work, no allocation.
-#[derive(Debug)]
+/// Memory: state i keeps `min(t + 1, keep_i)` entries (`keep_i` from
+/// [`Retain`]) in buffers of at most twice that, and weight tables of
+/// `O(min(dmax_i, t + 1))` entries, all grown as the run needs them, with
+/// fallible allocations. Per step: O(K^2 + sum_i min(dmax_i, t + 1)) work,
+/// amortised O(1) copying, no allocation once the buffers have grown.
+#[derive(Debug, Clone)]
 pub(crate) struct Recursion {
     kernel: Kernel,
+    retain: Retain,
     k: usize,
     t: usize,
-    history: Vec<usize>,
-    /// State i's entries in the flat buffers start at `offset[i]`.
-    offset: Vec<usize>,
-    /// `e` (log space).
-    log_ring: Vec<f64>,
-    /// `R = exp(e - scale[i])`, exact for the `valid[i]` newest entries.
-    ring: Vec<f64>,
-    scale: Vec<f64>,
-    valid: Vec<usize>,
-    q: Vec<f64>,
+    lanes: Vec<Lane>,
     l_prev: f64,
-    /// `ln N^D_{d,i}` at `offset[i] + d - 1`, for `d <= min(dmax_i, history[i])`.
-    log_weights: Vec<f64>,
-    /// `exp(ln N^D_{d,i} - wmax[i])`.
-    weights: Vec<f64>,
-    wmax: Vec<f64>,
-    stale: bool,
     /// `log_in[i * k + j] = ln a_{j,i}`, `lin_in[i * k + j] = a_{j,i}`.
     log_in: Vec<f64>,
     lin_in: Vec<f64>,
     /// Whether state i has an incoming transition.
     entered: Vec<bool>,
-    /// Per step: `ln alpha` (exact where `exact[i]`, else up to `ln mant`,
-    /// the linear sum being `mant 2^e`) and the scaled alphas.
+    /// Per step: `n_i = min(dmax_i, t + 1)`, `ln alpha` (exact where `mant`
+    /// is 1 and the sum was taken in log space, else up to `ln mant`, the
+    /// linear sum being `mant 2^e`) and the scaled alphas.
+    window: Vec<usize>,
     log_alpha: Vec<f64>,
-    exact: Vec<bool>,
     mant: Vec<f64>,
     alpha: Vec<f64>,
     log_h: Vec<f64>,
     h: Vec<f64>,
+    /// Per step, the new entries `off + ln m` and their linear form.
+    new_off: Vec<f64>,
+    new_m: Vec<f64>,
+    new_x: Vec<f64>,
     scratch: Vec<f64>,
-}
-
-/// `clone_from` reuses the buffers, so that a predictor copied from a
-/// running filter every control step allocates nothing.
-impl Clone for Recursion {
-    fn clone(&self) -> Self {
-        let mut r = Recursion {
-            kernel: self.kernel,
-            k: 0,
-            t: 0,
-            history: Vec::new(),
-            offset: Vec::new(),
-            log_ring: Vec::new(),
-            ring: Vec::new(),
-            scale: Vec::new(),
-            valid: Vec::new(),
-            q: Vec::new(),
-            l_prev: 0.0,
-            log_weights: Vec::new(),
-            weights: Vec::new(),
-            wmax: Vec::new(),
-            stale: true,
-            log_in: Vec::new(),
-            lin_in: Vec::new(),
-            entered: Vec::new(),
-            log_alpha: Vec::new(),
-            exact: Vec::new(),
-            mant: Vec::new(),
-            alpha: Vec::new(),
-            log_h: Vec::new(),
-            h: Vec::new(),
-            scratch: Vec::new(),
-        };
-        r.clone_from(self);
-        r
-    }
-
-    fn clone_from(&mut self, s: &Self) {
-        self.kernel = s.kernel;
-        self.k = s.k;
-        self.t = s.t;
-        self.history.clone_from(&s.history);
-        self.offset.clone_from(&s.offset);
-        self.log_ring.clone_from(&s.log_ring);
-        self.ring.clone_from(&s.ring);
-        self.scale.clone_from(&s.scale);
-        self.valid.clone_from(&s.valid);
-        self.q.clone_from(&s.q);
-        self.l_prev = s.l_prev;
-        self.log_weights.clone_from(&s.log_weights);
-        self.weights.clone_from(&s.weights);
-        self.wmax.clone_from(&s.wmax);
-        self.stale = s.stale;
-        self.log_in.clone_from(&s.log_in);
-        self.lin_in.clone_from(&s.lin_in);
-        self.entered.clone_from(&s.entered);
-        self.log_alpha.clone_from(&s.log_alpha);
-        self.exact.clone_from(&s.exact);
-        self.mant.clone_from(&s.mant);
-        self.alpha.clone_from(&s.alpha);
-        self.log_h.clone_from(&s.log_h);
-        self.h.clone_from(&s.h);
-        self.scratch.clone_from(&s.scratch);
-    }
-}
-
-/// `sum_j a_j b_j` over equal-length slices, in independent lanes so that
-/// it vectorises.
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    const LANES: usize = 8;
-    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    let mut acc = [0.0; LANES];
-    for (x, y) in ca.zip(cb) {
-        for l in 0..LANES {
-            acc[l] += x[l] * y[l];
-        }
-    }
-    acc.iter().sum::<f64>() + tail
 }
 
 /// `x = m 2^e` with `m` in [1, 2), for a positive normal `x`: `(m, e ln 2)`.
@@ -400,50 +629,18 @@ fn split_exponent(x: f64) -> (f64, f64) {
     )
 }
 
-/// Ring position of the newest entry at step `t` (entries are written
-/// backwards, so that increasing d reads increasing positions).
-fn newest(t: usize, hist: usize) -> usize {
-    (hist - t % hist) % hist
-}
-
 impl Recursion {
-    /// A recursion before step 0, keeping `history[i]` past steps for
-    /// state `i` (one entry per state).
+    /// A recursion before step 0, retaining past steps as `retain` says.
     pub(crate) fn new(
         kernel: Kernel,
         prior: &[f64],
         transition: &[Vec<f64>],
-        history: &[usize],
-    ) -> Result<Self, HsmmError> {
+        retain: Retain,
+    ) -> Self {
         let k = prior.len();
-        let history: Vec<usize> = (0..k)
-            .map(|i| history.get(i).copied().unwrap_or(1).max(1))
-            .collect();
-        let mut offset = Vec::with_capacity(k);
-        let mut total = 0usize;
-        for &h in &history {
-            offset.push(total);
-            total = total
-                .checked_add(h)
-                .ok_or_else(|| HsmmError::Length(format!("a history of {h} steps does not fit")))?;
-        }
-        let buffer = |fill: f64| -> Result<Vec<f64>, HsmmError> {
-            let mut v = Vec::new();
-            v.try_reserve_exact(total).map_err(|_| {
-                HsmmError::Length(format!("histories of {total} steps in all do not fit"))
-            })?;
-            v.resize(total, fill);
-            Ok(v)
-        };
-        let mut log_ring = buffer(f64::NEG_INFINITY)?;
         let linear = kernel == Kernel::Linear;
-        let mut ring = if linear { buffer(0.0)? } else { Vec::new() };
-        for (i, &p) in prior.iter().enumerate() {
-            log_ring[offset[i]] = p.ln();
-            if linear {
-                ring[offset[i]] = p;
-            }
-        }
+        let keep = retain.steps(1);
+        let lanes = prior.iter().map(|&p| Lane::new(p, keep, linear)).collect();
         let mut log_in = vec![f64::NEG_INFINITY; k * k];
         let mut lin_in = vec![0.0; k * k];
         let mut entered = vec![false; k];
@@ -454,34 +651,27 @@ impl Recursion {
                 entered[i] |= a > 0.0;
             }
         }
-        let longest = history.iter().copied().max().unwrap_or(1);
-        Ok(Recursion {
+        Recursion {
             kernel,
+            retain,
             k,
             t: 0,
-            valid: history.clone(),
-            history,
-            offset,
-            log_ring,
-            ring,
-            scale: vec![0.0; k],
-            q: vec![0.0; k],
+            lanes,
             l_prev: 0.0,
-            log_weights: buffer(f64::NEG_INFINITY)?,
-            weights: if linear { buffer(0.0)? } else { Vec::new() },
-            wmax: vec![0.0; k],
-            stale: true,
             log_in,
             lin_in,
             entered,
+            window: vec![0; k],
             log_alpha: vec![0.0; k],
-            exact: vec![false; k],
             mant: vec![1.0; k],
             alpha: vec![0.0; k],
             log_h: vec![0.0; k],
             h: prior.to_vec(),
-            scratch: vec![0.0; longest.max(k)],
-        })
+            new_off: vec![0.0; k],
+            new_m: vec![0.0; k],
+            new_x: vec![0.0; k],
+            scratch: vec![0.0; k],
+        }
     }
 
     /// Number of steps done.
@@ -494,18 +684,28 @@ impl Recursion {
         &self.h
     }
 
+    /// Values held in all the buffers of the recursion (its memory is
+    /// 8 bytes each, plus O(K^2)).
+    #[cfg(test)]
+    pub(crate) fn values_held(&self) -> usize {
+        let lane = |l: &Lane| l.off.len() + l.m.len() + l.lin.len() + l.log_w.len() + l.w.len();
+        self.lanes.iter().map(lane).sum::<usize>() + self.scratch.len()
+    }
+
     /// One step of eq. (3): `alpha_{t,i} = [t+1 <= dmax_i] Pi_i N^D_{t+1,i}
     /// prod_{s=0..t} N_{s,i} + sum_{d=1..min(t, dmax_i)} sum_j alpha_{t-d,j}
     /// a_{j,i} N^D_{d,i} prod_{s=t-d+1..t} N_{s,i}` (conventions section 3), with
     /// `log_emission[i] = ln N_{t,i}` (`None`: every `N_{t,i} = 1`) and the
     /// durations `durations[i]` conditioned on `u_t`; `changed` says they
     /// differ from those of the previous step (the weight tables are
-    /// refreshed only then). Returns whether every `alpha_t` is 0 (then `h`
-    /// keeps its last value).
+    /// refreshed only then, and extended when a step needs more). Returns
+    /// whether every `alpha_t` is 0 (then `h` keeps its last value).
     ///
     /// # Errors
-    /// [`HsmmError::HistoryExceeded`] (nothing is changed then);
-    /// [`HsmmError::NonFinite`] if the normaliser is NaN.
+    /// [`HsmmError::HistoryExceeded`] when a `dmax` needs entries older than
+    /// those retained, [`HsmmError::Length`] when a buffer cannot grow
+    /// (nothing is changed by either); [`HsmmError::NonFinite`] if the
+    /// normaliser is NaN.
     pub(crate) fn advance<T: DurationDistribution>(
         &mut self,
         log_emission: Option<&[f64]>,
@@ -513,136 +713,101 @@ impl Recursion {
         changed: bool,
     ) -> Result<bool, HsmmError> {
         let t = self.t;
+        let linear = self.kernel == Kernel::Linear;
         for (i, dur) in durations.iter().enumerate() {
             let dmax = dur.dmax();
-            let hist = self.history[i];
-            if dmax.min(t + 1) > (t + 1).min(hist) {
+            let n = dmax.min(t + 1);
+            if n > self.lanes[i].len {
                 return Err(HsmmError::HistoryExceeded {
                     step: t,
                     state: i,
                     dmax,
-                    history: hist,
+                    history: self.lanes[i].keep,
                 });
             }
+            self.window[i] = n;
         }
-        self.stale |= changed;
-        if self.stale {
-            for (i, dur) in durations.iter().enumerate() {
-                self.tabulate(i, dur);
+        // What can fail (growing a buffer) before anything changes.
+        let mut longest = self.k;
+        for (i, dur) in durations.iter().enumerate() {
+            let what = || format!("step {t}: state {i}");
+            let lane = &mut self.lanes[i];
+            lane.keep = lane.keep.max(self.retain.steps(dur.dmax()));
+            lane.make_room(what)?;
+            let n = self.window[i];
+            let tab = if changed { 0 } else { lane.tab };
+            if let Some(m) = Lane::table_target(tab, n, dur.dmax()) {
+                let what = || format!("{}: a table of {m} duration weights", what());
+                try_grow(&mut lane.log_w, m, what)?;
+                if linear {
+                    try_grow(&mut lane.w, m, what)?;
+                }
             }
-            self.stale = false;
+            longest = longest.max(n);
         }
-        for i in 0..self.k {
+        try_grow(&mut self.scratch, longest, || {
+            format!("step {t}: a sum over {longest} durations")
+        })?;
+        for (lane, dur) in self.lanes.iter_mut().zip(durations) {
+            let n = dur.dmax().min(t + 1);
+            let tab = if changed { 0 } else { lane.tab };
+            if let Some(m) = Lane::table_target(tab, n, dur.dmax()) {
+                lane.tabulate(dur, m, linear);
+            }
+        }
+        for (i, lane) in self.lanes.iter_mut().enumerate() {
             let ln_n = log_emission.map_or(0.0, |e| e[i]);
-            self.q[i] += ln_n - self.l_prev;
-            if self.q[i].abs() > REBASE {
-                self.rebase(i);
+            lane.q += ln_n - self.l_prev;
+            if lane.q.abs() > REBASE {
+                lane.rebase();
             }
         }
         let (vanished, l) = match self.kernel {
-            Kernel::Linear => self.normalise_linear(durations)?,
-            Kernel::Log => self.normalise_log(durations)?,
+            Kernel::Linear => self.normalise_linear()?,
+            Kernel::Log => self.normalise_log()?,
         };
-        for (i, dur) in durations.iter().enumerate() {
-            let e = if vanished {
-                f64::NEG_INFINITY
-            } else {
-                match self.kernel {
-                    Kernel::Linear => self.incoming_linear(i, l),
-                    Kernel::Log => self.incoming_log(i),
+        match self.kernel {
+            Kernel::Linear => {
+                // The new entries first, then their exponentials in one
+                // loop (independent, so they overlap), then the stores.
+                for i in 0..self.k {
+                    let (off, m) = match vanished {
+                        true => (f64::NEG_INFINITY, 1.0),
+                        false => self.incoming_linear(i, l),
+                    };
+                    (self.new_off[i], self.new_m[i]) = (off, m);
                 }
-            };
-            self.push(i, e + l - self.q[i], dur.dmax().min(t + 1));
+                for (i, lane) in self.lanes.iter().enumerate() {
+                    self.new_x[i] = lane.linear_entry(self.new_off[i], self.new_m[i]);
+                }
+                for (i, lane) in self.lanes.iter_mut().enumerate() {
+                    lane.push_linear(
+                        self.new_off[i],
+                        self.new_m[i],
+                        self.new_x[i],
+                        self.window[i],
+                    );
+                }
+            }
+            Kernel::Log => {
+                for i in 0..self.k {
+                    let e = match vanished {
+                        true => f64::NEG_INFINITY,
+                        false => self.incoming_log(i) + l - self.lanes[i].q,
+                    };
+                    self.lanes[i].push_log(e);
+                }
+            }
         }
         self.l_prev = if vanished { 0.0 } else { l };
         self.t += 1;
         Ok(vanished)
     }
 
-    /// Refreshes state i's weight tables for the distribution `dur`.
-    fn tabulate<T: DurationDistribution>(&mut self, i: usize, dur: &T) {
-        let (o, m) = (self.offset[i], dur.dmax().min(self.history[i]));
-        let log_w = &mut self.log_weights[o..o + m];
-        dur.fill_log_weights(log_w);
-        if self.kernel == Kernel::Linear {
-            let top = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let top = if top.is_finite() { top } else { 0.0 };
-            self.wmax[i] = top;
-            for (w, &l) in self.weights[o..o + m].iter_mut().zip(log_w.iter()) {
-                *w = gauss::exp_nonpositive(l - top);
-            }
-        }
-    }
-
-    /// Folds `q_i` back into state i's history (its scale, in linear space).
-    fn rebase(&mut self, i: usize) {
-        let shift = self.q[i];
-        let (o, hist) = (self.offset[i], self.history[i]);
-        for v in &mut self.log_ring[o..o + hist] {
-            *v += shift;
-        }
-        self.q[i] = 0.0;
-        if self.kernel == Kernel::Linear {
-            self.scale[i] += shift;
-            if !self.scale[i].is_finite() {
-                // ln N = -inf: every entry is now 0.
-                self.ring[o..o + hist].fill(0.0);
-                self.scale[i] = 0.0;
-            }
-        }
-    }
-
-    /// `LSE_{d=1..n}(e_{t-d,i} + ln N^D_{d,i})`.
-    fn log_window(&mut self, i: usize, n: usize) -> f64 {
-        let (o, hist) = (self.offset[i], self.history[i]);
-        let p = newest(self.t, hist);
-        let first = n.min(hist - p);
-        let ring = &self.log_ring[o..o + hist];
-        let w = &self.log_weights[o..o + n];
-        let scratch = &mut self.scratch[..n];
-        let runs = ring[p..p + first].iter().chain(&ring[..n - first]);
-        for ((s, &e), &lw) in scratch.iter_mut().zip(runs).zip(w) {
-            *s = e + lw;
-        }
-        log_sum_exp(scratch)
-    }
-
-    /// `sum_{d=1..n} R_{t-d,i} W_{d,i}`.
-    fn linear_window(&self, i: usize, n: usize) -> f64 {
-        let (o, hist) = (self.offset[i], self.history[i]);
-        let p = newest(self.t, hist);
-        let first = n.min(hist - p);
-        let ring = &self.ring[o..o + hist];
-        let w = &self.weights[o..o + n];
-        dot(&ring[p..p + first], &w[..first]) + dot(&ring[..n - first], &w[first..])
-    }
-
-    /// Re-derives the `n` newest linear entries of state i from the log
-    /// ones, scaled by their largest.
-    fn rederive(&mut self, i: usize, n: usize) {
-        let (o, hist) = (self.offset[i], self.history[i]);
-        let p = newest(self.t, hist);
-        let slots = (p..hist).chain(0..p).take(n);
-        let top = slots
-            .clone()
-            .map(|s| self.log_ring[o + s])
-            .fold(f64::NEG_INFINITY, f64::max);
-        let top = if top.is_finite() { top } else { self.scale[i] };
-        for s in slots {
-            self.ring[o + s] = gauss::exp_nonpositive(self.log_ring[o + s] - top);
-        }
-        self.scale[i] = top;
-        self.valid[i] = n;
-    }
-
     /// Log kernel: `ln alpha_t` (scaled), `l_t`, `h_t`.
-    fn normalise_log<T: DurationDistribution>(
-        &mut self,
-        durations: &[T],
-    ) -> Result<(bool, f64), HsmmError> {
-        for (i, dur) in durations.iter().enumerate() {
-            let n = dur.dmax().min(self.t + 1);
-            self.log_alpha[i] = self.q[i] + self.log_window(i, n);
+    fn normalise_log(&mut self) -> Result<(bool, f64), HsmmError> {
+        for (i, lane) in self.lanes.iter().enumerate() {
+            self.log_alpha[i] = lane.q + lane.log_window(self.window[i], &mut self.scratch);
         }
         let l = log_sum_exp(&self.log_alpha);
         self.check(l)?;
@@ -658,32 +823,24 @@ impl Recursion {
 
     /// Linear kernel: the scaled alphas, `l_t`, `h_t`; a state whose linear
     /// sum is below [`RELIABLE`] is summed in log space.
-    fn normalise_linear<T: DurationDistribution>(
-        &mut self,
-        durations: &[T],
-    ) -> Result<(bool, f64), HsmmError> {
+    fn normalise_linear(&mut self) -> Result<(bool, f64), HsmmError> {
         let mut top = f64::NEG_INFINITY;
-        for (i, dur) in durations.iter().enumerate() {
-            let n = dur.dmax().min(self.t + 1);
-            if n > self.valid[i] {
-                self.rederive(i, n);
+        for (i, lane) in self.lanes.iter_mut().enumerate() {
+            let n = self.window[i];
+            if n > lane.valid {
+                lane.rederive(n);
             }
-            let dot = self.linear_window(i, n);
+            let dot = lane.linear_window(n);
             let la = if dot >= RELIABLE {
                 let (mant, ln_2e) = split_exponent(dot);
                 self.mant[i] = mant;
-                self.alpha[i] = mant;
-                self.exact[i] = false;
-                self.q[i] + self.scale[i] + self.wmax[i] + ln_2e
+                lane.q + lane.scale + lane.wmax + ln_2e
             } else {
-                let la = self.q[i] + self.log_window(i, n);
-                if la > f64::NEG_INFINITY
-                    && la - self.q[i] - self.wmax[i] < self.scale[i] - STALE_SCALE
-                {
-                    self.rederive(i, n);
+                let la = lane.q + lane.log_window(n, &mut self.scratch);
+                if la > f64::NEG_INFINITY && la - lane.q - lane.wmax < lane.scale - STALE_SCALE {
+                    lane.rederive(n);
                 }
-                self.alpha[i] = 1.0;
-                self.exact[i] = true;
+                self.mant[i] = 1.0;
                 la
             };
             self.log_alpha[i] = la;
@@ -694,8 +851,8 @@ impl Recursion {
             return Ok((true, top));
         }
         let mut c = 0.0;
-        for (a, &la) in self.alpha.iter_mut().zip(&self.log_alpha) {
-            *a *= gauss::exp_nonpositive(la - top);
+        for ((a, &la), &mant) in self.alpha.iter_mut().zip(&self.log_alpha).zip(&self.mant) {
+            *a = mant * gauss::exp_nonpositive(la - top);
             c += *a;
         }
         for (h, &a) in self.h.iter_mut().zip(&self.alpha) {
@@ -703,8 +860,6 @@ impl Recursion {
         }
         let l = top + c.ln();
         self.check(l)?;
-        // Exact ln h, needed only by incoming masses summed in log space.
-        self.log_h.fill(f64::NAN);
         Ok((false, l))
     }
 
@@ -717,22 +872,6 @@ impl Recursion {
         Ok(())
     }
 
-    /// `ln h_j` exactly (linear kernel), computed once per step on demand.
-    fn exact_log_h(&mut self, l: f64) {
-        if !self.log_h[0].is_nan() {
-            return;
-        }
-        for j in 0..self.k {
-            // Not from `scale`: the pushes of this step may have changed it.
-            let la = if self.exact[j] {
-                self.log_alpha[j]
-            } else {
-                self.log_alpha[j] + self.mant[j].ln()
-            };
-            self.log_h[j] = la - l;
-        }
-    }
-
     /// Log kernel: `ln m^_{t,i} = LSE_j(ln h_j + ln a_{j,i})`.
     fn incoming_log(&mut self, i: usize) -> f64 {
         let k = self.k;
@@ -743,64 +882,53 @@ impl Recursion {
         log_sum_exp(terms)
     }
 
-    /// Linear kernel: `ln m^_{t,i}`, from `sum_j h_j a_{j,i}` unless that is
-    /// below [`RELIABLE`] with a path that underflow may have hidden.
-    fn incoming_linear(&mut self, i: usize, l: f64) -> f64 {
+    /// Linear kernel: `e_{t,i} = off + ln m`, from `m = sum_j h_j a_{j,i}`
+    /// unless that is below [`RELIABLE`] with a path that underflow may
+    /// have hidden; then from the alphas relative to the largest one
+    /// entering i.
+    fn incoming_linear(&self, i: usize, l: f64) -> (f64, f64) {
         let k = self.k;
+        let a_in = &self.lin_in[i * k..(i + 1) * k];
+        let q = self.lanes[i].q;
         if !self.entered[i] {
-            return f64::NEG_INFINITY;
+            return (f64::NEG_INFINITY, 1.0);
         }
-        let m = dot(&self.h, &self.lin_in[i * k..(i + 1) * k]);
+        let m = dot(&self.h, a_in);
         if m >= RELIABLE {
-            return m.ln();
+            return (l - q, m);
         }
-        let open =
-            (0..k).any(|j| self.lin_in[i * k + j] > 0.0 && self.log_alpha[j] > f64::NEG_INFINITY);
-        if !open {
-            return f64::NEG_INFINITY;
+        let open = |j: usize| a_in[j] > 0.0 && self.log_alpha[j] > f64::NEG_INFINITY;
+        let top = (0..k)
+            .filter(|&j| open(j))
+            .map(|j| self.log_alpha[j])
+            .fold(f64::NEG_INFINITY, f64::max);
+        if top == f64::NEG_INFINITY {
+            return (f64::NEG_INFINITY, 1.0);
         }
-        self.exact_log_h(l);
-        self.incoming_log(i)
-    }
-
-    /// Writes `e_{t,i}` as the newest entry of state i's history (`window`:
-    /// the entries step t read).
-    fn push(&mut self, i: usize, e: f64, window: usize) {
-        let (o, hist) = (self.offset[i], self.history[i]);
-        let slot = o + newest(self.t + 1, hist);
-        self.log_ring[slot] = e;
-        if self.kernel == Kernel::Log {
-            return;
-        }
-        let x = e - self.scale[i];
-        self.ring[slot] = if x > 0.0 {
-            // Rescale the entries the next step can read (the window of
-            // this one); older ones are re-derived if a longer dmax needs them.
-            let factor = gauss::exp_nonpositive(-x - HEADROOM);
-            let keep = self.valid[i].min(window);
-            let p = newest(self.t, hist);
-            let first = keep.min(hist - p);
-            let (head, tail) = self.ring[o..o + hist].split_at_mut(p);
-            // Two plain loops (a chained iterator would not vectorise).
-            for r in &mut tail[..first] {
-                *r *= factor;
-            }
-            for r in &mut head[..keep - first] {
-                *r *= factor;
-            }
-            self.valid[i] = keep;
-            self.scale[i] = e + HEADROOM;
-            gauss::exp_nonpositive(-HEADROOM)
-        } else {
-            gauss::exp_nonpositive(x)
-        };
-        self.valid[i] = (self.valid[i] + 1).min(hist);
+        // alpha_j = mant_j e^{la_j}: m^ = e^{top - l} sum_j a_{j,i} mant_j e^{la_j - top}.
+        let s: f64 = (0..k)
+            .filter(|&j| open(j))
+            .map(|j| a_in[j] * self.mant[j] * gauss::exp_nonpositive(self.log_alpha[j] - top))
+            .sum();
+        (top - q, s)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_buffer_that_cannot_grow_is_an_error() {
+        let e = try_zeros(usize::MAX / 4, || "a history of many steps".into()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "a history of many steps does not fit in memory"
+        );
+        let mut v = vec![0.0; 3];
+        assert!(try_grow(&mut v, usize::MAX / 4, || "x".into()).is_err());
+        assert_eq!(v.len(), 3);
+    }
 
     #[test]
     fn inputs_hold_the_last_row() {

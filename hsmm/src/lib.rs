@@ -46,11 +46,12 @@ mod learned;
 mod reproduce;
 mod segment;
 mod semi_markov;
+mod simd;
 
 pub use em::{semi_markov_em, EmReport, EmSettings, Sequence};
 pub use emission::{Emission, FitEmission, SuffStat};
 pub use error::HsmmError;
-pub use filter::{Filter, FilterStep, HISTORY_FACTOR, MIN_HISTORY};
+pub use filter::{state_memory, Filter, FilterStep, HISTORY_FACTOR, MIN_HISTORY};
 pub use forward::{forward, forward_rows, Inputs, Kernel, StateProbabilities};
 pub use hmm::{BaumWelchOptions, BaumWelchReport, Hmm, Posterior};
 pub use learn::{

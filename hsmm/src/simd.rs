@@ -1,0 +1,145 @@
+//! The loops of the linear-space forward recursion (`forward.rs`), compiled
+//! twice on x86-64: for the baseline (SSE2) and, chosen at run time, for
+//! AVX2. Both do the same IEEE operations in the same order (no fused
+//! multiply-add), so they give the same bits; AVX2 does four at a time.
+
+/// `2^-511`: linear entries and weights below it are stored as 0, so that
+/// every product of the sum over d is 0 or a normal number (a subnormal
+/// operand or result costs about a hundred cycles on x86).
+pub(crate) const CUT: f64 = f64::from_bits((1023 - 511) << 52);
+/// `ln CUT`.
+pub(crate) const LN_CUT: f64 = -511.0 * std::f64::consts::LN_2;
+
+/// `exp(z)` for `z <= 0`, or 0 where that is below [`CUT`] (no subnormal
+/// is computed).
+#[inline(always)]
+pub(crate) fn exp_above_cut(z: f64) -> f64 {
+    let v = gauss::exp_nonpositive(z.max(LN_CUT));
+    if z >= LN_CUT {
+        v
+    } else {
+        0.0
+    }
+}
+
+#[inline(always)]
+fn dot_body(a: &[f64], b: &[f64]) -> f64 {
+    const LANES: usize = 8;
+    let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    let mut acc = [0.0; LANES];
+    for (x, y) in ca.zip(cb) {
+        for l in 0..LANES {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
+#[inline(always)]
+fn exp_shifted_body(out: &mut [f64], x: &[f64], shift: f64) {
+    for (o, &v) in out.iter_mut().zip(x) {
+        *o = exp_above_cut(v - shift);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn dot(a: &[f64], b: &[f64]) -> f64 {
+        super::dot_body(a, b)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn exp_shifted(out: &mut [f64], x: &[f64], shift: f64) {
+        super::exp_shifted_body(out, x, shift)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+fn has_avx2() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+}
+
+/// `sum_j a_j b_j` over the common length, in eight independent lanes
+/// (summed in a fixed order) so that it vectorises.
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: AVX2 is present.
+        return unsafe { avx2::dot(a, b) };
+    }
+    dot_body(a, b)
+}
+
+/// `out[j] = exp_above_cut(x[j] - shift)` over the common length.
+pub(crate) fn exp_shifted(out: &mut [f64], x: &[f64], shift: f64) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: AVX2 is present.
+        return unsafe { avx2::exp_shifted(out, x, shift) };
+    }
+    exp_shifted_body(out, x, shift)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// Both builds give the same bits as the plain loops.
+        #[test]
+        fn dispatch_gives_the_baseline_bits(
+            a in proptest::collection::vec(-1e3f64..1e3, 0..40),
+            shift in -10.0f64..800.0,
+        ) {
+            let b: Vec<f64> = a.iter().map(|x| x.sin()).collect();
+            prop_assert_eq!(dot(&a, &b).to_bits(), dot_body(&a, &b).to_bits());
+            let x: Vec<f64> = a.iter().map(|v| -v.abs()).collect();
+            let (mut p, mut q) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+            exp_shifted(&mut p, &x, shift);
+            exp_shifted_body(&mut q, &x, shift);
+            prop_assert_eq!(
+                p.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                q.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            );
+        }
+    }
+
+    #[test]
+    fn exp_above_cut_is_exp_or_zero_never_subnormal() {
+        for i in 0..=20_000 {
+            let z = -(i as f64) * 0.05;
+            let v = exp_above_cut(z);
+            if z >= LN_CUT {
+                assert_eq!(v, gauss::exp_nonpositive(z), "{z}");
+                assert!(v >= CUT, "{z}");
+            } else {
+                assert_eq!(v, 0.0, "{z}");
+            }
+        }
+        assert_eq!(exp_above_cut(f64::NEG_INFINITY), 0.0);
+        assert_eq!(CUT, 2f64.powi(-511));
+        assert!((LN_CUT - CUT.ln()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn dot_sums_products() {
+        let a: Vec<f64> = (0..21).map(f64::from).collect();
+        let b = vec![2.0; 21];
+        assert_eq!(dot(&a, &b), 420.0);
+        assert_eq!(dot(&[], &[]), 0.0);
+    }
+}
