@@ -65,10 +65,28 @@ fn huge_step_counts_are_refused_at_once_naming_the_budget() {
     assert_refused(&run, "over the memory budget of 1 MiB");
 }
 
+/// Runs the built binary with its address space limited to `mib` MiB
+/// (`ulimit -v`), so that a run needing more fails.
+fn adhsmm_within(mib: u64, args: &[&str]) -> Run {
+    let out = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit -v {}; exec \"$0\" \"$@\"", mib * 1024))
+        .arg(env!("CARGO_BIN_EXE_adhsmm"))
+        .args(args)
+        .output()
+        .expect("sh runs");
+    Run {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
 #[test]
-fn the_filter_history_of_a_huge_dmax_counts_in_the_budget() {
+fn one_step_takes_little_memory_whatever_dmax() {
     let dir = scratch("robust-history");
-    // K = 6 states with dmax ~ 2.5e6: 6 histories of 10^7 steps.
+    // K = 6 states with dmax ~ 2.5e6, then ~ 10^12 and ~ 10^300: the filter
+    // holds what the run reaches, not dmax (it once kept 10^7 steps).
     let k = 6;
     let row = |i: usize| {
         let r: Vec<&str> = (0..k)
@@ -76,17 +94,24 @@ fn the_filter_history_of_a_huge_dmax_counts_in_the_budget() {
             .collect();
         format!("[{}]", r.join(", "))
     };
-    let text = format!(
-        r#"{{"format": "adhsmm/1", "nb_deriv": 1, "dt": 0.04, "prior": [1.0{}],
+    for (mu, var) in [(13.73, 0.25), (27.0, 0.36), (690.0, 0.25)] {
+        let duration = format!(r#"{{"type": "lognormal", "mu": {mu}, "var": {var}}}"#);
+        let text = format!(
+            r#"{{"format": "adhsmm/1", "nb_deriv": 1, "dt": 0.04, "prior": [1.0{}],
   "transition": [{}], "emissions": [{}], "durations": [{}]}}"#,
-        ", 0.0".repeat(k - 1),
-        (0..k).map(row).collect::<Vec<_>>().join(", "),
-        vec![r#"{"mean": [0.0], "cov": [[0.1]]}"#; k].join(", "),
-        vec![r#"{"type": "lognormal", "mu": 13.73, "var": 0.25}"#; k].join(", "),
-    );
-    let m = write(&dir, "m.json", &text);
-    let run = adhsmm(["forward", "--model", s(&m), "--steps", "1"]);
-    assert_refused(&run, "1 steps of the forward variable needs about 914 MiB");
+            ", 0.0".repeat(k - 1),
+            (0..k).map(row).collect::<Vec<_>>().join(", "),
+            vec![r#"{"mean": [0.0], "cov": [[0.1]]}"#; k].join(", "),
+            vec![duration.as_str(); k].join(", "),
+        );
+        let m = write(&dir, &format!("m{mu}.json"), &text);
+        let run = adhsmm_within(50, &["forward", "--model", s(&m), "--steps", "1"]);
+        assert_eq!(run.code, 0, "mu = {mu}: {}", run.stderr);
+        assert_eq!(run.stdout, "h0,h1,h2,h3,h4,h5\n1.0,0.0,0.0,0.0,0.0,0.0\n");
+        let run = adhsmm_within(50, &["forward", "--model", s(&m), "--steps", "2000"]);
+        assert_eq!(run.code, 0, "mu = {mu}: {}", run.stderr);
+        assert_eq!(run.stdout.lines().count(), 2001);
+    }
 }
 
 #[test]
