@@ -162,7 +162,9 @@ impl DurationDistribution for LogDuration {
         }
     }
 
-    /// As the default, with `ln d` read from a table (vectorises).
+    /// As the default, with `ln d` read from a table (vectorises; inlined
+    /// where the forward recursion builds it for AVX2).
+    #[inline]
     fn fill_log_weights(&self, out: &mut [f64]) {
         let (mu, var, log_norm) = (self.mu, self.var, self.log_norm);
         let weight = |ln_d: f64| {

@@ -3,7 +3,7 @@
 //! ([`forward`], [`forward_rows`]), which is the online [`Filter`] run T times.
 use crate::error::check_row;
 use crate::filter::{Filter, HISTORY_FACTOR, MIN_HISTORY};
-use crate::simd::{dot, exp_above_cut, exp_shifted, CUT};
+use crate::simd::{dot, exp_above_cut, tabulate, CUT};
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 use gauss::log_sum_exp;
@@ -437,14 +437,11 @@ impl Lane {
 
     /// Refreshes the tables for `m` durations of `dur` (already reserved).
     fn tabulate<T: DurationDistribution>(&mut self, dur: &T, m: usize, linear: bool) {
-        let log_w = &mut self.log_w[..m];
-        dur.fill_log_weights(log_w);
         self.tab = m;
         if linear {
-            let top = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let top = if top.is_finite() { top } else { 0.0 };
-            self.wmax = top;
-            exp_shifted(&mut self.w[..m], log_w, top);
+            self.wmax = tabulate(dur, &mut self.log_w[..m], &mut self.w[..m]);
+        } else {
+            dur.fill_log_weights(&mut self.log_w[..m]);
         }
     }
 

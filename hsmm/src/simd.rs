@@ -2,6 +2,7 @@
 //! twice on x86-64: for the baseline (SSE2) and, chosen at run time, for
 //! AVX2. Both do the same IEEE operations in the same order (no fused
 //! multiply-add), so they give the same bits; AVX2 does four at a time.
+use duration::DurationDistribution;
 
 /// `2^-511`: linear entries and weights below it are stored as 0, so that
 /// every product of the sum over d is 0 or a normal number (a subnormal
@@ -48,6 +49,15 @@ fn exp_shifted_body(out: &mut [f64], x: &[f64], shift: f64) {
     }
 }
 
+#[inline(always)]
+fn tabulate_body<T: DurationDistribution>(dur: &T, log_w: &mut [f64], w: &mut [f64]) -> f64 {
+    dur.fill_log_weights(log_w);
+    let top = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let top = if top.is_finite() { top } else { 0.0 };
+    exp_shifted_body(w, log_w, top);
+    top
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     /// # Safety
@@ -60,8 +70,12 @@ mod avx2 {
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn exp_shifted(out: &mut [f64], x: &[f64], shift: f64) {
-        super::exp_shifted_body(out, x, shift)
+    pub(super) unsafe fn tabulate<T: super::DurationDistribution>(
+        dur: &T,
+        log_w: &mut [f64],
+        w: &mut [f64],
+    ) -> f64 {
+        super::tabulate_body(dur, log_w, w)
     }
 }
 
@@ -81,14 +95,18 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     dot_body(a, b)
 }
 
-/// `out[j] = exp_above_cut(x[j] - shift)` over the common length.
-pub(crate) fn exp_shifted(out: &mut [f64], x: &[f64], shift: f64) {
+/// The weight tables of eq. (3)'s sum over d: `log_w[j] = ln N^D_{j+1}`
+/// ([`DurationDistribution::fill_log_weights`]) and
+/// `w[j] = exp_above_cut(log_w[j] - top)`; returns `top`, the largest
+/// `log_w` (0 if none is finite). The distribution's table is computed in
+/// the AVX2 build too where it inlines.
+pub(crate) fn tabulate<T: DurationDistribution>(dur: &T, log_w: &mut [f64], w: &mut [f64]) -> f64 {
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
         // SAFETY: AVX2 is present.
-        return unsafe { avx2::exp_shifted(out, x, shift) };
+        return unsafe { avx2::tabulate(dur, log_w, w) };
     }
-    exp_shifted_body(out, x, shift)
+    tabulate_body(dur, log_w, w)
 }
 
 #[cfg(test)]
@@ -103,18 +121,21 @@ mod tests {
         #[test]
         fn dispatch_gives_the_baseline_bits(
             a in proptest::collection::vec(-1e3f64..1e3, 0..40),
-            shift in -10.0f64..800.0,
+            mu in -2.0f64..12.0,
+            var in 1e-3f64..4.0,
+            m in 1usize..600,
         ) {
             let b: Vec<f64> = a.iter().map(|x| x.sin()).collect();
             prop_assert_eq!(dot(&a, &b).to_bits(), dot_body(&a, &b).to_bits());
-            let x: Vec<f64> = a.iter().map(|v| -v.abs()).collect();
-            let (mut p, mut q) = (vec![0.0; x.len()], vec![0.0; x.len()]);
-            exp_shifted(&mut p, &x, shift);
-            exp_shifted_body(&mut q, &x, shift);
-            prop_assert_eq!(
-                p.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-                q.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
-            );
+            let dur = duration::LogDuration::new(mu, var).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let (mut lp, mut wp, mut lq, mut wq) = (vec![0.0; m], vec![0.0; m], vec![0.0; m], vec![0.0; m]);
+            let tp = tabulate(&dur, &mut lp, &mut wp);
+            let tq = tabulate_body(&dur, &mut lq, &mut wq);
+            prop_assert_eq!(tp.to_bits(), tq.to_bits());
+            prop_assert_eq!(bits(&lp), bits(&lq));
+            prop_assert_eq!(bits(&wp), bits(&wq));
+            prop_assert!(wp.iter().all(|&w| w == 0.0 || (CUT..=1.0).contains(&w)));
         }
     }
 
@@ -125,6 +146,7 @@ mod tests {
             let v = exp_above_cut(z);
             if z >= LN_CUT {
                 assert_eq!(v, gauss::exp_nonpositive(z), "{z}");
+                assert!(v.to_bits().abs_diff(z.exp().to_bits()) <= 2, "{z}");
                 assert!(v >= CUT, "{z}");
             } else {
                 assert_eq!(v, 0.0, "{z}");
