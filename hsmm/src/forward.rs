@@ -382,12 +382,17 @@ impl Lane {
         }
     }
 
-    /// Entry `k` (0 = newest) in log space.
-    fn entry(&self, k: usize) -> f64 {
-        let s = self.head + k;
-        match self.m.get(s) {
-            Some(m) => self.off[s] + m.ln(),
-            None => self.off[s],
+    /// Puts the `n` newest entries in log space: `ln m` folded into `off`
+    /// (once per entry, and only for the sums that need them).
+    fn log_entries(&mut self, n: usize) {
+        let held = self.head..self.head + n;
+        if let Some(m) = self.m.get_mut(held.clone()) {
+            for (o, m) in self.off[held.clone()].iter_mut().zip(m) {
+                if *m != 1.0 {
+                    *o += m.ln();
+                    *m = 1.0;
+                }
+            }
         }
     }
 
@@ -465,10 +470,12 @@ impl Lane {
     }
 
     /// `LSE_{d=1..n}(e_{t-d} + ln N^D_d)`.
-    fn log_window(&self, n: usize, scratch: &mut [f64]) -> f64 {
+    fn log_window(&mut self, n: usize, scratch: &mut [f64]) -> f64 {
         let scratch = &mut scratch[..n];
-        for (k, (s, &lw)) in scratch.iter_mut().zip(&self.log_w[..n]).enumerate() {
-            *s = self.entry(k) + lw;
+        self.log_entries(n);
+        let e = &self.off[self.head..self.head + n];
+        for ((s, &e), &lw) in scratch.iter_mut().zip(e).zip(&self.log_w[..n]) {
+            *s = e + lw;
         }
         log_sum_exp(scratch)
     }
@@ -488,12 +495,12 @@ impl Lane {
     /// Re-derives the `n` newest linear entries from the log ones, scaled
     /// by their largest.
     fn rederive(&mut self, n: usize) {
-        let top = (0..n)
-            .map(|k| self.entry(k))
-            .fold(f64::NEG_INFINITY, f64::max);
+        self.log_entries(n);
+        let e = &self.off[self.head..self.head + n];
+        let top = e.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let top = if top.is_finite() { top } else { self.scale };
-        for k in 0..n {
-            self.lin[self.head + k] = exp_above_cut(self.entry(k) - top);
+        for (r, &e) in self.lin[self.head..self.head + n].iter_mut().zip(e) {
+            *r = exp_above_cut(e - top);
         }
         self.scale = top;
         self.valid = n;
@@ -803,7 +810,7 @@ impl Recursion {
 
     /// Log kernel: `ln alpha_t` (scaled), `l_t`, `h_t`.
     fn normalise_log(&mut self) -> Result<(bool, f64), HsmmError> {
-        for (i, lane) in self.lanes.iter().enumerate() {
+        for (i, lane) in self.lanes.iter_mut().enumerate() {
             self.log_alpha[i] = lane.q + lane.log_window(self.window[i], &mut self.scratch);
         }
         let l = log_sum_exp(&self.log_alpha);
