@@ -49,10 +49,30 @@ fn exp_shifted_body(out: &mut [f64], x: &[f64], shift: f64) {
     }
 }
 
+/// The largest value (`-inf` for none), in independent lanes (exact, so
+/// the same as a sequential fold, without its chain of dependent steps).
+#[inline(always)]
+fn max_body(x: &[f64]) -> f64 {
+    const LANES: usize = 8;
+    let chunks = x.chunks_exact(LANES);
+    let tail = chunks
+        .remainder()
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mut acc = [f64::NEG_INFINITY; LANES];
+    for c in chunks {
+        for l in 0..LANES {
+            acc[l] = acc[l].max(c[l]);
+        }
+    }
+    acc.iter().copied().fold(tail, f64::max)
+}
+
 #[inline(always)]
 fn tabulate_body<T: DurationDistribution>(dur: &T, log_w: &mut [f64], w: &mut [f64]) -> f64 {
     dur.fill_log_weights(log_w);
-    let top = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let top = max_body(log_w);
     let top = if top.is_finite() { top } else { 0.0 };
     exp_shifted_body(w, log_w, top);
     top
@@ -155,6 +175,15 @@ mod tests {
         assert_eq!(exp_above_cut(f64::NEG_INFINITY), 0.0);
         assert_eq!(CUT, 2f64.powi(-511));
         assert!((LN_CUT - CUT.ln()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn max_is_the_fold() {
+        for n in [0, 1, 7, 8, 9, 100] {
+            let x: Vec<f64> = (0..n).map(|i| ((i * 37 % 11) as f64).sin()).collect();
+            let fold = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            assert_eq!(max_body(&x), fold, "n = {n}");
+        }
     }
 
     #[test]
