@@ -12,16 +12,18 @@ pub const MIN_HISTORY: usize = 256;
 /// An upper bound on the bytes a [`Filter`] with the default history holds
 /// for one state of maximum duration `dmax` (exact as an `f64`, however
 /// large) after `steps` steps: its history buffers (three numbers per slot,
-/// at most `2 (history + 1)` and `4 (steps + 2)` slots) and its weight
-/// tables (two numbers per duration, at most `dmax` and `2 steps + 256`).
+/// at most `2 (history + 1)` slots, and `max(4 (steps + 2), 4096)`) and its
+/// weight tables (three numbers per duration with the sum's scratch, at most
+/// `min(dmax, 2 steps + 256)`, or 4096 reserved at the first step).
 pub fn state_memory(dmax: f64, steps: u64) -> u64 {
+    let presize = crate::forward::PRESIZE as u64;
     let history = (HISTORY_FACTOR as f64 * dmax)
         .max(MIN_HISTORY as f64)
         .min(MAX_DMAX as f64) as u64;
-    let slots = (2 * (history + 1)).min(steps.saturating_add(2).saturating_mul(4));
+    let slots = (2 * (history + 1)).min(steps.saturating_add(2).saturating_mul(4).max(presize));
     let window = steps.min(history);
     let table = dmax.min(window.saturating_mul(2).saturating_add(256) as f64) as u64;
-    24 * slots + 16 * table + 8 * table.min(steps)
+    24 * slots + 24 * table.max(presize.min(2 * history))
 }
 
 /// What one [`Filter::step`] gives.
@@ -302,8 +304,8 @@ mod tests {
         bytes as usize / 8
     }
 
-    /// dmax ~ 10^6, 10^12 and 10^304: one step holds about a thousand
-    /// values; 3000 steps, within `state_memory`, agree with the log kernel.
+    /// dmax ~ 10^6, 10^12 and 10^304: one step holds under 500 kB; 3000
+    /// steps, within `state_memory`, agree with the log kernel.
     #[test]
     fn memory_follows_the_run_not_dmax() {
         for (mu, var) in [(10.0, 4.0), (20.0, 14.0), (680.0, 100.0)] {
@@ -312,7 +314,7 @@ mod tests {
             let mut log = Filter::new(&m).with_kernel(Kernel::Log);
             lin.step(Some(&[0.2]), &[]).unwrap();
             log.step(Some(&[0.2]), &[]).unwrap();
-            assert!(held(&lin) <= 1200, "mu = {mu}: {} values", held(&lin));
+            assert!(8 * held(&lin) < 500_000, "mu = {mu}: {} values", held(&lin));
             assert!(held(&lin) <= bound(&m, 1), "mu = {mu}");
             for t in 1..3000 {
                 let x = [(t as f64 * 0.1).sin()];
@@ -347,8 +349,8 @@ mod tests {
 
     #[test]
     fn state_memory_follows_min_of_dmax_and_steps() {
-        assert!(state_memory(1e300, 1) < 8_000);
-        assert!(state_memory(f64::INFINITY, 1) < 8_000);
+        assert!(state_memory(1e300, 1) < 250_000);
+        assert!(state_memory(f64::INFINITY, 1) < 250_000);
         assert_eq!(state_memory(100.0, 10_000), state_memory(100.0, 1_000_000));
         assert!(state_memory(1e12, 1_000) < state_memory(1e12, 100_000));
         // Capped by MAX_DMAX whatever the step count.

@@ -238,6 +238,11 @@ const STALE_SCALE: f64 = 64.0;
 const MIN_TABLE: usize = 256;
 /// Slots of a history buffer before its first growth.
 const MIN_SLOTS: usize = 8;
+/// At the first step each buffer is given room for this many values (or
+/// what its history can use, if less), so that a filter whose histories
+/// fit (`dmax` up to about 2000) allocates nothing after its first step,
+/// as an online controller needs; longer ones grow as the run reaches them.
+pub(crate) const PRESIZE: usize = 4096;
 
 /// The arithmetic that carries eq. (3). Both give the same `h_t` to about
 /// 1e-13 relative (the tests hold them to 1e-10).
@@ -344,11 +349,19 @@ fn try_zeros(n: usize, what: impl Fn() -> String) -> Result<Vec<f64>, HsmmError>
     Ok(v)
 }
 
-/// Grows `v` to at least `n` values (fallibly).
-fn try_grow(v: &mut Vec<f64>, n: usize, what: impl Fn() -> String) -> Result<(), HsmmError> {
-    if v.len() < n {
-        v.try_reserve_exact(n - v.len())
+/// Grows `v` to at least `n` values, with room for `room` (fallibly).
+fn try_grow(
+    v: &mut Vec<f64>,
+    n: usize,
+    room: usize,
+    what: impl Fn() -> String,
+) -> Result<(), HsmmError> {
+    let room = room.max(n);
+    if v.capacity() < room {
+        v.try_reserve_exact(room - v.len())
             .map_err(|_| HsmmError::Length(format!("{} does not fit in memory", what())))?;
+    }
+    if v.len() < n {
         v.resize(n, 0.0);
     }
     Ok(())
@@ -396,31 +409,35 @@ impl Lane {
         }
     }
 
-    /// Makes room for one more entry (`head >= 1`), keeping every entry.
-    fn make_room(&mut self, what: impl Fn() -> String) -> Result<(), HsmmError> {
-        if self.head > 0 {
+    /// Makes room for one more entry (`head >= 1`), keeping every entry,
+    /// in buffers of at least `at_least` slots (at most `2 (keep + 1)`).
+    fn make_room(&mut self, at_least: usize, what: impl Fn() -> String) -> Result<(), HsmmError> {
+        let slots = self.off.len();
+        let cap = self.keep.saturating_add(1).saturating_mul(2);
+        let at_least = at_least.min(cap);
+        if self.head > 0 && slots >= at_least {
             return Ok(());
         }
         let n = self.len;
-        let slots = self.off.len();
-        let cap = self.keep.saturating_add(1).saturating_mul(2);
         let wanted = n.saturating_add(1).saturating_mul(2).min(cap);
-        let to = if slots >= wanted {
+        let to = if self.head > 0 || slots >= wanted {
             slots
         } else {
             slots.saturating_mul(2).max(wanted).max(MIN_SLOTS).min(cap)
-        };
+        }
+        .max(at_least);
         let what = || format!("{}: a history of {to} steps", what());
+        let held = self.head..self.head + n;
         for buf in [&mut self.off, &mut self.m, &mut self.lin] {
             if buf.is_empty() {
                 continue;
             }
             if to > slots {
                 let mut grown = try_zeros(to, what)?;
-                grown[to - n..].copy_from_slice(&buf[..n]);
+                grown[to - n..].copy_from_slice(&buf[held.clone()]);
                 *buf = grown;
             } else {
-                buf.copy_within(..n, to - n);
+                buf.copy_within(held.clone(), to - n);
             }
         }
         self.head = to - n;
@@ -593,7 +610,7 @@ impl Lane {
 /// `O(min(dmax_i, t + 1))` entries, all grown as the run needs them, with
 /// fallible allocations. Per step: O(K^2 + sum_i min(dmax_i, t + 1)) work,
 /// amortised O(1) copying, no allocation once the buffers have grown.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub(crate) struct Recursion {
     kernel: Kernel,
     retain: Retain,
@@ -620,6 +637,38 @@ pub(crate) struct Recursion {
     new_m: Vec<f64>,
     new_x: Vec<f64>,
     scratch: Vec<f64>,
+}
+
+/// `clone_from` reuses the buffers, so that a predictor copied from a
+/// running filter every control step allocates nothing.
+impl Clone for Recursion {
+    fn clone(&self) -> Self {
+        let mut r = Recursion::new(self.kernel, &[], &[], self.retain);
+        r.clone_from(self);
+        r
+    }
+
+    fn clone_from(&mut self, s: &Self) {
+        self.kernel = s.kernel;
+        self.retain = s.retain;
+        self.k = s.k;
+        self.t = s.t;
+        self.lanes.clone_from(&s.lanes);
+        self.l_prev = s.l_prev;
+        self.log_in.clone_from(&s.log_in);
+        self.lin_in.clone_from(&s.lin_in);
+        self.entered.clone_from(&s.entered);
+        self.window.clone_from(&s.window);
+        self.log_alpha.clone_from(&s.log_alpha);
+        self.mant.clone_from(&s.mant);
+        self.alpha.clone_from(&s.alpha);
+        self.log_h.clone_from(&s.log_h);
+        self.h.clone_from(&s.h);
+        self.new_off.clone_from(&s.new_off);
+        self.new_m.clone_from(&s.new_m);
+        self.new_x.clone_from(&s.new_x);
+        self.scratch.clone_from(&s.scratch);
+    }
 }
 
 /// `x = m 2^e` with `m` in [1, 2), for a positive normal `x`: `(m, e ln 2)`.
@@ -688,12 +737,17 @@ impl Recursion {
         &self.h
     }
 
-    /// Values held in all the buffers of the recursion (its memory is
+    /// Values the buffers of the recursion have room for (its memory is
     /// 8 bytes each, plus O(K^2)).
     #[cfg(test)]
     pub(crate) fn values_held(&self) -> usize {
-        let lane = |l: &Lane| l.off.len() + l.m.len() + l.lin.len() + l.log_w.len() + l.w.len();
-        self.lanes.iter().map(lane).sum::<usize>() + self.scratch.len()
+        let bufs = |l: &Lane| [&l.off, &l.m, &l.lin, &l.log_w, &l.w].map(|v| v.capacity());
+        let lanes: usize = self
+            .lanes
+            .iter()
+            .map(|l| bufs(l).iter().sum::<usize>())
+            .sum();
+        lanes + self.scratch.capacity()
     }
 
     /// One step of eq. (3): `alpha_{t,i} = [t+1 <= dmax_i] Pi_i N^D_{t+1,i}
@@ -732,24 +786,27 @@ impl Recursion {
             self.window[i] = n;
         }
         // What can fail (growing a buffer) before anything changes.
-        let mut longest = self.k;
+        let (mut longest, mut room) = (self.k, 0);
+        let presize = |x: usize| if t == 0 { PRESIZE.min(x) } else { 0 };
         for (i, dur) in durations.iter().enumerate() {
             let what = || format!("step {t}: state {i}");
             let lane = &mut self.lanes[i];
             lane.keep = lane.keep.max(self.retain.steps(dur.dmax()));
-            lane.make_room(what)?;
+            lane.make_room(presize(usize::MAX), what)?;
             let n = self.window[i];
             let tab = if changed { 0 } else { lane.tab };
+            let table = presize(lane.keep.saturating_mul(2));
             if let Some(m) = Lane::table_target(tab, n, dur.dmax()) {
                 let what = || format!("{}: a table of {m} duration weights", what());
-                try_grow(&mut lane.log_w, m, what)?;
+                try_grow(&mut lane.log_w, m, table, what)?;
                 if linear {
-                    try_grow(&mut lane.w, m, what)?;
+                    try_grow(&mut lane.w, m, table, what)?;
                 }
             }
             longest = longest.max(n);
+            room = room.max(table);
         }
-        try_grow(&mut self.scratch, longest, || {
+        try_grow(&mut self.scratch, longest, room, || {
             format!("step {t}: a sum over {longest} durations")
         })?;
         for (lane, dur) in self.lanes.iter_mut().zip(durations) {
@@ -930,7 +987,8 @@ mod tests {
             "a history of many steps does not fit in memory"
         );
         let mut v = vec![0.0; 3];
-        assert!(try_grow(&mut v, usize::MAX / 4, || "x".into()).is_err());
+        assert!(try_grow(&mut v, usize::MAX / 4, 0, || "x".into()).is_err());
+        assert!(try_grow(&mut v, 3, usize::MAX / 4, || "x".into()).is_err());
         assert_eq!(v.len(), 3);
     }
 
