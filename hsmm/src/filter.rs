@@ -42,11 +42,12 @@ pub struct FilterStep<'a> {
 /// The forward variable of eq. (3) computed online, step by step.
 ///
 /// Work per step O(K^2 + sum_i min(dmax_i, t + 1)). Memory
-/// O(K^2 + sum_i min(history_i, t + 1)): the buffers grow with the run
-/// (fallibly: a growth that fails is an error, never an abort), so a
-/// one-step run takes a few kilobytes whatever `dmax` is; no allocation
-/// once they have grown (the duration models may allocate when
-/// conditioned on a changed input). The history of state `i` (the past
+/// O(K^2 + sum_i min(history_i, t + 1)): each state's buffers get room
+/// for 4096 values at the first step (about 200 kB, whatever `dmax` is;
+/// enough for a history of 2000 steps) and grow as the run needs more,
+/// fallibly (a growth that fails is an error, never an abort). No
+/// allocation once they have grown (the duration models may allocate
+/// when conditioned on a changed input). The history of state `i` (the past
 /// steps it keeps) is, by default, `max(HISTORY_FACTOR * dmax_i,
 /// MIN_HISTORY)` for the largest `dmax_i` it has had, capped at
 /// `MAX_DMAX`; a `dmax` that needs older steps than were kept (one that
