@@ -2,7 +2,7 @@
 use crate::error::check_row;
 use crate::forward::{Kernel, Recursion, Retain};
 use crate::{Emission, Hsmm, HsmmError};
-use duration::{DurationModel, MAX_DMAX};
+use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 
 /// Default history of a state: this many times the largest `dmax` it has had...
 pub const HISTORY_FACTOR: usize = 4;
