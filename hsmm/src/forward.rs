@@ -349,19 +349,18 @@ fn try_zeros(n: usize, what: impl Fn() -> String) -> Result<Vec<f64>, HsmmError>
     Ok(v)
 }
 
-/// Grows `v` to at least `n` values, with room for `room` (fallibly).
+/// Grows `v` to at least `max(n, room)` values (fallibly; all of them in
+/// use, so that a clone, as a predictor's `clone_from`, has the same room).
 fn try_grow(
     v: &mut Vec<f64>,
     n: usize,
     room: usize,
     what: impl Fn() -> String,
 ) -> Result<(), HsmmError> {
-    let room = room.max(n);
-    if v.capacity() < room {
-        v.try_reserve_exact(room - v.len())
-            .map_err(|_| HsmmError::Length(format!("{} does not fit in memory", what())))?;
-    }
+    let n = room.max(n);
     if v.len() < n {
+        v.try_reserve_exact(n - v.len())
+            .map_err(|_| HsmmError::Length(format!("{} does not fit in memory", what())))?;
         v.resize(n, 0.0);
     }
     Ok(())
