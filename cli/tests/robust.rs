@@ -135,6 +135,24 @@ fn a_huge_dmax_stops_within_the_work_budget() {
     assert!(run.stderr.contains("ADHSMM_WORK_MTERMS"), "{}", run.stderr);
     assert!(start.elapsed() < Duration::from_secs(20));
     assert_short(&run);
+
+    // A dmax past usize is named as it is (exp(690 + 2 sqrt(0.05)) =
+    // 7.2e299), not saturated at 1.8e19.
+    let m = write(
+        &dir,
+        "m300.json",
+        &model(
+            r#"[{"type": "lognormal", "mu": 2.3, "var": 0.05},
+                {"type": "lognormal", "mu": 690.0, "var": 0.05}]"#,
+        ),
+    );
+    let run = adhsmm_env(
+        ["reproduce", "--model", s(&m)],
+        &[("ADHSMM_WORK_MTERMS", "1")],
+    );
+    assert_refused(&run, "(dmax up to 7.2013");
+    assert!(run.stderr.contains("e299)"), "{}", run.stderr);
+    assert_short(&run);
 }
 
 #[test]

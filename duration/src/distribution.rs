@@ -30,6 +30,13 @@ pub trait DurationDistribution {
         n.max(1)
     }
 
+    /// `dmax` as an integer-valued `f64`, exact where it exceeds `usize`
+    /// (the default: [`DurationDistribution::dmax`], for implementors
+    /// whose `dmax` always fits). Messages print it.
+    fn dmax_exact(&self) -> f64 {
+        self.dmax() as f64
+    }
+
     /// Whether the model was conditioned on an input clamped to its learned
     /// range ([`crate::LearnedRange`]) rather than on the input given.
     fn clamped(&self) -> bool {
@@ -137,6 +144,10 @@ impl LogDuration {
 }
 
 impl DurationDistribution for LogDuration {
+    fn dmax_exact(&self) -> f64 {
+        self.dmax_exact
+    }
+
     fn dmax(&self) -> usize {
         self.dmax
     }

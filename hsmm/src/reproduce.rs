@@ -165,7 +165,7 @@ fn run<E: Emission, D: DurationModel>(
         // The durations of the previous step stand for this step's.
         let mut dmax = 0.0f64;
         for d in filter.durations() {
-            dmax = dmax.max(d.dmax() as f64);
+            dmax = dmax.max(d.dmax_exact());
             terms = terms.saturating_add(d.dmax().min(t + 1) as u64);
         }
         if terms > max_terms {
