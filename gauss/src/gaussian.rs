@@ -1,7 +1,7 @@
 //! The multivariate normal with a Cholesky factor.
 
 use crate::rng::Rng;
-use crate::scratch::{whitened_norm_sq, Scratch};
+use crate::scratch::{whitened_norm_sq, Scratch, STACK};
 use crate::GaussError;
 use nalgebra::{DMatrix, DVector};
 
@@ -133,10 +133,26 @@ impl Gaussian {
     /// allocation for dimensions up to 16. `x` must have [`Self::dim`] entries
     /// (checked in debug builds; [`Self::log_pdf`] checks always).
     pub fn mahalanobis_sq_unchecked(&self, x: &[f64]) -> f64 {
-        debug_assert_eq!(x.len(), self.dim());
-        whitened_norm_sq(x, self.mean.as_slice(), self.dim(), |i, k| {
-            self.chol[(i, k)]
-        })
+        let n = self.dim();
+        debug_assert_eq!(x.len(), n);
+        let (l, mean) = (self.chol.as_slice(), self.mean.as_slice());
+        if n > STACK || x.len() < n || l.len() < n * n {
+            return whitened_norm_sq(x, mean, n, |i, k| self.chol[(i, k)]);
+        }
+        // The same forward substitution on the column-major factor's slice
+        // (L[i, k] = l[k n + i]), without the per-entry index checks.
+        let mut z = [0.0; STACK];
+        let mut acc = 0.0;
+        for i in 0..n {
+            let mut s = x[i] - mean[i];
+            for (k, zk) in z[..i].iter().enumerate() {
+                s -= l[k * n + i] * zk;
+            }
+            let zi = s / l[i * n + i];
+            z[i] = zi;
+            acc += zi * zi;
+        }
+        acc
     }
 
     /// `ln N(x | mean, cov)`.
@@ -280,17 +296,23 @@ impl SuffStats {
         let n = self.dim();
         let ratio = w / new_weight;
         // delta = x - old mean; mean += ratio delta; scatter += w (1 - ratio) delta delta'.
-        let mut scratch = Scratch::new();
-        let delta = scratch.get(n);
-        for i in 0..n {
-            delta[i] = x[i] - self.mean[i];
-            self.mean[i] += ratio * delta[i];
-        }
         let c = w * (1.0 - ratio);
-        for j in 0..n {
-            for i in 0..n {
-                self.scatter[(i, j)] += c * delta[i] * delta[j];
-            }
+        let mut scratch = Scratch::new();
+        let (delta, c_delta) = scratch.get(2 * n).split_at_mut(n);
+        for ((d, cd), (m, xi)) in delta
+            .iter_mut()
+            .zip(c_delta.iter_mut())
+            .zip(self.mean.iter_mut().zip(x))
+        {
+            *d = xi - *m;
+            *m += ratio * *d;
+            *cd = c * *d;
+        }
+        // Column j of the (column-major) scatter gains (c delta) delta_j.
+        for (col, dj) in self.scatter.as_mut_slice().chunks_exact_mut(n).zip(&*delta) {
+            col.iter_mut()
+                .zip(&*c_delta)
+                .for_each(|(s, cd)| *s += cd * dj);
         }
         self.weight = new_weight;
     }

@@ -1,6 +1,7 @@
 //! The hidden Markov model (Rozo et al. 2016, section 3.1, eq. 1): forward-
-//! backward in log space, Viterbi, Baum-Welch with the topology fixed (a zero
-//! transition stays zero), and its view as an HSMM with geometric durations.
+//! backward (scaled; in log space as reference and fallback), Viterbi,
+//! Baum-Welch with the topology fixed (a zero transition stays zero), and its
+//! view as an HSMM with geometric durations.
 use crate::error::check_row;
 use crate::{Emission, FitEmission, Hsmm, HsmmError};
 use duration::geometric::Geometric;
@@ -125,12 +126,98 @@ impl<E: Emission> Hmm<E> {
             .collect()
     }
 
-    /// Forward-backward in log space (so no scaling can underflow).
+    /// Forward-backward (Rabiner's per-step scaling: one `exp` per
+    /// emission term, none per transition), the emissions of each step taken
+    /// relative to its best state, so an outlier observation cannot
+    /// underflow every state. Where a step's scaled forward variable still
+    /// vanishes in f64, the log-space recursion decides ([`Self::log_posterior`]).
     ///
     /// # Errors
     /// [`HsmmError::Data`] for no observation or a sequence the model gives
     /// probability 0; those of [`Self::log_emissions`].
     pub fn posterior(&self, obs: &[Vec<f64>]) -> Result<Posterior, HsmmError> {
+        let k = self.num_states();
+        let t_len = obs.len();
+        if t_len == 0 {
+            return Err(HsmmError::Data("an empty sequence has no posterior".into()));
+        }
+        let mut b = self.log_emissions(obs)?;
+        // b[t] = exp(ln N_t - m_t), m_t the step's largest log-emission.
+        let mut log_scale = 0.0;
+        for row in b.chunks_mut(k) {
+            let m = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            if !m.is_finite() {
+                return self.log_posterior(obs);
+            }
+            log_scale += m;
+            row.iter_mut().for_each(|x| *x = (*x - m).exp());
+        }
+        let a: Vec<f64> = self.transition.iter().flatten().copied().collect();
+        // alpha[t] = P(s_t, zeta_0..t) / prod_{s <= t} c_s (sums to 1).
+        let mut alpha = vec![0.0; t_len * k];
+        let mut c = vec![0.0; t_len];
+        for t in 0..t_len {
+            let (done, row) = alpha.split_at_mut(t * k);
+            let row = &mut row[..k];
+            if t == 0 {
+                row.iter_mut().zip(&self.prior).for_each(|(x, p)| *x = *p);
+            } else {
+                let prev = &done[(t - 1) * k..];
+                for (i, &p) in prev.iter().enumerate() {
+                    if p != 0.0 {
+                        row.iter_mut()
+                            .zip(&a[i * k..(i + 1) * k])
+                            .for_each(|(x, aij)| *x += p * aij);
+                    }
+                }
+            }
+            row.iter_mut().zip(&b[t * k..]).for_each(|(x, bj)| *x *= bj);
+            let s: f64 = row.iter().sum();
+            if !(s > 0.0 && s.is_finite()) {
+                return self.log_posterior(obs);
+            }
+            row.iter_mut().for_each(|x| *x /= s);
+            c[t] = s;
+        }
+        let ll = log_scale + c.iter().map(|s| s.ln()).sum::<f64>();
+        // beta[t] = P(zeta_t+1.. | s_t) / prod_{s > t} c_s; gamma = alpha beta.
+        let mut beta = vec![1.0; t_len * k];
+        let mut xi = vec![0.0; k * k];
+        let mut next = vec![0.0; k];
+        for t in (0..t_len - 1).rev() {
+            // next_j = b_{t+1,j} beta_{t+1,j} / c_{t+1}.
+            next.iter_mut()
+                .zip(&b[(t + 1) * k..(t + 2) * k])
+                .zip(&beta[(t + 1) * k..(t + 2) * k])
+                .for_each(|((n, bj), be)| *n = bj * be / c[t + 1]);
+            for i in 0..k {
+                let ai = &a[i * k..(i + 1) * k];
+                let s: f64 = ai.iter().zip(&next).map(|(x, y)| x * y).sum();
+                beta[t * k + i] = s;
+                let al = alpha[t * k + i];
+                if al != 0.0 {
+                    xi[i * k..(i + 1) * k]
+                        .iter_mut()
+                        .zip(ai.iter().zip(&next))
+                        .for_each(|(x, (aij, n))| *x += al * aij * n);
+                }
+            }
+        }
+        let gamma = alpha.iter().zip(&beta).map(|(a, b)| a * b).collect();
+        Ok(Posterior {
+            gamma,
+            xi,
+            log_likelihood: ll,
+        })
+    }
+
+    /// [`Self::posterior`] in log space throughout (no scaling to
+    /// underflow, an `exp` per term): the reference, and where a scaled
+    /// forward variable vanishes.
+    ///
+    /// # Errors
+    /// As [`Self::posterior`].
+    pub fn log_posterior(&self, obs: &[Vec<f64>]) -> Result<Posterior, HsmmError> {
         let k = self.num_states();
         let t_len = obs.len();
         if t_len == 0 {

@@ -97,6 +97,34 @@ proptest! {
         }
     }
 
+    /// The scaled forward-backward agrees with the log-space one to 1e-10
+    /// (relative for ln P; for the probabilities, absolute beyond the
+    /// reference's own round-off), also with an outlier observation far
+    /// from every state.
+    #[test]
+    fn scaled_posterior_is_the_log_space_one(
+        (hmm, mut obs) in (1usize..=4, 1usize..=40, any::<bool>())
+            .prop_flat_map(|(k, t, lr)| (hmm(k, 2, lr), rows(t, 2, 3.0))),
+        outlier in proptest::option::of(0usize..40),
+    ) {
+        if let Some(t) = outlier {
+            let t = t % obs.len();
+            obs[t] = vec![400.0, -300.0];
+        }
+        let (Ok(scaled), Ok(reference)) = (hmm.posterior(&obs), hmm.log_posterior(&obs)) else {
+            prop_assert_eq!(hmm.posterior(&obs).is_ok(), hmm.log_posterior(&obs).is_ok());
+            return Ok(());
+        };
+        let l = reference.log_likelihood;
+        prop_assert!((scaled.log_likelihood - l).abs() <= 1e-10 * l.abs().max(1.0), "{} vs {}", scaled.log_likelihood, l);
+        // The log-space terms carry round-off of eps |ln P| (an outlier's
+        // are ~1e5): the reference's own error.
+        let tol = 1e-10 + 1e-14 * l.abs();
+        for (a, b) in scaled.gamma.iter().zip(&reference.gamma).chain(scaled.xi.iter().zip(&reference.xi)) {
+            prop_assert!((a - b).abs() <= tol * b.abs().max(1.0), "{} vs {} (ln P {})", a, b, l);
+        }
+    }
+
     /// The HMM as an HSMM with geometric durations: its forward variable is
     /// the probability that a visit ends at t, (1 - a_ii) times the HMM's,
     /// for as long as no visit can outlast the geometric durations'
@@ -124,4 +152,28 @@ proptest! {
             }
         }
     }
+}
+
+/// A sequence whose scaled forward variable vanishes (the only state that
+/// can follow is 1e-300 times as likely as the one it cannot reach) is
+/// still given its posterior, by the log-space recursion.
+#[test]
+fn a_vanishing_scaled_forward_variable_falls_back_to_log_space() {
+    let far = |m: f64| Gaussian::new(nalgebra::dvector![m], DMatrix::identity(1, 1)).unwrap();
+    // Left-right 0 -> 1; at t = 1 the observation is at state 0's mean and
+    // 60 sd from state 1's (weight e^-1800 relative: 0 in f64 after scaling).
+    let hmm = Hmm::new(
+        vec![1.0, 0.0],
+        vec![vec![0.0, 1.0], vec![0.0, 1.0]],
+        vec![far(0.0), far(60.0)],
+    )
+    .unwrap();
+    let obs = vec![vec![0.0], vec![0.0]];
+    let scaled = hmm.posterior(&obs).unwrap();
+    let reference = hmm.log_posterior(&obs).unwrap();
+    assert_eq!(scaled, reference);
+    assert!(
+        (scaled.log_likelihood - (-1800.0 - 2.0 * 0.5 * (2.0 * std::f64::consts::PI).ln())).abs()
+            < 1e-9
+    );
 }
