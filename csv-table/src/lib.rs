@@ -325,7 +325,7 @@ impl Table {
     /// [`CsvError::Csv`] naming the line, [`CsvError::CsvFile`] for a
     /// file without header.
     pub fn parse(text: &str, source_name: &str) -> Result<Self, CsvError> {
-        let mut lines = text.lines().enumerate();
+        let mut lines = lines(text).enumerate();
         let header_line = lines.next().ok_or_else(|| CsvError::CsvFile {
             source_name: source_name.into(),
             reason: "empty file, expected a header row".into(),
@@ -522,14 +522,84 @@ pub fn write<W: Write, S: AsRef<str>, R: AsRef<[f64]>>(
     w.flush()
 }
 
+/// `text.lines()`, by a byte scan (no searcher set up per line): split
+/// after each `\n`, which is dropped with a `\r` just before it.
+fn lines(text: &str) -> impl Iterator<Item = &str> {
+    let mut rest = text;
+    std::iter::from_fn(move || {
+        if rest.is_empty() {
+            return None;
+        }
+        let (line, next, ended) = match rest.bytes().position(|b| b == b'\n') {
+            Some(p) => (&rest[..p], &rest[p + 1..], true),
+            None => (rest, "", false),
+        };
+        rest = next;
+        Some(match line.strip_suffix('\r') {
+            Some(l) if ended => l,
+            _ => line,
+        })
+    })
+}
+
+/// The fields of a line, trimmed: `line.split(',').map(str::trim)`, by a
+/// byte scan (fields are short: no searcher set up per field) and with
+/// `trim` skipped where a field starts and ends with a visible ASCII byte.
 fn split(line: &str) -> impl Iterator<Item = &str> {
-    line.split(',').map(str::trim)
+    let mut rest = Some(line);
+    std::iter::from_fn(move || {
+        let r = rest?;
+        let (field, next) = match r.bytes().position(|b| b == b',') {
+            Some(p) => (&r[..p], Some(&r[p + 1..])),
+            None => (r, None),
+        };
+        rest = next;
+        Some(match (field.as_bytes().first(), field.as_bytes().last()) {
+            (Some(a), Some(b)) if a.is_ascii_graphic() && b.is_ascii_graphic() => field,
+            _ => field.trim(),
+        })
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn lines_are_str_lines() {
+        for text in [
+            "",
+            "\n",
+            "a",
+            "a\n",
+            "a\r\nb",
+            "a\r",
+            "a\rb\n\r\n",
+            "\n\nx\r\n",
+            "é\nü\r",
+        ] {
+            let std: Vec<&str> = text.lines().collect();
+            assert_eq!(lines(text).collect::<Vec<_>>(), std, "{text:?}");
+        }
+    }
+
+    #[test]
+    fn fields_split_and_trim_as_str_split() {
+        for line in [
+            "",
+            ",",
+            "a",
+            " a ,b,, c\t",
+            "1,2,3",
+            ",x,",
+            "\u{a0}y\u{a0},z",
+            "é, ü",
+        ] {
+            let std: Vec<&str> = line.split(',').map(str::trim).collect();
+            assert_eq!(split(line).collect::<Vec<_>>(), std, "{line:?}");
+        }
+    }
 
     #[test]
     fn parses_and_names_bad_lines() {

@@ -1,7 +1,7 @@
 //! The multivariate normal with a Cholesky factor.
 
 use crate::rng::Rng;
-use crate::scratch::{whitened_norm_sq, Scratch, STACK};
+use crate::scratch::{packed_lower_rows, whitened_norm_sq, Scratch};
 use crate::GaussError;
 use nalgebra::{DMatrix, DVector};
 
@@ -20,6 +20,8 @@ pub struct Gaussian {
     mean: DVector<f64>,
     cov: DMatrix<f64>,
     chol: DMatrix<f64>,
+    /// The rows of `chol`'s lower triangle, packed (the density reads them).
+    rows: Vec<f64>,
     log_norm: f64,
 }
 
@@ -81,10 +83,12 @@ impl Gaussian {
         if !log_norm.is_finite() {
             return Err(GaussError::NotPositiveDefinite);
         }
+        let rows = packed_lower_rows(mean.len(), |i, k| chol[(i, k)]);
         Ok(Gaussian {
             mean,
             cov,
             chol,
+            rows,
             log_norm,
         })
     }
@@ -133,26 +137,8 @@ impl Gaussian {
     /// allocation for dimensions up to 16. `x` must have [`Self::dim`] entries
     /// (checked in debug builds; [`Self::log_pdf`] checks always).
     pub fn mahalanobis_sq_unchecked(&self, x: &[f64]) -> f64 {
-        let n = self.dim();
-        debug_assert_eq!(x.len(), n);
-        let (l, mean) = (self.chol.as_slice(), self.mean.as_slice());
-        if n > STACK || x.len() < n || l.len() < n * n {
-            return whitened_norm_sq(x, mean, n, |i, k| self.chol[(i, k)]);
-        }
-        // The same forward substitution on the column-major factor's slice
-        // (L[i, k] = l[k n + i]), without the per-entry index checks.
-        let mut z = [0.0; STACK];
-        let mut acc = 0.0;
-        for i in 0..n {
-            let mut s = x[i] - mean[i];
-            for (k, zk) in z[..i].iter().enumerate() {
-                s -= l[k * n + i] * zk;
-            }
-            let zi = s / l[i * n + i];
-            z[i] = zi;
-            acc += zi * zi;
-        }
-        acc
+        debug_assert_eq!(x.len(), self.dim());
+        whitened_norm_sq(x, self.mean.as_slice(), self.dim(), &self.rows)
     }
 
     /// `ln N(x | mean, cov)`.

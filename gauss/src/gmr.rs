@@ -2,7 +2,7 @@
 //! (Rozo et al. 2016, eq. 5-9).
 
 use crate::gmm::Gmm;
-use crate::scratch::{whitened_norm_sq, Scratch};
+use crate::scratch::{packed_lower_rows, whitened_norm_sq, Scratch};
 use crate::GaussError;
 use crate::LogSumExp;
 
@@ -11,7 +11,7 @@ use crate::LogSumExp;
 struct Component {
     log_weight: f64,
     mu_u: Vec<f64>,
-    /// Lower Cholesky factor of `Sigma^U`, row-major `m x m`.
+    /// Lower Cholesky factor of `Sigma^U`, its rows packed (`packed_lower_rows`).
     chol_u: Vec<f64>,
     /// `ln N` normaliser of the input marginal.
     log_norm_u: f64,
@@ -73,7 +73,7 @@ impl Gmr {
             components.push(Component {
                 log_weight: lw,
                 mu_u: marginal_u.mean().iter().copied().collect(),
-                chol_u: (0..m * m).map(|i| l[(i / m, i % m)]).collect(),
+                chol_u: packed_lower_rows(m, |i, k| l[(i, k)]),
                 log_norm_u: marginal_u.log_normalizer(),
                 mu_y: g.mean().iter().skip(m).copied().collect(),
                 gain: (0..p * m).map(|i| gain[(i / m, i % m)]).collect(),
@@ -100,7 +100,7 @@ impl Gmr {
     /// `ln(pi_j N(u | mu^U_j, Sigma^U_j))`, the unnormalised log of eq. (9).
     fn log_gate(&self, c: &Component, u: &[f64]) -> f64 {
         let m = self.input_dim;
-        let quad = whitened_norm_sq(u, &c.mu_u, m, |i, k| c.chol_u[i * m + k]);
+        let quad = whitened_norm_sq(u, &c.mu_u, m, &c.chol_u);
         c.log_weight + c.log_norm_u - 0.5 * quad
     }
 
