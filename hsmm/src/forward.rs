@@ -322,10 +322,13 @@ impl Clone for Lane {
         l
     }
 
+    /// Copies only what a step can read (the held entries, the `valid`
+    /// linear ones, the `tab` weights) into buffers of the same length.
     fn clone_from(&mut self, s: &Self) {
-        self.off.clone_from(&s.off);
-        self.m.clone_from(&s.m);
-        self.lin.clone_from(&s.lin);
+        let held = s.head..s.head + s.len;
+        copy_part(&mut self.off, &s.off, held.clone());
+        copy_part(&mut self.m, &s.m, held);
+        copy_part(&mut self.lin, &s.lin, s.head..s.head + s.valid);
         self.head = s.head;
         self.len = s.len;
         self.keep = s.keep;
@@ -333,10 +336,21 @@ impl Clone for Lane {
         self.valid = s.valid;
         self.live = s.live;
         self.q = s.q;
-        self.log_w.clone_from(&s.log_w);
-        self.w.clone_from(&s.w);
+        copy_part(&mut self.log_w, &s.log_w, 0..s.tab);
+        copy_part(&mut self.w, &s.w, 0..s.tab);
         self.wmax = s.wmax;
         self.tab = s.tab;
+    }
+}
+
+/// `dst = src` where only `src[part]` matters: that part alone when the
+/// lengths agree (no allocation, no copy of dead slots), else all of it.
+fn copy_part(dst: &mut Vec<f64>, src: &[f64], part: std::ops::Range<usize>) {
+    if dst.len() == src.len() {
+        dst[part.clone()].copy_from_slice(&src[part]);
+    } else {
+        dst.clear();
+        dst.extend_from_slice(src);
     }
 }
 
@@ -666,7 +680,8 @@ impl Clone for Recursion {
         self.new_off.clone_from(&s.new_off);
         self.new_m.clone_from(&s.new_m);
         self.new_x.clone_from(&s.new_x);
-        self.scratch.clone_from(&s.scratch);
+        // Scratch: its room matters, not its contents.
+        copy_part(&mut self.scratch, &s.scratch, 0..0);
     }
 }
 
