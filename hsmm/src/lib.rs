@@ -65,7 +65,7 @@ pub use reproduce::{
     Reproduction, MAX_NATURAL_STEPS,
 };
 pub use segment::{
-    forward_backward, forward_backward_segments, viterbi, SegmentData, SegmentModel,
-    SegmentPosterior,
+    forward_backward, forward_backward_segments, log_forward_backward_segments, viterbi,
+    SegmentData, SegmentModel, SegmentPosterior,
 };
 pub use semi_markov::{Adhsmm, Hsmm, Model};

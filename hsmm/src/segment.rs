@@ -218,6 +218,315 @@ pub fn forward_backward_segments(
     mut f: impl FnMut(usize, usize, usize, f64),
 ) -> Result<SegmentPosterior, HsmmError> {
     let (k, len) = check(model, data)?;
+    let mut heavy = Vec::new();
+    let keep = |i, s, d, w| heavy.push((i, s, d, w));
+    if let Some(post) = scaled(model, data, (k, len), min_weight, keep) {
+        heavy.into_iter().for_each(|(i, s, d, w)| f(i, s, d, w));
+        return Ok(post);
+    }
+    log_forward_backward_segments(model, data, min_weight, f)
+}
+
+/// Most duration weights [`scaled`] tabulates (T x K x dmax, states whose
+/// weight varies with the input); past that, the log-space recursion runs
+/// (O(T · K) memory).
+const MAX_WEIGHTS: usize = 1 << 21;
+
+/// `e^x` to ~2 ulp without a call, so that a loop of them vectorises:
+/// `x = n ln 2 + r`, `|r| <= ln 2 / 2`, `e^r` by its Taylor series to
+/// `r^12 / 12!` (remainder below 2e-16 relative), times `2^n` from the
+/// exponent bits; 0 below -708 (where `e^x` is subnormal), `+inf` above 709.
+#[inline]
+fn exp_fast(x: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52: rounds to integers
+    const LN2_HI: f64 = 0.693_147_180_369_123_8;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    let xc = x.clamp(-708.0, 709.0);
+    let shifted = xc * std::f64::consts::LOG2_E + MAGIC;
+    let n = shifted - MAGIC;
+    let r = (xc - n * LN2_HI) - n * LN2_LO;
+    let mut p = 1.0 / 479_001_600.0;
+    for c in [
+        39_916_800.0,
+        3_628_800.0,
+        362_880.0,
+        40_320.0,
+        5_040.0,
+        720.0,
+        120.0,
+        24.0,
+        6.0,
+        2.0,
+        1.0,
+        1.0,
+    ] {
+        p = p * r + 1.0 / c;
+    }
+    let scale = f64::from_bits(shifted.to_bits().wrapping_add(1023) << 52);
+    let y = p * scale;
+    if x < -708.0 {
+        0.0
+    } else if x > 709.0 {
+        f64::INFINITY
+    } else {
+        y
+    }
+}
+
+/// `exp` of `ln N^D_d` for the segments of [`scaled`], tabulated once per
+/// call: one table per state whose weight does not vary, else by start step:
+/// the segment of state `i` from `s` lasting `d` (weight of its end step,
+/// 0 past that step's dmax) at `d - 1`, so that both passes read contiguous
+/// slices.
+struct LinearWeights {
+    k: usize,
+    shared: Vec<Option<Vec<f64>>>,
+    by_start: Vec<f64>,
+    /// Offset into `by_start`, T x K (unused for shared states).
+    spans: Vec<usize>,
+}
+
+impl LinearWeights {
+    /// `None` past [`MAX_WEIGHTS`].
+    fn new(weights: &[Weight], ln_d: &[f64], longest: &[usize], len: usize) -> Option<Self> {
+        let k = longest.len();
+        let shared: Vec<Option<Vec<f64>>> = tables(weights, ln_d, k, len)
+            .into_iter()
+            .map(|t| t.map(|t| t[1..].iter().map(|&l| exp_fast(l)).collect()))
+            .collect();
+        let varying: Vec<usize> = (0..k).filter(|&i| shared[i].is_none()).collect();
+        let size: usize = varying
+            .iter()
+            .map(|&i| (0..len).map(|s| longest[i].min(len - s)).sum::<usize>())
+            .sum();
+        if size > MAX_WEIGHTS {
+            return None;
+        }
+        let mut spans = vec![0; len * k];
+        let mut by_start = vec![0.0; size];
+        // One state's weights over time, by field, so that the rows vectorise.
+        let (mut mu, mut c, mut norm, mut dmax) = (vec![], vec![], vec![], vec![]);
+        let ds: Vec<f64> = (0..=len).map(|d| d as f64).collect();
+        let mut o = 0;
+        for &i in &varying {
+            let col = || weights.iter().skip(i).step_by(k);
+            mu.clear();
+            mu.extend(col().map(|w| w.mu));
+            c.clear();
+            c.extend(col().map(|w| w.c));
+            norm.clear();
+            norm.extend(col().map(|w| w.log_norm));
+            dmax.clear();
+            dmax.extend(col().map(|w| w.dmax as f64));
+            for s in 0..len {
+                spans[s * k + i] = o;
+                let dm = longest[i].min(len - s);
+                let row = &mut by_start[o..o + dm];
+                o += dm;
+                // Weight::at, 0 past the end step's dmax.
+                let ld = &ln_d[1..=dm];
+                let (mu, c) = (&mu[s..s + dm], &c[s..s + dm]);
+                let (norm, dmax) = (&norm[s..s + dm], &dmax[s..s + dm]);
+                let ds = &ds[1..=dm];
+                for n in 0..dm {
+                    let z = ld[n] - mu[n];
+                    let x = exp_fast(norm[n] + c[n] * z * z);
+                    row[n] = if ds[n] <= dmax[n] { x } else { 0.0 };
+                }
+            }
+        }
+        Some(LinearWeights {
+            k,
+            shared,
+            by_start,
+            spans,
+        })
+    }
+
+    /// The weights of state `i`'s segments starting at `s`, `d = 1..=dm`
+    /// at `d - 1` (`dm <= min(longest, len - s)`).
+    #[inline]
+    fn starting(&self, s: usize, i: usize, dm: usize) -> &[f64] {
+        match &self.shared[i] {
+            Some(w) => &w[..dm],
+            None => {
+                let o = self.spans[s * self.k + i];
+                &self.by_start[o..o + dm]
+            }
+        }
+    }
+}
+
+/// `ln x + scale`, `-inf` for `x = 0`.
+#[inline]
+fn ln_scaled(x: f64, scale: f64) -> f64 {
+    if x > 0.0 {
+        x.ln() + scale
+    } else {
+        f64::NEG_INFINITY
+    }
+}
+
+/// The forward-backward of [`forward_backward_segments`] in per-step scaled
+/// linear space: emissions relative to the step's best state; per state,
+/// the segments open at `t` kept state-major by the step they end at
+/// (forward) or over the steps to their end (backward), all rescaled by
+/// their total every step, so the sums over d are multiply-adds over
+/// contiguous slices with the duration weights, exponentiated once per
+/// call ([`LinearWeights`]). Returns the same log quantities; `None` where
+/// a scaled total vanishes or is not finite in f64 (or the weights exceed
+/// [`MAX_WEIGHTS`]): the log-space recursion then decides. `f` sees the
+/// segments of [`forward_backward_segments`].
+fn scaled(
+    model: &SegmentModel,
+    data: &SegmentData,
+    (k, len): (usize, usize),
+    min_weight: f64,
+    mut f: impl FnMut(usize, usize, usize, f64),
+) -> Option<SegmentPosterior> {
+    let weights: Vec<Weight> = data.durations.iter().map(Weight::new).collect();
+    let ln_d: Vec<f64> = (0..=len).map(|d| (d as f64).ln()).collect();
+    let longest = longest(data, k, len);
+    let lw = LinearWeights::new(&weights, &ln_d, &longest, len)?;
+    let at = |t: usize, i: usize| t * k + i;
+    // b[t, i] = exp(ln N_{t,i} - m_t), m_t the step's largest log-emission.
+    let mut b = data.log_emission.to_vec();
+    let mut m = vec![0.0; len];
+    for (row, mt) in b.chunks_mut(k).zip(&mut m) {
+        *mt = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        row.iter_mut().for_each(|x| *x = (*x - *mt).exp());
+    }
+    let a: Vec<f64> = model
+        .log_transition
+        .iter()
+        .flatten()
+        .map(|l| l.exp())
+        .collect();
+    let mut start = vec![f64::NEG_INFINITY; len * k];
+    let mut end = vec![f64::NEG_INFINITY; len * k];
+    // Forward: y[i * len + e] = P(zeta_0..zeta_t, the segment of i open at t
+    // ends at e) over the scale; `c` the total of the previous step.
+    let mut y = vec![0.0; len * k];
+    let mut st: Vec<f64> = model.log_prior.iter().map(|l| l.exp()).collect();
+    let mut en = vec![0.0; k];
+    let (mut scale, mut c) = (0.0, 1.0f64);
+    for t in 0..len {
+        let prev = scale;
+        scale += m[t] + c.ln();
+        let mut total = 0.0;
+        for i in 0..k {
+            start[at(t, i)] = ln_scaled(st[i], prev);
+            let fac = b[at(t, i)] / c;
+            let dm = longest[i].min(len - t);
+            let ahead = &mut y[i * len + t..i * len + t + dm];
+            let (si, w) = (st[i], lw.starting(t, i, dm));
+            ahead
+                .iter_mut()
+                .zip(w)
+                .for_each(|(x, w)| *x = (*x + si * w) * fac);
+            total += ahead.iter().sum::<f64>();
+            en[i] = ahead[0];
+            end[at(t, i)] = ln_scaled(en[i], scale);
+        }
+        if !(total > 0.0 && total.is_finite()) {
+            return None;
+        }
+        c = total;
+        st.iter_mut().enumerate().for_each(|(i, s)| {
+            *s = (0..k).map(|j| en[j] * a[j * k + i]).sum();
+        });
+    }
+    let z: f64 = (0..k).map(|i| en[i] * model.log_end[i].exp()).sum();
+    if !(z > 0.0 && z.is_finite()) {
+        return None;
+    }
+    let log_likelihood = z.ln() + scale;
+    // Backward: v[i * len + e] = P(zeta_t..zeta_e, segment of i ends at e,
+    // zeta_{e+1}..) over the scale; `g` the total of the previous step.
+    let v = &mut y;
+    v.fill(0.0);
+    let mut start_back = vec![f64::NEG_INFINITY; len * k];
+    let mut end_back = vec![f64::NEG_INFINITY; len * k];
+    let mut sb = vec![0.0; k];
+    let mut eb: Vec<f64> = model.log_end.iter().map(|l| l.exp()).collect();
+    let mut terms = vec![0.0; len];
+    let (mut scale, mut g) = (0.0, 1.0f64);
+    for t in (0..len).rev() {
+        let prev = scale;
+        scale += m[t] + g.ln();
+        if t + 1 < len {
+            for (i, e) in eb.iter_mut().enumerate() {
+                *e = a[i * k..(i + 1) * k]
+                    .iter()
+                    .zip(&sb)
+                    .map(|(a, s)| a * s)
+                    .sum();
+            }
+        }
+        let mut total = 0.0;
+        for i in 0..k {
+            end_back[at(t, i)] = ln_scaled(eb[i], prev);
+            v[i * len + t] = eb[i];
+            let fac = b[at(t, i)] / g;
+            let dm = longest[i].min(len - t);
+            let open = &mut v[i * len + t..i * len + t + dm];
+            open.iter_mut().for_each(|x| *x *= fac);
+            total += open.iter().sum::<f64>();
+            // Segment from t to t + n: d = n + 1, weight of its end step.
+            let out = &mut terms[..dm];
+            out.iter_mut()
+                .zip(&*open)
+                .zip(lw.starting(t, i, dm))
+                .for_each(|((o, x), w)| *o = w * x);
+            sb[i] = out.iter().sum();
+            start_back[at(t, i)] = ln_scaled(sb[i], scale);
+            let lead = start[at(t, i)] + scale - log_likelihood;
+            if min_weight.is_finite() && lead > f64::NEG_INFINITY {
+                let fac = lead.exp();
+                // w = fac x > min_weight first, so that light segments cost a comparison.
+                let floor = min_weight / fac;
+                for (d, &x) in out.iter().enumerate() {
+                    if x > floor || !fac.is_finite() {
+                        let w = if fac.is_finite() {
+                            fac * x
+                        } else {
+                            (lead + x.ln()).exp()
+                        };
+                        if w > min_weight {
+                            f(i, t, d + 1, w);
+                        }
+                    }
+                }
+            }
+        }
+        if !(total > 0.0 && total.is_finite()) {
+            return None;
+        }
+        g = total;
+    }
+    Some(SegmentPosterior {
+        k,
+        len,
+        start,
+        end,
+        start_back,
+        end_back,
+        log_likelihood,
+    })
+}
+
+/// [`forward_backward_segments`] in log space (terms [`NEGLIGIBLE`] below
+/// a sum's largest left out): the reference of [`scaled`] and its fallback.
+///
+/// # Errors
+/// As [`forward_backward`].
+pub fn log_forward_backward_segments(
+    model: &SegmentModel,
+    data: &SegmentData,
+    min_weight: f64,
+    mut f: impl FnMut(usize, usize, usize, f64),
+) -> Result<SegmentPosterior, HsmmError> {
+    let (k, len) = check(model, data)?;
     let weights: Vec<Weight> = data.durations.iter().map(Weight::new).collect();
     let (cum, ln_d) = prefix(k, len, data.log_emission);
     let longest = longest(data, k, len);
@@ -579,6 +888,87 @@ mod tests {
             let expected: f64 = segments.iter().map(|s| s.3).sum();
             prop_assert!((counted - expected).abs() < 1e-9);
         }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+        /// The scaled recursion agrees with the log-space one to ~1e-10 on
+        /// the likelihood, posteriors, transition counts and segment weights,
+        /// also with an observation far out for every state (and its
+        /// emissions spread by hundreds of nats).
+        #[test]
+        fn scaled_matches_log_space(
+            len in 1usize..60,
+            k in 1usize..5,
+            seed in 0u64..1000,
+            outlier in proptest::option::of(0usize..60),
+            varying in any::<bool>(),
+        ) {
+            let mut r = gauss::Rng::new(seed);
+            let mut log_emission: Vec<f64> = (0..len * k).map(|_| r.normal() * 3.0).collect();
+            if let Some(o) = outlier.filter(|&o| o < len) {
+                for x in &mut log_emission[o * k..(o + 1) * k] {
+                    *x = -2000.0 + 300.0 * r.normal();
+                }
+            }
+            let fixed: Vec<LogDuration> = (0..k)
+                .map(|_| LogDuration::new(r.uniform_in(0.0, 2.5), r.uniform_in(0.05, 1.0)).unwrap())
+                .collect();
+            let durations: Vec<LogDuration> = (0..len * k)
+                .map(|n| if varying {
+                    LogDuration::new(r.uniform_in(0.0, 2.5), r.uniform_in(0.05, 1.0)).unwrap()
+                } else {
+                    fixed[n % k]
+                })
+                .collect();
+            let log_prior = vec![-(k as f64).ln(); k];
+            let log_transition: Vec<Vec<f64>> = (0..k)
+                .map(|j| (0..k).map(|i| if k == 1 { 0.0 } else if i == j { f64::NEG_INFINITY } else { -((k - 1) as f64).ln() }).collect())
+                .collect();
+            let log_end = vec![0.0; k];
+            let model = SegmentModel { log_prior: &log_prior, log_transition: &log_transition, log_end: &log_end };
+            let data = SegmentData { log_emission: &log_emission, durations: &durations };
+            let (mut lin, mut log) = (Vec::new(), Vec::new());
+            let fast = scaled(&model, &data, (k, len), 1e-12, |i, s, d, w| lin.push((i, s, d, w)));
+            let slow = log_forward_backward_segments(&model, &data, 1e-12, |i, s, d, w| log.push((i, s, d, w)));
+            let slow = match slow {
+                Ok(p) => p,
+                Err(_) => { prop_assert!(fast.is_none()); return Ok(()); }
+            };
+            let fast = fast.expect("the scaled recursion holds");
+            let ll = slow.log_likelihood;
+            prop_assert!((fast.log_likelihood - ll).abs() <= 1e-10 * ll.abs().max(1.0), "{} {}", fast.log_likelihood, ll);
+            let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-10 * y.abs().max(1.0));
+            prop_assert!(close(&fast.state_posteriors(), &slow.state_posteriors()));
+            prop_assert!(close(&fast.first_state(), &slow.first_state()));
+            prop_assert!(close(
+                &fast.transition_counts(&log_transition).concat(),
+                &slow.transition_counts(&log_transition).concat()
+            ));
+            // Weights near the floor may fall on either side of it.
+            let heavy = |s: &[(usize, usize, usize, f64)]| s.iter().filter(|x| x.3 > 1e-9).copied().collect::<Vec<_>>();
+            let (lin, log) = (heavy(&lin), heavy(&log));
+            prop_assert_eq!(lin.len(), log.len());
+            for (x, y) in lin.iter().zip(&log) {
+                prop_assert_eq!((x.0, x.1, x.2), (y.0, y.1, y.2));
+                prop_assert!((x.3 - y.3).abs() <= 1e-10 * y.3.max(1e-3));
+            }
+        }
+    }
+
+    #[test]
+    fn exp_fast_is_exp_to_round_off() {
+        let mut worst: f64 = 0.0;
+        for n in 0..=200_000 {
+            let x = -708.0 + 1417.0 * n as f64 / 200_000.0;
+            let (got, want) = (exp_fast(x), x.exp());
+            worst = worst.max((got - want).abs() / want);
+        }
+        assert!(worst < 1e-15, "{worst}");
+        assert_eq!(exp_fast(f64::NEG_INFINITY), 0.0);
+        assert_eq!(exp_fast(-800.0), 0.0);
+        assert_eq!(exp_fast(0.0), 1.0);
+        assert_eq!(exp_fast(800.0), f64::INFINITY);
     }
 
     #[test]
