@@ -100,6 +100,47 @@ struct Expectation {
     moments: Vec<[f64; 3]>,
     /// Per state reading an input: weighted samples `[u.., ln d]`.
     samples: Vec<Vec<(Vec<f64>, f64)>>,
+    /// Per sequence, its [`terms`] under the model of this E-step.
+    terms: Vec<Terms>,
+}
+
+/// `ln N(zeta_t | state i)` and the durations conditioned on `u_t`, T rows of K.
+type Terms = (Vec<f64>, Vec<LogDuration>);
+
+/// [`terms`] of sequence `n`, taken from E-steps already done where every
+/// state's emission and duration model equals one of theirs (a refused
+/// M-step redone keeps the emissions and GMM durations of the two E-steps
+/// before it).
+fn known_terms(
+    model: &Adhsmm,
+    seq: &Sequence,
+    n: usize,
+    known: &[(&Adhsmm, &Expectation)],
+) -> Result<Terms, HsmmError> {
+    let k = model.num_states();
+    let source = |same: &dyn Fn(&Adhsmm) -> bool| known.iter().position(|(m, _)| same(m));
+    let mut emission = Vec::with_capacity(k);
+    let mut duration = Vec::with_capacity(k);
+    for i in 0..k {
+        let e = source(&|m: &Adhsmm| m.emissions()[i] == model.emissions()[i]);
+        let d = source(&|m: &Adhsmm| m.durations()[i] == model.durations()[i]);
+        match (e, d) {
+            (Some(e), Some(d)) => {
+                emission.push(&known[e].1.terms[n].0);
+                duration.push(&known[d].1.terms[n].1);
+            }
+            _ => return terms(model, seq),
+        }
+    }
+    let len = seq.obs.len();
+    let mut out = (Vec::with_capacity(len * k), Vec::with_capacity(len * k));
+    for t in 0..len {
+        out.0
+            .extend(emission.iter().enumerate().map(|(i, e)| e[t * k + i]));
+        out.1
+            .extend(duration.iter().enumerate().map(|(i, d)| d[t * k + i]));
+    }
+    Ok(out)
 }
 
 /// `ln` of every entry, `-inf` for 0.
@@ -189,10 +230,13 @@ fn log_prior(model: &Adhsmm, settings: &EmSettings) -> f64 {
 }
 
 /// The E-step over every sequence.
+/// `known`: E-steps already done, whose [`terms`] are reused where they apply
+/// ([`known_terms`]).
 fn expectation(
     model: &Adhsmm,
     seqs: &[Sequence],
     settings: &EmSettings,
+    known: &[(&Adhsmm, &Expectation)],
 ) -> Result<Expectation, HsmmError> {
     let k = model.num_states();
     let (log_prior, log_transition, log_end) = log_parts(model, settings.end_in_last);
@@ -215,9 +259,10 @@ fn expectation(
         transitions: vec![vec![0.0; k]; k],
         moments: vec![[0.0; 3]; k],
         samples: vec![Vec::new(); k],
+        terms: Vec::with_capacity(seqs.len()),
     };
     for (n, seq) in seqs.iter().enumerate() {
-        let (log_emission, durations) = terms(model, seq)?;
+        let (log_emission, durations) = known_terms(model, seq, n, known)?;
         let data = SegmentData {
             log_emission: &log_emission,
             durations: &durations,
@@ -264,6 +309,7 @@ fn expectation(
         {
             row.iter_mut().zip(add).for_each(|(a, b)| *a += b);
         }
+        out.terms.push((log_emission, durations));
     }
     Ok(out)
 }
@@ -487,7 +533,7 @@ fn semi_markov_em_while(
         )));
     }
     let mut model = init;
-    let mut ex = expectation(&model, seqs, settings)?;
+    let mut ex = expectation(&model, seqs, settings, &[])?;
     let mut objective = ex.log_likelihood + log_prior(&model, settings);
     let mut report = EmReport {
         iterations: 0,
@@ -501,13 +547,18 @@ fn semi_markov_em_while(
         // Round-off of the sums over T x K x dmax terms is not a decrease.
         let slack = 1e-9 * objective.abs().max(1.0);
         let mut next = maximisation(&model, &ex, seqs, settings, false)?;
-        let mut next_ex = expectation(&next, seqs, settings);
+        let mut next_ex = expectation(&next, seqs, settings, &[]);
         let mut next_objective = next_ex.as_ref().map_or(f64::NEG_INFINITY, |e| {
             e.log_likelihood + log_prior(&next, settings)
         });
         if next_objective.is_nan() || next_objective < objective - slack {
-            next = maximisation(&model, &ex, seqs, settings, true)?;
-            next_ex = expectation(&next, seqs, settings);
+            let exact = maximisation(&model, &ex, seqs, settings, true)?;
+            let mut known = vec![(&model, &ex)];
+            if let Ok(tried) = &next_ex {
+                known.push((&next, tried));
+            }
+            let exact_ex = expectation(&exact, seqs, settings, &known);
+            (next, next_ex) = (exact, exact_ex);
             next_objective = next_ex.as_ref().map_or(f64::NEG_INFINITY, |e| {
                 e.log_likelihood + log_prior(&next, settings)
             });
