@@ -487,7 +487,7 @@ fn fig7(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Figure {
         let st = state_panel(format!("{title}: state sequence"), o);
         panels.extend([top, h, st]);
     }
-    Figure::new("Fig. 7: proactive behaviour: state 1 ends at the latest at d_1^max (red); the robot moves and the partner resumes. Bottom: with the wrist force gate the robot waits at the handover pose", panels, 3)
+    Figure::new("Fig. 7: proactive behaviour: state 1 ends by d_1^max (red), the partner resumes; bottom: with the force gate the robot waits at the handover pose", panels, 3)
 }
 
 /// A number of a condition's trial statistics.
