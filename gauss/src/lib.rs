@@ -47,7 +47,7 @@ pub use error::GaussError;
 pub use gaussian::{Gaussian, SuffStats};
 pub use gmm::{kmeans, EmFit, EmOptions, Gmm};
 pub use gmr::Gmr;
-pub use logsumexp::{exp_nonpositive, log_sum_exp, LogSumExp};
+pub use logsumexp::{exp_branchless, exp_nonpositive, log_sum_exp, LogSumExp};
 pub use nb_deriv::{NbDeriv, NbDerivError};
 pub use rng::Rng;
 pub use simplex::{check_simplex, SimplexError, SUM_TOLERANCE};

@@ -50,16 +50,50 @@ pub fn log_sum_exp(xs: &[f64]) -> f64 {
 /// vectorise: within 2 ulp of `f64::exp` where the result is normal (1 ulp
 /// measured), correctly rounded into the subnormals, 0 below ln(2^-1075).
 ///
-/// Cody-Waite reduction `x = k ln2 + r`, `|r| <= ln2 / 2`, with `k` rounded by
-/// the `1.5 * 2^52` trick; `exp(r) = 1 + r + r^2 q(r)` with `q` of degree 9
-/// fitted by Chebyshev interpolation (0.15 ulp); `2^k` from integer bits as
-/// `2^(k + 54)`, with the `2^-54` folded into the coefficients so that the
-/// scale stays normal down to `k = -1076`.
+/// The kernel of [`exp_branchless`] with the scale `2^k` applied in one
+/// multiply (which is all `k <= 0` needs); same bits for every `x <= 0`.
 ///
 /// Public for the linear-space forward recursion, which tabulates
 /// `exp(ln w - max ln w)` in bulk.
 #[inline(always)]
 pub fn exp_nonpositive(x: f64) -> f64 {
+    let (p, k_bits) = exp_kernel(x);
+    // k in [-1077, 0]: 2^(k + 54) is normal, or exactly +0 at k = -1077 (no
+    // slow underflowing multiply).
+    p * f64::from_bits(k_bits.wrapping_add(54 + 1023) << 52)
+}
+
+/// `exp(x)` over the whole range, branch-free so that loops over it
+/// vectorise: the same bits as [`exp_nonpositive`] for `x <= 0`, within
+/// 2 ulp of `f64::exp` where the result is normal, `+inf` past
+/// ln(f64::MAX), NaN for NaN.
+///
+/// The scale `2^k` is applied as two normal powers of two, `2^a 2^b` with
+/// `a + b = k + 54`: the first multiply is exact, so the result is rounded
+/// once, as with one scale, and `k` up to 1024 does not overflow the
+/// exponent bits.
+#[inline(always)]
+pub fn exp_branchless(x: f64) -> f64 {
+    let x = if x > 709.79 { 709.79 } else { x };
+    let (p, k_bits) = exp_kernel(x);
+    let e = i64::from(k_bits as u32 as i32) + 54; // in [-1023, 1078]
+    let a = e >> 1; // in [-512, 539]
+    let pow2 = |n: i64| f64::from_bits(((n + 1023) as u64) << 52);
+    p * pow2(a) * pow2(e - a)
+}
+
+/// The shared part of [`exp_nonpositive`] and [`exp_branchless`]: for `x`
+/// clamped to `>= -746.2` (NaN goes through), `2^-54 e^r` and the bits
+/// whose low 32 hold `k` in two's complement, with `x = k ln2 + r`,
+/// `|r| <= ln2 / 2`.
+///
+/// Cody-Waite reduction with `k` rounded by the `1.5 * 2^52` trick;
+/// `e^r = 1 + r + r^2 q(r)` with `q` of degree 9 fitted by Chebyshev
+/// interpolation (0.15 ulp); the `2^-54` is folded into the coefficients
+/// (exactly) so that the caller's scale `2^(k + 54)` stays normal down to
+/// `k = -1076`.
+#[inline(always)]
+fn exp_kernel(x: f64) -> (f64, u64) {
     const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
     const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000); // 21 trailing zero bits
     const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
@@ -80,19 +114,18 @@ pub fn exp_nonpositive(x: f64) -> f64 {
         2.762_007_624_252_725_4e-7 * S,
         2.510_037_611_136_142e-8 * S,
     ];
-    // Clamped (-inf too; NaN goes through) to where k = -1077, for which
-    // the scale below wraps to exactly +0: no slow underflowing multiply.
+    // Clamped (-inf too; NaN goes through) to where k = -1077.
     let x = if x < -746.2 { -746.2 } else { x };
     let kd = x * std::f64::consts::LOG2_E + SHIFT;
     // The low bits of `kd` hold k in two's complement.
-    let scale = f64::from_bits(kd.to_bits().wrapping_add(1023 + 54) << 52);
+    let k_bits = kd.to_bits();
     let kd = kd - SHIFT;
     let r = (x - kd * LN2_HI) - kd * LN2_LO;
     let mut p = C[11];
     for &c in C[..11].iter().rev() {
         p = p * r + c;
     }
-    p * scale
+    (p, k_bits)
 }
 
 /// Streaming log-sum-exp: push terms one at a time, no storage.
@@ -235,6 +268,40 @@ mod tests {
     }
 
     #[test]
+    fn whole_range_kernel_within_2_ulp_of_exp() {
+        let ulps = |x: f64| {
+            let (a, b) = (exp_branchless(x), x.exp());
+            assert!(a >= 0.0, "exp({x}) = {a}");
+            a.to_bits().abs_diff(b.to_bits())
+        };
+        // The same bits as the one-scale kernel wherever that one applies.
+        let n = 1_000_000;
+        for j in 0..=n {
+            let x = -750.0 * f64::from(j) / f64::from(n);
+            assert_eq!(
+                exp_branchless(x).to_bits(),
+                exp_nonpositive(x).to_bits(),
+                "{x}"
+            );
+        }
+        let mut worst = 0;
+        for j in 0..=n {
+            worst = worst.max(ulps(709.78 * f64::from(j) / f64::from(n)));
+        }
+        assert!(worst <= 2, "{worst} ulp");
+        for x in [1e-300, 1.0, 2.0, 355.0, 671.6, 700.0, 709.782_712_893_383_9] {
+            assert!(ulps(x) <= 2, "exp({x}): {} ulp", ulps(x));
+        }
+        assert_eq!(exp_branchless(709.783), f64::INFINITY);
+        assert_eq!(exp_branchless(709.8), f64::INFINITY);
+        assert_eq!(exp_branchless(1e300), f64::INFINITY);
+        assert_eq!(exp_branchless(f64::INFINITY), f64::INFINITY);
+        assert_eq!(exp_branchless(f64::NEG_INFINITY), 0.0);
+        assert_eq!(exp_branchless(-745.2), 0.0);
+        assert!(exp_branchless(f64::NAN).is_nan());
+    }
+
+    #[test]
     fn edge_cases() {
         assert_eq!(log_sum_exp(&[]), f64::NEG_INFINITY);
         assert_eq!(log_sum_exp(&[f64::NEG_INFINITY; 3]), f64::NEG_INFINITY);
@@ -263,6 +330,12 @@ mod tests {
         #[test]
         fn kernel_matches_exp(x in -746.0f64..=0.0) {
             prop_assert!(ulps(x) <= 2);
+        }
+
+        #[test]
+        fn whole_range_kernel_is_exp(x in -746.0f64..709.78) {
+            let (a, b) = (exp_branchless(x), x.exp());
+            prop_assert!(a.to_bits().abs_diff(b.to_bits()) <= 2, "exp({}) = {} vs {}", x, a, b);
         }
 
         #[test]

@@ -232,47 +232,6 @@ pub fn forward_backward_segments(
 /// (O(T · K) memory).
 const MAX_WEIGHTS: usize = 1 << 21;
 
-/// `e^x` to ~2 ulp without a call, so that a loop of them vectorises:
-/// `x = n ln 2 + r`, `|r| <= ln 2 / 2`, `e^r` by its Taylor series to
-/// `r^12 / 12!` (remainder below 2e-16 relative), times `2^n` from the
-/// exponent bits; 0 below -708 (where `e^x` is subnormal), `+inf` above 709.
-#[inline]
-fn exp_fast(x: f64) -> f64 {
-    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52: rounds to integers
-    const LN2_HI: f64 = 0.693_147_180_369_123_8;
-    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    let xc = x.clamp(-708.0, 709.0);
-    let shifted = xc * std::f64::consts::LOG2_E + MAGIC;
-    let n = shifted - MAGIC;
-    let r = (xc - n * LN2_HI) - n * LN2_LO;
-    let mut p = 1.0 / 479_001_600.0;
-    for c in [
-        39_916_800.0,
-        3_628_800.0,
-        362_880.0,
-        40_320.0,
-        5_040.0,
-        720.0,
-        120.0,
-        24.0,
-        6.0,
-        2.0,
-        1.0,
-        1.0,
-    ] {
-        p = p * r + 1.0 / c;
-    }
-    let scale = f64::from_bits(shifted.to_bits().wrapping_add(1023) << 52);
-    let y = p * scale;
-    if x < -708.0 {
-        0.0
-    } else if x > 709.0 {
-        f64::INFINITY
-    } else {
-        y
-    }
-}
-
 /// `exp` of `ln N^D_d` for the segments of [`scaled`], tabulated once per
 /// call: one table per state whose weight does not vary, else by start step:
 /// the segment of state `i` from `s` lasting `d` (weight of its end step,
@@ -292,7 +251,7 @@ impl LinearWeights {
         let k = longest.len();
         let shared: Vec<Option<Vec<f64>>> = tables(weights, ln_d, k, len)
             .into_iter()
-            .map(|t| t.map(|t| t[1..].iter().map(|&l| exp_fast(l)).collect()))
+            .map(|t| t.map(|t| t[1..].iter().map(|&l| gauss::exp_branchless(l)).collect()))
             .collect();
         let varying: Vec<usize> = (0..k).filter(|&i| shared[i].is_none()).collect();
         let size: usize = varying
@@ -330,7 +289,7 @@ impl LinearWeights {
                 let ds = &ds[1..=dm];
                 for n in 0..dm {
                     let z = ld[n] - mu[n];
-                    let x = exp_fast(norm[n] + c[n] * z * z);
+                    let x = gauss::exp_branchless(norm[n] + c[n] * z * z);
                     row[n] = if ds[n] <= dmax[n] { x } else { 0.0 };
                 }
             }
@@ -954,21 +913,6 @@ mod tests {
                 prop_assert!((x.3 - y.3).abs() <= 1e-10 * y.3.max(1e-3));
             }
         }
-    }
-
-    #[test]
-    fn exp_fast_is_exp_to_round_off() {
-        let mut worst: f64 = 0.0;
-        for n in 0..=200_000 {
-            let x = -708.0 + 1417.0 * n as f64 / 200_000.0;
-            let (got, want) = (exp_fast(x), x.exp());
-            worst = worst.max((got - want).abs() / want);
-        }
-        assert!(worst < 1e-15, "{worst}");
-        assert_eq!(exp_fast(f64::NEG_INFINITY), 0.0);
-        assert_eq!(exp_fast(-800.0), 0.0);
-        assert_eq!(exp_fast(0.0), 1.0);
-        assert_eq!(exp_fast(800.0), f64::INFINITY);
     }
 
     #[test]
