@@ -15,9 +15,13 @@
 //! durations) that model is then the first of several seeded starts of the
 //! semi-Markov EM ([`crate::semi_markov_em`]: explicit-duration
 //! forward-backward, emissions and durations learnt under the HSMM itself);
-//! the others start from random splits of each recording (left-right) or
-//! k-means with other seeds (full); the best objective is kept, and the
-//! recordings are segmented by the explicit-duration Viterbi path.
+//! the others start from a binary segmentation of each recording into K
+//! segments by its changes, then random splits (left-right), or from k-means
+//! with other seeds (full); the best objective is kept. A left-right model
+//! whose reproduction skips a state is repaired (that state merged into a
+//! neighbour, the longest split, EM again; kept if every state is then
+//! decoded). The recordings are segmented by the explicit-duration Viterbi
+//! path.
 //!
 //! Modules: [`options`] (what to fit), [`recording`] (the training data),
 //! [`segment`] (visits and the counts of the segmentations), this pipeline.
@@ -29,9 +33,9 @@ pub use options::{FitOptions, Topology};
 pub use recording::Recording;
 pub use segment::{visits, Visit};
 
-use crate::em::{best_of_starts, segmentations as segment_paths, EmSettings, Sequence};
+use crate::em::{best_of_starts, segmentations as segment_paths, EmReport, EmSettings, Sequence};
 use crate::hmm::{BaumWelchOptions, Hmm};
-use crate::{Adhsmm, FitEmission, Hsmm, HsmmError, Model};
+use crate::{reproduction_states_within, Adhsmm, FitEmission, Hsmm, HsmmError, Model};
 use duration::{DurationFitOptions, DurationKind, FitDuration};
 use gauss::{kmeans, EmOptions, Gaussian};
 use nalgebra::{DMatrix, DVector};
@@ -101,6 +105,12 @@ pub struct TrainingReport {
     pub visits: Vec<usize>,
     /// How K was chosen, when it was (`fit --states auto`).
     pub states_selection: Option<StatesSelection>,
+    /// The states that the reproduction of the best start skipped (never
+    /// the most likely state), in the order [`fit`] repaired them: each
+    /// merged into its shorter neighbour while the longest state was split,
+    /// and EM run again (empty: none skipped, or no repair decoded every
+    /// state and the best start was kept).
+    pub repaired: Vec<usize>,
 }
 
 /// How `fit --states auto` chose K: the criterion, every candidate tried
@@ -173,13 +183,21 @@ impl<E, D> fmt::Display for Fitted<E, D> {
         match r.objective {
             Some(_) => write!(
                 f,
-                "{} states from {} demos: HMM Baum-Welch {} iterations, then semi-Markov EM {} iterations ({state}, best of {} starts: {}), objective {:.6} (penalised HSMM log-likelihood), log-likelihood {:.6}, visits per state {:?}{}",
+                "{} states from {} demos: HMM Baum-Welch {} iterations, then semi-Markov EM {} iterations ({state}, best of {} starts: {}{}), objective {:.6} (penalised HSMM log-likelihood), log-likelihood {:.6}, visits per state {:?}{}",
                 r.states,
                 self.segmentations.len(),
                 r.hmm_iterations,
                 r.iterations,
                 r.restarts,
                 r.best_start,
+                if r.repaired.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "; its reproduction skipped states, repaired by merging {:?} into a neighbour and splitting the longest",
+                        r.repaired
+                    )
+                },
                 r.objective_value,
                 r.log_likelihood,
                 r.visits,
@@ -314,23 +332,25 @@ pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
         duration_var_max_lifted: false,
         visits: visit_counts,
         states_selection: None,
+        repaired: Vec::new(),
     };
     let mut history = Vec::new();
     let mut stopped_on_decrease = false;
     if TypeId::of::<(E, D)>() == TypeId::of::<(Gaussian, DurationKind)>() {
         // The semi-Markov stage (module doc), for the model file's types.
         let mut first = Some(hsmm);
+        let from_labels = |labels: &[Vec<usize>]| {
+            let emissions = label_emissions::<E>(labels, &all, &emission_prior, k)?;
+            let (prior, counts, samples) = segment_statistics(k, labels, recordings)?;
+            let durations = fit_durations::<D>(&samples, m, &duration_options)?;
+            Hsmm::new(prior, counts, emissions, durations).and_then(cast::<_, Adhsmm>)
+        };
         let starts = (0..options.restarts).map(|r| {
             if let Some(h) = first.take() {
-                return Ok(h);
+                return cast::<_, Adhsmm>(h);
             }
-            let labels = initial_labels(&obs, &all, options, r)?;
-            let emissions = label_emissions::<E>(&labels, &all, &emission_prior, k)?;
-            let (prior, counts, samples) = segment_statistics(k, &labels, recordings)?;
-            let durations = fit_durations::<D>(&samples, m, &duration_options)?;
-            Hsmm::new(prior, counts, emissions, durations)
+            from_labels(&initial_labels(&obs, &all, options, r)?)
         });
-        let starts = starts.map(|s| s.and_then(cast::<_, Adhsmm>));
         let psi = cast::<_, DMatrix<f64>>(emission_prior.clone())?;
         let components = if m == 0 {
             1
@@ -371,8 +391,16 @@ pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
             duration_var_max: var_max,
             end_in_last: options.topology == Topology::LeftRight,
         };
-        let (best, em, best_start) =
+        let (mut best, mut em, best_start) =
             best_of_starts(starts, &seqs, &settings, options.em_iterations)?;
+        if options.topology == Topology::LeftRight {
+            if let Some((model, more, merged)) =
+                repaired(&best, &seqs, &settings, options, &from_labels)?
+            {
+                (best, em) = (model, more);
+                report.repaired = merged;
+            }
+        }
         segmentations = segment_paths(&best, &seqs, settings.end_in_last)?;
         report.method = FIT_METHOD_SEMI_MARKOV;
         report.objective = Some(OBJECTIVE);
@@ -404,6 +432,135 @@ pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
         history,
         stopped_on_decrease,
     })
+}
+
+/// Duration terms a reproduction that checks for skipped states may sum
+/// (see [`reproduction_states_within`]): a few seconds at the most.
+const CHECK_TERMS: u64 = 1 << 30;
+
+/// The first state that the reproduction of `model` never makes the most
+/// likely one (lognormal durations: the run to the natural end, as `adhsmm
+/// reproduce`; input-conditioned: the run at each recording's inputs), or
+/// `None` if every state is decoded. A reproduction that cannot run (work
+/// budget, vanished forward variable) counts as nothing skipped.
+fn skipped_state(model: &Adhsmm, seqs: &[Sequence]) -> Option<usize> {
+    let k = model.num_states();
+    let runs: Vec<Option<&[Vec<f64>]>> = if model.input_dim() == 0 {
+        vec![None]
+    } else {
+        seqs.iter()
+            .map(|s| Some(&s.inputs[..s.obs.len().min(s.inputs.len())]))
+            .collect()
+    };
+    runs.into_iter().find_map(|inputs| {
+        let rep = reproduction_states_within(model, inputs, None, CHECK_TERMS).ok()?;
+        let mut seen = vec![false; k];
+        for &s in &rep.states {
+            seen[s] = true;
+        }
+        seen.iter().position(|&v| !v)
+    })
+}
+
+/// Builds a start of the semi-Markov EM from per-recording state labels.
+type StartFromLabels<'a> = dyn Fn(&[Vec<usize>]) -> Result<Adhsmm, HsmmError> + 'a;
+
+/// Most repairs [`repaired`] tries (each is a run of EM).
+const MAX_REPAIRS: usize = 4;
+
+/// The best start repaired while its reproduction skips a state (at most
+/// [`MAX_REPAIRS`] times): the recordings' segmentation relabelled by [`merge_and_split`],
+/// a start built from it (`from_labels`), EM run again. The first repaired
+/// model that decodes every state, with its EM report and the states merged
+/// away; `None` when nothing is skipped or no repair decodes every state.
+///
+/// # Errors
+/// Those of the segmentation of `model`; a repair that cannot be built or
+/// trained ends the repairs (`None`) instead.
+fn repaired(
+    model: &Adhsmm,
+    seqs: &[Sequence],
+    settings: &EmSettings,
+    options: &FitOptions,
+    from_labels: &StartFromLabels,
+) -> Result<Option<(Adhsmm, EmReport, Vec<usize>)>, HsmmError> {
+    let k = model.num_states();
+    let Some(mut skipped) = skipped_state(model, seqs) else {
+        return Ok(None);
+    };
+    let mut paths = segment_paths(model, seqs, settings.end_in_last)?;
+    let mut merged = Vec::new();
+    while merged.len() < MAX_REPAIRS.min(k) {
+        merged.push(skipped);
+        let labels = merge_and_split(&paths, skipped, k);
+        let Ok((next, em, _)) = from_labels(&labels).and_then(|start| {
+            best_of_starts(
+                std::iter::once(Ok(start)),
+                seqs,
+                settings,
+                options.em_iterations,
+            )
+        }) else {
+            return Ok(None);
+        };
+        match skipped_state(&next, seqs) {
+            None => return Ok(Some((next, em, merged))),
+            Some(s) => skipped = s,
+        }
+        paths = segment_paths(&next, seqs, settings.end_in_last)?;
+    }
+    Ok(None)
+}
+
+/// Left-right segmentations (`k` states) relabelled so that state
+/// `skipped` is gone and one more state is where the data is longest: its
+/// steps go to its shorter neighbour (mean steps over the recordings), then
+/// the longest state's steps in each recording are split in two halves,
+/// and the states are renumbered in order.
+fn merge_and_split(paths: &[Vec<usize>], skipped: usize, k: usize) -> Vec<Vec<usize>> {
+    let mut steps = vec![0usize; k];
+    for &s in paths.iter().flatten() {
+        steps[s] += 1;
+    }
+    let neighbour = match (
+        skipped.checked_sub(1),
+        (skipped + 1 < k).then_some(skipped + 1),
+    ) {
+        (Some(a), Some(b)) => {
+            if steps[b] < steps[a] {
+                b
+            } else {
+                a
+            }
+        }
+        (Some(a), None) => a,
+        (None, Some(b)) => b,
+        (None, None) => skipped,
+    };
+    steps[neighbour] += steps[skipped];
+    steps[skipped] = 0;
+    let longest = (0..k).rev().max_by_key(|&i| steps[i]).unwrap_or(0);
+    // New index of an old state other than `skipped` (the first half of
+    // `longest`; its second half is one more).
+    let index = |s: usize| s - usize::from(s > skipped) + usize::from(s > longest);
+    paths
+        .iter()
+        .map(|p| {
+            let p: Vec<usize> = p
+                .iter()
+                .map(|&s| if s == skipped { neighbour } else { s })
+                .collect();
+            let first = p.iter().position(|&s| s == longest);
+            let last = p.iter().rposition(|&s| s == longest);
+            let mid = first
+                .zip(last)
+                .map_or(0, |(a, b)| a + (b + 1 - a).div_ceil(2));
+            p.iter()
+                .enumerate()
+                .map(|(t, &s)| index(s) + usize::from(s == longest && t >= mid))
+                .collect()
+        })
+        .collect()
 }
 
 /// The default cap on the variance of `ln d` (see
@@ -460,8 +617,9 @@ pub fn parameter_count(model: &Adhsmm) -> usize {
 }
 
 /// The initial segmentation of start `r` (left-right: start 0 K equal
-/// segments per recording, the others seeded random splits; full: k-means
-/// labels, seeded by `seed + r`).
+/// segments per recording, start 1 each recording's [`binary_segmentation`],
+/// the others seeded random splits; full: k-means labels, seeded by
+/// `seed + r`).
 fn initial_labels(
     obs: &[Vec<Vec<f64>>],
     all: &[&[f64]],
@@ -474,6 +632,12 @@ fn initial_labels(
             .iter()
             .map(|o| (0..o.len()).map(|t| t * k / o.len()).collect())
             .collect(),
+        Topology::LeftRight if r == 1 => {
+            let scale = inverse_variances(all);
+            obs.iter()
+                .map(|o| binary_segmentation(o, k, &scale))
+                .collect()
+        }
         Topology::LeftRight => {
             let lens: Vec<usize> = obs.iter().map(Vec::len).collect();
             random_splits(&lens, k, options.seed, r)
@@ -486,6 +650,99 @@ fn initial_labels(
                 .collect()
         }
     })
+}
+
+/// `1 / variance` of each coordinate over all observations (1 where a
+/// coordinate is constant), so that [`binary_segmentation`] weighs
+/// positions and velocities alike whatever their units.
+fn inverse_variances(all: &[&[f64]]) -> Vec<f64> {
+    let dim = all.first().map_or(0, |x| x.len());
+    let n = all.len().max(1) as f64;
+    (0..dim)
+        .map(|j| {
+            let mean = all.iter().map(|x| x[j]).sum::<f64>() / n;
+            let var = all.iter().map(|x| (x[j] - mean).powi(2)).sum::<f64>() / n;
+            if var > 0.0 && var.is_finite() {
+                1.0 / var
+            } else {
+                1.0
+            }
+        })
+        .collect()
+}
+
+/// A left-right segmentation of one recording into `k` segments by
+/// top-down binary segmentation: starting from the whole recording, `k - 1`
+/// times the segment and split point that most reduce the sum of squared
+/// deviations from the segments' means (coordinates weighted by `scale`)
+/// are split. Each split is found by one scan with prefix sums, so the
+/// whole costs O(k T D). A start that follows the recording's changes
+/// rather than the clock; K equal segments where the recording has fewer
+/// than `k` steps.
+fn binary_segmentation(o: &[Vec<f64>], k: usize, scale: &[f64]) -> Vec<usize> {
+    let len = o.len();
+    if len < k || k < 2 {
+        return (0..len).map(|t| t * k / len.max(1)).collect();
+    }
+    let dim = scale.len();
+    // Prefix sums of the weighted coordinates and of their squares.
+    let mut s1 = vec![0.0; (len + 1) * dim];
+    let mut s2 = vec![0.0; len + 1];
+    for (t, x) in o.iter().enumerate() {
+        let mut sq = 0.0;
+        for j in 0..dim {
+            let v = x[j] * scale[j].sqrt();
+            s1[(t + 1) * dim + j] = s1[t * dim + j] + v;
+            sq += v * v;
+        }
+        s2[t + 1] = s2[t] + sq;
+    }
+    // Sum of squared deviations of the steps a..b.
+    let cost = |a: usize, b: usize| {
+        let n = (b - a) as f64;
+        let m: f64 = (0..dim)
+            .map(|j| (s1[b * dim + j] - s1[a * dim + j]).powi(2))
+            .sum();
+        (s2[b] - s2[a]) - m / n
+    };
+    // The best split of a..b (at least 2 steps): (gain, split point).
+    let best_split = |a: usize, b: usize| {
+        let whole = cost(a, b);
+        (a + 1..b)
+            .map(|c| (whole - cost(a, c) - cost(c, b), c))
+            .fold((f64::NEG_INFINITY, a + 1), |best, x| {
+                if x.0 > best.0 {
+                    x
+                } else {
+                    best
+                }
+            })
+    };
+    // Segments as (start, end, best gain, its split), in time order.
+    let mut segments = vec![(0, len, best_split(0, len))];
+    while segments.len() < k {
+        // The splittable segment of largest gain, the longer one on a tie.
+        let Some(i) = (0..segments.len())
+            .filter(|&i| segments[i].1 - segments[i].0 >= 2)
+            .max_by(|&i, &j| {
+                let (a, b) = (&segments[i], &segments[j]);
+                (a.2 .0)
+                    .total_cmp(&b.2 .0)
+                    .then((a.1 - a.0).cmp(&(b.1 - b.0)))
+                    .then(j.cmp(&i))
+            })
+        else {
+            break;
+        };
+        let (a, b, (_, c)) = segments[i];
+        segments[i] = (a, c, best_split(a, c));
+        segments.insert(i + 1, (c, b, best_split(c, b)));
+    }
+    let mut path = Vec::with_capacity(len);
+    for (i, &(a, b, _)) in segments.iter().enumerate() {
+        path.extend(std::iter::repeat_n(i, b - a));
+    }
+    path
 }
 
 /// Left-right segmentations of sequences of `lens` steps into `k` segments
@@ -607,4 +864,86 @@ fn fit_durations<D: FitDuration>(
                 .map_err(|source| HsmmError::DurationFit { state: i, source })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn merge_and_split_moves_a_state_to_the_longest() {
+        // State 2 (one step) into its shorter neighbour 1; state 4, the
+        // longest, in halves; renumbered 0..5.
+        let paths = vec![
+            vec![0, 0, 1, 1, 2, 3, 3, 3, 4, 4, 4, 4, 4, 4],
+            vec![0, 1, 1, 2, 3, 3, 3, 3, 4, 4, 4, 4, 4],
+        ];
+        let want = vec![
+            vec![0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3, 4, 4, 4],
+            vec![0, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 4, 4],
+        ];
+        assert_eq!(merge_and_split(&paths, 2, 5), want);
+        // The first state into the second, which is then the longest.
+        let paths = vec![vec![0, 1, 1, 1, 1, 2, 2]];
+        assert_eq!(
+            merge_and_split(&paths, 0, 3),
+            vec![vec![0, 0, 0, 1, 1, 2, 2]]
+        );
+        // The last state into the one before.
+        let paths = vec![vec![0, 0, 0, 0, 1, 1, 2]];
+        assert_eq!(
+            merge_and_split(&paths, 2, 3),
+            vec![vec![0, 0, 1, 1, 2, 2, 2]]
+        );
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// A piecewise-constant recording (adjacent levels distinct, two
+        /// coordinates of very different units): the binary segmentation
+        /// finds its change points exactly; every path is left-right,
+        /// visits each state once and covers the recording.
+        #[test]
+        fn binary_segmentation_finds_the_change_points(
+            segments in proptest::collection::vec((2usize..20, -5i32..5), 1..8),
+        ) {
+            let mut levels: Vec<i32> = segments.iter().map(|s| s.1).collect();
+            for i in 1..levels.len() {
+                if levels[i] == levels[i - 1] {
+                    levels[i] += 11;
+                }
+            }
+            let mut o = Vec::new();
+            let mut want = Vec::new();
+            for (i, (&(len, _), &level)) in segments.iter().zip(&levels).enumerate() {
+                for _ in 0..len {
+                    o.push(vec![f64::from(level), 1e3 * f64::from(level)]);
+                    want.push(i);
+                }
+            }
+            let all: Vec<&[f64]> = o.iter().map(Vec::as_slice).collect();
+            let k = segments.len();
+            prop_assert_eq!(binary_segmentation(&o, k, &inverse_variances(&all)), want);
+        }
+
+        #[test]
+        fn binary_segmentation_is_left_right(
+            xs in proptest::collection::vec(-1e3f64..1e3, 1..60),
+            k in 1usize..10,
+        ) {
+            let o: Vec<Vec<f64>> = xs.iter().map(|&x| vec![x]).collect();
+            let all: Vec<&[f64]> = o.iter().map(Vec::as_slice).collect();
+            let path = binary_segmentation(&o, k, &inverse_variances(&all));
+            prop_assert_eq!(path.len(), o.len());
+            prop_assert_eq!(path[0], 0);
+            if o.len() >= k {
+                prop_assert!(path.windows(2).all(|w| w[1] == w[0] || w[1] == w[0] + 1));
+                prop_assert_eq!(*path.last().unwrap(), k - 1);
+            } else {
+                // Fewer steps than states: the equal split, one step each.
+                prop_assert!(path.windows(2).all(|w| w[1] > w[0]));
+            }
+        }
+    }
 }

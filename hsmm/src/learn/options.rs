@@ -209,7 +209,8 @@ impl FitOptions {
     }
 
     /// Semi-Markov EM: `restarts` seeded starts (the first from the HMM
-    /// Baum-Welch, the others from random splits of each demo; at least 1),
+    /// Baum-Welch, the second from a binary segmentation of each demo by its
+    /// changes, the others from random splits; at least 1),
     /// each run [`super::START_ITERATIONS`] iterations, the best objective
     /// continued to at most `max_iterations`, stopping at a relative gain of
     /// `tolerance`. Defaults: 4 starts, 100 iterations, 1e-6.
