@@ -136,3 +136,24 @@ fn seeded_starts_recover_unequal_durations_from_noisy_demos() {
     }
     eprintln!("{fitted}");
 }
+
+/// A state far shorter than the others (4 steps, the 7th of 8 states of 40,
+/// well separated levels): EM learns it, but the reproduction without
+/// observations never makes it the most likely state; `fit` repairs the
+/// model (it merges that state away and splits a long one) so that the
+/// reproduction decodes every state, in order.
+#[test]
+fn a_state_the_reproduction_skips_is_repaired() {
+    let mut r = Rng::new(4);
+    let medians = [40.0f64, 40.0, 40.0, 40.0, 40.0, 40.0, 4.0, 40.0];
+    let levels = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+    let demos: Vec<Recording> = (0..8)
+        .map(|_| sample(&mut r, &levels, |i| medians[i].ln(), 0.15, 0.1, None).0)
+        .collect();
+    let fitted = fit(&demos, &FitOptions::new(8, 1, 1.0).unwrap().with_seed(1));
+    assert!(!fitted.report.repaired.is_empty(), "{fitted}");
+    let rep = hsmm::reproduction_states(fitted.model.hsmm(), None, None).unwrap();
+    let order: Vec<usize> = hsmm::visits(&rep.states).iter().map(|v| v.state).collect();
+    assert_eq!(order, (0..8).collect::<Vec<_>>(), "{fitted}");
+    assert_never_decreases(&fitted.history);
+}
