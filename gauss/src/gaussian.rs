@@ -241,6 +241,58 @@ pub struct SuffStats {
     scatter: DMatrix<f64>,
 }
 
+/// [`SuffStats::observe`]'s update in any dimension: `delta = x - mean`,
+/// `mean += ratio delta`, `scatter += (c delta) delta'` column by column.
+fn observe_any(mean: &mut [f64], scatter: &mut [f64], x: &[f64], ratio: f64, c: f64) {
+    let n = mean.len();
+    let mut scratch = Scratch::new();
+    let (delta, c_delta) = scratch.get(2 * n).split_at_mut(n);
+    for ((d, cd), (m, xi)) in delta
+        .iter_mut()
+        .zip(c_delta.iter_mut())
+        .zip(mean.iter_mut().zip(x))
+    {
+        *d = xi - *m;
+        *m += ratio * *d;
+        *cd = c * *d;
+    }
+    // Column j of the (column-major) scatter gains (c delta) delta_j.
+    for (col, dj) in scatter.chunks_exact_mut(n).zip(&*delta) {
+        col.iter_mut()
+            .zip(&*c_delta)
+            .for_each(|(s, cd)| *s += cd * dj);
+    }
+}
+
+/// [`SuffStats::observe`]'s update in dimension `N` (fixed, so that the
+/// loops unroll): the same operations in the same order as the general
+/// loop, hence the same bits.
+#[inline(always)]
+fn observe_fixed<const N: usize>(
+    mean: &mut [f64],
+    scatter: &mut [f64],
+    x: &[f64],
+    ratio: f64,
+    c: f64,
+) {
+    let (mean, x): (&mut [f64; N], &[f64; N]) = match (mean.try_into(), x.try_into()) {
+        (Ok(m), Ok(x)) => (m, x),
+        _ => return observe_any(mean, scatter, x, ratio, c),
+    };
+    let mut delta = [0.0; N];
+    let mut c_delta = [0.0; N];
+    for i in 0..N {
+        delta[i] = x[i] - mean[i];
+        mean[i] += ratio * delta[i];
+        c_delta[i] = c * delta[i];
+    }
+    for (col, dj) in scatter.chunks_exact_mut(N).zip(&delta) {
+        for (s, cd) in col.iter_mut().zip(&c_delta) {
+            *s += cd * dj;
+        }
+    }
+}
+
 impl SuffStats {
     /// Empty statistics in dimension `dim`.
     pub fn new(dim: usize) -> Self {
@@ -283,24 +335,19 @@ impl SuffStats {
         let ratio = w / new_weight;
         // delta = x - old mean; mean += ratio delta; scatter += w (1 - ratio) delta delta'.
         let c = w * (1.0 - ratio);
-        let mut scratch = Scratch::new();
-        let (delta, c_delta) = scratch.get(2 * n).split_at_mut(n);
-        for ((d, cd), (m, xi)) in delta
-            .iter_mut()
-            .zip(c_delta.iter_mut())
-            .zip(self.mean.iter_mut().zip(x))
-        {
-            *d = xi - *m;
-            *m += ratio * *d;
-            *cd = c * *d;
-        }
-        // Column j of the (column-major) scatter gains (c delta) delta_j.
-        for (col, dj) in self.scatter.as_mut_slice().chunks_exact_mut(n).zip(&*delta) {
-            col.iter_mut()
-                .zip(&*c_delta)
-                .for_each(|(s, cd)| *s += cd * dj);
-        }
+        let (mean, scatter) = (self.mean.as_mut_slice(), self.scatter.as_mut_slice());
         self.weight = new_weight;
+        match n {
+            1 => observe_fixed::<1>(mean, scatter, x, ratio, c),
+            2 => observe_fixed::<2>(mean, scatter, x, ratio, c),
+            3 => observe_fixed::<3>(mean, scatter, x, ratio, c),
+            4 => observe_fixed::<4>(mean, scatter, x, ratio, c),
+            5 => observe_fixed::<5>(mean, scatter, x, ratio, c),
+            6 => observe_fixed::<6>(mean, scatter, x, ratio, c),
+            7 => observe_fixed::<7>(mean, scatter, x, ratio, c),
+            8 => observe_fixed::<8>(mean, scatter, x, ratio, c),
+            _ => observe_any(mean, scatter, x, ratio, c),
+        }
     }
 
     /// Merges another accumulator of the same dimension (Chan et al.).
@@ -394,6 +441,27 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
+        /// The unrolled updates of dimensions 1-8 give the general loop's
+        /// bits.
+        #[test]
+        fn fixed_size_observe_is_the_general_update(
+            xs in vec(vec(-1e3f64..1e3, 8), 1..12),
+            ws in vec(1e-6f64..10.0, 12),
+            n in 1usize..=8,
+        ) {
+            let mut fixed = SuffStats::new(n);
+            let (mut mean, mut scatter, mut weight) = (vec![0.0; n], vec![0.0; n * n], 0.0);
+            for (x, &w) in xs.iter().zip(&ws) {
+                fixed.observe(&x[..n], w);
+                let new_weight = weight + w;
+                let ratio = w / new_weight;
+                observe_any(&mut mean, &mut scatter, &x[..n], ratio, w * (1.0 - ratio));
+                weight = new_weight;
+            }
+            prop_assert_eq!(fixed.mean.as_slice(), &mean[..]);
+            prop_assert_eq!(fixed.scatter.as_slice(), &scatter[..]);
+        }
+
         #[test]
         fn log_pdf_agrees_with_dense_inverse((cov, mean, x) in cov_and_two_vectors(1..6)) {
             let n = cov.nrows();
