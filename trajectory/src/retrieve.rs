@@ -26,6 +26,61 @@ pub struct Retriever {
     rows: Vec<Vec<f64>>,
     /// `[(i * nb_deriv + m - 1)]`: `mD` values.
     rhs: Vec<Vec<f64>>,
+    /// The same rows split per axis, when no row couples two axes.
+    axes: Option<AxisRows>,
+}
+
+/// The whitened rows of [`Retriever`] one axis at a time, for emissions
+/// whose rows couple no two axes (every covariance block-diagonal per axis,
+/// e.g. diagonal): the `TD`-column problem is then `D` independent
+/// `T`-column problems of half-bandwidth `nb_deriv - 1` instead of
+/// `nb_deriv D - 1`, and the entries between axes are zero.
+///
+/// Solving them apart does the same arithmetic on the nonzero entries in the
+/// same order as the coupled elimination (whose other terms are exact zeros),
+/// so the results are the same bits.
+#[derive(Debug, Clone, PartialEq)]
+struct AxisRows {
+    /// `[(i * nb_deriv + m - 1) * D + p]`: the `m x m` rows of axis `p`,
+    /// row-major (the entries `(k D + p, l D + p)` of the coupled rows).
+    rows: Vec<Vec<f64>>,
+    /// The matching `m` values of the right-hand side.
+    rhs: Vec<Vec<f64>>,
+}
+
+impl AxisRows {
+    /// The rows of every axis, or `None` when `d = 1` or some row couples
+    /// two axes (an entry `(a, b)`, `a != b mod D`, not exactly zero).
+    /// `rows[idx]` is `mD x mD` with `m = idx % nb + 1`.
+    fn split(rows: &[Vec<f64>], rhs: &[Vec<f64>], d: usize, nb: usize) -> Option<Self> {
+        if d == 1 {
+            return None;
+        }
+        let mut split = AxisRows {
+            rows: Vec::with_capacity(rows.len() * d),
+            rhs: Vec::with_capacity(rows.len() * d),
+        };
+        for (idx, (r, b)) in rows.iter().zip(rhs).enumerate() {
+            let md = (idx % nb + 1) * d;
+            let coupled = (0..md * md).any(|i| (i / md) % d != (i % md) % d && r[i] != 0.0);
+            if coupled {
+                return None;
+            }
+            for p in 0..d {
+                let axis = |i: usize| i % d == p;
+                split.rows.push(
+                    (0..md * md)
+                        .filter(|&i| axis(i / md) && axis(i % md))
+                        .map(|i| r[i])
+                        .collect(),
+                );
+                split
+                    .rhs
+                    .push((0..md).filter(|&i| axis(i)).map(|i| b[i]).collect());
+            }
+        }
+        Some(split)
+    }
 }
 
 impl Retriever {
@@ -95,11 +150,13 @@ impl Retriever {
                 rhs.push(b.as_slice().to_vec());
             }
         }
+        let axes = AxisRows::split(&rows, &rhs, d, nb_deriv);
         Ok(Retriever {
             phi,
             num_states: emissions.len(),
             rows,
             rhs,
+            axes,
         })
     }
 
@@ -159,11 +216,36 @@ impl Retriever {
                 k: self.num_states,
             });
         }
+        out.prepare(self.phi, states.len(), scale);
+        match &self.axes {
+            Some(axes) => self.solve_axes(axes, states, out)?,
+            None => self.solve_coupled(states, out)?,
+        }
+        let d = self.phi.position_dim();
+        if let Some(i) = out.x.iter().position(|v| !v.is_finite()) {
+            return Err(TrajectoryError::NonFinite {
+                what: "x_hat",
+                step: i / d,
+            });
+        }
+        if let Some(i) = out.sigma_x.iter().position(|v| !v.is_finite()) {
+            return Err(TrajectoryError::NonFinite {
+                what: "Sigma^x",
+                step: i / (d * d),
+            });
+        }
+        Ok(())
+    }
+
+    /// Eq. (19)-(20) on the whole `TD`-column system: `out.x`, `out.zeta`,
+    /// `out.sigma_x` and the band of the covariance in `out.band`.
+    fn solve_coupled(&self, states: &[usize], out: &mut Trajectory) -> Result<(), TrajectoryError> {
+        out.separable = false;
+        let scale = out.scale;
         let (d, nb) = (self.phi.position_dim(), self.phi.nb_deriv());
         let len = states.len();
         let n = len * d;
         let w = nb * d - 1;
-        out.prepare(self.phi, len, scale);
 
         // R of the whitened T*Phi (R'R = Phi' W Phi) and Q' T*mu_s, step by
         // step over a sliding window (footnote 5).
@@ -171,10 +253,7 @@ impl Retriever {
         band.reset(n, w);
         out.x.clear();
         out.x.resize(n, 0.0);
-        let rank = |e: NotPositiveDefinite| TrajectoryError::NotPositiveDefinite {
-            step: e.row / d,
-            row: e.row,
-        };
+        let rank = |e: NotPositiveDefinite| not_positive_definite(e.row, d);
         for (t, &s) in states.iter().enumerate() {
             let i = s * nb + self.phi.kept(t, len) - 1;
             band.add_rows(t * d, &self.rows[i], &self.rhs[i], &mut out.x)
@@ -200,26 +279,87 @@ impl Retriever {
                 }
             }
         });
-        if let Some(i) = out.x.iter().position(|v| !v.is_finite()) {
-            return Err(TrajectoryError::NonFinite {
-                what: "x_hat",
-                step: i / d,
-            });
+        Ok(())
+    }
+
+    /// Eq. (19)-(20) one axis at a time ([`AxisRows`]): each axis' band in
+    /// `out.axes`, its positions and variances scattered into `out.x` and
+    /// `out.sigma_x` (the entries between axes are zero), then `zeta_hat`.
+    fn solve_axes(
+        &self,
+        axes: &AxisRows,
+        states: &[usize],
+        out: &mut Trajectory,
+    ) -> Result<(), TrajectoryError> {
+        let (d, nb) = (self.phi.position_dim(), self.phi.nb_deriv());
+        let len = states.len();
+        out.separable = true;
+        out.axes.resize_with(d, BandSpd::default);
+        out.axis_y.clear();
+        out.axis_y.resize(len * d, 0.0);
+        let (bands, ys) = (&mut out.axes, &mut out.axis_y);
+        bands.iter_mut().for_each(|band| band.reset(len, nb - 1));
+        // All axes step by step, so that a failure is reported at the first
+        // row (in the coupled order `t D + p`) that the coupled QR would.
+        for (t, &s) in states.iter().enumerate() {
+            let i = (s * nb + self.phi.kept(t, len) - 1) * d;
+            first_failure(bands, ys, |p, band, y| {
+                band.add_rows(t, &axes.rows[i + p], &axes.rhs[i + p], y)
+            })?;
         }
-        if let Some(i) = out.sigma_x.iter().position(|v| !v.is_finite()) {
-            return Err(TrajectoryError::NonFinite {
-                what: "Sigma^x",
-                step: i / (d * d),
+        first_failure(bands, ys, |_, band, y| band.finish(y))?;
+        let (e, scale) = (self.phi.emission_dim(), out.scale);
+        out.x.clear();
+        out.x.resize(len * d, 0.0);
+        // The coupled elimination leaves -0.0 between axes.
+        out.sigma_x.clear();
+        out.sigma_x.resize(len * d * d, -0.0);
+        let (x, sigma_x) = (&mut out.x, &mut out.sigma_x);
+        for (p, (band, y)) in bands.iter_mut().zip(ys.chunks_exact_mut(len)).enumerate() {
+            band.invert_backward(y, |t, z, _| {
+                sigma_x[(t * d + p) * d + p] = scale * z.get(t, t);
             });
+            for (t, &v) in y.iter().enumerate() {
+                x[t * d + p] = v;
+            }
+        }
+        out.zeta.clear();
+        out.zeta.resize(len * e, 0.0);
+        for (t, row) in out.zeta.chunks_exact_mut(e).enumerate() {
+            self.phi.apply_step(&out.x, len, t, row);
         }
         Ok(())
     }
 }
 
+/// Runs `step(p, band, y)` for every axis `p` (`ys`: the axes' right-hand
+/// sides, one after the other) and reports the failure at the first row of
+/// the coupled order `t D + p`, as the coupled QR would.
+fn first_failure(
+    bands: &mut [BandSpd],
+    ys: &mut [f64],
+    mut step: impl FnMut(usize, &mut BandSpd, &mut [f64]) -> Result<(), NotPositiveDefinite>,
+) -> Result<(), TrajectoryError> {
+    let d = bands.len();
+    let len = ys.len() / d.max(1);
+    let failed = bands
+        .iter_mut()
+        .zip(ys.chunks_exact_mut(len.max(1)))
+        .enumerate()
+        .filter_map(|(p, (band, y))| step(p, band, y).err().map(|e| e.row * d + p))
+        .min();
+    failed.map_or(Ok(()), |row| Err(not_positive_definite(row, d)))
+}
+
+/// The error of a zero or non-finite diagonal at row `row` of `R`.
+fn not_positive_definite(row: usize, d: usize) -> TrajectoryError {
+    TrajectoryError::NotPositiveDefinite { step: row / d, row }
+}
+
 /// A retrieved trajectory distribution `N(x_hat, scale (Phi' W Phi)^-1)`
 /// (eq. 19-20): per step `zeta_hat_t` and the position covariance
 /// `Sigma^x_t`, plus the band of the covariance.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default)]
 pub struct Trajectory {
     d: usize,
     nb_deriv: usize,
@@ -231,8 +371,29 @@ pub struct Trajectory {
     zeta: Vec<f64>,
     /// `Sigma^x_t`, `len x (D x D)` row-major.
     sigma_x: Vec<f64>,
-    /// The band of `(Phi' W Phi)^-1` (unscaled), after retrieval.
+    /// The band of `(Phi' W Phi)^-1` (unscaled), after a coupled retrieval.
     band: BandSpd,
+    /// Whether the last retrieval went axis by axis ([`AxisRows`]).
+    separable: bool,
+    /// Then the band of each axis' `(Phi' W Phi)^-1` (unscaled).
+    axes: Vec<BandSpd>,
+    /// Workspace: each axis' right-hand side, then positions.
+    axis_y: Vec<f64>,
+}
+
+/// Equal when the distributions held are (the workspace is not compared).
+impl PartialEq for Trajectory {
+    fn eq(&self, other: &Self) -> bool {
+        let same_band = match (self.separable, other.separable) {
+            (false, false) => self.band == other.band,
+            (true, true) => self.axes == other.axes,
+            _ => false,
+        };
+        same_band
+            && (self.d, self.nb_deriv, self.len) == (other.d, other.nb_deriv, other.len)
+            && self.scale == other.scale
+            && (&self.x, &self.zeta, &self.sigma_x) == (&other.x, &other.zeta, &other.sigma_x)
+    }
 }
 
 impl Trajectory {
@@ -252,10 +413,19 @@ impl Trajectory {
         };
         let n = len.checked_mul(d).ok_or(fail.clone())?;
         out.band.try_reserve(n, e - 1).ok_or(fail.clone())?;
+        // Axis by axis ([`AxisRows`]): D bands of half-bandwidth nb_deriv - 1.
+        if d > 1 {
+            out.axes.resize_with(d, BandSpd::default);
+            for band in &mut out.axes {
+                band.try_reserve(len, phi.nb_deriv() - 1)
+                    .ok_or(fail.clone())?;
+            }
+        }
         for (v, per_step) in [
             (&mut out.x, d),
             (&mut out.zeta, e),
             (&mut out.sigma_x, d * d),
+            (&mut out.axis_y, d),
         ] {
             let need = len.checked_mul(per_step).ok_or(fail.clone())?;
             v.try_reserve_exact(need).map_err(|_| fail.clone())?;
@@ -354,8 +524,24 @@ impl Trajectory {
         self.check_step(t.saturating_add(j))?;
         let d = self.d;
         Ok(DMatrix::from_fn(d, d, |p, q| {
-            self.scale * self.band.get(t * d + p, (t + j) * d + q)
+            self.scale * self.band_get(t * d + p, (t + j) * d + q)
         }))
+    }
+
+    /// Entry `(i, j)` of the band of `(Phi' W Phi)^-1` (unscaled); entries
+    /// between axes of an axis-by-axis retrieval are zero (-0.0, as the
+    /// coupled elimination leaves them).
+    fn band_get(&self, i: usize, j: usize) -> f64 {
+        let d = self.d;
+        if !self.separable {
+            self.band.get(i, j)
+        } else if i % d != j % d {
+            -0.0
+        } else {
+            self.axes
+                .get(i % d)
+                .map_or(0.0, |band| band.get(i / d, j / d))
+        }
     }
 
     fn check_step(&self, t: usize) -> Result<(), TrajectoryError> {
@@ -373,6 +559,105 @@ impl Trajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use gauss::proptest::spd;
+    use proptest::collection::vec;
+    use proptest::prelude::*;
+
+    /// Emissions over `D` axes whose covariances are block-diagonal per axis
+    /// (`axis[i][p]`: the `nb x nb` covariance of axis `p` in state `i`),
+    /// with derivative block `k` scaled by `dt^-k`, or not (ill-conditioned).
+    fn per_axis_model(
+        d: usize,
+        nb: usize,
+        dt: f64,
+        scaled: bool,
+        axis: &[Vec<DMatrix<f64>>],
+        means: &[f64],
+    ) -> Vec<Gaussian> {
+        let e = d * nb;
+        let s = |k: usize| if scaled { 0.1 / dt.powi(k as i32) } else { 0.3 };
+        axis.iter()
+            .enumerate()
+            .map(|(i, covs)| {
+                let cov = DMatrix::from_fn(e, e, |r, c| {
+                    let (p, q) = (r % d, c % d);
+                    if p == q {
+                        covs[p][(r / d, c / d)] * s(r / d) * s(c / d)
+                    } else {
+                        0.0
+                    }
+                });
+                let mean = nalgebra::DVector::from_fn(e, |r, _| {
+                    means[(i * e + r) % means.len()] * s(r / d)
+                });
+                Gaussian::new(mean, cov).unwrap()
+            })
+            .collect()
+    }
+
+    fn bits(t: &Trajectory) -> Vec<u64> {
+        let mut v: Vec<f64> = [t.positions(), t.zeta_hat(), t.position_covariances()].concat();
+        for s in 0..t.len() {
+            for j in 0..t.nb_deriv().min(t.len() - s) {
+                v.extend(t.cov_block(s, j).unwrap().iter());
+            }
+        }
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn axis_by_axis_gives_the_bits_of_the_coupled_qr(
+            (d, nb, covs) in (2usize..=3, 1usize..=3, 1usize..=3).prop_flat_map(|(d, nb, k)| {
+                (Just(d), Just(nb), vec(vec(spd(nb, 0.05), d), k))
+            }),
+            means in vec(-10.0f64..10.0, 1..30),
+            dt in prop_oneof![Just(0.002f64), 0.002f64..0.2],
+            scaled in any::<bool>(),
+            states in vec(0usize..3, 1..60),
+            scale in 0.1f64..10.0,
+        ) {
+            let emissions = per_axis_model(d, nb, dt, scaled, &covs, &means);
+            let states: Vec<usize> = states.iter().map(|s| s % covs.len()).collect();
+            let r = Retriever::new(&emissions, nb, dt).unwrap();
+            prop_assert!(r.axes.is_some());
+            let coupled = Retriever { axes: None, ..r.clone() };
+            let (a, b) = (r.retrieve(&states, scale), coupled.retrieve(&states, scale));
+            prop_assert_eq!(a.is_ok(), b.is_ok());
+            if let (Ok(a), Ok(b)) = (a, b) {
+                prop_assert!(a.separable && !b.separable);
+                prop_assert_eq!(bits(&a), bits(&b));
+                // Reused storage, across both paths.
+                let mut out = Trajectory::with_capacity(r.phi(), 3).unwrap();
+                for rr in [&r, &coupled, &r] {
+                    rr.retrieve_into(&states, scale, &mut out).unwrap();
+                    prop_assert_eq!(bits(&out), bits(&a));
+                }
+                prop_assert_eq!(&out, &a);
+                prop_assert_ne!(&out, &b);
+            }
+        }
+    }
+
+    #[test]
+    fn coupled_axes_are_not_split() {
+        let cov = [1.0, 0.1, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0, 1.0];
+        let g = Gaussian::from_slices(&[0.0; 3], &cov).unwrap();
+        let diag = Gaussian::from_slices(&[0.0; 3], &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])
+            .unwrap();
+        // D = 3, nb_deriv = 1: axes 0 and 1 correlated in the first state.
+        assert!(Retriever::new(&[diag.clone(), g], 1, 0.1)
+            .unwrap()
+            .axes
+            .is_none());
+        assert!(Retriever::new(std::slice::from_ref(&diag), 1, 0.1)
+            .unwrap()
+            .axes
+            .is_some());
+        // D = 1: nothing to split.
+        assert!(Retriever::new(&[diag], 3, 0.1).unwrap().axes.is_none());
+    }
 
     fn model() -> Retriever {
         let g0 = Gaussian::from_slices(&[0.0, 0.0], &[0.01, 0.0, 0.0, 1.0]).unwrap();
