@@ -30,6 +30,7 @@
 
 mod banded;
 mod error;
+mod lanes;
 pub mod phi;
 pub mod receding;
 pub mod retrieve;

@@ -104,6 +104,21 @@ impl Phi {
         }
     }
 
+    /// [`Self::apply_step`] for every `t < len`: `out` gets `len` rows of `E`.
+    pub(crate) fn apply_rows(&self, x: &[f64], len: usize, out: &mut [f64]) {
+        match (self.d, self.nb_deriv.get()) {
+            (3, 3) => self.apply_rows_sized(x, len, out, 3, 3),
+            (d, nb) => self.apply_rows_sized(x, len, out, d, nb),
+        }
+    }
+
+    #[inline(always)]
+    fn apply_rows_sized(&self, x: &[f64], len: usize, out: &mut [f64], d: usize, nb: usize) {
+        for (t, row) in out.chunks_exact_mut(d * nb).take(len).enumerate() {
+            self.apply_step_sized(x, len, t, row, d, nb);
+        }
+    }
+
     #[inline(always)]
     fn apply_step_sized(
         &self,
@@ -146,9 +161,7 @@ impl Phi {
         let len = x.len() / self.d;
         let e = self.emission_dim();
         let mut out = vec![0.0; len * e];
-        for (t, row) in out.chunks_exact_mut(e).enumerate() {
-            self.apply_step(x, len, t, row);
-        }
+        self.apply_rows(x, len, &mut out);
         Ok(out)
     }
 }

@@ -2,6 +2,7 @@
 //! system (footnote 5) and selected inversion.
 
 use crate::banded::{BandSpd, NotPositiveDefinite};
+use crate::lanes::LaneBand;
 use crate::phi::Phi;
 use crate::TrajectoryError;
 use gauss::{GaussError, Gaussian, GaussianView, NbDeriv};
@@ -282,9 +283,9 @@ impl Retriever {
         Ok(())
     }
 
-    /// Eq. (19)-(20) one axis at a time ([`AxisRows`]): each axis' band in
-    /// `out.axes`, its positions and variances scattered into `out.x` and
-    /// `out.sigma_x` (the entries between axes are zero), then `zeta_hat`.
+    /// Eq. (19)-(20) for every axis at once ([`AxisRows`], [`LaneBand`]):
+    /// the axes' bands in `out.lanes`, `out.x` and `out.sigma_x` (the
+    /// entries between axes are zero), then `zeta_hat`.
     fn solve_axes(
         &self,
         axes: &AxisRows,
@@ -294,61 +295,35 @@ impl Retriever {
         let (d, nb) = (self.phi.position_dim(), self.phi.nb_deriv());
         let len = states.len();
         out.separable = true;
-        out.axes.resize_with(d, BandSpd::default);
-        out.axis_y.clear();
-        out.axis_y.resize(len * d, 0.0);
-        let (bands, ys) = (&mut out.axes, &mut out.axis_y);
-        bands.iter_mut().for_each(|band| band.reset(len, nb - 1));
-        // All axes step by step, so that a failure is reported at the first
-        // row (in the coupled order `t D + p`) that the coupled QR would.
-        for (t, &s) in states.iter().enumerate() {
-            let i = (s * nb + self.phi.kept(t, len) - 1) * d;
-            first_failure(bands, ys, |p, band, y| {
-                band.add_rows(t, &axes.rows[i + p], &axes.rhs[i + p], y)
-            })?;
-        }
-        first_failure(bands, ys, |_, band, y| band.finish(y))?;
-        let (e, scale) = (self.phi.emission_dim(), out.scale);
+        out.lanes.reset(len, nb, d);
         out.x.clear();
         out.x.resize(len * d, 0.0);
+        let rank = |e: NotPositiveDefinite| not_positive_definite(e.row, d);
+        for (t, &s) in states.iter().enumerate() {
+            let m = self.phi.kept(t, len);
+            let i = (s * nb + m - 1) * d;
+            out.lanes
+                .add_rows(t, m, &mut out.x, |p| {
+                    (&axes.rows[i + p][..], &axes.rhs[i + p][..])
+                })
+                .map_err(rank)?;
+        }
+        out.lanes.finish(&mut out.x).map_err(rank)?;
+        out.lanes.invert_backward(&mut out.x);
+        let (e, scale) = (self.phi.emission_dim(), out.scale);
         // The coupled elimination leaves -0.0 between axes.
         out.sigma_x.clear();
         out.sigma_x.resize(len * d * d, -0.0);
-        let (x, sigma_x) = (&mut out.x, &mut out.sigma_x);
-        for (p, (band, y)) in bands.iter_mut().zip(ys.chunks_exact_mut(len)).enumerate() {
-            band.invert_backward(y, |t, z, _| {
-                sigma_x[(t * d + p) * d + p] = scale * z.get(t, t);
-            });
-            for (t, &v) in y.iter().enumerate() {
-                x[t * d + p] = v;
+        for (t, block) in out.sigma_x.chunks_exact_mut(d * d).enumerate() {
+            for p in 0..d {
+                block[p * d + p] = scale * out.lanes.get(t, t, p);
             }
         }
         out.zeta.clear();
         out.zeta.resize(len * e, 0.0);
-        for (t, row) in out.zeta.chunks_exact_mut(e).enumerate() {
-            self.phi.apply_step(&out.x, len, t, row);
-        }
+        self.phi.apply_rows(&out.x, len, &mut out.zeta);
         Ok(())
     }
-}
-
-/// Runs `step(p, band, y)` for every axis `p` (`ys`: the axes' right-hand
-/// sides, one after the other) and reports the failure at the first row of
-/// the coupled order `t D + p`, as the coupled QR would.
-fn first_failure(
-    bands: &mut [BandSpd],
-    ys: &mut [f64],
-    mut step: impl FnMut(usize, &mut BandSpd, &mut [f64]) -> Result<(), NotPositiveDefinite>,
-) -> Result<(), TrajectoryError> {
-    let d = bands.len();
-    let len = ys.len() / d.max(1);
-    let failed = bands
-        .iter_mut()
-        .zip(ys.chunks_exact_mut(len.max(1)))
-        .enumerate()
-        .filter_map(|(p, (band, y))| step(p, band, y).err().map(|e| e.row * d + p))
-        .min();
-    failed.map_or(Ok(()), |row| Err(not_positive_definite(row, d)))
 }
 
 /// The error of a zero or non-finite diagonal at row `row` of `R`.
@@ -375,10 +350,8 @@ pub struct Trajectory {
     band: BandSpd,
     /// Whether the last retrieval went axis by axis ([`AxisRows`]).
     separable: bool,
-    /// Then the band of each axis' `(Phi' W Phi)^-1` (unscaled).
-    axes: Vec<BandSpd>,
-    /// Workspace: each axis' right-hand side, then positions.
-    axis_y: Vec<f64>,
+    /// Then the bands of the axes' `(Phi' W Phi)^-1` (unscaled).
+    lanes: LaneBand,
 }
 
 /// Equal when the distributions held are (the workspace is not compared).
@@ -386,7 +359,7 @@ impl PartialEq for Trajectory {
     fn eq(&self, other: &Self) -> bool {
         let same_band = match (self.separable, other.separable) {
             (false, false) => self.band == other.band,
-            (true, true) => self.axes == other.axes,
+            (true, true) => self.lanes == other.lanes,
             _ => false,
         };
         same_band
@@ -415,17 +388,14 @@ impl Trajectory {
         out.band.try_reserve(n, e - 1).ok_or(fail.clone())?;
         // Axis by axis ([`AxisRows`]): D bands of half-bandwidth nb_deriv - 1.
         if d > 1 {
-            out.axes.resize_with(d, BandSpd::default);
-            for band in &mut out.axes {
-                band.try_reserve(len, phi.nb_deriv() - 1)
-                    .ok_or(fail.clone())?;
-            }
+            out.lanes
+                .try_reserve(len, phi.nb_deriv(), d)
+                .ok_or(fail.clone())?;
         }
         for (v, per_step) in [
             (&mut out.x, d),
             (&mut out.zeta, e),
             (&mut out.sigma_x, d * d),
-            (&mut out.axis_y, d),
         ] {
             let need = len.checked_mul(per_step).ok_or(fail.clone())?;
             v.try_reserve_exact(need).map_err(|_| fail.clone())?;
@@ -538,9 +508,7 @@ impl Trajectory {
         } else if i % d != j % d {
             -0.0
         } else {
-            self.axes
-                .get(i % d)
-                .map_or(0.0, |band| band.get(i / d, j / d))
+            self.lanes.get(i / d, j / d, i % d)
         }
     }
 
@@ -609,7 +577,7 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(64))]
         #[test]
         fn axis_by_axis_gives_the_bits_of_the_coupled_qr(
-            (d, nb, covs) in (2usize..=3, 1usize..=3, 1usize..=3).prop_flat_map(|(d, nb, k)| {
+            (d, nb, covs) in (2usize..=6, 1usize..=3, 1usize..=3).prop_flat_map(|(d, nb, k)| {
                 (Just(d), Just(nb), vec(vec(spd(nb, 0.05), d), k))
             }),
             means in vec(-10.0f64..10.0, 1..30),
