@@ -21,7 +21,7 @@ pub(crate) struct LaneBand {
     nb: usize,
     d: usize,
     data: Vec<f64>,
-    /// Rows of `R` made final so far.
+    /// First row of the window: the rows above it are final.
     base: usize,
     /// Rows zeroed since [`Self::reset`].
     zeroed: usize,
@@ -41,9 +41,13 @@ struct Block<const L: usize, const M: usize> {
     bn: [[f64; L]; M],
 }
 
-/// `dst[l] = src[l]` where `act[l]`.
+/// `dst[l] = src[l]` where `ALL` or `act[l]`.
 #[inline(always)]
-fn set<const L: usize>(dst: &mut [f64], src: [f64; L], act: [bool; L]) {
+fn set<const L: usize, const ALL: bool>(dst: &mut [f64], src: [f64; L], act: [bool; L]) {
+    if ALL {
+        dst[..L].copy_from_slice(&src);
+        return;
+    }
     for ((x, s), a) in dst.iter_mut().zip(src).zip(act) {
         if a {
             *x = s;
@@ -99,30 +103,25 @@ impl LaneBand {
 
     /// Adds step `t`'s `m x m` upper triangular rows of every axis,
     /// `rows(p) = (rows, rhs)` (row-major, over columns `t .. t + m`), with
-    /// `y` (`len D`, all 0 at [`Self::reset`]) receiving `Q'b`: first row
-    /// `t - 1` of `R` becomes final, then the window is reduced as
-    /// `BandSpd::add_rows` does. Steps come in order, `t + m <= len`, and
-    /// `m` never grows once below `nb` (the border rule's shape).
-    ///
-    /// # Errors
-    /// A row of `R` made final with a zero or non-finite diagonal, at its
-    /// row `t D + p` of the coupled problem (the first such).
+    /// `y` (`len D`, all 0 at [`Self::reset`]) receiving `Q'b`: the window
+    /// `t .. t + m` is reduced as `BandSpd::add_rows` does (rows above `t`
+    /// are final). Steps come in order, `t + m <= len`, and `m` never grows
+    /// once below `nb` (the border rule's shape).
     pub(crate) fn add_rows<'a>(
         &mut self,
         t: usize,
         m: usize,
         y: &mut [f64],
         rows: impl Fn(usize) -> (&'a [f64], &'a [f64]),
-    ) -> Result<(), NotPositiveDefinite> {
+    ) {
         debug_assert!(t >= self.base && m <= self.nb && t + m <= self.len);
-        self.emit(t, y)?;
+        self.base = t;
         self.zero_rows(t + m);
         match m {
             1 => self.reduce_groups::<1>(t, y, &rows),
             2 => self.reduce_groups::<2>(t, y, &rows),
             _ => self.reduce_groups::<3>(t, y, &rows),
         }
-        Ok(())
     }
 
     /// [`Self::reduce`] for every group of up to 4 axes, `M` rows.
@@ -145,12 +144,26 @@ impl LaneBand {
         }
     }
 
-    /// Makes the remaining rows of `R` final.
+    /// Checks `R` once every row is final: a zero or non-finite diagonal
+    /// (`M'M` not numerically positive definite) is reported at its row
+    /// `t D + p` of the coupled problem, the first such, which is the one
+    /// `BandSpd` reports as its rows become final (a final row is never
+    /// changed again, so checking at the end finds the same one).
     ///
     /// # Errors
-    /// As [`Self::add_rows`].
-    pub(crate) fn finish(&mut self, y: &mut [f64]) -> Result<(), NotPositiveDefinite> {
-        self.emit(self.len, y)
+    /// That row.
+    pub(crate) fn finish(&mut self) -> Result<(), NotPositiveDefinite> {
+        self.zero_rows(self.len);
+        self.base = self.len;
+        let (nb, d) = (self.nb, self.d);
+        let diagonal = self.data.chunks_exact(nb * d).flat_map(|row| &row[..d]);
+        match diagonal
+            .into_iter()
+            .position(|v| !(v.abs() > 0.0 && v.is_finite()))
+        {
+            Some(row) => Err(NotPositiveDefinite { row }),
+            None => Ok(()),
+        }
     }
 
     fn zero_rows(&mut self, upto: usize) {
@@ -158,55 +171,6 @@ impl LaneBand {
             let row = self.nb * self.d;
             self.data[self.zeroed * row..upto * row].fill(0.0);
             self.zeroed = upto;
-        }
-    }
-
-    /// `BandSpd::emit` for every axis: rows `base .. upto` final, with a
-    /// positive diagonal (row and `y` negated otherwise), checked.
-    fn emit(&mut self, upto: usize, y: &mut [f64]) -> Result<(), NotPositiveDefinite> {
-        self.zero_rows(upto);
-        for t in self.base..upto {
-            let mut p0 = 0;
-            while p0 < self.d {
-                match self.d - p0 {
-                    1 => self.emit_row::<1>(t, p0, y),
-                    2 => self.emit_row::<2>(t, p0, y),
-                    3 => self.emit_row::<3>(t, p0, y),
-                    _ => self.emit_row::<4>(t, p0, y),
-                }?;
-                p0 += 4;
-            }
-        }
-        self.base = upto;
-        Ok(())
-    }
-
-    /// Row `t` of [`Self::emit`] for axes `p0 .. p0 + L`.
-    #[inline(always)]
-    fn emit_row<const L: usize>(
-        &mut self,
-        t: usize,
-        p0: usize,
-        y: &mut [f64],
-    ) -> Result<(), NotPositiveDefinite> {
-        let (nb, d) = (self.nb, self.d);
-        let at = t * nb * d + p0;
-        let neg = load::<L>(&self.data, at).map(|v| v < 0.0);
-        let flip = |v: &mut [f64]| {
-            for (x, neg) in v[..L].iter_mut().zip(neg) {
-                *x = if neg { -*x } else { *x };
-            }
-        };
-        for k in 0..nb {
-            flip(&mut self.data[at + k * d..]);
-        }
-        flip(&mut y[t * d + p0..]);
-        let diag = load::<L>(&self.data, at);
-        match diag.iter().position(|v| !(*v > 0.0 && v.is_finite())) {
-            Some(l) => Err(NotPositiveDefinite {
-                row: t * d + p0 + l,
-            }),
-            None => Ok(()),
         }
     }
 
@@ -255,7 +219,7 @@ impl LaneBand {
         if J >= M {
             return;
         }
-        let (nb, d, m, j) = (self.nb, self.d, M, J);
+        let j = J;
         let mut v = [[0.0; L]; M];
         v[..=j]
             .iter_mut()
@@ -268,9 +232,28 @@ impl LaneBand {
             }
         }
         let act = amax.map(|a| a != 0.0);
-        if !act.contains(&true) {
-            return;
+        if act == [true; L] {
+            self.reflect::<L, M, J, true>(p0, t, b, y, v, amax, act);
+        } else if act.contains(&true) {
+            self.reflect::<L, M, J, false>(p0, t, b, y, v, amax, act);
         }
+    }
+
+    /// The reflection of [`Self::reduce_column`] for the lanes `act` (all
+    /// of them when `ALL`), `v` the column, `amax` its largest magnitude.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn reflect<const L: usize, const M: usize, const J: usize, const ALL: bool>(
+        &mut self,
+        p0: usize,
+        t: usize,
+        b: &mut Block<L, M>,
+        y: &mut [f64],
+        mut v: [[f64; L]; M],
+        amax: [f64; L],
+        act: [bool; L],
+    ) {
+        let (nb, d, m, j) = (self.nb, self.d, M, J);
         let i = t + j;
         let at = |c: usize| (i * nb + c) * d + p0;
         let x0: [f64; L] = load(&self.data, at(0));
@@ -292,7 +275,7 @@ impl LaneBand {
                 *x *= f;
             }
         }
-        set(&mut self.data[at(0)..], beta, act);
+        set::<L, ALL>(&mut self.data[at(0)..], beta, act);
         // g = tau (R(i, .) + v' block), over the columns right of j.
         let mut g = [[0.0; L]; M];
         let g = &mut g[..m - j - 1];
@@ -314,13 +297,13 @@ impl LaneBand {
         for (c, gc) in g.iter().enumerate() {
             let top: [f64; L] = load(&self.data, at(c + 1));
             let new = std::array::from_fn(|l| top[l] - gc[l]);
-            set(&mut self.data[at(c + 1)..], new, act);
+            set::<L, ALL>(&mut self.data[at(c + 1)..], new, act);
         }
         let mut gb: [f64; L] = load(y, i * d + p0);
         for ((vr, row), br) in v[..=j].iter().zip(&mut b.blk).zip(&b.bn) {
             for (x, gc) in row[j + 1..m].iter_mut().zip(g.iter()) {
                 let new = std::array::from_fn(|l| x[l] - vr[l] * gc[l]);
-                set(x, new, act);
+                set::<L, ALL>(x, new, act);
             }
             for l in 0..L {
                 gb[l] += vr[l] * br[l];
@@ -330,14 +313,14 @@ impl LaneBand {
             *x *= tau;
         }
         let yi: [f64; L] = load(y, i * d + p0);
-        set(
+        set::<L, ALL>(
             &mut y[i * d + p0..],
             std::array::from_fn(|l| yi[l] - gb[l]),
             act,
         );
         for (br, vr) in b.bn.iter_mut().zip(&v[..=j]) {
             let new = std::array::from_fn(|l| br[l] - vr[l] * gb[l]);
-            set(br, new, act);
+            set::<L, ALL>(br, new, act);
         }
     }
 
@@ -376,11 +359,19 @@ impl LaneBand {
     fn invert_row<const L: usize, const LEN: usize>(&mut self, p0: usize, i: usize, y: &mut [f64]) {
         let (nb, d, len) = (self.nb, self.d, LEN);
         let at = |row: usize, c: usize| (row * nb + c) * d + p0;
-        let rii: [f64; L] = load(&self.data, at(i, 0));
+        // `BandSpd::emit`'s sign flip, here: a row whose diagonal is
+        // negative is negated with its entry of `y` (exact), so that `R'` is
+        // the Cholesky factor; the row was final and untouched since.
+        let neg = load::<L>(&self.data, at(i, 0)).map(|v| v < 0.0);
+        let flip = |v: [f64; L]| -> [f64; L] {
+            std::array::from_fn(|l| if neg[l] { -v[l] } else { v[l] })
+        };
+        let rii = flip(load(&self.data, at(i, 0)));
         let mut r = [[0.0; L]; LEN];
         for (a, ra) in r.iter_mut().enumerate() {
-            *ra = load(&self.data, at(i, a + 1));
+            *ra = flip(load(&self.data, at(i, a + 1)));
         }
+        let yi = flip(load(y, i * d + p0));
         let mut dot = [-0.0; L];
         for (a, ra) in r[..len].iter().enumerate() {
             let ya: [f64; L] = load(y, (i + 1 + a) * d + p0);
@@ -388,7 +379,6 @@ impl LaneBand {
                 dot[l] += ra[l] * ya[l];
             }
         }
-        let yi: [f64; L] = load(y, i * d + p0);
         y[i * d + p0..][..L].copy_from_slice(&std::array::from_fn::<f64, L, _>(|l| {
             (yi[l] - dot[l]) / rii[l]
         }));
@@ -418,5 +408,100 @@ impl LaneBand {
         }
         let z: [f64; L] = std::array::from_fn(|l| (1.0 / rii[l] - tsum[l]) / rii[l]);
         self.data[at(i, 0)..][..L].copy_from_slice(&z);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::banded::BandSpd;
+    use proptest::collection::vec;
+    use proptest::prelude::*;
+
+    /// Step `t`'s `m x m` upper triangular block of axis `p` from `vals`
+    /// (diagonal near 2, or an all-zero column `zero` for some steps).
+    fn block(vals: &[f64], t: usize, p: usize, m: usize, zero: Option<usize>) -> Vec<f64> {
+        let at = |i: usize| vals[(t * 31 + p * 7 + i) % vals.len()];
+        (0..m * m)
+            .map(|i| {
+                let (r, c) = (i / m, i % m);
+                if r > c || zero == Some(c) {
+                    0.0
+                } else if r == c {
+                    2.0 + at(i)
+                } else {
+                    at(i)
+                }
+            })
+            .collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn lanes_give_the_bits_of_one_band_per_axis(
+            d in 1usize..=6,
+            nb in 1usize..=3,
+            len in 1usize..25,
+            vals in vec(-1.0f64..1.0, 40),
+            zero_at in vec((0usize..25, 0usize..6, 0usize..3), 0..4),
+        ) {
+            // Some (step, axis) blocks have a zero column: that lane's
+            // reflection is skipped (BandSpd's `amax == 0`).
+            let zero = |t: usize, p: usize, m: usize| {
+                zero_at.iter().find(|z| z.0 == t && z.1 == p).map(|z| z.2 % m)
+            };
+            let kept = |t: usize| nb.min(len - t);
+            let rows: Vec<Vec<(Vec<f64>, Vec<f64>)>> = (0..len)
+                .map(|t| {
+                    (0..d)
+                        .map(|p| {
+                            let m = kept(t);
+                            let rhs = (0..m).map(|r| vals[(t + p + r) % vals.len()]).collect();
+                            (block(&vals, t, p, m, zero(t, p, m)), rhs)
+                        })
+                        .collect()
+                })
+                .collect();
+            let mut lanes = LaneBand::default();
+            lanes.reset(len, nb, d);
+            let mut y = vec![0.0; len * d];
+            for (t, step) in rows.iter().enumerate() {
+                lanes.add_rows(t, kept(t), &mut y, |p| (&step[p].0[..], &step[p].1[..]));
+            }
+            let got = lanes.finish();
+            let mut first: Option<usize> = None;
+            let mut per_axis = Vec::new();
+            for p in 0..d {
+                let mut band = BandSpd::default();
+                band.reset(len, nb - 1);
+                let mut yp = vec![0.0; len];
+                let mut res = rows
+                    .iter()
+                    .enumerate()
+                    .try_for_each(|(t, step)| band.add_rows(t, &step[p].0, &step[p].1, &mut yp));
+                if res.is_ok() {
+                    res = band.finish(&mut yp);
+                }
+                if let Err(e) = res {
+                    first = Some(first.map_or(e.row * d + p, |r| r.min(e.row * d + p)));
+                }
+                per_axis.push((band, yp));
+            }
+            prop_assert_eq!(got, first.map_or(Ok(()), |row| Err(NotPositiveDefinite { row })));
+            if got.is_ok() {
+                lanes.invert_backward(&mut y);
+                let bits = |v: f64| v.to_bits();
+                for (p, (band, yp)) in per_axis.iter_mut().enumerate() {
+                    band.invert_backward(yp, |_, _, _| {});
+                    for t in 0..len {
+                        prop_assert_eq!(bits(y[t * d + p]), bits(yp[t]));
+                        for s in t..(t + nb).min(len) {
+                            prop_assert_eq!(bits(lanes.get(t, s, p)), bits(band.get(t, s)));
+                        }
+                    }
+                }
+            }
+        }
     }
 }

@@ -302,13 +302,11 @@ impl Retriever {
         for (t, &s) in states.iter().enumerate() {
             let m = self.phi.kept(t, len);
             let i = (s * nb + m - 1) * d;
-            out.lanes
-                .add_rows(t, m, &mut out.x, |p| {
-                    (&axes.rows[i + p][..], &axes.rhs[i + p][..])
-                })
-                .map_err(rank)?;
+            out.lanes.add_rows(t, m, &mut out.x, |p| {
+                (&axes.rows[i + p][..], &axes.rhs[i + p][..])
+            });
         }
-        out.lanes.finish(&mut out.x).map_err(rank)?;
+        out.lanes.finish().map_err(rank)?;
         out.lanes.invert_backward(&mut out.x);
         let (e, scale) = (self.phi.emission_dim(), out.scale);
         // The coupled elimination leaves -0.0 between axes.
