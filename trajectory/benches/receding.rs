@@ -18,6 +18,17 @@ fn replan(c: &mut Criterion) {
             step += 1;
         })
     });
+    // The same with the axes coupled (fitted models are): the retrieval
+    // cannot split by axis.
+    let mut planner = RecedingHorizon::new(common::retriever_coupled(), 100).expect("planner");
+    let mut step = 0;
+    group.bench_function(BenchmarkId::new("adhsmm, coupled axes", 100), |b| {
+        b.iter(|| {
+            let plan = planner.plan_at(&states, step % 1100, 1.0).expect("plan");
+            black_box(plan.zeta_row(0).expect("row")[0]);
+            step += 1;
+        })
+    });
     group.finish();
 }
 

@@ -19,6 +19,15 @@ fn retrieve(c: &mut Criterion) {
             b.iter(|| black_box(retriever.retrieve(states, 1.0).expect("retrieve").len()))
         });
     }
+    // The same with the axes coupled (fitted models are), at T = 10^5.
+    let coupled = common::retriever_coupled();
+    let states = common::states(100_000);
+    group.throughput(Throughput::Elements(100_000));
+    group.bench_with_input(
+        BenchmarkId::new("adhsmm, coupled axes", 100_000),
+        &states,
+        |b, states| b.iter(|| black_box(coupled.retrieve(states, 1.0).expect("retrieve").len())),
+    );
     let emissions = common::emissions();
     // The baseline computes the same retrieval.
     let states = common::states(125);

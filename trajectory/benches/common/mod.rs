@@ -14,6 +14,26 @@ pub fn retriever() -> Retriever {
 }
 
 pub fn emissions() -> Vec<Gaussian> {
+    emissions_with(0.0)
+}
+
+/// [`emissions`] with the axes coupled (correlation `coupling` times the
+/// derivative one between different axes), as in a fitted model: the
+/// retrieval cannot split by axis.
+#[allow(dead_code)]
+pub fn emissions_coupled() -> Vec<Gaussian> {
+    emissions_with(0.2)
+}
+
+#[allow(dead_code)]
+pub fn retriever_coupled() -> Retriever {
+    Retriever::new(&emissions_coupled(), NB, DT).expect("bench model")
+}
+
+/// Covariances `s_r s_c A[r / d][c / d] B[r % d][c % d]` (`A`: 1 on the
+/// diagonal, 0.3 off; `B`: 1 on the diagonal, `coupling` off), positive
+/// definite as a Kronecker product of positive definite matrices.
+fn emissions_with(coupling: f64) -> Vec<Gaussian> {
     let (d, nb, dt) = (D, NB, DT);
     let e = d * nb;
     let emissions: Vec<Gaussian> = (0..6)
@@ -27,13 +47,9 @@ pub fn emissions() -> Vec<Gaussian> {
             });
             let cov = DMatrix::from_fn(e, e, |r, c| {
                 let s = 0.01 / dt.powi((r / d) as i32) * 0.01 / dt.powi((c / d) as i32);
-                if r == c {
-                    s
-                } else if r % d == c % d {
-                    0.3 * s
-                } else {
-                    0.0
-                }
+                let a = if r / d == c / d { 1.0 } else { 0.3 };
+                let b = if r % d == c % d { 1.0 } else { coupling };
+                a * b * s
             });
             Gaussian::new(mean, cov).expect("bench model")
         })
