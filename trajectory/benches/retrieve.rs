@@ -1,8 +1,11 @@
 //! Batch retrieval with the covariance blocks (eq. 19-20), D = 3,
-//! nb_deriv = 3, T = 10^3..10^6, and the dense baseline of `cargo xtask
+//! nb_deriv = 3, T = 10^3..10^6, for a model whose axes are independent
+//! (the separable path) and one whose are coupled (the general path, as
+//! fitted models), and the dense baseline of `cargo xtask
 //! bench` (dense solve + dense inverse) at T = 125..500, in the same run.
 //! Naming as read by `cargo xtask bench`: group = operation, function =
-//! `adhsmm` or `baseline`, parameter = T, throughput = T steps.
+//! `adhsmm`, `adhsmm, coupled axes` or `baseline`, parameter = T,
+//! throughput = T steps.
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
@@ -19,15 +22,19 @@ fn retrieve(c: &mut Criterion) {
             b.iter(|| black_box(retriever.retrieve(states, 1.0).expect("retrieve").len()))
         });
     }
-    // The same with the axes coupled (fitted models are), at T = 10^5.
+    // The same with the axes coupled (fitted models are): the general path.
     let coupled = common::retriever_coupled();
-    let states = common::states(100_000);
-    group.throughput(Throughput::Elements(100_000));
-    group.bench_with_input(
-        BenchmarkId::new("adhsmm, coupled axes", 100_000),
-        &states,
-        |b, states| b.iter(|| black_box(coupled.retrieve(states, 1.0).expect("retrieve").len())),
-    );
+    for len in [1_000usize, 10_000, 100_000, 1_000_000] {
+        let states = common::states(len);
+        group.throughput(Throughput::Elements(len as u64));
+        group.bench_with_input(
+            BenchmarkId::new("adhsmm, coupled axes", len),
+            &states,
+            |b, states| {
+                b.iter(|| black_box(coupled.retrieve(states, 1.0).expect("retrieve").len()))
+            },
+        );
+    }
     let emissions = common::emissions();
     // The baseline computes the same retrieval.
     let states = common::states(125);
