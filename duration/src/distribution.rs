@@ -50,6 +50,29 @@ pub trait DurationDistribution {
             *o = self.log_weight(j + 1);
         }
     }
+
+    /// A later part of that table: `out[j] = self.log_weight(first + j + 1)`,
+    /// bit for bit, so that a table can be extended as a run reads more of
+    /// it. The default is [`Self::fill_log_weights`] from `first = 0`, else
+    /// [`Self::log_weight`] per entry.
+    fn fill_log_weights_from(&self, first: usize, out: &mut [f64]) {
+        if first == 0 {
+            return self.fill_log_weights(out);
+        }
+        for (j, o) in out.iter_mut().enumerate() {
+            *o = self.log_weight(first + j + 1);
+        }
+    }
+
+    /// `max_{d=1..=upto} self.log_weight(d)`, bit for bit (`-inf` for
+    /// `upto = 0`): the scale of the linear weight table of eq. (3), known
+    /// before the table is filled. The default scans; a unimodal
+    /// distribution may look only near its mode.
+    fn max_log_weight(&self, upto: usize) -> f64 {
+        (1..=upto)
+            .map(|d| self.log_weight(d))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
 }
 
 /// `ln d` for `d < LN_TABLE`, computed once: the lognormal weight table
@@ -138,7 +161,13 @@ impl LogDuration {
     /// `ln N(log d | mu, var)` for any positive real `d` (no 1/d factor,
     /// conventions section 2), ignoring `dmax`.
     pub fn log_density_at(&self, d: f64) -> f64 {
-        let z = d.ln() - self.mu;
+        self.log_density_at_ln(d.ln())
+    }
+
+    /// [`Self::log_density_at`] given `ln d`.
+    #[inline(always)]
+    fn log_density_at_ln(&self, ln_d: f64) -> f64 {
+        let z = ln_d - self.mu;
         self.log_norm - 0.5 * z * z / self.var
     }
 }
@@ -177,22 +206,47 @@ impl DurationDistribution for LogDuration {
     /// where the forward recursion builds it for AVX2).
     #[inline]
     fn fill_log_weights(&self, out: &mut [f64]) {
-        let (mu, var, log_norm) = (self.mu, self.var, self.log_norm);
-        let weight = |ln_d: f64| {
-            let z = ln_d - mu;
-            log_norm - 0.5 * z * z / var
-        };
-        let table = &ln_table()[1..];
+        self.fill_log_weights_from(0, out);
+    }
+
+    /// As [`Self::fill_log_weights`], from duration `first + 1`.
+    #[inline]
+    fn fill_log_weights_from(&self, first: usize, out: &mut [f64]) {
+        let weight = |ln_d: f64| self.log_density_at_ln(ln_d);
+        let table = ln_table().get(first + 1..).unwrap_or(&[]);
         let (head, tail) = out.split_at_mut(out.len().min(table.len()));
         for (o, &l) in head.iter_mut().zip(table) {
             *o = weight(l);
         }
+        let after = first + 1 + head.len();
         for (j, o) in tail.iter_mut().enumerate() {
-            *o = weight(((j + LN_TABLE) as f64).ln());
+            *o = weight(((after + j) as f64).ln());
         }
-        for o in out.iter_mut().skip(self.dmax) {
+        let live = self.dmax.saturating_sub(first);
+        for o in out.iter_mut().skip(live) {
             *o = f64::NEG_INFINITY;
         }
+    }
+
+    /// The weight is `log_norm - (ln d - mu)^2 / (2 var)`, whose every
+    /// operation is monotone in `|ln d - mu|`: its largest value over whole
+    /// `d` is at the last `d` below `exp(mu)` or the first above (or at
+    /// `upto`, or 1), so four durations around `floor(exp(mu))` (one
+    /// either side for the rounding of `exp`) give it exactly.
+    fn max_log_weight(&self, upto: usize) -> f64 {
+        let upto = upto.min(self.dmax);
+        if upto == 0 {
+            return f64::NEG_INFINITY;
+        }
+        // Saturating cast: exp(mu) beyond usize clamps to `upto` below.
+        let mode = self.mu.exp().floor() as usize;
+        let table = ln_table();
+        let ln = |d: usize| table.get(d).copied().unwrap_or_else(|| (d as f64).ln());
+        [0, 1, 2, 3]
+            .map(|k| mode.saturating_add(k).saturating_sub(1).clamp(1, upto))
+            .map(|d| self.log_density_at_ln(ln(d)))
+            .into_iter()
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 }
 
@@ -245,6 +299,26 @@ mod tests {
     }
 
     proptest! {
+        /// The table from any duration on, and its maximum, are those of
+        /// `log_weight` bit for bit (the trait's contract).
+        #[test]
+        fn partial_tables_and_their_maximum_are_exact(
+            mu in -3.0f64..9.0,
+            var in 1e-4f64..3.0,
+            first in 0usize..5000,
+            len in 0usize..300,
+            upto in 0usize..6000,
+        ) {
+            let d = LogDuration::new(mu, var).unwrap();
+            let mut out = vec![0.0; len];
+            d.fill_log_weights_from(first, &mut out);
+            for (j, o) in out.iter().enumerate() {
+                prop_assert_eq!(o.to_bits(), d.log_weight(first + j + 1).to_bits());
+            }
+            let scan = (1..=upto).map(|k| d.log_weight(k)).fold(f64::NEG_INFINITY, f64::max);
+            prop_assert_eq!(d.max_log_weight(upto).to_bits(), scan.to_bits());
+        }
+
         #[test]
         fn median_lies_in_support(mu in -3.0f64..8.0, var in 1e-6f64..2.0) {
             let d = LogDuration::new(mu, var).unwrap();

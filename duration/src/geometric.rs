@@ -85,6 +85,15 @@ impl DurationDistribution for GeometricDistribution {
         }
     }
 
+    /// The weights decrease with `d` (`ln stay <= 0`): the largest is at 1.
+    fn max_log_weight(&self, upto: usize) -> f64 {
+        if upto == 0 {
+            f64::NEG_INFINITY
+        } else {
+            self.log_weight(1)
+        }
+    }
+
     fn fill_log_weights(&self, out: &mut [f64]) {
         for (j, o) in out.iter_mut().enumerate() {
             *o = match j {
@@ -111,6 +120,19 @@ impl DurationModel for Geometric {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_largest_weight_is_the_scan_of_the_table() {
+        for stay in [0.0, 0.3, 0.99] {
+            let g = Geometric::new(stay).unwrap().condition(&[]).unwrap();
+            for upto in [0, 1, 2, g.dmax(), g.dmax() + 5] {
+                let scan = (1..=upto)
+                    .map(|d| g.log_weight(d))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                assert_eq!(g.max_log_weight(upto).to_bits(), scan.to_bits());
+            }
+        }
+    }
 
     #[test]
     fn weights_are_geometric_and_truncated() {

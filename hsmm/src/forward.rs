@@ -3,7 +3,7 @@
 //! ([`forward`], [`forward_rows`]), which is the online [`Filter`] run T times.
 use crate::error::check_row;
 use crate::filter::{Filter, HISTORY_FACTOR, MIN_HISTORY};
-use crate::simd::{dot, exp_above_cut, tabulate, CUT};
+use crate::simd::{dot, exp_above_cut, exp_shifted, fill_log, CUT};
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 use gauss::log_sum_exp;
@@ -306,12 +306,17 @@ struct Lane {
     live: usize,
     /// `q_{t,i}`.
     q: f64,
-    /// `ln N^D_{d,i}` at `d - 1` and `W_d = exp(ln N^D_{d,i} - wmax)` for
-    /// `d <= tab` (the distribution of the last step).
+    /// `ln N^D_{d,i}` at `d - 1` for `d <= filled_log` and `W_d = exp(ln
+    /// N^D_{d,i} - wmax)` for `d <= filled_w` (the distribution of the
+    /// last step; `wmax` the largest `ln N^D_{d,i}` for `d <= tab`). Only
+    /// the entries a step reads are filled: a history that decays fast
+    /// reads few, and re-conditioned durations refill from 0.
     log_w: Vec<f64>,
     w: Vec<f64>,
     wmax: f64,
     tab: usize,
+    filled_log: usize,
+    filled_w: usize,
 }
 
 /// `clone_from` reuses the buffers (a predictor copied every control step).
@@ -336,10 +341,12 @@ impl Clone for Lane {
         self.valid = s.valid;
         self.live = s.live;
         self.q = s.q;
-        copy_part(&mut self.log_w, &s.log_w, 0..s.tab);
-        copy_part(&mut self.w, &s.w, 0..s.tab);
+        copy_part(&mut self.log_w, &s.log_w, 0..s.filled_log);
+        copy_part(&mut self.w, &s.w, 0..s.filled_w);
         self.wmax = s.wmax;
         self.tab = s.tab;
+        self.filled_log = s.filled_log;
+        self.filled_w = s.filled_w;
     }
 }
 
@@ -470,14 +477,46 @@ impl Lane {
         (n > tab).then(|| dmax.min(n.max(2 * tab).max(MIN_TABLE)))
     }
 
-    /// Refreshes the tables for `m` durations of `dur` (already reserved).
-    fn tabulate<T: DurationDistribution>(&mut self, dur: &T, m: usize, linear: bool) {
+    /// Sets the tables up for `m` durations of `dur` (room already
+    /// reserved), keeping the log weights filled so far when `dur` is the
+    /// distribution they came from (`same`); the entries are filled as
+    /// steps read them ([`Lane::weights`], [`Lane::log_weights`]).
+    fn tabulate<T: DurationDistribution>(&mut self, dur: &T, m: usize, linear: bool, same: bool) {
         self.tab = m;
-        if linear {
-            self.wmax = tabulate(dur, &mut self.log_w[..m], &mut self.w[..m]);
-        } else {
-            dur.fill_log_weights(&mut self.log_w[..m]);
+        if !same {
+            self.filled_log = 0;
         }
+        self.filled_w = 0;
+        if linear {
+            let top = dur.max_log_weight(m);
+            self.wmax = if top.is_finite() { top } else { 0.0 };
+        }
+    }
+
+    /// Entries are filled in runs of this many (fewer calls as a history
+    /// grows by one a step).
+    const FILL_RUN: usize = 4;
+
+    /// `ln N^D_d` for `d <= n` (`n <= tab`), filled where missing.
+    fn log_weights<T: DurationDistribution>(&mut self, dur: &T, n: usize) -> &[f64] {
+        if n > self.filled_log {
+            let to = n.next_multiple_of(Self::FILL_RUN).min(self.tab);
+            fill_log(dur, self.filled_log, &mut self.log_w[self.filled_log..to]);
+            self.filled_log = to;
+        }
+        &self.log_w[..n]
+    }
+
+    /// `W_d` for `d <= n` (`n <= tab`), filled where missing.
+    fn weights<T: DurationDistribution>(&mut self, dur: &T, n: usize) -> &[f64] {
+        if n > self.filled_w {
+            let to = n.next_multiple_of(Self::FILL_RUN).min(self.tab);
+            let from = self.filled_w;
+            self.log_weights(dur, to);
+            exp_shifted(&mut self.w[from..to], &self.log_w[from..to], self.wmax);
+            self.filled_w = to;
+        }
+        &self.w[..n]
     }
 
     /// Folds `q` back into the history (its scale, in linear space).
@@ -499,10 +538,16 @@ impl Lane {
         }
     }
 
-    /// `LSE_{d=1..n}(e_{t-d} + ln N^D_d)`.
-    fn log_window(&mut self, n: usize, scratch: &mut [f64]) -> f64 {
+    /// `LSE_{d=1..n}(e_{t-d} + ln N^D_d)` (`dur`: this step's distribution).
+    fn log_window<T: DurationDistribution>(
+        &mut self,
+        dur: &T,
+        n: usize,
+        scratch: &mut [f64],
+    ) -> f64 {
         let scratch = &mut scratch[..n];
         self.log_entries(n);
+        self.log_weights(dur, n);
         let e = &self.off[self.head..self.head + n];
         for ((s, &e), &lw) in scratch.iter_mut().zip(e).zip(&self.log_w[..n]) {
             *s = e + lw;
@@ -511,8 +556,9 @@ impl Lane {
     }
 
     /// `sum_{d=1..n} R_{t-d} W_d` (for `n <= valid`).
-    fn linear_window(&self, n: usize) -> f64 {
+    fn linear_window<T: DurationDistribution>(&mut self, dur: &T, n: usize) -> f64 {
         let n = n.min(self.live);
+        self.weights(dur, n);
         dot(&self.lin[self.head..self.head + n], &self.w[..n])
     }
 
@@ -827,7 +873,7 @@ impl Recursion {
             let n = dur.dmax().min(t + 1);
             let tab = if changed { 0 } else { lane.tab };
             if let Some(m) = Lane::table_target(tab, n, dur.dmax()) {
-                lane.tabulate(dur, m, linear);
+                lane.tabulate(dur, m, linear, !changed);
             }
         }
         for (i, lane) in self.lanes.iter_mut().enumerate() {
@@ -838,8 +884,8 @@ impl Recursion {
             }
         }
         let (vanished, l) = match self.kernel {
-            Kernel::Linear => self.normalise_linear()?,
-            Kernel::Log => self.normalise_log()?,
+            Kernel::Linear => self.normalise_linear(durations)?,
+            Kernel::Log => self.normalise_log(durations)?,
         };
         match self.kernel {
             Kernel::Linear => {
@@ -880,9 +926,12 @@ impl Recursion {
     }
 
     /// Log kernel: `ln alpha_t` (scaled), `l_t`, `h_t`.
-    fn normalise_log(&mut self) -> Result<(bool, f64), HsmmError> {
-        for (i, lane) in self.lanes.iter_mut().enumerate() {
-            self.log_alpha[i] = lane.q + lane.log_window(self.window[i], &mut self.scratch);
+    fn normalise_log<T: DurationDistribution>(
+        &mut self,
+        durations: &[T],
+    ) -> Result<(bool, f64), HsmmError> {
+        for (i, (lane, dur)) in self.lanes.iter_mut().zip(durations).enumerate() {
+            self.log_alpha[i] = lane.q + lane.log_window(dur, self.window[i], &mut self.scratch);
         }
         let l = log_sum_exp(&self.log_alpha);
         self.check(l)?;
@@ -898,20 +947,23 @@ impl Recursion {
 
     /// Linear kernel: the scaled alphas, `l_t`, `h_t`; a state whose linear
     /// sum is below [`RELIABLE`] is summed in log space.
-    fn normalise_linear(&mut self) -> Result<(bool, f64), HsmmError> {
+    fn normalise_linear<T: DurationDistribution>(
+        &mut self,
+        durations: &[T],
+    ) -> Result<(bool, f64), HsmmError> {
         let mut top = f64::NEG_INFINITY;
-        for (i, lane) in self.lanes.iter_mut().enumerate() {
+        for (i, (lane, dur)) in self.lanes.iter_mut().zip(durations).enumerate() {
             let n = self.window[i];
             if n > lane.valid {
                 lane.rederive(n);
             }
-            let dot = lane.linear_window(n);
+            let dot = lane.linear_window(dur, n);
             let la = if dot >= RELIABLE {
                 let (mant, ln_2e) = split_exponent(dot);
                 self.mant[i] = mant;
                 lane.q + lane.scale + lane.wmax + ln_2e
             } else {
-                let la = lane.q + lane.log_window(n, &mut self.scratch);
+                let la = lane.q + lane.log_window(dur, n, &mut self.scratch);
                 if la > f64::NEG_INFINITY && la - lane.q - lane.wmax < lane.scale - STALE_SCALE {
                     lane.rederive(n);
                 }

@@ -49,33 +49,9 @@ fn exp_shifted_body(out: &mut [f64], x: &[f64], shift: f64) {
     }
 }
 
-/// The largest value (`-inf` for none), in independent lanes (exact, so
-/// the same as a sequential fold, without its chain of dependent steps).
 #[inline(always)]
-fn max_body(x: &[f64]) -> f64 {
-    const LANES: usize = 8;
-    let chunks = x.chunks_exact(LANES);
-    let tail = chunks
-        .remainder()
-        .iter()
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max);
-    let mut acc = [f64::NEG_INFINITY; LANES];
-    for c in chunks {
-        for l in 0..LANES {
-            acc[l] = acc[l].max(c[l]);
-        }
-    }
-    acc.iter().copied().fold(tail, f64::max)
-}
-
-#[inline(always)]
-fn tabulate_body<T: DurationDistribution>(dur: &T, log_w: &mut [f64], w: &mut [f64]) -> f64 {
-    dur.fill_log_weights(log_w);
-    let top = max_body(log_w);
-    let top = if top.is_finite() { top } else { 0.0 };
-    exp_shifted_body(w, log_w, top);
-    top
+fn fill_log_body<T: DurationDistribution>(dur: &T, first: usize, out: &mut [f64]) {
+    dur.fill_log_weights_from(first, out);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -90,12 +66,19 @@ mod avx2 {
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn tabulate<T: super::DurationDistribution>(
+    pub(super) unsafe fn fill_log<T: super::DurationDistribution>(
         dur: &T,
-        log_w: &mut [f64],
-        w: &mut [f64],
-    ) -> f64 {
-        super::tabulate_body(dur, log_w, w)
+        first: usize,
+        out: &mut [f64],
+    ) {
+        super::fill_log_body(dur, first, out)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn exp_shifted(out: &mut [f64], x: &[f64], shift: f64) {
+        super::exp_shifted_body(out, x, shift)
     }
 }
 
@@ -115,18 +98,27 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     dot_body(a, b)
 }
 
-/// The weight tables of eq. (3)'s sum over d: `log_w[j] = ln N^D_{j+1}`
-/// ([`DurationDistribution::fill_log_weights`]) and
-/// `w[j] = exp_above_cut(log_w[j] - top)`; returns `top`, the largest
-/// `log_w` (0 if none is finite). The distribution's table is computed in
-/// the AVX2 build too where it inlines.
-pub(crate) fn tabulate<T: DurationDistribution>(dur: &T, log_w: &mut [f64], w: &mut [f64]) -> f64 {
+/// Part of the log weight table of eq. (3)'s sum over d: `out[j] = ln
+/// N^D_{first+j+1}` ([`DurationDistribution::fill_log_weights_from`]),
+/// computed in the AVX2 build too where the distribution's table inlines.
+pub(crate) fn fill_log<T: DurationDistribution>(dur: &T, first: usize, out: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
         // SAFETY: AVX2 is present.
-        return unsafe { avx2::tabulate(dur, log_w, w) };
+        return unsafe { avx2::fill_log(dur, first, out) };
     }
-    tabulate_body(dur, log_w, w)
+    fill_log_body(dur, first, out)
+}
+
+/// The linear weights from the log ones: `out[j] = exp_above_cut(x[j] -
+/// shift)` over the common length.
+pub(crate) fn exp_shifted(out: &mut [f64], x: &[f64], shift: f64) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: AVX2 is present.
+        return unsafe { avx2::exp_shifted(out, x, shift) };
+    }
+    exp_shifted_body(out, x, shift)
 }
 
 #[cfg(test)]
@@ -150,9 +142,11 @@ mod tests {
             let dur = duration::LogDuration::new(mu, var).unwrap();
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             let (mut lp, mut wp, mut lq, mut wq) = (vec![0.0; m], vec![0.0; m], vec![0.0; m], vec![0.0; m]);
-            let tp = tabulate(&dur, &mut lp, &mut wp);
-            let tq = tabulate_body(&dur, &mut lq, &mut wq);
-            prop_assert_eq!(tp.to_bits(), tq.to_bits());
+            let top = dur.max_log_weight(m);
+            fill_log(&dur, 0, &mut lp);
+            exp_shifted(&mut wp, &lp, top);
+            fill_log_body(&dur, 0, &mut lq);
+            exp_shifted_body(&mut wq, &lq, top);
             prop_assert_eq!(bits(&lp), bits(&lq));
             prop_assert_eq!(bits(&wp), bits(&wq));
             prop_assert!(wp.iter().all(|&w| w == 0.0 || (CUT..=1.0).contains(&w)));
@@ -175,15 +169,6 @@ mod tests {
         assert_eq!(exp_above_cut(f64::NEG_INFINITY), 0.0);
         assert_eq!(CUT, 2f64.powi(-511));
         assert!((LN_CUT - CUT.ln()).abs() < 1e-12);
-    }
-
-    #[test]
-    fn max_is_the_fold() {
-        for n in [0, 1, 7, 8, 9, 100] {
-            let x: Vec<f64> = (0..n).map(|i| ((i * 37 % 11) as f64).sin()).collect();
-            let fold = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            assert_eq!(max_body(&x), fold, "n = {n}");
-        }
     }
 
     #[test]
