@@ -15,6 +15,92 @@ pub trait Emission: Clone + std::fmt::Debug {
     /// `ln p(x | state)` for an `x` of [`Self::emission_dim`] values (callers
     /// check the length once per step).
     fn log_likelihood(&self, x: &[f64]) -> f64;
+
+    /// The emissions of all the states of a model packed so that one pass
+    /// evaluates them together ([`PackedGaussians::log_likelihoods`], the
+    /// same bits as [`Self::log_likelihood`] state by state), or `None`
+    /// (the default): then each state is evaluated on its own.
+    fn pack(states: &[Self]) -> Option<PackedGaussians> {
+        let _ = states;
+        None
+    }
+}
+
+/// Gaussian emissions of several states, laid out for evaluating them
+/// together: states in blocks of four, and within a block each
+/// number of the whitening by the Cholesky factor `L` (conventions
+/// section 1) stored for the block's states side by side, so that the
+/// forward substitution `L z = x - mu` runs on all of them at once. The
+/// operations are those of [`Gaussian::log_pdf_unchecked`] in the same
+/// order (no fused multiply-add): the same bits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PackedGaussians {
+    dim: usize,
+    states: usize,
+    /// Per block: `mu_i` at `[i][lane]` (`dim x LANES`).
+    mean: Vec<f64>,
+    /// Per block: the rows of `L`'s lower triangle, entry `(i, k)` at
+    /// `[i (i + 1) / 2 + k][lane]`.
+    tri: Vec<f64>,
+    /// Per block: `ln` of the normalising constant at `[lane]`.
+    log_norm: Vec<f64>,
+}
+
+/// States evaluated side by side (one AVX2 register of `f64`).
+pub(crate) const LANES: usize = 4;
+/// Largest observation dimension packed (its scratch is on the stack).
+pub const MAX_PACKED_DIM: usize = 32;
+
+impl PackedGaussians {
+    /// The states' Gaussians packed, or `None` when there are none, their
+    /// dimensions differ or exceed [`MAX_PACKED_DIM`].
+    pub fn new(states: &[Gaussian]) -> Option<Self> {
+        let dim = states.first()?.dim();
+        if dim > MAX_PACKED_DIM || states.iter().any(|g| g.dim() != dim) {
+            return None;
+        }
+        let tri_len = dim * (dim + 1) / 2;
+        let blocks = states.len().div_ceil(LANES);
+        let mut p = PackedGaussians {
+            dim,
+            states: states.len(),
+            mean: vec![0.0; blocks * dim * LANES],
+            // Padding lanes whiten by the identity: finite, never read.
+            tri: vec![1.0; blocks * tri_len * LANES],
+            log_norm: vec![0.0; blocks * LANES],
+        };
+        for (s, g) in states.iter().enumerate() {
+            let (b, lane) = (s / LANES, s % LANES);
+            let (l, mu) = (g.cholesky_factor(), g.mean());
+            let mut at = 0;
+            for i in 0..dim {
+                p.mean[(b * dim + i) * LANES + lane] = mu[i];
+                for k in 0..=i {
+                    p.tri[(b * tri_len + at) * LANES + lane] = l[(i, k)];
+                    at += 1;
+                }
+            }
+            p.log_norm[b * LANES + lane] = g.log_normalizer();
+        }
+        Some(p)
+    }
+
+    /// Number of states.
+    pub fn num_states(&self) -> usize {
+        self.states
+    }
+
+    /// `out[i] = ln N(x | mu_i, Sigma_i)` for every state (`x`: `dim`
+    /// values, `out`: one per state; callers check the lengths).
+    pub fn log_likelihoods(&self, x: &[f64], out: &mut [f64]) {
+        let packed = crate::simd::Packed {
+            dim: self.dim,
+            mean: &self.mean,
+            tri: &self.tri,
+            log_norm: &self.log_norm,
+        };
+        crate::simd::packed_log_pdf(&packed, x, &mut out[..self.states]);
+    }
 }
 
 /// Sufficient statistics of weighted samples: accumulated one sample at a
@@ -111,6 +197,10 @@ impl Emission for Gaussian {
     fn log_likelihood(&self, x: &[f64]) -> f64 {
         self.log_pdf_unchecked(x)
     }
+
+    fn pack(states: &[Self]) -> Option<PackedGaussians> {
+        PackedGaussians::new(states)
+    }
 }
 
 impl FitEmission for Gaussian {
@@ -147,6 +237,47 @@ impl FitEmission for Gaussian {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// Packed, all states at once: the bits of each state's own density.
+        #[test]
+        fn packed_states_give_each_states_bits(
+            k in 1usize..11,
+            dim in 1usize..9,
+            seed in proptest::collection::vec(-3.0f64..3.0, 200),
+        ) {
+            let at = |i: usize| seed[i % seed.len()];
+            let states: Vec<Gaussian> = (0..k)
+                .map(|s| {
+                    let mean: Vec<f64> = (0..dim).map(|i| at(s * 7 + i)).collect();
+                    // A A' + 0.1 I, A from the seed.
+                    let a = DMatrix::from_fn(dim, dim, |r, c| at(s * 13 + r * dim + c));
+                    let cov = &a * a.transpose() + DMatrix::identity(dim, dim) * 0.1;
+                    Gaussian::new(DVector::from_vec(mean), cov).unwrap()
+                })
+                .collect();
+            let packed = Gaussian::pack(&states).unwrap();
+            prop_assert_eq!(packed.num_states(), k);
+            let x: Vec<f64> = (0..dim).map(|i| 2.0 * at(i + 101)).collect();
+            let mut out = vec![0.0; k];
+            packed.log_likelihoods(&x, &mut out);
+            for (o, g) in out.iter().zip(&states) {
+                prop_assert_eq!(o.to_bits(), g.log_likelihood(&x).to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn mixed_or_large_dimensions_are_not_packed() {
+        let g = |n: usize| Gaussian::new(DVector::zeros(n), DMatrix::identity(n, n)).unwrap();
+        assert!(Gaussian::pack(&[g(2), g(3)]).is_none());
+        assert!(Gaussian::pack(&[g(MAX_PACKED_DIM + 1)]).is_none());
+        assert!(Gaussian::pack(&[]).is_none());
+        assert!(Gaussian::pack(&[g(MAX_PACKED_DIM)]).is_some());
+    }
 
     #[test]
     fn weighted_fit_matches_the_weighted_moments() {

@@ -1,8 +1,9 @@
 //! The online forward filter: one step of eq. (3) per call (conventions section 3).
 use crate::error::check_row;
 use crate::forward::{Kernel, Recursion, Retain};
-use crate::{Emission, Hsmm, HsmmError};
+use crate::{Emission, Hsmm, HsmmError, PackedGaussians};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
+use std::sync::Arc;
 
 /// Default history of a state: this many times the largest `dmax` it has had...
 pub const HISTORY_FACTOR: usize = 4;
@@ -63,6 +64,9 @@ pub struct Filter<'m, E, D: DurationModel> {
     last_input: Vec<f64>,
     dirty: bool,
     log_emission: Vec<f64>,
+    /// The emissions evaluated together ([`Emission::pack`]), shared by
+    /// clones (a predictor's copy allocates nothing).
+    packed: Option<Arc<PackedGaussians>>,
     failed: bool,
 }
 
@@ -82,6 +86,7 @@ where
             last_input: self.last_input.clone(),
             dirty: self.dirty,
             log_emission: self.log_emission.clone(),
+            packed: self.packed.clone(),
             failed: self.failed,
         }
     }
@@ -95,6 +100,7 @@ where
         self.last_input.clone_from(&source.last_input);
         self.dirty = source.dirty;
         self.log_emission.clone_from(&source.log_emission);
+        self.packed.clone_from(&source.packed);
         self.failed = source.failed;
     }
 }
@@ -111,6 +117,7 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
             last_input: Vec::with_capacity(model.input_dim()),
             dirty: true,
             log_emission: vec![0.0; model.num_states()],
+            packed: E::pack(model.emissions()).map(Arc::new),
             failed: false,
         }
     }
@@ -205,13 +212,15 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
             check_row(x, self.model.emission_dim(), || {
                 format!("step {t}: observation")
             })?;
-            for (i, (l, em)) in self
-                .log_emission
-                .iter_mut()
-                .zip(self.model.emissions())
-                .enumerate()
-            {
-                *l = em.log_likelihood(x);
+            match &self.packed {
+                Some(p) => p.log_likelihoods(x, &mut self.log_emission),
+                None => {
+                    for (l, em) in self.log_emission.iter_mut().zip(self.model.emissions()) {
+                        *l = em.log_likelihood(x);
+                    }
+                }
+            }
+            for (i, l) in self.log_emission.iter().enumerate() {
                 if l.is_nan() || *l == f64::INFINITY {
                     return Err(HsmmError::NonFinite {
                         what: format!("step {t}: emission log-likelihood of state {i}"),

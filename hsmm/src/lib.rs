@@ -49,7 +49,7 @@ mod semi_markov;
 mod simd;
 
 pub use em::{semi_markov_em, EmReport, EmSettings, Sequence};
-pub use emission::{Emission, FitEmission, SuffStat};
+pub use emission::{Emission, FitEmission, PackedGaussians, SuffStat, MAX_PACKED_DIM};
 pub use error::HsmmError;
 pub use filter::{state_memory, Filter, FilterStep, HISTORY_FACTOR, MIN_HISTORY};
 pub use forward::{forward, forward_rows, Inputs, Kernel, StateProbabilities};

@@ -2,6 +2,7 @@
 //! twice on x86-64: for the baseline (SSE2) and, chosen at run time, for
 //! AVX2. Both do the same IEEE operations in the same order (no fused
 //! multiply-add), so they give the same bits; AVX2 does four at a time.
+use crate::emission::{LANES, MAX_PACKED_DIM};
 use duration::DurationDistribution;
 
 /// `2^-511`: linear entries and weights below it are stored as 0, so that
@@ -54,6 +55,81 @@ fn fill_log_body<T: DurationDistribution>(dur: &T, first: usize, out: &mut [f64]
     dur.fill_log_weights_from(first, out);
 }
 
+/// The arrays of [`crate::emission::PackedGaussians`]: per block of
+/// `LANES` states, `mean` (`dim x LANES`), `tri` (`dim (dim + 1) / 2 x
+/// LANES`) and `log_norm` (`LANES`).
+pub(crate) struct Packed<'a> {
+    pub(crate) dim: usize,
+    pub(crate) mean: &'a [f64],
+    pub(crate) tri: &'a [f64],
+    pub(crate) log_norm: &'a [f64],
+}
+
+/// `out[s] = ln N(x | mu_s, Sigma_s) = log_norm_s - z'z / 2` with `L z =
+/// x - mu_s` by forward substitution, each operation of gauss's whitening
+/// in its order, for the `LANES` states of each block at once; `n =
+/// x.len()` (a constant where inlined from [`packed_log_pdf_body`]), `z`
+/// a buffer of `n` rows.
+#[inline(always)]
+fn whiten_blocks(p: &Packed<'_>, x: &[f64], z: &mut [[f64; LANES]], out: &mut [f64]) {
+    let n = x.len();
+    let z = &mut z[..n];
+    let blocks = p
+        .mean
+        .chunks_exact(n * LANES)
+        .zip(p.tri.chunks_exact(n * (n + 1) / 2 * LANES))
+        .zip(p.log_norm.chunks_exact(LANES))
+        .zip(out.chunks_mut(LANES));
+    for (((mean, tri), log_norm), out) in blocks {
+        let mut acc = [0.0; LANES];
+        let mut at = 0;
+        for i in 0..n {
+            let mut s = [0.0; LANES];
+            for l in 0..LANES {
+                s[l] = x[i] - mean[i * LANES + l];
+            }
+            let row = &tri[at * LANES..(at + i + 1) * LANES];
+            at += i + 1;
+            for k in 0..i {
+                for l in 0..LANES {
+                    s[l] -= row[k * LANES + l] * z[k][l];
+                }
+            }
+            for l in 0..LANES {
+                let zi = s[l] / row[i * LANES + l];
+                z[i][l] = zi;
+                acc[l] += zi * zi;
+            }
+        }
+        let mut v = [0.0; LANES];
+        for l in 0..LANES {
+            v[l] = log_norm[l] - 0.5 * acc[l];
+        }
+        out.copy_from_slice(&v[..out.len()]);
+    }
+}
+
+/// [`whiten_blocks`] unrolled for the dimensions up to 8 (as gauss's
+/// whitening is), with a stack buffer of [`MAX_PACKED_DIM`] rows beyond.
+#[inline(always)]
+fn packed_log_pdf_body(p: &Packed<'_>, x: &[f64], out: &mut [f64]) {
+    #[inline(always)]
+    fn fixed<const N: usize>(p: &Packed<'_>, x: &[f64], out: &mut [f64]) {
+        whiten_blocks(p, &x[..N], &mut [[0.0; LANES]; N], out)
+    }
+    match p.dim {
+        1 => fixed::<1>(p, x, out),
+        2 => fixed::<2>(p, x, out),
+        3 => fixed::<3>(p, x, out),
+        4 => fixed::<4>(p, x, out),
+        5 => fixed::<5>(p, x, out),
+        6 => fixed::<6>(p, x, out),
+        7 => fixed::<7>(p, x, out),
+        8 => fixed::<8>(p, x, out),
+        n => whiten_blocks(p, &x[..n], &mut [[0.0; LANES]; MAX_PACKED_DIM], out),
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     /// # Safety
@@ -72,6 +148,13 @@ mod avx2 {
         out: &mut [f64],
     ) {
         super::fill_log_body(dur, first, out)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn packed_log_pdf(p: &super::Packed<'_>, x: &[f64], out: &mut [f64]) {
+        super::packed_log_pdf_body(p, x, out)
     }
 
     /// # Safety
@@ -108,6 +191,17 @@ pub(crate) fn fill_log<T: DurationDistribution>(dur: &T, first: usize, out: &mut
         return unsafe { avx2::fill_log(dur, first, out) };
     }
     fill_log_body(dur, first, out)
+}
+
+/// The log-likelihoods of packed Gaussians at `x` (`dim` values, at most
+/// `MAX_PACKED_DIM`), one per state into `out`.
+pub(crate) fn packed_log_pdf(p: &Packed<'_>, x: &[f64], out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: AVX2 is present.
+        return unsafe { avx2::packed_log_pdf(p, x, out) };
+    }
+    packed_log_pdf_body(p, x, out)
 }
 
 /// The linear weights from the log ones: `out[j] = exp_above_cut(x[j] -
