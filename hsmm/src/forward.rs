@@ -3,7 +3,7 @@
 //! ([`forward`], [`forward_rows`]), which is the online [`Filter`] run T times.
 use crate::error::check_row;
 use crate::filter::{Filter, HISTORY_FACTOR, MIN_HISTORY};
-use crate::simd::{dot, exp_above_cut, exp_shifted, fill_log, CUT};
+use crate::simd::{dot, dot_at, exp_above_cut, exp_shifted, fill_log, CUT};
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 use gauss::log_sum_exp;
@@ -633,10 +633,14 @@ impl Lane {
                 // Entries that would fall below the cut are zeroed before
                 // the product, which then never underflows.
                 let least = CUT / factor;
-                for r in live.iter_mut() {
+                let mut last = 0;
+                for (p, r) in live.iter_mut().enumerate() {
                     *r = if *r >= least { *r } else { 0.0 } * factor;
+                    if *r != 0.0 {
+                        last = p + 1;
+                    }
                 }
-                self.live = live.iter().rposition(|&x| x != 0.0).map_or(0, |p| p + 1);
+                self.live = last;
                 self.scale = scale;
             }
             mant * exp_above_cut(y - self.scale)
@@ -680,8 +684,10 @@ pub(crate) struct Recursion {
     /// `log_in[i * k + j] = ln a_{j,i}`, `lin_in[i * k + j] = a_{j,i}`.
     log_in: Vec<f64>,
     lin_in: Vec<f64>,
-    /// Whether state i has an incoming transition.
-    entered: Vec<bool>,
+    /// The states j with `a_{j,i} > 0`, increasing, at
+    /// `preds[pred_at[i]..pred_at[i + 1]]` (none: i is never entered).
+    preds: Vec<usize>,
+    pred_at: Vec<usize>,
     /// Per step: `n_i = min(dmax_i, t + 1)`, `ln alpha` (exact where `mant`
     /// is 1 and the sum was taken in log space, else up to `ln mant`, the
     /// linear sum being `mant 2^e`) and the scaled alphas.
@@ -716,7 +722,8 @@ impl Clone for Recursion {
         self.l_prev = s.l_prev;
         self.log_in.clone_from(&s.log_in);
         self.lin_in.clone_from(&s.lin_in);
-        self.entered.clone_from(&s.entered);
+        self.preds.clone_from(&s.preds);
+        self.pred_at.clone_from(&s.pred_at);
         self.window.clone_from(&s.window);
         self.log_alpha.clone_from(&s.log_alpha);
         self.mant.clone_from(&s.mant);
@@ -756,13 +763,17 @@ impl Recursion {
         let lanes = prior.iter().map(|&p| Lane::new(p, keep, linear)).collect();
         let mut log_in = vec![f64::NEG_INFINITY; k * k];
         let mut lin_in = vec![0.0; k * k];
-        let mut entered = vec![false; k];
         for (j, row) in transition.iter().enumerate() {
             for (i, &a) in row.iter().enumerate() {
                 log_in[i * k + j] = a.ln();
                 lin_in[i * k + j] = a;
-                entered[i] |= a > 0.0;
             }
+        }
+        let mut pred_at = vec![0];
+        let mut preds = Vec::new();
+        for a_in in lin_in.chunks_exact(k.max(1)).take(k) {
+            preds.extend((0..k).filter(|&j| a_in[j] > 0.0));
+            pred_at.push(preds.len());
         }
         Recursion {
             kernel,
@@ -773,7 +784,8 @@ impl Recursion {
             l_prev: 0.0,
             log_in,
             lin_in,
-            entered,
+            preds,
+            pred_at,
             window: vec![0; k],
             log_alpha: vec![0.0; k],
             mant: vec![1.0; k],
@@ -1017,25 +1029,28 @@ impl Recursion {
         let k = self.k;
         let a_in = &self.lin_in[i * k..(i + 1) * k];
         let q = self.lanes[i].q;
-        if !self.entered[i] {
+        let preds = &self.preds[self.pred_at[i]..self.pred_at[i + 1]];
+        if preds.is_empty() {
             return (f64::NEG_INFINITY, 1.0);
         }
-        let m = dot(&self.h, a_in);
+        let m = dot_at(&self.h, a_in, preds);
         if m >= RELIABLE {
             return (l - q, m);
         }
-        let open = |j: usize| a_in[j] > 0.0 && self.log_alpha[j] > f64::NEG_INFINITY;
-        let top = (0..k)
-            .filter(|&j| open(j))
-            .map(|j| self.log_alpha[j])
+        let open = || {
+            preds
+                .iter()
+                .filter(|&&j| self.log_alpha[j] > f64::NEG_INFINITY)
+        };
+        let top = open()
+            .map(|&j| self.log_alpha[j])
             .fold(f64::NEG_INFINITY, f64::max);
         if top == f64::NEG_INFINITY {
             return (f64::NEG_INFINITY, 1.0);
         }
         // alpha_j = mant_j e^{la_j}: m^ = e^{top - l} sum_j a_{j,i} mant_j e^{la_j - top}.
-        let s: f64 = (0..k)
-            .filter(|&j| open(j))
-            .map(|j| a_in[j] * self.mant[j] * gauss::exp_nonpositive(self.log_alpha[j] - top))
+        let s: f64 = open()
+            .map(|&j| a_in[j] * self.mant[j] * gauss::exp_nonpositive(self.log_alpha[j] - top))
             .sum();
         (top - q, s)
     }

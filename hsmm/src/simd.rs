@@ -24,9 +24,12 @@ pub(crate) fn exp_above_cut(z: f64) -> f64 {
     }
 }
 
+/// The independent sums of [`dot`].
+const DOT_LANES: usize = 8;
+
 #[inline(always)]
 fn dot_body(a: &[f64], b: &[f64]) -> f64 {
-    const LANES: usize = 8;
+    const LANES: usize = DOT_LANES;
     let (ca, cb) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
     let tail: f64 = ca
         .remainder()
@@ -181,6 +184,26 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     dot_body(a, b)
 }
 
+/// [`dot`]`(a, b)` bit for bit where `b` is 0 outside `at` (increasing
+/// indices): the same products in the same lanes and order, the zero ones
+/// left out (adding `+0` to a sum of non-negative terms changes nothing;
+/// `a` and `b` non-negative and finite). O(`at.len()`): the incoming mass
+/// of a sparse transition matrix.
+pub(crate) fn dot_at(a: &[f64], b: &[f64], at: &[usize]) -> f64 {
+    let full = a.len().min(b.len()) / DOT_LANES * DOT_LANES;
+    let mut acc = [0.0; DOT_LANES];
+    let mut tail = 0.0;
+    for &j in at {
+        let p = a[j] * b[j];
+        if j < full {
+            acc[j % DOT_LANES] += p;
+        } else {
+            tail += p;
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
 /// Part of the log weight table of eq. (3)'s sum over d: `out[j] = ln
 /// N^D_{first+j+1}` ([`DurationDistribution::fill_log_weights_from`]),
 /// computed in the AVX2 build too where the distribution's table inlines.
@@ -263,6 +286,21 @@ mod tests {
         assert_eq!(exp_above_cut(f64::NEG_INFINITY), 0.0);
         assert_eq!(CUT, 2f64.powi(-511));
         assert!((LN_CUT - CUT.ln()).abs() < 1e-12);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// Over the non-zero entries only: the bits of the dense product.
+        #[test]
+        fn sparse_dot_is_the_dense_one(
+            ab in proptest::collection::vec((0.0f64..1e3, 0.0f64..1.0, any::<bool>()), 0..40),
+        ) {
+            let a: Vec<f64> = ab.iter().map(|x| x.0).collect();
+            let b: Vec<f64> = ab.iter().map(|x| if x.2 { x.1 } else { 0.0 }).collect();
+            let at: Vec<usize> = (0..b.len()).filter(|&j| b[j] != 0.0).collect();
+            prop_assert_eq!(dot_at(&a, &b, &at).to_bits(), dot(&a, &b).to_bits());
+        }
     }
 
     #[test]
