@@ -843,7 +843,10 @@ impl Recursion {
         changed: bool,
     ) -> Result<bool, HsmmError> {
         let t = self.t;
-        let linear = self.kernel == Kernel::Linear;
+        // The durations, and so the histories and tables they need, as at
+        // the last step, which made room for them; unless a window grew
+        // past them, nothing is to be grown or refreshed.
+        let mut steady = !changed && t > 0 && self.scratch.len() >= self.k;
         for (i, dur) in durations.iter().enumerate() {
             let dmax = dur.dmax();
             let n = dmax.min(t + 1);
@@ -856,37 +859,11 @@ impl Recursion {
                 });
             }
             self.window[i] = n;
+            let lane = &self.lanes[i];
+            steady &= lane.head > 0 && n <= lane.tab && n <= self.scratch.len();
         }
-        // What can fail (growing a buffer) before anything changes.
-        let (mut longest, mut room) = (self.k, 0);
-        let presize = |x: usize| if t == 0 { PRESIZE.min(x) } else { 0 };
-        for (i, dur) in durations.iter().enumerate() {
-            let what = || format!("step {t}: state {i}");
-            let lane = &mut self.lanes[i];
-            lane.keep = lane.keep.max(self.retain.steps(dur.dmax()));
-            lane.make_room(presize(usize::MAX), what)?;
-            let n = self.window[i];
-            let tab = if changed { 0 } else { lane.tab };
-            let table = presize(lane.keep.saturating_mul(2));
-            if let Some(m) = Lane::table_target(tab, n, dur.dmax()) {
-                let what = || format!("{}: a table of {m} duration weights", what());
-                try_grow(&mut lane.log_w, m, table, what)?;
-                if linear {
-                    try_grow(&mut lane.w, m, table, what)?;
-                }
-            }
-            longest = longest.max(n);
-            room = room.max(table);
-        }
-        try_grow(&mut self.scratch, longest, room, || {
-            format!("step {t}: a sum over {longest} durations")
-        })?;
-        for (lane, dur) in self.lanes.iter_mut().zip(durations) {
-            let n = dur.dmax().min(t + 1);
-            let tab = if changed { 0 } else { lane.tab };
-            if let Some(m) = Lane::table_target(tab, n, dur.dmax()) {
-                lane.tabulate(dur, m, linear, !changed);
-            }
+        if !steady {
+            self.prepare(durations, changed)?;
         }
         for (i, lane) in self.lanes.iter_mut().enumerate() {
             let ln_n = log_emission.map_or(0.0, |e| e[i]);
@@ -935,6 +912,50 @@ impl Recursion {
         self.l_prev = if vanished { 0.0 } else { l };
         self.t += 1;
         Ok(vanished)
+    }
+
+    /// Before the sums of a step whose windows are set: grows what must
+    /// grow (what can fail, before anything changes: history buffers,
+    /// weight tables, the scratch) and refreshes the weight tables of
+    /// changed durations, or extends them to the windows.
+    fn prepare<T: DurationDistribution>(
+        &mut self,
+        durations: &[T],
+        changed: bool,
+    ) -> Result<(), HsmmError> {
+        let t = self.t;
+        let linear = self.kernel == Kernel::Linear;
+        let (mut longest, mut room) = (self.k, 0);
+        let presize = |x: usize| if t == 0 { PRESIZE.min(x) } else { 0 };
+        for (i, dur) in durations.iter().enumerate() {
+            let what = || format!("step {t}: state {i}");
+            let lane = &mut self.lanes[i];
+            lane.keep = lane.keep.max(self.retain.steps(dur.dmax()));
+            lane.make_room(presize(usize::MAX), what)?;
+            let n = self.window[i];
+            let tab = if changed { 0 } else { lane.tab };
+            let table = presize(lane.keep.saturating_mul(2));
+            if let Some(m) = Lane::table_target(tab, n, dur.dmax()) {
+                let what = || format!("{}: a table of {m} duration weights", what());
+                try_grow(&mut lane.log_w, m, table, what)?;
+                if linear {
+                    try_grow(&mut lane.w, m, table, what)?;
+                }
+            }
+            longest = longest.max(n);
+            room = room.max(table);
+        }
+        try_grow(&mut self.scratch, longest, room, || {
+            format!("step {t}: a sum over {longest} durations")
+        })?;
+        for (lane, dur) in self.lanes.iter_mut().zip(durations) {
+            let n = dur.dmax().min(t + 1);
+            let tab = if changed { 0 } else { lane.tab };
+            if let Some(m) = Lane::table_target(tab, n, dur.dmax()) {
+                lane.tabulate(dur, m, linear, !changed);
+            }
+        }
+        Ok(())
     }
 
     /// Log kernel: `ln alpha_t` (scaled), `l_t`, `h_t`.
