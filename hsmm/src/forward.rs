@@ -3,7 +3,7 @@
 //! ([`forward`], [`forward_rows`]), which is the online [`Filter`] run T times.
 use crate::error::check_row;
 use crate::filter::{Filter, HISTORY_FACTOR, MIN_HISTORY};
-use crate::simd::{dot, dot_at, exp_above_cut, exp_shifted, fill_log, CUT};
+use crate::simd::{dot, dot_at, exp_above_cut, exp_shifted, fill_log, log_sum_exp_of_sums, CUT};
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 use gauss::log_sum_exp;
@@ -539,20 +539,10 @@ impl Lane {
     }
 
     /// `LSE_{d=1..n}(e_{t-d} + ln N^D_d)` (`dur`: this step's distribution).
-    fn log_window<T: DurationDistribution>(
-        &mut self,
-        dur: &T,
-        n: usize,
-        scratch: &mut [f64],
-    ) -> f64 {
-        let scratch = &mut scratch[..n];
+    fn log_window<T: DurationDistribution>(&mut self, dur: &T, n: usize) -> f64 {
         self.log_entries(n);
         self.log_weights(dur, n);
-        let e = &self.off[self.head..self.head + n];
-        for ((s, &e), &lw) in scratch.iter_mut().zip(e).zip(&self.log_w[..n]) {
-            *s = e + lw;
-        }
-        log_sum_exp(scratch)
+        log_sum_exp_of_sums(&self.off[self.head..self.head + n], &self.log_w[..n])
     }
 
     /// `sum_{d=1..n} R_{t-d} W_d` (for `n <= valid`).
@@ -964,7 +954,7 @@ impl Recursion {
         durations: &[T],
     ) -> Result<(bool, f64), HsmmError> {
         for (i, (lane, dur)) in self.lanes.iter_mut().zip(durations).enumerate() {
-            self.log_alpha[i] = lane.q + lane.log_window(dur, self.window[i], &mut self.scratch);
+            self.log_alpha[i] = lane.q + lane.log_window(dur, self.window[i]);
         }
         let l = log_sum_exp(&self.log_alpha);
         self.check(l)?;
@@ -996,7 +986,7 @@ impl Recursion {
                 self.mant[i] = mant;
                 lane.q + lane.scale + lane.wmax + ln_2e
             } else {
-                let la = lane.q + lane.log_window(dur, n, &mut self.scratch);
+                let la = lane.q + lane.log_window(dur, n);
                 if la > f64::NEG_INFINITY && la - lane.q - lane.wmax < lane.scale - STALE_SCALE {
                     lane.rederive(n);
                 }

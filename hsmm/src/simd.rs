@@ -133,6 +133,53 @@ fn packed_log_pdf_body(p: &Packed<'_>, x: &[f64], out: &mut [f64]) {
     }
 }
 
+/// `ln sum_j exp(a_j + b_j)` over the common length, in two passes (the
+/// largest sum, then the exponentials relative to it) of [`DOT_LANES`]
+/// independent lanes, without storing the sums: `-inf` when every sum is
+/// (NaN if one is NaN), `+inf` if one is.
+#[inline(always)]
+fn log_sum_exp_of_sums_body(a: &[f64], b: &[f64]) -> f64 {
+    const LANES: usize = DOT_LANES;
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let full = n / LANES * LANES;
+    let mut top = [f64::NEG_INFINITY; LANES];
+    for (x, y) in a[..full]
+        .chunks_exact(LANES)
+        .zip(b[..full].chunks_exact(LANES))
+    {
+        for l in 0..LANES {
+            let v = x[l] + y[l];
+            // NaN never wins, as with `f64::max`.
+            top[l] = if v > top[l] { v } else { top[l] };
+        }
+    }
+    let tail = a[full..].iter().zip(&b[full..]).map(|(x, y)| x + y);
+    let max = top
+        .iter()
+        .copied()
+        .chain(tail.clone())
+        .fold(f64::NEG_INFINITY, f64::max);
+    if max == f64::NEG_INFINITY {
+        let nan = a.iter().zip(b).any(|(x, y)| (x + y).is_nan());
+        return if nan { f64::NAN } else { f64::NEG_INFINITY };
+    }
+    if max == f64::INFINITY {
+        return f64::INFINITY;
+    }
+    let mut acc = [0.0; LANES];
+    for (x, y) in a[..full]
+        .chunks_exact(LANES)
+        .zip(b[..full].chunks_exact(LANES))
+    {
+        for l in 0..LANES {
+            acc[l] += gauss::exp_nonpositive(x[l] + y[l] - max);
+        }
+    }
+    let rest: f64 = tail.map(|v| gauss::exp_nonpositive(v - max)).sum();
+    max + (acc.iter().sum::<f64>() + rest).ln()
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     /// # Safety
@@ -158,6 +205,13 @@ mod avx2 {
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn packed_log_pdf(p: &super::Packed<'_>, x: &[f64], out: &mut [f64]) {
         super::packed_log_pdf_body(p, x, out)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn log_sum_exp_of_sums(a: &[f64], b: &[f64]) -> f64 {
+        super::log_sum_exp_of_sums_body(a, b)
     }
 
     /// # Safety
@@ -190,6 +244,10 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// `a` and `b` non-negative and finite). O(`at.len()`): the incoming mass
 /// of a sparse transition matrix.
 pub(crate) fn dot_at(a: &[f64], b: &[f64], at: &[usize]) -> f64 {
+    if let &[j] = at {
+        // The one product, plus zeros.
+        return a[j] * b[j];
+    }
     let full = a.len().min(b.len()) / DOT_LANES * DOT_LANES;
     let mut acc = [0.0; DOT_LANES];
     let mut tail = 0.0;
@@ -225,6 +283,17 @@ pub(crate) fn packed_log_pdf(p: &Packed<'_>, x: &[f64], out: &mut [f64]) {
         return unsafe { avx2::packed_log_pdf(p, x, out) };
     }
     packed_log_pdf_body(p, x, out)
+}
+
+/// `ln sum_j exp(a_j + b_j)`: the log-space sum over d of eq. (3)
+/// (entries `a`, log weights `b`).
+pub(crate) fn log_sum_exp_of_sums(a: &[f64], b: &[f64]) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: AVX2 is present.
+        return unsafe { avx2::log_sum_exp_of_sums(a, b) };
+    }
+    log_sum_exp_of_sums_body(a, b)
 }
 
 /// The linear weights from the log ones: `out[j] = exp_above_cut(x[j] -
@@ -301,6 +370,41 @@ mod tests {
             let at: Vec<usize> = (0..b.len()).filter(|&j| b[j] != 0.0).collect();
             prop_assert_eq!(dot_at(&a, &b, &at).to_bits(), dot(&a, &b).to_bits());
         }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// The log-sum-exp of the sums, to rounding, and the same bits in
+        /// both builds.
+        #[test]
+        fn log_sum_exp_of_sums_is_gauss_of_the_sums(
+            ab in proptest::collection::vec((-800.0f64..10.0, -50.0f64..0.0, 0u8..8), 0..70),
+        ) {
+            let minf = |v: f64, k: u8| if k == 0 { f64::NEG_INFINITY } else { v };
+            let a: Vec<f64> = ab.iter().map(|x| minf(x.0, x.2)).collect();
+            let b: Vec<f64> = ab.iter().map(|x| x.1).collect();
+            let sums: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + y).collect();
+            let want = gauss::log_sum_exp(&sums);
+            let got = log_sum_exp_of_sums(&a, &b);
+            prop_assert_eq!(got.to_bits(), log_sum_exp_of_sums_body(&a, &b).to_bits());
+            if want.is_finite() {
+                prop_assert!((got - want).abs() <= 1e-13 * want.abs().max(1.0), "{} vs {}", got, want);
+            } else {
+                prop_assert_eq!(got, want);
+            }
+        }
+    }
+
+    #[test]
+    fn log_sum_exp_of_sums_edge_cases() {
+        let inf = f64::INFINITY;
+        assert_eq!(log_sum_exp_of_sums(&[], &[]), -inf);
+        assert_eq!(log_sum_exp_of_sums(&[-inf; 9], &[0.0; 9]), -inf);
+        assert!(log_sum_exp_of_sums(&[f64::NAN, -inf], &[0.0, 0.0]).is_nan());
+        assert_eq!(log_sum_exp_of_sums(&[inf, 0.0], &[0.0, 0.0]), inf);
+        let v = log_sum_exp_of_sums(&[-1000.0; 10], &[-1.0; 10]);
+        assert!((v - (-1001.0 + 10f64.ln())).abs() < 1e-12);
     }
 
     #[test]
