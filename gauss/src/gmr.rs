@@ -180,20 +180,38 @@ impl Gmr {
         }
         let kc = self.components.len();
         let mut scratch = Scratch::new();
-        let gamma = scratch.get(kc);
+        let (gamma, means) = scratch.get(kc + kc * p).split_at_mut(kc);
         self.responsibilities(u, gamma)?;
+        // Each component's mu~_j(u), once (row-major kc x p).
+        for (c, row) in self.components.iter().zip(means.chunks_exact_mut(p)) {
+            for (r, m) in row.iter_mut().enumerate() {
+                *m = self.cond_mean(c, u, r);
+            }
+        }
         mean.fill(0.0);
-        for (c, &g) in self.components.iter().zip(gamma.iter()) {
-            for (r, m) in mean.iter_mut().enumerate() {
-                *m += g * self.cond_mean(c, u, r);
+        for (&g, row) in gamma.iter().zip(means.chunks_exact(p)) {
+            for (m, &mj) in mean.iter_mut().zip(row) {
+                *m += g * mj;
             }
         }
         cov.fill(0.0);
+        if p == 1 {
+            for ((c, &g), &mj) in self.components.iter().zip(gamma.iter()).zip(&*means) {
+                let d = mj - mean[0];
+                cov[0] += g * (c.cond_cov[0] + d * d);
+            }
+            return Ok(());
+        }
         let mut deviations = Scratch::new();
         let dev = deviations.get(p);
-        for (c, &g) in self.components.iter().zip(gamma.iter()) {
-            for (r, d) in dev.iter_mut().enumerate() {
-                *d = self.cond_mean(c, u, r) - mean[r];
+        for ((c, &g), row) in self
+            .components
+            .iter()
+            .zip(gamma.iter())
+            .zip(means.chunks_exact(p))
+        {
+            for ((d, &mj), &m) in dev.iter_mut().zip(row).zip(&*mean) {
+                *d = mj - m;
             }
             for r in 0..p {
                 for s in 0..p {
