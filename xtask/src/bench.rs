@@ -122,8 +122,8 @@ fn read_result(bench: &Path) -> Result<Row, String> {
 }
 
 /// `adhsmm forward` (K = 9, T = 20 000, 6-D observations) and `adhsmm
-/// retrieve` (T = 10^5, D = 3, nb_deriv = 3): whole process, output to a
-/// pipe, best of 5.
+/// retrieve` (T = 10^5, D = 3, nb_deriv = 3; axes independent, and
+/// coupled): whole process, output to a pipe, best of 5.
 fn cli_timings(root: &Path, cargo: &str) -> Result<Vec<Row>, String> {
     crate::status(Command::new(cargo).current_dir(root).args([
         "build",
@@ -135,6 +135,7 @@ fn cli_timings(root: &Path, cargo: &str) -> Result<Vec<Row>, String> {
     let dir = root.join("target/xtask-bench");
     let (fmodel, obs) = forward_problem(&dir, 9, 20_000)?;
     let (rmodel, states) = crate::write_problem(&dir, 100_000)?;
+    let (cmodel, _) = crate::write_model_problem(&dir, 100_000, true)?;
     let time = |args: &[&std::ffi::OsStr]| -> Result<f64, String> {
         let mut best = f64::INFINITY;
         for _ in 0..5 {
@@ -159,6 +160,13 @@ fn cli_timings(root: &Path, cargo: &str) -> Result<Vec<Row>, String> {
         os("--states"),
         states.as_os_str(),
     ])?;
+    let coupled = time(&[
+        os("retrieve"),
+        os("--model"),
+        cmodel.as_os_str(),
+        os("--states"),
+        states.as_os_str(),
+    ])?;
     let row = |operation: &str, size: f64, s: f64| Row {
         operation: operation.into(),
         variant: "adhsmm".into(),
@@ -166,17 +174,18 @@ fn cli_timings(root: &Path, cargo: &str) -> Result<Vec<Row>, String> {
         median_s: s,
         steps: size,
     };
+    let retrieve_op = "process: adhsmm retrieve D=3, nb_deriv=3, CSV in and out (best of 5)";
     Ok(vec![
         row(
             "process: adhsmm forward K=9, 6-D observations, CSV in and out (best of 5)",
             20_000.0,
             forward,
         ),
-        row(
-            "process: adhsmm retrieve D=3, nb_deriv=3, CSV in and out (best of 5)",
-            100_000.0,
-            retrieve,
-        ),
+        row(retrieve_op, 100_000.0, retrieve),
+        Row {
+            variant: "adhsmm, coupled axes".into(),
+            ..row(retrieve_op, 100_000.0, coupled)
+        },
     ])
 }
 

@@ -37,6 +37,17 @@ pub(crate) fn status(cmd: &mut Command) -> Result<(), String> {
 /// A 3-state model over [x, dx, ddx] in 3 dimensions, and a state file of
 /// `steps` rows cycling through the states.
 pub(crate) fn write_problem(dir: &Path, steps: usize) -> Result<(PathBuf, PathBuf), String> {
+    write_model_problem(dir, steps, false)
+}
+
+/// [`write_problem`]; `coupled`: the axes of each derivative correlated
+/// (covariance 0.002 between different axes), as in fitted models, so that
+/// retrieval cannot split by axis (model file `model_coupled.json`).
+pub(crate) fn write_model_problem(
+    dir: &Path,
+    steps: usize,
+    coupled: bool,
+) -> Result<(PathBuf, PathBuf), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let e: usize = 9;
     let mut emissions = Vec::new();
@@ -52,6 +63,8 @@ pub(crate) fn write_problem(dir: &Path, steps: usize) -> Result<(PathBuf, PathBu
                             0.02 + 0.01 * k as f64
                         } else if i.abs_diff(j) == 3 {
                             0.004
+                        } else if coupled && i / 3 == j / 3 {
+                            0.002
                         } else {
                             0.0
                         };
@@ -73,7 +86,11 @@ pub(crate) fn write_problem(dir: &Path, steps: usize) -> Result<(PathBuf, PathBu
          \"durations\":[{{\"type\":\"lognormal\",\"mu\":3,\"var\":0.1}},{{\"type\":\"lognormal\",\"mu\":3,\"var\":0.1}},{{\"type\":\"lognormal\",\"mu\":3,\"var\":0.1}}]}}",
         emissions.join(",")
     );
-    let mpath = dir.join("model.json");
+    let mpath = dir.join(if coupled {
+        "model_coupled.json"
+    } else {
+        "model.json"
+    });
     std::fs::write(&mpath, model).map_err(|e| e.to_string())?;
     let mut states = String::from("state\n");
     for t in 0..steps {
