@@ -29,9 +29,53 @@ pub(crate) struct BandSpd {
     /// Rows of `R` zeroed since [`Self::reset`] (those below may hold an
     /// earlier problem's numbers).
     zeroed: usize,
+    /// Full interior blocks still being reduced ([`Pipeline`]).
+    pipe: Pipeline,
     /// Tests: every block through the code for any shape.
     #[cfg(test)]
     generic_only: bool,
+    /// Tests: no AVX2 code even where the CPU has it.
+    #[cfg(test)]
+    portable_only: bool,
+}
+
+/// The full interior blocks of [`BandSpd::add_rows`] whose reduction is
+/// not finished: software pipelining of consecutive blocks.
+///
+/// A block at column `c` reflects its column `j` against row `c + j` of `R`
+/// (and entry `c + j` of `Q'b`), and touches no other row of `R`. With
+/// blocks `stride` columns apart, row `c + j` is the previous block's row
+/// `j + stride`: column `j` of a block needs only column `j + stride` of the
+/// block before it (and its own column `j - 1`). So each new block runs its
+/// next `stride` columns while the pending blocks run theirs, interleaved
+/// column by column, oldest first: independent reflections that the CPU
+/// overlaps, where one block alone is a chain of dependent divisions and
+/// square roots. Every entry sees the same operations in the same order as
+/// block after block (the same bits).
+#[derive(Debug, Clone, Default)]
+struct Pipeline {
+    /// Columns between consecutive blocks (0: no pipelining).
+    stride: usize,
+    /// Blocks in flight at most, `ceil((w + 1) / stride)`.
+    depth: usize,
+    /// Per slot: a block's `(w + 1)^2` entries, row-major, then its `w + 1`
+    /// entries of the right-hand side.
+    slots: Vec<f64>,
+    /// The newest block's number, which picks its slot.
+    newest: usize,
+    /// Blocks pending (the newest and those before it).
+    pending: usize,
+    /// First column of the newest block.
+    col: usize,
+}
+
+impl Pipeline {
+    /// Slot values for half-bandwidth `w` and `stride`: `depth` slots.
+    fn len(w: usize, stride: usize) -> Option<usize> {
+        let st = w.checked_add(1)?;
+        st.div_ceil(stride.max(1))
+            .checked_mul(st.checked_mul(st + 1)?)
+    }
 }
 
 /// Equal when the matrices held are (the workspace is not compared).
@@ -62,10 +106,31 @@ impl BandSpd {
         self.generic_only
     }
 
+    /// Whether the AVX2 builds of [`Self::add_rows`] and
+    /// [`Self::invert_backward`] may run: the CPU has AVX2 (and tests did
+    /// not bypass them).
+    #[cfg(target_arch = "x86_64")]
+    fn use_avx2(&self) -> bool {
+        #[cfg(test)]
+        if self.portable_only {
+            return false;
+        }
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+
     /// Starts the QR of an `? x n` matrix whose `R` has half-bandwidth `w`,
-    /// reusing the storage (no allocation once it is large enough).
-    pub(crate) fn reset(&mut self, n: usize, w: usize) {
+    /// reusing the storage (no allocation once it is large enough), where
+    /// the full blocks mostly come `stride` columns apart (retrieval: `D`;
+    /// any value gives the same result).
+    pub(crate) fn reset(&mut self, n: usize, w: usize, stride: usize) {
         (self.n, self.w, self.base, self.end, self.zeroed) = (n, w, 0, 0, 0);
+        let stride = stride.clamp(1, w + 1);
+        let st = w + 1;
+        self.pipe.stride = stride;
+        self.pipe.depth = st.div_ceil(stride);
+        self.pipe.pending = 0;
+        self.pipe.slots.clear();
+        self.pipe.slots.resize(self.pipe.depth * st * (st + 1), 0.0);
         // The rows of R are zeroed as the window reaches them (`zero_rows`).
         let len = n * (w + 1);
         if self.data.len() >= len {
@@ -93,6 +158,8 @@ impl BandSpd {
         let st = w.checked_add(1)?;
         for (v, need) in [
             (&mut self.data, n.checked_mul(st)?),
+            // Any stride.
+            (&mut self.pipe.slots, Pipeline::len(w, 1)?),
             (&mut self.new, st.checked_mul(st + 1)?),
             (&mut self.scratch, st.checked_mul(2)?),
         ] {
@@ -108,6 +175,21 @@ impl BandSpd {
             0.0
         } else {
             self.data[i * (self.w + 1) + j - i]
+        }
+    }
+
+    /// `scale` times the diagonal block of rows and columns `i .. i + d` of
+    /// the matrix held, `d x d` row-major into `out` (the entries of
+    /// [`Self::get`]; the block must lie within the matrix and the band).
+    pub(crate) fn scaled_block(&self, i: usize, d: usize, scale: f64, out: &mut [f64]) {
+        debug_assert!(i + d <= self.n && d <= self.w + 1 && out.len() == d * d);
+        let st = self.w + 1;
+        let rows = &self.data[i * st..(i + d) * st];
+        for p in 0..d {
+            for q in 0..d {
+                let (a, b) = if p <= q { (p, q) } else { (q, p) };
+                out[p * d + q] = scale * rows[a * st + b - a];
+            }
         }
     }
 
@@ -132,49 +214,115 @@ impl BandSpd {
         b: &[f64],
         y: &mut [f64],
     ) -> Result<(), NotPositiveDefinite> {
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2() {
+            // SAFETY: the CPU has AVX2.
+            return unsafe {
+                avx2(
+                    #[inline(always)]
+                    || self.add_rows_body(col, a, b, y),
+                )
+            };
+        }
+        self.add_rows_body(col, a, b, y)
+    }
+
+    /// The body of [`Self::add_rows`].
+    #[inline(always)]
+    fn add_rows_body(
+        &mut self,
+        col: usize,
+        a: &[f64],
+        b: &[f64],
+        y: &mut [f64],
+    ) -> Result<(), NotPositiveDefinite> {
         let (w, k) = (self.w, b.len());
         let width = a.len() / k.max(1);
         debug_assert!(col >= self.base && k <= w + 1 && width <= w + 1);
         debug_assert!(a.len() == k * width && col + width <= self.n && y.len() == self.n);
         debug_assert!((0..k).all(|r| a[r * width..][..r.min(width)].iter().all(|&v| v == 0.0)));
-        self.emit(col, y)?;
-        self.end = self.end.max(col + width);
-        self.zero_rows(self.end);
         // The interior of a retrieval: a full square block reaching exactly
         // the window's end. The same arithmetic, in the same order, with the
         // sizes known to the compiler for the small bandwidths of D <= 3.
-        let full = k == w + 1 && width == w + 1 && self.end == col + width;
+        let full = k == w + 1 && width == w + 1 && self.end <= col + width;
+        if !(full && col == self.pipe.col + self.pipe.stride) {
+            self.flush(y);
+        }
+        self.emit(col, y)?;
+        self.end = self.end.max(col + width);
+        self.zero_rows(self.end);
         match (w, full && !self.generic_only()) {
-            (2, true) => self.reduce_full::<3>(col, a, b, y),
-            (3, true) => self.reduce_full::<4>(col, a, b, y),
-            (5, true) => self.reduce_full::<6>(col, a, b, y),
-            (8, true) => self.reduce_full::<9>(col, a, b, y),
+            (2, true) => self.pipelined::<3>(col, a, b, y),
+            (3, true) => self.pipelined::<4>(col, a, b, y),
+            (5, true) => self.pipelined::<6>(col, a, b, y),
+            (8, true) => self.pipelined::<9>(col, a, b, y),
             _ => self.reduce(col, a, b, y),
         }
         Ok(())
     }
 
-    /// [`Self::reduce`] for a full block, `k = width = ext = ST = w + 1`,
-    /// on the stack with sizes known to the compiler: the same arithmetic
-    /// in the same order (the same bits).
+    /// [`Self::reduce`] for a full block at `col`, `k = width = ext = ST =
+    /// w + 1`, with sizes known to the compiler, pipelined ([`Pipeline`]):
+    /// the block enters a slot and runs its first `stride` columns, each
+    /// pending block its next `stride`. The caller has flushed the pipeline
+    /// unless the block is `stride` columns after the newest.
     #[inline(always)]
-    fn reduce_full<const ST: usize>(&mut self, col: usize, a: &[f64], b: &[f64], y: &mut [f64]) {
+    fn pipelined<const ST: usize>(&mut self, col: usize, a: &[f64], b: &[f64], y: &mut [f64]) {
         debug_assert!(self.w + 1 == ST && ST <= 9 && a.len() == ST * ST && b.len() == ST);
-        let mut rows = [[0.0f64; ST]; ST];
-        for (row, a) in rows.iter_mut().zip(a.chunks_exact(ST)) {
-            row.copy_from_slice(a);
+        let pipe = &mut self.pipe;
+        let (stride, depth) = (pipe.stride, pipe.depth);
+        pipe.newest = if pipe.pending == 0 {
+            0
+        } else {
+            pipe.newest + 1
+        };
+        pipe.pending += 1;
+        pipe.col = col;
+        let h = ST * (ST + 1);
+        let slot = &mut pipe.slots[(pipe.newest % depth) * h..][..h];
+        slot[..ST * ST].copy_from_slice(a);
+        slot[ST * ST..].copy_from_slice(b);
+        for k in 0..stride {
+            // Oldest first: age `g` runs its column `g * stride + k`.
+            for g in (0..pipe.pending).rev() {
+                let slot = &mut pipe.slots[((pipe.newest - g) % depth) * h..][..h];
+                let c = col - g * stride;
+                let (window, y) = (&mut self.data[c * ST..(c + ST) * ST], &mut y[c..c + ST]);
+                reduce_column_at::<ST>(g * stride + k, slot, window, y);
+            }
         }
-        let mut bn = [0.0f64; ST];
-        bn.copy_from_slice(&b[..ST]);
-        let window = &mut self.data[col * ST..(col + ST) * ST];
-        let y = &mut y[col..col + ST];
-        // Column by column, each with its sizes known (J beyond ST: no-op).
-        macro_rules! columns {
-            ($($j:literal)*) => {
-                $(reduce_column::<ST, $j>(&mut rows, &mut bn, window, y);)*
-            };
+        // The oldest is done once its last column has run.
+        if pipe.pending * stride >= ST {
+            pipe.pending -= 1;
         }
-        columns!(0 1 2 3 4 5 6 7 8);
+    }
+
+    /// Finishes the reduction of the pending blocks ([`Pipeline`]), oldest
+    /// first.
+    fn flush(&mut self, y: &mut [f64]) {
+        match self.w {
+            2 => self.flush_sized::<3>(y),
+            3 => self.flush_sized::<4>(y),
+            5 => self.flush_sized::<6>(y),
+            8 => self.flush_sized::<9>(y),
+            _ => debug_assert_eq!(self.pipe.pending, 0),
+        }
+    }
+
+    /// [`Self::flush`], `ST = w + 1`.
+    #[inline(always)]
+    fn flush_sized<const ST: usize>(&mut self, y: &mut [f64]) {
+        let pipe = &mut self.pipe;
+        let (stride, h) = (pipe.stride, ST * (ST + 1));
+        for g in (0..pipe.pending).rev() {
+            let slot = &mut pipe.slots[((pipe.newest - g) % pipe.depth) * h..][..h];
+            let c = pipe.col - g * stride;
+            let (window, y) = (&mut self.data[c * ST..(c + ST) * ST], &mut y[c..c + ST]);
+            for j in (g + 1) * stride..ST {
+                reduce_column_at::<ST>(j, slot, window, y);
+            }
+        }
+        pipe.pending = 0;
     }
 
     /// The Householder reduction of [`Self::add_rows`], any block shape.
@@ -244,6 +392,7 @@ impl BandSpd {
     /// # Errors
     /// As [`Self::add_rows`].
     pub(crate) fn finish(&mut self, y: &mut [f64]) -> Result<(), NotPositiveDefinite> {
+        self.flush(y);
         self.emit(self.n, y)
     }
 
@@ -286,8 +435,24 @@ impl BandSpd {
     pub(crate) fn invert_backward(
         &mut self,
         y: &mut [f64],
-        mut done: impl FnMut(usize, &Self, &[f64]),
+        done: impl FnMut(usize, &Self, &[f64]),
     ) {
+        #[cfg(target_arch = "x86_64")]
+        if self.use_avx2() {
+            // SAFETY: the CPU has AVX2.
+            return unsafe {
+                avx2(
+                    #[inline(always)]
+                    || self.invert_backward_body(y, done),
+                )
+            };
+        }
+        self.invert_backward_body(y, done)
+    }
+
+    /// The body of [`Self::invert_backward`].
+    #[inline(always)]
+    fn invert_backward_body(&mut self, y: &mut [f64], mut done: impl FnMut(usize, &Self, &[f64])) {
         let (n, w) = (self.n, self.w);
         let st = w + 1;
         debug_assert_eq!(y.len(), n);
@@ -342,25 +507,61 @@ impl BandSpd {
     }
 }
 
-/// Column `J` of [`BandSpd::reduce_full`]: the reflection mapping
-/// `[R(J, J); column J of the block]` to `[beta; 0]` (see
+/// `f()` compiled for AVX2 (with the bodies it inlines): the same
+/// operations in the same order (Rust never fuses a multiply and an add),
+/// so the same bits, in wider registers.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
+    f()
+}
+
+/// [`reduce_column`] for a column `j` known at run time (`j < ST`).
+#[inline(always)]
+fn reduce_column_at<const ST: usize>(
+    j: usize,
+    slot: &mut [f64],
+    window: &mut [f64],
+    y: &mut [f64],
+) {
+    match j {
+        0 => reduce_column::<ST, 0>(slot, window, y),
+        1 => reduce_column::<ST, 1>(slot, window, y),
+        2 => reduce_column::<ST, 2>(slot, window, y),
+        3 => reduce_column::<ST, 3>(slot, window, y),
+        4 => reduce_column::<ST, 4>(slot, window, y),
+        5 => reduce_column::<ST, 5>(slot, window, y),
+        6 => reduce_column::<ST, 6>(slot, window, y),
+        7 => reduce_column::<ST, 7>(slot, window, y),
+        8 => reduce_column::<ST, 8>(slot, window, y),
+        // Past the block (ST <= 9).
+        _ => {}
+    }
+}
+
+/// Column `J` of a full block ([`BandSpd::pipelined`]): the reflection
+/// mapping `[R(J, J); column J of the block]` to `[beta; 0]` (see
 /// [`BandSpd::reduce`]), applied to the columns right of it, to the
 /// window's rows of `R` and to the right-hand sides. Rows `0 ..= J` of the
-/// block are the only nonzero ones in column `J` and beyond.
+/// block are the only nonzero ones in column `J` and beyond. `slot`: the
+/// block's `ST x ST` entries, row-major, then its `ST` right-hand sides.
 #[inline(always)]
 fn reduce_column<const ST: usize, const J: usize>(
-    rows: &mut [[f64; ST]; ST],
-    bn: &mut [f64; ST],
+    slot: &mut [f64],
     window: &mut [f64],
     y: &mut [f64],
 ) {
     if J >= ST {
         return;
     }
-    let rows = &mut rows[..=J];
+    let (rows, bn) = slot.split_at_mut(ST * ST);
+    let rows = &mut rows[..(J + 1) * ST];
     let mut v = [0.0f64; ST];
     let v = &mut v[..=J];
-    for (vr, row) in v.iter_mut().zip(rows.iter()) {
+    for (vr, row) in v.iter_mut().zip(rows.chunks_exact(ST)) {
         *vr = row[J];
     }
     let amax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
@@ -382,7 +583,7 @@ fn reduce_column<const ST: usize, const J: usize>(
     let mut g = [0.0f64; ST];
     let g = &mut g[J + 1..];
     g.copy_from_slice(&top[1..]);
-    for (vr, row) in v.iter().zip(rows.iter()) {
+    for (vr, row) in v.iter().zip(rows.chunks_exact(ST)) {
         for (gc, x) in g.iter_mut().zip(&row[J + 1..]) {
             *gc += vr * x;
         }
@@ -392,7 +593,7 @@ fn reduce_column<const ST: usize, const J: usize>(
         *x -= gc;
     }
     let mut gb = y[J];
-    for ((vr, row), br) in v.iter().zip(rows.iter_mut()).zip(bn.iter()) {
+    for ((vr, row), br) in v.iter().zip(rows.chunks_exact_mut(ST)).zip(bn.iter()) {
         for (x, gc) in row[J + 1..].iter_mut().zip(g.iter()) {
             *x -= vr * gc;
         }
@@ -428,7 +629,7 @@ mod tests {
             let mut it = vals.iter().cycle();
             let (mut m, mut rhs) = (DMatrix::zeros(0, n), DVector::zeros(0));
             let mut band = BandSpd::default();
-            band.reset(n, w);
+            band.reset(n, w, step);
             let mut y = vec![0.0; n];
             for col in (0..n).step_by(step) {
                 let width = (w + 1).min(n - col);
@@ -489,6 +690,7 @@ mod tests {
             w in prop::sample::select(vec![2usize, 3, 5, 8]),
             steps in 1usize..12,
             vals in proptest::collection::vec(-1.0f64..1.0, 90),
+            declared in 1usize..10,
         ) {
             // Retrieval's shape: a full (w+1)-square block every `d` columns.
             let d = if w == 8 || w == 5 { 3 } else { w.min(2) };
@@ -507,10 +709,11 @@ mod tests {
                     (a, (0..st).map(|_| *it.next().unwrap()).collect())
                 })
                 .collect();
-            let run = |generic_only: bool| {
+            let run = |generic_only: bool, portable_only: bool, stride: usize| {
                 let mut band = BandSpd::default();
-                band.reset(n, w);
+                band.reset(n, w, stride);
                 band.generic_only = generic_only;
+                band.portable_only = portable_only;
                 let mut y = vec![0.0; n];
                 for (t, (a, b)) in blocks.iter().enumerate() {
                     band.add_rows(t * d, a, b, &mut y).unwrap();
@@ -521,7 +724,13 @@ mod tests {
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 (bits(&r), bits(&band.data), bits(&y))
             };
-            prop_assert_eq!(run(false), run(true));
+            let fixed = run(false, false, d);
+            prop_assert_eq!(&fixed, &run(true, false, d));
+            prop_assert_eq!(&fixed, &run(false, true, d));
+            prop_assert_eq!(&fixed, &run(true, true, d));
+            // Pipelined for another stride than the blocks': flushed at
+            // every block, the same bits.
+            prop_assert_eq!(&fixed, &run(false, false, declared));
         }
     }
 
@@ -529,7 +738,7 @@ mod tests {
     fn rank_deficiency_is_reported() {
         // Column 1 is never reached by a row.
         let mut band = BandSpd::default();
-        band.reset(3, 1);
+        band.reset(3, 1, 1);
         let mut y = [0.0; 3];
         band.add_rows(0, &[1.0], &[1.0], &mut y).unwrap();
         assert_eq!(

@@ -474,7 +474,7 @@ mod tests {
             let mut per_axis = Vec::new();
             for p in 0..d {
                 let mut band = BandSpd::default();
-                band.reset(len, nb - 1);
+                band.reset(len, nb - 1, 1);
                 let mut yp = vec![0.0; len];
                 let mut res = rows
                     .iter()

@@ -90,24 +90,17 @@ impl Phi {
         })
     }
 
-    /// `zeta_t = (Phi x)_t` for `t < len`, where `x` holds `len` positions of
-    /// `D` values; the derivatives not defined at the end are set to 0.
-    /// `out` gets `E` values. Sizes are the caller's duty (crate-internal).
-    pub(crate) fn apply_step(&self, x: &[f64], len: usize, t: usize, out: &mut [f64]) {
+    /// `zeta_t = (Phi x)_t` for every `t < len`, where `x` holds `len`
+    /// positions of `D` values; the derivatives not defined at the end are
+    /// set to 0. `out` gets `len` rows of `E` values. Sizes are the caller's
+    /// duty (crate-internal).
+    pub(crate) fn apply_rows(&self, x: &[f64], len: usize, out: &mut [f64]) {
         // The common sizes with their loops known to the compiler.
         match (self.d, self.nb_deriv.get()) {
-            (3, 3) => self.apply_step_sized(x, len, t, out, 3, 3),
-            (3, 2) => self.apply_step_sized(x, len, t, out, 3, 2),
-            (2, 3) => self.apply_step_sized(x, len, t, out, 2, 3),
-            (2, 2) => self.apply_step_sized(x, len, t, out, 2, 2),
-            (d, nb) => self.apply_step_sized(x, len, t, out, d, nb),
-        }
-    }
-
-    /// [`Self::apply_step`] for every `t < len`: `out` gets `len` rows of `E`.
-    pub(crate) fn apply_rows(&self, x: &[f64], len: usize, out: &mut [f64]) {
-        match (self.d, self.nb_deriv.get()) {
             (3, 3) => self.apply_rows_sized(x, len, out, 3, 3),
+            (3, 2) => self.apply_rows_sized(x, len, out, 3, 2),
+            (2, 3) => self.apply_rows_sized(x, len, out, 2, 3),
+            (2, 2) => self.apply_rows_sized(x, len, out, 2, 2),
             (d, nb) => self.apply_rows_sized(x, len, out, d, nb),
         }
     }

@@ -251,7 +251,7 @@ impl Retriever {
         // R of the whitened T*Phi (R'R = Phi' W Phi) and Q' T*mu_s, step by
         // step over a sliding window (footnote 5).
         let band = &mut out.band;
-        band.reset(n, w);
+        band.reset(n, w, d);
         out.x.clear();
         out.x.resize(n, 0.0);
         let rank = |e: NotPositiveDefinite| not_positive_definite(e.row, d);
@@ -261,25 +261,22 @@ impl Retriever {
                 .map_err(rank)?;
         }
         band.finish(&mut out.x).map_err(rank)?;
-        // Back substitution, selected inversion and the per-step outputs in
-        // one backward pass: step t is final once row t*D is done.
+        // Back substitution, selected inversion and the position
+        // covariances in one backward pass: step t is final once row t*D is
+        // done.
+        out.sigma_x.clear();
+        out.sigma_x.resize(len * d * d, 0.0);
+        let sigma_x = &mut out.sigma_x;
+        band.invert_backward(&mut out.x, |i, z, _| {
+            if i % d == 0 {
+                let t = i / d;
+                z.scaled_block(i, d, scale, &mut sigma_x[t * d * d..(t + 1) * d * d]);
+            }
+        });
         let e = self.phi.emission_dim();
         out.zeta.clear();
         out.zeta.resize(len * e, 0.0);
-        out.sigma_x.clear();
-        out.sigma_x.resize(len * d * d, 0.0);
-        let (zeta, sigma_x, phi) = (&mut out.zeta, &mut out.sigma_x, &self.phi);
-        band.invert_backward(&mut out.x, |i, z, x| {
-            if i % d == 0 {
-                let t = i / d;
-                phi.apply_step(x, len, t, &mut zeta[t * e..(t + 1) * e]);
-                for p in 0..d {
-                    for q in 0..d {
-                        sigma_x[(t * d + p) * d + q] = scale * z.get(i + p, i + q);
-                    }
-                }
-            }
-        });
+        self.phi.apply_rows(&out.x, len, &mut out.zeta);
         Ok(())
     }
 
