@@ -61,7 +61,8 @@ struct Pipeline {
     /// Per slot: a block's `(w + 1)^2` entries, row-major, then its `w + 1`
     /// entries of the right-hand side.
     slots: Vec<f64>,
-    /// The newest block's number, which picks its slot.
+    /// The newest block's slot (`0 .. depth`; the one before it is the
+    /// slot before, cyclically).
     newest: usize,
     /// Blocks pending (the newest and those before it).
     pending: usize,
@@ -70,6 +71,16 @@ struct Pipeline {
 }
 
 impl Pipeline {
+    /// The slot of the block `age` blocks older than the newest
+    /// (`age < depth`).
+    fn slot(&self, age: usize) -> usize {
+        if age <= self.newest {
+            self.newest - age
+        } else {
+            self.newest + self.depth - age
+        }
+    }
+
     /// Slot values for half-bandwidth `w` and `stride`: `depth` slots.
     fn len(w: usize, stride: usize) -> Option<usize> {
         let st = w.checked_add(1)?;
@@ -128,7 +139,7 @@ impl BandSpd {
         let st = w + 1;
         self.pipe.stride = stride;
         self.pipe.depth = st.div_ceil(stride);
-        self.pipe.pending = 0;
+        (self.pipe.pending, self.pipe.newest) = (0, 0);
         self.pipe.slots.clear();
         self.pipe.slots.resize(self.pipe.depth * st * (st + 1), 0.0);
         // The rows of R are zeroed as the window reaches them (`zero_rows`).
@@ -182,13 +193,23 @@ impl BandSpd {
     /// the matrix held, `d x d` row-major into `out` (the entries of
     /// [`Self::get`]; the block must lie within the matrix and the band).
     pub(crate) fn scaled_block(&self, i: usize, d: usize, scale: f64, out: &mut [f64]) {
+        match d {
+            2 => self.scaled_block_sized(i, 2, scale, out),
+            3 => self.scaled_block_sized(i, 3, scale, out),
+            _ => self.scaled_block_sized(i, d, scale, out),
+        }
+    }
+
+    /// [`Self::scaled_block`], with `d` known to the compiler when inlined.
+    #[inline(always)]
+    fn scaled_block_sized(&self, i: usize, d: usize, scale: f64, out: &mut [f64]) {
         debug_assert!(i + d <= self.n && d <= self.w + 1 && out.len() == d * d);
         let st = self.w + 1;
         let rows = &self.data[i * st..(i + d) * st];
         for p in 0..d {
-            for q in 0..d {
-                let (a, b) = if p <= q { (p, q) } else { (q, p) };
-                out[p * d + q] = scale * rows[a * st + b - a];
+            for q in p..d {
+                let v = scale * rows[p * st + q - p];
+                (out[p * d + q], out[q * d + p]) = (v, v);
             }
         }
     }
@@ -271,21 +292,22 @@ impl BandSpd {
         debug_assert!(self.w + 1 == ST && ST <= 9 && a.len() == ST * ST && b.len() == ST);
         let pipe = &mut self.pipe;
         let (stride, depth) = (pipe.stride, pipe.depth);
-        pipe.newest = if pipe.pending == 0 {
-            0
-        } else {
+        pipe.newest = if pipe.newest + 1 < depth {
             pipe.newest + 1
+        } else {
+            0
         };
         pipe.pending += 1;
         pipe.col = col;
         let h = ST * (ST + 1);
-        let slot = &mut pipe.slots[(pipe.newest % depth) * h..][..h];
+        let slot = &mut pipe.slots[pipe.newest * h..][..h];
         slot[..ST * ST].copy_from_slice(a);
         slot[ST * ST..].copy_from_slice(b);
         for k in 0..stride {
             // Oldest first: age `g` runs its column `g * stride + k`.
             for g in (0..pipe.pending).rev() {
-                let slot = &mut pipe.slots[((pipe.newest - g) % depth) * h..][..h];
+                let at = pipe.slot(g) * h;
+                let slot = &mut pipe.slots[at..at + h];
                 let c = col - g * stride;
                 let (window, y) = (&mut self.data[c * ST..(c + ST) * ST], &mut y[c..c + ST]);
                 reduce_column_at::<ST>(g * stride + k, slot, window, y);
@@ -315,7 +337,8 @@ impl BandSpd {
         let pipe = &mut self.pipe;
         let (stride, h) = (pipe.stride, ST * (ST + 1));
         for g in (0..pipe.pending).rev() {
-            let slot = &mut pipe.slots[((pipe.newest - g) % pipe.depth) * h..][..h];
+            let at = pipe.slot(g) * h;
+            let slot = &mut pipe.slots[at..at + h];
             let c = pipe.col - g * stride;
             let (window, y) = (&mut self.data[c * ST..(c + ST) * ST], &mut y[c..c + ST]);
             for j in (g + 1) * stride..ST {
@@ -409,6 +432,7 @@ impl BandSpd {
     /// Makes rows `base .. upto` of `R` final: diagonal made positive (a row
     /// sign flip, with its entry of `Q'b`, is orthogonal; `R'` is then the
     /// Cholesky factor of `A`), and checked.
+    #[inline(always)]
     fn emit(&mut self, upto: usize, y: &mut [f64]) -> Result<(), NotPositiveDefinite> {
         self.zero_rows(upto);
         let (base, st) = (self.base, self.w + 1);
