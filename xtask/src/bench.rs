@@ -135,7 +135,7 @@ fn cli_timings(root: &Path, cargo: &str) -> Result<Vec<Row>, String> {
     let dir = root.join("target/xtask-bench");
     let (fmodel, obs) = forward_problem(&dir, 9, 20_000)?;
     let (rmodel, states) = crate::write_problem(&dir, 100_000)?;
-    let (cmodel, _) = crate::write_model_problem(&dir, 100_000, true)?;
+    let cmodel = crate::write_model(&dir, true)?;
     let time = |args: &[&std::ffi::OsStr]| -> Result<f64, String> {
         let mut best = f64::INFINITY;
         for _ in 0..5 {

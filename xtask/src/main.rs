@@ -37,17 +37,14 @@ pub(crate) fn status(cmd: &mut Command) -> Result<(), String> {
 /// A 3-state model over [x, dx, ddx] in 3 dimensions, and a state file of
 /// `steps` rows cycling through the states.
 pub(crate) fn write_problem(dir: &Path, steps: usize) -> Result<(PathBuf, PathBuf), String> {
-    write_model_problem(dir, steps, false)
+    let model = write_model(dir, false)?;
+    Ok((model, write_states(dir, steps)?))
 }
 
-/// [`write_problem`]; `coupled`: the axes of each derivative correlated
-/// (covariance 0.002 between different axes), as in fitted models, so that
-/// retrieval cannot split by axis (model file `model_coupled.json`).
-pub(crate) fn write_model_problem(
-    dir: &Path,
-    steps: usize,
-    coupled: bool,
-) -> Result<(PathBuf, PathBuf), String> {
+/// The model of [`write_problem`]; `coupled`: the axes of each derivative
+/// correlated (covariance 0.002 between different axes), as in fitted
+/// models, so that retrieval cannot split by axis (`model_coupled.json`).
+pub(crate) fn write_model(dir: &Path, coupled: bool) -> Result<PathBuf, String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let e: usize = 9;
     let mut emissions = Vec::new();
@@ -92,13 +89,19 @@ pub(crate) fn write_model_problem(
         "model.json"
     });
     std::fs::write(&mpath, model).map_err(|e| e.to_string())?;
+    Ok(mpath)
+}
+
+/// The state file of [`write_problem`]: `steps` rows cycling through the
+/// three states, 20 steps each.
+fn write_states(dir: &Path, steps: usize) -> Result<PathBuf, String> {
     let mut states = String::from("state\n");
     for t in 0..steps {
         let _ = writeln!(states, "{}", (t / 20) % 3);
     }
     let spath = dir.join(format!("states_{steps}.csv"));
     std::fs::write(&spath, states).map_err(|e| e.to_string())?;
-    Ok((mpath, spath))
+    Ok(spath)
 }
 
 fn scaling(root: &Path, cargo: &str) -> Result<(), String> {

@@ -633,7 +633,7 @@ fn initial_labels(
             .map(|o| (0..o.len()).map(|t| t * k / o.len()).collect())
             .collect(),
         Topology::LeftRight if r == 1 => {
-            let scale = inverse_variances(all);
+            let scale = inverse_sds(all);
             obs.iter()
                 .map(|o| binary_segmentation(o, k, &scale))
                 .collect()
@@ -652,29 +652,22 @@ fn initial_labels(
     })
 }
 
-/// `1 / variance` of each coordinate over all observations (1 where a
-/// coordinate is constant), so that [`binary_segmentation`] weighs
-/// positions and velocities alike whatever their units.
-fn inverse_variances(all: &[&[f64]]) -> Vec<f64> {
+/// `1 / sd` of each coordinate over all observations (the data's variance
+/// of [`gauss::gmm::variance_scale`], with its fallback for constant
+/// coordinates), so that [`binary_segmentation`] weighs positions and
+/// velocities alike whatever their units.
+fn inverse_sds(all: &[&[f64]]) -> Vec<f64> {
     let dim = all.first().map_or(0, |x| x.len());
-    let n = all.len().max(1) as f64;
-    (0..dim)
-        .map(|j| {
-            let mean = all.iter().map(|x| x[j]).sum::<f64>() / n;
-            let var = all.iter().map(|x| (x[j] - mean).powi(2)).sum::<f64>() / n;
-            if var > 0.0 && var.is_finite() {
-                1.0 / var
-            } else {
-                1.0
-            }
-        })
+    gauss::gmm::variance_scale(all, dim)
+        .into_iter()
+        .map(|v| 1.0 / v.sqrt())
         .collect()
 }
 
 /// A left-right segmentation of one recording into `k` segments by
 /// top-down binary segmentation: starting from the whole recording, `k - 1`
 /// times the segment and split point that most reduce the sum of squared
-/// deviations from the segments' means (coordinates weighted by `scale`)
+/// deviations from the segments' means (coordinates times `scale`)
 /// are split. Each split is found by one scan with prefix sums, so the
 /// whole costs O(k T D). A start that follows the recording's changes
 /// rather than the clock; K equal segments where the recording has fewer
@@ -691,7 +684,7 @@ fn binary_segmentation(o: &[Vec<f64>], k: usize, scale: &[f64]) -> Vec<usize> {
     for (t, x) in o.iter().enumerate() {
         let mut sq = 0.0;
         for j in 0..dim {
-            let v = x[j] * scale[j].sqrt();
+            let v = x[j] * scale[j];
             s1[(t + 1) * dim + j] = s1[t * dim + j] + v;
             sq += v * v;
         }
@@ -924,7 +917,7 @@ mod tests {
             }
             let all: Vec<&[f64]> = o.iter().map(Vec::as_slice).collect();
             let k = segments.len();
-            prop_assert_eq!(binary_segmentation(&o, k, &inverse_variances(&all)), want);
+            prop_assert_eq!(binary_segmentation(&o, k, &inverse_sds(&all)), want);
         }
 
         #[test]
@@ -934,7 +927,7 @@ mod tests {
         ) {
             let o: Vec<Vec<f64>> = xs.iter().map(|&x| vec![x]).collect();
             let all: Vec<&[f64]> = o.iter().map(Vec::as_slice).collect();
-            let path = binary_segmentation(&o, k, &inverse_variances(&all));
+            let path = binary_segmentation(&o, k, &inverse_sds(&all));
             prop_assert_eq!(path.len(), o.len());
             prop_assert_eq!(path[0], 0);
             if o.len() >= k {
