@@ -76,9 +76,7 @@ pub fn run(
 ) -> Result<(), CliError> {
     let h = compute(model, observations, inputs, steps)?;
     out.header((0..model.num_states()).map(|i| format!("h{i}")))?;
-    for row in h.rows() {
-        out.row(row)?;
-    }
+    out.rows(h.len(), |t, values| values.extend_from_slice(h.row(t)))?;
     Ok(())
 }
 

@@ -1,6 +1,6 @@
 //! CSV on standard output: header first, numbers at full precision.
 
-use csv_table::push_number;
+use csv_table::{push_number, push_row};
 use std::fmt::Write as _;
 use std::io::Write;
 
@@ -34,14 +34,19 @@ impl<'a> Csv<'a> {
 
     pub fn row(&mut self, values: &[f64]) -> std::io::Result<()> {
         self.line.clear();
-        for (i, x) in values.iter().enumerate() {
-            if i > 0 {
-                self.line.push(',');
-            }
-            push_number(&mut self.line, *x);
-        }
-        self.line.push('\n');
+        push_row(&mut self.line, values);
         self.w.write_all(self.line.as_bytes())
+    }
+
+    /// Rows `0..n`, the values of row `t` put by `row(t, values)`: the
+    /// lines [`Csv::row`] writes, formatted by several threads when there
+    /// are many ([`csv_table::write_rows`]).
+    pub fn rows(
+        &mut self,
+        n: usize,
+        row: impl Fn(usize, &mut Vec<f64>) + Sync,
+    ) -> std::io::Result<()> {
+        csv_table::write_rows(&mut *self.w, n, row)
     }
 
     pub fn row_mixed(&mut self, cells: &[Cell]) -> std::io::Result<()> {

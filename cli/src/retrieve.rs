@@ -73,15 +73,12 @@ pub fn write(
     out.header(names)?;
     let zeta = traj.zeta_hat();
     let cov = traj.position_covariances();
-    let mut row = Vec::with_capacity(1 + e + d * d);
-    for t in 0..traj.len() {
-        row.clear();
+    out.rows(traj.len(), |t, row| {
         if let Some((_, values)) = lead {
             row.push(values.get(t).copied().unwrap_or(0) as f64);
         }
         row.extend_from_slice(&zeta[t * e..(t + 1) * e]);
         row.extend_from_slice(&cov[t * d * d..(t + 1) * d * d]);
-        out.row(&row)?;
-    }
+    })?;
     Ok(())
 }

@@ -72,23 +72,50 @@ pub fn push_number(line: &mut String, x: f64) {
         line.push_str(if x.is_sign_negative() { "-0.0" } else { "0.0" });
         return;
     }
+    // 1e-5 <= |x| < 1e-4: zmij's `0.0000d1d2..dn` is `{:?}`'s `d1.d2..dne-5`.
+    if (1e-5..1e-4).contains(&abs) && !may_tie(x) {
+        let mut zb = zmij::Buffer::new();
+        let text = zb.format_finite(x);
+        let unsigned = text.strip_prefix('-').unwrap_or(text);
+        if let Some(digits) = unsigned.strip_prefix("0.0000") {
+            if let (Some(lead), Some(rest)) = (digits.get(..1), digits.get(1..)) {
+                if lead != "0" {
+                    if x < 0.0 {
+                        line.push('-');
+                    }
+                    line.push_str(lead);
+                    if !rest.is_empty() {
+                        line.push('.');
+                        line.push_str(rest);
+                    }
+                    line.push_str("e-5");
+                    return;
+                }
+            }
+        }
+    }
     // zmij's exponent notation (`1.5e-07`, `1e+16`) is `{:?}`'s but for the
     // exponent's sign and leading zeros.
     if abs.is_finite() && !may_tie(x) {
         let mut zb = zmij::Buffer::new();
-        if let Some((mantissa, exp)) = zb.format_finite(x).split_once('e') {
-            line.push_str(mantissa);
+        let text = zb.format_finite(x);
+        // The exponent is the last few bytes: searched from the end.
+        if let Some(p) = text.bytes().rposition(|b| b == b'e') {
+            line.push_str(&text[..p]);
             line.push('e');
-            let (neg, digits) = match exp.as_bytes().first() {
-                Some(b'-') => (true, &exp[1..]),
-                Some(b'+') => (false, &exp[1..]),
-                _ => (false, exp),
-            };
-            if neg {
-                line.push('-');
+            let mut at = p + 1;
+            match text.as_bytes().get(at) {
+                Some(b'-') => {
+                    line.push('-');
+                    at += 1;
+                }
+                Some(b'+') => at += 1,
+                _ => {}
             }
-            let digits = digits.trim_start_matches('0');
-            line.push_str(if digits.is_empty() { "0" } else { digits });
+            while text.as_bytes().get(at) == Some(&b'0') {
+                at += 1;
+            }
+            line.push_str(if at == text.len() { "0" } else { &text[at..] });
             return;
         }
     }
@@ -324,13 +351,37 @@ impl Table {
     /// # Errors
     /// [`CsvError::Csv`] naming the line, [`CsvError::CsvFile`] for a
     /// file without header.
+    ///
+    /// A large text (from 256 KiB of rows per core) is parsed on several
+    /// threads, each a stretch of whole lines: the table and the error are
+    /// the same as on one.
     pub fn parse(text: &str, source_name: &str) -> Result<Self, CsvError> {
-        let mut lines = lines(text).enumerate();
-        let header_line = lines.next().ok_or_else(|| CsvError::CsvFile {
-            source_name: source_name.into(),
-            reason: "empty file, expected a header row".into(),
-        })?;
-        let header: Vec<String> = split(header_line.1).map(|s| s.to_string()).collect();
+        Self::parse_on(text, source_name, None)
+    }
+
+    /// [`Table::parse`] on `threads` threads (`None`: as many as the text's
+    /// length and the cores warrant).
+    fn parse_on(text: &str, source_name: &str, threads: Option<usize>) -> Result<Self, CsvError> {
+        if text.is_empty() {
+            return Err(CsvError::CsvFile {
+                source_name: source_name.into(),
+                reason: "empty file, expected a header row".into(),
+            });
+        }
+        // The header line as `lines` reads it: a `\r` dropped only before
+        // a newline.
+        let (header_line, body, header_ended) = match text.find('\n') {
+            Some(p) => {
+                let line = &text[..p];
+                (
+                    line.strip_suffix('\r').unwrap_or(line),
+                    &text[p + 1..],
+                    true,
+                )
+            }
+            None => (text, "", false),
+        };
+        let header: Vec<String> = split(header_line).map(|s| s.to_string()).collect();
         if header.iter().any(|h| h.is_empty()) && !(header.len() == 1 && header[0].is_empty()) {
             return Err(CsvError::Csv {
                 source_name: source_name.into(),
@@ -352,56 +403,75 @@ impl Table {
         }
         // A row costs its numbers plus a Vec (pointer, length, capacity, and
         // the allocator's header): refuse before allocating past the budget.
-        let nb_rows = text.bytes().filter(|&b| b == b'\n').count() as u64 + 1;
+        let newlines = count_newlines(text.as_bytes());
+        let nb_rows = newlines as u64 + 1;
         let row_bytes = 8 * header.len().max(1) as u64 + 40;
         crate::limits::check_budget(
             &format!("{source_name} ({nb_rows} rows)"),
             nb_rows.saturating_mul(row_bytes),
         )?;
+        let threads = threads.unwrap_or_else(|| parse_threads(body.len()));
+        let body_newlines = newlines - usize::from(header_ended);
+        let chunks = body_chunks(body, threads, body_newlines);
+        let width = header.len();
+        let parsed: Vec<Result<Rows, CsvError>> = if chunks.len() == 1 {
+            vec![parse_rows(
+                body,
+                2,
+                body_newlines + 1,
+                width,
+                nb_rows,
+                source_name,
+            )]
+        } else {
+            std::thread::scope(|s| {
+                let workers: Vec<_> = chunks[1..]
+                    .iter()
+                    .map(|&(first_line, lines, chunk)| {
+                        s.spawn(move || {
+                            parse_rows(chunk, first_line, lines, width, nb_rows, source_name)
+                        })
+                    })
+                    .collect();
+                let (first_line, lines, chunk) = chunks[0];
+                let mut all = vec![parse_rows(
+                    chunk,
+                    first_line,
+                    lines,
+                    width,
+                    nb_rows,
+                    source_name,
+                )];
+                all.extend(workers.into_iter().map(|w| {
+                    w.join().unwrap_or_else(|_| {
+                        Err(CsvError::CsvFile {
+                            source_name: source_name.into(),
+                            reason: "a parsing thread failed".into(),
+                        })
+                    })
+                }));
+                all
+            })
+        };
+        // As one pass over the lines would: a blank line followed by a row
+        // (or by a malformed line) anywhere later is refused at the blank.
         let mut rows = Vec::new();
-        rows.try_reserve_exact(nb_rows as usize)
-            .map_err(|_| CsvError::CsvFile {
-                source_name: source_name.into(),
-                reason: format!("{nb_rows} rows do not fit in memory"),
-            })?;
         let mut blank_at: Option<usize> = None;
-        for (i, line) in lines {
-            let line_no = i + 1;
-            if line.trim().is_empty() {
-                blank_at.get_or_insert(line_no);
+        for part in parsed {
+            if let Some(line) = blank_at {
+                if part.as_ref().map_or(true, |p| !p.rows.is_empty()) {
+                    return Err(blank_before_end(source_name, line));
+                }
                 continue;
             }
-            if let Some(b) = blank_at {
-                return Err(CsvError::Csv {
-                    source_name: source_name.into(),
-                    line: b,
-                    reason: "blank line before the end of the file".into(),
-                });
+            let mut part = part?;
+            if rows.is_empty() {
+                rows = part.rows;
+            } else {
+                reserve_rows(&mut rows, part.rows.len(), nb_rows, source_name)?;
+                rows.append(&mut part.rows);
             }
-            let mut row = Vec::with_capacity(header.len());
-            for (c, field) in split(line).enumerate() {
-                let value: f64 = field.parse().map_err(|_| CsvError::Csv {
-                    source_name: source_name.into(),
-                    line: line_no,
-                    reason: format!("column {}: {field:?} is not a number", c + 1),
-                })?;
-                if !value.is_finite() {
-                    return Err(CsvError::Csv {
-                        source_name: source_name.into(),
-                        line: line_no,
-                        reason: format!("column {}: {field:?} is not a finite number", c + 1),
-                    });
-                }
-                row.push(value);
-            }
-            if row.len() != header.len() {
-                return Err(CsvError::Csv {
-                    source_name: source_name.into(),
-                    line: line_no,
-                    reason: format!("expected {} columns, found {}", header.len(), row.len()),
-                });
-            }
-            rows.push(row);
+            blank_at = part.blank_at;
         }
         Ok(Table { header, rows })
     }
@@ -494,7 +564,7 @@ impl Table {
 ///
 /// # Errors
 /// The writer's I/O error.
-pub fn write<W: Write, S: AsRef<str>, R: AsRef<[f64]>>(
+pub fn write<W: Write, S: AsRef<str>, R: AsRef<[f64]> + Sync>(
     mut w: W,
     header: &[S],
     rows: &[R],
@@ -508,18 +578,214 @@ pub fn write<W: Write, S: AsRef<str>, R: AsRef<[f64]>>(
     }
     line.push('\n');
     w.write_all(line.as_bytes())?;
-    for row in rows {
-        line.clear();
-        for (i, x) in row.as_ref().iter().enumerate() {
-            if i > 0 {
-                line.push(',');
-            }
-            push_number(&mut line, *x);
-        }
-        line.push('\n');
-        w.write_all(line.as_bytes())?;
-    }
+    write_rows(&mut w, rows.len(), |t, values| {
+        values.extend_from_slice(rows[t].as_ref())
+    })?;
     w.flush()
+}
+
+/// Appends one CSV line of `values` ([`push_number`]'s text, comma
+/// separated, then a newline) to `line`.
+pub fn push_row(line: &mut String, values: &[f64]) {
+    for (i, x) in values.iter().enumerate() {
+        if i > 0 {
+            line.push(',');
+        }
+        push_number(line, *x);
+    }
+    line.push('\n');
+}
+
+/// Rows a thread of [`write_rows`] formats at a time.
+const WRITE_BLOCK_ROWS: usize = 4096;
+
+/// Writes rows `0..n` as CSV lines ([`push_row`]), the values of row `t`
+/// put by `row(t, values)` into an empty buffer. From two blocks of
+/// [`WRITE_BLOCK_ROWS`] rows on, the rows are formatted by several threads
+/// (at most the cores available, and 8), each a block at a time, and
+/// written in order: the same bytes as one thread, with at most a block per
+/// thread of text held.
+///
+/// # Errors
+/// The writer's I/O error.
+pub fn write_rows<W: Write + ?Sized>(
+    w: &mut W,
+    n: usize,
+    row: impl Fn(usize, &mut Vec<f64>) + Sync,
+) -> std::io::Result<()> {
+    let threads = cores().min(n.div_ceil(WRITE_BLOCK_ROWS)).max(1);
+    write_rows_on(w, n, threads, WRITE_BLOCK_ROWS, &row)
+}
+
+/// [`write_rows`] on `threads` threads, in blocks of `block` rows.
+fn write_rows_on<W: Write + ?Sized>(
+    w: &mut W,
+    n: usize,
+    threads: usize,
+    block: usize,
+    row: &(impl Fn(usize, &mut Vec<f64>) + Sync),
+) -> std::io::Result<()> {
+    let format = |rows: std::ops::Range<usize>, text: &mut String| {
+        let mut values = Vec::new();
+        text.clear();
+        for t in rows {
+            values.clear();
+            row(t, &mut values);
+            push_row(text, &values);
+        }
+    };
+    let mut texts = vec![String::new(); threads];
+    let mut start = 0;
+    while start < n {
+        let blocks: Vec<_> = (0..threads)
+            .map(|b| {
+                let from = (start + b * block).min(n);
+                from..(from + block).min(n)
+            })
+            .collect();
+        if threads == 1 {
+            format(blocks[0].clone(), &mut texts[0]);
+        } else {
+            std::thread::scope(|s| {
+                let (first, rest) = texts.split_at_mut(1);
+                for (text, rows) in rest.iter_mut().zip(&blocks[1..]) {
+                    let rows = rows.clone();
+                    s.spawn(move || format(rows, text));
+                }
+                format(blocks[0].clone(), &mut first[0]);
+            });
+        }
+        for text in &texts {
+            w.write_all(text.as_bytes())?;
+        }
+        start = blocks[threads - 1].end;
+    }
+    Ok(())
+}
+
+/// The data rows of one stretch of a table, and its first blank line (after
+/// which only blank lines follow within the stretch).
+struct Rows {
+    rows: Vec<Vec<f64>>,
+    blank_at: Option<usize>,
+}
+
+/// Bytes of data rows below which a table is parsed on one thread.
+const PARSE_CHUNK_BYTES: usize = 256 * 1024;
+
+/// Threads for parsing `bytes` bytes of rows: one per [`PARSE_CHUNK_BYTES`],
+/// at most the cores available (and 8).
+fn parse_threads(bytes: usize) -> usize {
+    cores().min(bytes / PARSE_CHUNK_BYTES).max(1)
+}
+
+/// The cores available to this process (asked once), at most 8: the
+/// threads of a parse or a write.
+fn cores() -> usize {
+    static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get().min(8)))
+}
+
+/// The number of `\n` bytes, counted in runs of 255 bytes by byte-wide
+/// counters (which cannot overflow there, and which the compiler vectorises).
+fn count_newlines(bytes: &[u8]) -> usize {
+    bytes
+        .chunks(255)
+        .map(|run| run.iter().fold(0u8, |n, &b| n + u8::from(b == b'\n')) as usize)
+        .sum()
+}
+
+/// `body` (the text after the header line, with `newlines` newlines) cut
+/// into `n` stretches of about equal length, each ending after a newline
+/// but the last: `(line number of its first line, its lines at most, text)`.
+fn body_chunks(body: &str, n: usize, newlines: usize) -> Vec<(usize, usize, &str)> {
+    let mut chunks = Vec::with_capacity(n);
+    let (mut rest, mut line) = (body, 2);
+    for i in (1..n).rev() {
+        let target = rest.len() / (i + 1);
+        let Some(p) = rest.as_bytes()[target..].iter().position(|&b| b == b'\n') else {
+            break;
+        };
+        let (chunk, tail) = rest.split_at(target + p + 1);
+        let lines = count_newlines(chunk.as_bytes());
+        chunks.push((line, lines, chunk));
+        line += lines;
+        rest = tail;
+    }
+    chunks.push((line, newlines + 3 - line, rest));
+    chunks
+}
+
+/// Parses the rows of `text` (at most `capacity` lines), whose first line
+/// is line `first_line` of the file (of `of` lines), each of `width` finite
+/// numbers.
+fn parse_rows(
+    text: &str,
+    first_line: usize,
+    capacity: usize,
+    width: usize,
+    of: u64,
+    source_name: &str,
+) -> Result<Rows, CsvError> {
+    let mut rows = Vec::new();
+    reserve_rows(&mut rows, capacity, of, source_name)?;
+    let mut blank_at: Option<usize> = None;
+    for (i, line) in lines(text).enumerate() {
+        let line_no = first_line + i;
+        if line.trim().is_empty() {
+            blank_at.get_or_insert(line_no);
+            continue;
+        }
+        if let Some(b) = blank_at {
+            return Err(blank_before_end(source_name, b));
+        }
+        let mut row = Vec::with_capacity(width);
+        for (c, field) in split(line).enumerate() {
+            let value: f64 = field.parse().map_err(|_| CsvError::Csv {
+                source_name: source_name.into(),
+                line: line_no,
+                reason: format!("column {}: {field:?} is not a number", c + 1),
+            })?;
+            if !value.is_finite() {
+                return Err(CsvError::Csv {
+                    source_name: source_name.into(),
+                    line: line_no,
+                    reason: format!("column {}: {field:?} is not a finite number", c + 1),
+                });
+            }
+            row.push(value);
+        }
+        if row.len() != width {
+            return Err(CsvError::Csv {
+                source_name: source_name.into(),
+                line: line_no,
+                reason: format!("expected {} columns, found {}", width, row.len()),
+            });
+        }
+        rows.push(row);
+    }
+    Ok(Rows { rows, blank_at })
+}
+
+/// Room for `more` rows in `rows` (a file of `of` rows), or an error.
+fn reserve_rows(
+    rows: &mut Vec<Vec<f64>>,
+    more: usize,
+    of: u64,
+    source_name: &str,
+) -> Result<(), CsvError> {
+    rows.try_reserve_exact(more).map_err(|_| CsvError::CsvFile {
+        source_name: source_name.into(),
+        reason: format!("{of} rows do not fit in memory"),
+    })
+}
+
+fn blank_before_end(source_name: &str, line: usize) -> CsvError {
+    CsvError::Csv {
+        source_name: source_name.into(),
+        line,
+        reason: "blank line before the end of the file".into(),
+    }
 }
 
 /// `text.lines()`, by a byte scan (no searcher set up per line): split
@@ -668,6 +934,24 @@ mod tests {
 
     proptest! {
         #[test]
+        fn rows_formatted_by_threads_are_the_bytes_of_one(
+            rows in proptest::collection::vec(proptest::collection::vec(-1e30f64..1e30, 0..4), 0..30),
+            threads in 1usize..5,
+            block in 1usize..7,
+        ) {
+            let fill = |t: usize, v: &mut Vec<f64>| v.extend_from_slice(&rows[t]);
+            let mut one = Vec::new();
+            for r in &rows {
+                let mut line = String::new();
+                push_row(&mut line, r);
+                one.extend_from_slice(line.as_bytes());
+            }
+            let mut many = Vec::new();
+            write_rows_on(&mut many, rows.len(), threads, block, &fill).unwrap();
+            prop_assert_eq!(String::from_utf8(many).unwrap(), String::from_utf8(one).unwrap());
+        }
+
+        #[test]
         fn write_then_parse_is_exact(rows in proptest::collection::vec(proptest::collection::vec(-1e300f64..1e300, 3), 0..20)) {
             let mut t = Table::with_header(["x0", "x1", "x2"]);
             for r in &rows { t.push(r.clone()).unwrap(); }
@@ -685,13 +969,22 @@ mod tests {
             p in -330i32..310,
             m in (1u64 << 52)..(1 << 53),
             sh in -8i32..12,
+            band in 1e-5f64..1e-4,
+            band_bits in 0u64..(1 << 52),
         ) {
             // Random bit patterns, subnormals, integer-valued floats,
-            // neighbours of powers of ten, and 17-digit numbers with few
-            // fraction bits (where two shortest candidates can tie).
+            // neighbours of powers of ten, 17-digit numbers with few
+            // fraction bits (where two shortest candidates can tie), and
+            // the decade 1e-5..1e-4 (fixed in zmij, an exponent in `{:?}`).
             let ten = format!("1e{p}").parse::<f64>().unwrap();
             let tie = m as f64 * 2f64.powi(sh);
+            let band_low = f64::from_bits(1e-5f64.to_bits() + band_bits % (1 << 20));
+            let band_high = f64::from_bits(1e-4f64.to_bits() - 1 - band_bits % (1 << 20));
             let cases = [
+                band,
+                -band,
+                band_low,
+                band_high,
                 f64::from_bits(bits),
                 f64::from_bits(small),
                 -f64::from_bits(small),
