@@ -4,7 +4,7 @@ use crate::inputs::Inputs;
 use crate::output::Csv;
 use crate::CliError;
 use csv_table::Table;
-use hsmm::{forward_rows, HsmmError, StateProbabilities};
+use hsmm::{forward_rows_each, HsmmError, StateProbabilities};
 use model_file::AdhsmmModel as Model;
 use std::path::Path;
 
@@ -66,7 +66,17 @@ pub fn filter_memory(model: &Model, u0: &[f64], steps: u64) -> u64 {
     model.durations().iter().map(state).sum()
 }
 
-/// Rows `h0..h{K-1}`, one per step.
+/// Rows of `h_t` a block handed to the formatting thread of [`run`] holds.
+const BLOCK_ROWS: usize = 1024;
+
+/// Text [`run`] formats while the filter runs, at most (and within what
+/// the memory budget leaves).
+const HELD_TEXT_BYTES: u64 = 64 << 20;
+
+/// Rows `h0..h{K-1}`, one per step. A second thread formats the rows as
+/// the filter computes them (up to [`HELD_TEXT_BYTES`] of text, within the
+/// memory budget), the rest are formatted after it; nothing is written
+/// unless the whole run succeeds. The bytes are those of one thread.
 pub fn run(
     model: &Model,
     observations: Option<&[Vec<f64>]>,
@@ -74,10 +84,63 @@ pub fn run(
     steps: Option<usize>,
     out: &mut Csv,
 ) -> Result<(), CliError> {
-    let h = compute(model, observations, inputs, steps)?;
-    out.header((0..model.num_states()).map(|i| format!("h{i}")))?;
-    out.rows(h.len(), |t, values| values.extend_from_slice(h.row(t)))?;
+    let k = model.num_states();
+    let (_, bytes) = plan(model, observations, inputs, steps)?;
+    let held = HELD_TEXT_BYTES.min(csv_table::limits::memory_budget().saturating_sub(bytes));
+    let (h, (text, formatted)) = std::thread::scope(|s| {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<(usize, Vec<f64>)>(4);
+        let formatter = s.spawn(move || format_blocks(rx, k, held as usize));
+        let mut block = Vec::with_capacity(BLOCK_ROWS * k);
+        let mut first = 0;
+        let h = compute_each(model, observations, inputs, steps, &mut |t, h| {
+            if t == 0 {
+                // The first step, or the run started again.
+                block.clear();
+                first = 0;
+            }
+            block.extend_from_slice(h);
+            if block.len() == BLOCK_ROWS * k {
+                let full = std::mem::replace(&mut block, Vec::with_capacity(BLOCK_ROWS * k));
+                // A formatter gone (it cannot fail) only loses its head start.
+                let _ = tx.send((first, full));
+                first = t + 1;
+            }
+        });
+        drop(tx);
+        (h, formatter.join().unwrap_or_default())
+    });
+    let h = h?;
+    out.header((0..k).map(|i| format!("h{i}")))?;
+    out.text(&text)?;
+    out.rows(h.len() - formatted, |t, values| {
+        values.extend_from_slice(h.row(formatted + t))
+    })?;
     Ok(())
+}
+
+/// The rows of the blocks `(first step, rows)` received, formatted while
+/// they continue the text (a block from step 0 starts it again) and the
+/// text is under `held` bytes: the text and the number of its rows.
+fn format_blocks(
+    rx: std::sync::mpsc::Receiver<(usize, Vec<f64>)>,
+    k: usize,
+    held: usize,
+) -> (String, usize) {
+    let (mut text, mut rows) = (String::new(), 0);
+    for (first, block) in rx {
+        if first == 0 {
+            text.clear();
+            rows = 0;
+        }
+        if first != rows || text.len() >= held {
+            continue;
+        }
+        for row in block.chunks_exact(k) {
+            csv_table::push_row(&mut text, row);
+        }
+        rows += block.len() / k;
+    }
+    (text, rows)
 }
 
 /// `h_t` of eq. (3) for every step of the run ([`length`] steps).
@@ -87,6 +150,17 @@ pub fn compute(
     inputs: Option<&Inputs>,
     steps: Option<usize>,
 ) -> Result<StateProbabilities, CliError> {
+    compute_each(model, observations, inputs, steps, &mut |_, _| {})
+}
+
+/// The steps of the run and the bytes it needs, checked against the
+/// memory budget.
+fn plan(
+    model: &Model,
+    observations: Option<&[Vec<f64>]>,
+    inputs: Option<&Inputs>,
+    steps: Option<usize>,
+) -> Result<(usize, u64), CliError> {
     let t = length(observations, inputs, steps)?;
     if let Some(u) = inputs {
         if !u.is_constant() && u.len() != t {
@@ -102,8 +176,21 @@ pub fn compute(
     let u0 = inputs.and_then(|u| u.at(0)).unwrap_or(&[]);
     let bytes = (t as u64).saturating_mul(8 * k) + filter_memory(model, u0, t as u64);
     csv_table::limits::check_budget(&what, bytes)?;
+    Ok((t, bytes))
+}
+
+/// [`compute`], handing each `h_t` to `each` as it is computed
+/// ([`hsmm::forward_rows_each`]).
+pub fn compute_each(
+    model: &Model,
+    observations: Option<&[Vec<f64>]>,
+    inputs: Option<&Inputs>,
+    steps: Option<usize>,
+    each: &mut dyn FnMut(usize, &[f64]),
+) -> Result<StateProbabilities, CliError> {
+    let (t, _) = plan(model, observations, inputs, steps)?;
     let hsmm = model.hsmm().clone();
-    forward_rows(&hsmm, observations, inputs.map(Inputs::rows), Some(t)).map_err(|e| {
+    forward_rows_each(&hsmm, observations, inputs.map(Inputs::rows), Some(t), each).map_err(|e| {
         // A vanishing caused by an observation no emission can have said so.
         let unseen = |x: &[f64]| {
             (model.emissions().iter()).all(|g| g.log_pdf_unchecked(x) == f64::NEG_INFINITY)

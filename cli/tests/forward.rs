@@ -243,16 +243,20 @@ fn agrees_with_the_formula_on_random_models() {
     );
 }
 
-#[test]
-fn long_runs_stay_normalised_and_bad_input_is_refused() {
-    let dir = scratch("forward_misc");
-    let model = json!({
+/// Two states that alternate, lognormal durations, 1-D emissions.
+fn two_state_model() -> Value {
+    json!({
         "format": "adhsmm/1", "nb_deriv": 1, "dt": 0.04, "prior": [0.5, 0.5],
         "transition": [[0.0, 1.0], [1.0, 0.0]],
         "emissions": [{"mean": [0.0], "cov": [[1.0]]}, {"mean": [1.0], "cov": [[1.0]]}],
         "durations": [{"type": "lognormal", "mu": 3.0, "var": 0.1}, {"type": "lognormal", "mu": 2.0, "var": 0.3}],
-    });
-    let m = write(&dir, "m.json", &model.to_string());
+    })
+}
+
+#[test]
+fn long_runs_stay_normalised_and_bad_input_is_refused() {
+    let dir = scratch("forward_misc");
+    let m = write(&dir, "m.json", &two_state_model().to_string());
     let m = m.to_str().unwrap();
     let run = adhsmm(["forward", "--model", m, "--steps", "20000"]);
     assert_eq!(run.code, 0, "{}", run.stderr);
@@ -302,5 +306,40 @@ fn long_runs_stay_normalised_and_bad_input_is_refused() {
     assert_eq!(
         adhsmm(["forward", "--model", m, "--obs", o.to_str().unwrap()]).code,
         0
+    );
+}
+
+/// The rows are formatted on a second thread while the filter runs, in
+/// blocks, up to a cap on the text held: whatever the length and the cap,
+/// the output is the rows in order, and a run that fails late prints none.
+#[test]
+fn rows_formatted_during_the_run_are_the_rows_in_order() {
+    let dir = scratch("forward_overlap");
+    let m = write(&dir, "m.json", &two_state_model().to_string());
+    let m = m.to_str().unwrap();
+    let steps = |n: usize, env: &[(&str, &str)]| {
+        let run = adhsmm_env(["forward", "--model", m, "--steps", &n.to_string()], env);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        run.stdout
+    };
+    // 60 000 rows of two numbers: ~2.4 MB of text; a 2 MiB budget leaves
+    // ~1 MiB to hold, so formatting stops midway and resumes after the run.
+    let long = steps(60_000, &[]);
+    assert_eq!(steps(60_000, &[("ADHSMM_MEMORY_MB", "2")]), long);
+    let lines: Vec<&str> = long.lines().collect();
+    assert_eq!(lines.len(), 60_001);
+    for n in [1, 1000, 1024, 1025, 2500] {
+        let short = steps(n, &[]);
+        assert_eq!(short.lines().collect::<Vec<_>>(), lines[..=n], "{n} steps");
+    }
+    // Observations no emission can have, after several blocks.
+    let mut obs = String::from("x\n");
+    for t in 0..5000 {
+        obs.push_str(if t == 3000 { "1e300\n" } else { "0.5\n" });
+    }
+    let o = write(&dir, "far.csv", &obs);
+    assert_refused(
+        &adhsmm(["forward", "--model", m, "--obs", o.to_str().unwrap()]),
+        "observations line 3002",
     );
 }

@@ -121,6 +121,24 @@ pub fn forward<E: Emission, D: DurationModel>(
     inputs: Inputs<'_>,
     steps: usize,
 ) -> Result<StateProbabilities, HsmmError> {
+    forward_each(model, observations, inputs, steps, &mut |_, _| {})
+}
+
+/// [`forward`], handing `h_t` to `each(t, h_t)` as soon as step `t` is
+/// computed (to write or stream the rows while the run goes on). When the
+/// history must be enlarged midway, the run starts again from step 0 and
+/// `each` sees `t = 0` again: what it kept of the abandoned run is to be
+/// dropped. On an error, the rows handed over are not a result.
+///
+/// # Errors
+/// Those of [`forward`].
+pub fn forward_each<E: Emission, D: DurationModel>(
+    model: &Hsmm<E, D>,
+    observations: Option<&[Vec<f64>]>,
+    inputs: Inputs<'_>,
+    steps: usize,
+    each: &mut dyn FnMut(usize, &[f64]),
+) -> Result<StateProbabilities, HsmmError> {
     if let Some(obs) = observations {
         if obs.len() < steps {
             return Err(HsmmError::Length(format!(
@@ -129,7 +147,7 @@ pub fn forward<E: Emission, D: DurationModel>(
             )));
         }
     }
-    match run(Filter::new(model), observations, inputs, steps) {
+    match run(Filter::new(model), observations, inputs, steps, each) {
         Err(HsmmError::HistoryExceeded { .. }) => {
             let history = steps.min(MAX_DMAX as usize);
             run(
@@ -137,6 +155,7 @@ pub fn forward<E: Emission, D: DurationModel>(
                 observations,
                 inputs,
                 steps,
+                each,
             )
         }
         other => other,
@@ -148,6 +167,7 @@ fn run<E: Emission, D: DurationModel>(
     observations: Option<&[Vec<f64>]>,
     inputs: Inputs<'_>,
     steps: usize,
+    each: &mut dyn FnMut(usize, &[f64]),
 ) -> Result<StateProbabilities, HsmmError> {
     let k = filter.num_states();
     let mut data = Vec::new();
@@ -160,6 +180,7 @@ fn run<E: Emission, D: DurationModel>(
             return Err(HsmmError::Vanished { step: t });
         }
         data.extend_from_slice(step.h);
+        each(t, step.h);
     }
     Ok(StateProbabilities {
         num_states: k,
@@ -186,6 +207,20 @@ pub fn forward_rows<E: Emission, D: DurationModel>(
     observations: Option<&[Vec<f64>]>,
     inputs: Option<&[Vec<f64>]>,
     steps: Option<usize>,
+) -> Result<StateProbabilities, HsmmError> {
+    forward_rows_each(model, observations, inputs, steps, &mut |_, _| {})
+}
+
+/// [`forward_rows`], handing each `h_t` to `each` as [`forward_each`] does.
+///
+/// # Errors
+/// Those of [`forward_rows`].
+pub fn forward_rows_each<E: Emission, D: DurationModel>(
+    model: &Hsmm<E, D>,
+    observations: Option<&[Vec<f64>]>,
+    inputs: Option<&[Vec<f64>]>,
+    steps: Option<usize>,
+    each: &mut dyn FnMut(usize, &[f64]),
 ) -> Result<StateProbabilities, HsmmError> {
     let u = Inputs::from_table(inputs, model.input_dim())?;
     let input_rows = inputs.map(|r| r.len()).filter(|&r| r > 1);
@@ -216,7 +251,7 @@ pub fn forward_rows<E: Emission, D: DurationModel>(
     if t == 0 {
         return Err(HsmmError::Length("no step to run".into()));
     }
-    forward(model, observations, u, t)
+    forward_each(model, observations, u, t, each)
 }
 
 /// Magnitude above which a state's running log-emission sum is folded back

@@ -52,7 +52,9 @@ pub use em::{semi_markov_em, EmReport, EmSettings, Sequence};
 pub use emission::{Emission, FitEmission, PackedGaussians, SuffStat, MAX_PACKED_DIM};
 pub use error::HsmmError;
 pub use filter::{state_memory, Filter, FilterStep, HISTORY_FACTOR, MIN_HISTORY};
-pub use forward::{forward, forward_rows, Inputs, Kernel, StateProbabilities};
+pub use forward::{
+    forward, forward_each, forward_rows, forward_rows_each, Inputs, Kernel, StateProbabilities,
+};
 pub use hmm::{BaumWelchOptions, BaumWelchReport, Hmm, Posterior};
 pub use learn::{
     fit, parameter_count, visits, FitOptions, Fitted, Recording, StatesSelection, Topology,

@@ -6,7 +6,9 @@ use common::{model, normalise, reference_log_alpha, rows};
 use duration::{DurationDistribution, DurationKind, DurationModel, GmmDuration, Lognormal};
 use gauss::proptest::draw;
 use gauss::{Gaussian, Gmm};
-use hsmm::{forward, forward_rows, most_likely_state, Adhsmm, Filter, HsmmError, Inputs};
+use hsmm::{
+    forward, forward_rows, forward_rows_each, most_likely_state, Adhsmm, Filter, HsmmError, Inputs,
+};
 use proptest::prelude::*;
 
 fn lognormal_chain(medians: &[f64], var: f64, cyclic: bool) -> Adhsmm {
@@ -322,6 +324,47 @@ fn growing_dmax_beyond_the_history() {
     for (t, u) in inputs.iter().enumerate() {
         assert_eq!(full.step(None, u).unwrap().h, batch.row(t));
     }
+    assert_rows_handed_over(&model, None, &inputs);
+}
+
+/// `forward_rows_each` hands over every row as computed, in order (from
+/// step 0 again after a restart), and the last run's rows are the result.
+fn assert_rows_handed_over<E: hsmm::Emission, D: DurationModel>(
+    model: &hsmm::Hsmm<E, D>,
+    obs: Option<&[Vec<f64>]>,
+    inputs: &[Vec<f64>],
+) {
+    let mut seen: Vec<Vec<f64>> = Vec::new();
+    let mut each = |t: usize, h: &[f64]| {
+        if t == 0 {
+            seen.clear();
+        }
+        assert_eq!(t, seen.len(), "rows handed over in order");
+        seen.push(h.to_vec());
+    };
+    let batch = forward_rows_each(model, obs, Some(inputs), None, &mut each).unwrap();
+    assert_eq!(seen.len(), batch.len());
+    for (t, row) in seen.iter().enumerate() {
+        assert_eq!(row.as_slice(), batch.row(t));
+    }
+}
+
+#[test]
+fn rows_are_handed_over_as_computed() {
+    let steps = 60;
+    let (model, obs, inputs) = draw(
+        (
+            model(3, 2, 1, false),
+            rows(steps, 2, 1.0),
+            rows(steps, 1, 1.0),
+        ),
+        11,
+    );
+    assert_rows_handed_over(&model, Some(&obs), &inputs);
+    assert_eq!(
+        forward_rows_each(&model, Some(&obs), Some(&inputs), None, &mut |_, _| {}).unwrap(),
+        forward_rows(&model, Some(&obs), Some(&inputs), None).unwrap()
+    );
 }
 
 #[test]

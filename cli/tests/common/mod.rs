@@ -69,6 +69,7 @@ pub fn assert_refused(run: &Run, needle: &str) {
         run.stderr
     );
     assert!(!run.stderr.contains("panicked"));
+    assert!(run.stdout.is_empty(), "stdout: {:?}", run.stdout);
 }
 
 /// Parses CSV output: header and rows of numbers.
