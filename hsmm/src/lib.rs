@@ -10,7 +10,8 @@
 //! GMM-conditioned on an input: ADHSMM; geometric: HMM).
 //!
 //! - [`forward`] / [`forward_rows`] (`adhsmm forward`): `h_t` of eq. (3),
-//!   the online [`Filter`] run T times (eq. 3 itself: `src/forward.rs`, `Recursion::advance`).
+//!   the online [`Filter`] run T times (eq. 3 itself: `src/forward.rs`, `Recursion::advance`);
+//!   [`forward_each`] / [`forward_rows_each`] also hand each `h_t` over as it is computed.
 //! - [`fit`] (`adhsmm fit`): [`Recording`]s + [`FitOptions`] -> [`Fitted`]
 //!   (a [`Model`]: the [`Hsmm`] with `nb_deriv` and `dt`, and a [`TrainingReport`]).
 //! - [`reproduction_states`] (`adhsmm reproduce`): the state sequence.
