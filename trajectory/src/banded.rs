@@ -303,6 +303,12 @@ impl BandSpd {
         let slot = &mut pipe.slots[pipe.newest * h..][..h];
         slot[..ST * ST].copy_from_slice(a);
         slot[ST * ST..].copy_from_slice(b);
+        if ST == 9 && stride == 3 && pipe.pending == 3 {
+            // D = 3, nb_deriv = 3, the pipeline full: every column known.
+            self.steady_9_3(col, y);
+            self.pipe.pending = 2;
+            return;
+        }
         for k in 0..stride {
             // Oldest first: age `g` runs its column `g * stride + k`.
             for g in (0..pipe.pending).rev() {
@@ -317,6 +323,48 @@ impl BandSpd {
         if pipe.pending * stride >= ST {
             pipe.pending -= 1;
         }
+    }
+
+    /// [`Self::pipelined`] for `ST = 9`, stride 3 (D = 3, nb_deriv = 3)
+    /// once three blocks are in flight: the blocks at `col - 6`, `col - 3`
+    /// and `col` (just entered) run their columns `(6, 3, 0)`, then
+    /// `(7, 4, 1)`, then `(8, 5, 2)`, each a call with the column, the
+    /// slot and the offset known to the compiler (the same operations in
+    /// the same order as the loop of [`Self::pipelined`]).
+    #[inline(always)]
+    fn steady_9_3(&mut self, col: usize, y: &mut [f64]) {
+        const ST: usize = 9;
+        const H: usize = ST * (ST + 1);
+        let pipe = &mut self.pipe;
+        let (s0, rest) = pipe.slots[..3 * H].split_at_mut(H);
+        let (s1, s2) = rest.split_at_mut(H);
+        // Ages 0 (newest), 1 and 2 (oldest).
+        let (new, mid, old) = match pipe.newest {
+            0 => (s0, s2, s1),
+            1 => (s1, s0, s2),
+            _ => (s2, s1, s0),
+        };
+        let lo = col - 6;
+        let data = &mut self.data[lo * ST..(col + ST) * ST];
+        let y = &mut y[lo..col + ST];
+        macro_rules! run {
+            ($slot:ident, $at:literal, $j:literal) => {
+                reduce_column::<ST, $j>(
+                    $slot,
+                    &mut data[$at * ST..($at + ST) * ST],
+                    &mut y[$at..$at + ST],
+                )
+            };
+        }
+        run!(old, 0, 6);
+        run!(mid, 3, 3);
+        run!(new, 6, 0);
+        run!(old, 0, 7);
+        run!(mid, 3, 4);
+        run!(new, 6, 1);
+        run!(old, 0, 8);
+        run!(mid, 3, 5);
+        run!(new, 6, 2);
     }
 
     /// Finishes the reduction of the pending blocks ([`Pipeline`]), oldest
