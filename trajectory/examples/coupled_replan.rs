@@ -19,7 +19,10 @@ use trajectory::{RecedingHorizon, Trajectory};
 /// Folds every output of `plan` into `sum`.
 fn fold(sum: &mut u64, plan: &Trajectory) -> Result<(), Box<dyn std::error::Error>> {
     let mut add = |v: f64| *sum = sum.rotate_left(7) ^ v.to_bits();
-    for &v in [plan.zeta_hat(), plan.position_covariances()].concat().iter() {
+    for &v in [plan.zeta_hat(), plan.position_covariances()]
+        .concat()
+        .iter()
+    {
         add(v);
     }
     for t in 0..plan.len() {

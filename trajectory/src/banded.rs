@@ -140,7 +140,7 @@ impl BandSpd {
         self.pipe.stride = stride;
         self.pipe.depth = st.div_ceil(stride);
         (self.pipe.pending, self.pipe.newest) = (0, 0);
-        self.pipe.slots.clear();
+        // Workspace: every value is written before it is read.
         self.pipe.slots.resize(self.pipe.depth * st * (st + 1), 0.0);
         // The rows of R are zeroed as the window reaches them (`zero_rows`).
         let len = n * (w + 1);
@@ -156,7 +156,6 @@ impl BandSpd {
             (&mut self.new, (w + 1) * (w + 2)),
             (&mut self.scratch, 2 * (w + 1)),
         ] {
-            v.clear();
             v.resize(len, 0.0);
         }
     }

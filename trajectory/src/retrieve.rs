@@ -223,6 +223,9 @@ impl Retriever {
             None => self.solve_coupled(states, out)?,
         }
         let d = self.phi.position_dim();
+        if all_finite(&out.x) && all_finite(&out.sigma_x) {
+            return Ok(());
+        }
         if let Some(i) = out.x.iter().position(|v| !v.is_finite()) {
             return Err(TrajectoryError::NonFinite {
                 what: "x_hat",
@@ -264,17 +267,20 @@ impl Retriever {
         // Back substitution, selected inversion and the position
         // covariances in one backward pass: step t is final once row t*D is
         // done.
-        out.sigma_x.clear();
+        // Every block is written below, and every row of zeta_hat.
         out.sigma_x.resize(len * d * d, 0.0);
         let sigma_x = &mut out.sigma_x;
-        band.invert_backward(&mut out.x, |i, z, _| {
-            if i % d == 0 {
-                let t = i / d;
-                z.scaled_block(i, d, scale, &mut sigma_x[t * d * d..(t + 1) * d * d]);
-            }
-        });
+        band.invert_backward(
+            &mut out.x,
+            #[inline(always)]
+            |i, z, _| {
+                if i % d == 0 {
+                    let t = i / d;
+                    z.scaled_block(i, d, scale, &mut sigma_x[t * d * d..(t + 1) * d * d]);
+                }
+            },
+        );
         let e = self.phi.emission_dim();
-        out.zeta.clear();
         out.zeta.resize(len * e, 0.0);
         self.phi.apply_rows(&out.x, len, &mut out.zeta);
         Ok(())
@@ -319,6 +325,15 @@ impl Retriever {
         self.phi.apply_rows(&out.x, len, &mut out.zeta);
         Ok(())
     }
+}
+
+/// Whether every value is finite: the exponent bits of none all ones, a
+/// test without early exit that the compiler vectorises.
+fn all_finite(v: &[f64]) -> bool {
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    v.iter()
+        .fold(0u64, |acc, x| acc | u64::from(x.to_bits() & EXP == EXP))
+        == 0
 }
 
 /// The error of a zero or non-finite diagonal at row `row` of `R`.
