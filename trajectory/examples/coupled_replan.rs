@@ -8,7 +8,9 @@
 //!   run with N and 1 plans and subtract);
 //! - `ends`: as `sum`, with the windows running past the end of the
 //!   sequence (shorter windows, the border rule's blocks);
-//! - `full`: as `sum` for `plans` whole retrievals of 200, 300, ... steps.
+//! - `full`: as `sum` for `plans` whole retrievals of 200, 300, ... steps;
+//! - `time`: 5 whole retrievals of `plans` steps (fresh storage each, as
+//!   the bench), printing the time per step of each.
 
 #[path = "../benches/common/mod.rs"]
 #[allow(dead_code)]
@@ -41,6 +43,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mode = args.next().unwrap_or_else(|| "sum".to_string());
     let states = common::states(1200);
     let mut sum = 0u64;
+    if mode == "time" {
+        let retriever = common::retriever_coupled();
+        let states = common::states(plans);
+        for _ in 0..5 {
+            let start = std::time::Instant::now();
+            let len = retriever.retrieve(&states, 1.0)?.len();
+            let ns = start.elapsed().as_nanos() as f64 / len as f64;
+            println!("{ns:.1} ns a step");
+        }
+        return Ok(());
+    }
     if mode == "full" {
         let retriever = common::retriever_coupled();
         for k in 0..plans {

@@ -147,9 +147,7 @@ impl BandSpd {
         if self.data.len() >= len {
             self.data.truncate(len);
         } else {
-            // Grown storage: zeroed in one pass.
-            self.data.clear();
-            self.data.resize(len, 0.0);
+            zeros(&mut self.data, len);
             self.zeroed = n;
         }
         for (v, len) in [
@@ -574,6 +572,62 @@ impl BandSpd {
             }
             let t: f64 = r.iter().zip(&row[1..=len]).map(|(a, b)| a * b).sum();
             row[0] = (1.0 / rii - t) / rii;
+        }
+    }
+}
+
+/// Makes `v` hold `len` zeros in one pass (storage grown to exactly `len`
+/// when short; large blocks asked for as huge pages, [`huge_pages`]).
+pub(crate) fn zeros(v: &mut Vec<f64>, len: usize) {
+    v.clear();
+    if v.capacity() < len {
+        // The old storage freed first: peak memory `len`, not more.
+        drop(std::mem::take(v));
+        *v = Vec::with_capacity(len);
+        huge_pages(v);
+    }
+    v.resize(len, 0.0);
+}
+
+/// Makes `v` hold `len` values that the caller overwrites (values before
+/// kept): when its capacity is short, fresh storage from the allocator's
+/// zeroed allocation (large blocks come as zero pages, without a pass over
+/// them; written before read, each page faults once, huge pages asked for
+/// as in [`zeros`]).
+pub(crate) fn overwritten(v: &mut Vec<f64>, len: usize) {
+    if v.capacity() < len {
+        drop(std::mem::take(v));
+        *v = vec![0.0; len];
+        huge_pages(v);
+    } else {
+        v.resize(len, 0.0);
+    }
+}
+
+/// Asks the kernel for transparent huge pages over the capacity of `v`
+/// when it spans at least 8 MiB (Linux; a hint, which may be ignored): one
+/// page fault per 2 MiB instead of per 4 KiB when the storage is first
+/// written (e.g. 216 MB of band for a retrieval of 10^6 steps, D = 3,
+/// nb_deriv = 3).
+fn huge_pages(v: &mut Vec<f64>) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        let bytes = v.capacity() * std::mem::size_of::<f64>();
+        if bytes < 4 * HUGE {
+            return;
+        }
+        let start = v.as_mut_ptr() as usize;
+        let (lo, hi) = (start.next_multiple_of(HUGE), (start + bytes) & !(HUGE - 1));
+        extern "C" {
+            fn madvise(addr: *mut std::ffi::c_void, len: usize, advice: i32) -> i32;
+        }
+        const MADV_HUGEPAGE: i32 = 14;
+        // SAFETY: [lo, hi) lies within the allocation of `v`, owned here;
+        // MADV_HUGEPAGE changes no content. A failure only leaves the hint
+        // unused.
+        unsafe {
+            madvise(lo as *mut std::ffi::c_void, hi - lo, MADV_HUGEPAGE);
         }
     }
 }

@@ -73,8 +73,7 @@ impl LaneBand {
         if self.data.len() >= need {
             self.data.truncate(need);
         } else {
-            self.data.clear();
-            self.data.resize(need, 0.0);
+            crate::banded::zeros(&mut self.data, need);
             self.zeroed = len;
         }
     }

@@ -1,7 +1,7 @@
 //! Trajectory retrieval, eq. (19)-(20), by a banded QR of the whitened
 //! system (footnote 5) and selected inversion.
 
-use crate::banded::{BandSpd, NotPositiveDefinite};
+use crate::banded::{overwritten, zeros, BandSpd, NotPositiveDefinite};
 use crate::lanes::LaneBand;
 use crate::phi::Phi;
 use crate::TrajectoryError;
@@ -255,8 +255,7 @@ impl Retriever {
         // step over a sliding window (footnote 5).
         let band = &mut out.band;
         band.reset(n, w, d);
-        out.x.clear();
-        out.x.resize(n, 0.0);
+        zeros(&mut out.x, n);
         let rank = |e: NotPositiveDefinite| not_positive_definite(e.row, d);
         for (t, &s) in states.iter().enumerate() {
             let i = s * nb + self.phi.kept(t, len) - 1;
@@ -268,7 +267,7 @@ impl Retriever {
         // covariances in one backward pass: step t is final once row t*D is
         // done.
         // Every block is written below, and every row of zeta_hat.
-        out.sigma_x.resize(len * d * d, 0.0);
+        overwritten(&mut out.sigma_x, len * d * d);
         let sigma_x = &mut out.sigma_x;
         band.invert_backward(
             &mut out.x,
@@ -281,7 +280,7 @@ impl Retriever {
             },
         );
         let e = self.phi.emission_dim();
-        out.zeta.resize(len * e, 0.0);
+        overwritten(&mut out.zeta, len * e);
         self.phi.apply_rows(&out.x, len, &mut out.zeta);
         Ok(())
     }
@@ -299,8 +298,7 @@ impl Retriever {
         let len = states.len();
         out.separable = true;
         out.lanes.reset(len, nb, d);
-        out.x.clear();
-        out.x.resize(len * d, 0.0);
+        zeros(&mut out.x, len * d);
         let rank = |e: NotPositiveDefinite| not_positive_definite(e.row, d);
         for (t, &s) in states.iter().enumerate() {
             let m = self.phi.kept(t, len);
@@ -320,8 +318,7 @@ impl Retriever {
                 block[p * d + p] = scale * out.lanes.get(t, t, p);
             }
         }
-        out.zeta.clear();
-        out.zeta.resize(len * e, 0.0);
+        overwritten(&mut out.zeta, len * e);
         self.phi.apply_rows(&out.x, len, &mut out.zeta);
         Ok(())
     }
