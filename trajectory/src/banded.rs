@@ -266,9 +266,11 @@ impl BandSpd {
         if !(full && col == self.pipe.col + self.pipe.stride) {
             self.flush(y);
         }
-        self.emit(col, y)?;
+        // The row length known to the compiler for D = 3, nb_deriv = 3.
+        let st = if w == 8 { 9 } else { w + 1 };
+        self.emit_rows(col, y, st)?;
         self.end = self.end.max(col + width);
-        self.zero_rows(self.end);
+        self.zero_rows(self.end, st);
         match (w, full && !self.generic_only()) {
             (2, true) => self.pipelined::<3>(col, a, b, y),
             (3, true) => self.pipelined::<4>(col, a, b, y),
@@ -465,10 +467,11 @@ impl BandSpd {
     }
 
     /// Zeroes the rows of `R` from `zeroed` up to `upto` (a row is zero
-    /// until the window reaches it).
-    fn zero_rows(&mut self, upto: usize) {
+    /// until the window reaches it), `st = w + 1`.
+    #[inline(always)]
+    fn zero_rows(&mut self, upto: usize, st: usize) {
+        debug_assert_eq!(st, self.w + 1);
         if upto > self.zeroed {
-            let st = self.w + 1;
             self.data[self.zeroed * st..upto * st].fill(0.0);
             self.zeroed = upto;
         }
@@ -479,8 +482,20 @@ impl BandSpd {
     /// Cholesky factor of `A`), and checked.
     #[inline(always)]
     fn emit(&mut self, upto: usize, y: &mut [f64]) -> Result<(), NotPositiveDefinite> {
-        self.zero_rows(upto);
-        let (base, st) = (self.base, self.w + 1);
+        self.emit_rows(upto, y, self.w + 1)
+    }
+
+    /// [`Self::emit`], `st = w + 1`.
+    #[inline(always)]
+    fn emit_rows(
+        &mut self,
+        upto: usize,
+        y: &mut [f64],
+        st: usize,
+    ) -> Result<(), NotPositiveDefinite> {
+        debug_assert_eq!(st, self.w + 1);
+        self.zero_rows(upto, st);
+        let base = self.base;
         let rows = self.data[base * st..upto * st].chunks_exact_mut(st);
         for ((i, row), yi) in (base..).zip(rows).zip(&mut y[base..upto]) {
             if row[0] < 0.0 {
@@ -529,14 +544,48 @@ impl BandSpd {
             let len = (i + w).min(n - 1) - i;
             // Rows of the interior with the sizes known to the compiler.
             match (w, len == w && !self.generic_only()) {
-                (2, true) => self.invert_row(y, i, 3, 2),
-                (3, true) => self.invert_row(y, i, 4, 3),
-                (5, true) => self.invert_row(y, i, 6, 5),
-                (8, true) => self.invert_row(y, i, 9, 8),
+                (2, true) => self.invert_row_full::<3>(y, i),
+                (3, true) => self.invert_row_full::<4>(y, i),
+                (5, true) => self.invert_row_full::<6>(y, i),
+                (8, true) => self.invert_row_full::<9>(y, i),
                 _ => self.invert_row(y, i, st, len),
             }
             done(i, self, y);
         }
+    }
+
+    /// [`Self::invert_row`] for a row of the interior, `ST = w + 1` and
+    /// `len = w`, in registers: `r` and `s` local arrays, and the two
+    /// recurrences of `s` (the rows above, vectorisable across columns; the
+    /// row's own dot product) in separate loops, each entry's sum in the
+    /// same order.
+    #[inline(always)]
+    fn invert_row_full<const ST: usize>(&mut self, y: &mut [f64], i: usize) {
+        let data = &mut self.data[i * ST..(i + ST) * ST];
+        let (row, below) = data.split_at_mut(ST);
+        let y = &mut y[i..i + ST];
+        let rii = row[0];
+        let mut r = [0.0f64; ST];
+        let r = &mut r[..ST - 1];
+        r.copy_from_slice(&row[1..]);
+        let dot: f64 = r.iter().zip(&y[1..]).map(|(a, b)| a * b).sum();
+        y[0] = (y[0] - dot) / rii;
+        let mut s = [0.0f64; ST];
+        let s = &mut s[..ST - 1];
+        // Every row `a` with `a` known to the compiler.
+        macro_rules! rows {
+            ($($a:literal)*) => {$(
+                if $a + 1 < ST {
+                    s_row::<ST>($a, r, below, s);
+                }
+            )*};
+        }
+        rows!(0 1 2 3 4 5 6 7);
+        for (zij, sj) in row[1..].iter_mut().zip(s.iter()) {
+            *zij = -sj / rii;
+        }
+        let t: f64 = r.iter().zip(&row[1..]).map(|(a, b)| a * b).sum();
+        row[0] = (1.0 / rii - t) / rii;
     }
 
     /// Row `i` of [`Self::invert_backward`] (`st = w + 1`, `len` entries off
@@ -574,6 +623,24 @@ impl BandSpd {
             row[0] = (1.0 / rii - t) / rii;
         }
     }
+}
+
+/// Row `a` of `s = Z r` in [`BandSpd::invert_row_full`]: `Z(a, b)`, `b >=
+/// a`, from `below` (row `a` of `ST` values), adds `r_a Z(a, b)` to `s_b`
+/// for `b > a`, then the dot product `r_a Z(a, a) + sum_b r_b Z(a, b)` to
+/// `s_a`.
+#[inline(always)]
+fn s_row<const ST: usize>(a: usize, r: &[f64], below: &[f64], s: &mut [f64]) {
+    let z = &below[a * ST..a * ST + ST - 1 - a];
+    let ra = r[a];
+    for (sb, zb) in s[a + 1..].iter_mut().zip(&z[1..]) {
+        *sb += ra * zb;
+    }
+    let mut acc = ra * z[0];
+    for (rb, zb) in r[a + 1..].iter().zip(&z[1..]) {
+        acc += rb * zb;
+    }
+    s[a] += acc;
 }
 
 /// Makes `v` hold `len` zeros in one pass (storage grown to exactly `len`
