@@ -189,6 +189,7 @@ impl BandSpd {
     /// `scale` times the diagonal block of rows and columns `i .. i + d` of
     /// the matrix held, `d x d` row-major into `out` (the entries of
     /// [`Self::get`]; the block must lie within the matrix and the band).
+    #[inline(always)]
     pub(crate) fn scaled_block(&self, i: usize, d: usize, scale: f64, out: &mut [f64]) {
         match d {
             2 => self.scaled_block_sized(i, 2, scale, out),
@@ -300,8 +301,10 @@ impl BandSpd {
         pipe.col = col;
         let h = ST * (ST + 1);
         let slot = &mut pipe.slots[pipe.newest * h..][..h];
-        slot[..ST * ST].copy_from_slice(a);
-        slot[ST * ST..].copy_from_slice(b);
+        // Row by row: copies of a length known to the compiler.
+        for (to, from) in slot.chunks_exact_mut(ST).zip(a.chunks_exact(ST).chain([b])) {
+            to.copy_from_slice(from);
+        }
         if ST == 9 && stride == 3 && pipe.pending == 3 {
             // D = 3, nb_deriv = 3, the pipeline full: every column known.
             self.steady_9_3(col, y);
