@@ -335,6 +335,11 @@ struct Lane {
     lin: Vec<f64>,
     head: usize,
     len: usize,
+    /// The entries that may still have `m != 1` are among the `fresh`
+    /// newest and those at `older` (positions from the newest), so that
+    /// [`Lane::log_entries`] reads no others.
+    fresh: usize,
+    older: std::ops::Range<usize>,
     keep: usize,
     scale: f64,
     valid: usize,
@@ -371,6 +376,8 @@ impl Clone for Lane {
         copy_part(&mut self.lin, &s.lin, s.head..s.head + s.valid);
         self.head = s.head;
         self.len = s.len;
+        self.fresh = s.fresh;
+        self.older = s.older.clone();
         self.keep = s.keep;
         self.scale = s.scale;
         self.valid = s.valid;
@@ -451,11 +458,28 @@ impl Lane {
     }
 
     /// Puts the `n` newest entries in log space: `ln m` folded into `off`
-    /// (once per entry, and only for the sums that need them).
+    /// (once per entry, and only for the sums that need them; only those
+    /// of `fresh` and `older` can need it).
     fn log_entries(&mut self, n: usize) {
-        let held = self.head..self.head + n;
+        let (front, back) = (0..n.min(self.fresh), self.older.start.min(n)..self.older.end.min(n));
+        for part in [front, back] {
+            self.fold(part);
+        }
+        self.older = match self.fresh > n {
+            // Entries n..fresh stay as they are, beside (or among) those
+            // of `older` from n on.
+            true => n..self.fresh.max(self.older.end),
+            false => self.older.start.max(n).min(self.older.end)..self.older.end,
+        };
+        self.fresh = 0;
+    }
+
+    /// `ln m` folded into `off` for the entries at `part` (positions from
+    /// the newest) where `m != 1`.
+    fn fold(&mut self, part: std::ops::Range<usize>) {
+        let held = self.head + part.start..self.head + part.end;
         if let Some(m) = self.m.get_mut(held.clone()) {
-            for (o, m) in self.off[held.clone()].iter_mut().zip(m) {
+            for (o, m) in self.off[held].iter_mut().zip(m) {
                 if *m != 1.0 {
                     *o += m.ln();
                     *m = 1.0;
@@ -503,6 +527,8 @@ impl Lane {
     fn advance_head(&mut self) -> usize {
         self.head -= 1;
         self.len = (self.len + 1).min(self.keep);
+        self.fresh = (self.fresh + 1).min(self.len);
+        self.older = (self.older.start + 1).min(self.len)..(self.older.end + 1).min(self.len);
         self.head
     }
 
@@ -632,6 +658,7 @@ impl Lane {
 
     /// Linear kernel: writes `e = off + ln m` as the newest entry
     /// (`window`: the entries this step read; `x`: [`Lane::linear_entry`]).
+    #[inline]
     fn push_linear(&mut self, off: f64, m: f64, x: f64, window: usize) {
         let s = self.advance_head();
         self.off[s] = off;
@@ -639,39 +666,49 @@ impl Lane {
         self.lin[s] = if x <= 1.0 {
             x
         } else {
-            // e = y + ln(mant), ln(mant) in [0, ln 2): no logarithm taken.
-            let (mant, ln_2e) = if m >= f64::MIN_POSITIVE {
-                split_exponent(m)
-            } else {
-                (1.0, m.ln())
-            };
-            let y = off + ln_2e;
-            if y + std::f64::consts::LN_2 > self.scale {
-                // Rescale the entries the next step can read (the window of
-                // this one; older ones are re-derived if a longer dmax
-                // needs them), the new one to at most e^-HEADROOM.
-                let scale = y + std::f64::consts::LN_2 + HEADROOM;
-                let factor = exp_above_cut(self.scale - scale);
-                let keep = self.valid.min(window);
-                self.valid = keep;
-                let live = &mut self.lin[s + 1..s + 1 + self.live.min(keep)];
-                // Entries that would fall below the cut are zeroed before
-                // the product, which then never underflows.
-                let least = CUT / factor;
-                let mut last = 0;
-                for (p, r) in live.iter_mut().enumerate() {
-                    *r = if *r >= least { *r } else { 0.0 } * factor;
-                    if *r != 0.0 {
-                        last = p + 1;
-                    }
-                }
-                self.live = last;
-                self.scale = scale;
-            }
-            mant * exp_above_cut(y - self.scale)
+            self.large_entry(off, m, window)
         };
         self.valid = (self.valid + 1).min(self.len);
         self.live = (self.live + 1).min(self.valid);
+    }
+
+    /// The linear form of a new entry `e = off + ln m` (at `head`) that the
+    /// scale does not hold, after rescaling the history if need be (apart
+    /// from [`Lane::push_linear`], whose common case then saves no
+    /// registers for it).
+    #[inline(never)]
+    fn large_entry(&mut self, off: f64, m: f64, window: usize) -> f64 {
+        let s = self.head;
+        // e = y + ln(mant), ln(mant) in [0, ln 2): no logarithm taken.
+        let (mant, ln_2e) = if m >= f64::MIN_POSITIVE {
+            split_exponent(m)
+        } else {
+            (1.0, m.ln())
+        };
+        let y = off + ln_2e;
+        if y + std::f64::consts::LN_2 > self.scale {
+            // Rescale the entries the next step can read (the window of
+            // this one; older ones are re-derived if a longer dmax
+            // needs them), the new one to at most e^-HEADROOM.
+            let scale = y + std::f64::consts::LN_2 + HEADROOM;
+            let factor = exp_above_cut(self.scale - scale);
+            let keep = self.valid.min(window);
+            self.valid = keep;
+            let live = &mut self.lin[s + 1..s + 1 + self.live.min(keep)];
+            // Entries that would fall below the cut are zeroed before
+            // the product, which then never underflows.
+            let least = CUT / factor;
+            let mut last = 0;
+            for (p, r) in live.iter_mut().enumerate() {
+                *r = if *r >= least { *r } else { 0.0 } * factor;
+                if *r != 0.0 {
+                    last = p + 1;
+                }
+            }
+            self.live = last;
+            self.scale = scale;
+        }
+        mant * exp_above_cut(y - self.scale)
     }
 }
 
@@ -1071,6 +1108,7 @@ impl Recursion {
     /// unless that is below [`RELIABLE`] with a path that underflow may
     /// have hidden; then from the alphas relative to the largest one
     /// entering i.
+    #[inline]
     fn incoming_linear(&self, i: usize, l: f64) -> (f64, f64) {
         let k = self.k;
         let a_in = &self.lin_in[i * k..(i + 1) * k];
@@ -1083,6 +1121,24 @@ impl Recursion {
         if m >= RELIABLE {
             return (l - q, m);
         }
+        if let &[j] = preds {
+            // The sum of `incoming_from_alphas` with one term, whose
+            // exponential is `e^0 = 1`.
+            let la = self.log_alpha[j];
+            return match la > f64::NEG_INFINITY {
+                true => (la - q, a_in[j] * self.mant[j]),
+                false => (f64::NEG_INFINITY, 1.0),
+            };
+        }
+        self.incoming_from_alphas(a_in, preds, q)
+    }
+
+    /// [`Recursion::incoming_linear`] below [`RELIABLE`] with several
+    /// predecessors: from the alphas relative to the largest one entering
+    /// i (apart, so that the common case saves no registers for it).
+    #[cold]
+    #[inline(never)]
+    fn incoming_from_alphas(&self, a_in: &[f64], preds: &[usize], q: f64) -> (f64, f64) {
         let open = || {
             preds
                 .iter()
@@ -1117,6 +1173,12 @@ mod tests {
         assert!(try_grow(&mut v, usize::MAX / 4, 0, || "x".into()).is_err());
         assert!(try_grow(&mut v, 3, usize::MAX / 4, || "x".into()).is_err());
         assert_eq!(v.len(), 3);
+    }
+
+    /// The shortcut of `incoming_linear` for one predecessor takes `e^0 = 1`.
+    #[test]
+    fn exp_of_zero_is_one() {
+        assert_eq!(gauss::exp_nonpositive(0.0).to_bits(), 1f64.to_bits());
     }
 
     #[test]

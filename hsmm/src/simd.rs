@@ -24,6 +24,10 @@ pub(crate) fn exp_above_cut(z: f64) -> f64 {
     }
 }
 
+/// `gauss::exp_nonpositive(z)` is `+0` for every `z` below this (it clamps
+/// them to it, where its power of two is 0).
+const EXP_ZERO_BELOW: f64 = -746.2;
+
 /// The independent sums of [`dot`].
 const DOT_LANES: usize = 8;
 
@@ -172,8 +176,18 @@ fn log_sum_exp_of_sums_body(a: &[f64], b: &[f64]) -> f64 {
         .chunks_exact(LANES)
         .zip(b[..full].chunks_exact(LANES))
     {
+        let mut z = [0.0; LANES];
+        let mut some = false;
         for l in 0..LANES {
-            acc[l] += gauss::exp_nonpositive(x[l] + y[l] - max);
+            z[l] = x[l] + y[l] - max;
+            some |= !(z[l] < EXP_ZERO_BELOW);
+        }
+        // Otherwise every exponential is +0 and adds nothing (a block of
+        // the old end of a history, far below the largest term).
+        if some {
+            for l in 0..LANES {
+                acc[l] += gauss::exp_nonpositive(z[l]);
+            }
         }
     }
     let rest: f64 = tail.map(|v| gauss::exp_nonpositive(v - max)).sum();
@@ -394,6 +408,16 @@ mod tests {
                 prop_assert_eq!(got, want);
             }
         }
+    }
+
+    #[test]
+    fn exp_is_zero_below_the_skipped_terms() {
+        for i in 0..1000 {
+            let z = EXP_ZERO_BELOW - f64::from(i) * 0.01;
+            assert_eq!(gauss::exp_nonpositive(z).to_bits(), 0, "{z}");
+        }
+        assert_eq!(gauss::exp_nonpositive(f64::NEG_INFINITY).to_bits(), 0);
+        assert!(gauss::exp_nonpositive(EXP_ZERO_BELOW + 1.0) > 0.0);
     }
 
     #[test]
