@@ -3,7 +3,9 @@
 //! ([`forward`], [`forward_rows`]), which is the online [`Filter`] run T times.
 use crate::error::check_row;
 use crate::filter::{Filter, HISTORY_FACTOR, MIN_HISTORY};
-use crate::simd::{dot, dot_at, exp_above_cut, exp_shifted, fill_log, log_sum_exp_of_sums, CUT};
+use crate::simd::{
+    dot, dot_at, exp_above_cut, exp_shifted, fill_log, log_sum_exp_of_sums, CUT, LN_CUT,
+};
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 use gauss::log_sum_exp;
@@ -524,6 +526,7 @@ impl Lane {
     }
 
     /// Takes the slot of a new newest entry (after [`Lane::make_room`]).
+    #[inline]
     fn advance_head(&mut self) -> usize {
         self.head -= 1;
         self.len = (self.len + 1).min(self.keep);
@@ -638,7 +641,10 @@ impl Lane {
     /// holds it (`off <= scale`), else infinity.
     fn linear_entry(&self, off: f64, m: f64) -> f64 {
         let z = off - self.scale;
-        if z <= 0.0 {
+        if z < LN_CUT {
+            // exp_above_cut(z) = 0 (an entry of a state not yet reached).
+            0.0
+        } else if z <= 0.0 {
             let x = exp_above_cut(z) * m;
             if x >= CUT {
                 x
