@@ -914,21 +914,22 @@ impl Recursion {
         // The durations, and so the histories and tables they need, as at
         // the last step, which made room for them; unless a window grew
         // past them, nothing is to be grown or refreshed.
-        let mut steady = !changed && t > 0 && self.scratch.len() >= self.k;
-        for (i, dur) in durations.iter().enumerate() {
+        let room = self.scratch.len();
+        let mut steady = !changed && t > 0 && room >= self.k;
+        let lanes = self.lanes.iter().zip(&mut self.window);
+        for (i, (dur, (lane, window))) in durations.iter().zip(lanes).enumerate() {
             let dmax = dur.dmax();
             let n = dmax.min(t + 1);
-            if n > self.lanes[i].len {
+            if n > lane.len {
                 return Err(HsmmError::HistoryExceeded {
                     step: t,
                     state: i,
                     dmax,
-                    history: self.lanes[i].keep,
+                    history: lane.keep,
                 });
             }
-            self.window[i] = n;
-            let lane = &self.lanes[i];
-            steady &= lane.head > 0 && n <= lane.tab && n <= self.scratch.len();
+            *window = n;
+            steady &= lane.head > 0 && n <= lane.tab && n <= room;
         }
         if !steady {
             self.prepare(durations, changed)?;
@@ -948,23 +949,31 @@ impl Recursion {
             Kernel::Linear => {
                 // The new entries first, then their exponentials in one
                 // loop (independent, so they overlap), then the stores.
-                for i in 0..self.k {
-                    let (off, m) = match vanished {
+                let now = Normalised {
+                    h: &self.h,
+                    log_alpha: &self.log_alpha,
+                    mant: &self.mant,
+                };
+                let new = self.new_off.iter_mut().zip(&mut self.new_m);
+                let into = self.lanes.iter().zip(self.lin_in.chunks_exact(self.k.max(1)));
+                for (((off, m), (lane, a_in)), at) in new.zip(into).zip(self.pred_at.windows(2)) {
+                    (*off, *m) = match vanished {
                         true => (f64::NEG_INFINITY, 1.0),
-                        false => self.incoming_linear(i, l),
+                        false => {
+                            let preds = &self.preds[at[0]..at[1]];
+                            incoming_linear(&now, a_in, preds, lane.q, l)
+                        }
                     };
-                    (self.new_off[i], self.new_m[i]) = (off, m);
                 }
-                for (i, lane) in self.lanes.iter().enumerate() {
-                    self.new_x[i] = lane.linear_entry(self.new_off[i], self.new_m[i]);
+                let new = self.new_off.iter().zip(&self.new_m);
+                for ((x, lane), (&off, &m)) in self.new_x.iter_mut().zip(&self.lanes).zip(new) {
+                    *x = lane.linear_entry(off, m);
                 }
-                for (i, lane) in self.lanes.iter_mut().enumerate() {
-                    lane.push_linear(
-                        self.new_off[i],
-                        self.new_m[i],
-                        self.new_x[i],
-                        self.window[i],
-                    );
+                let new = self.new_off.iter().zip(&self.new_m).zip(&self.new_x);
+                for ((lane, &window), ((&off, &m), &x)) in
+                    self.lanes.iter_mut().zip(&self.window).zip(new)
+                {
+                    lane.push_linear(off, m, x, window);
                 }
             }
             Kernel::Log => {
@@ -1053,25 +1062,26 @@ impl Recursion {
         durations: &[T],
     ) -> Result<(bool, f64), HsmmError> {
         let mut top = f64::NEG_INFINITY;
-        for (i, (lane, dur)) in self.lanes.iter_mut().zip(durations).enumerate() {
-            let n = self.window[i];
+        let lanes = self.lanes.iter_mut().zip(durations).zip(&self.window);
+        let sums = self.log_alpha.iter_mut().zip(&mut self.mant);
+        for (((lane, dur), &n), (log_alpha, mant)) in lanes.zip(sums) {
             if n > lane.valid {
                 lane.rederive(n);
             }
             let dot = lane.linear_window(dur, n);
             let la = if dot >= RELIABLE {
-                let (mant, ln_2e) = split_exponent(dot);
-                self.mant[i] = mant;
+                let (m, ln_2e) = split_exponent(dot);
+                *mant = m;
                 lane.q + lane.scale + lane.wmax + ln_2e
             } else {
                 let la = lane.q + lane.log_window(dur, n);
                 if la > f64::NEG_INFINITY && la - lane.q - lane.wmax < lane.scale - STALE_SCALE {
                     lane.rederive(n);
                 }
-                self.mant[i] = 1.0;
+                *mant = 1.0;
                 la
             };
-            self.log_alpha[i] = la;
+            *log_alpha = la;
             top = top.max(la);
         }
         self.check(top)?;
@@ -1110,58 +1120,64 @@ impl Recursion {
         log_sum_exp(terms)
     }
 
-    /// Linear kernel: `e_{t,i} = off + ln m`, from `m = sum_j h_j a_{j,i}`
-    /// unless that is below [`RELIABLE`] with a path that underflow may
-    /// have hidden; then from the alphas relative to the largest one
-    /// entering i.
-    #[inline]
-    fn incoming_linear(&self, i: usize, l: f64) -> (f64, f64) {
-        let k = self.k;
-        let a_in = &self.lin_in[i * k..(i + 1) * k];
-        let q = self.lanes[i].q;
-        let preds = &self.preds[self.pred_at[i]..self.pred_at[i + 1]];
-        if preds.is_empty() {
-            return (f64::NEG_INFINITY, 1.0);
-        }
-        let m = dot_at(&self.h, a_in, preds);
-        if m >= RELIABLE {
-            return (l - q, m);
-        }
-        if let &[j] = preds {
-            // The sum of `incoming_from_alphas` with one term, whose
-            // exponential is `e^0 = 1`.
-            let la = self.log_alpha[j];
-            return match la > f64::NEG_INFINITY {
-                true => (la - q, a_in[j] * self.mant[j]),
-                false => (f64::NEG_INFINITY, 1.0),
-            };
-        }
-        self.incoming_from_alphas(a_in, preds, q)
-    }
+}
 
-    /// [`Recursion::incoming_linear`] below [`RELIABLE`] with several
-    /// predecessors: from the alphas relative to the largest one entering
-    /// i (apart, so that the common case saves no registers for it).
-    #[cold]
-    #[inline(never)]
-    fn incoming_from_alphas(&self, a_in: &[f64], preds: &[usize], q: f64) -> (f64, f64) {
-        let open = || {
-            preds
-                .iter()
-                .filter(|&&j| self.log_alpha[j] > f64::NEG_INFINITY)
-        };
-        let top = open()
-            .map(|&j| self.log_alpha[j])
-            .fold(f64::NEG_INFINITY, f64::max);
-        if top == f64::NEG_INFINITY {
-            return (f64::NEG_INFINITY, 1.0);
-        }
-        // alpha_j = mant_j e^{la_j}: m^ = e^{top - l} sum_j a_{j,i} mant_j e^{la_j - top}.
-        let s: f64 = open()
-            .map(|&j| a_in[j] * self.mant[j] * gauss::exp_nonpositive(self.log_alpha[j] - top))
-            .sum();
-        (top - q, s)
+/// A step's `h`, `ln alpha` and mantissas (see [`Recursion`]), which
+/// [`incoming_linear`] reads.
+struct Normalised<'a> {
+    h: &'a [f64],
+    log_alpha: &'a [f64],
+    mant: &'a [f64],
+}
+
+/// Linear kernel: `e_{t,i} = off + ln m` for the state `i` whose incoming
+/// transitions are `a_in` (`a_{j,i}`, non-zero at `preds`) and whose
+/// running sum is `q`, from `m = sum_j h_j a_{j,i}` unless that is below
+/// [`RELIABLE`] with a path that underflow may have hidden; then from the
+/// alphas relative to the largest one entering i.
+#[inline]
+fn incoming_linear(now: &Normalised<'_>, a_in: &[f64], preds: &[usize], q: f64, l: f64) -> (f64, f64) {
+    if preds.is_empty() {
+        return (f64::NEG_INFINITY, 1.0);
     }
+    let m = dot_at(now.h, a_in, preds);
+    if m >= RELIABLE {
+        return (l - q, m);
+    }
+    if let &[j] = preds {
+        // The sum of `incoming_from_alphas` with one term, whose
+        // exponential is `e^0 = 1`.
+        let la = now.log_alpha[j];
+        return match la > f64::NEG_INFINITY {
+            true => (la - q, a_in[j] * now.mant[j]),
+            false => (f64::NEG_INFINITY, 1.0),
+        };
+    }
+    incoming_from_alphas(now, a_in, preds, q)
+}
+
+/// [`incoming_linear`] below [`RELIABLE`] with several predecessors: from
+/// the alphas relative to the largest one entering i (apart, so that the
+/// common case saves no registers for it).
+#[cold]
+#[inline(never)]
+fn incoming_from_alphas(now: &Normalised<'_>, a_in: &[f64], preds: &[usize], q: f64) -> (f64, f64) {
+    let open = || {
+        preds
+            .iter()
+            .filter(|&&j| now.log_alpha[j] > f64::NEG_INFINITY)
+    };
+    let top = open()
+        .map(|&j| now.log_alpha[j])
+        .fold(f64::NEG_INFINITY, f64::max);
+    if top == f64::NEG_INFINITY {
+        return (f64::NEG_INFINITY, 1.0);
+    }
+    // alpha_j = mant_j e^{la_j}: m^ = e^{top - l} sum_j a_{j,i} mant_j e^{la_j - top}.
+    let s: f64 = open()
+        .map(|&j| a_in[j] * now.mant[j] * gauss::exp_nonpositive(now.log_alpha[j] - top))
+        .sum();
+    (top - q, s)
 }
 
 #[cfg(test)]
