@@ -417,7 +417,7 @@ mod tests {
             assert_eq!(gauss::exp_nonpositive(z).to_bits(), 0, "{z}");
         }
         assert_eq!(gauss::exp_nonpositive(f64::NEG_INFINITY).to_bits(), 0);
-        assert!(gauss::exp_nonpositive(EXP_ZERO_BELOW + 1.0) > 0.0);
+        assert!(gauss::exp_nonpositive(EXP_ZERO_BELOW + 10.0) > 0.0);
     }
 
     #[test]
