@@ -462,7 +462,16 @@ impl Lane {
     /// Puts the `n` newest entries in log space: `ln m` folded into `off`
     /// (once per entry, and only for the sums that need them; only those
     /// of `fresh` and `older` can need it).
+    #[inline]
     fn log_entries(&mut self, n: usize) {
+        if self.fresh > 0 || self.older.start < n.min(self.older.end) {
+            self.fold_entries(n);
+        }
+    }
+
+    /// [`Lane::log_entries`] where some entry may need it.
+    #[inline(never)]
+    fn fold_entries(&mut self, n: usize) {
         let (front, back) = (0..n.min(self.fresh), self.older.start.min(n)..self.older.end.min(n));
         for part in [front, back] {
             self.fold(part);
@@ -667,6 +676,10 @@ impl Lane {
     #[inline]
     fn push_linear(&mut self, off: f64, m: f64, x: f64, window: usize) {
         let s = self.advance_head();
+        if m == 1.0 && self.fresh == 1 {
+            // The one entry that may need a fold has none.
+            self.fresh = 0;
+        }
         self.off[s] = off;
         self.m[s] = m;
         self.lin[s] = if x <= 1.0 {
