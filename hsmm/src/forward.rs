@@ -4,7 +4,8 @@
 use crate::error::check_row;
 use crate::filter::{Filter, HISTORY_FACTOR, MIN_HISTORY};
 use crate::simd::{
-    dot, dot_at, exp_above_cut, exp_shifted, fill_log, log_sum_exp_of_sums, CUT, LN_CUT,
+    dot, dot_at, exp_above_cut, exp_shifted, fill_log, log_sum_exp_of_sums, scaled_exp, CUT,
+    LN_CUT,
 };
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
@@ -1101,10 +1102,10 @@ impl Recursion {
         if top == f64::NEG_INFINITY {
             return Ok((true, top));
         }
+        scaled_exp(&mut self.alpha, &self.log_alpha, &self.mant, top);
         let mut c = 0.0;
-        for ((a, &la), &mant) in self.alpha.iter_mut().zip(&self.log_alpha).zip(&self.mant) {
-            *a = mant * gauss::exp_nonpositive(la - top);
-            c += *a;
+        for &a in &self.alpha {
+            c += a;
         }
         for (h, &a) in self.h.iter_mut().zip(&self.alpha) {
             *h = a / c;

@@ -58,6 +58,13 @@ fn exp_shifted_body(out: &mut [f64], x: &[f64], shift: f64) {
 }
 
 #[inline(always)]
+fn scaled_exp_body(out: &mut [f64], x: &[f64], mant: &[f64], shift: f64) {
+    for ((o, &v), &m) in out.iter_mut().zip(x).zip(mant) {
+        *o = m * gauss::exp_nonpositive(v - shift);
+    }
+}
+
+#[inline(always)]
 fn fill_log_body<T: DurationDistribution>(dur: &T, first: usize, out: &mut [f64]) {
     dur.fill_log_weights_from(first, out);
 }
@@ -231,6 +238,13 @@ mod avx2 {
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn scaled_exp(out: &mut [f64], x: &[f64], mant: &[f64], shift: f64) {
+        super::scaled_exp_body(out, x, mant, shift)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
     pub(super) unsafe fn exp_shifted(out: &mut [f64], x: &[f64], shift: f64) {
         super::exp_shifted_body(out, x, shift)
     }
@@ -321,6 +335,17 @@ pub(crate) fn exp_shifted(out: &mut [f64], x: &[f64], shift: f64) {
     exp_shifted_body(out, x, shift)
 }
 
+/// The scaled alphas from their logarithms: `out[j] = mant[j]
+/// exp_nonpositive(x[j] - shift)` over the common length (`x[j] <= shift`).
+pub(crate) fn scaled_exp(out: &mut [f64], x: &[f64], mant: &[f64], shift: f64) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: AVX2 is present.
+        return unsafe { avx2::scaled_exp(out, x, mant, shift) };
+    }
+    scaled_exp_body(out, x, mant, shift)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -338,9 +363,14 @@ mod tests {
             m in 1usize..600,
         ) {
             let b: Vec<f64> = a.iter().map(|x| x.sin()).collect();
-            prop_assert_eq!(dot(&a, &b).to_bits(), dot_body(&a, &b).to_bits());
-            let dur = duration::LogDuration::new(mu, var).unwrap();
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(dot(&a, &b).to_bits(), dot_body(&a, &b).to_bits());
+            let mant: Vec<f64> = b.iter().map(|x| 1.0 + x.abs()).collect();
+            let (mut sp, mut sq) = (vec![0.0; a.len()], vec![0.0; a.len()]);
+            scaled_exp(&mut sp, &a, &mant, 1e3);
+            scaled_exp_body(&mut sq, &a, &mant, 1e3);
+            prop_assert_eq!(bits(&sp), bits(&sq));
+            let dur = duration::LogDuration::new(mu, var).unwrap();
             let (mut lp, mut wp, mut lq, mut wq) = (vec![0.0; m], vec![0.0; m], vec![0.0; m], vec![0.0; m]);
             let top = dur.max_log_weight(m);
             fill_log(&dur, 0, &mut lp);
