@@ -4,8 +4,8 @@
 use crate::error::check_row;
 use crate::filter::{Filter, HISTORY_FACTOR, MIN_HISTORY};
 use crate::simd::{
-    dot, dot_at, exp_above_cut, exp_shifted, fill_log, log_sum_exp_of_sums, scaled_exp, CUT,
-    LN_CUT,
+    dot, dot_at, exp_above_cut, exp_shifted, fill_log, linear_entries, log_sum_exp_of_sums,
+    scaled_exp, CUT,
 };
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
@@ -647,25 +647,6 @@ impl Lane {
         self.trim(n);
     }
 
-    /// `exp(off - scale) m`, the linear form of a new entry if the scale
-    /// holds it (`off <= scale`), else infinity.
-    fn linear_entry(&self, off: f64, m: f64) -> f64 {
-        let z = off - self.scale;
-        if z < LN_CUT {
-            // exp_above_cut(z) = 0 (an entry of a state not yet reached).
-            0.0
-        } else if z <= 0.0 {
-            let x = exp_above_cut(z) * m;
-            if x >= CUT {
-                x
-            } else {
-                0.0
-            }
-        } else {
-            f64::INFINITY
-        }
-    }
-
     /// Log kernel: writes `e` as the newest entry.
     fn push_log(&mut self, e: f64) {
         let s = self.advance_head();
@@ -673,7 +654,8 @@ impl Lane {
     }
 
     /// Linear kernel: writes `e = off + ln m` as the newest entry
-    /// (`window`: the entries this step read; `x`: [`Lane::linear_entry`]).
+    /// (`window`: the entries this step read; `x`: its linear form by
+    /// [`linear_entries`], infinity where the scale does not hold it).
     #[inline]
     fn push_linear(&mut self, off: f64, m: f64, x: f64, window: usize) {
         let s = self.advance_head();
@@ -979,10 +961,10 @@ impl Recursion {
                         }
                     };
                 }
-                let new = self.new_off.iter().zip(&self.new_m);
-                for ((x, lane), (&off, &m)) in self.new_x.iter_mut().zip(&self.lanes).zip(new) {
-                    *x = lane.linear_entry(off, m);
+                for (x, lane) in self.new_x.iter_mut().zip(&self.lanes) {
+                    *x = lane.scale;
                 }
+                linear_entries(&mut self.new_x, &self.new_off, &self.new_m);
                 let new = self.new_off.iter().zip(&self.new_m).zip(&self.new_x);
                 for ((lane, &window), ((&off, &m), &x)) in
                     self.lanes.iter_mut().zip(&self.window).zip(new)

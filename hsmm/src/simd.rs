@@ -65,6 +65,21 @@ fn scaled_exp_body(out: &mut [f64], x: &[f64], mant: &[f64], shift: f64) {
 }
 
 #[inline(always)]
+fn linear_entries_body(x: &mut [f64], off: &[f64], m: &[f64]) {
+    for ((x, &off), &m) in x.iter_mut().zip(off).zip(m) {
+        let z = off - *x;
+        // exp_above_cut(z) m for LN_CUT <= z <= 0, in selects so that it vectorises.
+        let v = gauss::exp_nonpositive(z.max(LN_CUT)) * m;
+        let v = if v >= CUT { v } else { 0.0 };
+        *x = match z <= 0.0 {
+            true if z >= LN_CUT => v,
+            true => 0.0,
+            false => f64::INFINITY,
+        };
+    }
+}
+
+#[inline(always)]
 fn fill_log_body<T: DurationDistribution>(dur: &T, first: usize, out: &mut [f64]) {
     dur.fill_log_weights_from(first, out);
 }
@@ -238,6 +253,13 @@ mod avx2 {
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn linear_entries(x: &mut [f64], off: &[f64], m: &[f64]) {
+        super::linear_entries_body(x, off, m)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
     pub(super) unsafe fn scaled_exp(out: &mut [f64], x: &[f64], mant: &[f64], shift: f64) {
         super::scaled_exp_body(out, x, mant, shift)
     }
@@ -333,6 +355,20 @@ pub(crate) fn exp_shifted(out: &mut [f64], x: &[f64], shift: f64) {
         return unsafe { avx2::exp_shifted(out, x, shift) };
     }
     exp_shifted_body(out, x, shift)
+}
+
+/// The linear forms of new entries `e = off + ln m` of the histories whose
+/// scales are `x` (replaced by the forms): `exp(off - scale) m` if the
+/// scale holds the entry (`off <= scale`), 0 where that is below [`CUT`]
+/// (or `off - scale` below [`LN_CUT`]), else infinity; over the common
+/// length.
+pub(crate) fn linear_entries(x: &mut [f64], off: &[f64], m: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: AVX2 is present.
+        return unsafe { avx2::linear_entries(x, off, m) };
+    }
+    linear_entries_body(x, off, m)
 }
 
 /// The scaled alphas from their logarithms: `out[j] = mant[j]
@@ -436,6 +472,37 @@ mod tests {
                 prop_assert!((got - want).abs() <= 1e-13 * want.abs().max(1.0), "{} vs {}", got, want);
             } else {
                 prop_assert_eq!(got, want);
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// The selects give what the branches of the definition give, in
+        /// both builds.
+        #[test]
+        fn linear_entries_are_the_branches(
+            zm in proptest::collection::vec((-800.0f64..5.0, 1.0f64..2.0, 0u8..8), 0..40),
+        ) {
+            let off: Vec<f64> = zm.iter().map(|x| if x.2 == 0 { f64::NEG_INFINITY } else { x.0 }).collect();
+            let m: Vec<f64> = zm.iter().map(|x| x.1).collect();
+            let scale = vec![0.0; off.len()];
+            let (mut x, mut y) = (scale.clone(), scale.clone());
+            linear_entries(&mut x, &off, &m);
+            linear_entries_body(&mut y, &off, &m);
+            for j in 0..off.len() {
+                let z = off[j];
+                let want = if z < LN_CUT {
+                    0.0
+                } else if z <= 0.0 {
+                    let v = exp_above_cut(z) * m[j];
+                    if v >= CUT { v } else { 0.0 }
+                } else {
+                    f64::INFINITY
+                };
+                prop_assert_eq!(x[j].to_bits(), want.to_bits());
+                prop_assert_eq!(y[j].to_bits(), want.to_bits());
             }
         }
     }
