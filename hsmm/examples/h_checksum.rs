@@ -29,7 +29,9 @@ fn walk(t: usize) -> [f64; 4] {
 }
 
 fn main() {
-    let steps: usize = std::env::args().nth(1).map_or(20_000, |s| s.parse().unwrap());
+    let steps: usize = std::env::args()
+        .nth(1)
+        .map_or(20_000, |s| s.parse().unwrap());
     for case in ["none", "obs", "walk", "gmm", "ahead"] {
         let model = cyclic_model(9, case == "gmm");
         let mut f = Filter::new(&model);
@@ -45,7 +47,10 @@ fn main() {
                 "obs" => Some([0.3, 0.4, -0.2, 0.0]),
                 _ => Some(walk(t)),
             };
-            fold(&mut hash, f.step(x.as_ref().map(|x| &x[..]), &[u]).unwrap().h);
+            fold(
+                &mut hash,
+                f.step(x.as_ref().map(|x| &x[..]), &[u]).unwrap().h,
+            );
             if case == "ahead" && t % 7 == 0 {
                 ahead.clone_from(&f);
                 for _ in 0..49 {

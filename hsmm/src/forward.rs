@@ -473,7 +473,10 @@ impl Lane {
     /// [`Lane::log_entries`] where some entry may need it.
     #[inline(never)]
     fn fold_entries(&mut self, n: usize) {
-        let (front, back) = (0..n.min(self.fresh), self.older.start.min(n)..self.older.end.min(n));
+        let (front, back) = (
+            0..n.min(self.fresh),
+            self.older.start.min(n)..self.older.end.min(n),
+        );
         for part in [front, back] {
             self.fold(part);
         }
@@ -951,7 +954,10 @@ impl Recursion {
                     mant: &self.mant,
                 };
                 let new = self.new_off.iter_mut().zip(&mut self.new_m);
-                let into = self.lanes.iter().zip(self.lin_in.chunks_exact(self.k.max(1)));
+                let into = self
+                    .lanes
+                    .iter()
+                    .zip(self.lin_in.chunks_exact(self.k.max(1)));
                 for (((off, m), (lane, a_in)), at) in new.zip(into).zip(self.pred_at.windows(2)) {
                     (*off, *m) = match vanished {
                         true => (f64::NEG_INFINITY, 1.0),
@@ -1115,7 +1121,6 @@ impl Recursion {
         }
         log_sum_exp(terms)
     }
-
 }
 
 /// A step's `h`, `ln alpha` and mantissas (see [`Recursion`]), which
@@ -1132,7 +1137,13 @@ struct Normalised<'a> {
 /// [`RELIABLE`] with a path that underflow may have hidden; then from the
 /// alphas relative to the largest one entering i.
 #[inline]
-fn incoming_linear(now: &Normalised<'_>, a_in: &[f64], preds: &[usize], q: f64, l: f64) -> (f64, f64) {
+fn incoming_linear(
+    now: &Normalised<'_>,
+    a_in: &[f64],
+    preds: &[usize],
+    q: f64,
+    l: f64,
+) -> (f64, f64) {
     if preds.is_empty() {
         return (f64::NEG_INFINITY, 1.0);
     }
