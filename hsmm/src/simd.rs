@@ -202,7 +202,7 @@ fn log_sum_exp_of_sums_body(a: &[f64], b: &[f64]) -> f64 {
         let mut some = false;
         for l in 0..LANES {
             z[l] = x[l] + y[l] - max;
-            some |= !(z[l] < EXP_ZERO_BELOW);
+            some |= z[l] >= EXP_ZERO_BELOW || z[l].is_nan();
         }
         // Otherwise every exponential is +0 and adds nothing (a block of
         // the old end of a history, far below the largest term).
