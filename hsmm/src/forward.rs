@@ -3,7 +3,10 @@
 //! ([`forward`], [`forward_rows`]), which is the online [`Filter`] run T times.
 use crate::error::check_row;
 use crate::filter::{Filter, HISTORY_FACTOR, MIN_HISTORY};
-use crate::simd::{dot, dot_at, exp_above_cut, exp_shifted, fill_log, log_sum_exp_of_sums, CUT};
+use crate::simd::{
+    dot, dot_at, exp_above_cut, exp_shifted, fill_log, linear_entries, log_sum_exp_of_sums,
+    scaled_exp, CUT,
+};
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 use gauss::log_sum_exp;
@@ -335,6 +338,11 @@ struct Lane {
     lin: Vec<f64>,
     head: usize,
     len: usize,
+    /// The entries that may still have `m != 1` are among the `fresh`
+    /// newest and those at `older` (positions from the newest), so that
+    /// [`Lane::log_entries`] reads no others.
+    fresh: usize,
+    older: std::ops::Range<usize>,
     keep: usize,
     scale: f64,
     valid: usize,
@@ -371,6 +379,8 @@ impl Clone for Lane {
         copy_part(&mut self.lin, &s.lin, s.head..s.head + s.valid);
         self.head = s.head;
         self.len = s.len;
+        self.fresh = s.fresh;
+        self.older = s.older.clone();
         self.keep = s.keep;
         self.scale = s.scale;
         self.valid = s.valid;
@@ -451,11 +461,40 @@ impl Lane {
     }
 
     /// Puts the `n` newest entries in log space: `ln m` folded into `off`
-    /// (once per entry, and only for the sums that need them).
+    /// (once per entry, and only for the sums that need them; only those
+    /// of `fresh` and `older` can need it).
+    #[inline]
     fn log_entries(&mut self, n: usize) {
-        let held = self.head..self.head + n;
+        if self.fresh > 0 || self.older.start < n.min(self.older.end) {
+            self.fold_entries(n);
+        }
+    }
+
+    /// [`Lane::log_entries`] where some entry may need it.
+    #[inline(never)]
+    fn fold_entries(&mut self, n: usize) {
+        let (front, back) = (
+            0..n.min(self.fresh),
+            self.older.start.min(n)..self.older.end.min(n),
+        );
+        for part in [front, back] {
+            self.fold(part);
+        }
+        self.older = match self.fresh > n {
+            // Entries n..fresh stay as they are, beside (or among) those
+            // of `older` from n on.
+            true => n..self.fresh.max(self.older.end),
+            false => self.older.start.max(n).min(self.older.end)..self.older.end,
+        };
+        self.fresh = 0;
+    }
+
+    /// `ln m` folded into `off` for the entries at `part` (positions from
+    /// the newest) where `m != 1`.
+    fn fold(&mut self, part: std::ops::Range<usize>) {
+        let held = self.head + part.start..self.head + part.end;
         if let Some(m) = self.m.get_mut(held.clone()) {
-            for (o, m) in self.off[held.clone()].iter_mut().zip(m) {
+            for (o, m) in self.off[held].iter_mut().zip(m) {
                 if *m != 1.0 {
                     *o += m.ln();
                     *m = 1.0;
@@ -500,9 +539,12 @@ impl Lane {
     }
 
     /// Takes the slot of a new newest entry (after [`Lane::make_room`]).
+    #[inline]
     fn advance_head(&mut self) -> usize {
         self.head -= 1;
         self.len = (self.len + 1).min(self.keep);
+        self.fresh = (self.fresh + 1).min(self.len);
+        self.older = (self.older.start + 1).min(self.len)..(self.older.end + 1).min(self.len);
         self.head
     }
 
@@ -608,22 +650,6 @@ impl Lane {
         self.trim(n);
     }
 
-    /// `exp(off - scale) m`, the linear form of a new entry if the scale
-    /// holds it (`off <= scale`), else infinity.
-    fn linear_entry(&self, off: f64, m: f64) -> f64 {
-        let z = off - self.scale;
-        if z <= 0.0 {
-            let x = exp_above_cut(z) * m;
-            if x >= CUT {
-                x
-            } else {
-                0.0
-            }
-        } else {
-            f64::INFINITY
-        }
-    }
-
     /// Log kernel: writes `e` as the newest entry.
     fn push_log(&mut self, e: f64) {
         let s = self.advance_head();
@@ -631,47 +657,63 @@ impl Lane {
     }
 
     /// Linear kernel: writes `e = off + ln m` as the newest entry
-    /// (`window`: the entries this step read; `x`: [`Lane::linear_entry`]).
+    /// (`window`: the entries this step read; `x`: its linear form by
+    /// [`linear_entries`], infinity where the scale does not hold it).
+    #[inline]
     fn push_linear(&mut self, off: f64, m: f64, x: f64, window: usize) {
         let s = self.advance_head();
+        if m == 1.0 && self.fresh == 1 {
+            // The one entry that may need a fold has none.
+            self.fresh = 0;
+        }
         self.off[s] = off;
         self.m[s] = m;
         self.lin[s] = if x <= 1.0 {
             x
         } else {
-            // e = y + ln(mant), ln(mant) in [0, ln 2): no logarithm taken.
-            let (mant, ln_2e) = if m >= f64::MIN_POSITIVE {
-                split_exponent(m)
-            } else {
-                (1.0, m.ln())
-            };
-            let y = off + ln_2e;
-            if y + std::f64::consts::LN_2 > self.scale {
-                // Rescale the entries the next step can read (the window of
-                // this one; older ones are re-derived if a longer dmax
-                // needs them), the new one to at most e^-HEADROOM.
-                let scale = y + std::f64::consts::LN_2 + HEADROOM;
-                let factor = exp_above_cut(self.scale - scale);
-                let keep = self.valid.min(window);
-                self.valid = keep;
-                let live = &mut self.lin[s + 1..s + 1 + self.live.min(keep)];
-                // Entries that would fall below the cut are zeroed before
-                // the product, which then never underflows.
-                let least = CUT / factor;
-                let mut last = 0;
-                for (p, r) in live.iter_mut().enumerate() {
-                    *r = if *r >= least { *r } else { 0.0 } * factor;
-                    if *r != 0.0 {
-                        last = p + 1;
-                    }
-                }
-                self.live = last;
-                self.scale = scale;
-            }
-            mant * exp_above_cut(y - self.scale)
+            self.large_entry(off, m, window)
         };
         self.valid = (self.valid + 1).min(self.len);
         self.live = (self.live + 1).min(self.valid);
+    }
+
+    /// The linear form of a new entry `e = off + ln m` (at `head`) that the
+    /// scale does not hold, after rescaling the history if need be (apart
+    /// from [`Lane::push_linear`], whose common case then saves no
+    /// registers for it).
+    #[inline(never)]
+    fn large_entry(&mut self, off: f64, m: f64, window: usize) -> f64 {
+        let s = self.head;
+        // e = y + ln(mant), ln(mant) in [0, ln 2): no logarithm taken.
+        let (mant, ln_2e) = if m >= f64::MIN_POSITIVE {
+            split_exponent(m)
+        } else {
+            (1.0, m.ln())
+        };
+        let y = off + ln_2e;
+        if y + std::f64::consts::LN_2 > self.scale {
+            // Rescale the entries the next step can read (the window of
+            // this one; older ones are re-derived if a longer dmax
+            // needs them), the new one to at most e^-HEADROOM.
+            let scale = y + std::f64::consts::LN_2 + HEADROOM;
+            let factor = exp_above_cut(self.scale - scale);
+            let keep = self.valid.min(window);
+            self.valid = keep;
+            let live = &mut self.lin[s + 1..s + 1 + self.live.min(keep)];
+            // Entries that would fall below the cut are zeroed before
+            // the product, which then never underflows.
+            let least = CUT / factor;
+            let mut last = 0;
+            for (p, r) in live.iter_mut().enumerate() {
+                *r = if *r >= least { *r } else { 0.0 } * factor;
+                if *r != 0.0 {
+                    last = p + 1;
+                }
+            }
+            self.live = last;
+            self.scale = scale;
+        }
+        mant * exp_above_cut(y - self.scale)
     }
 }
 
@@ -871,21 +913,22 @@ impl Recursion {
         // The durations, and so the histories and tables they need, as at
         // the last step, which made room for them; unless a window grew
         // past them, nothing is to be grown or refreshed.
-        let mut steady = !changed && t > 0 && self.scratch.len() >= self.k;
-        for (i, dur) in durations.iter().enumerate() {
+        let room = self.scratch.len();
+        let mut steady = !changed && t > 0 && room >= self.k;
+        let lanes = self.lanes.iter().zip(&mut self.window);
+        for (i, (dur, (lane, window))) in durations.iter().zip(lanes).enumerate() {
             let dmax = dur.dmax();
             let n = dmax.min(t + 1);
-            if n > self.lanes[i].len {
+            if n > lane.len {
                 return Err(HsmmError::HistoryExceeded {
                     step: t,
                     state: i,
                     dmax,
-                    history: self.lanes[i].keep,
+                    history: lane.keep,
                 });
             }
-            self.window[i] = n;
-            let lane = &self.lanes[i];
-            steady &= lane.head > 0 && n <= lane.tab && n <= self.scratch.len();
+            *window = n;
+            steady &= lane.head > 0 && n <= lane.tab && n <= room;
         }
         if !steady {
             self.prepare(durations, changed)?;
@@ -905,23 +948,34 @@ impl Recursion {
             Kernel::Linear => {
                 // The new entries first, then their exponentials in one
                 // loop (independent, so they overlap), then the stores.
-                for i in 0..self.k {
-                    let (off, m) = match vanished {
+                let now = Normalised {
+                    h: &self.h,
+                    log_alpha: &self.log_alpha,
+                    mant: &self.mant,
+                };
+                let new = self.new_off.iter_mut().zip(&mut self.new_m);
+                let into = self
+                    .lanes
+                    .iter()
+                    .zip(self.lin_in.chunks_exact(self.k.max(1)));
+                for (((off, m), (lane, a_in)), at) in new.zip(into).zip(self.pred_at.windows(2)) {
+                    (*off, *m) = match vanished {
                         true => (f64::NEG_INFINITY, 1.0),
-                        false => self.incoming_linear(i, l),
+                        false => {
+                            let preds = &self.preds[at[0]..at[1]];
+                            incoming_linear(&now, a_in, preds, lane.q, l)
+                        }
                     };
-                    (self.new_off[i], self.new_m[i]) = (off, m);
                 }
-                for (i, lane) in self.lanes.iter().enumerate() {
-                    self.new_x[i] = lane.linear_entry(self.new_off[i], self.new_m[i]);
+                for (x, lane) in self.new_x.iter_mut().zip(&self.lanes) {
+                    *x = lane.scale;
                 }
-                for (i, lane) in self.lanes.iter_mut().enumerate() {
-                    lane.push_linear(
-                        self.new_off[i],
-                        self.new_m[i],
-                        self.new_x[i],
-                        self.window[i],
-                    );
+                linear_entries(&mut self.new_x, &self.new_off, &self.new_m);
+                let new = self.new_off.iter().zip(&self.new_m).zip(&self.new_x);
+                for ((lane, &window), ((&off, &m), &x)) in
+                    self.lanes.iter_mut().zip(&self.window).zip(new)
+                {
+                    lane.push_linear(off, m, x, window);
                 }
             }
             Kernel::Log => {
@@ -1010,35 +1064,36 @@ impl Recursion {
         durations: &[T],
     ) -> Result<(bool, f64), HsmmError> {
         let mut top = f64::NEG_INFINITY;
-        for (i, (lane, dur)) in self.lanes.iter_mut().zip(durations).enumerate() {
-            let n = self.window[i];
+        let lanes = self.lanes.iter_mut().zip(durations).zip(&self.window);
+        let sums = self.log_alpha.iter_mut().zip(&mut self.mant);
+        for (((lane, dur), &n), (log_alpha, mant)) in lanes.zip(sums) {
             if n > lane.valid {
                 lane.rederive(n);
             }
             let dot = lane.linear_window(dur, n);
             let la = if dot >= RELIABLE {
-                let (mant, ln_2e) = split_exponent(dot);
-                self.mant[i] = mant;
+                let (m, ln_2e) = split_exponent(dot);
+                *mant = m;
                 lane.q + lane.scale + lane.wmax + ln_2e
             } else {
                 let la = lane.q + lane.log_window(dur, n);
                 if la > f64::NEG_INFINITY && la - lane.q - lane.wmax < lane.scale - STALE_SCALE {
                     lane.rederive(n);
                 }
-                self.mant[i] = 1.0;
+                *mant = 1.0;
                 la
             };
-            self.log_alpha[i] = la;
+            *log_alpha = la;
             top = top.max(la);
         }
         self.check(top)?;
         if top == f64::NEG_INFINITY {
             return Ok((true, top));
         }
+        scaled_exp(&mut self.alpha, &self.log_alpha, &self.mant, top);
         let mut c = 0.0;
-        for ((a, &la), &mant) in self.alpha.iter_mut().zip(&self.log_alpha).zip(&self.mant) {
-            *a = mant * gauss::exp_nonpositive(la - top);
-            c += *a;
+        for &a in &self.alpha {
+            c += a;
         }
         for (h, &a) in self.h.iter_mut().zip(&self.alpha) {
             *h = a / c;
@@ -1066,40 +1121,70 @@ impl Recursion {
         }
         log_sum_exp(terms)
     }
+}
 
-    /// Linear kernel: `e_{t,i} = off + ln m`, from `m = sum_j h_j a_{j,i}`
-    /// unless that is below [`RELIABLE`] with a path that underflow may
-    /// have hidden; then from the alphas relative to the largest one
-    /// entering i.
-    fn incoming_linear(&self, i: usize, l: f64) -> (f64, f64) {
-        let k = self.k;
-        let a_in = &self.lin_in[i * k..(i + 1) * k];
-        let q = self.lanes[i].q;
-        let preds = &self.preds[self.pred_at[i]..self.pred_at[i + 1]];
-        if preds.is_empty() {
-            return (f64::NEG_INFINITY, 1.0);
-        }
-        let m = dot_at(&self.h, a_in, preds);
-        if m >= RELIABLE {
-            return (l - q, m);
-        }
-        let open = || {
-            preds
-                .iter()
-                .filter(|&&j| self.log_alpha[j] > f64::NEG_INFINITY)
-        };
-        let top = open()
-            .map(|&j| self.log_alpha[j])
-            .fold(f64::NEG_INFINITY, f64::max);
-        if top == f64::NEG_INFINITY {
-            return (f64::NEG_INFINITY, 1.0);
-        }
-        // alpha_j = mant_j e^{la_j}: m^ = e^{top - l} sum_j a_{j,i} mant_j e^{la_j - top}.
-        let s: f64 = open()
-            .map(|&j| a_in[j] * self.mant[j] * gauss::exp_nonpositive(self.log_alpha[j] - top))
-            .sum();
-        (top - q, s)
+/// A step's `h`, `ln alpha` and mantissas (see [`Recursion`]), which
+/// [`incoming_linear`] reads.
+struct Normalised<'a> {
+    h: &'a [f64],
+    log_alpha: &'a [f64],
+    mant: &'a [f64],
+}
+
+/// Linear kernel: `e_{t,i} = off + ln m` for the state `i` whose incoming
+/// transitions are `a_in` (`a_{j,i}`, non-zero at `preds`) and whose
+/// running sum is `q`, from `m = sum_j h_j a_{j,i}` unless that is below
+/// [`RELIABLE`] with a path that underflow may have hidden; then from the
+/// alphas relative to the largest one entering i.
+#[inline]
+fn incoming_linear(
+    now: &Normalised<'_>,
+    a_in: &[f64],
+    preds: &[usize],
+    q: f64,
+    l: f64,
+) -> (f64, f64) {
+    if preds.is_empty() {
+        return (f64::NEG_INFINITY, 1.0);
     }
+    let m = dot_at(now.h, a_in, preds);
+    if m >= RELIABLE {
+        return (l - q, m);
+    }
+    if let &[j] = preds {
+        // The sum of `incoming_from_alphas` with one term, whose
+        // exponential is `e^0 = 1`.
+        let la = now.log_alpha[j];
+        return match la > f64::NEG_INFINITY {
+            true => (la - q, a_in[j] * now.mant[j]),
+            false => (f64::NEG_INFINITY, 1.0),
+        };
+    }
+    incoming_from_alphas(now, a_in, preds, q)
+}
+
+/// [`incoming_linear`] below [`RELIABLE`] with several predecessors: from
+/// the alphas relative to the largest one entering i (apart, so that the
+/// common case saves no registers for it).
+#[cold]
+#[inline(never)]
+fn incoming_from_alphas(now: &Normalised<'_>, a_in: &[f64], preds: &[usize], q: f64) -> (f64, f64) {
+    let open = || {
+        preds
+            .iter()
+            .filter(|&&j| now.log_alpha[j] > f64::NEG_INFINITY)
+    };
+    let top = open()
+        .map(|&j| now.log_alpha[j])
+        .fold(f64::NEG_INFINITY, f64::max);
+    if top == f64::NEG_INFINITY {
+        return (f64::NEG_INFINITY, 1.0);
+    }
+    // alpha_j = mant_j e^{la_j}: m^ = e^{top - l} sum_j a_{j,i} mant_j e^{la_j - top}.
+    let s: f64 = open()
+        .map(|&j| a_in[j] * now.mant[j] * gauss::exp_nonpositive(now.log_alpha[j] - top))
+        .sum();
+    (top - q, s)
 }
 
 #[cfg(test)]
@@ -1117,6 +1202,12 @@ mod tests {
         assert!(try_grow(&mut v, usize::MAX / 4, 0, || "x".into()).is_err());
         assert!(try_grow(&mut v, 3, usize::MAX / 4, || "x".into()).is_err());
         assert_eq!(v.len(), 3);
+    }
+
+    /// The shortcut of `incoming_linear` for one predecessor takes `e^0 = 1`.
+    #[test]
+    fn exp_of_zero_is_one() {
+        assert_eq!(gauss::exp_nonpositive(0.0).to_bits(), 1f64.to_bits());
     }
 
     #[test]

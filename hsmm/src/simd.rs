@@ -24,6 +24,10 @@ pub(crate) fn exp_above_cut(z: f64) -> f64 {
     }
 }
 
+/// `gauss::exp_nonpositive(z)` is `+0` for every `z` below this (it clamps
+/// them to it, where its power of two is 0).
+const EXP_ZERO_BELOW: f64 = -746.2;
+
 /// The independent sums of [`dot`].
 const DOT_LANES: usize = 8;
 
@@ -50,6 +54,28 @@ fn dot_body(a: &[f64], b: &[f64]) -> f64 {
 fn exp_shifted_body(out: &mut [f64], x: &[f64], shift: f64) {
     for (o, &v) in out.iter_mut().zip(x) {
         *o = exp_above_cut(v - shift);
+    }
+}
+
+#[inline(always)]
+fn scaled_exp_body(out: &mut [f64], x: &[f64], mant: &[f64], shift: f64) {
+    for ((o, &v), &m) in out.iter_mut().zip(x).zip(mant) {
+        *o = m * gauss::exp_nonpositive(v - shift);
+    }
+}
+
+#[inline(always)]
+fn linear_entries_body(x: &mut [f64], off: &[f64], m: &[f64]) {
+    for ((x, &off), &m) in x.iter_mut().zip(off).zip(m) {
+        let z = off - *x;
+        // exp_above_cut(z) m for LN_CUT <= z <= 0, in selects so that it vectorises.
+        let v = gauss::exp_nonpositive(z.max(LN_CUT)) * m;
+        let v = if v >= CUT { v } else { 0.0 };
+        *x = match z <= 0.0 {
+            true if z >= LN_CUT => v,
+            true => 0.0,
+            false => f64::INFINITY,
+        };
     }
 }
 
@@ -172,8 +198,18 @@ fn log_sum_exp_of_sums_body(a: &[f64], b: &[f64]) -> f64 {
         .chunks_exact(LANES)
         .zip(b[..full].chunks_exact(LANES))
     {
+        let mut z = [0.0; LANES];
+        let mut some = false;
         for l in 0..LANES {
-            acc[l] += gauss::exp_nonpositive(x[l] + y[l] - max);
+            z[l] = x[l] + y[l] - max;
+            some |= z[l] >= EXP_ZERO_BELOW || z[l].is_nan();
+        }
+        // Otherwise every exponential is +0 and adds nothing (a block of
+        // the old end of a history, far below the largest term).
+        if some {
+            for l in 0..LANES {
+                acc[l] += gauss::exp_nonpositive(z[l]);
+            }
         }
     }
     let rest: f64 = tail.map(|v| gauss::exp_nonpositive(v - max)).sum();
@@ -212,6 +248,20 @@ mod avx2 {
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn log_sum_exp_of_sums(a: &[f64], b: &[f64]) -> f64 {
         super::log_sum_exp_of_sums_body(a, b)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn linear_entries(x: &mut [f64], off: &[f64], m: &[f64]) {
+        super::linear_entries_body(x, off, m)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn scaled_exp(out: &mut [f64], x: &[f64], mant: &[f64], shift: f64) {
+        super::scaled_exp_body(out, x, mant, shift)
     }
 
     /// # Safety
@@ -307,6 +357,31 @@ pub(crate) fn exp_shifted(out: &mut [f64], x: &[f64], shift: f64) {
     exp_shifted_body(out, x, shift)
 }
 
+/// The linear forms of new entries `e = off + ln m` of the histories whose
+/// scales are `x` (replaced by the forms): `exp(off - scale) m` if the
+/// scale holds the entry (`off <= scale`), 0 where that is below [`CUT`]
+/// (or `off - scale` below [`LN_CUT`]), else infinity; over the common
+/// length.
+pub(crate) fn linear_entries(x: &mut [f64], off: &[f64], m: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: AVX2 is present.
+        return unsafe { avx2::linear_entries(x, off, m) };
+    }
+    linear_entries_body(x, off, m)
+}
+
+/// The scaled alphas from their logarithms: `out[j] = mant[j]
+/// exp_nonpositive(x[j] - shift)` over the common length (`x[j] <= shift`).
+pub(crate) fn scaled_exp(out: &mut [f64], x: &[f64], mant: &[f64], shift: f64) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: AVX2 is present.
+        return unsafe { avx2::scaled_exp(out, x, mant, shift) };
+    }
+    scaled_exp_body(out, x, mant, shift)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -324,9 +399,14 @@ mod tests {
             m in 1usize..600,
         ) {
             let b: Vec<f64> = a.iter().map(|x| x.sin()).collect();
-            prop_assert_eq!(dot(&a, &b).to_bits(), dot_body(&a, &b).to_bits());
-            let dur = duration::LogDuration::new(mu, var).unwrap();
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(dot(&a, &b).to_bits(), dot_body(&a, &b).to_bits());
+            let mant: Vec<f64> = b.iter().map(|x| 1.0 + x.abs()).collect();
+            let (mut sp, mut sq) = (vec![0.0; a.len()], vec![0.0; a.len()]);
+            scaled_exp(&mut sp, &a, &mant, 1e3);
+            scaled_exp_body(&mut sq, &a, &mant, 1e3);
+            prop_assert_eq!(bits(&sp), bits(&sq));
+            let dur = duration::LogDuration::new(mu, var).unwrap();
             let (mut lp, mut wp, mut lq, mut wq) = (vec![0.0; m], vec![0.0; m], vec![0.0; m], vec![0.0; m]);
             let top = dur.max_log_weight(m);
             fill_log(&dur, 0, &mut lp);
@@ -394,6 +474,47 @@ mod tests {
                 prop_assert_eq!(got, want);
             }
         }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// The selects give what the branches of the definition give, in
+        /// both builds.
+        #[test]
+        fn linear_entries_are_the_branches(
+            zm in proptest::collection::vec((-800.0f64..5.0, 1.0f64..2.0, 0u8..8), 0..40),
+        ) {
+            let off: Vec<f64> = zm.iter().map(|x| if x.2 == 0 { f64::NEG_INFINITY } else { x.0 }).collect();
+            let m: Vec<f64> = zm.iter().map(|x| x.1).collect();
+            let scale = vec![0.0; off.len()];
+            let (mut x, mut y) = (scale.clone(), scale.clone());
+            linear_entries(&mut x, &off, &m);
+            linear_entries_body(&mut y, &off, &m);
+            for j in 0..off.len() {
+                let z = off[j];
+                let want = if z < LN_CUT {
+                    0.0
+                } else if z <= 0.0 {
+                    let v = exp_above_cut(z) * m[j];
+                    if v >= CUT { v } else { 0.0 }
+                } else {
+                    f64::INFINITY
+                };
+                prop_assert_eq!(x[j].to_bits(), want.to_bits());
+                prop_assert_eq!(y[j].to_bits(), want.to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn exp_is_zero_below_the_skipped_terms() {
+        for i in 0..1000 {
+            let z = EXP_ZERO_BELOW - f64::from(i) * 0.01;
+            assert_eq!(gauss::exp_nonpositive(z).to_bits(), 0, "{z}");
+        }
+        assert_eq!(gauss::exp_nonpositive(f64::NEG_INFINITY).to_bits(), 0);
+        assert!(gauss::exp_nonpositive(EXP_ZERO_BELOW + 10.0) > 0.0);
     }
 
     #[test]
