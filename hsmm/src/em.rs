@@ -20,6 +20,7 @@
 //! durations keep their dmax, GMM durations stay), which cannot. Should
 //! round-off make even that one fall, the run ends there
 //! ([`EmReport::stopped_on_decrease`]).
+use crate::learn::threads::map_items;
 use crate::segment::{forward_backward_segments, viterbi, SegmentData, SegmentModel};
 use crate::{Adhsmm, Emission, FitEmission, HsmmError};
 use duration::{
@@ -59,6 +60,9 @@ pub struct EmSettings {
     /// Every sequence ends in the last state (left-right: a demonstration is
     /// a complete execution of the task); otherwise in any state.
     pub end_in_last: bool,
+    /// Threads the E-step shares the sequences among, and the M-step the
+    /// states (1: all on the caller's); the result does not depend on it.
+    pub threads: usize,
 }
 
 /// What [`semi_markov_em`] did.
@@ -229,7 +233,82 @@ fn log_prior(model: &Adhsmm, settings: &EmSettings) -> f64 {
     em + dur
 }
 
-/// The E-step over every sequence.
+/// What one sequence contributes to an E-step, computed apart from the
+/// others (on any thread) and summed into [`Expectation`] in the order of
+/// the sequences.
+struct SequenceExpectation {
+    log_likelihood: f64,
+    /// `P(s_t = i)`, T rows of K.
+    gamma: Vec<f64>,
+    first: Vec<f64>,
+    transitions: Vec<Vec<f64>>,
+    /// Per state, `[w, w ln d, w ln d ln d]` of each segment in the order
+    /// the recursion gives them (summed in that order, demo after demo).
+    moments: Vec<Vec<[f64; 3]>>,
+    /// Per state reading an input: weighted samples `[u.., ln d]`.
+    samples: Vec<Vec<(Vec<f64>, f64)>>,
+    terms: Terms,
+}
+
+/// The E-step of sequence `n` (its terms from `known` where they apply).
+fn sequence_expectation(
+    model: &Adhsmm,
+    parts: &SegmentModel,
+    seq: &Sequence,
+    n: usize,
+    known: &[(&Adhsmm, &Expectation)],
+) -> Result<SequenceExpectation, HsmmError> {
+    let k = model.num_states();
+    let m = model.input_dim();
+    let reads_input: Vec<bool> = model
+        .durations()
+        .iter()
+        .map(|d| d.input_dim() > 0)
+        .collect();
+    let (log_emission, durations) = known_terms(model, seq, n, known)?;
+    let data = SegmentData {
+        log_emission: &log_emission,
+        durations: &durations,
+    };
+    // Prefix sums of the inputs, for u averaged over a segment.
+    let mut cum = vec![vec![0.0; m]; seq.obs.len() + 1];
+    for t in 0..seq.obs.len() {
+        for j in 0..m {
+            cum[t + 1][j] = cum[t][j] + seq.inputs.get(t).map_or(0.0, |u| u[j]);
+        }
+    }
+    let ln_d: Vec<f64> = (0..=seq.obs.len()).map(|d| (d as f64).ln()).collect();
+    let mut moments = vec![Vec::new(); k];
+    let mut samples = vec![Vec::new(); k];
+    let post = forward_backward_segments(parts, &data, SEGMENT_WEIGHT_FLOOR, |i, s, d, w| {
+        let l = ln_d[d];
+        moments[i].push([w, w * l, w * l * l]);
+        if reads_input[i] && w > SAMPLE_WEIGHT_FLOOR {
+            let mut x: Vec<f64> = (0..m)
+                .map(|j| (cum[s + d][j] - cum[s][j]) / d as f64)
+                .collect();
+            x.push(l);
+            samples[i].push((x, w));
+        }
+    })
+    .map_err(|e| match e {
+        HsmmError::Infeasible(m) => HsmmError::Infeasible(format!("demo {n}: {m}")),
+        e => HsmmError::Data(format!("demo {n}: {e}")),
+    })?;
+    Ok(SequenceExpectation {
+        log_likelihood: post.log_likelihood,
+        gamma: post.state_posteriors(),
+        first: post.first_state(),
+        transitions: post.transition_counts(parts.log_transition),
+        moments,
+        samples,
+        terms: (log_emission, durations),
+    })
+}
+
+/// The E-step over every sequence, the sequences shared out among
+/// `settings.threads` threads and their contributions summed in their order
+/// (the same bits for any number of threads).
 /// `known`: E-steps already done, whose [`terms`] are reused where they apply
 /// ([`known_terms`]).
 fn expectation(
@@ -245,71 +324,47 @@ fn expectation(
         log_transition: &log_transition,
         log_end: &log_end,
     };
+    let each = map_items(seqs, settings.threads, |n, seq| {
+        sequence_expectation(model, &parts, seq, n, known)
+    })
+    .into_iter()
+    .collect::<Result<Vec<_>, _>>()?;
+    // Per state, its segments' moments demo after demo (the states apart).
+    let states: Vec<usize> = (0..k).collect();
+    let moments = map_items(&states, settings.threads, |_, &i| {
+        let mut mo = [0.0; 3];
+        for add in each.iter().flat_map(|e| &e.moments[i]) {
+            mo[0] += add[0];
+            mo[1] += add[1];
+            mo[2] += add[2];
+        }
+        mo
+    });
     let total: usize = seqs.iter().map(|s| s.obs.len()).sum();
-    let reads_input: Vec<bool> = model
-        .durations()
-        .iter()
-        .map(|d| d.input_dim() > 0)
-        .collect();
-    let m = model.input_dim();
     let mut out = Expectation {
         log_likelihood: 0.0,
         gamma: vec![Vec::with_capacity(total); k],
         first: vec![0.0; k],
         transitions: vec![vec![0.0; k]; k],
-        moments: vec![[0.0; 3]; k],
+        moments,
         samples: vec![Vec::new(); k],
         terms: Vec::with_capacity(seqs.len()),
     };
-    for (n, seq) in seqs.iter().enumerate() {
-        let (log_emission, durations) = known_terms(model, seq, n, known)?;
-        let data = SegmentData {
-            log_emission: &log_emission,
-            durations: &durations,
-        };
-        // Prefix sums of the inputs, for u averaged over a segment.
-        let mut cum = vec![vec![0.0; m]; seq.obs.len() + 1];
-        for t in 0..seq.obs.len() {
-            for j in 0..m {
-                cum[t + 1][j] = cum[t][j] + seq.inputs.get(t).map_or(0.0, |u| u[j]);
-            }
-        }
-        let ln_d: Vec<f64> = (0..=seq.obs.len()).map(|d| (d as f64).ln()).collect();
-        let (moments, samples) = (&mut out.moments, &mut out.samples);
-        let post = forward_backward_segments(&parts, &data, SEGMENT_WEIGHT_FLOOR, |i, s, d, w| {
-            let l = ln_d[d];
-            let mo = &mut moments[i];
-            mo[0] += w;
-            mo[1] += w * l;
-            mo[2] += w * l * l;
-            if reads_input[i] && w > SAMPLE_WEIGHT_FLOOR {
-                let mut x: Vec<f64> = (0..m)
-                    .map(|j| (cum[s + d][j] - cum[s][j]) / d as f64)
-                    .collect();
-                x.push(l);
-                samples[i].push((x, w));
-            }
-        })
-        .map_err(|e| match e {
-            HsmmError::Infeasible(m) => HsmmError::Infeasible(format!("demo {n}: {m}")),
-            e => HsmmError::Data(format!("demo {n}: {e}")),
-        })?;
-        out.log_likelihood += post.log_likelihood;
-        let gamma = post.state_posteriors();
+    for mut e in each {
+        out.log_likelihood += e.log_likelihood;
         for (i, g) in out.gamma.iter_mut().enumerate() {
-            g.extend(gamma.iter().skip(i).step_by(k));
+            g.extend(e.gamma.iter().skip(i).step_by(k));
         }
-        for (f, p) in out.first.iter_mut().zip(post.first_state()) {
+        for (f, p) in out.first.iter_mut().zip(&e.first) {
             *f += p;
         }
-        for (row, add) in out
-            .transitions
-            .iter_mut()
-            .zip(post.transition_counts(&log_transition))
-        {
+        for (row, add) in out.transitions.iter_mut().zip(&e.transitions) {
             row.iter_mut().zip(add).for_each(|(a, b)| *a += b);
         }
-        out.terms.push((log_emission, durations));
+        for (all, mine) in out.samples.iter_mut().zip(&mut e.samples) {
+            all.append(mine);
+        }
+        out.terms.push(e.terms);
     }
     Ok(out)
 }
@@ -436,6 +491,37 @@ fn normalised(counts: &[f64]) -> Vec<f64> {
     }
 }
 
+/// The M-step of state `i`'s duration model `d` ([`maximisation`]).
+fn duration_step(
+    i: usize,
+    d: &DurationKind,
+    ex: &Expectation,
+    settings: &EmSettings,
+    bounds: (f64, f64),
+    exact: bool,
+) -> Result<DurationKind, HsmmError> {
+    let psi = &settings.duration_psi[i];
+    let n = psi.nrows();
+    let fitted: Result<DurationKind, HsmmError> = match d {
+        DurationKind::Lognormal(l) => {
+            // A hair above ln(dmax), so that floor(exp(.)) is dmax again.
+            let keep = exact.then(|| {
+                let dmax = l.condition(&[]).map_or(1, |c| c.dmax()) as f64;
+                dmax.ln() + 1e-12
+            });
+            lognormal_step(ex.moments[i], psi[(n - 1, n - 1)], bounds, keep).map(DurationKind::from)
+        }
+        DurationKind::Gmm(_) if exact => Ok(d.clone()),
+        DurationKind::Gmm(g) => {
+            gmm_step(g.gmm(), &ex.samples[i], psi, bounds).map(DurationKind::from)
+        }
+    };
+    fitted.map_err(|e| match e {
+        HsmmError::Duration(source) => HsmmError::DurationFit { state: i, source },
+        other => HsmmError::Data(format!("state {i}: duration model: {other}")),
+    })
+}
+
 /// The M-step (see the module doc). `exact`: the lognormal durations keep
 /// their dmax ([`lognormal_step`]) and the GMM ones are kept as they are,
 /// a step that cannot lower the objective; otherwise the plain weighted
@@ -451,48 +537,21 @@ fn maximisation(
         .iter()
         .flat_map(|s| s.obs.iter().map(Vec::as_slice))
         .collect();
-    let emissions = ex
-        .gamma
-        .iter()
-        .enumerate()
-        .map(|(i, g)| {
-            Gaussian::fit_weighted(&all, g, settings.psi.nrows(), &settings.psi).map_err(|source| {
-                HsmmError::EmissionFit {
+    let bounds = (settings.duration_var_floor, settings.duration_var_max);
+    // Each state's emission and duration apart, on the E-step's threads;
+    // the first error in the sequential order (emissions, then durations).
+    let fits = map_items(model.durations(), settings.threads, |i, d| {
+        let emission =
+            Gaussian::fit_weighted(&all, &ex.gamma[i], settings.psi.nrows(), &settings.psi)
+                .map_err(|source| HsmmError::EmissionFit {
                     state: i,
                     source: Box::new(source),
-                }
-            })
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let bounds = (settings.duration_var_floor, settings.duration_var_max);
-    let durations = model
-        .durations()
-        .iter()
-        .enumerate()
-        .map(|(i, d)| {
-            let psi = &settings.duration_psi[i];
-            let n = psi.nrows();
-            let fitted: Result<DurationKind, HsmmError> = match d {
-                DurationKind::Lognormal(l) => {
-                    // A hair above ln(dmax), so that floor(exp(.)) is dmax again.
-                    let keep = exact.then(|| {
-                        let dmax = l.condition(&[]).map_or(1, |c| c.dmax()) as f64;
-                        dmax.ln() + 1e-12
-                    });
-                    lognormal_step(ex.moments[i], psi[(n - 1, n - 1)], bounds, keep)
-                        .map(DurationKind::from)
-                }
-                DurationKind::Gmm(_) if exact => Ok(d.clone()),
-                DurationKind::Gmm(g) => {
-                    gmm_step(g.gmm(), &ex.samples[i], psi, bounds).map(DurationKind::from)
-                }
-            };
-            fitted.map_err(|e| match e {
-                HsmmError::Duration(source) => HsmmError::DurationFit { state: i, source },
-                other => HsmmError::Data(format!("state {i}: duration model: {other}")),
-            })
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+                });
+        (emission, duration_step(i, d, ex, settings, bounds, exact))
+    });
+    let (emissions, durations): (Vec<_>, Vec<_>) = fits.into_iter().unzip();
+    let emissions = emissions.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let durations = durations.into_iter().collect::<Result<Vec<_>, _>>()?;
     let prior = normalised(&ex.first);
     let transition = ex.transitions.iter().map(|r| normalised(r)).collect();
     Adhsmm::new(prior, transition, emissions, durations)

@@ -3,9 +3,11 @@
 //! Baum-Welch with the topology fixed (a zero transition stays zero), and its
 //! view as an HSMM with geometric durations.
 use crate::error::check_row;
+use crate::learn::threads::{default_threads, map_items};
 use crate::{Emission, FitEmission, Hsmm, HsmmError};
 use duration::geometric::Geometric;
 use gauss::log_sum_exp;
+use std::num::NonZeroUsize;
 
 /// An HMM: prior `Pi`, transitions `a_{i,j}` including the self-transitions,
 /// one emission per state.
@@ -336,6 +338,7 @@ impl<E: Emission> Hmm<E> {
     /// Baum-Welch over several sequences with the topology fixed: zero
     /// transitions and prior entries stay zero; a state left without weight
     /// keeps its emission, a row without expected counts keeps its values.
+    /// On the machine's threads ([`Self::baum_welch_threads`]).
     ///
     /// # Errors
     /// [`HsmmError::EmissionFit`] naming the state; those of [`Self::posterior`].
@@ -345,8 +348,30 @@ impl<E: Emission> Hmm<E> {
         options: &BaumWelchOptions<E::Prior>,
     ) -> Result<BaumWelchReport, HsmmError>
     where
-        E: FitEmission,
+        E: FitEmission + Send + Sync,
+        E::Prior: Sync,
     {
+        self.baum_welch_threads(sequences, options, default_threads())
+    }
+
+    /// [`Self::baum_welch`] with each E-step's sequences and each M-step's
+    /// emissions shared out among `threads` threads (1: the caller's only).
+    /// The posteriors are summed in the order of the sequences, so the
+    /// model has the same bits for any number of threads.
+    ///
+    /// # Errors
+    /// As [`Self::baum_welch`].
+    pub fn baum_welch_threads(
+        &mut self,
+        sequences: &[Vec<Vec<f64>>],
+        options: &BaumWelchOptions<E::Prior>,
+        threads: NonZeroUsize,
+    ) -> Result<BaumWelchReport, HsmmError>
+    where
+        E: FitEmission + Send + Sync,
+        E::Prior: Sync,
+    {
+        let threads = threads.get();
         let k = self.num_states();
         let dim = self.emissions[0].emission_dim();
         let samples: Vec<&[f64]> = sequences
@@ -362,8 +387,9 @@ impl<E: Emission> Hmm<E> {
             let mut xi = vec![0.0; k * k];
             let mut total = 0.0;
             let mut offset = 0;
-            for seq in sequences {
-                let post = self.posterior(seq)?;
+            let posteriors = map_items(sequences, threads, |_, seq| self.posterior(seq));
+            for (seq, post) in sequences.iter().zip(posteriors) {
+                let post = post?;
                 total += post.log_likelihood;
                 for i in 0..k {
                     prior[i] += post.gamma[i];
@@ -389,7 +415,11 @@ impl<E: Emission> Hmm<E> {
             for (p, q) in self.prior.iter_mut().zip(&prior) {
                 *p = q / ps;
             }
-            for i in 0..k {
+            let fits = map_items(&weights, threads, |_, w| {
+                (w.iter().sum::<f64>() > 1e-9)
+                    .then(|| E::fit_weighted(&samples, w, dim, &options.emission_prior))
+            });
+            for (i, fit) in fits.into_iter().enumerate() {
                 let row = &xi[i * k..(i + 1) * k];
                 let s: f64 = row.iter().sum();
                 if s > 0.0 {
@@ -397,22 +427,21 @@ impl<E: Emission> Hmm<E> {
                         *a = x / s;
                     }
                 }
-                if weights[i].iter().sum::<f64>() > 1e-9 {
-                    self.emissions[i] =
-                        E::fit_weighted(&samples, &weights[i], dim, &options.emission_prior)
-                            .map_err(|source| HsmmError::EmissionFit {
-                                state: i,
-                                source: Box::new(source),
-                            })?;
+                if let Some(fit) = fit {
+                    self.emissions[i] = fit.map_err(|source| HsmmError::EmissionFit {
+                        state: i,
+                        source: Box::new(source),
+                    })?;
                 }
             }
         }
         let log_likelihood = match (converged, history.last()) {
             (true, Some(&l)) => l,
-            _ => sequences
-                .iter()
-                .map(|s| self.posterior(s).map(|p| p.log_likelihood))
-                .sum::<Result<f64, _>>()?,
+            _ => map_items(sequences, threads, |_, s| {
+                self.posterior(s).map(|p| p.log_likelihood)
+            })
+            .into_iter()
+            .sum::<Result<f64, _>>()?,
         };
         Ok(BaumWelchReport {
             iterations,

@@ -28,6 +28,7 @@
 pub mod options;
 pub mod recording;
 pub mod segment;
+pub(crate) mod threads;
 
 pub use options::{FitOptions, Topology};
 pub use recording::Recording;
@@ -223,7 +224,8 @@ impl<E, D> fmt::Display for Fitted<E, D> {
 /// Fits an HSMM with emissions `E` and durations `D` to recordings (see the
 /// module doc; conventions section 8 `fit`): `fit::<Gaussian, DurationKind>` is the
 /// ADHSMM of the model file, `fit::<Gaussian, Geometric>` an HMM.
-/// Deterministic: the same recordings and options give the same model.
+/// Deterministic: the same recordings and options give the same model,
+/// with any number of threads ([`FitOptions::with_threads`]).
 ///
 /// # Errors
 /// [`HsmmError::Data`] saying what is missing: no recording, a recording shorter than
@@ -231,10 +233,12 @@ impl<E, D> fmt::Display for Fitted<E, D> {
 /// observations than states, a state that no initial segment or no Viterbi
 /// visit covers; [`HsmmError::DurationFit`] for a state with fewer visits
 /// than duration components; [`HsmmError::EmissionFit`].
-pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
-    recordings: &[Recording],
-    options: &FitOptions,
-) -> Result<Fitted<E, D>, HsmmError> {
+pub fn fit<E, D>(recordings: &[Recording], options: &FitOptions) -> Result<Fitted<E, D>, HsmmError>
+where
+    E: FitEmission + Send + Sync + 'static,
+    E::Prior: Sync,
+    D: FitDuration + 'static,
+{
     let k = options.states;
     let nb_deriv = options.nb_deriv;
     let first = recordings
@@ -278,7 +282,7 @@ pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
         tolerance: options.tolerance,
         emission_prior: emission_prior.clone(),
     };
-    let report = hmm.baum_welch(&obs, &bw)?;
+    let report = hmm.baum_welch_threads(&obs, &bw, options.threads())?;
 
     let mut segmentations = Vec::with_capacity(recordings.len());
     for (n, o) in obs.iter().enumerate() {
@@ -390,6 +394,7 @@ pub fn fit<E: FitEmission + 'static, D: FitDuration + 'static>(
             duration_var_floor: options.duration_var_floor,
             duration_var_max: var_max,
             end_in_last: options.topology == Topology::LeftRight,
+            threads: options.threads().get(),
         };
         let (mut best, mut em, best_start) =
             best_of_starts(starts, &seqs, &settings, options.em_iterations)?;

@@ -2,6 +2,7 @@
 use crate::HsmmError;
 use gauss::NbDeriv;
 use std::fmt;
+use std::num::NonZeroUsize;
 use std::str::FromStr;
 
 /// Transition structure of the HMM that trains the emissions.
@@ -56,6 +57,8 @@ pub struct FitOptions {
     pub(crate) restarts: usize,
     pub(crate) em_iterations: usize,
     pub(crate) em_tolerance: f64,
+    /// `None`: the machine's ([`FitOptions::with_threads`]).
+    pub(crate) threads: Option<NonZeroUsize>,
 }
 
 /// Largest variance of `ln d` by default (sd 0.22: durations within a
@@ -124,6 +127,7 @@ impl FitOptions {
             restarts: 4,
             em_iterations: 100,
             em_tolerance: 1e-6,
+            threads: None,
         })
     }
 
@@ -249,6 +253,31 @@ impl FitOptions {
         }
         self.states = states;
         Ok(self)
+    }
+
+    /// Threads the E-steps share the demonstrations among (Baum-Welch and
+    /// the semi-Markov EM), and the semi-Markov M-step the states; 1 runs
+    /// everything on the caller's thread. Default: the machine's
+    /// ([`std::thread::available_parallelism`]). Never more than the
+    /// demonstrations are used. The fitted model does not depend on it, to
+    /// the last bit: each demonstration's statistics are computed apart and
+    /// summed in the order of the demonstrations, as with one thread.
+    ///
+    /// # Errors
+    /// `threads = 0`.
+    pub fn with_threads(mut self, threads: usize) -> Result<Self, HsmmError> {
+        let n = NonZeroUsize::new(threads).ok_or_else(|| HsmmError::InvalidOption {
+            name: "threads",
+            reason: "must be at least 1".into(),
+        })?;
+        self.threads = Some(n);
+        Ok(self)
+    }
+
+    /// Threads of the fit ([`FitOptions::with_threads`]; the default
+    /// resolved).
+    pub fn threads(&self) -> NonZeroUsize {
+        self.threads.unwrap_or_else(super::threads::default_threads)
     }
 
     /// Number of states K.
