@@ -246,7 +246,8 @@ struct LinearWeights {
 }
 
 impl LinearWeights {
-    /// `None` past [`MAX_WEIGHTS`].
+    /// `None` past [`MAX_WEIGHTS`]. Inlined into each build of [`scaled`].
+    #[inline(always)]
     fn new(weights: &[Weight], ln_d: &[f64], longest: &[usize], len: usize) -> Option<Self> {
         let k = longest.len();
         let shared: Vec<Option<Vec<f64>>> = tables(weights, ln_d, k, len)
@@ -262,11 +263,11 @@ impl LinearWeights {
             return None;
         }
         let mut spans = vec![0; len * k];
-        let mut by_start = vec![0.0; size];
+        // Filled row after row (no zeroing first).
+        let mut by_start = Vec::with_capacity(size);
         // One state's weights over time, by field, so that the rows vectorise.
         let (mut mu, mut c, mut norm, mut dmax) = (vec![], vec![], vec![], vec![]);
         let ds: Vec<f64> = (0..=len).map(|d| d as f64).collect();
-        let mut o = 0;
         for &i in &varying {
             let col = || weights.iter().skip(i).step_by(k);
             mu.clear();
@@ -278,20 +279,23 @@ impl LinearWeights {
             dmax.clear();
             dmax.extend(col().map(|w| w.dmax as f64));
             for s in 0..len {
-                spans[s * k + i] = o;
+                spans[s * k + i] = by_start.len();
                 let dm = longest[i].min(len - s);
-                let row = &mut by_start[o..o + dm];
-                o += dm;
                 // Weight::at, 0 past the end step's dmax.
                 let ld = &ln_d[1..=dm];
                 let (mu, c) = (&mu[s..s + dm], &c[s..s + dm]);
                 let (norm, dmax) = (&norm[s..s + dm], &dmax[s..s + dm]);
                 let ds = &ds[1..=dm];
+                let o = by_start.len();
+                let row = &mut by_start.spare_capacity_mut()[..dm];
                 for n in 0..dm {
                     let z = ld[n] - mu[n];
                     let x = gauss::exp_branchless(norm[n] + c[n] * z * z);
-                    row[n] = if ds[n] <= dmax[n] { x } else { 0.0 };
+                    row[n].write(if ds[n] <= dmax[n] { x } else { 0.0 });
                 }
+                // SAFETY: the `dm` entries past the length were just written
+                // (within the capacity: `size` is the sum of the rows).
+                unsafe { by_start.set_len(o + dm) };
             }
         }
         Some(LinearWeights {
@@ -336,7 +340,41 @@ fn ln_scaled(x: f64, scale: f64) -> f64 {
 /// a scaled total vanishes or is not finite in f64 (or the weights exceed
 /// [`MAX_WEIGHTS`]): the log-space recursion then decides. `f` sees the
 /// segments of [`forward_backward_segments`].
+///
+/// Compiled twice on x86-64, for the baseline (SSE2) and, chosen at run
+/// time, for AVX2: the same IEEE operations in the same order (no fused
+/// multiply-add), so the same bits; AVX2 does four weights at a time.
 fn scaled(
+    model: &SegmentModel,
+    data: &SegmentData,
+    shape: (usize, usize),
+    min_weight: f64,
+    f: impl FnMut(usize, usize, usize, f64),
+) -> Option<SegmentPosterior> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: AVX2 is present.
+        return unsafe { scaled_avx2((model, data, shape, min_weight), f) };
+    }
+    scaled_body(model, data, shape, min_weight, f)
+}
+
+/// [`scaled`] for AVX2.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn scaled_avx2(
+    (model, data, shape, min_weight): (&SegmentModel, &SegmentData, (usize, usize), f64),
+    f: impl FnMut(usize, usize, usize, f64),
+) -> Option<SegmentPosterior> {
+    scaled_body(model, data, shape, min_weight, f)
+}
+
+/// [`scaled`], inlined into each of its builds.
+#[inline(always)]
+fn scaled_body(
     model: &SegmentModel,
     data: &SegmentData,
     (k, len): (usize, usize),
