@@ -103,9 +103,17 @@ struct Expectation {
     /// Per state: total weight, weighted sum and sum of squares of `ln d`.
     moments: Vec<[f64; 3]>,
     /// Per state reading an input: weighted samples `[u.., ln d]`.
-    samples: Vec<Vec<(Vec<f64>, f64)>>,
+    samples: Vec<Samples>,
     /// Per sequence, its [`terms`] under the model of this E-step.
     terms: Vec<Terms>,
+}
+
+/// Weighted samples `[u.., ln d]` of one state, one after the other in
+/// `points` (the duration GMM's dimension each), with their weights.
+#[derive(Debug, Clone, Default)]
+struct Samples {
+    points: Vec<f64>,
+    weights: Vec<f64>,
 }
 
 /// `ln N(zeta_t | state i)` and the durations conditioned on `u_t`, T rows of K.
@@ -246,7 +254,7 @@ struct SequenceExpectation {
     /// the recursion gives them (summed in that order, demo after demo).
     moments: Vec<Vec<[f64; 3]>>,
     /// Per state reading an input: weighted samples `[u.., ln d]`.
-    samples: Vec<Vec<(Vec<f64>, f64)>>,
+    samples: Vec<Samples>,
     terms: Terms,
 }
 
@@ -279,16 +287,16 @@ fn sequence_expectation(
     }
     let ln_d: Vec<f64> = (0..=seq.obs.len()).map(|d| (d as f64).ln()).collect();
     let mut moments = vec![Vec::new(); k];
-    let mut samples = vec![Vec::new(); k];
+    let mut samples = vec![Samples::default(); k];
     let post = forward_backward_segments(parts, &data, SEGMENT_WEIGHT_FLOOR, |i, s, d, w| {
         let l = ln_d[d];
         moments[i].push([w, w * l, w * l * l]);
         if reads_input[i] && w > SAMPLE_WEIGHT_FLOOR {
-            let mut x: Vec<f64> = (0..m)
-                .map(|j| (cum[s + d][j] - cum[s][j]) / d as f64)
-                .collect();
-            x.push(l);
-            samples[i].push((x, w));
+            let to = &mut samples[i];
+            to.points
+                .extend((0..m).map(|j| (cum[s + d][j] - cum[s][j]) / d as f64));
+            to.points.push(l);
+            to.weights.push(w);
         }
     })
     .map_err(|e| match e {
@@ -347,7 +355,7 @@ fn expectation(
         first: vec![0.0; k],
         transitions: vec![vec![0.0; k]; k],
         moments,
-        samples: vec![Vec::new(); k],
+        samples: vec![Samples::default(); k],
         terms: Vec::with_capacity(seqs.len()),
     };
     for mut e in each {
@@ -362,7 +370,8 @@ fn expectation(
             row.iter_mut().zip(add).for_each(|(a, b)| *a += b);
         }
         for (all, mine) in out.samples.iter_mut().zip(&mut e.samples) {
-            all.append(mine);
+            all.points.append(&mut mine.points);
+            all.weights.append(&mut mine.weights);
         }
         out.terms.push(e.terms);
     }
@@ -418,7 +427,7 @@ fn lognormal_step(
 /// variance of `ln d` kept in `[floor, cap]`.
 fn gmm_step(
     gmm: &Gmm,
-    samples: &[(Vec<f64>, f64)],
+    samples: &Samples,
     psi: &DMatrix<f64>,
     (floor, cap): (f64, f64),
 ) -> Result<GmmDuration, HsmmError> {
@@ -427,7 +436,7 @@ fn gmm_step(
     for _ in 0..GMM_STEPS {
         let dim = current.dim();
         let mut stats = vec![SuffStats::new(dim); current.len()];
-        for (x, w) in samples {
+        for (x, w) in samples.points.chunks_exact(dim).zip(&samples.weights) {
             for (r, (c, lw)) in resp
                 .iter_mut()
                 .zip(current.components().iter().zip(current.log_weights()))
