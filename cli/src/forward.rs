@@ -73,6 +73,10 @@ const BLOCK_ROWS: usize = 1024;
 /// the memory budget leaves).
 const HELD_TEXT_BYTES: u64 = 64 << 20;
 
+/// Bytes of a formatted `h_t` value and its separator, about (`0.` and up
+/// to 17 digits, or an exponent form).
+const NUMBER_BYTES: u64 = 22;
+
 /// Rows `h0..h{K-1}`, one per step. A second thread formats the rows as
 /// the filter computes them (up to [`HELD_TEXT_BYTES`] of text, within the
 /// memory budget), the rest are formatted after it; nothing is written
@@ -85,11 +89,14 @@ pub fn run(
     out: &mut Csv,
 ) -> Result<(), CliError> {
     let k = model.num_states();
-    let (_, bytes) = plan(model, observations, inputs, steps)?;
+    let (t, bytes) = plan(model, observations, inputs, steps)?;
     let held = HELD_TEXT_BYTES.min(csv_table::limits::memory_budget().saturating_sub(bytes));
+    // The text's room asked for once (pages are only touched as written),
+    // so that it is not copied as it grows.
+    let room = (t as u64).saturating_mul(k as u64 * NUMBER_BYTES).min(held);
     let (h, (text, formatted)) = std::thread::scope(|s| {
         let (tx, rx) = std::sync::mpsc::sync_channel::<(usize, Vec<f64>)>(4);
-        let formatter = s.spawn(move || format_blocks(rx, k, held as usize));
+        let formatter = s.spawn(move || format_blocks(rx, k, held as usize, room as usize));
         let mut block = Vec::with_capacity(BLOCK_ROWS * k);
         let mut first = 0;
         let h = compute_each(model, observations, inputs, steps, &mut |t, h| {
@@ -125,8 +132,9 @@ fn format_blocks(
     rx: std::sync::mpsc::Receiver<(usize, Vec<f64>)>,
     k: usize,
     held: usize,
+    room: usize,
 ) -> (String, usize) {
-    let (mut text, mut rows) = (String::new(), 0);
+    let (mut text, mut rows) = (String::with_capacity(room), 0);
     for (first, block) in rx {
         if first == 0 {
             text.clear();
