@@ -3,29 +3,83 @@
 use crate::inputs::Inputs;
 use crate::output::Csv;
 use crate::CliError;
-use csv_table::Table;
-use hsmm::{forward_rows_each, HsmmError, StateProbabilities};
+use csv_table::{RowsAhead, Table};
+use hsmm::{forward_rows_from, HsmmError, ObservationRows, StateProbabilities, TableRows};
 use model_file::AdhsmmModel as Model;
 use std::path::Path;
 
-/// Reads an observation file: `E` columns (conventions section 7).
-pub fn read_observations(path: &Path, model: &Model) -> Result<Vec<Vec<f64>>, CliError> {
-    observations(Table::read(path)?, &path.display().to_string(), model)
+/// As `adhsmm forward` reads its observations (conventions section 7):
+/// `E` columns and at least one row, from a parsed table; `source` names it
+/// in errors.
+pub fn observations(table: Table, source: &str, model: &Model) -> Result<Vec<Vec<f64>>, CliError> {
+    check_observations(table.width(), table.rows.len(), source, model)?;
+    Ok(table.rows)
 }
 
-/// As [`read_observations`], from a parsed table; `source` names it in errors.
-pub fn observations(table: Table, source: &str, model: &Model) -> Result<Vec<Vec<f64>>, CliError> {
+/// An observation table of `width` columns and `rows` rows fits the model.
+fn check_observations(
+    width: usize,
+    rows: usize,
+    source: &str,
+    model: &Model,
+) -> Result<(), CliError> {
     let e = model.emission_dim();
-    if table.width() != e {
+    if width != e {
         return Err(CliError::input(format!(
-            "{source}: {} columns, the model's observations have E = {e}",
-            table.width()
+            "{source}: {width} columns, the model's observations have E = {e}"
         )));
     }
-    if table.rows.is_empty() {
+    if rows == 0 {
         return Err(CliError::input(format!("{source}: no data row")));
     }
-    Ok(table.rows)
+    Ok(())
+}
+
+/// `adhsmm forward` from its files: `h0..h{K-1}`, one row per step,
+/// written to `out` once every file is read and the run succeeded; the
+/// inputs read are returned (for their clamping note). The observation file
+/// is parsed on a second thread alongside the run
+/// ([`Table::read_alongside`]), which reads each row as it is parsed; its
+/// errors come first, then those of the inputs, then the run's, as if each
+/// file were read whole before the run.
+pub fn run_files(
+    model: &Model,
+    observations: Option<&Path>,
+    input: Option<&Path>,
+    steps: Option<usize>,
+    out: &mut Csv,
+) -> Result<Option<Inputs>, CliError> {
+    let run = |rows: Option<&dyn ObservationRows>| -> Result<_, CliError> {
+        let inputs = input.map(|p| Inputs::read(p, model)).transpose()?;
+        let formatted = compute_formatted(model, rows, inputs.as_ref(), steps)?;
+        Ok((inputs, formatted))
+    };
+    let (inputs, formatted) = match observations {
+        None => run(None)?,
+        Some(path) => {
+            let source = path.display().to_string();
+            let (_, ran) = Table::read_alongside(path, |rows| {
+                check_observations(rows.width(), rows.len(), &source, model)?;
+                run(Some(&Ahead(rows)))
+            })?;
+            ran?
+        }
+    };
+    formatted.write(out)?;
+    Ok(inputs)
+}
+
+/// The rows of an observation file being parsed, as the run reads them.
+struct Ahead<'a, 't>(&'a RowsAhead<'t>);
+
+impl ObservationRows for Ahead<'_, '_> {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    fn row(&self, t: usize) -> Option<&[f64]> {
+        self.0.row(t)
+    }
 }
 
 /// The number of steps of a run (conventions section 8): the rows of the
@@ -33,12 +87,12 @@ pub fn observations(table: Table, source: &str, model: &Model) -> Result<Vec<Vec
 /// is constant and sets no length; a `steps` that disagrees with the rows
 /// that set the length is refused rather than silently ignored.
 pub fn length(
-    observations: Option<&[Vec<f64>]>,
+    observation_rows: Option<usize>,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
 ) -> Result<usize, CliError> {
-    let from_rows = match (observations, inputs) {
-        (Some(o), _) => Some((o.len(), "observation rows")),
+    let from_rows = match (observation_rows, inputs) {
+        (Some(n), _) => Some((n, "observation rows")),
         (None, Some(u)) if !u.is_constant() => Some((u.len(), "input rows")),
         _ => None,
     };
@@ -77,17 +131,43 @@ const HELD_TEXT_BYTES: u64 = 64 << 20;
 /// to 17 digits, or an exponent form).
 const NUMBER_BYTES: u64 = 22;
 
-/// Rows `h0..h{K-1}`, one per step. A second thread formats the rows as
-/// the filter computes them (up to [`HELD_TEXT_BYTES`] of text, within the
-/// memory budget), the rest are formatted after it; nothing is written
-/// unless the whole run succeeds. The bytes are those of one thread.
-pub fn run(
+/// `h_t` of a run, and the text of its first rows, formatted while it ran
+/// ([`compute_formatted`]).
+pub struct Formatted {
+    h: StateProbabilities,
+    text: String,
+    formatted: usize,
+}
+
+impl Formatted {
+    /// `h_t` of every step.
+    pub fn h(&self) -> &StateProbabilities {
+        &self.h
+    }
+
+    /// Writes rows `h0..h{K-1}`, one per step: the text formatted during
+    /// the run, then the rest.
+    pub fn write(&self, out: &mut Csv) -> Result<(), CliError> {
+        let h = &self.h;
+        out.header((0..h.num_states()).map(|i| format!("h{i}")))?;
+        out.text(&self.text)?;
+        out.rows(h.len() - self.formatted, |t, values| {
+            values.extend_from_slice(h.row(self.formatted + t))
+        })?;
+        Ok(())
+    }
+}
+
+/// [`compute`], a second thread formatting the rows as the filter computes
+/// them (up to [`HELD_TEXT_BYTES`] of text, within the memory budget); the
+/// rest are formatted by [`Formatted::write`]. The bytes are those of one
+/// thread.
+pub fn compute_formatted(
     model: &Model,
-    observations: Option<&[Vec<f64>]>,
+    observations: Option<&dyn ObservationRows>,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
-    out: &mut Csv,
-) -> Result<(), CliError> {
+) -> Result<Formatted, CliError> {
     let k = model.num_states();
     let (t, bytes) = plan(model, observations, inputs, steps)?;
     let held = HELD_TEXT_BYTES.min(csv_table::limits::memory_budget().saturating_sub(bytes));
@@ -116,13 +196,11 @@ pub fn run(
         drop(tx);
         (h, formatter.join().unwrap_or_default())
     });
-    let h = h?;
-    out.header((0..k).map(|i| format!("h{i}")))?;
-    out.text(&text)?;
-    out.rows(h.len() - formatted, |t, values| {
-        values.extend_from_slice(h.row(formatted + t))
-    })?;
-    Ok(())
+    Ok(Formatted {
+        h: h?,
+        text,
+        formatted,
+    })
 }
 
 /// The rows of the blocks `(first step, rows)` received, formatted while
@@ -158,18 +236,20 @@ pub fn compute(
     inputs: Option<&Inputs>,
     steps: Option<usize>,
 ) -> Result<StateProbabilities, CliError> {
-    compute_each(model, observations, inputs, steps, &mut |_, _| {})
+    let rows = observations.map(TableRows);
+    let rows = rows.as_ref().map(|r| r as &dyn ObservationRows);
+    compute_each(model, rows, inputs, steps, &mut |_, _| {})
 }
 
 /// The steps of the run and the bytes it needs, checked against the
 /// memory budget.
 fn plan(
     model: &Model,
-    observations: Option<&[Vec<f64>]>,
+    observations: Option<&dyn ObservationRows>,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
 ) -> Result<(usize, u64), CliError> {
-    let t = length(observations, inputs, steps)?;
+    let t = length(observations.map(|o| o.len()), inputs, steps)?;
     if let Some(u) = inputs {
         if !u.is_constant() && u.len() != t {
             return Err(CliError::input(format!(
@@ -188,23 +268,23 @@ fn plan(
 }
 
 /// [`compute`], handing each `h_t` to `each` as it is computed
-/// ([`hsmm::forward_rows_each`]).
+/// ([`hsmm::forward_rows_from`]).
 pub fn compute_each(
     model: &Model,
-    observations: Option<&[Vec<f64>]>,
+    observations: Option<&dyn ObservationRows>,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
     each: &mut dyn FnMut(usize, &[f64]),
 ) -> Result<StateProbabilities, CliError> {
     let (t, _) = plan(model, observations, inputs, steps)?;
     let hsmm = model.hsmm().clone();
-    forward_rows_each(&hsmm, observations, inputs.map(Inputs::rows), Some(t), each).map_err(|e| {
+    forward_rows_from(&hsmm, observations, inputs.map(Inputs::rows), Some(t), each).map_err(|e| {
         // A vanishing caused by an observation no emission can have said so.
         let unseen = |x: &[f64]| {
             (model.emissions().iter()).all(|g| g.log_pdf_unchecked(x) == f64::NEG_INFINITY)
         };
         match (e, observations) {
-            (HsmmError::Vanished { step }, Some(o)) if unseen(&o[step]) => CliError::input(format!(
+            (HsmmError::Vanished { step }, Some(o)) if o.row(step).is_some_and(unseen) => CliError::input(format!(
                 "observations line {}: zero density under every state's emission (too far from all)",
                 step + 2
             )),

@@ -132,11 +132,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
             steps,
         } => {
             let model = AdhsmmFile::load(&model)?.model;
-            let obs = obs
-                .map(|p| forward::read_observations(&p, &model))
-                .transpose()?;
-            let inputs = input.map(|p| Inputs::read(&p, &model)).transpose()?;
-            forward::run(&model, obs.as_deref(), inputs.as_ref(), steps, &mut out)?;
+            let inputs =
+                forward::run_files(&model, obs.as_deref(), input.as_deref(), steps, &mut out)?;
             note = inputs
                 .and_then(|u| u.clamp_note(&model))
                 .map(|n| ("forward", n));

@@ -343,3 +343,78 @@ fn rows_formatted_during_the_run_are_the_rows_in_order() {
         "observations line 3002",
     );
 }
+
+/// The observation file is parsed on a second thread while the run reads
+/// it: the output is that of the rows read whole first (the library's
+/// `forward::compute` on the parsed table), and the file's errors come
+/// first, as they would if it were read whole before the run.
+#[test]
+fn observations_parsed_alongside_the_run_are_read_as_a_whole_file() {
+    let dir = scratch("forward_alongside");
+    let model = two_state_model();
+    let m = write(&dir, "m.json", &model.to_string());
+    let m = m.to_str().unwrap();
+    // ~30 000 rows of ~20 bytes: many stretches of 64 KiB.
+    let values: Vec<f64> = (0..30_000)
+        .map(|t| (t as f64 * 0.013).sin() * 0.8 + 0.4)
+        .collect();
+    let mut text = String::from("x\n");
+    for v in &values {
+        text.push_str(&format!("{v:?}\n"));
+    }
+    let o = write(&dir, "o.csv", &text);
+    let run = adhsmm(["forward", "--model", m, "--obs", o.to_str().unwrap()]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let file = model_file::AdhsmmFile::load(dir.join("m.json")).unwrap();
+    let rows: Vec<Vec<f64>> = values.iter().map(|&v| vec![v]).collect();
+    let h = adhsmm_cli::forward::compute(&file.model, Some(&rows), None, None).unwrap();
+    let mut expected = String::from("h0,h1\n");
+    for row in h.rows() {
+        csv_table::push_row(&mut expected, row);
+    }
+    assert_eq!(run.stdout, expected);
+
+    // A bad line far down wins over an input file that cannot be read,
+    // over a width the model refuses and over a vanishing at step 10.
+    let bad = |body: &str, name: &str| {
+        let mut t = String::from(body);
+        let cut = t.len() - 20 * 100;
+        let cut = cut + t[cut..].find('\n').unwrap() + 1;
+        let line = t[..cut].lines().count() + 1;
+        t.insert_str(cut, "oops\n");
+        (write(&dir, name, &t), line)
+    };
+    let (late, line) = bad(&text, "late.csv");
+    let late = late.to_str().unwrap();
+    let needle = format!("late.csv line {line}: column 1: \"oops\" is not a number");
+    let missing = dir.join("no_such_input.csv");
+    assert_refused(
+        &adhsmm([
+            "forward",
+            "--model",
+            m,
+            "--obs",
+            late,
+            "--input",
+            missing.to_str().unwrap(),
+        ]),
+        &needle,
+    );
+    let wide: String = text.lines().map(|l| format!("{l},{l}\n")).collect();
+    let (wide, line) = bad(&wide.replacen("x,x", "x,y", 1), "wide.csv");
+    assert_refused(
+        &adhsmm(["forward", "--model", m, "--obs", wide.to_str().unwrap()]),
+        &format!("wide.csv line {line}"),
+    );
+    let mut far = String::from("x\n");
+    for (t, v) in values.iter().enumerate() {
+        far.push_str(&if t == 10 {
+            "1e300\n".into()
+        } else {
+            format!("{v:?}\n")
+        });
+    }
+    let (far, line) = bad(&far, "far.csv");
+    let run = adhsmm(["forward", "--model", m, "--obs", far.to_str().unwrap()]);
+    assert_refused(&run, &format!("far.csv line {line}"));
+}

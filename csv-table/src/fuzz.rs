@@ -46,6 +46,26 @@ proptest! {
         for threads in 2..=5 {
             prop_assert_eq!(&Table::parse_on(&text, "t.csv", Some(threads)), &one);
         }
+        // Parsed alongside a reader, in as many stretches: the same table
+        // or error, and the rows handed over are the table's.
+        for stretches in 1..=5 {
+            let got = Table::parse_alongside_in(&text, "t.csv", Some(stretches), |rows| {
+                let read: Vec<Option<Vec<f64>>> =
+                    (0..=rows.len()).map(|t| rows.row(t).map(<[f64]>::to_vec)).collect();
+                (rows.len(), read)
+            });
+            match (&one, got) {
+                (Ok(table), Ok((again, (len, read)))) => {
+                    prop_assert_eq!(&again, table);
+                    prop_assert_eq!(len, table.rows.len());
+                    let expected: Vec<Option<Vec<f64>>> =
+                        table.rows.iter().cloned().map(Some).chain([None]).collect();
+                    prop_assert_eq!(read, expected);
+                }
+                (Err(e), Err(again)) => prop_assert_eq!(&again, e),
+                (one, got) => prop_assert!(false, "one pass {:?}, alongside {:?}", one, got.map(|g| g.0)),
+            }
+        }
     }
 }
 

@@ -9,9 +9,11 @@ use std::io::Write;
 use std::path::Path;
 use thiserror::Error;
 
+mod ahead;
 #[cfg(test)]
 mod fuzz;
 pub mod limits;
+pub use ahead::RowsAhead;
 
 /// Errors of reading, parsing and writing CSV tables.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -362,63 +364,15 @@ impl Table {
     /// [`Table::parse`] on `threads` threads (`None`: as many as the text's
     /// length and the cores warrant).
     fn parse_on(text: &str, source_name: &str, threads: Option<usize>) -> Result<Self, CsvError> {
-        if text.is_empty() {
-            return Err(CsvError::CsvFile {
-                source_name: source_name.into(),
-                reason: "empty file, expected a header row".into(),
-            });
-        }
-        // The header line as `lines` reads it: a `\r` dropped only before
-        // a newline.
-        let (header_line, body, header_ended) = match text.find('\n') {
-            Some(p) => {
-                let line = &text[..p];
-                (
-                    line.strip_suffix('\r').unwrap_or(line),
-                    &text[p + 1..],
-                    true,
-                )
-            }
-            None => (text, "", false),
-        };
-        let header: Vec<String> = split(header_line).map(|s| s.to_string()).collect();
-        if header.iter().any(|h| h.is_empty()) && !(header.len() == 1 && header[0].is_empty()) {
-            return Err(CsvError::Csv {
-                source_name: source_name.into(),
-                line: 1,
-                reason: "empty column name in the header".into(),
-            });
-        }
-        let header = if header.len() == 1 && header[0].is_empty() {
-            Vec::new()
-        } else {
-            header
-        };
-        if !header.is_empty() && header.iter().all(|h| h.parse::<f64>().is_ok()) {
-            return Err(CsvError::Csv {
-                source_name: source_name.into(),
-                line: 1,
-                reason: "the header is all numbers: the first row must name the columns".into(),
-            });
-        }
-        // A row costs its numbers plus a Vec (pointer, length, capacity, and
-        // the allocator's header): refuse before allocating past the budget.
-        let newlines = count_newlines(text.as_bytes());
-        let nb_rows = newlines as u64 + 1;
-        let row_bytes = 8 * header.len().max(1) as u64 + 40;
-        crate::limits::check_budget(
-            &format!("{source_name} ({nb_rows} rows)"),
-            nb_rows.saturating_mul(row_bytes),
-        )?;
-        let threads = threads.unwrap_or_else(|| parse_threads(body.len()));
-        let body_newlines = newlines - usize::from(header_ended);
-        let chunks = body_chunks(body, threads, body_newlines);
-        let width = header.len();
+        let head = Head::parse(text, source_name)?;
+        let threads = threads.unwrap_or_else(|| parse_threads(head.body.len()));
+        let chunks = body_chunks(head.body, threads, head.body_newlines);
+        let (width, nb_rows) = (head.header.len(), head.nb_rows);
         let parsed: Vec<Result<Rows, CsvError>> = if chunks.len() == 1 {
             vec![parse_rows(
-                body,
+                head.body,
                 2,
-                body_newlines + 1,
+                head.body_newlines + 1,
                 width,
                 nb_rows,
                 source_name,
@@ -442,38 +396,19 @@ impl Table {
                     nb_rows,
                     source_name,
                 )];
-                all.extend(workers.into_iter().map(|w| {
-                    w.join().unwrap_or_else(|_| {
-                        Err(CsvError::CsvFile {
-                            source_name: source_name.into(),
-                            reason: "a parsing thread failed".into(),
-                        })
-                    })
-                }));
+                all.extend(
+                    workers
+                        .into_iter()
+                        .map(|w| w.join().unwrap_or_else(|_| Err(thread_failed(source_name)))),
+                );
                 all
             })
         };
-        // As one pass over the lines would: a blank line followed by a row
-        // (or by a malformed line) anywhere later is refused at the blank.
-        let mut rows = Vec::new();
-        let mut blank_at: Option<usize> = None;
-        for part in parsed {
-            if let Some(line) = blank_at {
-                if part.as_ref().map_or(true, |p| !p.rows.is_empty()) {
-                    return Err(blank_before_end(source_name, line));
-                }
-                continue;
-            }
-            let mut part = part?;
-            if rows.is_empty() {
-                rows = part.rows;
-            } else {
-                reserve_rows(&mut rows, part.rows.len(), nb_rows, source_name)?;
-                rows.append(&mut part.rows);
-            }
-            blank_at = part.blank_at;
-        }
-        Ok(Table { header, rows })
+        let rows = merge_rows(parsed, nb_rows, source_name)?;
+        Ok(Table {
+            header: head.header,
+            rows,
+        })
     }
 
     /// Reads and parses a CSV file; errors name the file.
@@ -665,30 +600,137 @@ fn write_rows_on<W: Write + ?Sized>(
 
 /// The data rows of one stretch of a table, and its first blank line (after
 /// which only blank lines follow within the stretch).
-struct Rows {
-    rows: Vec<Vec<f64>>,
-    blank_at: Option<usize>,
+pub(crate) struct Rows {
+    pub(crate) rows: Vec<Vec<f64>>,
+    pub(crate) blank_at: Option<usize>,
 }
 
 /// Bytes of data rows below which a table is parsed on one thread.
 const PARSE_CHUNK_BYTES: usize = 256 * 1024;
 
+/// What precedes the rows of a CSV text: its header, checked, and the
+/// body's extent, checked against the memory budget.
+pub(crate) struct Head<'t> {
+    pub(crate) header: Vec<String>,
+    /// The text after the header line.
+    pub(crate) body: &'t str,
+    /// Newlines in the body.
+    pub(crate) body_newlines: usize,
+    /// Lines of the whole text, at most (the budget's count).
+    pub(crate) nb_rows: u64,
+}
+
+impl<'t> Head<'t> {
+    pub(crate) fn parse(text: &'t str, source_name: &str) -> Result<Self, CsvError> {
+        if text.is_empty() {
+            return Err(CsvError::CsvFile {
+                source_name: source_name.into(),
+                reason: "empty file, expected a header row".into(),
+            });
+        }
+        // The header line as `lines` reads it: a `\r` dropped only before
+        // a newline.
+        let (header_line, body, header_ended) = match text.find('\n') {
+            Some(p) => {
+                let line = &text[..p];
+                (
+                    line.strip_suffix('\r').unwrap_or(line),
+                    &text[p + 1..],
+                    true,
+                )
+            }
+            None => (text, "", false),
+        };
+        let header: Vec<String> = split(header_line).map(|s| s.to_string()).collect();
+        if header.iter().any(|h| h.is_empty()) && !(header.len() == 1 && header[0].is_empty()) {
+            return Err(CsvError::Csv {
+                source_name: source_name.into(),
+                line: 1,
+                reason: "empty column name in the header".into(),
+            });
+        }
+        let header = if header.len() == 1 && header[0].is_empty() {
+            Vec::new()
+        } else {
+            header
+        };
+        if !header.is_empty() && header.iter().all(|h| h.parse::<f64>().is_ok()) {
+            return Err(CsvError::Csv {
+                source_name: source_name.into(),
+                line: 1,
+                reason: "the header is all numbers: the first row must name the columns".into(),
+            });
+        }
+        // A row costs its numbers plus a Vec (pointer, length, capacity, and
+        // the allocator's header): refuse before allocating past the budget.
+        let newlines = count_newlines(text.as_bytes());
+        let nb_rows = newlines as u64 + 1;
+        let row_bytes = 8 * header.len().max(1) as u64 + 40;
+        crate::limits::check_budget(
+            &format!("{source_name} ({nb_rows} rows)"),
+            nb_rows.saturating_mul(row_bytes),
+        )?;
+        Ok(Head {
+            header,
+            body,
+            body_newlines: newlines - usize::from(header_ended),
+            nb_rows,
+        })
+    }
+}
+
+/// The rows of the stretches parsed apart, in order, as one pass over the
+/// lines would give them: the first error, and a blank line followed by a
+/// row (or by a malformed line) anywhere later refused at the blank.
+pub(crate) fn merge_rows(
+    parts: impl IntoIterator<Item = Result<Rows, CsvError>>,
+    nb_rows: u64,
+    source_name: &str,
+) -> Result<Vec<Vec<f64>>, CsvError> {
+    let mut rows = Vec::new();
+    let mut blank_at: Option<usize> = None;
+    for part in parts {
+        if let Some(line) = blank_at {
+            if part.as_ref().map_or(true, |p| !p.rows.is_empty()) {
+                return Err(blank_before_end(source_name, line));
+            }
+            continue;
+        }
+        let mut part = part?;
+        if rows.is_empty() {
+            rows = part.rows;
+        } else {
+            reserve_rows(&mut rows, part.rows.len(), nb_rows, source_name)?;
+            rows.append(&mut part.rows);
+        }
+        blank_at = part.blank_at;
+    }
+    Ok(rows)
+}
+
+pub(crate) fn thread_failed(source_name: &str) -> CsvError {
+    CsvError::CsvFile {
+        source_name: source_name.into(),
+        reason: "a parsing thread failed".into(),
+    }
+}
+
 /// Threads for parsing `bytes` bytes of rows: one per [`PARSE_CHUNK_BYTES`],
 /// at most the cores available (and 8).
-fn parse_threads(bytes: usize) -> usize {
+pub(crate) fn parse_threads(bytes: usize) -> usize {
     cores().min(bytes / PARSE_CHUNK_BYTES).max(1)
 }
 
 /// The cores available to this process (asked once), at most 8: the
 /// threads of a parse or a write.
-fn cores() -> usize {
+pub(crate) fn cores() -> usize {
     static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
     *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get().min(8)))
 }
 
 /// The number of `\n` bytes, counted in runs of 255 bytes by byte-wide
 /// counters (which cannot overflow there, and which the compiler vectorises).
-fn count_newlines(bytes: &[u8]) -> usize {
+pub(crate) fn count_newlines(bytes: &[u8]) -> usize {
     bytes
         .chunks(255)
         .map(|run| run.iter().fold(0u8, |n, &b| n + u8::from(b == b'\n')) as usize)
@@ -698,7 +740,7 @@ fn count_newlines(bytes: &[u8]) -> usize {
 /// `body` (the text after the header line, with `newlines` newlines) cut
 /// into `n` stretches of about equal length, each ending after a newline
 /// but the last: `(line number of its first line, its lines at most, text)`.
-fn body_chunks(body: &str, n: usize, newlines: usize) -> Vec<(usize, usize, &str)> {
+pub(crate) fn body_chunks(body: &str, n: usize, newlines: usize) -> Vec<(usize, usize, &str)> {
     let mut chunks = Vec::with_capacity(n);
     let (mut rest, mut line) = (body, 2);
     for i in (1..n).rev() {
@@ -719,7 +761,7 @@ fn body_chunks(body: &str, n: usize, newlines: usize) -> Vec<(usize, usize, &str
 /// Parses the rows of `text` (at most `capacity` lines), whose first line
 /// is line `first_line` of the file (of `of` lines), each of `width` finite
 /// numbers.
-fn parse_rows(
+pub(crate) fn parse_rows(
     text: &str,
     first_line: usize,
     capacity: usize,

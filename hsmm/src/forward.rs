@@ -142,6 +142,50 @@ pub fn forward_each<E: Emission, D: DurationModel>(
     steps: usize,
     each: &mut dyn FnMut(usize, &[f64]),
 ) -> Result<StateProbabilities, HsmmError> {
+    let rows = observations.map(TableRows);
+    let rows = rows.as_ref().map(|r| r as &dyn ObservationRows);
+    forward_from(model, rows, inputs, steps, each)
+}
+
+/// Observation rows that a batch run reads in order, by index
+/// ([`forward_rows_from`]), such as rows still arriving from a file parsed
+/// alongside the run (a table in memory goes to [`forward_rows_each`]).
+pub trait ObservationRows {
+    /// Number of rows (the steps they set).
+    fn len(&self) -> usize;
+
+    /// Whether there is no row.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Row `t` (`t < len()`), waiting for it if it is still to come; `None`
+    /// when it cannot be had (its source failed), which stops the run with
+    /// [`HsmmError::Length`].
+    fn row(&self, t: usize) -> Option<&[f64]>;
+}
+
+/// The rows of a table in memory as [`ObservationRows`].
+#[derive(Debug, Clone, Copy)]
+pub struct TableRows<'a>(pub &'a [Vec<f64>]);
+
+impl ObservationRows for TableRows<'_> {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    fn row(&self, t: usize) -> Option<&[f64]> {
+        self.0.get(t).map(Vec::as_slice)
+    }
+}
+
+fn forward_from<E: Emission, D: DurationModel>(
+    model: &Hsmm<E, D>,
+    observations: Option<&dyn ObservationRows>,
+    inputs: Inputs<'_>,
+    steps: usize,
+    each: &mut dyn FnMut(usize, &[f64]),
+) -> Result<StateProbabilities, HsmmError> {
     if let Some(obs) = observations {
         if obs.len() < steps {
             return Err(HsmmError::Length(format!(
@@ -167,7 +211,7 @@ pub fn forward_each<E: Emission, D: DurationModel>(
 
 fn run<E: Emission, D: DurationModel>(
     mut filter: Filter<'_, E, D>,
-    observations: Option<&[Vec<f64>]>,
+    observations: Option<&dyn ObservationRows>,
     inputs: Inputs<'_>,
     steps: usize,
     each: &mut dyn FnMut(usize, &[f64]),
@@ -177,7 +221,12 @@ fn run<E: Emission, D: DurationModel>(
     data.try_reserve_exact(steps.saturating_mul(k))
         .map_err(|_| HsmmError::Length(format!("{steps} steps do not fit in memory")))?;
     for t in 0..steps {
-        let obs = observations.map(|o| o[t].as_slice());
+        let obs = match observations {
+            Some(o) => Some(o.row(t).ok_or_else(|| {
+                HsmmError::Length(format!("observation row {t} could not be read"))
+            })?),
+            None => None,
+        };
         let step = filter.step(obs, inputs.at(t))?;
         if step.vanished {
             return Err(HsmmError::Vanished { step: t });
@@ -225,6 +274,24 @@ pub fn forward_rows_each<E: Emission, D: DurationModel>(
     steps: Option<usize>,
     each: &mut dyn FnMut(usize, &[f64]),
 ) -> Result<StateProbabilities, HsmmError> {
+    let rows = observations.map(TableRows);
+    let rows = rows.as_ref().map(|r| r as &dyn ObservationRows);
+    forward_rows_from(model, rows, inputs, steps, each)
+}
+
+/// [`forward_rows_each`] over any [`ObservationRows`]: the rows are read in
+/// order as the run reaches them, so that they may still be arriving.
+///
+/// # Errors
+/// Those of [`forward_rows`]; [`HsmmError::Length`] when a row cannot be
+/// had.
+pub fn forward_rows_from<E: Emission, D: DurationModel>(
+    model: &Hsmm<E, D>,
+    observations: Option<&dyn ObservationRows>,
+    inputs: Option<&[Vec<f64>]>,
+    steps: Option<usize>,
+    each: &mut dyn FnMut(usize, &[f64]),
+) -> Result<StateProbabilities, HsmmError> {
     let u = Inputs::from_table(inputs, model.input_dim())?;
     let input_rows = inputs.map(|r| r.len()).filter(|&r| r > 1);
     let (t, what) = match (observations, input_rows) {
@@ -254,7 +321,7 @@ pub fn forward_rows_each<E: Emission, D: DurationModel>(
     if t == 0 {
         return Err(HsmmError::Length("no step to run".into()));
     }
-    forward_each(model, observations, u, t, each)
+    forward_from(model, observations, u, t, each)
 }
 
 /// Magnitude above which a state's running log-emission sum is folded back

@@ -11,7 +11,8 @@
 //!
 //! - [`forward`] / [`forward_rows`] (`adhsmm forward`): `h_t` of eq. (3),
 //!   the online [`Filter`] run T times (eq. 3 itself: `src/forward.rs`, `Recursion::advance`);
-//!   [`forward_each`] / [`forward_rows_each`] also hand each `h_t` over as it is computed.
+//!   [`forward_each`] / [`forward_rows_each`] also hand each `h_t` over as it is computed,
+//!   [`forward_rows_from`] reads [`ObservationRows`] that may still be arriving.
 //! - [`fit`] (`adhsmm fit`): [`Recording`]s + [`FitOptions`] -> [`Fitted`]
 //!   (a [`Model`]: the [`Hsmm`] with `nb_deriv` and `dt`, and a [`TrainingReport`]).
 //! - [`reproduction_states`] (`adhsmm reproduce`): the state sequence.
@@ -54,7 +55,8 @@ pub use emission::{Emission, FitEmission, PackedGaussians, SuffStat, MAX_PACKED_
 pub use error::HsmmError;
 pub use filter::{state_memory, Filter, FilterStep, HISTORY_FACTOR, MIN_HISTORY};
 pub use forward::{
-    forward, forward_each, forward_rows, forward_rows_each, Inputs, Kernel, StateProbabilities,
+    forward, forward_each, forward_rows, forward_rows_each, forward_rows_from, Inputs, Kernel,
+    ObservationRows, StateProbabilities, TableRows,
 };
 pub use hmm::{BaumWelchOptions, BaumWelchReport, Hmm, Posterior};
 pub use learn::{
