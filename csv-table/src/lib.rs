@@ -538,8 +538,8 @@ const WRITE_BLOCK_ROWS: usize = 4096;
 /// put by `row(t, values)` into an empty buffer. From two blocks of
 /// [`WRITE_BLOCK_ROWS`] rows on, the rows are formatted by several threads
 /// (at most the cores available, and 8), each a block at a time, and
-/// written in order: the same bytes as one thread, with at most a block per
-/// thread of text held.
+/// written in order: the same bytes as one thread, with at most two blocks
+/// of text per helper thread and one of the caller's held.
 ///
 /// # Errors
 /// The writer's I/O error.
@@ -552,7 +552,10 @@ pub fn write_rows<W: Write + ?Sized>(
     write_rows_on(w, n, threads, WRITE_BLOCK_ROWS, &row)
 }
 
-/// [`write_rows`] on `threads` threads, in blocks of `block` rows.
+/// [`write_rows`] on `threads` threads, in blocks of `block` rows: helper
+/// `h` formats blocks `h, h + threads, ...` into texts the calling thread
+/// writes in order (and gives back to be reused) between the blocks it
+/// formats itself; a helper runs at most two blocks ahead.
 fn write_rows_on<W: Write + ?Sized>(
     w: &mut W,
     n: usize,
@@ -560,42 +563,67 @@ fn write_rows_on<W: Write + ?Sized>(
     block: usize,
     row: &(impl Fn(usize, &mut Vec<f64>) + Sync),
 ) -> std::io::Result<()> {
-    let format = |rows: std::ops::Range<usize>, text: &mut String| {
-        let mut values = Vec::new();
+    let format = |b: usize, text: &mut String, values: &mut Vec<f64>| {
         text.clear();
-        for t in rows {
+        for t in b * block..((b + 1) * block).min(n) {
             values.clear();
-            row(t, &mut values);
-            push_row(text, &values);
+            row(t, values);
+            push_row(text, values);
         }
     };
-    let mut texts = vec![String::new(); threads];
-    let mut start = 0;
-    while start < n {
-        let blocks: Vec<_> = (0..threads)
-            .map(|b| {
-                let from = (start + b * block).min(n);
-                from..(from + block).min(n)
+    let blocks = n.div_ceil(block.max(1));
+    let (mut own, mut values) = (String::new(), Vec::new());
+    if threads <= 1 || blocks <= 1 {
+        for b in 0..blocks {
+            format(b, &mut own, &mut values);
+            w.write_all(own.as_bytes())?;
+        }
+        return Ok(());
+    }
+    std::thread::scope(|s| {
+        let lanes: Vec<_> = (1..threads)
+            .map(|h| {
+                let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<String>(1);
+                let (empty_tx, empty_rx) = std::sync::mpsc::channel::<String>();
+                for _ in 0..2 {
+                    // The receiver is alive: the send cannot fail.
+                    let _ = empty_tx.send(String::new());
+                }
+                let format = &format;
+                s.spawn(move || {
+                    let mut values = Vec::new();
+                    for b in (h..blocks).step_by(threads) {
+                        // Either end gone: the writer stopped (an error).
+                        let Ok(mut text) = empty_rx.recv() else {
+                            return;
+                        };
+                        format(b, &mut text, &mut values);
+                        if full_tx.send(text).is_err() {
+                            return;
+                        }
+                    }
+                });
+                (full_rx, empty_tx)
             })
             .collect();
-        if threads == 1 {
-            format(blocks[0].clone(), &mut texts[0]);
-        } else {
-            std::thread::scope(|s| {
-                let (first, rest) = texts.split_at_mut(1);
-                for (text, rows) in rest.iter_mut().zip(&blocks[1..]) {
-                    let rows = rows.clone();
-                    s.spawn(move || format(rows, text));
+        for b in 0..blocks {
+            match b % threads {
+                0 => {
+                    format(b, &mut own, &mut values);
+                    w.write_all(own.as_bytes())?;
                 }
-                format(blocks[0].clone(), &mut first[0]);
-            });
+                lane => {
+                    let (full, empty) = &lanes[lane - 1];
+                    let text = full
+                        .recv()
+                        .map_err(|_| std::io::Error::other("a formatting thread failed"))?;
+                    w.write_all(text.as_bytes())?;
+                    let _ = empty.send(text);
+                }
+            }
         }
-        for text in &texts {
-            w.write_all(text.as_bytes())?;
-        }
-        start = blocks[threads - 1].end;
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 /// The data rows of one stretch of a table, and its first blank line (after
