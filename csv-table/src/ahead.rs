@@ -136,6 +136,17 @@ impl Table {
     /// stretches of 64 KiB of lines in order, and a row is handed over once
     /// its stretch is. A short text, or one core, is parsed first.
     ///
+    /// ```
+    /// use csv_table::Table;
+    /// let text = "x,y\n1,2\n3,4\n";
+    /// let (table, sum) = Table::parse_alongside(text, "t.csv", |rows| {
+    ///     // Each row as soon as it is parsed, in order.
+    ///     (0..rows.len()).filter_map(|t| rows.row(t)).map(|r| r[0] + r[1]).sum::<f64>()
+    /// })?;
+    /// assert_eq!((table.rows.len(), sum), (2, 10.0));
+    /// # Ok::<(), csv_table::CsvError>(())
+    /// ```
+    ///
     /// # Errors
     /// Those of [`Table::parse`], whatever `work` returned: the text's
     /// header and size are checked before `work` runs (which then does not
