@@ -140,11 +140,6 @@ pub struct Formatted {
 }
 
 impl Formatted {
-    /// `h_t` of every step.
-    pub fn h(&self) -> &StateProbabilities {
-        &self.h
-    }
-
     /// Writes rows `h0..h{K-1}`, one per step: the text formatted during
     /// the run, then the rest.
     pub fn write(&self, out: &mut Csv) -> Result<(), CliError> {

@@ -246,12 +246,7 @@ impl Table {
         path: impl AsRef<Path>,
         work: impl FnOnce(&RowsAhead<'_>) -> R,
     ) -> Result<(Table, R), CsvError> {
-        let path = path.as_ref();
-        let name = path.display().to_string();
-        let text = crate::limits::read_text(path).map_err(|reason| CsvError::Io {
-            path: name.clone(),
-            reason,
-        })?;
+        let (text, name) = crate::read_named(path.as_ref())?;
         Self::parse_alongside(&text, &name, work)
     }
 }

@@ -368,42 +368,22 @@ impl Table {
         let threads = threads.unwrap_or_else(|| parse_threads(head.body.len()));
         let chunks = body_chunks(head.body, threads, head.body_newlines);
         let (width, nb_rows) = (head.header.len(), head.nb_rows);
-        let parsed: Vec<Result<Rows, CsvError>> = if chunks.len() == 1 {
-            vec![parse_rows(
-                head.body,
-                2,
-                head.body_newlines + 1,
-                width,
-                nb_rows,
-                source_name,
-            )]
-        } else {
-            std::thread::scope(|s| {
-                let workers: Vec<_> = chunks[1..]
-                    .iter()
-                    .map(|&(first_line, lines, chunk)| {
-                        s.spawn(move || {
-                            parse_rows(chunk, first_line, lines, width, nb_rows, source_name)
-                        })
-                    })
-                    .collect();
-                let (first_line, lines, chunk) = chunks[0];
-                let mut all = vec![parse_rows(
-                    chunk,
-                    first_line,
-                    lines,
-                    width,
-                    nb_rows,
-                    source_name,
-                )];
-                all.extend(
-                    workers
-                        .into_iter()
-                        .map(|w| w.join().unwrap_or_else(|_| Err(thread_failed(source_name)))),
-                );
-                all
-            })
+        let parse = |&(first_line, lines, chunk): &(usize, usize, &str)| {
+            parse_rows(chunk, first_line, lines, width, nb_rows, source_name)
         };
+        // The first stretch on this thread, the others (if any) on their own.
+        let parsed: Vec<Result<Rows, CsvError>> = std::thread::scope(|s| {
+            let workers: Vec<_> = (chunks[1..].iter())
+                .map(|chunk| s.spawn(move || parse(chunk)))
+                .collect();
+            let mut all = vec![parse(&chunks[0])];
+            all.extend(
+                workers
+                    .into_iter()
+                    .map(|w| w.join().unwrap_or_else(|_| Err(thread_failed(source_name)))),
+            );
+            all
+        });
         let rows = merge_rows(parsed, nb_rows, source_name)?;
         Ok(Table {
             header: head.header,
@@ -416,13 +396,7 @@ impl Table {
     /// # Errors
     /// [`CsvError::Io`], or those of [`Self::parse`].
     pub fn read(path: impl AsRef<Path>) -> Result<Self, CsvError> {
-        let path = path.as_ref();
-        let name = path.display().to_string();
-        // One bounded read of the whole file; fields are parsed in place.
-        let text = limits::read_text(path).map_err(|reason| CsvError::Io {
-            path: name.clone(),
-            reason,
-        })?;
+        let (text, name) = read_named(path.as_ref())?;
         Self::parse(&text, &name)
     }
 
@@ -740,6 +714,16 @@ pub(crate) fn thread_failed(source_name: &str) -> CsvError {
     CsvError::CsvFile {
         source_name: source_name.into(),
         reason: "a parsing thread failed".into(),
+    }
+}
+
+/// A file's text, in one bounded read (its fields are parsed in place), and
+/// its name for errors.
+pub(crate) fn read_named(path: &Path) -> Result<(String, String), CsvError> {
+    let name = path.display().to_string();
+    match limits::read_text(path) {
+        Ok(text) => Ok((text, name)),
+        Err(reason) => Err(CsvError::Io { path: name, reason }),
     }
 }
 

@@ -337,29 +337,26 @@ fn expectation(
     })
     .into_iter()
     .collect::<Result<Vec<_>, _>>()?;
-    // Per state, its segments' moments demo after demo (the states apart).
-    let states: Vec<usize> = (0..k).collect();
-    let moments = map_items(&states, settings.threads, |_, &i| {
-        let mut mo = [0.0; 3];
-        for add in each.iter().flat_map(|e| &e.moments[i]) {
-            mo[0] += add[0];
-            mo[1] += add[1];
-            mo[2] += add[2];
-        }
-        mo
-    });
     let total: usize = seqs.iter().map(|s| s.obs.len()).sum();
     let mut out = Expectation {
         log_likelihood: 0.0,
         gamma: vec![Vec::with_capacity(total); k],
         first: vec![0.0; k],
         transitions: vec![vec![0.0; k]; k],
-        moments,
+        moments: vec![[0.0; 3]; k],
         samples: vec![Samples::default(); k],
         terms: Vec::with_capacity(seqs.len()),
     };
     for mut e in each {
         out.log_likelihood += e.log_likelihood;
+        // Each segment's moments in the order of one pass, demo after demo.
+        for (mo, adds) in out.moments.iter_mut().zip(&e.moments) {
+            for add in adds {
+                mo[0] += add[0];
+                mo[1] += add[1];
+                mo[2] += add[2];
+            }
+        }
         for (i, g) in out.gamma.iter_mut().enumerate() {
             g.extend(e.gamma.iter().skip(i).step_by(k));
         }
