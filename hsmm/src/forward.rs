@@ -5,7 +5,7 @@ use crate::error::check_row;
 use crate::filter::{Filter, HISTORY_FACTOR, MIN_HISTORY};
 use crate::simd::{
     dot, dot_at, exp_above_cut, exp_shifted, fill_log, linear_entries, log_sum_exp_of_sums,
-    scaled_exp, CUT,
+    rescale, scaled_exp, CUT,
 };
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
@@ -769,15 +769,7 @@ impl Lane {
             let live = &mut self.lin[s + 1..s + 1 + self.live.min(keep)];
             // Entries that would fall below the cut are zeroed before
             // the product, which then never underflows.
-            let least = CUT / factor;
-            let mut last = 0;
-            for (p, r) in live.iter_mut().enumerate() {
-                *r = if *r >= least { *r } else { 0.0 } * factor;
-                if *r != 0.0 {
-                    last = p + 1;
-                }
-            }
-            self.live = last;
+            self.live = rescale(live, CUT / factor, factor);
             self.scale = scale;
         }
         mant * exp_above_cut(y - self.scale)

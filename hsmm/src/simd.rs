@@ -80,6 +80,14 @@ fn linear_entries_body(x: &mut [f64], off: &[f64], m: &[f64]) {
 }
 
 #[inline(always)]
+fn rescale_body(live: &mut [f64], least: f64, factor: f64) -> usize {
+    for r in live.iter_mut() {
+        *r = if *r >= least { *r } else { 0.0 } * factor;
+    }
+    live.iter().rposition(|&r| r != 0.0).map_or(0, |p| p + 1)
+}
+
+#[inline(always)]
 fn fill_log_body<T: DurationDistribution>(dur: &T, first: usize, out: &mut [f64]) {
     dur.fill_log_weights_from(first, out);
 }
@@ -267,6 +275,13 @@ mod avx2 {
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn rescale(live: &mut [f64], least: f64, factor: f64) -> usize {
+        super::rescale_body(live, least, factor)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
     pub(super) unsafe fn exp_shifted(out: &mut [f64], x: &[f64], shift: f64) {
         super::exp_shifted_body(out, x, shift)
     }
@@ -357,6 +372,18 @@ pub(crate) fn exp_shifted(out: &mut [f64], x: &[f64], shift: f64) {
     exp_shifted_body(out, x, shift)
 }
 
+/// A history rescaled by `factor`: `r = (r if r >= least, else 0) *
+/// factor` for each entry (so that none underflows when `least = CUT /
+/// factor`); returns the number of entries up to the last non-zero one.
+pub(crate) fn rescale(live: &mut [f64], least: f64, factor: f64) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: AVX2 is present.
+        return unsafe { avx2::rescale(live, least, factor) };
+    }
+    rescale_body(live, least, factor)
+}
+
 /// The linear forms of new entries `e = off + ln m` of the histories whose
 /// scales are `x` (replaced by the forms): `exp(off - scale) m` if the
 /// scale holds the entry (`off <= scale`), 0 where that is below [`CUT`]
@@ -416,6 +443,40 @@ mod tests {
             prop_assert_eq!(bits(&lp), bits(&lq));
             prop_assert_eq!(bits(&wp), bits(&wq));
             prop_assert!(wp.iter().all(|&w| w == 0.0 || (CUT..=1.0).contains(&w)));
+        }
+
+        /// A rescaled history: the entries the cut keeps multiplied, the
+        /// others 0, the count up to the last non-zero one, as the
+        /// entry-by-entry loop gives it; both builds the same bits.
+        #[test]
+        fn rescale_keeps_what_the_cut_keeps(
+            exps in proptest::collection::vec(-600.0f64..0.0, 0..40),
+            zeros in proptest::collection::vec(any::<bool>(), 40),
+            shift in 0.0f64..400.0,
+        ) {
+            let live: Vec<f64> = exps
+                .iter()
+                .zip(&zeros)
+                .map(|(&z, &zero)| if zero { 0.0 } else { exp_above_cut(z) })
+                .collect();
+            let factor = exp_above_cut(-shift);
+            prop_assume!(factor > 0.0);
+            let least = CUT / factor;
+            let mut expected = live.clone();
+            let mut last = 0;
+            for (p, r) in expected.iter_mut().enumerate() {
+                *r = if *r >= least { *r } else { 0.0 } * factor;
+                if *r != 0.0 {
+                    last = p + 1;
+                }
+            }
+            let (mut a, mut b) = (live.clone(), live);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(rescale(&mut a, least, factor), last);
+            prop_assert_eq!(rescale_body(&mut b, least, factor), last);
+            prop_assert_eq!(bits(&a), bits(&expected));
+            prop_assert_eq!(bits(&b), bits(&expected));
+            prop_assert!(a.iter().all(|&r| r == 0.0 || r >= CUT * (1.0 - 1e-15)));
         }
     }
 
