@@ -143,6 +143,13 @@ impl Gmr {
                 found: out.len(),
             });
         }
+        if let ([o], [c]) = (&mut *out, self.components.as_slice()) {
+            // exp(x - LSE(x)) = exp(0) = 1 exactly for one finite term
+            // (NaN otherwise, as the sum gives it): no exp or log taken.
+            let x = self.log_gate(c, u);
+            *o = if x > f64::NEG_INFINITY { 1.0 } else { f64::NAN };
+            return Ok(());
+        }
         let mut lse = LogSumExp::new();
         for (o, c) in out.iter_mut().zip(&self.components) {
             *o = self.log_gate(c, u);
@@ -307,6 +314,26 @@ mod tests {
                     prop_assert!((gc[i * p + j] - cov[(i, j)]).abs() <= 1e-9 * cov[(i, i)].abs().max(1e-3));
                 }
             }
+        }
+
+        /// One component: the responsibility is 1 exactly, the bits that
+        /// the log-sum-exp of one term gives (`exp(x - x)`), whatever `u`;
+        /// NaN past where the gate overflows, as the sum gives it.
+        #[test]
+        fn one_component_is_responsible_for_everything(
+            gmm in random_gmm(1, 3),
+            u in vec(-1e6f64..1e6, 2),
+        ) {
+            let gmr = Gmr::new(&gmm, 2).unwrap();
+            let mut g = [0.0];
+            gmr.responsibilities(&u, &mut g).unwrap();
+            let x = gmr.log_gate(&gmr.components[0], &u);
+            let mut lse = LogSumExp::new();
+            lse.push(x);
+            prop_assert_eq!(g[0].to_bits(), (x - lse.value()).exp().to_bits());
+            prop_assert_eq!(g[0], 1.0);
+            gmr.responsibilities(&[1e300, -1e300], &mut g).unwrap();
+            prop_assert!(g[0].is_nan());
         }
 
         #[test]
