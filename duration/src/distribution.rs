@@ -106,32 +106,8 @@ impl LogDuration {
     /// non-positive `var`; [`DurationError::DmaxTooLarge`] when
     /// `exp(mu + 2 sqrt(var))` overflows an `f64`.
     pub fn new(mu: f64, var: f64) -> Result<Self, DurationError> {
-        if !mu.is_finite() {
-            return Err(DurationError::InvalidParameter {
-                name: "mu",
-                reason: format!("{mu} is not finite"),
-            });
-        }
-        if !(var.is_finite() && var > 0.0) {
-            return Err(DurationError::InvalidParameter {
-                name: "var",
-                reason: format!("{var} is not a finite positive number"),
-            });
-        }
-        let exponent = mu + 2.0 * var.sqrt();
-        let raw = exponent.exp().floor().max(1.0);
-        if !raw.is_finite() {
-            return Err(DurationError::DmaxTooLarge { exponent });
-        }
-        Ok(LogDuration {
-            mu,
-            var,
-            // Saturating: a dmax beyond usize is refused by whoever allocates for it.
-            dmax: raw as usize,
-            dmax_exact: raw,
-            log_norm: -0.5 * (LN_2PI + var.ln()),
-            clamped: false,
-        })
+        check_mu(mu)?;
+        VarTerms::new(var)?.with_mu(mu)
     }
 
     /// The same distribution, marked as conditioned on a clamped input.
@@ -169,6 +145,70 @@ impl LogDuration {
     fn log_density_at_ln(&self, ln_d: f64) -> f64 {
         let z = ln_d - self.mu;
         self.log_norm - 0.5 * z * z / self.var
+    }
+}
+
+fn check_mu(mu: f64) -> Result<(), DurationError> {
+    if mu.is_finite() {
+        return Ok(());
+    }
+    Err(DurationError::InvalidParameter {
+        name: "mu",
+        reason: format!("{mu} is not finite"),
+    })
+}
+
+/// What a [`LogDuration`] computes from its variance alone, kept by a model
+/// whose variance does not change with the input (one component) so that
+/// each conditioning takes no square root or logarithm: the same bits as
+/// [`LogDuration::new`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct VarTerms {
+    /// `var`.
+    pub(crate) var: f64,
+    /// `2 sqrt(var)`.
+    two_sd: f64,
+    /// `-ln(2 pi var) / 2`.
+    log_norm: f64,
+}
+
+impl VarTerms {
+    /// # Errors
+    /// [`DurationError::InvalidParameter`] unless `var` is finite and positive.
+    pub(crate) fn new(var: f64) -> Result<Self, DurationError> {
+        if !(var.is_finite() && var > 0.0) {
+            return Err(DurationError::InvalidParameter {
+                name: "var",
+                reason: format!("{var} is not a finite positive number"),
+            });
+        }
+        Ok(VarTerms {
+            var,
+            two_sd: 2.0 * var.sqrt(),
+            log_norm: -0.5 * (LN_2PI + var.ln()),
+        })
+    }
+
+    /// `LogDuration::new(mu, self.var)`.
+    ///
+    /// # Errors
+    /// As [`LogDuration::new`].
+    pub(crate) fn with_mu(&self, mu: f64) -> Result<LogDuration, DurationError> {
+        check_mu(mu)?;
+        let exponent = mu + self.two_sd;
+        let raw = exponent.exp().floor().max(1.0);
+        if !raw.is_finite() {
+            return Err(DurationError::DmaxTooLarge { exponent });
+        }
+        Ok(LogDuration {
+            mu,
+            var: self.var,
+            // Saturating: a dmax beyond usize is refused by whoever allocates for it.
+            dmax: raw as usize,
+            dmax_exact: raw,
+            log_norm: self.log_norm,
+            clamped: false,
+        })
     }
 }
 

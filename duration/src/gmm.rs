@@ -1,7 +1,7 @@
 //! The adaptive duration model: a GMM over `[u, log d]` conditioned on `u`
 //! by Gaussian mixture regression (eq. 4-9).
 
-use crate::distribution::LogDuration;
+use crate::distribution::{LogDuration, VarTerms};
 use crate::model::DurationModel;
 use crate::{DurationError, LearnedRange};
 use gauss::{EmOptions, Gmm, Gmr};
@@ -13,6 +13,9 @@ pub struct GmmDuration {
     gmm: Gmm,
     gmr: Gmr,
     range: Option<LearnedRange>,
+    /// With one component, `var_hat` is the same at every input (eq. 8):
+    /// its terms, computed once.
+    var_terms: Option<VarTerms>,
 }
 
 impl GmmDuration {
@@ -24,10 +27,19 @@ impl GmmDuration {
     pub fn new(gmm: Gmm) -> Result<Self, DurationError> {
         let input_dim = gmm.dim().saturating_sub(1);
         let gmr = Gmr::new(&gmm, input_dim)?;
+        let var_terms = match gmm.components() {
+            [one] => {
+                let at: Vec<f64> = one.mean().iter().take(input_dim).copied().collect();
+                let (_, var) = gmr.condition_scalar(&at)?;
+                VarTerms::new(var).ok()
+            }
+            _ => None,
+        };
         Ok(GmmDuration {
             gmm,
             gmr,
             range: None,
+            var_terms,
         })
     }
 
@@ -126,7 +138,12 @@ impl DurationModel for GmmDuration {
                 input: format!("{u:?}"),
             });
         }
-        let d = LogDuration::new(mu, var)?;
+        let d = match &self.var_terms {
+            // The same variance as always (one component): the same bits
+            // as `LogDuration::new`, without its square root and log.
+            Some(terms) if terms.var == var => terms.with_mu(mu)?,
+            _ => LogDuration::new(mu, var)?,
+        };
         Ok(if clamped.is_some() {
             d.with_clamped()
         } else {

@@ -140,6 +140,25 @@ mod tests {
             prop_assert!((m.var().sqrt() / sd - 1.0).abs() < 0.06);
         }
 
+        /// With the variance's terms kept (one component), conditioning
+        /// gives the bits of `LogDuration::new` on the regression's moments.
+        #[test]
+        fn kept_variance_terms_give_the_same_distribution(
+            g in crate::proptest::gmm_duration(2, 1..=2, 0.5..4.0),
+            u in vec(-3.0f64..3.0, 2),
+        ) {
+            let d = g.condition(&u).unwrap();
+            let gmr = gauss::Gmr::new(g.gmm(), 2).unwrap();
+            let (mu, var) = gmr.condition_scalar(&u).unwrap();
+            let expected = LogDuration::new(mu, var).unwrap();
+            prop_assert_eq!(d, expected);
+            prop_assert_eq!(d.mu().to_bits(), expected.mu().to_bits());
+            prop_assert_eq!(d.var().to_bits(), expected.var().to_bits());
+            for k in 1..=d.dmax().min(50) {
+                prop_assert_eq!(d.log_weight(k).to_bits(), expected.log_weight(k).to_bits());
+            }
+        }
+
         #[test]
         fn gmm_fit_recovers_a_linear_dependence(
             draws in vec((0.0f64..10.0, normal()), 300),

@@ -178,12 +178,27 @@ impl Gmr {
         mean: &mut [f64],
         cov: &mut [f64],
     ) -> Result<(), GaussError> {
+        self.condition_with(u, mean, cov, true)
+    }
+
+    /// [`Self::condition_into`], one component through
+    /// [`Self::condition_one`] when `shortcut` (tests compare the two).
+    fn condition_with(
+        &self,
+        u: &[f64],
+        mean: &mut [f64],
+        cov: &mut [f64],
+        shortcut: bool,
+    ) -> Result<(), GaussError> {
         let p = self.output_dim;
         if mean.len() != p || cov.len() != p * p {
             return Err(GaussError::Dimension {
                 expected: p,
                 found: mean.len(),
             });
+        }
+        if let ([c], true) = (self.components.as_slice(), shortcut) {
+            return self.condition_one(c, u, mean, cov);
         }
         let kc = self.components.len();
         let mut scratch = Scratch::new();
@@ -224,6 +239,42 @@ impl Gmr {
                 for s in 0..p {
                     cov[r * p + s] += g * (c.cond_cov[r * p + s] + dev[r] * dev[s]);
                 }
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Self::condition_into`] for one component `c`: the same operations
+    /// with `gamma = 1` (or NaN, [`Self::responsibilities`]), without the
+    /// scratch and the loops over components.
+    fn condition_one(
+        &self,
+        c: &Component,
+        u: &[f64],
+        mean: &mut [f64],
+        cov: &mut [f64],
+    ) -> Result<(), GaussError> {
+        let mut g = [0.0];
+        self.responsibilities(u, &mut g)?;
+        let [g] = g;
+        for (r, m) in mean.iter_mut().enumerate() {
+            *m = 0.0 + g * self.cond_mean(c, u, r);
+        }
+        let p = self.output_dim;
+        if p == 1 {
+            // mu~ - mu_hat, as the general loop takes it.
+            let d = self.cond_mean(c, u, 0) - mean[0];
+            cov[0] = 0.0 + g * (c.cond_cov[0] + d * d);
+            return Ok(());
+        }
+        let mut deviations = Scratch::new();
+        let dev = deviations.get(p);
+        for (r, d) in dev.iter_mut().enumerate() {
+            *d = self.cond_mean(c, u, r) - mean[r];
+        }
+        for r in 0..p {
+            for s in 0..p {
+                cov[r * p + s] = 0.0 + g * (c.cond_cov[r * p + s] + dev[r] * dev[s]);
             }
         }
         Ok(())
@@ -314,6 +365,24 @@ mod tests {
                     prop_assert!((gc[i * p + j] - cov[(i, j)]).abs() <= 1e-9 * cov[(i, i)].abs().max(1e-3));
                 }
             }
+        }
+
+        /// One component: the shortcut gives the bits of the mixture's
+        /// loops.
+        #[test]
+        fn one_component_conditions_as_a_mixture(
+            (gmm, m, u) in (1usize..4, 1usize..4).prop_flat_map(|(m, p)| {
+                (random_gmm(1, m + p), Just(m), vec(-1e3f64..1e3, m))
+            }),
+        ) {
+            let p = gmm.dim() - m;
+            let gmr = Gmr::new(&gmm, m).unwrap();
+            let (mut a, mut b) = ((vec![0.0; p], vec![0.0; p * p]), (vec![0.0; p], vec![0.0; p * p]));
+            gmr.condition_into(&u, &mut a.0, &mut a.1).unwrap();
+            gmr.condition_with(&u, &mut b.0, &mut b.1, false).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(&a.0), bits(&b.0));
+            prop_assert_eq!(bits(&a.1), bits(&b.1));
         }
 
         /// One component: the responsibility is 1 exactly, the bits that
