@@ -40,28 +40,55 @@ impl Row {
     }
 }
 
-/// Runs the benches (those matching `filter`, if given), the CLI timings,
-/// and prints and writes the summary.
-pub fn run(root: &Path, cargo: &str, filter: Option<&str>) -> Result<(), String> {
-    let start = SystemTime::now();
-    let mut cmd = Command::new(cargo);
-    cmd.current_dir(root)
-        .args(["bench", "--workspace", "--"])
-        .args(QUICK);
-    if let Some(f) = filter {
-        cmd.arg(f);
+/// Runs the benches (those matching `filter`, if given) and the CLI
+/// timings `runs` times (at least once), and prints and writes the summary
+/// of the best (least) median of each row over the runs: on a machine whose
+/// speed drifts, the best of several runs is the one least disturbed.
+pub fn run(root: &Path, cargo: &str, filter: Option<&str>, runs: usize) -> Result<(), String> {
+    let runs = runs.max(1);
+    let mut best: Vec<Row> = Vec::new();
+    for _ in 0..runs {
+        let start = SystemTime::now();
+        let mut cmd = Command::new(cargo);
+        cmd.current_dir(root)
+            .args(["bench", "--workspace", "--"])
+            .args(QUICK);
+        if let Some(f) = filter {
+            cmd.arg(f);
+        }
+        crate::status(&mut cmd)?;
+        let mut rows = collect(&root.join("target/criterion"), start)?;
+        rows.extend(cli_timings(root, cargo)?);
+        keep_best(&mut best, rows);
     }
-    crate::status(&mut cmd)?;
-    let mut rows = collect(&root.join("target/criterion"), start)?;
-    rows.extend(cli_timings(root, cargo)?);
-    let table = summary(&rows);
+    let table = summary(&best);
     let machine = machine();
-    let text = format!("# cargo xtask bench\n\n{machine}\n\n{table}");
+    let of = match runs {
+        1 => String::new(),
+        n => format!("; the least median of each row over {n} runs"),
+    };
+    let text = format!("# cargo xtask bench\n\n{machine}{of}.\n\n{table}");
     println!("{text}");
     let out = root.join("target/bench-summary.md");
     std::fs::write(&out, text).map_err(|e| format!("{}: {e}", out.display()))?;
     println!("written to {}", out.display());
     Ok(())
+}
+
+/// Merges the rows of one run into `best`, keeping each row's least median.
+fn keep_best(best: &mut Vec<Row>, rows: Vec<Row>) {
+    for r in rows {
+        let same =
+            |o: &&mut Row| o.operation == r.operation && o.variant == r.variant && o.size == r.size;
+        match best.iter_mut().find(same) {
+            Some(o) => {
+                if r.median_s < o.median_s {
+                    *o = r;
+                }
+            }
+            None => best.push(r),
+        }
+    }
 }
 
 /// Every criterion result written since `since`.
@@ -275,7 +302,7 @@ fn machine() -> String {
         .unwrap_or_else(|| "unknown CPU".into());
     let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
     format!(
-        "Machine: {cpu}, {cores} cores available; criterion medians, quick mode ({}).",
+        "Machine: {cpu}, {cores} cores available; criterion medians, quick mode ({})",
         QUICK.join(" ")
     )
 }
@@ -333,4 +360,43 @@ fn forward_problem(dir: &Path, k: usize, steps: usize) -> Result<(PathBuf, PathB
     let opath = dir.join(format!("obs_{steps}.csv"));
     std::fs::write(&opath, obs).map_err(|e| e.to_string())?;
     Ok((mpath, opath))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{keep_best, Row};
+
+    fn row(variant: &str, size: f64, median_s: f64) -> Row {
+        Row {
+            operation: "op".into(),
+            variant: variant.into(),
+            size,
+            median_s,
+            steps: size,
+        }
+    }
+
+    /// Each row keeps its least median over the runs; rows of one run only
+    /// are kept too.
+    #[test]
+    fn the_best_of_the_runs_is_kept_row_by_row() {
+        let mut best = Vec::new();
+        keep_best(&mut best, vec![row("a", 1.0, 3.0), row("a", 2.0, 5.0)]);
+        keep_best(
+            &mut best,
+            vec![row("a", 1.0, 4.0), row("a", 2.0, 2.0), row("b", 1.0, 1.0)],
+        );
+        let got: Vec<(String, f64, f64)> = best
+            .iter()
+            .map(|r| (r.variant.clone(), r.size, r.median_s))
+            .collect();
+        assert_eq!(
+            got,
+            [
+                ("a".into(), 1.0, 3.0),
+                ("a".into(), 2.0, 2.0),
+                ("b".into(), 1.0, 1.0)
+            ]
+        );
+    }
 }

@@ -1,8 +1,9 @@
 //! Developer tasks:
 //! - `cargo xtask ci`: exactly what CI runs (`.ci/run`, the Python package too);
-//! - `cargo xtask bench [FILTER]`: every criterion bench of the workspace in
-//!   a quick mode and the CLI timings, summed up in one table
-//!   (`target/bench-summary.md`; see `bench.rs`);
+//! - `cargo xtask bench [FILTER] [--runs N]`: every criterion bench of the
+//!   workspace in a quick mode and the CLI timings, summed up in one table
+//!   (`target/bench-summary.md`; see `bench.rs`), each row's least median
+//!   over N runs (1 by default);
 //! - `cargo xtask scaling`: `adhsmm retrieve` run time at T = 2*10^4 and
 //!   2*10^5 steps (D = 3, nb_deriv = 3), output included: it must grow
 //!   linearly (ratio at most ~14);
@@ -144,6 +145,28 @@ fn scaling(root: &Path, cargo: &str) -> Result<(), String> {
     Ok(())
 }
 
+/// `bench [FILTER] [--runs N]`: the filter and the number of runs (1 by
+/// default).
+fn bench_args(args: &[String]) -> Result<(Option<&str>, usize), String> {
+    let (mut filter, mut runs) = (None, 1);
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--runs" => {
+                let n = it.next().ok_or("--runs needs a number")?;
+                runs = n
+                    .parse()
+                    .ok()
+                    .filter(|&n| n >= 1)
+                    .ok_or_else(|| format!("--runs {n}: not a whole number of at least 1"))?;
+            }
+            f if filter.is_none() => filter = Some(f),
+            f => return Err(format!("bench: unexpected argument {f}")),
+        }
+    }
+    Ok((filter, runs))
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let root = workspace_root();
@@ -154,13 +177,14 @@ fn main() -> ExitCode {
                 .arg(root.join(".ci/run"))
                 .current_dir(&root),
         ),
-        Some("bench") => bench::run(&root, &cargo, args.get(1).map(String::as_str)),
+        Some("bench") => bench_args(&args[1..])
+            .and_then(|(filter, runs)| bench::run(&root, &cargo, filter, runs)),
         Some("scaling") => scaling(&root, &cargo),
         Some("lasa") => lasa::run(&root, &cargo, &args[1..]),
         _ => {
-            eprintln!("usage: cargo xtask <ci | bench [FILTER] | scaling | lasa [SHAPE..] [--states K,..] [--var-max V]>");
+            eprintln!("usage: cargo xtask <ci | bench [FILTER] [--runs N] | scaling | lasa [SHAPE..] [--states K,..] [--var-max V]>");
             eprintln!("  ci       run .ci/run: cargo test --workspace, cargo fmt --check, cargo clippy -D warnings, the Python tests");
-            eprintln!("  bench    the criterion benches (optionally those matching FILTER), quick mode, and the CLI timings: one table, target/bench-summary.md");
+            eprintln!("  bench    the criterion benches (optionally those matching FILTER), quick mode, and the CLI timings: one table, target/bench-summary.md; --runs N: each row's least median over N runs");
             eprintln!("  scaling  time adhsmm retrieve at T = 2e4 and 2e5 steps: linear growth");
             eprintln!("  lasa     the LASA table: path error, RMSE ratio, length ratio, states in order, fit time");
             return ExitCode::from(2);
@@ -171,6 +195,28 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("xtask: {e}");
             ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bench_args;
+
+    #[test]
+    fn bench_takes_a_filter_and_a_number_of_runs() {
+        let args = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        assert_eq!(bench_args(&args(&[])), Ok((None, 1)));
+        assert_eq!(bench_args(&args(&["filter"])), Ok((Some("filter"), 1)));
+        assert_eq!(bench_args(&args(&["--runs", "3", "f"])), Ok((Some("f"), 3)));
+        assert_eq!(bench_args(&args(&["f", "--runs", "2"])), Ok((Some("f"), 2)));
+        for bad in [
+            &["--runs"][..],
+            &["--runs", "0"],
+            &["--runs", "x"],
+            &["a", "b"],
+        ] {
+            assert!(bench_args(&args(bad)).is_err(), "{bad:?}");
         }
     }
 }
