@@ -29,9 +29,10 @@ impl GmmDuration {
         let gmr = Gmr::new(&gmm, input_dim)?;
         let var_terms = match gmm.components() {
             [one] => {
+                // var_hat at any input: at the component's own.
                 let at: Vec<f64> = one.mean().iter().take(input_dim).copied().collect();
-                let (_, var) = gmr.condition_scalar(&at)?;
-                VarTerms::new(var).ok()
+                let var = gmr.condition_scalar(&at).ok().map(|(_, var)| var);
+                var.and_then(|v| VarTerms::new(v).ok())
             }
             _ => None,
         };
