@@ -649,6 +649,11 @@ fn s_row<const ST: usize>(a: usize, r: &[f64], below: &[f64], s: &mut [f64]) {
 /// Makes `v` hold `len` zeros in one pass (storage grown to exactly `len`
 /// when short; large blocks asked for as huge pages, [`huge_pages`]).
 pub(crate) fn zeros(v: &mut Vec<f64>, len: usize) {
+    filled(v, len, 0.0);
+}
+
+/// [`zeros`] with `value` in every place.
+pub(crate) fn filled(v: &mut Vec<f64>, len: usize, value: f64) {
     v.clear();
     if v.capacity() < len {
         // The old storage freed first: peak memory `len`, not more.
@@ -656,7 +661,7 @@ pub(crate) fn zeros(v: &mut Vec<f64>, len: usize) {
         *v = Vec::with_capacity(len);
         huge_pages(v);
     }
-    v.resize(len, 0.0);
+    v.resize(len, value);
 }
 
 /// Makes `v` hold `len` values that the caller overwrites (values before

@@ -1,7 +1,7 @@
 //! Trajectory retrieval, eq. (19)-(20), by a banded QR of the whitened
 //! system (footnote 5) and selected inversion.
 
-use crate::banded::{overwritten, zeros, BandSpd, NotPositiveDefinite};
+use crate::banded::{filled, overwritten, zeros, BandSpd, NotPositiveDefinite};
 use crate::lanes::LaneBand;
 use crate::phi::Phi;
 use crate::TrajectoryError;
@@ -311,8 +311,7 @@ impl Retriever {
         out.lanes.invert_backward(&mut out.x);
         let (e, scale) = (self.phi.emission_dim(), out.scale);
         // The coupled elimination leaves -0.0 between axes.
-        out.sigma_x.clear();
-        out.sigma_x.resize(len * d * d, -0.0);
+        filled(&mut out.sigma_x, len * d * d, -0.0);
         for (t, block) in out.sigma_x.chunks_exact_mut(d * d).enumerate() {
             for p in 0..d {
                 block[p * d + p] = scale * out.lanes.get(t, t, p);
