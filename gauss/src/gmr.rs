@@ -257,20 +257,24 @@ impl Gmr {
         let mut g = [0.0];
         self.responsibilities(u, &mut g)?;
         let [g] = g;
-        for (r, m) in mean.iter_mut().enumerate() {
-            *m = 0.0 + g * self.cond_mean(c, u, r);
-        }
         let p = self.output_dim;
         if p == 1 {
+            let mj = self.cond_mean(c, u, 0);
+            mean[0] = 0.0 + g * mj;
             // mu~ - mu_hat, as the general loop takes it.
-            let d = self.cond_mean(c, u, 0) - mean[0];
+            let d = mj - mean[0];
             cov[0] = 0.0 + g * (c.cond_cov[0] + d * d);
             return Ok(());
         }
+        // mu~ (each row once), then mu_hat, then the deviations in place.
         let mut deviations = Scratch::new();
         let dev = deviations.get(p);
         for (r, d) in dev.iter_mut().enumerate() {
-            *d = self.cond_mean(c, u, r) - mean[r];
+            *d = self.cond_mean(c, u, r);
+        }
+        for (m, d) in mean.iter_mut().zip(dev.iter_mut()) {
+            *m = 0.0 + g * *d;
+            *d -= *m;
         }
         for r in 0..p {
             for s in 0..p {

@@ -47,6 +47,7 @@ impl Row {
 pub fn run(root: &Path, cargo: &str, filter: Option<&str>, runs: usize) -> Result<(), String> {
     let runs = runs.max(1);
     let mut best: Vec<Row> = Vec::new();
+    let problems = cli_problems(root, cargo)?;
     for _ in 0..runs {
         let start = SystemTime::now();
         let mut cmd = Command::new(cargo);
@@ -58,7 +59,7 @@ pub fn run(root: &Path, cargo: &str, filter: Option<&str>, runs: usize) -> Resul
         }
         crate::status(&mut cmd)?;
         let mut rows = collect(&root.join("target/criterion"), start)?;
-        rows.extend(cli_timings(root, cargo)?);
+        rows.extend(cli_timings(&problems)?);
         keep_best(&mut best, rows);
     }
     let table = summary(&best);
@@ -148,26 +149,56 @@ fn read_result(bench: &Path) -> Result<Row, String> {
     })
 }
 
-/// `adhsmm forward` (K = 9, T = 20 000, 6-D observations) and `adhsmm
-/// retrieve` (T = 10^5, D = 3, nb_deriv = 3; axes independent, and
-/// coupled): whole process, output to a pipe, best of 5.
-fn cli_timings(root: &Path, cargo: &str) -> Result<Vec<Row>, String> {
+/// The `adhsmm` binary and the files its timings read.
+struct CliProblems {
+    bin: PathBuf,
+    fmodel: PathBuf,
+    obs: PathBuf,
+    rmodel: PathBuf,
+    states: PathBuf,
+    cmodel: PathBuf,
+}
+
+/// Builds `adhsmm` and writes the problems of [`cli_timings`] (once for
+/// all the runs).
+fn cli_problems(root: &Path, cargo: &str) -> Result<CliProblems, String> {
     crate::status(Command::new(cargo).current_dir(root).args([
         "build",
         "--release",
         "-p",
         "adhsmm-cli",
     ]))?;
-    let bin = root.join("target/release/adhsmm");
     let dir = root.join("target/xtask-bench");
     let (fmodel, obs) = forward_problem(&dir, 9, 20_000)?;
     let (rmodel, states) = crate::write_problem(&dir, 100_000)?;
     let cmodel = crate::write_model(&dir, true)?;
+    Ok(CliProblems {
+        bin: root.join("target/release/adhsmm"),
+        fmodel,
+        obs,
+        rmodel,
+        states,
+        cmodel,
+    })
+}
+
+/// `adhsmm forward` (K = 9, T = 20 000, 6-D observations) and `adhsmm
+/// retrieve` (T = 10^5, D = 3, nb_deriv = 3; axes independent, and
+/// coupled): whole process, output to a pipe, best of 5.
+fn cli_timings(p: &CliProblems) -> Result<Vec<Row>, String> {
+    let CliProblems {
+        bin,
+        fmodel,
+        obs,
+        rmodel,
+        states,
+        cmodel,
+    } = p;
     let time = |args: &[&std::ffi::OsStr]| -> Result<f64, String> {
         let mut best = f64::INFINITY;
         for _ in 0..5 {
             let t0 = Instant::now();
-            crate::status(Command::new(&bin).args(args).stdout(Stdio::null()))?;
+            crate::status(Command::new(bin).args(args).stdout(Stdio::null()))?;
             best = best.min(t0.elapsed().as_secs_f64());
         }
         Ok(best)
