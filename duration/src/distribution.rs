@@ -75,6 +75,21 @@ pub trait DurationDistribution {
     }
 }
 
+/// `x.exp().floor()`, the same bits, the floor as a truncation to an
+/// integer where `exp(x) < 2^52` (one instruction; `f64::floor` is a call
+/// on the baseline x86-64 target).
+#[inline]
+fn floor_exp(x: f64) -> f64 {
+    const EXACT: f64 = (1u64 << 52) as f64;
+    let y = x.exp();
+    if y < EXACT {
+        // y >= 0: truncation is the floor, +0 below 1 as floor gives it.
+        (y as u64) as f64
+    } else {
+        y.floor()
+    }
+}
+
 /// `ln d` for `d < LN_TABLE`, computed once: the lognormal weight table
 /// reads it instead of calling `ln` per entry.
 const LN_TABLE: usize = 4096;
@@ -196,7 +211,7 @@ impl VarTerms {
     pub(crate) fn with_mu(&self, mu: f64) -> Result<LogDuration, DurationError> {
         check_mu(mu)?;
         let exponent = mu + self.two_sd;
-        let raw = exponent.exp().floor().max(1.0);
+        let raw = floor_exp(exponent).max(1.0);
         if !raw.is_finite() {
             return Err(DurationError::DmaxTooLarge { exponent });
         }
@@ -279,7 +294,7 @@ impl DurationDistribution for LogDuration {
             return f64::NEG_INFINITY;
         }
         // Saturating cast: exp(mu) beyond usize clamps to `upto` below.
-        let mode = self.mu.exp().floor() as usize;
+        let mode = floor_exp(self.mu) as usize;
         let table = ln_table();
         let ln = |d: usize| table.get(d).copied().unwrap_or_else(|| (d as f64).ln());
         [0, 1, 2, 3]
@@ -338,7 +353,32 @@ mod tests {
         }
     }
 
+    #[test]
+    fn floor_exp_is_the_floor_of_exp() {
+        // Around every integer (where exp rounds onto or off it), the
+        // ends of the range and the values that are not numbers.
+        for n in (1..3000u32).chain([65_535, 1 << 20, 1 << 30, u32::MAX]) {
+            let ln = f64::from(n).ln();
+            for x in [ln.next_down().next_down(), ln.next_down(), ln, ln.next_up()] {
+                assert_eq!(floor_exp(x).to_bits(), x.exp().floor().to_bits(), "{x}");
+            }
+        }
+        for x in [
+            0.0, -0.0, -1e-300, 36.0, 36.04, 36.05, 700.0, 709.78, 710.0, -745.0, -1e3,
+        ] {
+            assert_eq!(floor_exp(x).to_bits(), x.exp().floor().to_bits(), "{x}");
+        }
+        assert_eq!(floor_exp(f64::INFINITY), f64::INFINITY);
+        assert_eq!(floor_exp(f64::NEG_INFINITY).to_bits(), 0);
+        assert!(floor_exp(f64::NAN).is_nan());
+    }
+
     proptest! {
+        #[test]
+        fn floor_exp_is_libm_floor_of_exp(x in -750.0f64..720.0) {
+            prop_assert_eq!(floor_exp(x).to_bits(), x.exp().floor().to_bits());
+        }
+
         /// The table from any duration on, and its maximum, are those of
         /// `log_weight` bit for bit (the trait's contract).
         #[test]

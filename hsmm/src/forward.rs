@@ -484,6 +484,7 @@ fn try_zeros(n: usize, what: impl Fn() -> String) -> Result<Vec<f64>, HsmmError>
 
 /// Grows `v` to at least `max(n, room)` values (fallibly; all of them in
 /// use, so that a clone, as a predictor's `clone_from`, has the same room).
+#[inline]
 fn try_grow(
     v: &mut Vec<f64>,
     n: usize,
@@ -492,10 +493,19 @@ fn try_grow(
 ) -> Result<(), HsmmError> {
     let n = room.max(n);
     if v.len() < n {
-        v.try_reserve_exact(n - v.len())
-            .map_err(|_| HsmmError::Length(format!("{} does not fit in memory", what())))?;
-        v.resize(n, 0.0);
+        grow_to(v, n, &what)?;
     }
+    Ok(())
+}
+
+/// [`try_grow`]'s growth, out of the line of its check (which a step with
+/// changed durations makes for every table).
+#[cold]
+#[inline(never)]
+fn grow_to(v: &mut Vec<f64>, n: usize, what: &dyn Fn() -> String) -> Result<(), HsmmError> {
+    v.try_reserve_exact(n - v.len())
+        .map_err(|_| HsmmError::Length(format!("{} does not fit in memory", what())))?;
+    v.resize(n, 0.0);
     Ok(())
 }
 
