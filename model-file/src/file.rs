@@ -112,26 +112,36 @@ impl<D: FileDuration> ModelFile<D> {
     }
 
     /// Writes the model file atomically: a temporary file beside it, then
-    /// renamed over it, so that a failure never leaves half a file.
+    /// renamed over it, so that a failure never leaves half a file. A path
+    /// that is a symbolic link writes the file it points to (the link
+    /// stays); one that is not a regular file (a FIFO, a device) is written
+    /// to directly; a directory is refused.
     ///
     /// # Errors
     /// [`ModelError::Io`] naming the file.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), ModelError> {
-        let path = path.as_ref();
-        let io = |e: std::io::Error| ModelError::Io {
-            path: path.display().to_string(),
-            reason: e.to_string(),
+        let given = path.as_ref();
+        let err = |reason: String| ModelError::Io {
+            path: given.display().to_string(),
+            reason,
         };
-        let name = path.file_name().ok_or_else(|| ModelError::Io {
-            path: path.display().to_string(),
-            reason: "not a file name".into(),
-        })?;
+        let io = |e: std::io::Error| err(e.to_string());
+        // Where the bytes go: the link's target, if the path is one.
+        let path = std::fs::canonicalize(given).unwrap_or_else(|_| given.to_path_buf());
+        match std::fs::metadata(&path) {
+            Ok(m) if m.is_dir() => return Err(err("is a directory".into())),
+            Ok(m) if !m.is_file() => return std::fs::write(&path, self.to_json()).map_err(io),
+            _ => {}
+        }
+        let name = path
+            .file_name()
+            .ok_or_else(|| err("not a file name".into()))?;
         let mut tmp_name = std::ffi::OsString::from(".");
         tmp_name.push(name);
         tmp_name.push(format!(".tmp-{}", std::process::id()));
         let tmp = path.with_file_name(tmp_name);
         std::fs::write(&tmp, self.to_json())
-            .and_then(|()| std::fs::rename(&tmp, path))
+            .and_then(|()| std::fs::rename(&tmp, &path))
             .map_err(|e| {
                 let _ = std::fs::remove_file(&tmp);
                 io(e)
@@ -412,6 +422,38 @@ mod tests {
                     Some(AdhsmmFile::new(Model::new(hsmm, nb_deriv, dt).ok()?))
                 },
             )
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn save_writes_through_links_and_refuses_directories() {
+        let dir = std::env::temp_dir().join(format!("model-file-save-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = AdhsmmFile::from_json(EXAMPLE).unwrap();
+        // A link: its target gets the file, the link stays a link.
+        let target = dir.join("target.json");
+        std::fs::write(&target, "old").unwrap();
+        let link = dir.join("link.json");
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        file.save(&link).unwrap();
+        assert!(std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), file.to_json());
+        // A directory, with or without its slash, is named as one.
+        for d in [dir.clone(), dir.join("./")] {
+            let e = file.save(&d).unwrap_err().to_string();
+            assert!(e.contains("is a directory"), "{e}");
+        }
+        // A device is written to, not replaced (the write fails on /dev/full).
+        let full = Path::new("/dev/full");
+        if full.exists() {
+            assert!(file.save(full).is_err());
+            assert!(!std::fs::metadata(full).unwrap().is_file());
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     proptest! {
