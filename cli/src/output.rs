@@ -49,6 +49,16 @@ impl<'a> Csv<'a> {
         csv_table::write_rows(&mut *self.w, n, row)
     }
 
+    /// One line: the integer `lead` (printed without a decimal point,
+    /// conventions section 8), then `values` as [`Csv::row`] writes them.
+    pub fn row_after(&mut self, lead: u64, values: &[f64]) -> std::io::Result<()> {
+        self.line.clear();
+        // Writing to a String cannot fail.
+        let _ = write!(self.line, "{lead},");
+        push_row(&mut self.line, values);
+        self.w.write_all(self.line.as_bytes())
+    }
+
     pub fn row_mixed(&mut self, cells: &[Cell]) -> std::io::Result<()> {
         self.line.clear();
         for (i, c) in cells.iter().enumerate() {

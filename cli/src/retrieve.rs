@@ -73,12 +73,21 @@ pub fn write(
     out.header(names)?;
     let zeta = traj.zeta_hat();
     let cov = traj.position_covariances();
-    out.rows(traj.len(), |t, row| {
-        if let Some((_, values)) = lead {
-            row.push(values.get(t).copied().unwrap_or(0) as f64);
-        }
+    let put = |t: usize, row: &mut Vec<f64>| {
         row.extend_from_slice(&zeta[t * e..(t + 1) * e]);
         row.extend_from_slice(&cov[t * d * d..(t + 1) * d * d]);
-    })?;
+    };
+    match lead {
+        None => out.rows(traj.len(), put)?,
+        // The lead column holds integers (the state), printed as such.
+        Some((_, values)) => {
+            let mut row = Vec::with_capacity(e + d * d);
+            for t in 0..traj.len() {
+                row.clear();
+                put(t, &mut row);
+                out.row_after(values.get(t).copied().unwrap_or(0) as u64, &row)?;
+            }
+        }
+    }
     Ok(())
 }

@@ -78,6 +78,14 @@ fn pouring_fit_is_deterministic_and_interpolates_durations() {
             header,
             ["state", "x0", "x1", "dx0", "dx1", "c0_0", "c0_1", "c1_0", "c1_1"]
         );
+        // The state is an integer, printed as one (conventions section 8).
+        for line in run.stdout.lines().skip(1) {
+            let state = line.split(',').next().unwrap();
+            assert!(
+                !state.is_empty() && state.bytes().all(|b| b.is_ascii_digit()),
+                "{line}"
+            );
+        }
         // States in order, starting at 0.
         assert_eq!(rows[0][0], 0.0);
         assert!(rows.windows(2).all(|w| w[1][0] >= w[0][0]));
