@@ -89,10 +89,15 @@ pub fn run(args: &FitArgs) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
         .iter()
         .find(|p| out.is_some() && std::fs::canonicalize(p).ok() == out)
     {
-        return Err(CliError::input(format!(
-            "--out {} is one of the demonstrations",
-            p.display()
-        )));
+        return Err(CliError::input(if *p == args.out {
+            format!("--out {} is one of the demonstrations", p.display())
+        } else {
+            format!(
+                "--out {} is the demonstration {} (the same file)",
+                args.out.display(),
+                p.display()
+            )
+        }));
     }
     let tables = args
         .demos
@@ -167,22 +172,36 @@ pub fn from_tables(
     if let States::Fixed(_) = args.states {
         return fit_recordings(&demos, &options);
     }
-    eprintln!("adhsmm fit: choosing K by BIC = -2 ln L + p ln N (HSMM likelihood)");
-    eprintln!("K,log_likelihood,parameters,bic");
+    // K states need K observations: larger K fail at once, so the range
+    // stops at the observations (a huge MAX is not a million refusals).
+    let observations: usize = demos
+        .iter()
+        .map(|d| d.len().saturating_sub(args.nb_deriv.saturating_sub(1)))
+        .sum();
+    let tried = max.min(observations.max(min));
+    crate::note!("adhsmm fit: choosing K by BIC = -2 ln L + p ln N (HSMM likelihood)");
+    if tried < max {
+        crate::note!(
+            "adhsmm fit: K = {}-{max} skipped: more states than the {observations} observations",
+            tried + 1
+        );
+    }
+    crate::note!("K,log_likelihood,parameters,bic");
+    let max = tried;
     let mut best: Option<Fitted<Gaussian, DurationKind>> = None;
     let mut candidates = Vec::new();
     for k in min..=max {
         match fit_recordings(&demos, &options.clone().with_states(k)?) {
             Ok(f) => {
                 let (ll, p, bic) = (f.report.log_likelihood, f.report.parameters, f.bic());
-                eprintln!("{k},{ll},{p},{bic}");
+                crate::note!("{k},{ll},{p},{bic}");
                 candidates.push((k, Ok((ll, p, bic))));
                 if best.as_ref().is_none_or(|b| bic < b.bic()) {
                     best = Some(f);
                 }
             }
             Err(e) => {
-                eprintln!("{k},,,failed: {e}");
+                crate::note!("{k},,,failed: {e}");
                 candidates.push((k, Err(e.to_string())));
             }
         }
@@ -190,7 +209,7 @@ pub fn from_tables(
     let mut best =
         best.ok_or_else(|| CliError::input(format!("no K in {min}-{max} could be fitted")))?;
     let chosen = best.report.states;
-    eprintln!("adhsmm fit: chose K = {chosen} (lowest BIC)");
+    crate::note!("adhsmm fit: chose K = {chosen} (lowest BIC)");
     best.report.states_selection = Some(StatesSelection {
         criterion: "BIC = -2 ln L + p ln N, L the HSMM likelihood of the demonstrations, p the free parameters, N the observations",
         candidates,

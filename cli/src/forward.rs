@@ -4,7 +4,7 @@ use crate::inputs::Inputs;
 use crate::output::Csv;
 use crate::CliError;
 use csv_table::{RowsAhead, Table};
-use hsmm::{forward_rows_from, HsmmError, ObservationRows, StateProbabilities, TableRows};
+use hsmm::{forward_rows_within, HsmmError, ObservationRows, StateProbabilities, TableRows};
 use model_file::AdhsmmModel as Model;
 use std::path::Path;
 
@@ -263,7 +263,8 @@ fn plan(
 }
 
 /// [`compute`], handing each `h_t` to `each` as it is computed
-/// ([`hsmm::forward_rows_from`]).
+/// ([`hsmm::forward_rows_within`], within the work budget of
+/// [`csv_table::limits::work_budget`]).
 pub fn compute_each(
     model: &Model,
     observations: Option<&dyn ObservationRows>,
@@ -273,7 +274,9 @@ pub fn compute_each(
 ) -> Result<StateProbabilities, CliError> {
     let (t, _) = plan(model, observations, inputs, steps)?;
     let hsmm = model.hsmm().clone();
-    forward_rows_from(&hsmm, observations, inputs.map(Inputs::rows), Some(t), each).map_err(|e| {
+    let budget = csv_table::limits::work_budget();
+    let u = inputs.map(Inputs::rows);
+    forward_rows_within(&hsmm, observations, u, Some(t), budget, each).map_err(|e| {
         // A vanishing caused by an observation no emission can have said so.
         let unseen = |x: &[f64]| {
             (model.emissions().iter()).all(|g| g.log_pdf_unchecked(x) == f64::NEG_INFINITY)
@@ -282,6 +285,10 @@ pub fn compute_each(
             (HsmmError::Vanished { step }, Some(o)) if o.row(step).is_some_and(unseen) => CliError::input(format!(
                 "observations line {}: zero density under every state's emission (too far from all)",
                 step + 2
+            )),
+            (e @ HsmmError::WorkBudget { .. }, _) => CliError::input(format!(
+                "{e}; run fewer steps or raise {} (millions)",
+                csv_table::limits::WORK_BUDGET_VAR
             )),
             (e, _) => e.into(),
         }

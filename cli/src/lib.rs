@@ -3,6 +3,17 @@
 //! calls the same functions on arrays, so both give the same numbers and
 //! the same one-line error messages.
 
+/// A line to standard error, as `eprintln!` writes it, except that a write
+/// that fails (stderr full or unwritable) is let go: the result and the
+/// exit code stand, where `eprintln!` would panic.
+#[macro_export]
+macro_rules! note {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 pub mod demo;
 pub mod durations;
 pub mod error;

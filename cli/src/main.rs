@@ -141,7 +141,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Fit(args) => {
             let fitted = fit::run(&args)?;
             ModelFile::from_fitted(&fitted).save(&args.out)?;
-            eprintln!("adhsmm fit: {fitted}");
+            adhsmm_cli::note!("adhsmm fit: {fitted}");
         }
         Command::Reproduce {
             model,
@@ -181,7 +181,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
     }
     out.finish()?;
     if let Some((command, note)) = note {
-        eprintln!("adhsmm {command}: {}", adhsmm_cli::printable(&note));
+        adhsmm_cli::note!("adhsmm {command}: {}", adhsmm_cli::printable(&note));
     }
     Ok(())
 }
@@ -216,10 +216,10 @@ fn main() -> ExitCode {
                 return ExitCode::SUCCESS;
             }
             if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                eprintln!("adhsmm: no command (durations, forward, fit, reproduce, retrieve, lqr, demo); see adhsmm --help");
+                adhsmm_cli::note!("adhsmm: no command (durations, forward, fit, reproduce, retrieve, lqr, demo); see adhsmm --help");
                 return ExitCode::from(2);
             }
-            eprintln!(
+            adhsmm_cli::note!(
                 "adhsmm: {}",
                 adhsmm_cli::printable(&one_line(&e.render().to_string()))
             );
@@ -229,7 +229,7 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("adhsmm: {}", adhsmm_cli::printable(&e.to_string()));
+            adhsmm_cli::note!("adhsmm: {}", adhsmm_cli::printable(&e.to_string()));
             ExitCode::from(2)
         }
     }

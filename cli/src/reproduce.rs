@@ -24,14 +24,19 @@ pub fn states(
     let rep = reproduction_states_within(&hsmm, inputs.map(Inputs::rows), steps, budget).map_err(
         |e| match e {
             HsmmError::WorkBudget { .. } => CliError::input(format!(
-                "{e}; give fewer --steps or raise {} (millions)",
+                "{e}; {}raise {} (millions)",
+                if length.is_some() {
+                    "run fewer steps or "
+                } else {
+                    ""
+                },
                 csv_table::limits::WORK_BUDGET_VAR
             )),
             e => e.into(),
         },
     )?;
     if rep.end == End::Limit {
-        eprintln!(
+        crate::note!(
             "adhsmm reproduce: no natural end within {MAX_NATURAL_STEPS} steps; stopped there"
         );
     }

@@ -72,4 +72,35 @@ fn auto_states_choose_by_bic_and_record_the_choice() {
         &files[0],
     ]);
     assert_eq!(bad.code, 2, "{}", bad.stderr);
+
+    // A range past the observations stops there: the 5 observations of
+    // one short demo allow K <= 5, and MAX = u64::MAX is not 10^19 tries.
+    let short = write(
+        &dir,
+        "short.csv",
+        &csv(
+            &["x"],
+            &[vec![0.0], vec![0.1], vec![3.0], vec![3.1], vec![6.0]],
+        ),
+    );
+    let huge = adhsmm([
+        "fit",
+        "--states",
+        "auto:2-18446744073709551615",
+        "--nb-deriv",
+        "1",
+        "--dt",
+        "0.1",
+        "--out",
+        dir.join("huge.json").to_str().unwrap(),
+        short.to_str().unwrap(),
+    ]);
+    assert!(
+        huge.stderr
+            .contains("K = 6-18446744073709551615 skipped: more states than the 5 observations"),
+        "{}",
+        huge.stderr
+    );
+    assert!(!huge.stderr.contains("\n6,"), "{}", huge.stderr);
+    assert!(huge.stderr.lines().count() < 12, "{}", huge.stderr);
 }

@@ -135,6 +135,23 @@ fn a_huge_dmax_stops_within_the_work_budget() {
     assert!(run.stderr.contains("ADHSMM_WORK_MTERMS"), "{}", run.stderr);
     assert!(start.elapsed() < Duration::from_secs(20));
     assert_short(&run);
+    // A natural-end run was given no --steps to lower.
+    assert!(!run.stderr.contains("--steps"), "{}", run.stderr);
+
+    // The forward variable over as many steps as asked: the same budget.
+    let start = Instant::now();
+    let run = adhsmm_env(
+        ["forward", "--model", s(&m), "--steps", "1000000"],
+        &[("ADHSMM_WORK_MTERMS", "20")],
+    );
+    assert_refused(&run, "over the work budget of 20000000 duration terms");
+    assert!(
+        run.stderr
+            .contains("run fewer steps or raise ADHSMM_WORK_MTERMS"),
+        "{}",
+        run.stderr
+    );
+    assert!(start.elapsed() < Duration::from_secs(20));
 
     // A dmax past usize is named as it is (exp(690 + 2 sqrt(0.05)) =
     // 7.2e299), not saturated at 1.8e19.
@@ -523,4 +540,64 @@ proptest! {
             prop_assert!(!run.stderr.contains("panicked"), "{}", run.stderr);
         }
     }
+}
+
+#[test]
+fn an_unwritable_stderr_leaves_the_exit_code_as_it_is() {
+    let full = std::path::Path::new("/dev/full");
+    if !full.exists() {
+        return;
+    }
+    let dir = scratch("robust-stderr");
+    let m = write(
+        &dir,
+        "m.json",
+        &model(
+            r#"[{"type": "lognormal", "mu": 2.3, "var": 0.05},
+                {"type": "lognormal", "mu": 2.3, "var": 0.05}]"#,
+        ),
+    );
+    use std::process::Command;
+    let with_stderr = |args: &[&str]| {
+        let err = std::fs::OpenOptions::new()
+            .write(true)
+            .open(full)
+            .expect("/dev/full");
+        Command::new(env!("CARGO_BIN_EXE_adhsmm"))
+            .args(args)
+            .stderr(err)
+            .stdout(std::process::Stdio::null())
+            .status()
+            .expect("adhsmm runs")
+            .code()
+    };
+    // An error: its line cannot be written, the exit code is still 2.
+    assert_eq!(
+        with_stderr(&["forward", "--model", "no-such-model.json", "--steps", "3"]),
+        Some(2)
+    );
+    assert_eq!(
+        with_stderr(&["forward", "--model", s(&m), "--steps", "3"]),
+        Some(0)
+    );
+    // A fit whose summary line cannot be written still succeeds.
+    let rows: String = (0..40)
+        .map(|t| format!("{}\n", f64::from(t / 20) + 0.01 * f64::from(t % 3)))
+        .collect();
+    let demo = write(&dir, "demo.csv", &format!("x\n{rows}"));
+    let out = dir.join("fitted.json");
+    let fit = [
+        "fit",
+        "--states",
+        "2",
+        "--nb-deriv",
+        "1",
+        "--dt",
+        "0.1",
+        "--out",
+        s(&out),
+        s(&demo),
+    ];
+    assert_eq!(with_stderr(&fit), Some(0));
+    assert!(out.exists());
 }

@@ -280,6 +280,54 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
     }
 }
 
+/// The duration terms of eq. (3) a run has summed, `sum_t sum_i
+/// min(dmax_i, t + 1)`, which its time follows, against a budget: a huge
+/// `dmax` then stops a run (forward or reproduction) instead of running it
+/// for hours.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TermBudget {
+    max_terms: u64,
+    terms: u64,
+}
+
+impl TermBudget {
+    /// At most `max_terms` (`u64::MAX`: no budget).
+    pub(crate) fn new(max_terms: u64) -> Self {
+        TermBudget {
+            max_terms,
+            terms: 0,
+        }
+    }
+
+    /// Charges step `t` before it runs, the durations of the previous step
+    /// standing for its own.
+    ///
+    /// # Errors
+    /// [`HsmmError::WorkBudget`] once the terms pass the budget.
+    pub(crate) fn charge<E: Emission, D: DurationModel>(
+        &mut self,
+        filter: &Filter<'_, E, D>,
+        t: usize,
+    ) -> Result<(), HsmmError> {
+        if self.max_terms == u64::MAX {
+            return Ok(());
+        }
+        let mut dmax = 0.0f64;
+        for d in filter.durations() {
+            dmax = dmax.max(d.dmax_exact());
+            self.terms = self.terms.saturating_add(d.dmax().min(t + 1) as u64);
+        }
+        if self.terms > self.max_terms {
+            return Err(HsmmError::WorkBudget {
+                step: t,
+                max_terms: self.max_terms,
+                dmax,
+            });
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

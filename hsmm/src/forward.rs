@@ -2,7 +2,7 @@
 //! it: the recursion itself (`Recursion::advance`) and the batch API
 //! ([`forward`], [`forward_rows`]), which is the online [`Filter`] run T times.
 use crate::error::check_row;
-use crate::filter::{Filter, HISTORY_FACTOR, MIN_HISTORY};
+use crate::filter::{Filter, TermBudget, HISTORY_FACTOR, MIN_HISTORY};
 use crate::simd::{
     dot, dot_at, exp_above_cut, exp_shifted, fill_log, linear_entries, log_sum_exp_of_sums,
     rescale, scaled_exp, CUT,
@@ -144,7 +144,7 @@ pub fn forward_each<E: Emission, D: DurationModel>(
 ) -> Result<StateProbabilities, HsmmError> {
     let rows = observations.map(TableRows);
     let rows = rows.as_ref().map(|r| r as &dyn ObservationRows);
-    forward_from(model, rows, inputs, steps, each)
+    forward_from(model, rows, inputs, steps, u64::MAX, each)
 }
 
 /// Observation rows that a batch run reads in order, by index
@@ -184,6 +184,7 @@ fn forward_from<E: Emission, D: DurationModel>(
     observations: Option<&dyn ObservationRows>,
     inputs: Inputs<'_>,
     steps: usize,
+    max_terms: u64,
     each: &mut dyn FnMut(usize, &[f64]),
 ) -> Result<StateProbabilities, HsmmError> {
     if let Some(obs) = observations {
@@ -194,16 +195,13 @@ fn forward_from<E: Emission, D: DurationModel>(
             )));
         }
     }
-    match run(Filter::new(model), observations, inputs, steps, each) {
+    let run = |filter, each: &mut dyn FnMut(usize, &[f64])| {
+        run(filter, observations, inputs, steps, max_terms, each)
+    };
+    match run(Filter::new(model), each) {
         Err(HsmmError::HistoryExceeded { .. }) => {
             let history = steps.min(MAX_DMAX as usize);
-            run(
-                Filter::with_history(model, history)?,
-                observations,
-                inputs,
-                steps,
-                each,
-            )
+            run(Filter::with_history(model, history)?, each)
         }
         other => other,
     }
@@ -214,9 +212,11 @@ fn run<E: Emission, D: DurationModel>(
     observations: Option<&dyn ObservationRows>,
     inputs: Inputs<'_>,
     steps: usize,
+    max_terms: u64,
     each: &mut dyn FnMut(usize, &[f64]),
 ) -> Result<StateProbabilities, HsmmError> {
     let k = filter.num_states();
+    let mut budget = TermBudget::new(max_terms);
     let mut data = Vec::new();
     data.try_reserve_exact(steps.saturating_mul(k))
         .map_err(|_| HsmmError::Length(format!("{steps} steps do not fit in memory")))?;
@@ -227,6 +227,7 @@ fn run<E: Emission, D: DurationModel>(
             })?),
             None => None,
         };
+        budget.charge(&filter, t)?;
         let step = filter.step(obs, inputs.at(t))?;
         if step.vanished {
             return Err(HsmmError::Vanished { step: t });
@@ -292,6 +293,25 @@ pub fn forward_rows_from<E: Emission, D: DurationModel>(
     steps: Option<usize>,
     each: &mut dyn FnMut(usize, &[f64]),
 ) -> Result<StateProbabilities, HsmmError> {
+    forward_rows_within(model, observations, inputs, steps, u64::MAX, each)
+}
+
+/// [`forward_rows_from`], stopped with [`HsmmError::WorkBudget`] once the
+/// duration terms of eq. (3) summed over the steps run, `sum_t sum_i
+/// min(dmax_i, t + 1)`, pass `max_terms`, as
+/// [`crate::reproduction_states_within`] does (a huge `dmax` cannot run
+/// for hours).
+///
+/// # Errors
+/// Those of [`forward_rows_from`], and [`HsmmError::WorkBudget`].
+pub fn forward_rows_within<E: Emission, D: DurationModel>(
+    model: &Hsmm<E, D>,
+    observations: Option<&dyn ObservationRows>,
+    inputs: Option<&[Vec<f64>]>,
+    steps: Option<usize>,
+    max_terms: u64,
+    each: &mut dyn FnMut(usize, &[f64]),
+) -> Result<StateProbabilities, HsmmError> {
     let u = Inputs::from_table(inputs, model.input_dim())?;
     let input_rows = inputs.map(|r| r.len()).filter(|&r| r > 1);
     let (t, what) = match (observations, input_rows) {
@@ -321,7 +341,7 @@ pub fn forward_rows_from<E: Emission, D: DurationModel>(
     if t == 0 {
         return Err(HsmmError::Length("no step to run".into()));
     }
-    forward_from(model, observations, u, t, each)
+    forward_from(model, observations, u, t, max_terms, each)
 }
 
 /// Magnitude above which a state's running log-emission sum is folded back

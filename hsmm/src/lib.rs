@@ -55,8 +55,8 @@ pub use emission::{Emission, FitEmission, PackedGaussians, SuffStat, MAX_PACKED_
 pub use error::HsmmError;
 pub use filter::{state_memory, Filter, FilterStep, HISTORY_FACTOR, MIN_HISTORY};
 pub use forward::{
-    forward, forward_each, forward_rows, forward_rows_each, forward_rows_from, Inputs, Kernel,
-    ObservationRows, StateProbabilities, TableRows,
+    forward, forward_each, forward_rows, forward_rows_each, forward_rows_from, forward_rows_within,
+    Inputs, Kernel, ObservationRows, StateProbabilities, TableRows,
 };
 pub use hmm::{BaumWelchOptions, BaumWelchReport, Hmm, Posterior};
 pub use learn::{

@@ -1,7 +1,7 @@
 //! The state sequence of a reproduction (conventions section 8 `reproduce`; the
 //! paper's Fig. 3, 6, 7): `s_t = argmax_i h_{t,i}` of the forward variable
 //! without observations, driven by the input.
-use crate::filter::Filter;
+use crate::filter::{Filter, TermBudget};
 use crate::forward::Inputs;
 use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
@@ -155,26 +155,14 @@ fn run<E: Emission, D: DurationModel>(
     max_terms: u64,
 ) -> Result<Reproduction, HsmmError> {
     let limit = length.unwrap_or(MAX_NATURAL_STEPS);
-    let mut terms = 0u64;
+    let mut budget = TermBudget::new(max_terms);
     let mut states = Vec::new();
     states
         .try_reserve_exact(limit)
         .map_err(|_| HsmmError::Length(format!("{limit} steps do not fit in memory")))?;
     let mut end = NaturalEnd::new();
     for t in 0..limit {
-        // The durations of the previous step stand for this step's.
-        let mut dmax = 0.0f64;
-        for d in filter.durations() {
-            dmax = dmax.max(d.dmax_exact());
-            terms = terms.saturating_add(d.dmax().min(t + 1) as u64);
-        }
-        if terms > max_terms {
-            return Err(HsmmError::WorkBudget {
-                step: t,
-                max_terms,
-                dmax,
-            });
-        }
+        budget.charge(&filter, t)?;
         let step = filter.step(None, u.at(t))?;
         if step.vanished {
             return match (length, states.last()) {
