@@ -69,6 +69,33 @@ pub fn printable(msg: &str) -> String {
         let head: String = s.chars().take(keep).collect();
         format!("{head}... ({n} characters)")
     };
-    let words: Vec<String> = escaped.split(' ').map(|w| shorten(w, MAX_WORD)).collect();
+    // A shortened word keeps its closing quote or punctuation (`"1111...",`).
+    let word = |w: &str| {
+        let body = w.trim_end_matches(['"', '\'', ',', ':', ';', ')', ']']);
+        format!("{}{}", shorten(body, MAX_WORD), &w[body.len()..])
+    };
+    let words: Vec<String> = escaped.split(' ').map(word).collect();
     shorten(&words.join(" "), MAX_MESSAGE - 24)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_words_are_shortened_keeping_their_closing_quote() {
+        let digits = "1".repeat(400);
+        let msg = printable(&format!("row 2: \"{digits}\" is not a finite number"));
+        assert_eq!(
+            msg,
+            format!(
+                "row 2: \"{}... (401 characters)\" is not a finite number",
+                "1".repeat(47)
+            )
+        );
+        assert_eq!(printable("a\nb"), "a\\nb");
+        let long = printable(&"word ".repeat(100));
+        assert!(long.chars().count() <= MAX_MESSAGE, "{long}");
+        assert!(long.ends_with("characters)"), "{long}");
+    }
 }

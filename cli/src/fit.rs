@@ -125,6 +125,13 @@ pub fn from_tables(
             i + 1
         )));
     }
+    if args.input_cols.is_empty() && args.duration_components > 1 {
+        return Err(CliError::input(format!(
+            "--duration-components {} needs --input-cols: without an input the durations are \
+             lognormal, one component each",
+            args.duration_components
+        )));
+    }
     // The covariance of the k-th difference scales as dt^-2k (eq. 10-11).
     let k = args.nb_deriv.saturating_sub(1).min(2) as i32;
     let dt2k = args.dt.powi(2 * k);

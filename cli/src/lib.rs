@@ -29,3 +29,28 @@ pub mod states;
 pub use error::{printable, CliError};
 pub use inputs::Inputs;
 pub use output::Csv;
+
+/// The budgets' environment variables ([`csv_table::limits`]), where set,
+/// hold positive whole numbers: a value that does not (`abc`, `0`, `-5`)
+/// is refused, not silently replaced by the default.
+///
+/// # Errors
+/// [`CliError::Input`] naming the variable and its value.
+pub fn check_budget_variables() -> Result<(), CliError> {
+    use csv_table::limits::{MEMORY_BUDGET_VAR, WORK_BUDGET_VAR};
+    for (var, unit) in [
+        (MEMORY_BUDGET_VAR, "MiB"),
+        (WORK_BUDGET_VAR, "millions of terms"),
+    ] {
+        let Some(value) = std::env::var_os(var) else {
+            continue;
+        };
+        let text = value.to_string_lossy();
+        if !text.trim().parse::<u64>().is_ok_and(|v| v > 0) {
+            return Err(CliError::input(format!(
+                "{var}={text:?}: not a positive whole number ({unit})"
+            )));
+        }
+    }
+    Ok(())
+}

@@ -106,6 +106,7 @@ enum Command {
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
+    adhsmm_cli::check_budget_variables()?;
     let stdout = std::io::stdout();
     let mut out = Csv::new(stdout.lock());
     // Said once on stderr, after a run that succeeded.

@@ -601,3 +601,49 @@ fn an_unwritable_stderr_leaves_the_exit_code_as_it_is() {
     assert_eq!(with_stderr(&fit), Some(0));
     assert!(out.exists());
 }
+
+#[test]
+fn budget_variables_and_ignored_options_are_refused_not_let_pass() {
+    let dir = scratch("robust-variables");
+    let m = write(
+        &dir,
+        "m.json",
+        &model(
+            r#"[{"type": "lognormal", "mu": 2.3, "var": 0.05},
+                {"type": "lognormal", "mu": 2.3, "var": 0.05}]"#,
+        ),
+    );
+    let forward = ["forward", "--model", s(&m), "--steps", "3"];
+    for (var, value) in [
+        ("ADHSMM_MEMORY_MB", "abc"),
+        ("ADHSMM_MEMORY_MB", "0"),
+        ("ADHSMM_WORK_MTERMS", "-5"),
+        ("ADHSMM_WORK_MTERMS", "1.5"),
+    ] {
+        let run = adhsmm_env(forward, &[(var, value)]);
+        assert_refused(
+            &run,
+            &format!("{var}=\"{value}\": not a positive whole number"),
+        );
+    }
+    assert_eq!(
+        adhsmm_env(forward, &[("ADHSMM_WORK_MTERMS", " 7 ")]).code,
+        0
+    );
+    let demo = write(&dir, "demo.csv", "x\n0\n0.1\n1\n1.1\n");
+    let run = adhsmm([
+        "fit",
+        "--states",
+        "2",
+        "--nb-deriv",
+        "1",
+        "--dt",
+        "0.1",
+        "--duration-components",
+        "2",
+        "--out",
+        s(&dir.join("o.json")),
+        s(&demo),
+    ]);
+    assert_refused(&run, "--duration-components 2 needs --input-cols");
+}

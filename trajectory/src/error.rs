@@ -10,10 +10,10 @@ pub enum TrajectoryError {
     NbDeriv(#[from] NbDerivError),
     /// The time step is not a positive finite number (or so small that the
     /// difference coefficients overflow).
-    #[error("dt: must be finite and > 0 with 1/dt^2 finite, got {0}")]
+    #[error("dt: must be finite and > 0 with 1/dt^2 finite, got {0:?}")]
     Dt(f64),
     /// The covariance scale is not a positive finite number.
-    #[error("scale: must be finite and > 0, got {0}")]
+    #[error("scale: must be finite and > 0, got {0:?}")]
     Scale(f64),
     /// There are no emissions.
     #[error("emissions: no state (K = 0)")]
