@@ -549,14 +549,7 @@ fn an_unwritable_stderr_leaves_the_exit_code_as_it_is() {
         return;
     }
     let dir = scratch("robust-stderr");
-    let m = write(
-        &dir,
-        "m.json",
-        &model(
-            r#"[{"type": "lognormal", "mu": 2.3, "var": 0.05},
-                {"type": "lognormal", "mu": 2.3, "var": 0.05}]"#,
-        ),
-    );
+    let m = write(&dir, "m.json", &model(LOGNORMAL));
     use std::process::Command;
     let with_stderr = |args: &[&str]| {
         let err = std::fs::OpenOptions::new()
@@ -605,14 +598,7 @@ fn an_unwritable_stderr_leaves_the_exit_code_as_it_is() {
 #[test]
 fn budget_variables_and_ignored_options_are_refused_not_let_pass() {
     let dir = scratch("robust-variables");
-    let m = write(
-        &dir,
-        "m.json",
-        &model(
-            r#"[{"type": "lognormal", "mu": 2.3, "var": 0.05},
-                {"type": "lognormal", "mu": 2.3, "var": 0.05}]"#,
-        ),
-    );
+    let m = write(&dir, "m.json", &model(LOGNORMAL));
     let forward = ["forward", "--model", s(&m), "--steps", "3"];
     for (var, value) in [
         ("ADHSMM_MEMORY_MB", "abc"),
