@@ -172,8 +172,14 @@ pub fn from_tables(
                 }
                 Some(_) => {}
             }
-            Recording::from_table(table, &args.input_cols)
-                .map_err(|e| CliError::input(format!("{name}: {e}")))
+            let rec = Recording::from_table(table, &args.input_cols)
+                .map_err(|e| CliError::input(format!("{name}: {e}")))?;
+            // A derivative too large to learn from, named in its file.
+            if let Ok(nb) = gauss::NbDeriv::new(args.nb_deriv) {
+                rec.checked_observations(nb, args.dt)
+                    .map_err(|e| CliError::input(format!("{name}: {e}")))?;
+            }
+            Ok(rec)
         })
         .collect::<Result<Vec<_>, _>>()?;
     if let States::Fixed(_) = args.states {

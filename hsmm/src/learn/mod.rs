@@ -260,7 +260,10 @@ where
                 rec.len(),
             )));
         }
-        obs.push(rec.observations(nb_deriv, options.dt));
+        let o = rec
+            .checked_observations(nb_deriv, options.dt)
+            .map_err(|e| HsmmError::Data(format!("demo {n}: {e}")))?;
+        obs.push(o);
     }
     let total: usize = obs.iter().map(|o| o.len()).sum();
     if total < k {

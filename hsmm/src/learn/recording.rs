@@ -4,12 +4,24 @@ use crate::HsmmError;
 use csv_table::Table;
 use gauss::NbDeriv;
 
-/// One recordingnstration: positions `x_t` (D values a row) and inputs `u_t`
+/// One demonstration: positions `x_t` (D values a row) and inputs `u_t`
 /// (the same number of rows, 0 or more values each).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recording {
     pub(crate) positions: Vec<Vec<f64>>,
     pub(crate) inputs: Vec<Vec<f64>>,
+}
+
+/// Largest magnitude of a value `fit` learns from (a position, input or
+/// derivative): the squares of larger ones, in the covariances, overflow.
+pub const MAX_MAGNITUDE: f64 = 1e150;
+
+/// A value beyond [`MAX_MAGNITUDE`], `what` naming it.
+pub(crate) fn too_large(what: &str, v: f64) -> HsmmError {
+    HsmmError::Data(format!(
+        "{what} = {v:e} is too large to learn from (beyond {MAX_MAGNITUDE:e}, its square in a \
+         covariance overflows)"
+    ))
 }
 
 impl Recording {
@@ -46,6 +58,17 @@ impl Recording {
             }
             if x.iter().chain(u).any(|v| !v.is_finite()) {
                 return Err(HsmmError::Data(format!("row {t}: not finite")));
+            }
+            let large = |(j, v): (usize, &f64)| (v.abs() > MAX_MAGNITUDE).then_some((j, *v));
+            let (x_large, u_large) = (
+                x.iter().enumerate().find_map(large),
+                u.iter().enumerate().find_map(large),
+            );
+            if let Some((what, (j, v))) = x_large
+                .map(|p| ("position", p))
+                .or(u_large.map(|p| ("input", p)))
+            {
+                return Err(too_large(&format!("row {t}: {what} {j}"), v));
             }
         }
         Ok(Recording { positions, inputs })
@@ -98,6 +121,35 @@ impl Recording {
         self.inputs[0].len()
     }
 
+    /// [`Self::observations`], refused where a derivative is beyond
+    /// [`MAX_MAGNITUDE`] (large differences over a small `dt`), naming it.
+    ///
+    /// # Errors
+    /// [`HsmmError::Data`] naming the row and the derivative.
+    pub fn checked_observations(
+        &self,
+        nb_deriv: NbDeriv,
+        dt: f64,
+    ) -> Result<Vec<Vec<f64>>, HsmmError> {
+        let o = self.observations(nb_deriv, dt);
+        let d = self.position_dim();
+        for (t, z) in o.iter().enumerate() {
+            // NaN too (inf - inf); the positions themselves are checked by [`Self::new`].
+            if let Some((j, &v)) = z
+                .iter()
+                .enumerate()
+                .find(|(_, v)| v.is_nan() || v.abs() > MAX_MAGNITUDE)
+            {
+                let name = ["x", "dx", "ddx"][(j / d).min(2)];
+                return Err(too_large(
+                    &format!("row {t}: {name}{} (dt = {dt:e})", j % d),
+                    v,
+                ));
+            }
+        }
+        Ok(o)
+    }
+
     /// `zeta_t = [x_t, dx_t, ddx_t]` (conventions section 1) for the rows that have
     /// every difference: `len - (nb_deriv - 1)` of them.
     pub fn observations(&self, nb_deriv: NbDeriv, dt: f64) -> Vec<Vec<f64>> {
@@ -119,5 +171,33 @@ impl Recording {
                 z
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_too_large_to_learn_from_are_named() {
+        let rows = |x: f64| vec![vec![0.0], vec![x], vec![0.5]];
+        let e = Recording::new(rows(2e150), vec![]).unwrap_err().to_string();
+        assert!(e.contains("row 1: position 0 = 2e150 is too large"), "{e}");
+        let e = Recording::new(rows(0.1), vec![vec![1.0], vec![1.0], vec![-3e200]])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("row 2: input 0 = -3e200 is too large"), "{e}");
+        // 1e149 is fine, but not its difference over dt = 1e-5.
+        let rec = Recording::new(rows(1e149), vec![]).unwrap();
+        let nb = NbDeriv::new(2).unwrap();
+        assert_eq!(
+            rec.checked_observations(nb, 0.1).unwrap(),
+            rec.observations(nb, 0.1)
+        );
+        let e = rec.checked_observations(nb, 1e-5).unwrap_err().to_string();
+        assert!(
+            e.contains("row 0: dx0 (dt = 1e-5) = 1e154 is too large"),
+            "{e}"
+        );
     }
 }
