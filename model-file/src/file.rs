@@ -256,6 +256,11 @@ mod tests {
             }),
             "emissions[0].cov: missing"
         );
+        // The first emission wrong is named, not the second against it.
+        assert_eq!(
+            err(|v| v["emissions"][0]["mean"] = serde_json::json!([1.0, 2.0, 3.0])),
+            "emissions[0].mean: E = 3 values is not a multiple of nb_deriv = 2"
+        );
         assert_eq!(
             err(|v| v["nb_deriv"] = 3.into()),
             "emissions[0].mean: E = 2 values is not a multiple of nb_deriv = 3"

@@ -136,6 +136,16 @@ pub(crate) fn parse_model<D: FileDuration>(v: &Value) -> Result<ModelFile<D>, Mo
         if mean.is_empty() {
             return Err(ModelError::field(join(&path, "mean"), "empty"));
         }
+        if mean.len() % nb_deriv.get() != 0 {
+            // E = D nb_deriv: named here, not as the next emission's mismatch.
+            return Err(ModelError::field(
+                join(&path, "mean"),
+                format!(
+                    "E = {} values is not a multiple of nb_deriv = {nb_deriv}",
+                    mean.len()
+                ),
+            ));
+        }
         e_dim = Some(mean.len());
         let cov_path = join(&path, "cov");
         let cov = matrix(get(obj, &path, "cov")?, &cov_path, mean.len())?;

@@ -66,7 +66,8 @@ pub(crate) fn segment_statistics(
     if let Some(i) = samples.iter().position(|s| s.is_empty()) {
         return Err(HsmmError::Data(format!(
             "state {i} is never visited by the Viterbi segmentation of any demonstration \
-             (too little data for K = {k} states)"
+             (too little data for K = {k} states, or demonstrations with fewer than {k} \
+             distinct phases)"
         )));
     }
     let visited: f64 = prior.iter().sum();
