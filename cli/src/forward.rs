@@ -62,12 +62,23 @@ pub fn run_files(
                 check_observations(rows.width(), rows.len(), &source, model)?;
                 run(Some(&Ahead(rows)))
             })?;
-            ran?
+            ran.map_err(|e| match e {
+                // The observations' line, named in their file.
+                CliError::Input(m) => match m.strip_prefix(OBSERVATIONS_LINE) {
+                    Some(rest) => CliError::Input(format!("{source} line {rest}")),
+                    None => CliError::Input(m),
+                },
+                e => e,
+            })?
         }
     };
     formatted.write(out)?;
     Ok(inputs)
 }
+
+/// How a run's errors name a line of its observations (`run_files` puts
+/// the file's name in its place).
+const OBSERVATIONS_LINE: &str = "observations line ";
 
 /// The rows of an observation file being parsed, as the run reads them.
 struct Ahead<'a, 't>(&'a RowsAhead<'t>);
@@ -283,7 +294,7 @@ pub fn compute_each(
         };
         match (e, observations) {
             (HsmmError::Vanished { step }, Some(o)) if o.row(step).is_some_and(unseen) => CliError::input(format!(
-                "observations line {}: zero density under every state's emission (too far from all)",
+                "{OBSERVATIONS_LINE}{}: zero density under every state's emission (too far from all)",
                 step + 2
             )),
             (e @ HsmmError::WorkBudget { .. }, _) => CliError::input(format!(

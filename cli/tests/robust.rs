@@ -246,7 +246,7 @@ fn messages_are_one_short_line_naming_the_right_field() {
     let run = adhsmm(["forward", "--model", s(&m), "--obs", s(&obs)]);
     assert_refused(
         &run,
-        "observations line 3: zero density under every state's emission",
+        "obs.csv line 3: zero density under every state's emission",
     );
     // A valid but huge log-duration mean is said to overflow, in short.
     let m = write(
