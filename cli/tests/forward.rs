@@ -340,7 +340,7 @@ fn rows_formatted_during_the_run_are_the_rows_in_order() {
     let o = write(&dir, "far.csv", &obs);
     assert_refused(
         &adhsmm(["forward", "--model", m, "--obs", o.to_str().unwrap()]),
-        "observations line 3002",
+        "far.csv line 3002",
     );
 }
 

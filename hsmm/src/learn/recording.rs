@@ -78,8 +78,19 @@ impl Recording {
     /// input u (in that order), all others positions (conventions section 8).
     ///
     /// # Errors
-    /// A named column missing from the header; those of [`Recording::new`].
+    /// Two columns of one name, a named column missing from the header;
+    /// those of [`Recording::new`].
     pub fn from_table<S: AsRef<str>>(table: &Table, input_cols: &[S]) -> Result<Self, HsmmError> {
+        // Columns are chosen by name: two of one name would be ambiguous.
+        for (j, name) in table.header.iter().enumerate() {
+            if let Some(i) = table.header[..j].iter().position(|h| h == name) {
+                return Err(HsmmError::Data(format!(
+                    "columns {} and {} are both named {name:?}",
+                    i + 1,
+                    j + 1
+                )));
+            }
+        }
         let mut idx = Vec::with_capacity(input_cols.len());
         for c in input_cols {
             let c = c.as_ref();
@@ -199,5 +210,16 @@ mod tests {
             e.contains("row 0: dx0 (dt = 1e-5) = 1e154 is too large"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn columns_of_one_name_are_refused() {
+        let table = Table::parse("x,u,x\n1,2,3\n", "demo.csv").unwrap();
+        let e = Recording::from_table(&table, &["u"])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "columns 1 and 3 are both named \"x\"");
+        let table = Table::parse("x,u,y\n1,2,3\n", "demo.csv").unwrap();
+        assert!(Recording::from_table(&table, &["u"]).is_ok());
     }
 }
