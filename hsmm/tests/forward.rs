@@ -7,7 +7,8 @@ use duration::{DurationDistribution, DurationKind, DurationModel, GmmDuration, L
 use gauss::proptest::draw;
 use gauss::{Gaussian, Gmm};
 use hsmm::{
-    forward, forward_rows, forward_rows_each, most_likely_state, Adhsmm, Filter, HsmmError, Inputs,
+    forward, forward_rows, forward_rows_each, forward_rows_within, most_likely_state, Adhsmm,
+    Filter, HsmmError, Inputs,
 };
 use proptest::prelude::*;
 
@@ -253,6 +254,35 @@ fn tiny_variance_switches_at_the_medians() {
     assert_eq!(
         err.to_string(),
         "step 24: forward variable vanished (every state outlasted its dmax)"
+    );
+}
+
+/// The work budget stops a run once `sum_t sum_i min(dmax_i, t + 1)`
+/// passes it, at the step that does, and a run within it is the run
+/// without one.
+#[test]
+fn the_work_budget_stops_the_run_where_its_terms_pass_it() {
+    // dmax = floor(exp(ln 1000 + 2 sqrt(0.01))) = 1221 for both states.
+    let model = lognormal_chain(&[1000.0, 1000.0], 0.01, true);
+    let terms = |t: usize| 2 * (t * (t + 1) / 2) as u64; // steps 0..t, min(dmax, s + 1) = s + 1
+    let run = |max_terms, steps| {
+        forward_rows_within(&model, None, None, Some(steps), max_terms, &mut |_, _| {})
+    };
+    // The durations at step 0 (before any input) are those of every step.
+    match run(terms(300), 1000) {
+        Err(HsmmError::WorkBudget {
+            step,
+            max_terms,
+            dmax,
+        }) => {
+            assert_eq!((step, max_terms), (300, terms(300)));
+            assert_eq!(dmax, 1221.0);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(
+        run(terms(300), 300).unwrap(),
+        forward_rows(&model, None, None, Some(300)).unwrap()
     );
 }
 
