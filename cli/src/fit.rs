@@ -157,6 +157,7 @@ pub fn from_tables(
         .with_topology(args.topology)
         .with_seed(args.seed);
     let mut first: Option<(&str, &[String])> = None;
+    let mut observations = 0;
     let demos = tables
         .iter()
         .map(|(name, table)| {
@@ -175,10 +176,10 @@ pub fn from_tables(
             let rec = Recording::from_table(table, &args.input_cols)
                 .map_err(|e| CliError::input(format!("{name}: {e}")))?;
             // A derivative too large to learn from, named in its file.
-            if let Ok(nb) = gauss::NbDeriv::new(args.nb_deriv) {
-                rec.checked_observations(nb, args.dt)
-                    .map_err(|e| CliError::input(format!("{name}: {e}")))?;
-            }
+            observations += rec
+                .checked_observations(options.nb_deriv(), args.dt)
+                .map_err(|e| CliError::input(format!("{name}: {e}")))?
+                .len();
             Ok(rec)
         })
         .collect::<Result<Vec<_>, _>>()?;
@@ -187,10 +188,6 @@ pub fn from_tables(
     }
     // K states need K observations: larger K fail at once, so the range
     // stops at the observations (a huge MAX is not a million refusals).
-    let observations: usize = demos
-        .iter()
-        .map(|d| d.len().saturating_sub(args.nb_deriv.saturating_sub(1)))
-        .sum();
     let tried = max.min(observations.max(min));
     crate::note!("adhsmm fit: choosing K by BIC = -2 ln L + p ln N (HSMM likelihood)");
     if tried < max {

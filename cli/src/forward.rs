@@ -49,36 +49,28 @@ pub fn run_files(
     steps: Option<usize>,
     out: &mut Csv,
 ) -> Result<Option<Inputs>, CliError> {
-    let run = |rows: Option<&dyn ObservationRows>| -> Result<_, CliError> {
+    let run = |rows: Option<&dyn ObservationRows>, source: &str| -> Result<_, CliError> {
         let inputs = input.map(|p| Inputs::read(p, model)).transpose()?;
-        let formatted = compute_formatted(model, rows, inputs.as_ref(), steps)?;
+        let formatted = compute_formatted(model, rows, source, inputs.as_ref(), steps)?;
         Ok((inputs, formatted))
     };
     let (inputs, formatted) = match observations {
-        None => run(None)?,
+        None => run(None, OBSERVATIONS)?,
         Some(path) => {
             let source = path.display().to_string();
             let (_, ran) = Table::read_alongside(path, |rows| {
                 check_observations(rows.width(), rows.len(), &source, model)?;
-                run(Some(&Ahead(rows)))
+                run(Some(&Ahead(rows)), &source)
             })?;
-            ran.map_err(|e| match e {
-                // The observations' line, named in their file.
-                CliError::Input(m) => match m.strip_prefix(OBSERVATIONS_LINE) {
-                    Some(rest) => CliError::Input(format!("{source} line {rest}")),
-                    None => CliError::Input(m),
-                },
-                e => e,
-            })?
+            ran?
         }
     };
     formatted.write(out)?;
     Ok(inputs)
 }
 
-/// How a run's errors name a line of its observations (`run_files` puts
-/// the file's name in its place).
-const OBSERVATIONS_LINE: &str = "observations line ";
+/// How a run's errors name its observations when they are not a file.
+const OBSERVATIONS: &str = "observations";
 
 /// The rows of an observation file being parsed, as the run reads them.
 struct Ahead<'a, 't>(&'a RowsAhead<'t>);
@@ -171,6 +163,7 @@ impl Formatted {
 pub fn compute_formatted(
     model: &Model,
     observations: Option<&dyn ObservationRows>,
+    source: &str,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
 ) -> Result<Formatted, CliError> {
@@ -185,7 +178,7 @@ pub fn compute_formatted(
         let formatter = s.spawn(move || format_blocks(rx, k, held as usize, room as usize));
         let mut block = Vec::with_capacity(BLOCK_ROWS * k);
         let mut first = 0;
-        let h = compute_each(model, observations, inputs, steps, &mut |t, h| {
+        let h = compute_each(model, observations, source, inputs, steps, &mut |t, h| {
             if t == 0 {
                 // The first step, or the run started again.
                 block.clear();
@@ -244,7 +237,7 @@ pub fn compute(
 ) -> Result<StateProbabilities, CliError> {
     let rows = observations.map(TableRows);
     let rows = rows.as_ref().map(|r| r as &dyn ObservationRows);
-    compute_each(model, rows, inputs, steps, &mut |_, _| {})
+    compute_each(model, rows, OBSERVATIONS, inputs, steps, &mut |_, _| {})
 }
 
 /// The steps of the run and the bytes it needs, checked against the
@@ -273,12 +266,14 @@ fn plan(
     Ok((t, bytes))
 }
 
-/// [`compute`], handing each `h_t` to `each` as it is computed
+/// [`compute`], handing each `h_t` to `each` as it is computed (`source`
+/// names the observations in errors: their file, or "observations")
 /// ([`hsmm::forward_rows_within`], within the work budget of
 /// [`csv_table::limits::work_budget`]).
 pub fn compute_each(
     model: &Model,
     observations: Option<&dyn ObservationRows>,
+    source: &str,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
     each: &mut dyn FnMut(usize, &[f64]),
@@ -293,10 +288,12 @@ pub fn compute_each(
             (model.emissions().iter()).all(|g| g.log_pdf_unchecked(x) == f64::NEG_INFINITY)
         };
         match (e, observations) {
-            (HsmmError::Vanished { step }, Some(o)) if o.row(step).is_some_and(unseen) => CliError::input(format!(
-                "{OBSERVATIONS_LINE}{}: zero density under every state's emission (too far from all)",
+            (HsmmError::Vanished { step }, Some(o)) if o.row(step).is_some_and(unseen) => {
+                CliError::input(format!(
+                "{source} line {}: zero density under every state's emission (too far from all)",
                 step + 2
-            )),
+            ))
+            }
             (e @ HsmmError::WorkBudget { .. }, _) => CliError::input(format!(
                 "{e}; run fewer steps or raise {} (millions)",
                 csv_table::limits::WORK_BUDGET_VAR

@@ -37,7 +37,7 @@ pub use output::Csv;
 /// # Errors
 /// [`CliError::Input`] naming the variable and its value.
 pub fn check_budget_variables() -> Result<(), CliError> {
-    use csv_table::limits::{MEMORY_BUDGET_VAR, WORK_BUDGET_VAR};
+    use csv_table::limits::{budget_value, MEMORY_BUDGET_VAR, WORK_BUDGET_VAR};
     for (var, unit) in [
         (MEMORY_BUDGET_VAR, "MiB"),
         (WORK_BUDGET_VAR, "millions of terms"),
@@ -46,7 +46,7 @@ pub fn check_budget_variables() -> Result<(), CliError> {
             continue;
         };
         let text = value.to_string_lossy();
-        if !text.trim().parse::<u64>().is_ok_and(|v| v > 0) {
+        if budget_value(&text).is_none() {
             return Err(CliError::input(format!(
                 "{var}={text:?}: not a positive whole number ({unit})"
             )));

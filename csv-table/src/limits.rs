@@ -19,12 +19,21 @@ pub const MEMORY_BUDGET_VAR: &str = "ADHSMM_MEMORY_MB";
 /// The memory budget in bytes: [`MEMORY_BUDGET_VAR`] if it holds a positive
 /// whole number of MiB, else [`DEFAULT_MEMORY_BUDGET_MIB`].
 pub fn memory_budget() -> u64 {
-    std::env::var(MEMORY_BUDGET_VAR)
-        .ok()
-        .and_then(|v| v.trim().parse::<u64>().ok())
-        .filter(|&m| m > 0)
+    budget_variable(MEMORY_BUDGET_VAR)
         .unwrap_or(DEFAULT_MEMORY_BUDGET_MIB)
         .saturating_mul(1 << 20)
+}
+
+/// A budget variable's value: a positive whole number (spaces around it
+/// allowed), `None` for anything else.
+pub fn budget_value(text: &str) -> Option<u64> {
+    text.trim().parse::<u64>().ok().filter(|&m| m > 0)
+}
+
+/// [`budget_value`] of the environment variable `var`, `None` where it is
+/// unset or not one.
+fn budget_variable(var: &str) -> Option<u64> {
+    std::env::var(var).ok().as_deref().and_then(budget_value)
 }
 
 /// Default work budget of a reproduction, in millions of duration terms
@@ -37,10 +46,7 @@ pub const WORK_BUDGET_VAR: &str = "ADHSMM_WORK_MTERMS";
 /// The work budget in duration terms: [`WORK_BUDGET_VAR`] if it holds a
 /// positive whole number, else [`DEFAULT_WORK_BUDGET_MTERMS`], times 10^6.
 pub fn work_budget() -> u64 {
-    std::env::var(WORK_BUDGET_VAR)
-        .ok()
-        .and_then(|v| v.trim().parse::<u64>().ok())
-        .filter(|&m| m > 0)
+    budget_variable(WORK_BUDGET_VAR)
         .unwrap_or(DEFAULT_WORK_BUDGET_MTERMS)
         .saturating_mul(1_000_000)
 }

@@ -59,16 +59,14 @@ impl Recording {
             if x.iter().chain(u).any(|v| !v.is_finite()) {
                 return Err(HsmmError::Data(format!("row {t}: not finite")));
             }
-            let large = |(j, v): (usize, &f64)| (v.abs() > MAX_MAGNITUDE).then_some((j, *v));
-            let (x_large, u_large) = (
-                x.iter().enumerate().find_map(large),
-                u.iter().enumerate().find_map(large),
-            );
-            if let Some((what, (j, v))) = x_large
-                .map(|p| ("position", p))
-                .or(u_large.map(|p| ("input", p)))
-            {
-                return Err(too_large(&format!("row {t}: {what} {j}"), v));
+            for (what, values) in [("position", x), ("input", u)] {
+                if let Some((j, &v)) = values
+                    .iter()
+                    .enumerate()
+                    .find(|(_, v)| v.abs() > MAX_MAGNITUDE)
+                {
+                    return Err(too_large(&format!("row {t}: {what} {j}"), v));
+                }
             }
         }
         Ok(Recording { positions, inputs })
