@@ -47,10 +47,10 @@ fn naive(
         for i in 0..k {
             let (mu, var) = durs[i].at(&inputs[t]);
             let dmax = ((mu + 2.0 * var.sqrt()).exp().floor()).max(1.0) as usize;
-            let log_nd = |d: usize| {
-                -0.5 * ((d as f64).ln() - mu).powi(2) / var
-                    - 0.5 * (2.0 * std::f64::consts::PI * var).ln()
-            };
+            // N(log d | mu, var) normalised over 1..=dmax (conventions section 2).
+            let density = |d: usize| -0.5 * ((d as f64).ln() - mu).powi(2) / var;
+            let log_total = lse(&(1..=dmax).map(density).collect::<Vec<_>>());
+            let log_nd = |d: usize| density(d) - log_total;
             let mut terms = Vec::new();
             if t < dmax {
                 let emis: f64 = (0..=t).map(|s| log_obs[s][i]).sum();

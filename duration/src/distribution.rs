@@ -1,7 +1,6 @@
 //! A duration distribution conditioned on one input: `N(log d | mu, var)`.
 
 use crate::DurationError;
-use gauss::gaussian::LN_2PI;
 
 /// What every conditioned duration distribution offers the forward variable.
 pub trait DurationDistribution {
@@ -100,13 +99,15 @@ fn ln_table() -> &'static [f64] {
 }
 
 /// The normal distribution of `log d` for one state at one step:
-/// `mu_hat`, `var_hat` of eq. (5)-(6) and `dmax` of conventions section 2.
+/// `mu_hat`, `var_hat` of eq. (5)-(6), `dmax` and the weights of conventions
+/// section 2, normalised to sum to one over `1..=dmax`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LogDuration {
     mu: f64,
     var: f64,
     dmax: usize,
     dmax_exact: f64,
+    /// `-ln sum_{d=1..dmax} exp(-(ln d - mu)^2 / (2 var))`.
     log_norm: f64,
     clamped: bool,
 }
@@ -114,7 +115,8 @@ pub struct LogDuration {
 impl LogDuration {
     /// From the mean and variance of `log d` (`var > 0`, both finite).
     ///
-    /// `dmax = max(1, floor(exp(mu + 2 sqrt(var))))` (conventions section 2).
+    /// `dmax = max(1, floor(exp(mu + 2 sqrt(var))))` and the weights'
+    /// normaliser, one sum over `1..=dmax` (conventions section 2).
     ///
     /// # Errors
     /// [`DurationError::InvalidParameter`] for a non-finite `mu` or a
@@ -149,15 +151,33 @@ impl LogDuration {
         self.dmax_exact
     }
 
-    /// `ln N(log d | mu, var)` for any positive real `d` (no 1/d factor,
-    /// conventions section 2), ignoring `dmax`.
-    pub fn log_density_at(&self, d: f64) -> f64 {
-        self.log_density_at_ln(d.ln())
+    /// The constant of the weights: `log_weight(d) = log_norm() - (ln d -
+    /// mu)^2 / (2 var)` for `1 <= d <= dmax`, so that they sum to one.
+    pub fn log_norm(&self) -> f64 {
+        self.log_norm
     }
 
-    /// [`Self::log_density_at`] given `ln d`.
+    /// Mean and variance of `ln d` under the weights (`O(dmax)`): what a
+    /// maximum-likelihood fit matches to the data's. `None` for `dmax`
+    /// beyond 2^20 steps, too many to sum at once.
+    pub fn log_moments(&self) -> Option<(f64, f64)> {
+        if self.dmax_exact > DIRECT_TERMS {
+            return None;
+        }
+        let table = ln_table();
+        let (mut m1, mut m2) = (0.0, 0.0);
+        for d in 1..=self.dmax {
+            let l = table.get(d).copied().unwrap_or_else(|| (d as f64).ln());
+            let p = self.log_weight_at_ln(l).exp();
+            m1 += p * l;
+            m2 += p * l * l;
+        }
+        Some((m1, (m2 - m1 * m1).max(0.0)))
+    }
+
+    /// The log-weight of a duration whose logarithm is `ln_d`, ignoring `dmax`.
     #[inline(always)]
-    fn log_density_at_ln(&self, ln_d: f64) -> f64 {
+    fn log_weight_at_ln(&self, ln_d: f64) -> f64 {
         let z = ln_d - self.mu;
         self.log_norm - 0.5 * z * z / self.var
     }
@@ -175,7 +195,7 @@ fn check_mu(mu: f64) -> Result<(), DurationError> {
 
 /// What a [`LogDuration`] computes from its variance alone, kept by a model
 /// whose variance does not change with the input (one component) so that
-/// each conditioning takes no square root or logarithm: the same bits as
+/// each conditioning takes no square root: the same bits as
 /// [`LogDuration::new`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct VarTerms {
@@ -183,13 +203,13 @@ pub(crate) struct VarTerms {
     pub(crate) var: f64,
     /// `2 sqrt(var)`.
     two_sd: f64,
-    /// `-ln(2 pi var) / 2`.
-    log_norm: f64,
 }
 
 impl VarTerms {
     /// # Errors
     /// [`DurationError::InvalidParameter`] unless `var` is finite and positive.
+    /// (A `var` so small that every weight underflows is refused with a
+    /// `mu`, by [`VarTerms::with_mu`].)
     pub(crate) fn new(var: f64) -> Result<Self, DurationError> {
         if !(var.is_finite() && var > 0.0) {
             return Err(DurationError::InvalidParameter {
@@ -200,7 +220,6 @@ impl VarTerms {
         Ok(VarTerms {
             var,
             two_sd: 2.0 * var.sqrt(),
-            log_norm: -0.5 * (LN_2PI + var.ln()),
         })
     }
 
@@ -215,16 +234,131 @@ impl VarTerms {
         if !raw.is_finite() {
             return Err(DurationError::DmaxTooLarge { exponent });
         }
+        let log_norm = -log_normaliser(mu, self.var, raw, DIRECT_TERMS);
+        if !log_norm.is_finite() {
+            // Every term of the normaliser underflows (a var so small that
+            // even the largest weight's exponent is beyond f64).
+            return Err(DurationError::InvalidParameter {
+                name: "var",
+                reason: format!(
+                    "{} is too small for mu = {mu}: every weight underflows",
+                    self.var
+                ),
+            });
+        }
         Ok(LogDuration {
             mu,
             var: self.var,
             // Saturating: a dmax beyond usize is refused by whoever allocates for it.
             dmax: raw as usize,
             dmax_exact: raw,
-            log_norm: self.log_norm,
+            log_norm,
             clamped: false,
         })
     }
+}
+
+/// Terms of the normaliser summed one by one; beyond them, the rest of
+/// the sum is its integral (see [`log_normaliser`]).
+const DIRECT_TERMS: f64 = (1u64 << 20) as f64;
+
+/// Terms more than this below the largest (`e^-80` ~ 2e-35 relative) are
+/// left out of the normaliser: fewer than 2^64 of them change it by less
+/// than 1e-15.
+const NEGLIGIBLE: f64 = 80.0;
+
+/// `ln sum_{d=1..dmax} exp(-(ln d - mu)^2 / (2 var))`, the normaliser of
+/// conventions section 2 (the Gaussian's own constant cancels in it).
+///
+/// The terms that matter (within [`NEGLIGIBLE`] of the largest) are summed
+/// one by one, up to `direct` of them (so the contract's sum exactly for
+/// any `dmax <= 2^20`, [`DIRECT_TERMS`]). Beyond that, the rest of
+/// the sum is its midpoint integral, `sum_{d=a..b} f(d) ~ int_{a-1/2}^{b+1/2}
+/// f`, which for `f(x) = exp(-(ln x - mu)^2 / (2 var))` is a Gaussian
+/// integral in `ln x` (relative error below 1e-9 there: `f` changes slowly
+/// over one step once so many steps matter).
+fn log_normaliser(mu: f64, var: f64, dmax: f64, direct: f64) -> f64 {
+    let g = |ln_d: f64| -0.5 * (ln_d - mu) * (ln_d - mu) / var;
+    let table = ln_table();
+    let ln = |d: f64| {
+        if d < LN_TABLE as f64 {
+            table[d as usize]
+        } else {
+            d.ln()
+        }
+    };
+    // The largest term: at the whole d next to exp(mu) (g is unimodal in ln d).
+    let mode = floor_exp(mu);
+    let top = [mode - 1.0, mode, mode + 1.0, mode + 2.0]
+        .map(|d| ln(d.clamp(1.0, dmax)))
+        .into_iter()
+        .map(g)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let reach = (2.0 * var * (NEGLIGIBLE - top)).sqrt();
+    let first = floor_exp(mu - reach).max(1.0);
+    // Past 2^40 a step of one is below the integral's resolution anyway.
+    let count = if first < (1u64 << 40) as f64 {
+        direct.min(dmax - first + 1.0)
+    } else {
+        0.0
+    };
+    let mut sum = 0.0;
+    for k in 0..count as u64 {
+        sum += (g(ln(first + k as f64)) - top).exp();
+    }
+    let mut log_sum = top + sum.ln();
+    let rest = first + count;
+    if rest <= dmax {
+        // int_{rest-1/2}^{dmax+1/2} f(x) dx with y = ln x: f(x) dx =
+        // exp(-(y - mu - var)^2 / (2 var) + mu + var / 2) dy.
+        let sd = var.sqrt();
+        let centre = mu + var;
+        let z = |x: f64| (x.ln() - centre) / sd;
+        let tail = gaussian_integral(z(rest - 0.5), z(dmax + 0.5));
+        let log_tail = mu + 0.5 * var + (sd * tail).ln();
+        let (hi, lo) = if log_tail > log_sum {
+            (log_tail, log_sum)
+        } else {
+            (log_sum, log_tail)
+        };
+        log_sum = hi + (lo - hi).exp().ln_1p();
+    }
+    log_sum
+}
+
+/// `int_a^b exp(-z^2 / 2) dz` by 5-point Gauss-Legendre on panels of width
+/// 1/4 over `[a, b]` within `[-40, 40]` (beyond it the integrand is below
+/// 1e-347), relative error near round-off.
+fn gaussian_integral(a: f64, b: f64) -> f64 {
+    const PANEL: f64 = 0.25;
+    let (a, b) = (a.max(-40.0), b.min(40.0));
+    if !(a < b) {
+        return 0.0;
+    }
+    let r = (10.0f64 / 7.0).sqrt();
+    let s70 = 70.0f64.sqrt();
+    let nodes = [
+        (0.0, 128.0 / 225.0),
+        ((5.0 - 2.0 * r).sqrt() / 3.0, (322.0 + 13.0 * s70) / 900.0),
+        ((5.0 + 2.0 * r).sqrt() / 3.0, (322.0 - 13.0 * s70) / 900.0),
+    ];
+    let panels = ((b - a) / PANEL).ceil().max(1.0);
+    let h = (b - a) / panels;
+    let f = |z: f64| (-0.5 * z * z).exp();
+    let mut total = 0.0;
+    for p in 0..panels as usize {
+        let mid = a + (p as f64 + 0.5) * h;
+        let half = 0.5 * h;
+        for (x, w) in nodes {
+            let pair = if x == 0.0 {
+                f(mid)
+            } else {
+                f(mid - half * x) + f(mid + half * x)
+            };
+            total += w * half * pair;
+        }
+    }
+    total
 }
 
 impl DurationDistribution for LogDuration {
@@ -248,12 +382,13 @@ impl DurationDistribution for LogDuration {
         (self.mu.exp().round() as usize).max(1)
     }
 
-    /// `ln N(log d | mu, var)` for `1 <= d <= dmax` (eq. 2, conventions section 2).
+    /// `N(log d | mu, var)` normalised over `1 <= d <= dmax`, in log (eq.
+    /// 2, conventions section 2).
     fn log_weight(&self, d: usize) -> f64 {
         if d == 0 || d > self.dmax {
             f64::NEG_INFINITY
         } else {
-            self.log_density_at(d as f64)
+            self.log_weight_at_ln((d as f64).ln())
         }
     }
 
@@ -267,7 +402,7 @@ impl DurationDistribution for LogDuration {
     /// As [`Self::fill_log_weights`], from duration `first + 1`.
     #[inline]
     fn fill_log_weights_from(&self, first: usize, out: &mut [f64]) {
-        let weight = |ln_d: f64| self.log_density_at_ln(ln_d);
+        let weight = |ln_d: f64| self.log_weight_at_ln(ln_d);
         let table = ln_table().get(first + 1..).unwrap_or(&[]);
         let (head, tail) = out.split_at_mut(out.len().min(table.len()));
         for (o, &l) in head.iter_mut().zip(table) {
@@ -299,7 +434,7 @@ impl DurationDistribution for LogDuration {
         let ln = |d: usize| table.get(d).copied().unwrap_or_else(|| (d as f64).ln());
         [0, 1, 2, 3]
             .map(|k| mode.saturating_add(k).saturating_sub(1).clamp(1, upto))
-            .map(|d| self.log_density_at_ln(ln(d)))
+            .map(|d| self.log_weight_at_ln(ln(d)))
             .into_iter()
             .fold(f64::NEG_INFINITY, f64::max)
     }
@@ -333,9 +468,78 @@ mod tests {
         let d = LogDuration::new(2.0, 0.1).unwrap();
         assert_eq!(d.log_weight(0), f64::NEG_INFINITY);
         assert_eq!(d.log_weight(d.dmax() + 1), f64::NEG_INFINITY);
-        let expected =
-            -0.5 * (2.0 * std::f64::consts::PI * 0.1f64).ln() - (5f64.ln() - 2.0).powi(2) / 0.2;
+        // exp(2 + 2 sqrt(0.1)) = 13.93: the weights of 1..=13, normalised.
+        assert_eq!(d.dmax(), 13);
+        let density = |k: f64| (-(k.ln() - 2.0).powi(2) / 0.2).exp();
+        let total: f64 = (1..=13).map(|k| density(f64::from(k))).sum();
+        let expected = (density(5.0) / total).ln();
         assert!((d.log_weight(5) - expected).abs() < 1e-13);
+    }
+
+    /// `sum_{d=1..dmax} exp(log_weight(d))` by plain summation.
+    fn total_weight(d: &LogDuration) -> f64 {
+        (1..=d.dmax()).map(|k| d.log_weight(k).exp()).sum()
+    }
+
+    #[test]
+    fn a_var_under_which_every_weight_underflows_is_refused() {
+        // ln 10 - 2.3 = 0.0026: its square over 5e-324 overflows.
+        let err = LogDuration::new(2.3, 5e-324).unwrap_err();
+        assert!(err.to_string().contains("underflows"), "{err}");
+        // At a whole duration the largest exponent is 0: one weight of 1.
+        let exact = LogDuration::new(10f64.ln(), 5e-324).unwrap();
+        assert!((exact.log_weight(10).exp() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn weights_sum_to_one_at_the_extremes() {
+        // One step; a tiny variance; a long, wide state; mu below 0.
+        for (mu, var) in [
+            (-5.0, 0.01),
+            (2.3, 1e-6),
+            (9.0, 1.5),
+            (-0.4, 2.0),
+            (0.7, 1e-4),
+        ] {
+            let d = LogDuration::new(mu, var).unwrap();
+            assert!((total_weight(&d) - 1.0).abs() < 1e-12, "mu {mu} var {var}");
+        }
+    }
+
+    #[test]
+    fn log_moments_are_those_of_the_weights() {
+        // Whole durations are spread evenly in d, not in ln d: in ln d the
+        // weights are N(ln d | mu, var) e^{ln d}, a Gaussian of mean mu +
+        // var, here truncated 1.9 sd above it (by about sd phi(1.9) / Phi(1.9)).
+        let wide = LogDuration::new(6.0, 0.01).unwrap();
+        let (m, v) = wide.log_moments().unwrap();
+        assert!((m - (6.01 - 0.1 * 0.0678)).abs() < 5e-4, "{m}");
+        assert!(v < 0.01 && v > 0.0085, "{v}");
+        // One step: ln 1 = 0, no spread.
+        assert_eq!(
+            LogDuration::new(-5.0, 0.01).unwrap().log_moments(),
+            Some((0.0, 0.0))
+        );
+        assert_eq!(LogDuration::new(40.0, 1.0).unwrap().log_moments(), None);
+    }
+
+    #[test]
+    fn the_integral_tail_is_the_sum() {
+        // The same normalisers with the direct sum cut short at 2^10
+        // terms (the rest integrated) and summed in full.
+        for (mu, var) in [(8.0, 0.3), (9.5, 0.02), (7.0, 2.0), (3.0, 4.0)] {
+            let d = LogDuration::new(mu, var).unwrap();
+            let full = log_normaliser(mu, var, d.dmax_exact(), f64::INFINITY);
+            let cut = log_normaliser(mu, var, d.dmax_exact(), 1024.0);
+            assert!(
+                (full - cut).abs() < 1e-9 * full.abs().max(1.0),
+                "mu {mu} var {var}: {full} vs {cut}"
+            );
+        }
+        // Far beyond any table a filter builds: finite, and above the
+        // largest term.
+        let huge = LogDuration::new(60.0, 1.0).unwrap();
+        assert!(huge.log_norm().is_finite() && huge.log_norm() < 0.0);
     }
 
     #[test]
@@ -397,6 +601,13 @@ mod tests {
             }
             let scan = (1..=upto).map(|k| d.log_weight(k)).fold(f64::NEG_INFINITY, f64::max);
             prop_assert_eq!(d.max_log_weight(upto).to_bits(), scan.to_bits());
+        }
+
+        /// Conventions section 2: every state's weights sum to one.
+        #[test]
+        fn weights_sum_to_one(mu in -3.0f64..7.0, var in 1e-5f64..2.0) {
+            let d = LogDuration::new(mu, var).unwrap();
+            prop_assert!((total_weight(&d) - 1.0).abs() < 1e-12, "{}", total_weight(&d));
         }
 
         #[test]

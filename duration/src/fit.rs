@@ -1,6 +1,6 @@
 //! Estimating a state's duration model from its visits (Rozo et al. 2016,
 //! section 4): the visits of the Viterbi segmentation, each as
-//! `[u averaged over the visit, ln(visit length)]`.
+//! `[u at the visit's last step, ln(visit length)]`.
 use crate::geometric::Geometric;
 use crate::{DurationError, DurationKind, DurationModel, GmmDuration, LearnedRange, Lognormal};
 use gauss::{EmOptions, Gaussian, Gmm};
@@ -19,7 +19,7 @@ pub struct DurationFitOptions {
 /// A duration model that can be estimated from the visits of its state.
 pub trait FitDuration: DurationModel + Sized {
     /// The model of one state from its visits, each `input_dim` input values
-    /// (averaged over the visit) then `ln(visit length)`.
+    /// (at the visit's last step) then `ln(visit length)`.
     ///
     /// # Errors
     /// Too few visits for the model, or a degenerate fit.

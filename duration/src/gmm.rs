@@ -72,7 +72,7 @@ impl GmmDuration {
     }
 
     /// Fits the joint GMM by EM to samples `[u..., log d]` (conventions section 8:
-    /// one per visit of the state, `u` averaged over the visit).
+    /// one per visit of the state, `u` at the visit's last step).
     ///
     /// # Errors
     /// [`DurationError::TooFewSamples`] (fewer samples than components);

@@ -11,7 +11,7 @@ use crate::DurationError;
 pub const RANGE_MARGIN: f64 = 0.5;
 
 /// Per state, the least and greatest `log d` and input values of the
-/// training visits (each visit: its input averaged over the visit, then
+/// training visits (each visit: its input at the visit's last step, then
 /// `ln` of its length).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LearnedRange {

@@ -5,6 +5,7 @@
 //!
 //! The duration weights are those of the forward variable (eq. 2-3, the conventions
 //! sections 2-3): `N(ln d | mu_hat_i, var_hat_i)` for `1 <= d <= dmax_i`,
+//! normalised to sum to one over those `d`,
 //! conditioned on the input of the step where the segment ends; so learning
 //! and the forward filter are one model. Cost O(T · K · dmax) time, O(T · K)
 //! memory.
@@ -70,7 +71,7 @@ pub struct SegmentData<'a> {
 }
 
 /// A conditioned duration with its constants hoisted out of the loops over
-/// d: `ln N(ln d | mu, var) = log_norm + c (ln d - mu)^2`, `c = -1/(2 var)`.
+/// d: its log-weight `log_norm + c (ln d - mu)^2`, `c = -1/(2 var)`.
 #[derive(Debug, Clone, Copy)]
 struct Weight {
     mu: f64,
@@ -84,7 +85,7 @@ impl Weight {
         Weight {
             mu: dist.mu(),
             c: -0.5 / dist.var(),
-            log_norm: -0.5 * (gauss::gaussian::LN_2PI + dist.var().ln()),
+            log_norm: dist.log_norm(),
             dmax: dist.dmax(),
         }
     }

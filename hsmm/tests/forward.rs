@@ -295,8 +295,12 @@ fn long_run_stays_normalised() {
         let s: f64 = row.iter().sum();
         assert!(row.iter().all(|x| x.is_finite()) && (s - 1.0).abs() < 1e-12);
     }
-    // Still informative after all those steps: not a uniform smear.
-    assert!(h.row(199_999).iter().cloned().fold(0.0, f64::max) > 0.4);
+    // alpha_{t,i} is the probability that a visit of i ends at t; in a
+    // cycle whose weights each sum to one, every state ends once a lap, so
+    // after many laps (the phase spread out) h is uniform.
+    for &x in h.row(199_999) {
+        assert!((x - 1.0 / 3.0).abs() < 1e-3, "{:?}", h.row(199_999));
+    }
 }
 
 /// Observations far from every state drive the running sums far from 0
