@@ -4,21 +4,23 @@
 //!
 //! M-step: each emission from the state posteriors `P(s_t = i | zeta)`;
 //! each duration from the segment posteriors `P(i occupies [t-d+1, t] |
-//! zeta)`: lognormal by the weighted moments of `ln d`, GMM-conditioned by
-//! weighted EM over `[u averaged over the segment, ln d]`; prior and
-//! transitions from the expected first states and segment-to-segment
-//! transitions (a zero stays zero, a state never left stays final).
+//! zeta)`, under the weights of conventions section 2 (normalised over
+//! `1..=dmax`): lognormal by the maximum of its expected log-weight
+//! ([`lognormal_step`]), GMM-conditioned by weighted EM over `[u at the
+//! segment's last step, ln d]` (the input the forward variable conditions
+//! that segment's duration on); prior and transitions from the expected
+//! first states and segment-to-segment transitions (a zero stays zero, a
+//! state never left stays final).
 //!
 //! The objective is the penalised log-likelihood the M-step maximises:
 //! `sum_n ln P(zeta^n) - 1/2 sum_i tr(Psi Sigma_i^-1) - 1/2 sum_i
 //! tr(Psi^D_i Sigma^D_i^-1)` (the MAP priors of the regularisers, as in
-//! `gauss::Gmm::fit`). It never decreases: each iteration first tries the
-//! plain weighted fits; where those would lower it (a duration's dmax
-//! shrinking below durations that still carry posterior weight; the GMM
-//! step maximising the joint density of `[u, ln d]`, not the conditional
-//! one the model uses), it takes the exact M-step instead (lognormal
-//! durations keep their dmax, GMM durations stay), which cannot. Should
-//! round-off make even that one fall, the run ends there
+//! `gauss::Gmm::fit`). It never decreases: the emission, prior, transition
+//! and lognormal steps each raise their part of the expected complete-data
+//! objective or keep it; the GMM step maximises the joint density of `[u,
+//! ln d]`, not the conditional one the model uses, so where an iteration
+//! with it would lower the objective the GMM durations stay as they are
+//! instead. Should round-off make even that one fall, the run ends there
 //! ([`EmReport::stopped_on_decrease`]).
 use crate::learn::threads::map_items;
 use crate::segment::{forward_backward_segments, viterbi, SegmentData, SegmentModel};
@@ -54,8 +56,8 @@ pub struct EmSettings {
     pub duration_psi: Vec<DMatrix<f64>>,
     /// Least variance of `ln d` (conditional, for a GMM component).
     pub duration_var_floor: f64,
-    /// Largest variance of `ln d` (conditional, for a GMM component); the
-    /// floor wins where it is larger.
+    /// Largest variance of `ln d` (conditional, for a GMM component;
+    /// `f64::INFINITY`: none); the floor wins where it is larger.
     pub duration_var_max: f64,
     /// Every sequence ends in the last state (left-right: a demonstration is
     /// a complete execution of the task); otherwise in any state.
@@ -80,9 +82,6 @@ pub struct EmReport {
     /// M-step: never decreasing (beyond round-off, 1e-9 relative); the last
     /// one is the returned model's.
     pub history: Vec<f64>,
-    /// The cap on the variance of `ln d` was lifted (only its floor kept)
-    /// because with it some demonstration had no feasible segmentation.
-    pub variance_cap_lifted: bool,
 }
 
 impl EmReport {
@@ -102,6 +101,8 @@ struct Expectation {
     transitions: Vec<Vec<f64>>,
     /// Per state: total weight, weighted sum and sum of squares of `ln d`.
     moments: Vec<[f64; 3]>,
+    /// Per state: the longest segment heavier than [`SAMPLE_WEIGHT_FLOOR`].
+    longest: Vec<usize>,
     /// Per state reading an input: weighted samples `[u.., ln d]`.
     samples: Vec<Samples>,
     /// Per sequence, its [`terms`] under the model of this E-step.
@@ -253,6 +254,8 @@ struct SequenceExpectation {
     /// Per state, `[w, w ln d, w ln d ln d]` of each segment in the order
     /// the recursion gives them (summed in that order, demo after demo).
     moments: Vec<Vec<[f64; 3]>>,
+    /// Per state, the longest of those heavier than [`SAMPLE_WEIGHT_FLOOR`].
+    longest: Vec<usize>,
     /// Per state reading an input: weighted samples `[u.., ln d]`.
     samples: Vec<Samples>,
     terms: Terms,
@@ -278,23 +281,23 @@ fn sequence_expectation(
         log_emission: &log_emission,
         durations: &durations,
     };
-    // Prefix sums of the inputs, for u averaged over a segment.
-    let mut cum = vec![vec![0.0; m]; seq.obs.len() + 1];
-    for t in 0..seq.obs.len() {
-        for j in 0..m {
-            cum[t + 1][j] = cum[t][j] + seq.inputs.get(t).map_or(0.0, |u| u[j]);
-        }
-    }
     let ln_d: Vec<f64> = (0..=seq.obs.len()).map(|d| (d as f64).ln()).collect();
     let mut moments = vec![Vec::new(); k];
+    let mut longest = vec![0; k];
     let mut samples = vec![Samples::default(); k];
     let post = forward_backward_segments(parts, &data, SEGMENT_WEIGHT_FLOOR, |i, s, d, w| {
         let l = ln_d[d];
         moments[i].push([w, w * l, w * l * l]);
+        if w > SAMPLE_WEIGHT_FLOOR {
+            longest[i] = longest[i].max(d);
+        }
         if reads_input[i] && w > SAMPLE_WEIGHT_FLOOR {
+            // The input of a visit: at its last step, where the forward
+            // variable conditions its duration (conventions section 3).
             let to = &mut samples[i];
+            let u = seq.inputs.get(s + d - 1).map_or(&[][..], Vec::as_slice);
             to.points
-                .extend((0..m).map(|j| (cum[s + d][j] - cum[s][j]) / d as f64));
+                .extend((0..m).map(|j| u.get(j).copied().unwrap_or(0.0)));
             to.points.push(l);
             to.weights.push(w);
         }
@@ -309,6 +312,7 @@ fn sequence_expectation(
         first: post.first_state(),
         transitions: post.transition_counts(parts.log_transition),
         moments,
+        longest,
         samples,
         terms: (log_emission, durations),
     })
@@ -344,6 +348,7 @@ fn expectation(
         first: vec![0.0; k],
         transitions: vec![vec![0.0; k]; k],
         moments: vec![[0.0; 3]; k],
+        longest: vec![0; k],
         samples: vec![Samples::default(); k],
         terms: Vec::with_capacity(seqs.len()),
     };
@@ -356,6 +361,9 @@ fn expectation(
                 mo[1] += add[1];
                 mo[2] += add[2];
             }
+        }
+        for (l, add) in out.longest.iter_mut().zip(&e.longest) {
+            *l = (*l).max(*add);
         }
         for (i, g) in out.gamma.iter_mut().enumerate() {
             g.extend(e.gamma.iter().skip(i).step_by(k));
@@ -380,44 +388,79 @@ fn expectation(
 const SEGMENT_WEIGHT_FLOOR: f64 = 1e-20;
 
 /// Segments lighter than this do not enter the GMM duration step (their
-/// total weight is negligible; they would only cost memory).
+/// total weight is negligible; they would only cost memory), nor bind a
+/// lognormal duration's dmax ([`lognormal_objective`]): a path of
+/// posterior weight 1e-20 must not hold a state's median up. The M-step
+/// that cuts such a segment may lose as much from the likelihood; the
+/// EM's check on the objective catches it.
 const SAMPLE_WEIGHT_FLOOR: f64 = 1e-6;
 
 /// Weighted EM iterations of a duration GMM per M-step.
 const GMM_STEPS: usize = 5;
 
-/// A lognormal from weighted moments of `ln d`: the MAP estimate under
-/// `exp(-psi / (2 var))` with `floor <= var <= cap`; with `keep_dmax = Some(L)`,
-/// also `mu + 2 sqrt(var) >= L`, so that dmax does not fall below `exp(L)`.
-///
-/// Without that constraint the step can drop durations that still carry
-/// posterior weight out of the support (weight 0 beyond dmax, conventions section
-/// 2) and lower the likelihood; with it, it is the exact M-step. On the
-/// boundary `mu = L - 2 s` the objective `-W ln s - (A + W (m - mu)^2) /
-/// (2 s^2)` (`A` the scatter plus `psi`, `m` the weighted mean) is largest
-/// at `s = sqrt(2 c^2 + A / W) - c`, `c = L - m`.
+/// Fixed-point iterations of [`lognormal_step`] at most.
+const LOGNORMAL_REFINEMENTS: usize = 12;
+
+/// The part of the objective a lognormal duration's M-step maximises: the
+/// expected log-weight of its segments plus its prior,
+/// `Q(mu, var) = W ln Z^-1 - (S2 - 2 mu S1 + mu^2 W + psi) / (2 var)`
+/// (`mo = [W, S1, S2]` the weighted moments of `ln d`, `Z` the normaliser
+/// of conventions section 2); `-inf` when a segment of weight above
+/// [`SAMPLE_WEIGHT_FLOOR`] is longer than the duration's dmax.
+fn lognormal_objective(l: &LogDuration, [w, s, ss]: [f64; 3], longest: usize, psi: f64) -> f64 {
+    if l.dmax() < longest {
+        return f64::NEG_INFINITY;
+    }
+    let mu = l.mu();
+    w * l.log_norm() - (ss - 2.0 * mu * s + mu * mu * w + psi) / (2.0 * l.var())
+}
+
+/// The M-step of a lognormal duration: the maximum of
+/// [`lognormal_objective`] (with `var` within `[floor, cap]`) as far as
+/// the iterations reach it, and never below the current model's (a
+/// generalised EM step). Its stationary point is where the weights' mean
+/// and variance of `ln d` ([`LogDuration::log_moments`]) are the
+/// segments' (the variance with `psi / W` added): from the segments'
+/// moments, the mean is moved by the difference and the variance scaled
+/// by the ratio until they agree. Of the current model, the moments and
+/// those iterates, the best objective is kept (the current model on ties).
 fn lognormal_step(
+    current: &Lognormal,
     mo: [f64; 3],
+    longest: usize,
     psi: f64,
     (floor, cap): (f64, f64),
-    keep_dmax: Option<f64>,
 ) -> Result<Lognormal, HsmmError> {
     let cap = cap.max(floor);
     let [w, s, ss] = mo;
     if w <= 0.0 {
         return Err(HsmmError::Data("no segment has a positive weight".into()));
     }
-    let mean = s / w;
-    let a = (ss - s * mean).max(0.0) + psi;
-    let var = (a / w).clamp(floor, cap);
-    match keep_dmax {
-        Some(l) if mean + 2.0 * var.sqrt() < l => {
-            let c = l - mean;
-            let sd = ((2.0 * c * c + a / w).sqrt() - c).clamp(floor.sqrt(), cap.sqrt());
-            Ok(Lognormal::new(l - 2.0 * sd, sd * sd)?)
+    let target_mean = s / w;
+    let target_var = ((ss - s * target_mean).max(0.0) + psi) / w;
+    let score = |l: &LogDuration| lognormal_objective(l, mo, longest, psi);
+    let mut best = current.condition(&[])?;
+    let mut best_score = score(&best);
+    let (mut mu, mut var) = (target_mean, target_var.clamp(floor, cap));
+    for _ in 0..=LOGNORMAL_REFINEMENTS {
+        let l = LogDuration::new(mu, var)?;
+        let q = score(&l);
+        if q > best_score {
+            (best, best_score) = (l, q);
         }
-        _ => Ok(Lognormal::new(mean, var)?),
+        let Some((m, v)) = l.log_moments() else { break };
+        let next_var = if v > 0.0 {
+            (var * target_var / v).clamp(floor, cap)
+        } else {
+            var
+        };
+        let next_mu = mu + (target_mean - m);
+        if (next_mu - mu).abs() < 1e-12 && (next_var - var).abs() < 1e-12 * var {
+            break;
+        }
+        (mu, var) = (next_mu, next_var);
     }
+    Ok(Lognormal::new(best.mu(), best.var())?)
 }
 
 /// Weighted EM on `[u, ln d]` from `gmm`, each component's conditional
@@ -504,20 +547,16 @@ fn duration_step(
     ex: &Expectation,
     settings: &EmSettings,
     bounds: (f64, f64),
-    exact: bool,
+    keep_gmm: bool,
 ) -> Result<DurationKind, HsmmError> {
     let psi = &settings.duration_psi[i];
     let n = psi.nrows();
     let fitted: Result<DurationKind, HsmmError> = match d {
         DurationKind::Lognormal(l) => {
-            // A hair above ln(dmax), so that floor(exp(.)) is dmax again.
-            let keep = exact.then(|| {
-                let dmax = l.condition(&[]).map_or(1, |c| c.dmax()) as f64;
-                dmax.ln() + 1e-12
-            });
-            lognormal_step(ex.moments[i], psi[(n - 1, n - 1)], bounds, keep).map(DurationKind::from)
+            lognormal_step(l, ex.moments[i], ex.longest[i], psi[(n - 1, n - 1)], bounds)
+                .map(DurationKind::from)
         }
-        DurationKind::Gmm(_) if exact => Ok(d.clone()),
+        DurationKind::Gmm(_) if keep_gmm => Ok(d.clone()),
         DurationKind::Gmm(g) => {
             gmm_step(g.gmm(), &ex.samples[i], psi, bounds).map(DurationKind::from)
         }
@@ -528,16 +567,15 @@ fn duration_step(
     })
 }
 
-/// The M-step (see the module doc). `exact`: the lognormal durations keep
-/// their dmax ([`lognormal_step`]) and the GMM ones are kept as they are,
-/// a step that cannot lower the objective; otherwise the plain weighted
-/// fits, which usually climb further.
+/// The M-step (see the module doc). `keep_gmm`: the GMM durations stay as
+/// they are, a step that cannot lower the objective; otherwise they take
+/// their weighted EM step, which usually climbs further.
 fn maximisation(
     model: &Adhsmm,
     ex: &Expectation,
     seqs: &[Sequence],
     settings: &EmSettings,
-    exact: bool,
+    keep_gmm: bool,
 ) -> Result<Adhsmm, HsmmError> {
     let all: Vec<&[f64]> = seqs
         .iter()
@@ -553,7 +591,10 @@ fn maximisation(
                     state: i,
                     source: Box::new(source),
                 });
-        (emission, duration_step(i, d, ex, settings, bounds, exact))
+        (
+            emission,
+            duration_step(i, d, ex, settings, bounds, keep_gmm),
+        )
     });
     let (emissions, durations): (Vec<_>, Vec<_>) = fits.into_iter().unzip();
     let emissions = emissions.into_iter().collect::<Result<Vec<_>, _>>()?;
@@ -606,7 +647,6 @@ fn semi_markov_em_while(
         stopped_on_decrease: false,
         log_likelihood: ex.log_likelihood,
         history: vec![objective],
-        variance_cap_lifted: false,
     };
     while report.iterations < settings.max_iterations {
         // Round-off of the sums over T x K x dmax terms is not a decrease.
@@ -617,13 +657,13 @@ fn semi_markov_em_while(
             e.log_likelihood + log_prior(&next, settings)
         });
         if next_objective.is_nan() || next_objective < objective - slack {
-            let exact = maximisation(&model, &ex, seqs, settings, true)?;
+            let kept = maximisation(&model, &ex, seqs, settings, true)?;
             let mut known = vec![(&model, &ex)];
             if let Ok(tried) = &next_ex {
                 known.push((&next, tried));
             }
-            let exact_ex = expectation(&exact, seqs, settings, &known);
-            (next, next_ex) = (exact, exact_ex);
+            let kept_ex = expectation(&kept, seqs, settings, &known);
+            (next, next_ex) = (kept, kept_ex);
             next_objective = next_ex.as_ref().map_or(f64::NEG_INFINITY, |e| {
                 e.log_likelihood + log_prior(&next, settings)
             });
@@ -698,64 +738,28 @@ pub(crate) fn best_of_starts(
     settings: &EmSettings,
     max_iterations: usize,
 ) -> Result<(Adhsmm, EmReport, usize), HsmmError> {
-    // Without the cap on the variance of ln d (only its floor): for a start
-    // whose capped durations leave some demonstration without a feasible
-    // segmentation (a demonstration much slower than the others).
-    let mut uncapped = settings.clone();
-    uncapped.duration_var_max = f64::INFINITY;
-    // A start that kept the cap beats any that lifted it (the lifted one
-    // climbs a less constrained objective); then the objective.
-    let rank = |e: &EmReport| (!e.variance_cap_lifted, OrdF64(e.objective()));
-    let mut best: Option<(Adhsmm, EmReport, usize, &EmSettings)> = None;
+    let mut best: Option<(Adhsmm, EmReport, usize)> = None;
     let mut first_error = None;
+    let first = short(settings, max_iterations);
     for (r, start) in starts.enumerate() {
         // A start is given up once it cannot reach the best objective so
         // far even if every remaining iteration gained as much as its last
         // (EM's gains shrink): it would not be kept anyway.
         let to_beat = best.as_ref().map_or(f64::NEG_INFINITY, |b| b.1.objective());
-        let runs = START_ITERATIONS.min(max_iterations);
+        let runs = first.max_iterations;
         let go_on = |objective: f64, gain: f64, done: usize| {
             objective + gain * runs.saturating_sub(done) as f64 >= to_beat
         };
-        let capped = short(settings, max_iterations);
-        let run = start.and_then(|m| {
-            let first = bounded(m.clone(), settings)
-                .and_then(|b| semi_markov_em_while(b, seqs, &capped, go_on));
-            let Err(HsmmError::Infeasible(_)) = first else {
-                return first.map(|(model, em)| (model, em, settings));
-            };
-            // Some demonstration has no segmentation under the capped
-            // start: (a) its durations stretched; (b) trained without the
-            // cap, then capped again (kept uncapped, flagged, only if that
-            // is infeasible too); the better objective.
-            let stretched = bounded(m.clone(), settings)
-                .and_then(|b| stretched(&b, seqs, &capped, go_on))
-                .map(|(model, em)| (model, em, settings));
-            let recapped = bounded(m, &uncapped)
-                .and_then(|b| {
-                    semi_markov_em_while(b, seqs, &short(&uncapped, max_iterations), go_on)
-                })
-                .and_then(|(model, mut em)| {
-                    match bounded(model.clone(), settings)
-                        .and_then(|b| semi_markov_em_while(b, seqs, &capped, go_on))
-                    {
-                        Err(HsmmError::Infeasible(_)) => {
-                            em.variance_cap_lifted = true;
-                            Ok((model, em, &uncapped))
-                        }
-                        other => other.map(|(model, em)| (model, em, settings)),
-                    }
-                });
-            match (stretched, recapped) {
-                (Ok(a), Ok(b)) => Ok(if rank(&b.1) > rank(&a.1) { b } else { a }),
-                (Ok(a), Err(_)) => Ok(a),
-                (Err(_), b) => b,
-            }
-        });
+        let run = start
+            .and_then(|m| bounded(m, settings))
+            .and_then(|b| semi_markov_em_while(b, seqs, &first, go_on));
         match run {
-            Ok((model, em, used)) => {
-                if best.as_ref().is_none_or(|b| rank(&em) > rank(&b.1)) {
-                    best = Some((model, em, r, used));
+            Ok((model, em)) => {
+                if best
+                    .as_ref()
+                    .is_none_or(|b| em.objective() > b.1.objective())
+                {
+                    best = Some((model, em, r));
                 }
             }
             Err(e) => {
@@ -763,13 +767,13 @@ pub(crate) fn best_of_starts(
             }
         }
     }
-    let Some((model, mut em, r, used)) = best else {
+    let Some((model, mut em, r)) = best else {
         return Err(first_error.unwrap_or_else(|| HsmmError::Data("no start".into())));
     };
     if em.converged || em.stopped_on_decrease || em.iterations >= max_iterations {
         return Ok((model, em, r));
     }
-    let mut rest = used.clone();
+    let mut rest = settings.clone();
     rest.max_iterations = max_iterations - em.iterations;
     let (model, more) = semi_markov_em(model, seqs, &rest)?;
     em.iterations += more.iterations;
@@ -778,62 +782,6 @@ pub(crate) fn best_of_starts(
     em.log_likelihood = more.log_likelihood;
     em.history.extend_from_slice(&more.history[1..]);
     Ok((model, em, r))
-}
-
-/// Longest stretch of a start's durations tried before the cap on their
-/// variance is lifted: `STRETCH^STRETCHES` ~ 3.8 times.
-const STRETCHES: i32 = 6;
-/// Factor of each stretch.
-const STRETCH: f64 = 1.25;
-
-/// [`semi_markov_em_while`] from `start` with every duration stretched by
-/// `STRETCH^n` (the mean of `ln d` raised by `n ln STRETCH`, [`shifted`]),
-/// the least `n <= STRETCHES` that gives every sequence a feasible
-/// segmentation.
-///
-/// # Errors
-/// Those of [`semi_markov_em_while`]; [`HsmmError::Infeasible`] when no
-/// stretch helps.
-fn stretched(
-    start: &Adhsmm,
-    seqs: &[Sequence],
-    settings: &EmSettings,
-    go_on: impl Fn(f64, f64, usize) -> bool,
-) -> Result<(Adhsmm, EmReport), HsmmError> {
-    let mut out = Err(HsmmError::Infeasible("no stretch tried".into()));
-    for n in 1..=STRETCHES {
-        out = shifted(start, f64::from(n) * STRETCH.ln())
-            .and_then(|s| semi_markov_em_while(s, seqs, settings, &go_on));
-        if !matches!(out, Err(HsmmError::Infeasible(_))) {
-            break;
-        }
-    }
-    out
-}
-
-/// An `f64` ordered by `total_cmp` (objectives are finite).
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct OrdF64(f64);
-
-impl PartialOrd for OrdF64 {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.0.total_cmp(&other.0))
-    }
-}
-
-/// `model` with the mean of every duration's `ln d` raised by `delta`
-/// (lognormal: `mu`; GMM: each component's mean of `ln d`, so that every
-/// conditional mean moves by `delta` and the variances stay).
-fn shifted(model: &Adhsmm, delta: f64) -> Result<Adhsmm, HsmmError> {
-    map_durations(
-        model.clone(),
-        |l| Lognormal::new(l.mu() + delta, l.var()),
-        |c, m| {
-            let mut mean = c.mean().clone();
-            mean[m] += delta;
-            Gaussian::new(mean, c.cov().clone())
-        },
-    )
 }
 
 /// `model` with each lognormal duration replaced by `lognormal(it)` and

@@ -5,7 +5,7 @@ use crate::{visits, Emission, Fitted, Hsmm, HsmmError, Model, Recording};
 use duration::{DurationKind, LearnedRange};
 
 /// `fitted` with each duration's [`LearnedRange`]: per state, the range of
-/// `[u averaged over the visit, ln(visit length)]` over the visits of
+/// `[u at the visit's last step, ln(visit length)]` over the visits of
 /// `fitted.segmentations` of `recordings` (the recordings `fitted` was
 /// trained on). Nothing else changes.
 ///

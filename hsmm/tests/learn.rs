@@ -243,7 +243,7 @@ fn the_geometric_hmm_is_fitted_and_reproduced_like_the_others() {
     assert_eq!(held, median);
     // The same HMM initialisation as the lognormal fit: Baum-Welch does not
     // depend on D (the lognormal fit then goes on with the semi-Markov EM,
-    // which learns emissions and durations jointly, issue 9).
+    // which learns emissions and durations jointly).
     let ln = fit::<Gaussian, DurationKind>(&demos, &opts).unwrap();
     assert_eq!(ln.report.hmm_iterations, fitted.report.iterations);
     assert_eq!(ln.report.hmm_log_likelihood, fitted.report.log_likelihood);

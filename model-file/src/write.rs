@@ -175,12 +175,6 @@ pub(crate) fn training(report: &TrainingReport) -> Value {
             ("duration_var_max", json!(report.duration_var_max)),
             ("parameters", json!(report.parameters)),
         ]);
-        if report.duration_var_max_lifted {
-            entries.push(("duration_var_max_lifted", json!(true)));
-        }
-        if !report.repaired.is_empty() {
-            entries.push(("repaired_states", json!(report.repaired)));
-        }
     }
     if let Some(sel) = &report.states_selection {
         let candidates: Vec<Value> = sel

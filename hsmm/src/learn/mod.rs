@@ -5,7 +5,7 @@
 //! emissions are initialised like PbD practice (left-right: K equal time
 //! segments per recording; full: k-means) and trained by HMM Baum-Welch with the
 //! topology fixed; every recording is segmented by its Viterbi path; each visit of
-//! state i gives `[u averaged over the visit, log(visit length)]`, to which
+//! state i gives `[u at the visit's last step, log(visit length)]`, to which
 //! the state's duration model is fitted ([`FitDuration`]: lognormal without
 //! input, a GMM with `K^D` components over `[u, log d]` with one, or
 //! geometric for an HMM); priors and transitions of the HSMM are counted
@@ -17,10 +17,7 @@
 //! forward-backward, emissions and durations learnt under the HSMM itself);
 //! the others start from a binary segmentation of each recording into K
 //! segments by its changes, then random splits (left-right), or from k-means
-//! with other seeds (full); the best objective is kept. A left-right model
-//! whose reproduction skips a state is repaired (that state merged into a
-//! neighbour, the longest split, EM again; kept if every state is then
-//! decoded). The recordings are segmented by the explicit-duration Viterbi
+//! with other seeds (full); the best objective is kept. The recordings are segmented by the explicit-duration Viterbi
 //! path.
 //!
 //! Modules: [`options`] (what to fit), [`recording`] (the training data),
@@ -30,13 +27,13 @@ pub mod recording;
 pub mod segment;
 pub(crate) mod threads;
 
-pub use options::{FitOptions, Topology};
+pub use options::{FitOptions, Topology, DURATION_VAR_MAX, VAR_PER_STATE};
 pub use recording::Recording;
 pub use segment::{visits, Visit};
 
-use crate::em::{best_of_starts, segmentations as segment_paths, EmReport, EmSettings, Sequence};
+use crate::em::{best_of_starts, segmentations as segment_paths, EmSettings, Sequence};
 use crate::hmm::{BaumWelchOptions, Hmm};
-use crate::{reproduction_states_within, Adhsmm, FitEmission, Hsmm, HsmmError, Model};
+use crate::{Adhsmm, FitEmission, Hsmm, HsmmError, Model};
 use duration::{DurationFitOptions, DurationKind, FitDuration};
 use gauss::{kmeans, EmOptions, Gaussian};
 use nalgebra::{DMatrix, DVector};
@@ -45,7 +42,6 @@ use std::any::{Any, TypeId};
 use std::fmt;
 
 pub use crate::em::START_ITERATIONS;
-pub use options::{DURATION_VAR_MAX, VAR_PER_STATE};
 
 /// How [`fit`] trained a model: the `training` object of the model file.
 #[derive(Debug, Clone, PartialEq)]
@@ -99,19 +95,10 @@ pub struct TrainingReport {
     /// Largest conditional variance of `log d` in the semi-Markov EM (the
     /// option's, or the default from the data).
     pub duration_var_max: f64,
-    /// That cap was lifted (only the floor kept) because with it some
-    /// demonstration had no feasible segmentation.
-    pub duration_var_max_lifted: bool,
     /// Visits per state.
     pub visits: Vec<usize>,
     /// How K was chosen, when it was (`fit --states auto`).
     pub states_selection: Option<StatesSelection>,
-    /// The states that the reproduction of the best start skipped (never
-    /// the most likely state), in the order [`fit`] repaired them: each
-    /// merged into its shorter neighbour while the longest state was split,
-    /// and EM run again (empty: none skipped, or no repair decoded every
-    /// state and the best start was kept).
-    pub repaired: Vec<usize>,
 }
 
 /// How `fit --states auto` chose K: the criterion, every candidate tried
@@ -184,29 +171,16 @@ impl<E, D> fmt::Display for Fitted<E, D> {
         match r.objective {
             Some(_) => write!(
                 f,
-                "{} states from {} demos: HMM Baum-Welch {} iterations, then semi-Markov EM {} iterations ({state}, best of {} starts: {}{}), objective {:.6} (penalised HSMM log-likelihood), log-likelihood {:.6}, visits per state {:?}{}",
+                "{} states from {} demos: HMM Baum-Welch {} iterations, then semi-Markov EM {} iterations ({state}, best of {} starts: {}), objective {:.6} (penalised HSMM log-likelihood), log-likelihood {:.6}, visits per state {:?}",
                 r.states,
                 self.segmentations.len(),
                 r.hmm_iterations,
                 r.iterations,
                 r.restarts,
                 r.best_start,
-                if r.repaired.is_empty() {
-                    String::new()
-                } else {
-                    format!(
-                        "; its reproduction skipped states, repaired by merging {:?} into a neighbour and splitting the longest",
-                        r.repaired
-                    )
-                },
                 r.objective_value,
                 r.log_likelihood,
                 r.visits,
-                if r.duration_var_max_lifted {
-                    "; the cap on the variance of log d was lifted: with it a demonstration had no feasible segmentation"
-                } else {
-                    ""
-                }
             ),
             None => write!(
                 f,
@@ -336,10 +310,8 @@ where
         duration_regularization: options.duration_regularization,
         duration_var_floor: options.duration_var_floor,
         duration_var_max: var_max,
-        duration_var_max_lifted: false,
         visits: visit_counts,
         states_selection: None,
-        repaired: Vec::new(),
     };
     let mut history = Vec::new();
     let mut stopped_on_decrease = false;
@@ -399,23 +371,14 @@ where
             end_in_last: options.topology == Topology::LeftRight,
             threads: options.threads().get(),
         };
-        let (mut best, mut em, best_start) =
+        let (best, em, best_start) =
             best_of_starts(starts, &seqs, &settings, options.em_iterations)?;
-        if options.topology == Topology::LeftRight {
-            if let Some((model, more, merged)) =
-                repaired(&best, &seqs, &settings, options, &from_labels)?
-            {
-                (best, em) = (model, more);
-                report.repaired = merged;
-            }
-        }
         segmentations = segment_paths(&best, &seqs, settings.end_in_last)?;
         report.method = FIT_METHOD_SEMI_MARKOV;
         report.objective = Some(OBJECTIVE);
         report.objective_value = em.objective();
         report.restarts = options.restarts;
         report.best_start = best_start;
-        report.duration_var_max_lifted = em.variance_cap_lifted;
         report.iterations = em.iterations;
         report.converged = em.converged;
         report.log_likelihood = em.log_likelihood;
@@ -442,135 +405,6 @@ where
     })
 }
 
-/// Duration terms a reproduction that checks for skipped states may sum
-/// (see [`reproduction_states_within`]): a few seconds at the most.
-const CHECK_TERMS: u64 = 1 << 30;
-
-/// The first state that the reproduction of `model` never makes the most
-/// likely one (lognormal durations: the run to the natural end, as `adhsmm
-/// reproduce`; input-conditioned: the run at each recording's inputs), or
-/// `None` if every state is decoded. A reproduction that cannot run (work
-/// budget, vanished forward variable) counts as nothing skipped.
-fn skipped_state(model: &Adhsmm, seqs: &[Sequence]) -> Option<usize> {
-    let k = model.num_states();
-    let runs: Vec<Option<&[Vec<f64>]>> = if model.input_dim() == 0 {
-        vec![None]
-    } else {
-        seqs.iter()
-            .map(|s| Some(&s.inputs[..s.obs.len().min(s.inputs.len())]))
-            .collect()
-    };
-    runs.into_iter().find_map(|inputs| {
-        let rep = reproduction_states_within(model, inputs, None, CHECK_TERMS).ok()?;
-        let mut seen = vec![false; k];
-        for &s in &rep.states {
-            seen[s] = true;
-        }
-        seen.iter().position(|&v| !v)
-    })
-}
-
-/// Builds a start of the semi-Markov EM from per-recording state labels.
-type StartFromLabels<'a> = dyn Fn(&[Vec<usize>]) -> Result<Adhsmm, HsmmError> + 'a;
-
-/// Most repairs [`repaired`] tries (each is a run of EM).
-const MAX_REPAIRS: usize = 4;
-
-/// The best start repaired while its reproduction skips a state (at most
-/// [`MAX_REPAIRS`] times): the recordings' segmentation relabelled by [`merge_and_split`],
-/// a start built from it (`from_labels`), EM run again. The first repaired
-/// model that decodes every state, with its EM report and the states merged
-/// away; `None` when nothing is skipped or no repair decodes every state.
-///
-/// # Errors
-/// Those of the segmentation of `model`; a repair that cannot be built or
-/// trained ends the repairs (`None`) instead.
-fn repaired(
-    model: &Adhsmm,
-    seqs: &[Sequence],
-    settings: &EmSettings,
-    options: &FitOptions,
-    from_labels: &StartFromLabels,
-) -> Result<Option<(Adhsmm, EmReport, Vec<usize>)>, HsmmError> {
-    let k = model.num_states();
-    let Some(mut skipped) = skipped_state(model, seqs) else {
-        return Ok(None);
-    };
-    let mut paths = segment_paths(model, seqs, settings.end_in_last)?;
-    let mut merged = Vec::new();
-    while merged.len() < MAX_REPAIRS.min(k) {
-        merged.push(skipped);
-        let labels = merge_and_split(&paths, skipped, k);
-        let Ok((next, em, _)) = from_labels(&labels).and_then(|start| {
-            best_of_starts(
-                std::iter::once(Ok(start)),
-                seqs,
-                settings,
-                options.em_iterations,
-            )
-        }) else {
-            return Ok(None);
-        };
-        match skipped_state(&next, seqs) {
-            None => return Ok(Some((next, em, merged))),
-            Some(s) => skipped = s,
-        }
-        paths = segment_paths(&next, seqs, settings.end_in_last)?;
-    }
-    Ok(None)
-}
-
-/// Left-right segmentations (`k` states) relabelled so that state
-/// `skipped` is gone and one more state is where the data is longest: its
-/// steps go to its shorter neighbour (mean steps over the recordings), then
-/// the longest state's steps in each recording are split in two halves,
-/// and the states are renumbered in order.
-fn merge_and_split(paths: &[Vec<usize>], skipped: usize, k: usize) -> Vec<Vec<usize>> {
-    let mut steps = vec![0usize; k];
-    for &s in paths.iter().flatten() {
-        steps[s] += 1;
-    }
-    let neighbour = match (
-        skipped.checked_sub(1),
-        (skipped + 1 < k).then_some(skipped + 1),
-    ) {
-        (Some(a), Some(b)) => {
-            if steps[b] < steps[a] {
-                b
-            } else {
-                a
-            }
-        }
-        (Some(a), None) => a,
-        (None, Some(b)) => b,
-        (None, None) => skipped,
-    };
-    steps[neighbour] += steps[skipped];
-    steps[skipped] = 0;
-    let longest = (0..k).rev().max_by_key(|&i| steps[i]).unwrap_or(0);
-    // New index of an old state other than `skipped` (the first half of
-    // `longest`; its second half is one more).
-    let index = |s: usize| s - usize::from(s > skipped) + usize::from(s > longest);
-    paths
-        .iter()
-        .map(|p| {
-            let p: Vec<usize> = p
-                .iter()
-                .map(|&s| if s == skipped { neighbour } else { s })
-                .collect();
-            let first = p.iter().position(|&s| s == longest);
-            let last = p.iter().rposition(|&s| s == longest);
-            let mid = first
-                .zip(last)
-                .map_or(0, |(a, b)| a + (b + 1 - a).div_ceil(2));
-            p.iter()
-                .enumerate()
-                .map(|(t, &s)| index(s) + usize::from(s == longest && t >= mid))
-                .collect()
-        })
-        .collect()
-}
-
 /// The default cap on the variance of `ln d` (see
 /// [`FitOptions::with_duration_var_max`]): `min(DURATION_VAR_MAX,
 /// VAR_PER_STATE * K * v)`, `v` the sample variance of the recordings'
@@ -583,7 +417,7 @@ fn default_var_max(obs: &[Vec<Vec<f64>>], k: usize, floor: f64) -> f64 {
     let logs: Vec<f64> = obs.iter().map(|o| (o.len() as f64).ln()).collect();
     let mean = logs.iter().sum::<f64>() / n as f64;
     let v = logs.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-    (options::VAR_PER_STATE * k as f64 * v)
+    (VAR_PER_STATE * k as f64 * v)
         .min(DURATION_VAR_MAX)
         .max(floor)
 }
@@ -871,33 +705,6 @@ fn fit_durations<D: FitDuration>(
 mod tests {
     use super::*;
     use proptest::prelude::*;
-
-    #[test]
-    fn merge_and_split_moves_a_state_to_the_longest() {
-        // State 2 (one step) into its shorter neighbour 1; state 4, the
-        // longest, in halves; renumbered 0..5.
-        let paths = vec![
-            vec![0, 0, 1, 1, 2, 3, 3, 3, 4, 4, 4, 4, 4, 4],
-            vec![0, 1, 1, 2, 3, 3, 3, 3, 4, 4, 4, 4, 4],
-        ];
-        let want = vec![
-            vec![0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3, 4, 4, 4],
-            vec![0, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 4, 4],
-        ];
-        assert_eq!(merge_and_split(&paths, 2, 5), want);
-        // The first state into the second, which is then the longest.
-        let paths = vec![vec![0, 1, 1, 1, 1, 2, 2]];
-        assert_eq!(
-            merge_and_split(&paths, 0, 3),
-            vec![vec![0, 0, 0, 1, 1, 2, 2]]
-        );
-        // The last state into the one before.
-        let paths = vec![vec![0, 0, 0, 0, 1, 1, 2]];
-        assert_eq!(
-            merge_and_split(&paths, 2, 3),
-            vec![vec![0, 0, 1, 1, 2, 2, 2]]
-        );
-    }
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]

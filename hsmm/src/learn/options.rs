@@ -67,7 +67,7 @@ pub struct FitOptions {
 /// state whose emissions fit better when it is skipped in some
 /// demonstrations take durations spread over a factor of 50 (sd 2 was
 /// measured on the LASA shapes at K = 16); without observations the forward
-/// variable then diffuses and its argmax jumps over states (issue 9).
+/// variable then diffuses and its argmax jumps over states.
 pub const DURATION_VAR_MAX: f64 = 0.05;
 
 /// Margin of the default cap on the variance of `ln d` over `K` times the
@@ -203,7 +203,7 @@ impl FitOptions {
     /// by `var` would spread the totals' by about `var / K` or more; a state
     /// timed less consistently than the totals allow is an artefact of the
     /// segmentation, and the reproduction without observations lags or
-    /// leads more, the larger the variance (README, "How `fit` learns").
+    /// leads more, the larger the variance (docs/learning.md).
     ///
     /// # Errors
     /// A non-positive or non-finite value.

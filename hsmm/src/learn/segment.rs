@@ -34,7 +34,7 @@ pub fn visits(path: &[usize]) -> Vec<Visit> {
 pub(crate) type SegmentStatistics = (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<Vec<f64>>>);
 
 /// Prior, transition matrix (self-transitions 0; rows of states never left
-/// all 0) and per-state duration samples `[u averaged over the visit,
+/// all 0) and per-state duration samples `[u at the visit's last step,
 /// log(visit length)]` of the segmentations `paths[n]` of `recordings[n]`.
 pub(crate) fn segment_statistics(
     k: usize,
@@ -53,13 +53,9 @@ pub(crate) fn segment_statistics(
             counts[pair[0].state][pair[1].state] += 1.0;
         }
         for v in &vs {
-            let mut sample = vec![0.0; m + 1];
-            for u in &recording.inputs[v.start..v.start + v.len] {
-                for (s, x) in sample.iter_mut().zip(u) {
-                    *s += x / v.len as f64;
-                }
-            }
-            sample[m] = (v.len as f64).ln();
+            // The input at the visit's last step (conventions section 8).
+            let mut sample = recording.inputs[v.start + v.len - 1][..m].to_vec();
+            sample.push((v.len as f64).ln());
             samples[v.state].push(sample);
         }
     }
