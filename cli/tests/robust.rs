@@ -1,7 +1,7 @@
-//! The hostile-user failures of issue 12, each run on the built binary:
+//! Hostile-user failures, each run on the built binary:
 //! bounded time and memory, one-line messages that name the right field,
 //! nothing written before the input is validated, and the judgement calls
-//! the README's "What the tools refuse" settles.
+//! docs/errors-and-budgets.md settles.
 
 mod common;
 

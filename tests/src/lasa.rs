@@ -1,4 +1,4 @@
-//! The LASA handwriting benchmark (issue 9): fit and reproduce a shape at
+//! The LASA handwriting benchmark: fit and reproduce a shape at
 //! K states (left-right, nb_deriv 2, dt of the data's README) and score the
 //! reproduction against the demonstrations. Shared by `cargo test` (a
 //! reduced set, tests/tests/lasa.rs) and `cargo xtask lasa` (the table).
@@ -209,7 +209,7 @@ pub fn score_with(shape: &Shape, options: &FitOptions) -> Result<Score, String> 
 }
 
 impl Score {
-    /// Whether the reproduction meets issue 9's bar: path error <= 2 % of
+    /// Whether the reproduction meets the LASA bar (docs/learning.md): path error <= 2 % of
     /// the extent, RMSE <= 1.3 x the demonstrations' own, length within
     /// 10 %, every state visited in order.
     pub fn passes(&self) -> bool {

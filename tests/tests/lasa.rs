@@ -1,7 +1,7 @@
 //! Learning from real human demonstrations: the LASA handwriting shapes
 //! (7 demonstrations each, drawn on a tablet, all ending at the origin).
 //! fit -> reproduce -> retrieve must trace the demonstrations, in time,
-//! with every state of the left-right model visited in order (issue 9's
+//! with every state of the left-right model visited in order (the LASA
 //! bar). A reduced set here (two shapes, every other sample, K = 8 and 16);
 //! `cargo xtask lasa` prints the full table (five shapes, K = 6..24).
 

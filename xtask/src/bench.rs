@@ -320,7 +320,7 @@ fn summary(rows: &[Row]) -> String {
     out
 }
 
-/// CPU model and core count, for the README.
+/// CPU model and core count, for docs/speed.md.
 fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()

@@ -1,5 +1,5 @@
 //! `cargo xtask lasa [SHAPE..] [--states K,K..] [--var-max V]`: the LASA benchmark table
-//! of issue 9. Every shape of `data/lasa/` fitted at K = 6, 8, 12, 16, 24
+//! of docs/learning.md. Every shape of `data/lasa/` fitted at K = 6, 8, 12, 16, 24
 //! (left-right, nb_deriv 2, dt of the data's README, seed 1), reproduced
 //! without observations, and scored: path error (% of the extent),
 //! time-normalised RMSE over the demonstrations' own, length ratio, states
