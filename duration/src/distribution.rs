@@ -331,8 +331,9 @@ fn log_normaliser(mu: f64, var: f64, dmax: f64, direct: f64) -> f64 {
 /// 1e-347), relative error near round-off.
 fn gaussian_integral(a: f64, b: f64) -> f64 {
     const PANEL: f64 = 0.25;
+    // max and min map a NaN bound to the finite one: no NaN below.
     let (a, b) = (a.max(-40.0), b.min(40.0));
-    if !(a < b) {
+    if a >= b {
         return 0.0;
     }
     let r = (10.0f64 / 7.0).sqrt();
