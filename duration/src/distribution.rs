@@ -98,6 +98,36 @@ fn ln_table() -> &'static [f64] {
     TABLE.get_or_init(|| (0..LN_TABLE).map(|d| (d as f64).ln()).collect())
 }
 
+/// `ln d` of a whole `d >= 1`, from [`ln_table`] where it reaches.
+#[inline(always)]
+fn ln_whole(d: f64) -> f64 {
+    if d < LN_TABLE as f64 {
+        ln_table()[d as usize]
+    } else {
+        d.ln()
+    }
+}
+
+/// The exponent of the weights, `-(ln d - mu)^2 / (2 var)`, at `ln d`.
+#[inline(always)]
+fn exponent(ln_d: f64, mu: f64, var: f64) -> f64 {
+    let z = ln_d - mu;
+    -0.5 * z * z / var
+}
+
+/// The largest [`exponent`] over whole `d` in `1..=upto`: every operation
+/// in it is monotone in `|ln d - mu|`, so it is at the last `d` below
+/// `exp(mu)` or the first above (or at `upto`, or 1), and four durations
+/// around `floor(exp(mu))` (one either side for the rounding of `exp`)
+/// give it exactly.
+fn largest_exponent(mu: f64, var: f64, upto: f64) -> f64 {
+    let mode = floor_exp(mu);
+    [mode - 1.0, mode, mode + 1.0, mode + 2.0]
+        .map(|d| exponent(ln_whole(d.clamp(1.0, upto)), mu, var))
+        .into_iter()
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
 /// The normal distribution of `log d` for one state at one step:
 /// `mu_hat`, `var_hat` of eq. (5)-(6), `dmax` and the weights of conventions
 /// section 2, normalised to sum to one over `1..=dmax`.
@@ -164,10 +194,9 @@ impl LogDuration {
         if self.dmax_exact > DIRECT_TERMS {
             return None;
         }
-        let table = ln_table();
         let (mut m1, mut m2) = (0.0, 0.0);
         for d in 1..=self.dmax {
-            let l = table.get(d).copied().unwrap_or_else(|| (d as f64).ln());
+            let l = ln_whole(d as f64);
             let p = self.log_weight_at_ln(l).exp();
             m1 += p * l;
             m2 += p * l * l;
@@ -178,8 +207,7 @@ impl LogDuration {
     /// The log-weight of a duration whose logarithm is `ln_d`, ignoring `dmax`.
     #[inline(always)]
     fn log_weight_at_ln(&self, ln_d: f64) -> f64 {
-        let z = ln_d - self.mu;
-        self.log_norm - 0.5 * z * z / self.var
+        self.log_norm + exponent(ln_d, self.mu, self.var)
     }
 }
 
@@ -278,22 +306,7 @@ const NEGLIGIBLE: f64 = 80.0;
 /// integral in `ln x` (relative error below 1e-9 there: `f` changes slowly
 /// over one step once so many steps matter).
 fn log_normaliser(mu: f64, var: f64, dmax: f64, direct: f64) -> f64 {
-    let g = |ln_d: f64| -0.5 * (ln_d - mu) * (ln_d - mu) / var;
-    let table = ln_table();
-    let ln = |d: f64| {
-        if d < LN_TABLE as f64 {
-            table[d as usize]
-        } else {
-            d.ln()
-        }
-    };
-    // The largest term: at the whole d next to exp(mu) (g is unimodal in ln d).
-    let mode = floor_exp(mu);
-    let top = [mode - 1.0, mode, mode + 1.0, mode + 2.0]
-        .map(|d| ln(d.clamp(1.0, dmax)))
-        .into_iter()
-        .map(g)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let top = largest_exponent(mu, var, dmax);
     let reach = (2.0 * var * (NEGLIGIBLE - top)).sqrt();
     let first = floor_exp(mu - reach).max(1.0);
     // Past 2^40 a step of one is below the integral's resolution anyway.
@@ -304,7 +317,7 @@ fn log_normaliser(mu: f64, var: f64, dmax: f64, direct: f64) -> f64 {
     };
     let mut sum = 0.0;
     for k in 0..count as u64 {
-        sum += (g(ln(first + k as f64)) - top).exp();
+        sum += (exponent(ln_whole(first + k as f64), mu, var) - top).exp();
     }
     let mut log_sum = top + sum.ln();
     let rest = first + count;
@@ -419,25 +432,14 @@ impl DurationDistribution for LogDuration {
         }
     }
 
-    /// The weight is `log_norm - (ln d - mu)^2 / (2 var)`, whose every
-    /// operation is monotone in `|ln d - mu|`: its largest value over whole
-    /// `d` is at the last `d` below `exp(mu)` or the first above (or at
-    /// `upto`, or 1), so four durations around `floor(exp(mu))` (one
-    /// either side for the rounding of `exp`) give it exactly.
+    /// The weight is `log_norm` plus its [`exponent`], so its largest
+    /// value is at [`largest_exponent`].
     fn max_log_weight(&self, upto: usize) -> f64 {
         let upto = upto.min(self.dmax);
         if upto == 0 {
             return f64::NEG_INFINITY;
         }
-        // Saturating cast: exp(mu) beyond usize clamps to `upto` below.
-        let mode = floor_exp(self.mu) as usize;
-        let table = ln_table();
-        let ln = |d: usize| table.get(d).copied().unwrap_or_else(|| (d as f64).ln());
-        [0, 1, 2, 3]
-            .map(|k| mode.saturating_add(k).saturating_sub(1).clamp(1, upto))
-            .map(|d| self.log_weight_at_ln(ln(d)))
-            .into_iter()
-            .fold(f64::NEG_INFINITY, f64::max)
+        self.log_norm + largest_exponent(self.mu, self.var, upto as f64)
     }
 }
 
