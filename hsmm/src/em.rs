@@ -288,10 +288,11 @@ fn sequence_expectation(
     let post = forward_backward_segments(parts, &data, SEGMENT_WEIGHT_FLOOR, |i, s, d, w| {
         let l = ln_d[d];
         moments[i].push([w, w * l, w * l * l]);
-        if w > SAMPLE_WEIGHT_FLOOR {
-            longest[i] = longest[i].max(d);
+        if w <= SAMPLE_WEIGHT_FLOOR {
+            return;
         }
-        if reads_input[i] && w > SAMPLE_WEIGHT_FLOOR {
+        longest[i] = longest[i].max(d);
+        if reads_input[i] {
             // The input of a visit: at its last step, where the forward
             // variable conditions its duration (conventions section 3).
             let to = &mut samples[i];
