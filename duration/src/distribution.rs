@@ -262,7 +262,7 @@ impl VarTerms {
         if !raw.is_finite() {
             return Err(DurationError::DmaxTooLarge { exponent });
         }
-        let log_norm = -log_normaliser(mu, self.var, raw, DIRECT_TERMS);
+        let log_norm = -log_normaliser(mu, self.var, raw, DIRECT_TERMS, TAIL_TOLERANCE);
         if !log_norm.is_finite() {
             // Every term of the normaliser underflows (a var so small that
             // even the largest weight's exponent is beyond f64).
@@ -286,28 +286,71 @@ impl VarTerms {
     }
 }
 
-/// Terms of the normaliser summed one by one; beyond them, the rest of
-/// the sum is its integral (see [`log_normaliser`]).
+/// Terms of the normaliser summed one by one at the most; beyond them, the
+/// rest of the sum is its integral (see [`log_normaliser`]).
 const DIRECT_TERMS: f64 = (1u64 << 20) as f64;
 
-/// Terms more than this below the largest (`e^-80` ~ 2e-35 relative) are
-/// left out of the normaliser: fewer than 2^64 of them change it by less
-/// than 1e-15.
-const NEGLIGIBLE: f64 = 80.0;
+/// Terms more than `e^-(NEGLIGIBLE + max(0, -ln sd))` below the largest
+/// are left out of the normaliser. They are the smallest `d`, fewer than
+/// `exp(mu - reach)` of them (`reach >= sd sqrt(2 NEGLIGIBLE)`), and the
+/// sum is at least the largest term and at least about `sd exp(mu)` times
+/// it: together they weigh less than `e^-40 ~ 4e-18` of the sum.
+const NEGLIGIBLE: f64 = 40.0;
+
+/// The direct sum of the normaliser hands over to the integral where the
+/// integral's estimated error, relative to the sum, is below this at both
+/// ends ([`log_normaliser`]).
+const TAIL_TOLERANCE: f64 = 1e-16;
+
+/// States with at most this many terms that matter are summed in full.
+const SUMMED_IN_FULL: f64 = 256.0;
 
 /// `ln sum_{d=1..dmax} exp(-(ln d - mu)^2 / (2 var))`, the normaliser of
 /// conventions section 2 (the Gaussian's own constant cancels in it).
 ///
-/// The terms that matter (within [`NEGLIGIBLE`] of the largest) are summed
-/// one by one, up to `direct` of them (so the contract's sum exactly for
-/// any `dmax <= 2^20`, [`DIRECT_TERMS`]). Beyond that, the rest of
-/// the sum is its midpoint integral, `sum_{d=a..b} f(d) ~ int_{a-1/2}^{b+1/2}
-/// f`, which for `f(x) = exp(-(ln x - mu)^2 / (2 var))` is a Gaussian
-/// integral in `ln x` (relative error below 1e-9 there: `f` changes slowly
-/// over one step once so many steps matter).
-fn log_normaliser(mu: f64, var: f64, dmax: f64, direct: f64) -> f64 {
+/// The terms that matter (not [`NEGLIGIBLE`] against the largest) are
+/// summed one by one, from the first of them, until the rest up to `dmax`
+/// can be integrated within `tolerance` of the sum (never for at most
+/// [`SUMMED_IN_FULL`] terms), or `direct` terms are summed. The rest is the
+/// midpoint integral with its first two Euler-Maclaurin corrections,
+/// `sum_{d=a..b} f(d) = int f - [f'] / 24 + 7 [f'''] / 5760 - 31 [f^(5)] /
+/// 967680 ..` over `[a - 1/2, b + 1/2]`, where `f(x) = exp(-(ln x - mu)^2 /
+/// (2 var))` makes the integral a Gaussian one in `ln x`. The first term
+/// left out estimates the error at the ends, and the integral starts only
+/// where `f` is smooth over many steps. So a state of a few hundred steps
+/// is summed term by term, and a state whose `dmax` reaches far (an input
+/// far from the demonstrations) costs a few hundred terms, not `dmax`.
+/// `tolerance = 0` sums up to `direct` terms whatever the error.
+fn log_normaliser(mu: f64, var: f64, dmax: f64, direct: f64, tolerance: f64) -> f64 {
     let top = largest_exponent(mu, var, dmax);
-    let reach = (2.0 * var * (NEGLIGIBLE - top)).sqrt();
+    // f relative to its largest term; with h = ln f and u = ln x - mu,
+    // h' = -u / (var x), h'' = (u - 1) / (var x^2), h''' = (3 - 2 u) / (var
+    // x^3), so f' = f h' and f''' = f (h'^3 + 3 h' h'' + h''').
+    let rel = |x: f64| (exponent(x.ln(), mu, var) - top).exp();
+    let d1 = |x: f64| rel(x) * -(x.ln() - mu) / (var * x);
+    let d3 = |x: f64| {
+        let u = x.ln() - mu;
+        let h1 = -u / (var * x);
+        let h2 = (u - 1.0) / (var * x * x);
+        let h3 = (3.0 - 2.0 * u) / (var * x * x * x);
+        rel(x) * (h1 * h1 * h1 + 3.0 * h1 * h2 + h3)
+    };
+    // The first term left out, 31 |f^(5)| / 967680, with |f^(5)| <= 52 f
+    // K^5 for K = (|u| + 3) / (min(var, 1) x): every derivative of h up to
+    // the fifth is at most its power of K, and the fifth complete Bell
+    // polynomial has 52 terms.
+    let error = |x: f64| {
+        let k = ((x.ln() - mu).abs() + 3.0) / (var.min(1.0) * x);
+        31.0 * 52.0 / 967_680.0 * rel(x) * k.powi(5)
+    };
+    // Inside [a, b] the midpoint rule errs by about exp(-2 pi^2 (x sd)^2)
+    // or exp(-2 pi x + 1 / (2 var)), whichever is less (f is analytic in a
+    // strip around the axis, `f(x + i y)` growing as `exp(y^2 / (2 var
+    // x^2))`): below e^-100 from any `a >= 32` with `a sd >= 4`. Only the
+    // ends remain, estimated by `error`.
+    let sd = var.sqrt();
+    let smooth_from = |a: f64| a >= 32.0 && a * sd >= 4.0;
+    let reach = (2.0 * var * (NEGLIGIBLE + (-sd.ln()).max(0.0) - top)).sqrt();
     let first = floor_exp(mu - reach).max(1.0);
     // Past 2^40 a step of one is below the integral's resolution anyway.
     let count = if first < (1u64 << 40) as f64 {
@@ -315,40 +358,72 @@ fn log_normaliser(mu: f64, var: f64, dmax: f64, direct: f64) -> f64 {
     } else {
         0.0
     };
+    // A state of fewer terms is summed in full; for a longer one the
+    // tolerance is relative to the whole sum, whose lower bound is half
+    // its integral (or the largest term).
+    let z = |x: f64| (x.ln() - mu - var) / sd;
+    // int f(x) dx over [lo, hi], with y = ln x: f(x) dx =
+    // exp(-(y - mu - var)^2 / (2 var) + mu + var / 2) dy.
+    let log_integral = |lo: f64, hi: f64, panel: f64| {
+        mu + 0.5 * var + sd.ln() + log_gaussian_integral(z(lo), z(hi), panel)
+    };
+    let tolerance = if tolerance > 0.0 && count > SUMMED_IN_FULL {
+        // Panels of 1 are within a few percent: enough for a bound.
+        let whole = (log_integral(0.5, dmax + 0.5, 1.0) - top).exp();
+        tolerance * (0.5 * whole).max(1.0)
+    } else {
+        0.0
+    };
+    let upper_ok = error(dmax + 0.5) < tolerance;
+    // In blocks of CHUNK terms (the hand-over checked before each: a check
+    // costs about two terms), each block's exponentials in one loop that
+    // vectorises.
+    const CHUNK: u64 = 32;
     let mut sum = 0.0;
-    for k in 0..count as u64 {
-        sum += (exponent(ln_whole(first + k as f64), mu, var) - top).exp();
-    }
-    let mut log_sum = top + sum.ln();
-    let rest = first + count;
-    if rest <= dmax {
-        // int_{rest-1/2}^{dmax+1/2} f(x) dx with y = ln x: f(x) dx =
-        // exp(-(y - mu - var)^2 / (2 var) + mu + var / 2) dy.
-        let sd = var.sqrt();
-        let centre = mu + var;
-        let z = |x: f64| (x.ln() - centre) / sd;
-        let tail = gaussian_integral(z(rest - 0.5), z(dmax + 0.5));
-        let log_tail = mu + 0.5 * var + (sd * tail).ln();
-        let (hi, lo) = if log_tail > log_sum {
-            (log_tail, log_sum)
+    let mut k: u64 = 0;
+    let mut block = [0.0; CHUNK as usize];
+    while (k as f64) < count {
+        let d = first + k as f64;
+        if upper_ok && smooth_from(d) && error(d - 0.5) < tolerance {
+            break;
+        }
+        let n = ((count - k as f64) as u64).min(CHUNK) as usize;
+        let block = &mut block[..n];
+        if d + (n as f64) <= LN_TABLE as f64 {
+            let ln = &ln_table()[d as usize..d as usize + n];
+            for (b, &l) in block.iter_mut().zip(ln) {
+                *b = gauss::exp_nonpositive(exponent(l, mu, var) - top);
+            }
         } else {
-            (log_sum, log_tail)
-        };
-        log_sum = hi + (lo - hi).exp().ln_1p();
+            for (j, b) in block.iter_mut().enumerate() {
+                *b = gauss::exp_nonpositive(exponent((d + j as f64).ln(), mu, var) - top);
+            }
+        }
+        sum += block.iter().sum::<f64>();
+        k += n as u64;
     }
-    log_sum
+    let rest = first + k as f64;
+    if rest <= dmax {
+        let (lo, hi) = (rest - 0.5, dmax + 0.5);
+        let correction = (d1(hi) - d1(lo)) / 24.0 - 7.0 * (d3(hi) - d3(lo)) / 5760.0;
+        sum += (log_integral(lo, hi, 0.25) - top).exp() - correction;
+    }
+    top + sum.ln()
 }
 
-/// `int_a^b exp(-z^2 / 2) dz` by 5-point Gauss-Legendre on panels of width
-/// 1/4 over `[a, b]` within `[-40, 40]` (beyond it the integrand is below
-/// 1e-347), relative error near round-off.
-fn gaussian_integral(a: f64, b: f64) -> f64 {
-    const PANEL: f64 = 0.25;
-    // max and min map a NaN bound to the finite one: no NaN below.
-    let (a, b) = (a.max(-40.0), b.min(40.0));
-    if a >= b {
-        return 0.0;
+/// `ln int_a^b exp(-z^2 / 2) dz` by 5-point Gauss-Legendre on panels of
+/// width at most `panel` (1/4: relative error near round-off). Only
+/// `[c - 13, c + 13]` of `[a, b]` is integrated, `c` its point nearest 0
+/// (beyond, the integrand is below `e^-84` of its largest value), and the
+/// integrand is scaled by that largest value, so nothing underflows.
+fn log_gaussian_integral(a: f64, b: f64, panel: f64) -> f64 {
+    const REACH: f64 = 13.0;
+    // NaN bounds compare false: nothing to integrate.
+    if a.partial_cmp(&b) != Some(std::cmp::Ordering::Less) {
+        return f64::NEG_INFINITY;
     }
+    let c = 0.0f64.clamp(a, b);
+    let (a, b) = (a.max(c - REACH), b.min(c + REACH));
     let r = (10.0f64 / 7.0).sqrt();
     let s70 = 70.0f64.sqrt();
     let nodes = [
@@ -356,9 +431,9 @@ fn gaussian_integral(a: f64, b: f64) -> f64 {
         ((5.0 - 2.0 * r).sqrt() / 3.0, (322.0 + 13.0 * s70) / 900.0),
         ((5.0 + 2.0 * r).sqrt() / 3.0, (322.0 - 13.0 * s70) / 900.0),
     ];
-    let panels = ((b - a) / PANEL).ceil().max(1.0);
+    let panels = ((b - a) / panel).ceil().max(1.0);
     let h = (b - a) / panels;
-    let f = |z: f64| (-0.5 * z * z).exp();
+    let f = |z: f64| (-0.5 * (z * z - c * c)).exp();
     let mut total = 0.0;
     for p in 0..panels as usize {
         let mid = a + (p as f64 + 0.5) * h;
@@ -372,7 +447,7 @@ fn gaussian_integral(a: f64, b: f64) -> f64 {
             total += w * half * pair;
         }
     }
-    total
+    total.ln() - 0.5 * c * c
 }
 
 impl DurationDistribution for LogDuration {
@@ -528,16 +603,26 @@ mod tests {
 
     #[test]
     fn the_integral_tail_is_the_sum() {
-        // The same normalisers with the direct sum cut short at 2^10
-        // terms (the rest integrated) and summed in full.
-        for (mu, var) in [(8.0, 0.3), (9.5, 0.02), (7.0, 2.0), (3.0, 4.0)] {
-            let d = LogDuration::new(mu, var).unwrap();
-            let full = log_normaliser(mu, var, d.dmax_exact(), f64::INFINITY);
-            let cut = log_normaliser(mu, var, d.dmax_exact(), 1024.0);
-            assert!(
-                (full - cut).abs() < 1e-9 * full.abs().max(1.0),
-                "mu {mu} var {var}: {full} vs {cut}"
-            );
+        // The normalisers as computed (the tail integrated where its error
+        // estimate allows) and summed term by term in full: within 1e-13
+        // (relative, of the sum), from states of a few steps to states
+        // reaching past 2^20 steps, at the floor of var and far above it.
+        for mu in [2.0, 4.5, 6.9, 8.0, 9.9, 11.0] {
+            for var in [0.005, 0.02, 0.23, 1.0, 4.0] {
+                let Ok(d) = LogDuration::new(mu, var) else {
+                    continue;
+                };
+                if d.dmax_exact() > 4e6 {
+                    continue;
+                }
+                let full = log_normaliser(mu, var, d.dmax_exact(), f64::INFINITY, 0.0);
+                let fast = log_normaliser(mu, var, d.dmax_exact(), DIRECT_TERMS, TAIL_TOLERANCE);
+                assert!(
+                    (full - fast).abs() < 1e-13,
+                    "mu {mu} var {var} dmax {}: {full} vs {fast}",
+                    d.dmax()
+                );
+            }
         }
         // Far beyond any table a filter builds: finite, and above the
         // largest term.
