@@ -264,7 +264,7 @@ impl LinearWeights {
             return None;
         }
         let mut spans = vec![0; len * k];
-        // Filled row after row (no zeroing first).
+        // Filled row after row (`size` is the sum of the rows).
         let mut by_start = Vec::with_capacity(size);
         // One state's weights over time, by field, so that the rows vectorise.
         let (mut mu, mut c, mut norm, mut dmax) = (vec![], vec![], vec![], vec![]);
@@ -288,15 +288,12 @@ impl LinearWeights {
                 let (norm, dmax) = (&norm[s..s + dm], &dmax[s..s + dm]);
                 let ds = &ds[1..=dm];
                 let o = by_start.len();
-                let row = &mut by_start.spare_capacity_mut()[..dm];
-                for n in 0..dm {
+                by_start.resize(o + dm, 0.0);
+                for (n, w) in by_start[o..].iter_mut().enumerate() {
                     let z = ld[n] - mu[n];
                     let x = gauss::exp_branchless(norm[n] + c[n] * z * z);
-                    row[n].write(if ds[n] <= dmax[n] { x } else { 0.0 });
+                    *w = if ds[n] <= dmax[n] { x } else { 0.0 };
                 }
-                // SAFETY: the `dm` entries past the length were just written
-                // (within the capacity: `size` is the sum of the rows).
-                unsafe { by_start.set_len(o + dm) };
             }
         }
         Some(LinearWeights {
