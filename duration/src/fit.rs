@@ -2,8 +2,13 @@
 //! section 4): the visits of the Viterbi segmentation, each as
 //! `[u at the visit's last step, ln(visit length)]`.
 use crate::geometric::Geometric;
-use crate::{DurationError, DurationKind, DurationModel, GmmDuration, LearnedRange, Lognormal};
-use gauss::{EmOptions, Gaussian, Gmm};
+use crate::refit::{bounded_gmm, log_prior_term, refit_gmm, refit_lognormal};
+use crate::{
+    DurationError, DurationKind, DurationModel, ExpectedVisits, GmmDuration, LearnedRange,
+    Lognormal, RefitOptions,
+};
+use gauss::EmOptions;
+use nalgebra::DMatrix;
 
 /// Options of every state's duration fit.
 #[derive(Debug, Clone, PartialEq)]
@@ -16,8 +21,14 @@ pub struct DurationFitOptions {
     pub var_floor: f64,
 }
 
-/// A duration model that can be estimated from the visits of its state.
-pub trait FitDuration: DurationModel + Sized {
+/// A duration model that can be estimated from the visits of its state:
+/// from the visits of a segmentation (`fit`'s initialisation) and, in the
+/// semi-Markov EM, from the expected visits of its E-step. (The fit shares
+/// states among threads, hence `Send + Sync`; the recursion compares the
+/// distributions of consecutive steps to reuse their weights.)
+pub trait FitDuration:
+    DurationModel<Distribution: PartialEq + Clone> + Clone + Send + Sync + Sized
+{
     /// The model of one state from its visits, each `input_dim` input values
     /// (at the visit's last step) then `ln(visit length)`.
     ///
@@ -28,6 +39,37 @@ pub trait FitDuration: DurationModel + Sized {
         input_dim: usize,
         options: &DurationFitOptions,
     ) -> Result<Self, DurationError>;
+
+    /// The M-step of the semi-Markov EM: the model from `self` and the
+    /// expected visits of the E-step. It should not lower the expected
+    /// log-weight of the visits plus [`Self::log_prior`] (with
+    /// `options.exact_only`, it must not; returning `self` unchanged
+    /// qualifies).
+    ///
+    /// # Errors
+    /// Visits that determine no model (no weight), or a degenerate fit.
+    fn refit(&self, visits: &ExpectedVisits, options: &RefitOptions)
+        -> Result<Self, DurationError>;
+
+    /// Free parameters (for the BIC of `fit --states auto`).
+    fn parameters(&self) -> usize;
+
+    /// `ln` of the regulariser's prior density at this model, up to a
+    /// constant, given the state's prior scatter over `[u, ln d]` (the MAP
+    /// part of the EM's objective). The default, 0, is no prior.
+    fn log_prior(&self, _scatter: &DMatrix<f64>) -> f64 {
+        0.0
+    }
+
+    /// The model with its (conditional) variance of `ln d` moved into
+    /// `[var_floor, var_max]`, for a model that has one (the default
+    /// returns it as it is): how each start of the semi-Markov EM begins.
+    ///
+    /// # Errors
+    /// A bounded model that is invalid.
+    fn bounded(self, _var_floor: f64, _var_max: f64) -> Result<Self, DurationError> {
+        Ok(self)
+    }
 }
 
 impl FitDuration for Lognormal {
@@ -44,6 +86,37 @@ impl FitDuration for Lognormal {
         let logs: Vec<Vec<f64>> = logs.into_iter().map(|x| vec![x]).collect();
         with_range(ln, &logs, 0, Lognormal::with_learned_range)
     }
+
+    /// The maximum of the visits' expected log-weight plus the prior
+    /// (see the crate's `refit` module); the learned range is dropped.
+    fn refit(
+        &self,
+        visits: &ExpectedVisits,
+        options: &RefitOptions,
+    ) -> Result<Self, DurationError> {
+        refit_lognormal(self, visits, options)
+    }
+
+    /// `mu` and `var`.
+    fn parameters(&self) -> usize {
+        2
+    }
+
+    /// `-psi / (2 var)`, `psi` the scatter's `ln d` entry.
+    fn log_prior(&self, scatter: &DMatrix<f64>) -> f64 {
+        let n = scatter.nrows();
+        if n == 0 {
+            return 0.0;
+        }
+        -0.5 * scatter[(n - 1, n - 1)] / self.var()
+    }
+
+    fn bounded(self, var_floor: f64, var_max: f64) -> Result<Self, DurationError> {
+        Lognormal::new(
+            self.mu(),
+            self.var().clamp(var_floor, var_max.max(var_floor)),
+        )
+    }
 }
 
 impl FitDuration for GmmDuration {
@@ -56,26 +129,44 @@ impl FitDuration for GmmDuration {
         input_dim: usize,
         options: &DurationFitOptions,
     ) -> Result<Self, DurationError> {
-        let m = input_dim;
-        let floor = options.var_floor;
         let g = GmmDuration::fit(visits, &options.em)?;
-        let mut comps = Vec::with_capacity(g.gmm().len());
-        for c in g.gmm().components() {
-            let cov = c.cov();
-            let suu = cov.view((0, 0), (m, m)).into_owned();
-            let sud = cov.view((0, m), (m, 1)).into_owned();
-            let cond = match suu.clone().cholesky() {
-                Some(ch) => cov[(m, m)] - (sud.transpose() * ch.solve(&sud))[(0, 0)],
-                None => 0.0,
-            };
-            let mut cov = cov.clone();
-            if cond < floor {
-                cov[(m, m)] += floor - cond;
-            }
-            comps.push(Gaussian::new(c.mean().clone(), cov)?);
+        let g = bounded_gmm(g.gmm(), options.var_floor, f64::INFINITY)?;
+        with_range(g, visits, input_dim, GmmDuration::with_learned_range)
+    }
+
+    /// Weighted EM over the visits' `[u, ln d]`, each component's
+    /// conditional variance of `ln d` within the bounds; unchanged under
+    /// `exact_only` (the step maximises the joint density, not the
+    /// conditional one the model uses).
+    fn refit(
+        &self,
+        visits: &ExpectedVisits,
+        options: &RefitOptions,
+    ) -> Result<Self, DurationError> {
+        if options.exact_only {
+            return Ok(self.clone());
         }
-        let g = GmmDuration::new(Gmm::new(g.gmm().weights().to_vec(), comps)?)?;
-        with_range(g, visits, m, GmmDuration::with_learned_range)
+        refit_gmm(self.gmm(), visits, options)
+    }
+
+    /// Per component a weight, a mean and a covariance over `[u, ln d]`,
+    /// less one for the weights summing to 1.
+    fn parameters(&self) -> usize {
+        let n = self.gmm().dim();
+        self.gmm().len() * (1 + n + n * (n + 1) / 2) - 1
+    }
+
+    /// `-1/2 sum_c tr(psi Sigma_c^-1)`.
+    fn log_prior(&self, scatter: &DMatrix<f64>) -> f64 {
+        self.gmm()
+            .components()
+            .iter()
+            .map(|c| log_prior_term(scatter, c))
+            .sum()
+    }
+
+    fn bounded(self, var_floor: f64, var_max: f64) -> Result<Self, DurationError> {
+        bounded_gmm(self.gmm(), var_floor, var_max)
     }
 }
 
@@ -105,6 +196,38 @@ impl FitDuration for DurationKind {
             GmmDuration::fit_visits(visits, input_dim, options).map(DurationKind::from)
         }
     }
+
+    fn refit(
+        &self,
+        visits: &ExpectedVisits,
+        options: &RefitOptions,
+    ) -> Result<Self, DurationError> {
+        match self {
+            DurationKind::Lognormal(m) => m.refit(visits, options).map(Self::from),
+            DurationKind::Gmm(m) => m.refit(visits, options).map(Self::from),
+        }
+    }
+
+    fn parameters(&self) -> usize {
+        match self {
+            DurationKind::Lognormal(m) => m.parameters(),
+            DurationKind::Gmm(m) => m.parameters(),
+        }
+    }
+
+    fn log_prior(&self, scatter: &DMatrix<f64>) -> f64 {
+        match self {
+            DurationKind::Lognormal(m) => m.log_prior(scatter),
+            DurationKind::Gmm(m) => m.log_prior(scatter),
+        }
+    }
+
+    fn bounded(self, var_floor: f64, var_max: f64) -> Result<Self, DurationError> {
+        match self {
+            DurationKind::Lognormal(m) => m.bounded(var_floor, var_max).map(Self::from),
+            DurationKind::Gmm(m) => m.bounded(var_floor, var_max).map(Self::from),
+        }
+    }
 }
 
 impl FitDuration for Geometric {
@@ -127,6 +250,30 @@ impl FitDuration for Geometric {
             .sum::<f64>()
             / visits.len() as f64;
         Geometric::new(1.0 - 1.0 / mean)
+    }
+
+    /// Maximum likelihood from the expected visits: `stay = 1 - W / sum_d
+    /// d c_d`, `c_d` the expected visits of `d` steps and `W` their total
+    /// (exact up to the truncation at `stay^dmax < epsilon`).
+    fn refit(
+        &self,
+        visits: &ExpectedVisits,
+        _options: &RefitOptions,
+    ) -> Result<Self, DurationError> {
+        let total: f64 = visits.counts.iter().sum();
+        let steps: f64 = (1..).zip(&visits.counts).map(|(d, c)| d as f64 * c).sum();
+        if !(total > 0.0 && steps.is_finite()) {
+            return Err(DurationError::TooFewSamples {
+                found: 0,
+                needed: 1,
+            });
+        }
+        Geometric::new((1.0 - total / steps).max(0.0))
+    }
+
+    /// The stay probability.
+    fn parameters(&self) -> usize {
+        1
     }
 }
 

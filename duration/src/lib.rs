@@ -36,6 +36,7 @@ mod model;
 #[cfg(any(test, feature = "proptest-support"))]
 pub mod proptest;
 mod range;
+mod refit;
 
 pub use distribution::{DurationDistribution, LogDuration};
 pub use error::DurationError;
@@ -45,6 +46,7 @@ pub use gmm::GmmDuration;
 pub use lognormal::Lognormal;
 pub use model::{DurationKind, DurationModel};
 pub use range::{LearnedRange, RANGE_MARGIN};
+pub use refit::{ExpectedVisits, RefitOptions};
 
 /// Largest `dmax` a forward variable may allocate for, in time steps (10^7:
 /// over four days at the demonstration rate of 0.04 s). The distributions

@@ -3,11 +3,13 @@
 //! ignores the input (like the lognormal); three impls plug it in:
 //! [`duration::DurationModel`] and [`duration::DurationDistribution`] (the
 //! forward variable and the reproduction's natural end) and
-//! [`duration::FitDuration`] (`fit`). The bulk read of the log-weights
+//! [`duration::FitDuration`] (`fit`: the histogram of the initial
+//! segmentation, then the semi-Markov EM's refit). The bulk read of the log-weights
 //! that the forward variable makes, `fill_log_weights`, is overridden by a
 //! copy of the table.
 use duration::{
-    DurationDistribution, DurationError, DurationFitOptions, DurationModel, FitDuration,
+    DurationDistribution, DurationError, DurationFitOptions, DurationModel, ExpectedVisits,
+    FitDuration, RefitOptions,
 };
 
 /// `P(d)` for `d = 1..=dmax`, `dmax` the table's length, 0 beyond.
@@ -51,6 +53,34 @@ impl DurationTable {
         Ok(DurationTable {
             log_p: weights.iter().map(|w| (w / total).ln()).collect(),
         })
+    }
+
+    /// The table of visits `(length n, weight)`: each adds a triangle of
+    /// half-width `max(1, KERNEL_WIDTH n)` centred on `n` (its weight at
+    /// `n`); `dmax` is the last duration a triangle reaches; every duration
+    /// up to it also gets [`FLOOR`].
+    ///
+    /// # Errors
+    /// No visit of positive weight.
+    fn smoothed(visits: impl Iterator<Item = (f64, f64)> + Clone) -> Result<Self, DurationError> {
+        if !visits.clone().any(|(_, c)| c > 0.0) {
+            return Err(DurationError::TooFewSamples {
+                found: 0,
+                needed: 1,
+            });
+        }
+        let half = |n: f64| (KERNEL_WIDTH * n).max(1.0);
+        let dmax = visits
+            .clone()
+            .map(|(n, _)| n + half(n).floor())
+            .fold(1.0, f64::max) as usize;
+        let mut weights = vec![FLOOR; dmax];
+        for (n, c) in visits {
+            for (i, w) in weights.iter_mut().enumerate() {
+                *w += c * (1.0 - ((i + 1) as f64 - n).abs() / (half(n) + 1.0)).max(0.0);
+            }
+        }
+        DurationTable::new(&weights)
     }
 
     /// `P(d)` for `d = 1..=dmax`.
@@ -126,18 +156,34 @@ impl FitDuration for DurationTable {
             }
             lengths.push(n);
         }
-        let half = |n: f64| (KERNEL_WIDTH * n).max(1.0);
-        let dmax = lengths
-            .iter()
-            .map(|&n| n + half(n).floor())
-            .fold(1.0, f64::max) as usize;
-        let mut weights = vec![FLOOR; dmax];
-        for &n in &lengths {
-            for (i, w) in weights.iter_mut().enumerate() {
-                *w += (1.0 - ((i + 1) as f64 - n).abs() / (half(n) + 1.0)).max(0.0);
-            }
+        DurationTable::smoothed(lengths.iter().map(|&n| (n, 1.0)))
+    }
+
+    /// The smoothed histogram of the expected visits of each length (the
+    /// kernels of [`FitDuration::fit_visits`], each weighted by its
+    /// expected count), up to the longest visit the E-step gives weight:
+    /// near the maximum-likelihood table, without its spikes. Not an exact
+    /// M-step, so under `exact_only` the table stays as it is.
+    fn refit(
+        &self,
+        visits: &ExpectedVisits,
+        options: &RefitOptions,
+    ) -> Result<Self, DurationError> {
+        if options.exact_only {
+            return Ok(self.clone());
         }
-        DurationTable::new(&weights)
+        let longest = visits.longest.min(visits.counts.len());
+        DurationTable::smoothed(
+            (1..=longest)
+                .zip(&visits.counts)
+                .filter(|(_, &c)| c > 0.0)
+                .map(|(d, &c)| (d as f64, c)),
+        )
+    }
+
+    /// One probability per duration, less one for their sum.
+    fn parameters(&self) -> usize {
+        self.log_p.len() - 1
     }
 }
 

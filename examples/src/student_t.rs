@@ -2,7 +2,8 @@
 //! Gaussian, so one far-off sample lowers a state's likelihood by a
 //! logarithm rather than a square. Three impls plug it in:
 //! [`hsmm::Emission`] (the forward variable, eq. 2-3),
-//! [`hsmm::FitEmission`] (Baum-Welch and `fit`) and [`gauss::GaussianView`]
+//! [`hsmm::FitEmission`] (Baum-Welch and the semi-Markov EM of `fit`) and
+//! [`gauss::GaussianView`]
 //! (trajectory retrieval, eq. 19-20).
 use gauss::{Gaussian, GaussianView, SuffStats};
 use hsmm::{Emission, FitEmission, HsmmError};
@@ -120,6 +121,11 @@ impl FitEmission for StudentT {
         let nu = FITTED_NU;
         let shrink = f64::from(nu - 2) / f64::from(nu);
         StudentT::new(g.mean().clone(), g.cov() * shrink, nu)
+    }
+
+    /// Location and scale (`nu` is fixed).
+    fn parameters(&self) -> usize {
+        <Gaussian as FitEmission>::parameters(&self.scale)
     }
 }
 

@@ -35,6 +35,33 @@ fn a_user_student_t_and_duration_table_drive_the_arm_to_the_goal() {
 }
 
 #[test]
+fn the_student_t_model_is_learnt_by_the_semi_markov_em() {
+    use adhsmm_examples::{DurationTable, StudentT};
+    let mut rng = gauss::Rng::new(7);
+    let teacher = user_model::teacher();
+    let demos: Vec<_> = (0..5).map(|_| teacher.record(&mut rng).unwrap()).collect();
+    // One start, the HMM initialisation: the EM's history begins at its
+    // objective and rises (each emission step kept only where it raises its
+    // part: the Student-t's moment matching is not the maximum).
+    let one = hsmm::FitOptions::new(user_model::STATES, 2, user_model::DT)
+        .unwrap()
+        .with_semi_markov(1, 100, 1e-6)
+        .unwrap();
+    let from_hmm = hsmm::fit::<StudentT, DurationTable>(&demos, &one).unwrap();
+    let h = &from_hmm.history;
+    assert!(h.len() > 1 && h[h.len() - 1] > h[0], "{h:?}");
+    assert!(
+        h.windows(2).all(|w| w[1] >= w[0] - 1e-9 * w[0].abs()),
+        "{h:?}"
+    );
+    // The default seeded starts climb well past it.
+    let options = hsmm::FitOptions::new(user_model::STATES, 2, user_model::DT).unwrap();
+    let fitted = hsmm::fit::<StudentT, DurationTable>(&demos, &options).unwrap();
+    assert!(fitted.report.objective_value > h[0] + 10.0, "{fitted}");
+    assert_eq!(Some(&fitted.report.objective_value), fitted.history.last());
+}
+
+#[test]
 fn the_hmm_goes_through_its_model_file_and_drives_the_tool_to_the_goal() {
     let path =
         std::env::temp_dir().join(format!("adhsmm-examples-hmm-{}.json", std::process::id()));

@@ -2,91 +2,95 @@
 //! learnt under the HSMM itself (Guédon 2003; Yu 2010, section 3.1), with
 //! the explicit-duration forward-backward of [`crate::segment`] as E-step.
 //!
-//! M-step: each emission from the state posteriors `P(s_t = i | zeta)`;
-//! each duration from the segment posteriors `P(i occupies [t-d+1, t] |
-//! zeta)`, under the weights of conventions section 2 (normalised over
-//! `1..=dmax`): lognormal by the maximum of its expected log-weight
-//! ([`lognormal_step`]), GMM-conditioned by weighted EM over `[u at the
-//! segment's last step, ln d]` (the input the forward variable conditions
-//! that segment's duration on); prior and transitions from the expected
-//! first states and segment-to-segment transitions (a zero stays zero, a
-//! state never left stays final).
+//! Generic over the emission ([`FitEmission`]) and the duration model
+//! ([`FitDuration`]): one path for the model file's types and a user's.
+//!
+//! M-step: each emission from the state posteriors `P(s_t = i | zeta)`
+//! ([`FitEmission::fit_weighted`]); each duration from the segment
+//! posteriors `P(i occupies [t-d+1, t] | zeta)` ([`FitDuration::refit`] of
+//! the [`ExpectedVisits`]: the expected visits by length, and for a model
+//! that reads an input each visit's `[u at its last step, ln d]`, the input
+//! the forward variable conditions that segment's duration on); prior and
+//! transitions from the expected first states and segment-to-segment
+//! transitions (a zero stays zero, a state never left stays final).
 //!
 //! The objective is the penalised log-likelihood the M-step maximises:
-//! `sum_n ln P(zeta^n) - 1/2 sum_i tr(Psi Sigma_i^-1) - 1/2 sum_i
-//! tr(Psi^D_i Sigma^D_i^-1)` (the MAP priors of the regularisers, as in
-//! `gauss::Gmm::fit`). It never decreases: the emission, prior, transition
-//! and lognormal steps each raise their part of the expected complete-data
-//! objective or keep it; the GMM step maximises the joint density of `[u,
-//! ln d]`, not the conditional one the model uses, so where an iteration
-//! with it would lower the objective the GMM durations stay as they are
-//! instead. Should round-off make even that one fall, the run ends there
+//! `sum_n ln P(zeta^n)` plus the log-priors of the regularisers
+//! ([`FitEmission::log_prior`], [`FitDuration::log_prior`]; for the
+//! Gaussian `-1/2 tr(Psi Sigma_i^-1)`, as in `gauss::Gmm::fit`). It never
+//! decreases for the crate's types: the Gaussian, prior, transition,
+//! lognormal and geometric steps each raise their part of the expected
+//! complete-data objective or keep it; the GMM step maximises the joint
+//! density of `[u, ln d]`, not the conditional one the model uses, so where
+//! an iteration with it would lower the objective the M-step is redone
+//! with only exact steps: [`RefitOptions::exact_only`] (the GMM durations
+//! stay as they are), and each emission replaced only where that raises its
+//! part of the expected objective (a user's `solve`, such as moment
+//! matching, need not maximise it). Should even that one fall (round-off,
+//! or a user's duration step that is not exact), the run ends there
 //! ([`EmReport::stopped_on_decrease`]).
 use crate::learn::threads::map_items;
 use crate::segment::{forward_backward_segments, viterbi, SegmentData, SegmentModel};
-use crate::{Adhsmm, Emission, FitEmission, HsmmError};
-use duration::{
-    DurationDistribution, DurationKind, DurationModel, GmmDuration, LogDuration, Lognormal,
-};
-use gauss::{Gaussian, Gmm, SuffStats};
+use crate::{Emission, FitEmission, Hsmm, HsmmError};
+use duration::{DurationModel, ExpectedVisits, FitDuration, RefitOptions};
 use nalgebra::DMatrix;
 
 /// One demonstration as the EM reads it: observations `zeta_t` and the
 /// input `u_t` of each of them (`inputs[t]` empty without input).
 #[derive(Debug, Clone, Copy)]
-pub struct Sequence<'a> {
+pub(crate) struct Sequence<'a> {
     /// `zeta_t`, T rows of E.
-    pub obs: &'a [Vec<f64>],
+    pub(crate) obs: &'a [Vec<f64>],
     /// `u_t`, at least T rows (the extra ones are ignored).
-    pub inputs: &'a [Vec<f64>],
+    pub(crate) inputs: &'a [Vec<f64>],
 }
 
-/// Settings of [`semi_markov_em`] (checked by the caller, `fit`'s options).
+/// Settings of the semi-Markov EM (checked by the caller, `fit`'s options).
 #[derive(Debug, Clone, PartialEq)]
-pub struct EmSettings {
+pub(crate) struct EmSettings<P> {
     /// Most M-steps.
-    pub max_iterations: usize,
+    pub(crate) max_iterations: usize,
     /// Stop when an iteration raises the objective by at most
     /// `tolerance * max(1, |objective|)`.
-    pub tolerance: f64,
-    /// Prior scatter of every emission (E x E).
-    pub psi: DMatrix<f64>,
+    pub(crate) tolerance: f64,
+    /// Prior of every emission ([`FitEmission::Prior`]).
+    pub(crate) emission_prior: P,
     /// Prior scatter of each state's duration model over `[u, ln d]`
-    /// (`(m + 1) x (m + 1)` per component; a lognormal reads the last entry).
-    pub duration_psi: Vec<DMatrix<f64>>,
+    /// (`(m + 1) x (m + 1)`; a model without input reads the last entry).
+    pub(crate) duration_psi: Vec<DMatrix<f64>>,
     /// Least variance of `ln d` (conditional, for a GMM component).
-    pub duration_var_floor: f64,
+    pub(crate) duration_var_floor: f64,
     /// Largest variance of `ln d` (conditional, for a GMM component;
     /// `f64::INFINITY`: none); the floor wins where it is larger.
-    pub duration_var_max: f64,
+    pub(crate) duration_var_max: f64,
     /// Every sequence ends in the last state (left-right: a demonstration is
     /// a complete execution of the task); otherwise in any state.
-    pub end_in_last: bool,
+    pub(crate) end_in_last: bool,
     /// Threads the E-step shares the sequences among, and the M-step the
     /// states (1: all on the caller's); the result does not depend on it.
-    pub threads: usize,
+    pub(crate) threads: usize,
 }
 
-/// What [`semi_markov_em`] did.
+/// What the semi-Markov EM did.
 #[derive(Debug, Clone, PartialEq)]
-pub struct EmReport {
+pub(crate) struct EmReport {
     /// M-steps accepted.
-    pub iterations: usize,
+    pub(crate) iterations: usize,
     /// Whether the tolerance was reached before the cap.
-    pub converged: bool,
+    pub(crate) converged: bool,
     /// An M-step that would have lowered the objective was refused.
-    pub stopped_on_decrease: bool,
+    pub(crate) stopped_on_decrease: bool,
     /// `sum_n ln P(zeta^n)` under the returned model.
-    pub log_likelihood: f64,
+    pub(crate) log_likelihood: f64,
     /// The objective after the initialisation and after every accepted
     /// M-step: never decreasing (beyond round-off, 1e-9 relative); the last
     /// one is the returned model's.
-    pub history: Vec<f64>,
+    pub(crate) history: Vec<f64>,
 }
 
 impl EmReport {
     /// The objective of the returned model.
-    pub fn objective(&self) -> f64 {
+    pub(crate) fn objective(&self) -> f64 {
         self.history.last().copied().unwrap_or(f64::NEG_INFINITY)
     }
 }
@@ -99,61 +103,8 @@ struct Expectation {
     gamma: Vec<Vec<f64>>,
     first: Vec<f64>,
     transitions: Vec<Vec<f64>>,
-    /// Per state: total weight, weighted sum and sum of squares of `ln d`.
-    moments: Vec<[f64; 3]>,
-    /// Per state: the longest segment heavier than [`SAMPLE_WEIGHT_FLOOR`].
-    longest: Vec<usize>,
-    /// Per state reading an input: weighted samples `[u.., ln d]`.
-    samples: Vec<Samples>,
-    /// Per sequence, its [`terms`] under the model of this E-step.
-    terms: Vec<Terms>,
-}
-
-/// Weighted samples `[u.., ln d]` of one state, one after the other in
-/// `points` (the duration GMM's dimension each), with their weights.
-#[derive(Debug, Clone, Default)]
-struct Samples {
-    points: Vec<f64>,
-    weights: Vec<f64>,
-}
-
-/// `ln N(zeta_t | state i)` and the durations conditioned on `u_t`, T rows of K.
-type Terms = (Vec<f64>, Vec<LogDuration>);
-
-/// [`terms`] of sequence `n`, taken from E-steps already done where every
-/// state's emission and duration model equals one of theirs (a refused
-/// M-step redone keeps the emissions and GMM durations of the two E-steps
-/// before it).
-fn known_terms(
-    model: &Adhsmm,
-    seq: &Sequence,
-    n: usize,
-    known: &[(&Adhsmm, &Expectation)],
-) -> Result<Terms, HsmmError> {
-    let k = model.num_states();
-    let source = |same: &dyn Fn(&Adhsmm) -> bool| known.iter().position(|(m, _)| same(m));
-    let mut emission = Vec::with_capacity(k);
-    let mut duration = Vec::with_capacity(k);
-    for i in 0..k {
-        let e = source(&|m: &Adhsmm| m.emissions()[i] == model.emissions()[i]);
-        let d = source(&|m: &Adhsmm| m.durations()[i] == model.durations()[i]);
-        match (e, d) {
-            (Some(e), Some(d)) => {
-                emission.push(&known[e].1.terms[n].0);
-                duration.push(&known[d].1.terms[n].1);
-            }
-            _ => return terms(model, seq),
-        }
-    }
-    let len = seq.obs.len();
-    let mut out = (Vec::with_capacity(len * k), Vec::with_capacity(len * k));
-    for t in 0..len {
-        out.0
-            .extend(emission.iter().enumerate().map(|(i, e)| e[t * k + i]));
-        out.1
-            .extend(duration.iter().enumerate().map(|(i, d)| d[t * k + i]));
-    }
-    Ok(out)
+    /// Per state, its expected visits.
+    visits: Vec<ExpectedVisits>,
 }
 
 /// `ln` of every entry, `-inf` for 0.
@@ -162,10 +113,16 @@ fn ln_all(p: &[f64]) -> Vec<f64> {
 }
 
 /// The T x K log-emissions and conditioned durations of one sequence.
-fn terms(model: &Adhsmm, seq: &Sequence) -> Result<(Vec<f64>, Vec<LogDuration>), HsmmError> {
+fn terms<E: FitEmission, D: DurationModel>(
+    model: &Hsmm<E, D>,
+    seq: &Sequence,
+) -> Result<(Vec<f64>, Vec<D::Distribution>), HsmmError>
+where
+    D::Distribution: Clone,
+{
     let k = model.num_states();
     let mut log_emission = Vec::with_capacity(seq.obs.len() * k);
-    let mut durations: Vec<LogDuration> = Vec::with_capacity(seq.obs.len() * k);
+    let mut durations: Vec<D::Distribution> = Vec::with_capacity(seq.obs.len() * k);
     for (t, z) in seq.obs.iter().enumerate() {
         if z.len() != model.emission_dim() {
             return Err(HsmmError::Dimension {
@@ -194,7 +151,10 @@ fn terms(model: &Adhsmm, seq: &Sequence) -> Result<(Vec<f64>, Vec<LogDuration>),
 }
 
 /// The log-space parts of the model the recursion reads.
-fn log_parts(model: &Adhsmm, end_in_last: bool) -> (Vec<f64>, Vec<Vec<f64>>, Vec<f64>) {
+fn log_parts<E: Emission, D: DurationModel>(
+    model: &Hsmm<E, D>,
+    end_in_last: bool,
+) -> (Vec<f64>, Vec<Vec<f64>>, Vec<f64>) {
     let k = model.num_states();
     let log_prior = ln_all(model.prior());
     let log_transition = model.transition().iter().map(|r| ln_all(r)).collect();
@@ -210,34 +170,21 @@ fn log_parts(model: &Adhsmm, end_in_last: bool) -> (Vec<f64>, Vec<Vec<f64>>, Vec
     (log_prior, log_transition, log_end)
 }
 
-/// `-1/2 tr(psi Sigma^-1)`.
-fn log_prior_term(psi: &DMatrix<f64>, g: &Gaussian) -> f64 {
-    -0.5 * (psi * g.precision()).trace()
-}
-
 /// The objective's prior part (see the module doc).
-fn log_prior(model: &Adhsmm, settings: &EmSettings) -> f64 {
+fn log_prior<E: FitEmission, D: FitDuration>(
+    model: &Hsmm<E, D>,
+    settings: &EmSettings<E::Prior>,
+) -> f64 {
     let em: f64 = model
         .emissions()
         .iter()
-        .map(|g| log_prior_term(&settings.psi, g))
+        .map(|g| g.log_prior(&settings.emission_prior))
         .sum();
     let dur: f64 = model
         .durations()
         .iter()
         .zip(&settings.duration_psi)
-        .map(|(d, psi)| match d {
-            DurationKind::Lognormal(l) => {
-                let n = psi.nrows();
-                -0.5 * psi[(n - 1, n - 1)] / l.var()
-            }
-            DurationKind::Gmm(g) => g
-                .gmm()
-                .components()
-                .iter()
-                .map(|c| log_prior_term(psi, c))
-                .sum(),
-        })
+        .map(|(d, psi)| d.log_prior(psi))
         .sum();
     em + dur
 }
@@ -251,23 +198,15 @@ struct SequenceExpectation {
     gamma: Vec<f64>,
     first: Vec<f64>,
     transitions: Vec<Vec<f64>>,
-    /// Per state, `[w, w ln d, w ln d ln d]` of each segment in the order
-    /// the recursion gives them (summed in that order, demo after demo).
-    moments: Vec<Vec<[f64; 3]>>,
-    /// Per state, the longest of those heavier than [`SAMPLE_WEIGHT_FLOOR`].
-    longest: Vec<usize>,
-    /// Per state reading an input: weighted samples `[u.., ln d]`.
-    samples: Vec<Samples>,
-    terms: Terms,
+    visits: Vec<ExpectedVisits>,
 }
 
-/// The E-step of sequence `n` (its terms from `known` where they apply).
-fn sequence_expectation(
-    model: &Adhsmm,
+/// The E-step of sequence `n`.
+fn sequence_expectation<E: FitEmission, D: FitDuration>(
+    model: &Hsmm<E, D>,
     parts: &SegmentModel,
     seq: &Sequence,
     n: usize,
-    known: &[(&Adhsmm, &Expectation)],
 ) -> Result<SequenceExpectation, HsmmError> {
     let k = model.num_states();
     let m = model.input_dim();
@@ -276,30 +215,27 @@ fn sequence_expectation(
         .iter()
         .map(|d| d.input_dim() > 0)
         .collect();
-    let (log_emission, durations) = known_terms(model, seq, n, known)?;
+    let (log_emission, durations) = terms(model, seq)?;
     let data = SegmentData {
         log_emission: &log_emission,
         durations: &durations,
     };
     let ln_d: Vec<f64> = (0..=seq.obs.len()).map(|d| (d as f64).ln()).collect();
-    let mut moments = vec![Vec::new(); k];
-    let mut longest = vec![0; k];
-    let mut samples = vec![Samples::default(); k];
+    let mut visits = vec![ExpectedVisits::default(); k];
     let post = forward_backward_segments(parts, &data, SEGMENT_WEIGHT_FLOOR, |i, s, d, w| {
-        let l = ln_d[d];
-        moments[i].push([w, w * l, w * l * l]);
+        let to = &mut visits[i];
+        to.count(d, w);
         if w <= SAMPLE_WEIGHT_FLOOR {
             return;
         }
-        longest[i] = longest[i].max(d);
+        to.longest = to.longest.max(d);
         if reads_input[i] {
             // The input of a visit: at its last step, where the forward
             // variable conditions its duration (conventions section 3).
-            let to = &mut samples[i];
             let u = seq.inputs.get(s + d - 1).map_or(&[][..], Vec::as_slice);
-            to.points
+            to.samples
                 .extend((0..m).map(|j| u.get(j).copied().unwrap_or(0.0)));
-            to.points.push(l);
+            to.samples.push(ln_d[d]);
             to.weights.push(w);
         }
     })
@@ -312,33 +248,28 @@ fn sequence_expectation(
         gamma: post.state_posteriors(),
         first: post.first_state(),
         transitions: post.transition_counts(parts.log_transition),
-        moments,
-        longest,
-        samples,
-        terms: (log_emission, durations),
+        visits,
     })
 }
 
 /// The E-step over every sequence, the sequences shared out among
 /// `settings.threads` threads and their contributions summed in their order
 /// (the same bits for any number of threads).
-/// `known`: E-steps already done, whose [`terms`] are reused where they apply
-/// ([`known_terms`]).
-fn expectation(
-    model: &Adhsmm,
+fn expectation<E: FitEmission, D: FitDuration>(
+    model: &Hsmm<E, D>,
     seqs: &[Sequence],
-    settings: &EmSettings,
-    known: &[(&Adhsmm, &Expectation)],
+    threads: usize,
+    end_in_last: bool,
 ) -> Result<Expectation, HsmmError> {
     let k = model.num_states();
-    let (log_prior, log_transition, log_end) = log_parts(model, settings.end_in_last);
+    let (log_prior, log_transition, log_end) = log_parts(model, end_in_last);
     let parts = SegmentModel {
         log_prior: &log_prior,
         log_transition: &log_transition,
         log_end: &log_end,
     };
-    let each = map_items(seqs, settings.threads, |n, seq| {
-        sequence_expectation(model, &parts, seq, n, known)
+    let each = map_items(seqs, threads, |n, seq| {
+        sequence_expectation::<E, D>(model, &parts, seq, n)
     })
     .into_iter()
     .collect::<Result<Vec<_>, _>>()?;
@@ -348,24 +279,10 @@ fn expectation(
         gamma: vec![Vec::with_capacity(total); k],
         first: vec![0.0; k],
         transitions: vec![vec![0.0; k]; k],
-        moments: vec![[0.0; 3]; k],
-        longest: vec![0; k],
-        samples: vec![Samples::default(); k],
-        terms: Vec::with_capacity(seqs.len()),
+        visits: vec![ExpectedVisits::default(); k],
     };
-    for mut e in each {
+    for e in each {
         out.log_likelihood += e.log_likelihood;
-        // Each segment's moments in the order of one pass, demo after demo.
-        for (mo, adds) in out.moments.iter_mut().zip(&e.moments) {
-            for add in adds {
-                mo[0] += add[0];
-                mo[1] += add[1];
-                mo[2] += add[2];
-            }
-        }
-        for (l, add) in out.longest.iter_mut().zip(&e.longest) {
-            *l = (*l).max(*add);
-        }
         for (i, g) in out.gamma.iter_mut().enumerate() {
             g.extend(e.gamma.iter().skip(i).step_by(k));
         }
@@ -375,161 +292,23 @@ fn expectation(
         for (row, add) in out.transitions.iter_mut().zip(&e.transitions) {
             row.iter_mut().zip(add).for_each(|(a, b)| *a += b);
         }
-        for (all, mine) in out.samples.iter_mut().zip(&mut e.samples) {
-            all.points.append(&mut mine.points);
-            all.weights.append(&mut mine.weights);
+        for (all, mine) in out.visits.iter_mut().zip(e.visits) {
+            all.merge(mine);
         }
-        out.terms.push(e.terms);
     }
     Ok(out)
 }
 
-/// Segments lighter than this enter no moment (at most T x dmax of them
+/// Segments lighter than this are not counted (at most T x dmax of them
 /// per state: far below round-off of the sums).
 const SEGMENT_WEIGHT_FLOOR: f64 = 1e-20;
 
-/// Segments lighter than this do not enter the GMM duration step (their
-/// total weight is negligible; they would only cost memory), nor bind a
-/// lognormal duration's dmax ([`lognormal_objective`]): a path of
-/// posterior weight 1e-20 must not hold a state's median up. The M-step
-/// that cuts such a segment may lose as much from the likelihood; the
-/// EM's check on the objective catches it.
+/// Segments lighter than this are no duration sample, nor bind a
+/// duration's dmax ([`ExpectedVisits::longest`]): a path of posterior
+/// weight 1e-20 must not hold a state's median up. The M-step that cuts
+/// such a segment may lose as much from the likelihood; the EM's check on
+/// the objective catches it.
 const SAMPLE_WEIGHT_FLOOR: f64 = 1e-6;
-
-/// Weighted EM iterations of a duration GMM per M-step.
-const GMM_STEPS: usize = 5;
-
-/// Fixed-point iterations of [`lognormal_step`] at most.
-const LOGNORMAL_REFINEMENTS: usize = 12;
-
-/// The part of the objective a lognormal duration's M-step maximises: the
-/// expected log-weight of its segments plus its prior,
-/// `Q(mu, var) = W ln Z^-1 - (S2 - 2 mu S1 + mu^2 W + psi) / (2 var)`
-/// (`mo = [W, S1, S2]` the weighted moments of `ln d`, `Z` the normaliser
-/// of conventions section 2); `-inf` when a segment of weight above
-/// [`SAMPLE_WEIGHT_FLOOR`] is longer than the duration's dmax.
-fn lognormal_objective(l: &LogDuration, [w, s, ss]: [f64; 3], longest: usize, psi: f64) -> f64 {
-    if l.dmax() < longest {
-        return f64::NEG_INFINITY;
-    }
-    let mu = l.mu();
-    w * l.log_norm() - (ss - 2.0 * mu * s + mu * mu * w + psi) / (2.0 * l.var())
-}
-
-/// The M-step of a lognormal duration: the maximum of
-/// [`lognormal_objective`] (with `var` within `[floor, cap]`) as far as
-/// the iterations reach it, and never below the current model's (a
-/// generalised EM step). Its stationary point is where the weights' mean
-/// and variance of `ln d` ([`LogDuration::log_moments`]) are the
-/// segments' (the variance with `psi / W` added): from the segments'
-/// moments, the mean is moved by the difference and the variance scaled
-/// by the ratio until they agree. Of the current model, the moments and
-/// those iterates, the best objective is kept (the current model on ties).
-fn lognormal_step(
-    current: &Lognormal,
-    mo: [f64; 3],
-    longest: usize,
-    psi: f64,
-    (floor, cap): (f64, f64),
-) -> Result<Lognormal, HsmmError> {
-    let cap = cap.max(floor);
-    let [w, s, ss] = mo;
-    if w <= 0.0 {
-        return Err(HsmmError::Data("no segment has a positive weight".into()));
-    }
-    let target_mean = s / w;
-    let target_var = ((ss - s * target_mean).max(0.0) + psi) / w;
-    let score = |l: &LogDuration| lognormal_objective(l, mo, longest, psi);
-    let mut best = current.condition(&[])?;
-    let mut best_score = score(&best);
-    let (mut mu, mut var) = (target_mean, target_var.clamp(floor, cap));
-    for _ in 0..=LOGNORMAL_REFINEMENTS {
-        let l = LogDuration::new(mu, var)?;
-        let q = score(&l);
-        if q > best_score {
-            (best, best_score) = (l, q);
-        }
-        let Some((m, v)) = l.log_moments() else { break };
-        let next_var = if v > 0.0 {
-            (var * target_var / v).clamp(floor, cap)
-        } else {
-            var
-        };
-        let next_mu = mu + (target_mean - m);
-        if (next_mu - mu).abs() < 1e-12 && (next_var - var).abs() < 1e-12 * var {
-            break;
-        }
-        (mu, var) = (next_mu, next_var);
-    }
-    Ok(Lognormal::new(best.mu(), best.var())?)
-}
-
-/// Weighted EM on `[u, ln d]` from `gmm`, each component's conditional
-/// variance of `ln d` kept in `[floor, cap]`.
-fn gmm_step(
-    gmm: &Gmm,
-    samples: &Samples,
-    psi: &DMatrix<f64>,
-    (floor, cap): (f64, f64),
-) -> Result<GmmDuration, HsmmError> {
-    let mut current = gmm.clone();
-    let mut resp = vec![0.0; current.len()];
-    for _ in 0..GMM_STEPS {
-        let dim = current.dim();
-        let mut stats = vec![SuffStats::new(dim); current.len()];
-        for (x, w) in samples.points.chunks_exact(dim).zip(&samples.weights) {
-            for (r, (c, lw)) in resp
-                .iter_mut()
-                .zip(current.components().iter().zip(current.log_weights()))
-            {
-                *r = lw + c.log_pdf_unchecked(x);
-            }
-            let norm = gauss::log_sum_exp(&resp);
-            for (st, r) in stats.iter_mut().zip(&resp) {
-                st.observe(x, w * (r - norm).exp());
-            }
-        }
-        let total: f64 = stats.iter().map(SuffStats::weight).sum();
-        let mut weights = Vec::new();
-        let mut comps = Vec::new();
-        for st in stats.iter().filter(|s| s.weight() > 1e-12 * total) {
-            weights.push(st.weight() / total);
-            comps.push(st.to_gaussian(psi)?);
-        }
-        current = Gmm::new(weights, comps)?;
-        resp.truncate(current.len());
-    }
-    let m = current.dim() - 1;
-    let mut comps = Vec::with_capacity(current.len());
-    for c in current.components() {
-        comps.push(bound_conditional(c, m, floor, cap)?);
-    }
-    Ok(GmmDuration::new(Gmm::new(
-        current.weights().to_vec(),
-        comps,
-    )?)?)
-}
-
-/// `c` with the conditional variance of its last coordinate given the
-/// first `m` moved into `[floor, cap]` (the floor wins).
-pub(crate) fn bound_conditional(
-    c: &Gaussian,
-    m: usize,
-    floor: f64,
-    cap: f64,
-) -> Result<Gaussian, gauss::GaussError> {
-    let cov = c.cov();
-    let suu = cov.view((0, 0), (m, m)).into_owned();
-    let sud = cov.view((0, m), (m, 1)).into_owned();
-    let cond = match suu.cholesky() {
-        Some(ch) => cov[(m, m)] - (sud.transpose() * ch.solve(&sud))[(0, 0)],
-        None => 0.0,
-    };
-    let mut cov = cov.clone();
-    let target = cond.clamp(floor, cap.max(floor));
-    cov[(m, m)] += target - cond;
-    Gaussian::new(c.mean().clone(), cov)
-}
 
 /// Row-normalised counts; a row of (numerically) zero counts stays all 0.
 fn normalised(counts: &[f64]) -> Vec<f64> {
@@ -541,94 +320,95 @@ fn normalised(counts: &[f64]) -> Vec<f64> {
     }
 }
 
-/// The M-step of state `i`'s duration model `d` ([`maximisation`]).
-fn duration_step(
-    i: usize,
-    d: &DurationKind,
-    ex: &Expectation,
-    settings: &EmSettings,
-    bounds: (f64, f64),
-    keep_gmm: bool,
-) -> Result<DurationKind, HsmmError> {
-    let psi = &settings.duration_psi[i];
-    let n = psi.nrows();
-    let fitted: Result<DurationKind, HsmmError> = match d {
-        DurationKind::Lognormal(l) => {
-            lognormal_step(l, ex.moments[i], ex.longest[i], psi[(n - 1, n - 1)], bounds)
-                .map(DurationKind::from)
-        }
-        DurationKind::Gmm(_) if keep_gmm => Ok(d.clone()),
-        DurationKind::Gmm(g) => {
-            gmm_step(g.gmm(), &ex.samples[i], psi, bounds).map(DurationKind::from)
-        }
-    };
-    fitted.map_err(|e| match e {
-        HsmmError::Duration(source) => HsmmError::DurationFit { state: i, source },
-        other => HsmmError::Data(format!("state {i}: duration model: {other}")),
-    })
+/// The emission's part of the expected complete-data objective: `sum_t
+/// gamma_t ln N(zeta_t) + ln p(emission)`.
+fn expected_log_emission<E: FitEmission>(
+    e: &E,
+    all: &[&[f64]],
+    gamma: &[f64],
+    prior: &E::Prior,
+) -> f64 {
+    let q: f64 = all
+        .iter()
+        .zip(gamma)
+        .filter(|(_, &g)| g > 0.0)
+        .map(|(x, g)| g * e.log_likelihood(x))
+        .sum();
+    q + e.log_prior(prior)
 }
 
-/// The M-step (see the module doc). `keep_gmm`: the GMM durations stay as
-/// they are, a step that cannot lower the objective; otherwise they take
-/// their weighted EM step, which usually climbs further.
-fn maximisation(
-    model: &Adhsmm,
+/// The M-step (see the module doc). `exact_only`: only steps that cannot
+/// lower the objective: durations by [`RefitOptions::exact_only`], and each
+/// emission replaced only where its fit raises its part of the expected
+/// objective ([`expected_log_emission`]; a user's `solve` need not be the
+/// maximum).
+fn maximisation<E: FitEmission, D: FitDuration>(
+    model: &Hsmm<E, D>,
     ex: &Expectation,
     seqs: &[Sequence],
-    settings: &EmSettings,
-    keep_gmm: bool,
-) -> Result<Adhsmm, HsmmError> {
+    settings: &EmSettings<E::Prior>,
+    exact_only: bool,
+) -> Result<Hsmm<E, D>, HsmmError> {
     let all: Vec<&[f64]> = seqs
         .iter()
         .flat_map(|s| s.obs.iter().map(Vec::as_slice))
         .collect();
-    let bounds = (settings.duration_var_floor, settings.duration_var_max);
+    let dim = model.emission_dim();
     // Each state's emission and duration apart, on the E-step's threads;
     // the first error in the sequential order (emissions, then durations).
     let fits = map_items(model.durations(), settings.threads, |i, d| {
-        let emission =
-            Gaussian::fit_weighted(&all, &ex.gamma[i], settings.psi.nrows(), &settings.psi)
-                .map_err(|source| HsmmError::EmissionFit {
-                    state: i,
-                    source: Box::new(source),
-                });
-        (
-            emission,
-            duration_step(i, d, ex, settings, bounds, keep_gmm),
-        )
+        let gamma = &ex.gamma[i];
+        let prior = &settings.emission_prior;
+        let emission = E::fit_weighted(&all, gamma, dim, prior)
+            .map_err(|source| HsmmError::EmissionFit {
+                state: i,
+                source: Box::new(source),
+            })
+            .map(|fitted| {
+                let old = &model.emissions()[i];
+                if exact_only
+                    && expected_log_emission(old, &all, gamma, prior)
+                        > expected_log_emission(&fitted, &all, gamma, prior)
+                {
+                    old.clone()
+                } else {
+                    fitted
+                }
+            });
+        let options = RefitOptions {
+            scatter: &settings.duration_psi[i],
+            var_floor: settings.duration_var_floor,
+            var_max: settings.duration_var_max,
+            exact_only,
+        };
+        let duration = d
+            .refit(&ex.visits[i], &options)
+            .map_err(|source| HsmmError::DurationFit { state: i, source });
+        (emission, duration)
     });
     let (emissions, durations): (Vec<_>, Vec<_>) = fits.into_iter().unzip();
     let emissions = emissions.into_iter().collect::<Result<Vec<_>, _>>()?;
     let durations = durations.into_iter().collect::<Result<Vec<_>, _>>()?;
     let prior = normalised(&ex.first);
     let transition = ex.transitions.iter().map(|r| normalised(r)).collect();
-    Adhsmm::new(prior, transition, emissions, durations)
+    Hsmm::new(prior, transition, emissions, durations)
 }
 
 /// Runs the semi-Markov EM from `init` until the objective gains at most
-/// the tolerance (see the module doc); returns the model of the best
-/// objective reached.
+/// the tolerance (see the module doc), ended early (not converged) once
+/// `go_on(objective, last gain, iterations)` says no after an iteration;
+/// returns the model of the best objective reached.
 ///
 /// # Errors
 /// [`HsmmError::Data`] for no sequence, a `duration_psi` not of K entries,
 /// or a sequence no segmentation explains; the errors of conditioning the
 /// durations and of the M-step fits.
-pub fn semi_markov_em(
-    init: Adhsmm,
+fn semi_markov_em<E: FitEmission, D: FitDuration>(
+    init: Hsmm<E, D>,
     seqs: &[Sequence],
-    settings: &EmSettings,
-) -> Result<(Adhsmm, EmReport), HsmmError> {
-    semi_markov_em_while(init, seqs, settings, |_, _, _| true)
-}
-
-/// [`semi_markov_em`], ended early (not converged) once `go_on(objective,
-/// last gain, iterations)` says no after an iteration.
-fn semi_markov_em_while(
-    init: Adhsmm,
-    seqs: &[Sequence],
-    settings: &EmSettings,
+    settings: &EmSettings<E::Prior>,
     go_on: impl Fn(f64, f64, usize) -> bool,
-) -> Result<(Adhsmm, EmReport), HsmmError> {
+) -> Result<(Hsmm<E, D>, EmReport), HsmmError> {
     if seqs.is_empty() {
         return Err(HsmmError::Data("no demonstration".into()));
     }
@@ -639,9 +419,16 @@ fn semi_markov_em_while(
             init.num_states()
         )));
     }
+    let (threads, end_in_last) = (settings.threads, settings.end_in_last);
+    let e_step = |m: &Hsmm<E, D>| expectation::<E, D>(m, seqs, threads, end_in_last);
+    let objective_of = |m: &Hsmm<E, D>, e: &Result<Expectation, HsmmError>| {
+        e.as_ref().map_or(f64::NEG_INFINITY, |e| {
+            e.log_likelihood + log_prior::<E, D>(m, settings)
+        })
+    };
     let mut model = init;
-    let mut ex = expectation(&model, seqs, settings, &[])?;
-    let mut objective = ex.log_likelihood + log_prior(&model, settings);
+    let mut ex = e_step(&model)?;
+    let mut objective = ex.log_likelihood + log_prior::<E, D>(&model, settings);
     let mut report = EmReport {
         iterations: 0,
         converged: false,
@@ -652,22 +439,13 @@ fn semi_markov_em_while(
     while report.iterations < settings.max_iterations {
         // Round-off of the sums over T x K x dmax terms is not a decrease.
         let slack = 1e-9 * objective.abs().max(1.0);
-        let mut next = maximisation(&model, &ex, seqs, settings, false)?;
-        let mut next_ex = expectation(&next, seqs, settings, &[]);
-        let mut next_objective = next_ex.as_ref().map_or(f64::NEG_INFINITY, |e| {
-            e.log_likelihood + log_prior(&next, settings)
-        });
+        let mut next = maximisation::<E, D>(&model, &ex, seqs, settings, false)?;
+        let mut next_ex = e_step(&next);
+        let mut next_objective = objective_of(&next, &next_ex);
         if next_objective.is_nan() || next_objective < objective - slack {
-            let kept = maximisation(&model, &ex, seqs, settings, true)?;
-            let mut known = vec![(&model, &ex)];
-            if let Ok(tried) = &next_ex {
-                known.push((&next, tried));
-            }
-            let kept_ex = expectation(&kept, seqs, settings, &known);
-            (next, next_ex) = (kept, kept_ex);
-            next_objective = next_ex.as_ref().map_or(f64::NEG_INFINITY, |e| {
-                e.log_likelihood + log_prior(&next, settings)
-            });
+            next = maximisation::<E, D>(&model, &ex, seqs, settings, true)?;
+            next_ex = e_step(&next);
+            next_objective = objective_of(&next, &next_ex);
         }
         let next_ex = match next_ex {
             Ok(e) if next_objective >= objective - slack => e,
@@ -698,11 +476,14 @@ fn semi_markov_em_while(
 ///
 /// # Errors
 /// As [`semi_markov_em`].
-pub fn segmentations(
-    model: &Adhsmm,
+pub(crate) fn segmentations<E: FitEmission, D: DurationModel>(
+    model: &Hsmm<E, D>,
     seqs: &[Sequence],
     end_in_last: bool,
-) -> Result<Vec<Vec<usize>>, HsmmError> {
+) -> Result<Vec<Vec<usize>>, HsmmError>
+where
+    D::Distribution: PartialEq + Clone,
+{
     let (log_prior, log_transition, log_end) = log_parts(model, end_in_last);
     let parts = SegmentModel {
         log_prior: &log_prior,
@@ -729,19 +510,21 @@ pub fn segmentations(
 /// each), the best objective (ties: the earlier start) continued to at most
 /// `max_iterations` in all: the model, its report and the index of its
 /// start. Each start's durations are first brought within the variance
-/// bounds of `settings`. A start that fails is passed over.
+/// bounds of `settings` ([`FitDuration::bounded`]). A start that fails is
+/// passed over.
 ///
 /// # Errors
 /// The first start's error when every start fails.
-pub(crate) fn best_of_starts(
-    starts: impl Iterator<Item = Result<Adhsmm, HsmmError>>,
+pub(crate) fn best_of_starts<E: FitEmission, D: FitDuration>(
+    starts: impl Iterator<Item = Result<Hsmm<E, D>, HsmmError>>,
     seqs: &[Sequence],
-    settings: &EmSettings,
-    max_iterations: usize,
-) -> Result<(Adhsmm, EmReport, usize), HsmmError> {
-    let mut best: Option<(Adhsmm, EmReport, usize)> = None;
+    settings: &EmSettings<E::Prior>,
+) -> Result<(Hsmm<E, D>, EmReport, usize), HsmmError> {
+    let max_iterations = settings.max_iterations;
+    let mut best: Option<(Hsmm<E, D>, EmReport, usize)> = None;
     let mut first_error = None;
-    let first = short(settings, max_iterations);
+    let mut first = settings.clone();
+    first.max_iterations = START_ITERATIONS.min(max_iterations);
     for (r, start) in starts.enumerate() {
         // A start is given up once it cannot reach the best objective so
         // far even if every remaining iteration gained as much as its last
@@ -753,7 +536,7 @@ pub(crate) fn best_of_starts(
         };
         let run = start
             .and_then(|m| bounded(m, settings))
-            .and_then(|b| semi_markov_em_while(b, seqs, &first, go_on));
+            .and_then(|b| semi_markov_em::<E, D>(b, seqs, &first, go_on));
         match run {
             Ok((model, em)) => {
                 if best
@@ -776,7 +559,7 @@ pub(crate) fn best_of_starts(
     }
     let mut rest = settings.clone();
     rest.max_iterations = max_iterations - em.iterations;
-    let (model, more) = semi_markov_em(model, seqs, &rest)?;
+    let (model, more) = semi_markov_em::<E, D>(model, seqs, &rest, |_, _, _| true)?;
     em.iterations += more.iterations;
     em.converged = more.converged;
     em.stopped_on_decrease = more.stopped_on_decrease;
@@ -785,59 +568,26 @@ pub(crate) fn best_of_starts(
     Ok((model, em, r))
 }
 
-/// `model` with each lognormal duration replaced by `lognormal(it)` and
-/// each component of a GMM duration over `[u (m values), ln d]` by
-/// `component(it, m)`.
-fn map_durations(
-    model: Adhsmm,
-    lognormal: impl Fn(&Lognormal) -> Result<Lognormal, duration::DurationError>,
-    component: impl Fn(&Gaussian, usize) -> Result<Gaussian, gauss::GaussError>,
-) -> Result<Adhsmm, HsmmError> {
-    let durations = model
-        .durations()
-        .iter()
-        .map(|d| -> Result<DurationKind, HsmmError> {
-            Ok(match d {
-                DurationKind::Lognormal(l) => lognormal(l)?.into(),
-                DurationKind::Gmm(g) => {
-                    let m = g.gmm().dim() - 1;
-                    let comps = g
-                        .gmm()
-                        .components()
-                        .iter()
-                        .map(|c| component(c, m))
-                        .collect::<Result<Vec<_>, _>>()?;
-                    GmmDuration::new(Gmm::new(g.gmm().weights().to_vec(), comps)?)?.into()
-                }
-            })
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    Adhsmm::new(
-        model.prior().to_vec(),
-        model.transition().to_vec(),
-        model.emissions().to_vec(),
-        durations,
-    )
-}
-
-/// `settings` limited to the iterations a start runs.
-fn short(settings: &EmSettings, max_iterations: usize) -> EmSettings {
-    let mut short = settings.clone();
-    short.max_iterations = START_ITERATIONS.min(max_iterations);
-    short
-}
-
 /// Iterations each start of the semi-Markov EM runs before the best one is
 /// continued.
 pub const START_ITERATIONS: usize = 8;
 
 /// `model` with every duration's (conditional) variance of `ln d` moved
 /// into the bounds of `settings`.
-fn bounded(model: Adhsmm, settings: &EmSettings) -> Result<Adhsmm, HsmmError> {
+fn bounded<E: Emission, D: FitDuration + Clone, P>(
+    model: Hsmm<E, D>,
+    settings: &EmSettings<P>,
+) -> Result<Hsmm<E, D>, HsmmError> {
     let (floor, cap) = (settings.duration_var_floor, settings.duration_var_max);
-    map_durations(
-        model,
-        |l| Lognormal::new(l.mu(), l.var().clamp(floor, cap.max(floor))),
-        |c, m| bound_conditional(c, m, floor, cap),
+    let durations = model
+        .durations()
+        .iter()
+        .map(|d| d.clone().bounded(floor, cap))
+        .collect::<Result<Vec<_>, _>>()?;
+    Hsmm::new(
+        model.prior().to_vec(),
+        model.transition().to_vec(),
+        model.emissions().to_vec(),
+        durations,
     )
 }

@@ -123,13 +123,14 @@ impl SuffStat for SuffStats {
 }
 
 /// An emission that can be estimated from weighted samples (the M-step of
-/// EM, the initial segmentation of `fit`).
-pub trait FitEmission: Emission + Sized {
+/// EM, the initial segmentation of `fit`; the fit shares states among
+/// threads, hence `Send + Sync`).
+pub trait FitEmission: Emission + Send + Sync + Sized {
     /// What [`Self::solve`] needs of the samples.
     type Stats: SuffStat;
     /// What keeps a state seen in few samples valid (for the Gaussian: a
     /// prior scatter matrix).
-    type Prior: Clone + std::fmt::Debug;
+    type Prior: Clone + std::fmt::Debug + Sync;
 
     /// Empty statistics for observations of `dim` values.
     fn stats(dim: usize) -> Self::Stats;
@@ -150,6 +151,17 @@ pub trait FitEmission: Emission + Sized {
     /// # Errors
     /// Statistics that determine no valid emission (no weight, singular).
     fn solve(stats: &Self::Stats, prior: &Self::Prior) -> Result<Self, HsmmError>;
+
+    /// Free parameters of one state's emission (for the BIC of `fit
+    /// --states auto`).
+    fn parameters(&self) -> usize;
+
+    /// `ln` of the prior's density at this emission, up to a constant (the
+    /// MAP part of the semi-Markov EM's objective, for a [`Self::solve`]
+    /// that maximises the likelihood plus it). The default, 0, is no prior.
+    fn log_prior(&self, _prior: &Self::Prior) -> f64 {
+        0.0
+    }
 
     /// The emission fitted to `samples` with `weights`: checks the samples
     /// (lengths, finite), then observe and solve.
@@ -231,6 +243,18 @@ impl FitEmission for Gaussian {
     /// Covariance `(scatter + psi) / weight` (MAP, [`SuffStats::to_gaussian`]).
     fn solve(stats: &SuffStats, psi: &DMatrix<f64>) -> Result<Self, HsmmError> {
         Ok(stats.to_gaussian(psi)?)
+    }
+
+    /// The mean and the covariance's upper triangle.
+    fn parameters(&self) -> usize {
+        let e = self.dim();
+        e + e * (e + 1) / 2
+    }
+
+    /// `-1/2 tr(psi Sigma^-1)`: the prior under which [`Self::solve`] is
+    /// the MAP estimate.
+    fn log_prior(&self, psi: &DMatrix<f64>) -> f64 {
+        -0.5 * (psi * self.precision()).trace()
     }
 }
 

@@ -50,7 +50,6 @@ mod segment;
 mod semi_markov;
 mod simd;
 
-pub use em::{semi_markov_em, EmReport, EmSettings, Sequence};
 pub use emission::{Emission, FitEmission, PackedGaussians, SuffStat, MAX_PACKED_DIM};
 pub use error::HsmmError;
 pub use filter::{state_memory, Filter, FilterStep, HISTORY_FACTOR, MIN_HISTORY};
@@ -60,17 +59,12 @@ pub use forward::{
 };
 pub use hmm::{BaumWelchOptions, BaumWelchReport, Hmm, Posterior};
 pub use learn::{
-    fit, parameter_count, visits, FitOptions, Fitted, Recording, StatesSelection, Topology,
-    TrainingReport, Visit, DURATION_VAR_MAX, FIT_METHOD, FIT_METHOD_SEMI_MARKOV, OBJECTIVE,
-    START_ITERATIONS, VAR_PER_STATE,
+    fit, visits, FitOptions, Fitted, Recording, StatesSelection, Topology, TrainingReport, Visit,
+    DURATION_VAR_MAX, VAR_PER_STATE,
 };
 pub use learned::with_learned_ranges;
 pub use reproduce::{
     most_likely_state, reproduction_states, reproduction_states_within, End, NaturalEnd,
     Reproduction, MAX_NATURAL_STEPS,
-};
-pub use segment::{
-    forward_backward, forward_backward_segments, log_forward_backward_segments, viterbi,
-    SegmentData, SegmentModel, SegmentPosterior,
 };
 pub use semi_markov::{Adhsmm, Hsmm, Model};

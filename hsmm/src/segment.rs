@@ -10,7 +10,7 @@
 //! and the forward filter are one model. Cost O(T · K · dmax) time, O(T · K)
 //! memory.
 use crate::HsmmError;
-use duration::{DurationDistribution, LogDuration};
+use duration::DurationDistribution;
 use gauss::log_sum_exp;
 
 /// Terms of a sum more than this below its largest term (`e^-46` ~ 1e-20
@@ -50,7 +50,7 @@ fn log_sum_exp_pruned(xs: &[f64]) -> f64 {
 
 /// The parts of an HSMM the recursion reads, in log space.
 #[derive(Debug, Clone, Copy)]
-pub struct SegmentModel<'a> {
+pub(crate) struct SegmentModel<'a> {
     /// `ln Pi_i` (K).
     pub log_prior: &'a [f64],
     /// `ln a_{j,i}`, row `j` = from state `j` (K x K).
@@ -63,43 +63,11 @@ pub struct SegmentModel<'a> {
 /// `durations[t * K + i]`, the duration distribution of state `i`
 /// conditioned on `u_t` (T x K each).
 #[derive(Debug, Clone, Copy)]
-pub struct SegmentData<'a> {
+pub(crate) struct SegmentData<'a, W> {
     /// `ln N_{t,i}`, T rows of K.
-    pub log_emission: &'a [f64],
-    /// `P_i(ln d | u_t)`, T rows of K.
-    pub durations: &'a [LogDuration],
-}
-
-/// A conditioned duration with its constants hoisted out of the loops over
-/// d: its log-weight `log_norm + c (ln d - mu)^2`, `c = -1/(2 var)`.
-#[derive(Debug, Clone, Copy)]
-struct Weight {
-    mu: f64,
-    c: f64,
-    log_norm: f64,
-    dmax: usize,
-}
-
-impl Weight {
-    fn new(dist: &LogDuration) -> Self {
-        Weight {
-            mu: dist.mu(),
-            c: -0.5 / dist.var(),
-            log_norm: dist.log_norm(),
-            dmax: dist.dmax(),
-        }
-    }
-
-    /// `ln` of the weight of `d` steps (conventions section 2), `-inf` beyond dmax.
-    #[inline]
-    fn at(&self, ln_d: &[f64], d: usize) -> f64 {
-        if d > self.dmax {
-            f64::NEG_INFINITY
-        } else {
-            let z = ln_d[d] - self.mu;
-            self.log_norm + self.c * z * z
-        }
-    }
+    pub(crate) log_emission: &'a [f64],
+    /// `P_i(d | u_t)`, T rows of K.
+    pub(crate) durations: &'a [W],
 }
 
 /// The forward and backward quantities of one sequence (all T x K, log):
@@ -108,7 +76,7 @@ impl Weight {
 /// `start_back[t]`: `zeta_t..zeta_{T-1}` given a segment starts at t;
 /// `end_back[t]`: `zeta_{t+1}..zeta_{T-1}` given a segment ends at t.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SegmentPosterior {
+pub(crate) struct SegmentPosterior {
     k: usize,
     len: usize,
     start: Vec<f64>,
@@ -119,7 +87,7 @@ pub struct SegmentPosterior {
     pub log_likelihood: f64,
 }
 
-fn check(model: &SegmentModel, data: &SegmentData) -> Result<(usize, usize), HsmmError> {
+fn check<W>(model: &SegmentModel, data: &SegmentData<W>) -> Result<(usize, usize), HsmmError> {
     let k = model.log_prior.len();
     if k == 0
         || model.log_transition.len() != k
@@ -146,21 +114,19 @@ fn check(model: &SegmentModel, data: &SegmentData) -> Result<(usize, usize), Hsm
     Ok((k, t))
 }
 
-/// `cum[t * K + i] = sum_{s < t} ln N_{s,i}` ((T + 1) x K) and `ln d` for
-/// `d = 0..=T`.
-fn prefix(k: usize, len: usize, log_emission: &[f64]) -> (Vec<f64>, Vec<f64>) {
+/// `cum[t * K + i] = sum_{s < t} ln N_{s,i}` ((T + 1) x K).
+fn prefix(k: usize, len: usize, log_emission: &[f64]) -> Vec<f64> {
     let mut cum = vec![0.0; (len + 1) * k];
     for t in 0..len {
         for i in 0..k {
             cum[(t + 1) * k + i] = cum[t * k + i] + log_emission[t * k + i];
         }
     }
-    let ln_d = (0..=len).map(|d| (d as f64).ln()).collect();
-    (cum, ln_d)
+    cum
 }
 
 /// Longest duration any step allows state `i`, capped at `len`.
-fn longest(data: &SegmentData, k: usize, len: usize) -> Vec<usize> {
+fn longest<W: DurationDistribution>(data: &SegmentData<W>, k: usize, len: usize) -> Vec<usize> {
     let mut out = vec![1; k];
     for (n, d) in data.durations.iter().enumerate() {
         out[n % k] = out[n % k].max(d.dmax().min(len));
@@ -168,53 +134,46 @@ fn longest(data: &SegmentData, k: usize, len: usize) -> Vec<usize> {
     out
 }
 
-/// Per state whose duration weight is the same at every step (no input,
-/// or an input that does not change), its `ln N^D_d` for `d = 0..=min(dmax,
-/// len)` (`d = 0` unused); `None` where it varies (computed per term).
-fn tables(weights: &[Weight], ln_d: &[f64], k: usize, len: usize) -> Vec<Option<Vec<f64>>> {
+/// Per state whose duration distribution is the same at every step (no
+/// input, or an input that does not change), its `ln N^D_d` for `d =
+/// 0..=min(dmax, len)` (`d = 0` unused); `None` where it varies (read per
+/// term).
+fn tables<W: DurationDistribution + PartialEq>(
+    durations: &[W],
+    k: usize,
+    len: usize,
+) -> Vec<Option<Vec<f64>>> {
     (0..k)
         .map(|i| {
-            let w0 = weights[i];
-            let same = |w: &Weight| w.mu == w0.mu && w.c == w0.c && w.dmax == w0.dmax;
-            weights.iter().skip(i).step_by(k).all(same).then(|| {
-                (0..=w0.dmax.min(len))
-                    .map(|d| {
-                        if d == 0 {
-                            f64::NEG_INFINITY
-                        } else {
-                            w0.at(ln_d, d)
-                        }
-                    })
-                    .collect()
-            })
+            let w0 = &durations[i];
+            durations
+                .iter()
+                .skip(i)
+                .step_by(k)
+                .all(|w| w == w0)
+                .then(|| {
+                    let mut table = vec![f64::NEG_INFINITY; w0.dmax().min(len) + 1];
+                    w0.fill_log_weights(&mut table[1..]);
+                    table
+                })
         })
         .collect()
 }
 
-/// The explicit-duration forward-backward of one sequence.
+/// The explicit-duration forward-backward of one sequence, calling `f(i,
+/// start, d, w)` on the way for every segment of state `i` over steps
+/// `start..start + d` whose posterior `w = P(i occupies exactly those steps
+/// | zeta)` exceeds `min_weight` (`f64::INFINITY`: none; the weights are
+/// then not computed).
 ///
 /// # Errors
-/// [`HsmmError::Data`] for inconsistent sizes, [`HsmmError::Infeasible`] when no segmentation has a
-/// positive probability (the sequence outlasts every state's dmax, or
-/// cannot end in a state allowed to end it); [`HsmmError::NonFinite`] for a
-/// log-emission that is not finite.
-pub fn forward_backward(
+/// [`HsmmError::Data`] for inconsistent sizes, [`HsmmError::Infeasible`]
+/// when no segmentation has a positive probability (the sequence outlasts
+/// every state's dmax, or cannot end in a state allowed to end it);
+/// [`HsmmError::NonFinite`] for a log-emission that is not finite.
+pub(crate) fn forward_backward_segments<W: DurationDistribution + PartialEq>(
     model: &SegmentModel,
-    data: &SegmentData,
-) -> Result<SegmentPosterior, HsmmError> {
-    forward_backward_segments(model, data, f64::INFINITY, |_, _, _, _| {})
-}
-
-/// [`forward_backward`], calling `f(i, start, d, w)` on the way for every
-/// segment of state `i` over steps `start..start + d` whose posterior
-/// `w = P(i occupies exactly those steps | zeta)` exceeds `min_weight`
-/// (`f64::INFINITY`: none; the weights are then not computed).
-///
-/// # Errors
-/// As [`forward_backward`].
-pub fn forward_backward_segments(
-    model: &SegmentModel,
-    data: &SegmentData,
+    data: &SegmentData<W>,
     min_weight: f64,
     mut f: impl FnMut(usize, usize, usize, f64),
 ) -> Result<SegmentPosterior, HsmmError> {
@@ -236,71 +195,73 @@ const MAX_WEIGHTS: usize = 1 << 21;
 /// `exp` of `ln N^D_d` for the segments of [`scaled`], tabulated once per
 /// call: one table per state whose weight does not vary, else by start step:
 /// the segment of state `i` from `s` lasting `d` (weight of its end step,
-/// 0 past that step's dmax) at `d - 1`, so that both passes read contiguous
-/// slices.
+/// 0 past that step's dmax) at `d - 1` of row `s` (rows of the state's
+/// longest duration), so that both passes read contiguous slices.
 struct LinearWeights {
-    k: usize,
     shared: Vec<Option<Vec<f64>>>,
     by_start: Vec<f64>,
-    /// Offset into `by_start`, T x K (unused for shared states).
-    spans: Vec<usize>,
+    /// Per varying state, the offset of its rows in `by_start`.
+    offset: Vec<usize>,
+    /// Per state, its longest duration: the length of its rows.
+    longest: Vec<usize>,
 }
 
 impl LinearWeights {
     /// `None` past [`MAX_WEIGHTS`]. Inlined into each build of [`scaled`].
     #[inline(always)]
-    fn new(weights: &[Weight], ln_d: &[f64], longest: &[usize], len: usize) -> Option<Self> {
+    fn new<W: DurationDistribution + PartialEq>(
+        durations: &[W],
+        longest: &[usize],
+        len: usize,
+    ) -> Option<Self> {
         let k = longest.len();
-        let shared: Vec<Option<Vec<f64>>> = tables(weights, ln_d, k, len)
+        let shared: Vec<Option<Vec<f64>>> = tables(durations, k, len)
             .into_iter()
             .map(|t| t.map(|t| t[1..].iter().map(|&l| gauss::exp_branchless(l)).collect()))
             .collect();
-        let varying: Vec<usize> = (0..k).filter(|&i| shared[i].is_none()).collect();
-        let size: usize = varying
-            .iter()
-            .map(|&i| (0..len).map(|s| longest[i].min(len - s)).sum::<usize>())
-            .sum();
+        let mut offset = vec![0; k];
+        let mut size = 0;
+        for i in (0..k).filter(|&i| shared[i].is_none()) {
+            offset[i] = size;
+            size += len * longest[i];
+        }
         if size > MAX_WEIGHTS {
             return None;
         }
-        let mut spans = vec![0; len * k];
-        // Filled row after row (`size` is the sum of the rows).
-        let mut by_start = Vec::with_capacity(size);
-        // One state's weights over time, by field, so that the rows vectorise.
-        let (mut mu, mut c, mut norm, mut dmax) = (vec![], vec![], vec![], vec![]);
-        let ds: Vec<f64> = (0..=len).map(|d| d as f64).collect();
-        for &i in &varying {
-            let col = || weights.iter().skip(i).step_by(k);
-            mu.clear();
-            mu.extend(col().map(|w| w.mu));
-            c.clear();
-            c.extend(col().map(|w| w.c));
-            norm.clear();
-            norm.extend(col().map(|w| w.log_norm));
-            dmax.clear();
-            dmax.extend(col().map(|w| w.dmax as f64));
-            for s in 0..len {
-                spans[s * k + i] = by_start.len();
-                let dm = longest[i].min(len - s);
-                // Weight::at, 0 past the end step's dmax.
-                let ld = &ln_d[1..=dm];
-                let (mu, c) = (&mu[s..s + dm], &c[s..s + dm]);
-                let (norm, dmax) = (&norm[s..s + dm], &dmax[s..s + dm]);
-                let ds = &ds[1..=dm];
-                let o = by_start.len();
-                by_start.resize(o + dm, 0.0);
-                for (n, w) in by_start[o..].iter_mut().enumerate() {
-                    let z = ld[n] - mu[n];
-                    let x = gauss::exp_branchless(norm[n] + c[n] * z * z);
-                    *w = if ds[n] <= dmax[n] { x } else { 0.0 };
+        // 0 past each end step's dmax.
+        let mut by_start = vec![0.0; size];
+        // The weights of one end step's distribution, d = 1..=n at d - 1,
+        // filled (and exponentiated, a loop that vectorises) only where the
+        // distribution changes.
+        let mut row = vec![0.0; len];
+        for i in (0..k).filter(|&i| shared[i].is_none()) {
+            let (rows, stride) = (
+                &mut by_start[offset[i]..offset[i] + len * longest[i]],
+                longest[i],
+            );
+            let mut filled: Option<(&W, usize)> = None;
+            for e in 0..len {
+                let dist = &durations[e * k + i];
+                let n = stride.min(e + 1).min(dist.dmax());
+                if filled.is_none_or(|(w, m)| w != dist || m < n) {
+                    dist.fill_log_weights(&mut row[..n]);
+                    row[..n]
+                        .iter_mut()
+                        .for_each(|l| *l = gauss::exp_branchless(*l));
+                    filled = Some((dist, n));
+                }
+                // The segment of d steps ending at e starts at e + 1 - d:
+                // row e + 1 - d, entry d - 1.
+                for (d, &w) in (1..=n).zip(&row[..n]) {
+                    rows[(e + 1 - d) * stride + d - 1] = w;
                 }
             }
         }
         Some(LinearWeights {
-            k,
             shared,
             by_start,
-            spans,
+            offset,
+            longest: longest.to_vec(),
         })
     }
 
@@ -311,7 +272,7 @@ impl LinearWeights {
         match &self.shared[i] {
             Some(w) => &w[..dm],
             None => {
-                let o = self.spans[s * self.k + i];
+                let o = self.offset[i] + s * self.longest[i];
                 &self.by_start[o..o + dm]
             }
         }
@@ -342,9 +303,9 @@ fn ln_scaled(x: f64, scale: f64) -> f64 {
 /// Compiled twice on x86-64, for the baseline (SSE2) and, chosen at run
 /// time, for AVX2: the same IEEE operations in the same order (no fused
 /// multiply-add), so the same bits; AVX2 does four weights at a time.
-fn scaled(
+fn scaled<W: DurationDistribution + PartialEq>(
     model: &SegmentModel,
-    data: &SegmentData,
+    data: &SegmentData<W>,
     shape: (usize, usize),
     min_weight: f64,
     f: impl FnMut(usize, usize, usize, f64),
@@ -363,8 +324,8 @@ fn scaled(
 /// The CPU must have AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn scaled_avx2(
-    (model, data, shape, min_weight): (&SegmentModel, &SegmentData, (usize, usize), f64),
+unsafe fn scaled_avx2<W: DurationDistribution + PartialEq>(
+    (model, data, shape, min_weight): (&SegmentModel, &SegmentData<W>, (usize, usize), f64),
     f: impl FnMut(usize, usize, usize, f64),
 ) -> Option<SegmentPosterior> {
     scaled_body(model, data, shape, min_weight, f)
@@ -372,17 +333,15 @@ unsafe fn scaled_avx2(
 
 /// [`scaled`], inlined into each of its builds.
 #[inline(always)]
-fn scaled_body(
+fn scaled_body<W: DurationDistribution + PartialEq>(
     model: &SegmentModel,
-    data: &SegmentData,
+    data: &SegmentData<W>,
     (k, len): (usize, usize),
     min_weight: f64,
     mut f: impl FnMut(usize, usize, usize, f64),
 ) -> Option<SegmentPosterior> {
-    let weights: Vec<Weight> = data.durations.iter().map(Weight::new).collect();
-    let ln_d: Vec<f64> = (0..=len).map(|d| (d as f64).ln()).collect();
     let longest = longest(data, k, len);
-    let lw = LinearWeights::new(&weights, &ln_d, &longest, len)?;
+    let lw = LinearWeights::new(data.durations, &longest, len)?;
     let at = |t: usize, i: usize| t * k + i;
     // b[t, i] = exp(ln N_{t,i} - m_t), m_t the step's largest log-emission.
     let mut b = data.log_emission.to_vec();
@@ -514,18 +473,17 @@ fn scaled_body(
 /// a sum's largest left out): the reference of [`scaled`] and its fallback.
 ///
 /// # Errors
-/// As [`forward_backward`].
-pub fn log_forward_backward_segments(
+/// As [`forward_backward_segments`].
+pub(crate) fn log_forward_backward_segments<W: DurationDistribution + PartialEq>(
     model: &SegmentModel,
-    data: &SegmentData,
+    data: &SegmentData<W>,
     min_weight: f64,
     mut f: impl FnMut(usize, usize, usize, f64),
 ) -> Result<SegmentPosterior, HsmmError> {
     let (k, len) = check(model, data)?;
-    let weights: Vec<Weight> = data.durations.iter().map(Weight::new).collect();
-    let (cum, ln_d) = prefix(k, len, data.log_emission);
+    let cum = prefix(k, len, data.log_emission);
     let longest = longest(data, k, len);
-    let tables = tables(&weights, &ln_d, k, len);
+    let tables = tables(data.durations, k, len);
     let at = |t: usize, i: usize| t * k + i;
     let mut start = vec![f64::NEG_INFINITY; len * k];
     let mut end = vec![f64::NEG_INFINITY; len * k];
@@ -547,8 +505,8 @@ pub fn log_forward_backward_segments(
             x[i * len + t] = start[at(t, i)] - cum[at(t, i)];
         }
         for i in 0..k {
-            let w = &weights[at(t, i)];
-            let dm = w.dmax.min(t + 1);
+            let w = &data.durations[at(t, i)];
+            let dm = w.dmax().min(t + 1);
             let lo = t + 1 - dm;
             // Segment from s = lo + n to t: d = dm - n.
             let xs = &x[i * len + lo..=i * len + t];
@@ -563,7 +521,7 @@ pub fn log_forward_backward_segments(
                     .iter_mut()
                     .zip(xs)
                     .enumerate()
-                    .for_each(|(n, (o, x))| *o = x + w.at(&ln_d, dm - n)),
+                    .for_each(|(n, (o, x))| *o = x + w.log_weight(dm - n)),
             }
             end[at(t, i)] = cum[at(t + 1, i)] + log_sum_exp_pruned(out);
         }
@@ -608,7 +566,7 @@ pub fn log_forward_backward_segments(
                     .zip(&lw[1..=dm])
                     .for_each(|((o, y), l)| *o = l + y - base),
                 None => out.iter_mut().zip(ys).enumerate().for_each(|(n, (o, y))| {
-                    *o = weights[at(t + n, i)].at(&ln_d, n + 1) + y - base;
+                    *o = data.durations[at(t + n, i)].log_weight(n + 1) + y - base;
                 }),
             }
             start_back[at(t, i)] = log_sum_exp_pruned(out);
@@ -639,16 +597,6 @@ pub fn log_forward_backward_segments(
 }
 
 impl SegmentPosterior {
-    /// Number of steps T.
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    /// Never true (T >= 1).
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-
     /// `P(s_t = i | zeta)`, T rows of K: the segments starting at or before
     /// t minus those ending before t, each row renormalised (the running
     /// sums drift by round-off, ~1e-9 over 10^4 segments).
@@ -706,11 +654,13 @@ impl SegmentPosterior {
 /// every step and the log-probability of the path with the sequence.
 ///
 /// # Errors
-/// As [`forward_backward`].
-pub fn viterbi(model: &SegmentModel, data: &SegmentData) -> Result<(Vec<usize>, f64), HsmmError> {
+/// As [`forward_backward_segments`].
+pub(crate) fn viterbi<W: DurationDistribution + PartialEq>(
+    model: &SegmentModel,
+    data: &SegmentData<W>,
+) -> Result<(Vec<usize>, f64), HsmmError> {
     let (k, len) = check(model, data)?;
-    let (cum, ln_d) = prefix(k, len, data.log_emission);
-    let weights: Vec<Weight> = data.durations.iter().map(Weight::new).collect();
+    let cum = prefix(k, len, data.log_emission);
     let at = |t: usize, i: usize| t * k + i;
     let mut start = vec![f64::NEG_INFINITY; len * k];
     let mut from = vec![usize::MAX; len * k];
@@ -731,11 +681,11 @@ pub fn viterbi(model: &SegmentModel, data: &SegmentData) -> Result<(Vec<usize>, 
             }
         }
         for i in 0..k {
-            let w = &weights[at(t, i)];
+            let w = &data.durations[at(t, i)];
             let top = cum[at(t + 1, i)];
-            for d in 1..=w.dmax.min(t + 1) {
+            for d in 1..=w.dmax().min(t + 1) {
                 let s = t + 1 - d;
-                let v = start[at(s, i)] + w.at(&ln_d, d) + top - cum[at(s, i)];
+                let v = start[at(s, i)] + w.log_weight(d) + top - cum[at(s, i)];
                 if v > end[at(t, i)] {
                     end[at(t, i)] = v;
                     dur[at(t, i)] = d;
@@ -769,15 +719,19 @@ pub fn viterbi(model: &SegmentModel, data: &SegmentData) -> Result<(Vec<usize>, 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use duration::LogDuration;
     use proptest::prelude::*;
 
     /// Every segmentation of `len` steps over `k` states, by brute force:
     /// `(path, ln P(path, zeta))`.
-    fn brute_force(model: &SegmentModel, data: &SegmentData, k: usize) -> Vec<(Vec<usize>, f64)> {
+    fn brute_force(
+        model: &SegmentModel,
+        data: &SegmentData<LogDuration>,
+        k: usize,
+    ) -> Vec<(Vec<usize>, f64)> {
         let len = data.log_emission.len() / k;
         let mut out = Vec::new();
         let mut stack = vec![(Vec::<usize>::new(), 0.0f64)];
-        let ln_d: Vec<f64> = (0..=len).map(|d| (d as f64).ln()).collect();
         while let Some((path, lp)) = stack.pop() {
             let t0 = path.len();
             let prev = path.last().copied();
@@ -788,7 +742,13 @@ mod tests {
                 };
                 for d in 1..=len - t0 {
                     let e = t0 + d - 1;
-                    let w = Weight::new(&data.durations[e * k + i]).at(&ln_d, d);
+                    // Conventions section 2, written out.
+                    let dist = &data.durations[e * k + i];
+                    let w = if d > dist.dmax() {
+                        f64::NEG_INFINITY
+                    } else {
+                        dist.log_norm() - ((d as f64).ln() - dist.mu()).powi(2) / (2.0 * dist.var())
+                    };
                     let em: f64 = (t0..=e).map(|s| data.log_emission[s * k + i]).sum();
                     let mut p = path.clone();
                     p.extend(std::iter::repeat_n(i, d));
@@ -967,7 +927,7 @@ mod tests {
             log_emission: &log_emission,
             durations: &durations,
         };
-        let fb = forward_backward(&model, &data).unwrap();
+        let fb = forward_backward_segments(&model, &data, f64::INFINITY, |_, _, _, _| {}).unwrap();
         assert!(fb.log_likelihood.is_finite() && fb.log_likelihood < -30.0 * len as f64);
         let g = fb.state_posteriors();
         assert!(g.iter().all(|x| x.is_finite()));

@@ -227,14 +227,17 @@ fn the_geometric_hmm_is_fitted_and_reproduced_like_the_others() {
     let opts = FitOptions::new(3, 2, 0.1).unwrap();
     let fitted = fit::<Gaussian, Geometric>(&demos, &opts).unwrap();
     let model = fitted.model.hsmm();
-    // Visits of state 0 last 10..=13 steps (minus the ramp): stay = 1 - 1 / mean.
-    let mean0: f64 = fitted
-        .segmentations
-        .iter()
-        .map(|p| hsmm::visits(p)[0].len as f64)
-        .sum::<f64>()
-        / 4.0;
-    assert!((model.durations()[0].stay() - (1.0 - 1.0 / mean0)).abs() < 1e-12);
+    // The semi-Markov EM refits the geometric durations too: its objective
+    // never falls, and state 0's mean duration 1 / (1 - stay) is that of its
+    // visits, 10..=13 steps (minus the ramp).
+    let h = &fitted.history;
+    assert!(h.len() > 1, "{h:?}");
+    assert!(
+        h.windows(2).all(|w| w[1] >= w[0] - 1e-9 * w[0].abs()),
+        "{h:?}"
+    );
+    let mean0 = 1.0 / (1.0 - model.durations()[0].stay());
+    assert!((9.0..14.0).contains(&mean0), "{mean0}");
     // The natural end holds the final state for its geometric median.
     let rep = reproduction_states(model, None, None).unwrap();
     assert!(matches!(rep.end, End::Final { state: 2 }), "{:?}", rep.end);
@@ -242,12 +245,13 @@ fn the_geometric_hmm_is_fitted_and_reproduced_like_the_others() {
     let held = rep.states.iter().rev().take_while(|&&s| s == 2).count();
     assert_eq!(held, median);
     // The same HMM initialisation as the lognormal fit: Baum-Welch does not
-    // depend on D (the lognormal fit then goes on with the semi-Markov EM,
-    // which learns emissions and durations jointly).
+    // depend on D.
     let ln = fit::<Gaussian, DurationKind>(&demos, &opts).unwrap();
-    assert_eq!(ln.report.hmm_iterations, fitted.report.iterations);
-    assert_eq!(ln.report.hmm_log_likelihood, fitted.report.log_likelihood);
-    assert!(ln.report.objective.is_some() && fitted.report.objective.is_none());
+    assert_eq!(ln.report.hmm_iterations, fitted.report.hmm_iterations);
+    assert_eq!(
+        ln.report.hmm_log_likelihood,
+        fitted.report.hmm_log_likelihood
+    );
 }
 
 #[test]

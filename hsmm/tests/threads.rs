@@ -38,7 +38,7 @@ fn recordings(demos: &[Demo], inputs: bool) -> Vec<Recording> {
 }
 
 /// The fit with `threads` threads.
-fn fit_with<D: FitDuration + 'static>(
+fn fit_with<D: FitDuration>(
     demos: &[Recording],
     options: &FitOptions,
     threads: usize,
@@ -73,14 +73,14 @@ fn the_model_has_the_same_bits_with_1_2_and_3_threads() {
     ];
     for (what, demos, options) in cases {
         let one = fit_with::<DurationKind>(&demos, &options, 1);
-        assert!(one.report.objective.is_some(), "{what}: semi-Markov stage");
+        assert!(one.history.len() > 1, "{what}: semi-Markov stage");
         assert!(!format!("{one:?}").contains("NaN"));
         for threads in [2, 3] {
             let many = fit_with::<DurationKind>(&demos, &options, threads);
             assert_same_bits(&one, &many, &format!("{what}, {threads} threads"));
         }
     }
-    // The HMM (Baum-Welch only).
+    // The HMM (geometric durations).
     let options = FitOptions::new(3, 2, 0.04).unwrap();
     let one = fit_with::<Geometric>(&with_input, &options, 1);
     for threads in [2, 3] {

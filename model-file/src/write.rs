@@ -164,18 +164,16 @@ pub(crate) fn training(report: &TrainingReport) -> Value {
         ("duration_var_floor", json!(report.duration_var_floor)),
         ("visits", json!(report.visits)),
     ];
-    if let Some(objective) = report.objective {
-        entries.extend([
-            ("objective", json!(objective)),
-            ("objective_value", json!(report.objective_value)),
-            ("restarts", json!(report.restarts)),
-            ("best_start", json!(report.best_start)),
-            ("hmm_iterations", json!(report.hmm_iterations)),
-            ("hmm_log_likelihood", json!(report.hmm_log_likelihood)),
-            ("duration_var_max", json!(report.duration_var_max)),
-            ("parameters", json!(report.parameters)),
-        ]);
-    }
+    entries.extend([
+        ("objective", json!(report.objective)),
+        ("objective_value", json!(report.objective_value)),
+        ("restarts", json!(report.restarts)),
+        ("best_start", json!(report.best_start)),
+        ("hmm_iterations", json!(report.hmm_iterations)),
+        ("hmm_log_likelihood", json!(report.hmm_log_likelihood)),
+        ("duration_var_max", json!(report.duration_var_max)),
+        ("parameters", json!(report.parameters)),
+    ]);
     if let Some(sel) = &report.states_selection {
         let candidates: Vec<Value> = sel
             .candidates

@@ -2,7 +2,8 @@
 //! up to the longest visit) go through fit -> reproduce -> retrieve with
 //! only the crates' traits implemented.
 use duration::{
-    DurationDistribution, DurationError, DurationFitOptions, DurationModel, FitDuration,
+    DurationDistribution, DurationError, DurationFitOptions, DurationModel, ExpectedVisits,
+    FitDuration, RefitOptions,
 };
 use gauss::{GaussianView, Rng};
 use hsmm::{fit, reproduction_states, Emission, End, FitEmission, FitOptions, HsmmError};
@@ -80,6 +81,9 @@ impl FitEmission for Laplace {
                 .collect();
         Ok(Laplace { location, scale })
     }
+    fn parameters(&self) -> usize {
+        2 * self.location.len()
+    }
 }
 
 impl GaussianView for Laplace {
@@ -129,6 +133,13 @@ impl FitDuration for Uniform {
     ) -> Result<Self, DurationError> {
         let longest = visits.iter().map(|v| v[m].exp().round() as usize).max();
         Ok(Uniform(longest.unwrap_or(1).max(1)))
+    }
+    /// Maximum likelihood: the longest visit of any weight.
+    fn refit(&self, visits: &ExpectedVisits, _: &RefitOptions) -> Result<Self, DurationError> {
+        Ok(Uniform(visits.counts.len().max(1)))
+    }
+    fn parameters(&self) -> usize {
+        1
     }
 }
 

@@ -11,14 +11,14 @@
 //! geometric for an HMM); priors and transitions of the HSMM are counted
 //! from the segmentations (self-transitions 0; a state never left is final).
 //!
-//! For the model file's types (Gaussian emissions, lognormal or GMM
-//! durations) that model is then the first of several seeded starts of the
-//! semi-Markov EM ([`crate::semi_markov_em`]: explicit-duration
-//! forward-backward, emissions and durations learnt under the HSMM itself);
-//! the others start from a binary segmentation of each recording into K
-//! segments by its changes, then random splits (left-right), or from k-means
-//! with other seeds (full); the best objective is kept. The recordings are segmented by the explicit-duration Viterbi
-//! path.
+//! That model is then the first of several seeded starts of the
+//! semi-Markov EM (explicit-duration forward-backward, emissions and
+//! durations learnt under the HSMM itself, through [`FitEmission`] and
+//! [`FitDuration::refit`]: the same path for the model file's types and a
+//! user's); the others start from a binary segmentation of each recording
+//! into K segments by its changes, then random splits (left-right), or
+//! from k-means with other seeds (full); the best objective is kept. The
+//! recordings are segmented by the explicit-duration Viterbi path.
 //!
 //! Modules: [`options`] (what to fit), [`recording`] (the training data),
 //! [`segment`] (visits and the counts of the segmentations), this pipeline.
@@ -33,12 +33,11 @@ pub use segment::{visits, Visit};
 
 use crate::em::{best_of_starts, segmentations as segment_paths, EmSettings, Sequence};
 use crate::hmm::{BaumWelchOptions, Hmm};
-use crate::{Adhsmm, FitEmission, Hsmm, HsmmError, Model};
-use duration::{DurationFitOptions, DurationKind, FitDuration};
-use gauss::{kmeans, EmOptions, Gaussian};
+use crate::{FitEmission, Hsmm, HsmmError, Model};
+use duration::{DurationFitOptions, FitDuration};
+use gauss::{kmeans, EmOptions};
 use nalgebra::{DMatrix, DVector};
 use segment::segment_statistics;
-use std::any::{Any, TypeId};
 use std::fmt;
 
 pub use crate::em::START_ITERATIONS;
@@ -66,25 +65,21 @@ pub struct TrainingReport {
     pub hmm_iterations: usize,
     /// HMM log-likelihood of the observations after Baum-Welch.
     pub hmm_log_likelihood: f64,
-    /// What the semi-Markov EM climbed ([`OBJECTIVE`]; `None`: no
-    /// semi-Markov stage, for emission or duration types other than the
-    /// model file's).
-    pub objective: Option<&'static str>,
+    /// What the semi-Markov EM climbed ([`OBJECTIVE`]).
+    pub objective: &'static str,
     /// Its value for the returned model.
     pub objective_value: f64,
     /// Seeded starts of the semi-Markov EM.
     pub restarts: usize,
     /// The start whose result was kept (0: the HMM initialisation).
     pub best_start: usize,
-    /// Semi-Markov EM iterations (the kept start's, all told; without the
-    /// semi-Markov stage, Baum-Welch's).
+    /// Semi-Markov EM iterations (the kept start's, all told).
     pub iterations: usize,
     /// Whether it reached its tolerance.
     pub converged: bool,
-    /// Log-likelihood of the observations under the returned model (the
-    /// HSMM's; without the semi-Markov stage, the HMM's).
+    /// HSMM log-likelihood of the observations under the returned model.
     pub log_likelihood: f64,
-    /// Free parameters of the model ([`parameter_count`]; for BIC).
+    /// Free parameters of the model (for BIC).
     pub parameters: usize,
     /// Emission regulariser (relative to the data's variance).
     pub emission_regularization: f64,
@@ -123,10 +118,6 @@ pub const OBJECTIVE: &str =
 
 /// What [`fit`] says it did.
 pub const FIT_METHOD: &str =
-    "HMM Baum-Welch (topology fixed), Viterbi segmentation, duration fit per state";
-
-/// What [`fit`] says it did with the semi-Markov stage.
-pub const FIT_METHOD_SEMI_MARKOV: &str =
     "HMM Baum-Welch (topology fixed) and Viterbi segmentation as the first start, \
      then semi-Markov EM (explicit-duration forward-backward), best of the seeded starts";
 
@@ -137,14 +128,14 @@ pub struct Fitted<E, D> {
     pub model: Model<E, D>,
     /// How it was trained.
     pub report: TrainingReport,
-    /// The Viterbi segmentation of every recording (explicit-duration after
-    /// the semi-Markov stage).
+    /// The explicit-duration Viterbi segmentation of every recording.
     pub segmentations: Vec<Vec<usize>>,
-    /// The semi-Markov objective after every iteration of the kept start
-    /// (empty without the semi-Markov stage): never decreasing.
+    /// The semi-Markov objective after every iteration of the kept start:
+    /// never decreasing.
     pub history: Vec<f64>,
     /// Whether the semi-Markov EM stopped at an M-step that would have
-    /// lowered the objective (round-off; see [`crate::semi_markov_em`]).
+    /// lowered the objective (round-off, or a user's M-step that is not
+    /// exact; see the module doc).
     pub stopped_on_decrease: bool,
 }
 
@@ -168,30 +159,19 @@ impl<E, D> fmt::Display for Fitted<E, D> {
         } else {
             "not converged"
         };
-        match r.objective {
-            Some(_) => write!(
-                f,
-                "{} states from {} demos: HMM Baum-Welch {} iterations, then semi-Markov EM {} iterations ({state}, best of {} starts: {}), objective {:.6} (penalised HSMM log-likelihood), log-likelihood {:.6}, visits per state {:?}",
-                r.states,
-                self.segmentations.len(),
-                r.hmm_iterations,
-                r.iterations,
-                r.restarts,
-                r.best_start,
-                r.objective_value,
-                r.log_likelihood,
-                r.visits,
-            ),
-            None => write!(
-                f,
-                "{} states from {} demos: Baum-Welch {} iterations ({state}), log-likelihood {:.6}, visits per state {:?}",
-                r.states,
-                self.segmentations.len(),
-                r.iterations,
-                r.log_likelihood,
-                r.visits
-            ),
-        }
+        write!(
+            f,
+            "{} states from {} demos: HMM Baum-Welch {} iterations, then semi-Markov EM {} iterations ({state}, best of {} starts: {}), objective {:.6} (penalised HSMM log-likelihood), log-likelihood {:.6}, visits per state {:?}",
+            r.states,
+            self.segmentations.len(),
+            r.hmm_iterations,
+            r.iterations,
+            r.restarts,
+            r.best_start,
+            r.objective_value,
+            r.log_likelihood,
+            r.visits,
+        )
     }
 }
 
@@ -209,9 +189,8 @@ impl<E, D> fmt::Display for Fitted<E, D> {
 /// than duration components; [`HsmmError::EmissionFit`].
 pub fn fit<E, D>(recordings: &[Recording], options: &FitOptions) -> Result<Fitted<E, D>, HsmmError>
 where
-    E: FitEmission + Send + Sync + 'static,
-    E::Prior: Sync,
-    D: FitDuration + 'static,
+    E: FitEmission,
+    D: FitDuration,
 {
     let k = options.states;
     let nb_deriv = options.nb_deriv;
@@ -282,7 +261,7 @@ where
     };
     let durations = fit_durations::<D>(&samples, m, &duration_options)?;
     let visit_counts: Vec<usize> = samples.iter().map(|s| s.len()).collect();
-    let mut hsmm = Hsmm::new(prior, counts, hmm.emissions().to_vec(), durations)?;
+    let hsmm = Hsmm::new(prior, counts, hmm.emissions().to_vec(), durations)?;
     let mut report = TrainingReport {
         method: FIT_METHOD,
         states: k,
@@ -298,12 +277,12 @@ where
         observations: total,
         hmm_iterations: report.iterations,
         hmm_log_likelihood: report.log_likelihood,
-        objective: None,
+        objective: OBJECTIVE,
         objective_value: report.log_likelihood,
-        restarts: 0,
+        restarts: options.restarts,
         best_start: 0,
-        iterations: report.iterations,
-        converged: report.converged,
+        iterations: 0,
+        converged: false,
         log_likelihood: report.log_likelihood,
         parameters: 0,
         emission_regularization: options.emission_regularization,
@@ -313,95 +292,81 @@ where
         visits: visit_counts,
         states_selection: None,
     };
-    let mut history = Vec::new();
-    let mut stopped_on_decrease = false;
-    if TypeId::of::<(E, D)>() == TypeId::of::<(Gaussian, DurationKind)>() {
-        // The semi-Markov stage (module doc), for the model file's types.
-        let mut first = Some(hsmm);
-        let from_labels = |labels: &[Vec<usize>]| {
-            let emissions = label_emissions::<E>(labels, &all, &emission_prior, k)?;
-            let (prior, counts, samples) = segment_statistics(k, labels, recordings)?;
-            let durations = fit_durations::<D>(&samples, m, &duration_options)?;
-            Hsmm::new(prior, counts, emissions, durations).and_then(cast::<_, Adhsmm>)
-        };
-        let starts = (0..options.restarts).map(|r| {
-            if let Some(h) = first.take() {
-                return cast::<_, Adhsmm>(h);
-            }
-            from_labels(&initial_labels(&obs, &all, options, r)?)
-        });
-        let psi = cast::<_, DMatrix<f64>>(emission_prior.clone())?;
-        let components = if m == 0 {
-            1
-        } else {
-            options.duration_components
-        };
-        let pooled_scale = duration_options
-            .em
-            .variance_scale
-            .clone()
-            .unwrap_or_default();
-        let duration_psi = samples
-            .iter()
-            .map(|s| {
-                let n = s.len() as f64 / components as f64;
-                DMatrix::from_diagonal(&DVector::from_iterator(
-                    m + 1,
-                    pooled_scale
-                        .iter()
-                        .map(|v| options.duration_regularization * v * n),
-                ))
-            })
-            .collect();
-        let seqs: Vec<Sequence> = obs
-            .iter()
-            .zip(recordings)
-            .map(|(o, r)| Sequence {
-                obs: o,
-                inputs: &r.inputs,
-            })
-            .collect();
-        let settings = EmSettings {
-            max_iterations: options.em_iterations,
-            tolerance: options.em_tolerance,
-            psi,
-            duration_psi,
-            duration_var_floor: options.duration_var_floor,
-            duration_var_max: var_max,
-            end_in_last: options.topology == Topology::LeftRight,
-            threads: options.threads().get(),
-        };
-        let (best, em, best_start) =
-            best_of_starts(starts, &seqs, &settings, options.em_iterations)?;
-        segmentations = segment_paths(&best, &seqs, settings.end_in_last)?;
-        report.method = FIT_METHOD_SEMI_MARKOV;
-        report.objective = Some(OBJECTIVE);
-        report.objective_value = em.objective();
-        report.restarts = options.restarts;
-        report.best_start = best_start;
-        report.iterations = em.iterations;
-        report.converged = em.converged;
-        report.log_likelihood = em.log_likelihood;
-        report.visits = (0..k)
-            .map(|i| {
-                segmentations
+    // The semi-Markov stage (module doc).
+    let mut first = Some(hsmm);
+    let from_labels = |labels: &[Vec<usize>]| {
+        let emissions = label_emissions::<E>(labels, &all, &emission_prior, k)?;
+        let (prior, counts, samples) = segment_statistics(k, labels, recordings)?;
+        let durations = fit_durations::<D>(&samples, m, &duration_options)?;
+        Hsmm::new(prior, counts, emissions, durations)
+    };
+    let starts = (0..options.restarts).map(|r| match first.take() {
+        Some(h) => Ok(h),
+        None => from_labels(&initial_labels(&obs, &all, options, r)?),
+    });
+    let components = if m == 0 {
+        1
+    } else {
+        options.duration_components
+    };
+    let pooled_scale = duration_options
+        .em
+        .variance_scale
+        .clone()
+        .unwrap_or_default();
+    let duration_psi = samples
+        .iter()
+        .map(|s| {
+            let n = s.len() as f64 / components as f64;
+            DMatrix::from_diagonal(&DVector::from_iterator(
+                m + 1,
+                pooled_scale
                     .iter()
-                    .map(|p| visits(p).iter().filter(|v| v.state == i).count())
-                    .sum()
-            })
-            .collect();
-        report.parameters = parameter_count(&best);
-        history = em.history;
-        stopped_on_decrease = em.stopped_on_decrease;
-        hsmm = cast::<_, Hsmm<E, D>>(best)?;
-    }
-    let model = Model::new(hsmm, nb_deriv, options.dt)?;
+                    .map(|v| options.duration_regularization * v * n),
+            ))
+        })
+        .collect();
+    let seqs: Vec<Sequence> = obs
+        .iter()
+        .zip(recordings)
+        .map(|(o, r)| Sequence {
+            obs: o,
+            inputs: &r.inputs,
+        })
+        .collect();
+    let settings = EmSettings {
+        max_iterations: options.em_iterations,
+        tolerance: options.em_tolerance,
+        emission_prior: emission_prior.clone(),
+        duration_psi,
+        duration_var_floor: options.duration_var_floor,
+        duration_var_max: var_max,
+        end_in_last: options.topology == Topology::LeftRight,
+        threads: options.threads().get(),
+    };
+    let (best, em, best_start) = best_of_starts(starts, &seqs, &settings)?;
+    let segmentations = segment_paths(&best, &seqs, settings.end_in_last)?;
+    report.objective_value = em.objective();
+    report.best_start = best_start;
+    report.iterations = em.iterations;
+    report.converged = em.converged;
+    report.log_likelihood = em.log_likelihood;
+    report.visits = (0..k)
+        .map(|i| {
+            segmentations
+                .iter()
+                .map(|p| visits(p).iter().filter(|v| v.state == i).count())
+                .sum()
+        })
+        .collect();
+    report.parameters = parameter_count(&best);
+    let model = Model::new(best, nb_deriv, options.dt)?;
     Ok(Fitted {
         model,
         report,
         segmentations,
-        history,
-        stopped_on_decrease,
+        history: em.history,
+        stopped_on_decrease: em.stopped_on_decrease,
     })
 }
 
@@ -422,38 +387,14 @@ fn default_var_max(obs: &[Vec<Vec<f64>>], k: usize, floor: f64) -> f64 {
         .max(floor)
 }
 
-/// `a` as the type `B` it is (checked by the caller through `TypeId`).
-///
-/// # Errors
-/// [`HsmmError::Data`] if `A` is not `B` after all.
-fn cast<A: 'static, B: 'static>(a: A) -> Result<B, HsmmError> {
-    (Box::new(a) as Box<dyn Any>)
-        .downcast::<B>()
-        .map(|b| *b)
-        .map_err(|_| HsmmError::Data("internal: semi-Markov stage on other model types".into()))
-}
-
-/// Free parameters of an HSMM (for BIC): per state the emission mean and
-/// covariance, the duration model (lognormal 2; GMM weights, means and
-/// covariances), plus the prior and transition entries that are neither 0
-/// nor forced by a row summing to 1.
-pub fn parameter_count(model: &Adhsmm) -> usize {
-    let e = model.emission_dim();
-    let k = model.num_states();
+/// Free parameters of an HSMM (for BIC): per state the emission's and the
+/// duration model's ([`FitEmission::parameters`],
+/// [`FitDuration::parameters`]), plus the prior and transition entries that
+/// are neither 0 nor forced by a row summing to 1.
+fn parameter_count<E: FitEmission, D: FitDuration>(model: &Hsmm<E, D>) -> usize {
     let free = |row: &[f64]| row.iter().filter(|&&a| a > 0.0).count().saturating_sub(1);
-    let dur: usize = model
-        .durations()
-        .iter()
-        .map(|d| match d {
-            DurationKind::Lognormal(_) => 2,
-            DurationKind::Gmm(g) => {
-                let n = g.gmm().dim();
-                g.gmm().len() * (1 + n + n * (n + 1) / 2) - 1
-            }
-        })
-        .sum();
-    k * (e + e * (e + 1) / 2)
-        + dur
+    model.emissions().iter().map(E::parameters).sum::<usize>()
+        + model.durations().iter().map(D::parameters).sum::<usize>()
         + free(model.prior())
         + model.transition().iter().map(|r| free(r)).sum::<usize>()
 }
