@@ -31,11 +31,10 @@ pub(crate) struct BandSpd {
     zeroed: usize,
     /// Full interior blocks still being reduced ([`Pipeline`]).
     pipe: Pipeline,
-    /// Tests: every block through the code for any shape.
-    #[cfg(test)]
+    /// Every block through the code for any shape (tests compare the
+    /// fixed-size code with it, bit for bit).
     generic_only: bool,
-    /// Tests: no AVX2 code even where the CPU has it.
-    #[cfg(test)]
+    /// No AVX2 code even where the CPU has it (tests, likewise).
     portable_only: bool,
 }
 
@@ -105,28 +104,12 @@ pub(crate) struct NotPositiveDefinite {
 }
 
 impl BandSpd {
-    /// Whether the fixed-size code for the interior blocks is bypassed
-    /// (tests compare it with the code for any shape, bit for bit).
-    #[cfg(not(test))]
-    const fn generic_only(&self) -> bool {
-        false
-    }
-
-    #[cfg(test)]
-    const fn generic_only(&self) -> bool {
-        self.generic_only
-    }
-
     /// Whether the AVX2 builds of [`Self::add_rows`] and
     /// [`Self::invert_backward`] may run: the CPU has AVX2 (and tests did
     /// not bypass them).
     #[cfg(target_arch = "x86_64")]
     fn use_avx2(&self) -> bool {
-        #[cfg(test)]
-        if self.portable_only {
-            return false;
-        }
-        std::arch::is_x86_feature_detected!("avx2")
+        !self.portable_only && std::arch::is_x86_feature_detected!("avx2")
     }
 
     /// Starts the QR of an `? x n` matrix whose `R` has half-bandwidth `w`,
@@ -272,7 +255,7 @@ impl BandSpd {
         self.emit_rows(col, y, st)?;
         self.end = self.end.max(col + width);
         self.zero_rows(self.end, st);
-        match (w, full && !self.generic_only()) {
+        match (w, full && !self.generic_only) {
             (2, true) => self.pipelined::<3>(col, a, b, y),
             (3, true) => self.pipelined::<4>(col, a, b, y),
             (5, true) => self.pipelined::<6>(col, a, b, y),
@@ -422,15 +405,7 @@ impl BandSpd {
             // H = I - tau [1; v][1; v]' maps [R(i,i); column j] to [beta; 0].
             let i = col + j;
             let top = &mut self.data[i * st..i * st + ext - j];
-            let x0 = top[0];
-            let amax = amax.max(x0.abs());
-            let inv = 1.0 / amax;
-            let sq: f64 = v.iter().map(|x| (x * inv) * (x * inv)).sum();
-            let norm = amax * ((x0 * inv) * (x0 * inv) + sq).sqrt();
-            let beta = if x0 >= 0.0 { -norm } else { norm };
-            let tau = (beta - x0) / beta;
-            let f = 1.0 / (x0 - beta);
-            v.iter_mut().for_each(|x| *x *= f);
+            let (beta, tau) = householder(top[0], v, amax);
             top[0] = beta;
             // Rank-one update of columns j+1 .. ext: g = tau (R(i,.) + v' new).
             let g = &mut g[..ext - j - 1];
@@ -546,7 +521,7 @@ impl BandSpd {
         for i in (0..n).rev() {
             let len = (i + w).min(n - 1) - i;
             // Rows of the interior with the sizes known to the compiler.
-            match (w, len == w && !self.generic_only()) {
+            match (w, len == w && !self.generic_only) {
                 (2, true) => self.invert_row_full::<3>(y, i),
                 (3, true) => self.invert_row_full::<4>(y, i),
                 (5, true) => self.invert_row_full::<6>(y, i),
@@ -647,7 +622,7 @@ fn s_row<const ST: usize>(a: usize, r: &[f64], below: &[f64], s: &mut [f64]) {
 }
 
 /// Makes `v` hold `len` zeros in one pass (storage grown to exactly `len`
-/// when short; large blocks asked for as huge pages, [`huge_pages`]).
+/// when short).
 pub(crate) fn zeros(v: &mut Vec<f64>, len: usize) {
     filled(v, len, 0.0);
 }
@@ -659,7 +634,6 @@ pub(crate) fn filled(v: &mut Vec<f64>, len: usize, value: f64) {
         // The old storage freed first: peak memory `len`, not more.
         drop(std::mem::take(v));
         *v = Vec::with_capacity(len);
-        huge_pages(v);
     }
     v.resize(len, value);
 }
@@ -667,43 +641,13 @@ pub(crate) fn filled(v: &mut Vec<f64>, len: usize, value: f64) {
 /// Makes `v` hold `len` values that the caller overwrites (values before
 /// kept): when its capacity is short, fresh storage from the allocator's
 /// zeroed allocation (large blocks come as zero pages, without a pass over
-/// them; written before read, each page faults once, huge pages asked for
-/// as in [`zeros`]).
+/// them; written before read, each page faults once).
 pub(crate) fn overwritten(v: &mut Vec<f64>, len: usize) {
     if v.capacity() < len {
         drop(std::mem::take(v));
         *v = vec![0.0; len];
-        huge_pages(v);
     } else {
         v.resize(len, 0.0);
-    }
-}
-
-/// Asks the kernel for transparent huge pages over the capacity of `v`
-/// when it spans at least 8 MiB (Linux; a hint, which may be ignored): one
-/// page fault per 2 MiB instead of per 4 KiB when the storage is first
-/// written (e.g. 216 MB of band for a retrieval of 10^6 steps, D = 3,
-/// nb_deriv = 3).
-fn huge_pages(v: &mut Vec<f64>) {
-    #[cfg(target_os = "linux")]
-    {
-        const HUGE: usize = 2 << 20;
-        let bytes = v.capacity() * std::mem::size_of::<f64>();
-        if bytes < 4 * HUGE {
-            return;
-        }
-        let start = v.as_mut_ptr() as usize;
-        let (lo, hi) = (start.next_multiple_of(HUGE), (start + bytes) & !(HUGE - 1));
-        extern "C" {
-            fn madvise(addr: *mut std::ffi::c_void, len: usize, advice: i32) -> i32;
-        }
-        const MADV_HUGEPAGE: i32 = 14;
-        // SAFETY: [lo, hi) lies within the allocation of `v`, owned here;
-        // MADV_HUGEPAGE changes no content. A failure only leaves the hint
-        // unused.
-        unsafe {
-            madvise(lo as *mut std::ffi::c_void, hi - lo, MADV_HUGEPAGE);
-        }
     }
 }
 
@@ -769,15 +713,7 @@ fn reduce_column<const ST: usize, const J: usize>(
         return;
     }
     let top = &mut window[J * ST..J * ST + ST - J];
-    let x0 = top[0];
-    let amax = amax.max(x0.abs());
-    let inv = 1.0 / amax;
-    let sq: f64 = v.iter().map(|x| (x * inv) * (x * inv)).sum();
-    let norm = amax * ((x0 * inv) * (x0 * inv) + sq).sqrt();
-    let beta = if x0 >= 0.0 { -norm } else { norm };
-    let tau = (beta - x0) / beta;
-    let f = 1.0 / (x0 - beta);
-    v.iter_mut().for_each(|x| *x *= f);
+    let (beta, tau) = householder(top[0], v, amax);
     top[0] = beta;
     // g = tau (R(J, .) + v' block), over the columns right of J.
     let mut g = [0.0f64; ST];
@@ -804,6 +740,23 @@ fn reduce_column<const ST: usize, const J: usize>(
     for (br, vr) in bn.iter_mut().zip(v.iter()) {
         *br -= vr * gb;
     }
+}
+
+/// The Householder reflection `H = I - tau [1; v][1; v]'` that maps `[x0;
+/// v]` to `[beta; 0]`, `amax > 0` the largest `|v|`: `v` becomes the
+/// reflector's tail in place and `(beta, tau)` is returned. The squares are
+/// taken relative to the largest magnitude, so none overflows.
+#[inline(always)]
+fn householder(x0: f64, v: &mut [f64], amax: f64) -> (f64, f64) {
+    let amax = amax.max(x0.abs());
+    let inv = 1.0 / amax;
+    let sq: f64 = v.iter().map(|x| (x * inv) * (x * inv)).sum();
+    let norm = amax * ((x0 * inv) * (x0 * inv) + sq).sqrt();
+    let beta = if x0 >= 0.0 { -norm } else { norm };
+    let tau = (beta - x0) / beta;
+    let f = 1.0 / (x0 - beta);
+    v.iter_mut().for_each(|x| *x *= f);
+    (beta, tau)
 }
 
 #[cfg(test)]
