@@ -2,7 +2,7 @@
 
 use crate::inputs::Inputs;
 use crate::output::{Cell, Csv};
-use crate::CliError;
+use crate::Error;
 use duration::DurationModel;
 use model_file::AdhsmmModel as Model;
 
@@ -10,7 +10,7 @@ use model_file::AdhsmmModel as Model;
 /// `dmax` of conventions section 2, for every step of `inputs` and every state.
 /// Every row is conditioned once before anything is written, so that a bad
 /// row late in the input leaves standard output empty.
-pub fn run(model: &Model, inputs: &Inputs, out: &mut Csv) -> Result<(), CliError> {
+pub fn run(model: &Model, inputs: &Inputs, out: &mut Csv) -> Result<(), Error> {
     each(model, inputs, |_| Ok(()))?;
     out.header(["t", "state", "mu", "var", "dmax"].map(String::from))?;
     each(model, inputs, |cells| Ok(out.row_mixed(cells)?))
@@ -20,8 +20,8 @@ pub fn run(model: &Model, inputs: &Inputs, out: &mut Csv) -> Result<(), CliError
 fn each(
     model: &Model,
     inputs: &Inputs,
-    mut f: impl FnMut(&[Cell]) -> Result<(), CliError>,
-) -> Result<(), CliError> {
+    mut f: impl FnMut(&[Cell]) -> Result<(), Error>,
+) -> Result<(), Error> {
     for t in 0..inputs.len() {
         for (i, [mu, var, dmax]) in at(model, inputs, t)?.into_iter().enumerate() {
             f(&[
@@ -38,17 +38,17 @@ fn each(
 
 /// `[mu, var, dmax]` of every state at step `t`: eq. (5)-(9) at `u_t`, and
 /// `dmax` (docs/CONVENTIONS.md, section 2) with all its digits (a whole number).
-pub fn at(model: &Model, inputs: &Inputs, t: usize) -> Result<Vec<[f64; 3]>, CliError> {
+pub fn at(model: &Model, inputs: &Inputs, t: usize) -> Result<Vec<[f64; 3]>, Error> {
     let u = inputs
         .at(t)
-        .ok_or_else(|| CliError::input(format!("{}: no row {t}", inputs.source())))?;
+        .ok_or_else(|| Error::input(format!("{}: no row {t}", inputs.source())))?;
     model
         .durations()
         .iter()
         .enumerate()
         .map(|(i, d)| {
             let c = d.condition(u).map_err(|e| {
-                CliError::input(format!("{} row {}: state {i}: {e}", inputs.source(), t + 2))
+                Error::input(format!("{} row {}: state {i}: {e}", inputs.source(), t + 2))
             })?;
             Ok([c.mu(), c.var(), c.dmax_exact()])
         })

@@ -1,10 +1,11 @@
 use thiserror::Error;
 
-/// Everything the `adhsmm` command can fail with; each is printed as one
-/// line on standard error, with exit code 2.
+/// Everything the toolkit's functions can fail with (the `adhsmm` command
+/// prints each as one line on standard error, with exit code 2; Python
+/// raises it as a `ValueError`).
 #[derive(Debug, Error)]
 #[non_exhaustive]
-pub enum CliError {
+pub enum Error {
     /// A model file is unusable.
     #[error(transparent)]
     Model(#[from] model_file::ModelError),
@@ -26,9 +27,6 @@ pub enum CliError {
     /// The online controller failed.
     #[error(transparent)]
     Online(#[from] online::OnlineError),
-    /// The simulated world failed.
-    #[error(transparent)]
-    Sim(#[from] robot_sim::SimError),
     /// The arguments or the files do not fit together.
     #[error("{0}")]
     Input(String),
@@ -37,9 +35,10 @@ pub enum CliError {
     Output(#[from] std::io::Error),
 }
 
-impl CliError {
+impl Error {
+    /// [`Error::Input`] with `msg`.
     pub fn input(msg: impl Into<String>) -> Self {
-        CliError::Input(msg.into())
+        Error::Input(msg.into())
     }
 }
 

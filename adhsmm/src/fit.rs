@@ -1,10 +1,11 @@
 //! `adhsmm fit`: learn a model file from demonstrations (conventions section 8).
 
-use crate::CliError;
+use crate::Error;
 use csv_table::Table;
 use duration::DurationKind;
 use gauss::Gaussian;
-use hsmm::{fit, FitOptions, Fitted, Recording, StatesSelection, Topology};
+use hsmm::learn::StatesSelection;
+use hsmm::{fit, FitOptions, Fitted, Recording, Topology};
 use std::path::PathBuf;
 use std::str::FromStr;
 
@@ -43,45 +44,49 @@ impl FromStr for States {
 }
 
 /// What `adhsmm fit` was asked.
-#[derive(clap::Args, Debug)]
+#[derive(Debug)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct FitArgs {
     /// Number of states K, or `auto[:MIN-MAX]`: the K of the lowest BIC
     /// (`-2 ln L + p ln N`, L the HSMM likelihood, p the free parameters, N
     /// the observations) among MIN..=MAX (default 2-12).
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub states: States,
     /// Derivative blocks per observation: 1 (x), 2 (x, dx) or 3 (x, dx, ddx).
-    #[arg(long = "nb-deriv")]
+    #[cfg_attr(feature = "clap", arg(long = "nb-deriv"))]
     pub nb_deriv: usize,
     /// Time step of the demonstrations (s).
-    #[arg(long, allow_hyphen_values = true)]
+    #[cfg_attr(feature = "clap", arg(long, allow_hyphen_values = true))]
     pub dt: f64,
     /// Components K^D of each state's duration GMM over [u, log d].
-    #[arg(long = "duration-components", default_value_t = 1)]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long = "duration-components", default_value_t = 1)
+    )]
     pub duration_components: usize,
     /// Columns of the demonstrations that are the input u (comma separated names).
-    #[arg(long = "input-cols", value_delimiter = ',')]
+    #[cfg_attr(feature = "clap", arg(long = "input-cols", value_delimiter = ','))]
     pub input_cols: Vec<String>,
     /// Topology of the transition matrix.
-    #[arg(long, default_value = "left-right")]
+    #[cfg_attr(feature = "clap", arg(long, default_value = "left-right"))]
     pub topology: Topology,
     /// Seed of the initialisation.
-    #[arg(long, default_value_t = 0)]
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 0))]
     pub seed: u64,
     /// Where to write the model file.
-    #[arg(long)]
+    #[cfg_attr(feature = "clap", arg(long))]
     pub out: PathBuf,
     /// The demonstrations.
-    #[arg(required = true)]
+    #[cfg_attr(feature = "clap", arg(required = true))]
     pub demos: Vec<PathBuf>,
 }
 
 /// Reads the demonstrations and fits the model; with `--states auto`, every
 /// K of the range, the table of candidates to stderr, and the choice in the
 /// model file's `training.states_selection`.
-pub fn run(args: &FitArgs) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
+pub fn run(args: &FitArgs) -> Result<Fitted<Gaussian, DurationKind>, Error> {
     if args.demos.is_empty() {
-        return Err(CliError::input("no demonstration file given"));
+        return Err(Error::input("no demonstration file given"));
     }
     let out = std::fs::canonicalize(&args.out).ok();
     if let Some(p) = args
@@ -89,7 +94,7 @@ pub fn run(args: &FitArgs) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
         .iter()
         .find(|p| out.is_some() && std::fs::canonicalize(p).ok() == out)
     {
-        return Err(CliError::input(if *p == args.out {
+        return Err(Error::input(if *p == args.out {
             format!("--out {} is one of the demonstrations", p.display())
         } else {
             format!(
@@ -103,7 +108,7 @@ pub fn run(args: &FitArgs) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
         .demos
         .iter()
         .map(|p| Ok((p.display().to_string(), Table::read(p)?)))
-        .collect::<Result<Vec<_>, CliError>>()?;
+        .collect::<Result<Vec<_>, Error>>()?;
     from_tables(args, &tables)
 }
 
@@ -112,21 +117,21 @@ pub fn run(args: &FitArgs) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
 pub fn from_tables(
     args: &FitArgs,
     tables: &[(String, Table)],
-) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
+) -> Result<Fitted<Gaussian, DurationKind>, Error> {
     if let Some((i, c)) = args
         .input_cols
         .iter()
         .enumerate()
         .find(|(i, c)| args.input_cols[..*i].contains(c))
     {
-        return Err(CliError::input(format!(
+        return Err(Error::input(format!(
             "--input-cols: {c:?} given twice (entries {} and {})",
             args.input_cols.iter().position(|x| x == c).unwrap_or(0) + 1,
             i + 1
         )));
     }
     if args.input_cols.is_empty() && args.duration_components > 1 {
-        return Err(CliError::input(format!(
+        return Err(Error::input(format!(
             "--duration-components {} needs --input-cols: without an input the durations are \
              lognormal, one component each",
             args.duration_components
@@ -140,7 +145,7 @@ pub fn from_tables(
         && k > 0
         && !(dt2k.is_normal() && dt2k.recip().is_normal())
     {
-        return Err(CliError::input(format!(
+        return Err(Error::input(format!(
             "--dt {:e} with --nb-deriv {} puts dt^{} = {dt2k:e} out of range: the derivatives' \
              covariances would overflow or underflow",
             args.dt,
@@ -164,7 +169,7 @@ pub fn from_tables(
             match first {
                 None => first = Some((name, &table.header)),
                 Some((q, header)) if header != table.header.as_slice() => {
-                    return Err(CliError::input(format!(
+                    return Err(Error::input(format!(
                         "{name}: columns {} differ from those of {q} ({}): every demonstration \
                          names the same columns in the same order",
                         table.header.join(","),
@@ -174,11 +179,11 @@ pub fn from_tables(
                 Some(_) => {}
             }
             let rec = Recording::from_table(table, &args.input_cols)
-                .map_err(|e| CliError::input(format!("{name}: {e}")))?;
+                .map_err(|e| Error::input(format!("{name}: {e}")))?;
             // A derivative too large to learn from, named in its file.
             observations += rec
                 .checked_observations(options.nb_deriv(), args.dt)
-                .map_err(|e| CliError::input(format!("{name}: {e}")))?
+                .map_err(|e| Error::input(format!("{name}: {e}")))?
                 .len();
             Ok(rec)
         })
@@ -217,7 +222,7 @@ pub fn from_tables(
         }
     }
     let mut best =
-        best.ok_or_else(|| CliError::input(format!("no K in {min}-{max} could be fitted")))?;
+        best.ok_or_else(|| Error::input(format!("no K in {min}-{max} could be fitted")))?;
     let chosen = best.report.states;
     crate::note!("adhsmm fit: chose K = {chosen} (lowest BIC)");
     best.report.states_selection = Some(StatesSelection {
@@ -233,7 +238,7 @@ pub fn from_tables(
 pub fn fit_recordings(
     demos: &[Recording],
     options: &FitOptions,
-) -> Result<Fitted<Gaussian, DurationKind>, CliError> {
+) -> Result<Fitted<Gaussian, DurationKind>, Error> {
     let fitted = fit::<Gaussian, DurationKind>(demos, options)?;
     Ok(hsmm::with_learned_ranges(fitted, demos)?)
 }

@@ -2,35 +2,30 @@
 
 use crate::inputs::Inputs;
 use crate::output::Csv;
-use crate::CliError;
+use crate::Error;
 use csv_table::{RowsAhead, Table};
-use hsmm::{forward_rows_within, HsmmError, ObservationRows, StateProbabilities, TableRows};
+use hsmm::{forward_rows, ForwardRows, HsmmError, ObservationRows, StateProbabilities, TableRows};
 use model_file::AdhsmmModel as Model;
 use std::path::Path;
 
 /// As `adhsmm forward` reads its observations (conventions section 7):
 /// `E` columns and at least one row, from a parsed table; `source` names it
 /// in errors.
-pub fn observations(table: Table, source: &str, model: &Model) -> Result<Vec<Vec<f64>>, CliError> {
+pub fn observations(table: Table, source: &str, model: &Model) -> Result<Vec<Vec<f64>>, Error> {
     check_observations(table.width(), table.rows.len(), source, model)?;
     Ok(table.rows)
 }
 
 /// An observation table of `width` columns and `rows` rows fits the model.
-fn check_observations(
-    width: usize,
-    rows: usize,
-    source: &str,
-    model: &Model,
-) -> Result<(), CliError> {
+fn check_observations(width: usize, rows: usize, source: &str, model: &Model) -> Result<(), Error> {
     let e = model.emission_dim();
     if width != e {
-        return Err(CliError::input(format!(
+        return Err(Error::input(format!(
             "{source}: {width} columns, the model's observations have E = {e}"
         )));
     }
     if rows == 0 {
-        return Err(CliError::input(format!("{source}: no data row")));
+        return Err(Error::input(format!("{source}: no data row")));
     }
     Ok(())
 }
@@ -48,8 +43,8 @@ pub fn run_files(
     input: Option<&Path>,
     steps: Option<usize>,
     out: &mut Csv,
-) -> Result<Option<Inputs>, CliError> {
-    let run = |rows: Option<&dyn ObservationRows>, source: &str| -> Result<_, CliError> {
+) -> Result<Option<Inputs>, Error> {
+    let run = |rows: Option<&dyn ObservationRows>, source: &str| -> Result<_, Error> {
         let inputs = input.map(|p| Inputs::read(p, model)).transpose()?;
         let formatted = compute_formatted(model, rows, source, inputs.as_ref(), steps)?;
         Ok((inputs, formatted))
@@ -93,32 +88,32 @@ pub fn length(
     observation_rows: Option<usize>,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
-) -> Result<usize, CliError> {
+) -> Result<usize, Error> {
     let from_rows = match (observation_rows, inputs) {
         (Some(n), _) => Some((n, "observation rows")),
         (None, Some(u)) if !u.is_constant() => Some((u.len(), "input rows")),
         _ => None,
     };
     match (from_rows, steps) {
-        (Some((n, what)), Some(s)) if s != n => Err(CliError::input(format!(
+        (Some((n, what)), Some(s)) if s != n => Err(Error::input(format!(
             "--steps {s} disagrees with the {n} {what}"
         ))),
         (Some((n, _)), _) => Ok(n),
-        (None, Some(0)) => Err(CliError::input("--steps must be at least 1")),
+        (None, Some(0)) => Err(Error::input("--steps must be at least 1")),
         (None, Some(s)) => Ok(s),
-        (None, None) => Err(CliError::input(
+        (None, None) => Err(Error::input(
             "no observations, no several-row input and no --steps: the number of steps is unknown",
         )),
     }
 }
 
 /// Bytes the forward filter keeps over `steps` steps, with the `dmax_i`
-/// of `u_0` ([`hsmm::state_memory`]: it follows `min(dmax_i, steps)`).
+/// of `u_0` ([`hsmm::filter::state_memory`]: it follows `min(dmax_i, steps)`).
 pub fn filter_memory(model: &Model, u0: &[f64], steps: u64) -> u64 {
     use duration::DurationModel;
     let state = |d: &duration::DurationKind| {
         let dmax = d.condition(u0).map(|c| c.dmax_exact()).unwrap_or(0.0);
-        hsmm::state_memory(dmax, steps)
+        hsmm::filter::state_memory(dmax, steps)
     };
     model.durations().iter().map(state).sum()
 }
@@ -145,7 +140,7 @@ pub struct Formatted {
 impl Formatted {
     /// Writes rows `h0..h{K-1}`, one per step: the text formatted during
     /// the run, then the rest.
-    pub fn write(&self, out: &mut Csv) -> Result<(), CliError> {
+    pub fn write(&self, out: &mut Csv) -> Result<(), Error> {
         let h = &self.h;
         out.header((0..h.num_states()).map(|i| format!("h{i}")))?;
         out.text(&self.text)?;
@@ -166,7 +161,7 @@ pub fn compute_formatted(
     source: &str,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
-) -> Result<Formatted, CliError> {
+) -> Result<Formatted, Error> {
     let k = model.num_states();
     let (t, bytes) = plan(model, observations, inputs, steps)?;
     let held = HELD_TEXT_BYTES.min(csv_table::limits::memory_budget().saturating_sub(bytes));
@@ -234,7 +229,7 @@ pub fn compute(
     observations: Option<&[Vec<f64>]>,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
-) -> Result<StateProbabilities, CliError> {
+) -> Result<StateProbabilities, Error> {
     let rows = observations.map(TableRows);
     let rows = rows.as_ref().map(|r| r as &dyn ObservationRows);
     compute_each(model, rows, OBSERVATIONS, inputs, steps, &mut |_, _| {})
@@ -247,11 +242,11 @@ fn plan(
     observations: Option<&dyn ObservationRows>,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
-) -> Result<(usize, u64), CliError> {
+) -> Result<(usize, u64), Error> {
     let t = length(observations.map(|o| o.len()), inputs, steps)?;
     if let Some(u) = inputs {
         if !u.is_constant() && u.len() != t {
-            return Err(CliError::input(format!(
+            return Err(Error::input(format!(
                 "{}: {} rows for {t} steps (give one row or one per step)",
                 u.source(),
                 u.len()
@@ -268,7 +263,7 @@ fn plan(
 
 /// [`compute`], handing each `h_t` to `each` as it is computed (`source`
 /// names the observations in errors: their file, or "observations")
-/// ([`hsmm::forward_rows_within`], within the work budget of
+/// ([`hsmm::forward_rows`], within the work budget of
 /// [`csv_table::limits::work_budget`]).
 pub fn compute_each(
     model: &Model,
@@ -277,24 +272,29 @@ pub fn compute_each(
     inputs: Option<&Inputs>,
     steps: Option<usize>,
     each: &mut dyn FnMut(usize, &[f64]),
-) -> Result<StateProbabilities, CliError> {
+) -> Result<StateProbabilities, Error> {
     let (t, _) = plan(model, observations, inputs, steps)?;
     let hsmm = model.hsmm().clone();
     let budget = csv_table::limits::work_budget();
-    let u = inputs.map(Inputs::rows);
-    forward_rows_within(&hsmm, observations, u, Some(t), budget, each).map_err(|e| {
+    let rows = ForwardRows {
+        observations,
+        inputs: inputs.map(Inputs::rows),
+        steps: Some(t),
+        max_terms: budget,
+    };
+    forward_rows(&hsmm, rows, each).map_err(|e| {
         // A vanishing caused by an observation no emission can have said so.
         let unseen = |x: &[f64]| {
             (model.emissions().iter()).all(|g| g.log_pdf_unchecked(x) == f64::NEG_INFINITY)
         };
         match (e, observations) {
             (HsmmError::Vanished { step }, Some(o)) if o.row(step).is_some_and(unseen) => {
-                CliError::input(format!(
+                Error::input(format!(
                 "{source} line {}: zero density under every state's emission (too far from all)",
                 step + 2
             ))
             }
-            (e @ HsmmError::WorkBudget { .. }, _) => CliError::input(format!(
+            (e @ HsmmError::WorkBudget { .. }, _) => Error::input(format!(
                 "{e}; run fewer steps or raise {} (millions)",
                 csv_table::limits::WORK_BUDGET_VAR
             )),

@@ -1,18 +1,13 @@
 //! `adhsmm lqr`: the infinite-horizon LQR gain of every step (conventions section 5).
 
 use crate::output::Csv;
-use crate::CliError;
+use crate::Error;
 use lqr::{DoubleIntegrator, LqrTracker, Reference};
 use trajectory::Trajectory;
 
 /// The tracker of a retrieved trajectory: `Q_t = diag((Sigma^x_t)^-1, 0)`,
 /// `R = r I`, on the double integrator with the model's `dt` (eq. 21-22).
-pub fn tracker(
-    traj: &Trajectory,
-    dt: f64,
-    r: f64,
-    feedforward: bool,
-) -> Result<LqrTracker, CliError> {
+pub fn tracker(traj: &Trajectory, dt: f64, r: f64, feedforward: bool) -> Result<LqrTracker, Error> {
     let system = DoubleIntegrator::new(traj.position_dim(), dt)?;
     let reference = Reference::new(
         traj.position_dim(),
@@ -29,7 +24,7 @@ pub fn tracker(
 }
 
 /// Writes `k0_0..`: `K_t` (`D x 2D`, row-major), one row per step.
-pub fn write(tracker: &LqrTracker, d: usize, out: &mut Csv) -> Result<(), CliError> {
+pub fn write(tracker: &LqrTracker, d: usize, out: &mut Csv) -> Result<(), Error> {
     let width = 2 * d * d;
     out.header((0..width).map(|k| format!("k{}_{}", k / (2 * d), k % (2 * d))))?;
     for g in tracker.gains().chunks(width) {

@@ -1,7 +1,7 @@
 //! Reading the input file `U` (conventions section 7): `input_dim` columns, one row
 //! per step, or a single row for a constant input.
 
-use crate::CliError;
+use crate::Error;
 use csv_table::Table;
 use model_file::AdhsmmModel as Model;
 use std::path::Path;
@@ -17,22 +17,22 @@ pub struct Inputs {
 impl Inputs {
     /// Reads `path` for `model`: it must have `model.input_dim()` columns
     /// (any, ignored, when the model reads no input) and at least one row.
-    pub fn read(path: &Path, model: &Model) -> Result<Self, CliError> {
+    pub fn read(path: &Path, model: &Model) -> Result<Self, Error> {
         let table = Table::read(path)?;
         Self::from_table(table, &path.display().to_string(), model)
     }
 
     /// As [`Self::read`], from a parsed table; `source` names it in errors.
-    pub fn from_table(table: Table, source: &str, model: &Model) -> Result<Self, CliError> {
+    pub fn from_table(table: Table, source: &str, model: &Model) -> Result<Self, Error> {
         let m = model.input_dim();
         if m > 0 && table.width() != m {
-            return Err(CliError::input(format!(
+            return Err(Error::input(format!(
                 "{source}: {} columns, the model's durations take an input of {m}",
                 table.width()
             )));
         }
         if table.rows.is_empty() {
-            return Err(CliError::input(format!("{source}: no data row")));
+            return Err(Error::input(format!("{source}: no data row")));
         }
         let rows = if m == 0 {
             vec![Vec::new(); table.rows.len()]

@@ -3,8 +3,9 @@
 
 use crate::inputs::Inputs;
 use crate::output::Csv;
-use crate::{retrieve, CliError};
-use hsmm::{reproduction_states_within, End, HsmmError, Reproduction, MAX_NATURAL_STEPS};
+use crate::{retrieve, Error};
+use hsmm::reproduce::{reproduction_states_within, MAX_NATURAL_STEPS};
+use hsmm::{End, HsmmError, Reproduction};
 use model_file::AdhsmmModel as Model;
 
 /// The reproduction's state sequence.
@@ -12,7 +13,7 @@ pub fn states(
     model: &Model,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
-) -> Result<Reproduction, CliError> {
+) -> Result<Reproduction, Error> {
     let length = steps.or(inputs.filter(|u| !u.is_constant()).map(Inputs::len));
     let n = length.unwrap_or(MAX_NATURAL_STEPS);
     let u0 = inputs.and_then(|u| u.at(0)).unwrap_or(&[]);
@@ -23,7 +24,7 @@ pub fn states(
     let budget = csv_table::limits::work_budget();
     let rep = reproduction_states_within(&hsmm, inputs.map(Inputs::rows), steps, budget).map_err(
         |e| match e {
-            HsmmError::WorkBudget { .. } => CliError::input(format!(
+            HsmmError::WorkBudget { .. } => Error::input(format!(
                 "{e}; {}raise {} (millions)",
                 if length.is_some() {
                     "run fewer steps or "
@@ -50,7 +51,7 @@ pub fn run(
     steps: Option<usize>,
     scale: f64,
     out: &mut Csv,
-) -> Result<(), CliError> {
+) -> Result<(), Error> {
     let rep = states(model, inputs, steps)?;
     let traj = retrieve::retrieve(model, &rep.states, scale)?;
     retrieve::write(&traj, Some(("state", &rep.states)), out)

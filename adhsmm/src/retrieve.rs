@@ -1,7 +1,7 @@
 //! `adhsmm retrieve`: the trajectory of a state sequence (eq. 19-20).
 
 use crate::output::Csv;
-use crate::CliError;
+use crate::Error;
 use model_file::{AdhsmmFile, AdhsmmModel as Model};
 use trajectory::{Retriever, Trajectory};
 
@@ -22,7 +22,7 @@ pub fn from_files(
     model: &std::path::Path,
     states: &std::path::Path,
     scale: f64,
-) -> Result<(Model, Trajectory), CliError> {
+) -> Result<(Model, Trajectory), Error> {
     let model = AdhsmmFile::load(model)?.model;
     let states = crate::states::read(states, model.num_states())?;
     let traj = retrieve(&model, &states, scale)?;
@@ -39,7 +39,7 @@ pub fn memory(model: &Model, steps: usize) -> u64 {
 /// Retrieves the trajectory of `states` under `model` (conventions section 4),
 /// within the memory budget; a covariance that `scale` makes underflow to 0
 /// is refused rather than printed.
-pub fn retrieve(model: &Model, states: &[usize], scale: f64) -> Result<Trajectory, CliError> {
+pub fn retrieve(model: &Model, states: &[usize], scale: f64) -> Result<Trajectory, Error> {
     let what = format!("retrieving {} steps", states.len());
     csv_table::limits::check_budget(&what, memory(model, states.len()))?;
     let retriever = Retriever::new(model.emissions(), model.nb_deriv().get(), model.dt())?;
@@ -50,7 +50,7 @@ pub fn retrieve(model: &Model, states: &[usize], scale: f64) -> Result<Trajector
     if let Some(t) =
         (0..traj.len()).find(|t| (0..d).any(|i| cov[(t * d + i) * d + i] < f64::MIN_POSITIVE))
     {
-        return Err(CliError::input(format!(
+        return Err(Error::input(format!(
             "--scale {scale:e} makes the position covariance of step {t} underflow (below 2.2e-308)"
         )));
     }
@@ -63,7 +63,7 @@ pub fn write(
     traj: &Trajectory,
     lead: Option<(&str, &[usize])>,
     out: &mut Csv,
-) -> Result<(), CliError> {
+) -> Result<(), Error> {
     let (d, e) = (traj.position_dim(), traj.emission_dim());
     let mut names = Vec::new();
     if let Some((name, _)) = lead {

@@ -2,9 +2,8 @@
 //! Results go to standard output as CSV; errors to standard error as one
 //! line, exit code 2.
 
-use adhsmm_cli::{
-    demo, durations, fit, forward, gains, reproduce, retrieve, CliError, Csv, Inputs,
-};
+use adhsmm::{durations, fit, forward, gains, reproduce, retrieve, Csv, Inputs};
+use adhsmm_cli::{demo, CliError};
 use clap::{Parser, Subcommand};
 use model_file::{AdhsmmFile, ModelFile};
 use std::path::PathBuf;
@@ -106,7 +105,7 @@ enum Command {
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
-    adhsmm_cli::check_budget_variables()?;
+    adhsmm::check_budget_variables()?;
     let stdout = std::io::stdout();
     let mut out = Csv::new(stdout.lock());
     // Said once on stderr, after a run that succeeded.
@@ -142,7 +141,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
         Command::Fit(args) => {
             let fitted = fit::run(&args)?;
             ModelFile::from_fitted(&fitted).save(&args.out)?;
-            adhsmm_cli::note!("adhsmm fit: {fitted}");
+            adhsmm::note!("adhsmm fit: {fitted}");
         }
         Command::Reproduce {
             model,
@@ -182,7 +181,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
     }
     out.finish()?;
     if let Some((command, note)) = note {
-        adhsmm_cli::note!("adhsmm {command}: {}", adhsmm_cli::printable(&note));
+        adhsmm::note!("adhsmm {command}: {}", adhsmm::printable(&note));
     }
     Ok(())
 }
@@ -217,12 +216,12 @@ fn main() -> ExitCode {
                 return ExitCode::SUCCESS;
             }
             if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                adhsmm_cli::note!("adhsmm: no command (durations, forward, fit, reproduce, retrieve, lqr, demo); see adhsmm --help");
+                adhsmm::note!("adhsmm: no command (durations, forward, fit, reproduce, retrieve, lqr, demo); see adhsmm --help");
                 return ExitCode::from(2);
             }
-            adhsmm_cli::note!(
+            adhsmm::note!(
                 "adhsmm: {}",
-                adhsmm_cli::printable(&one_line(&e.render().to_string()))
+                adhsmm::printable(&one_line(&e.render().to_string()))
             );
             return ExitCode::from(2);
         }
@@ -230,7 +229,7 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            adhsmm_cli::note!("adhsmm: {}", adhsmm_cli::printable(&e.to_string()));
+            adhsmm::note!("adhsmm: {}", adhsmm::printable(&e.to_string()));
             ExitCode::from(2)
         }
     }

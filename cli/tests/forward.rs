@@ -367,7 +367,7 @@ fn observations_parsed_alongside_the_run_are_read_as_a_whole_file() {
     assert_eq!(run.code, 0, "{}", run.stderr);
     let file = model_file::AdhsmmFile::load(dir.join("m.json")).unwrap();
     let rows: Vec<Vec<f64>> = values.iter().map(|&v| vec![v]).collect();
-    let h = adhsmm_cli::forward::compute(&file.model, Some(&rows), None, None).unwrap();
+    let h = adhsmm::forward::compute(&file.model, Some(&rows), None, None).unwrap();
     let mut expected = String::from("h0,h1\n");
     for row in h.rows() {
         csv_table::push_row(&mut expected, row);

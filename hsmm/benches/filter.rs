@@ -8,7 +8,8 @@
 //! number of steps an iteration runs.
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use duration::{DurationDistribution, DurationModel};
-use hsmm::{forward, Adhsmm, Emission, Filter, Inputs, Kernel};
+use hsmm::filter::Kernel;
+use hsmm::{forward, Adhsmm, Emission, Filter, Inputs};
 
 #[path = "common/cyclic.rs"]
 mod cyclic;

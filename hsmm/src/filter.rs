@@ -1,7 +1,9 @@
 //! The online forward filter: one step of eq. (3) per call (conventions section 3).
+use crate::emission::PackedGaussians;
 use crate::error::check_row;
-use crate::forward::{Kernel, Recursion, Retain};
-use crate::{Emission, Hsmm, HsmmError, PackedGaussians};
+pub use crate::recursion::Kernel;
+use crate::recursion::{Recursion, Retain};
+use crate::{Emission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, MAX_DMAX};
 use std::sync::Arc;
 
@@ -17,7 +19,7 @@ pub const MIN_HISTORY: usize = 256;
 /// weight tables (three numbers per duration with the sum's scratch, at most
 /// `min(dmax, 2 steps + 256)`, or 4096 reserved at the first step).
 pub fn state_memory(dmax: f64, steps: u64) -> u64 {
-    let presize = crate::forward::PRESIZE as u64;
+    let presize = crate::recursion::PRESIZE as u64;
     let history = (HISTORY_FACTOR as f64 * dmax)
         .max(MIN_HISTORY as f64)
         .min(MAX_DMAX as f64) as u64;
@@ -40,6 +42,48 @@ pub struct FilterStep<'a> {
     pub clamped: bool,
 }
 
+/// The model a [`Filter`] reads: borrowed, or shared through an `Arc` (a
+/// filter that owns its share of the model is `'static`, as bindings and
+/// long-lived controllers need).
+#[derive(Debug)]
+pub enum ModelRef<'m, E, D> {
+    /// A model the caller keeps.
+    Borrowed(&'m Hsmm<E, D>),
+    /// A model shared by its owners.
+    Shared(Arc<Hsmm<E, D>>),
+}
+
+impl<E, D> Clone for ModelRef<'_, E, D> {
+    fn clone(&self) -> Self {
+        match self {
+            ModelRef::Borrowed(m) => ModelRef::Borrowed(m),
+            ModelRef::Shared(m) => ModelRef::Shared(Arc::clone(m)),
+        }
+    }
+}
+
+impl<E, D> std::ops::Deref for ModelRef<'_, E, D> {
+    type Target = Hsmm<E, D>;
+    fn deref(&self) -> &Hsmm<E, D> {
+        match self {
+            ModelRef::Borrowed(m) => m,
+            ModelRef::Shared(m) => m,
+        }
+    }
+}
+
+impl<'m, E, D> From<&'m Hsmm<E, D>> for ModelRef<'m, E, D> {
+    fn from(m: &'m Hsmm<E, D>) -> Self {
+        ModelRef::Borrowed(m)
+    }
+}
+
+impl<E, D> From<Arc<Hsmm<E, D>>> for ModelRef<'_, E, D> {
+    fn from(m: Arc<Hsmm<E, D>>) -> Self {
+        ModelRef::Shared(m)
+    }
+}
+
 /// The forward variable of eq. (3) computed online, step by step.
 ///
 /// Work per step O(K^2 + sum_i min(dmax_i, t + 1)). Memory
@@ -56,7 +100,7 @@ pub struct FilterStep<'a> {
 /// is that long) is an error naming the state and step.
 #[derive(Debug)]
 pub struct Filter<'m, E, D: DurationModel> {
-    model: &'m Hsmm<E, D>,
+    model: ModelRef<'m, E, D>,
     history: Option<usize>,
     kernel: Kernel,
     recursion: Option<Recursion>,
@@ -78,7 +122,7 @@ where
 {
     fn clone(&self) -> Self {
         Filter {
-            model: self.model,
+            model: self.model.clone(),
             history: self.history,
             kernel: self.kernel,
             recursion: self.recursion.clone(),
@@ -92,7 +136,7 @@ where
     }
 
     fn clone_from(&mut self, source: &Self) {
-        self.model = source.model;
+        self.model.clone_from(&source.model);
         self.history = source.history;
         self.kernel = source.kernel;
         self.recursion.clone_from(&source.recursion);
@@ -106,10 +150,12 @@ where
 }
 
 impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
-    /// A filter before step 0, with the default history.
-    pub fn new(model: &'m Hsmm<E, D>) -> Self {
+    /// A filter before step 0, with the default history, of a model it
+    /// borrows (`&Hsmm`) or shares (`Arc<Hsmm>`: a filter that owns its
+    /// model, `'static`).
+    pub fn new(model: impl Into<ModelRef<'m, E, D>>) -> Self {
+        let model = model.into();
         Filter {
-            model,
             history: None,
             kernel: Kernel::default(),
             recursion: None,
@@ -119,6 +165,7 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
             log_emission: vec![0.0; model.num_states()],
             packed: E::pack(model.emissions()).map(Arc::new),
             failed: false,
+            model,
         }
     }
 
@@ -126,7 +173,10 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
     ///
     /// # Errors
     /// [`HsmmError::InvalidOption`] outside that range.
-    pub fn with_history(model: &'m Hsmm<E, D>, history: usize) -> Result<Self, HsmmError> {
+    pub fn with_history(
+        model: impl Into<ModelRef<'m, E, D>>,
+        history: usize,
+    ) -> Result<Self, HsmmError> {
         if history == 0 || history as u64 > MAX_DMAX {
             return Err(HsmmError::InvalidOption {
                 name: "history",
@@ -146,13 +196,13 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
         Filter {
             kernel,
             history: self.history,
-            ..Self::new(self.model)
+            ..Self::new(self.model.clone())
         }
     }
 
     /// The model filtered.
-    pub fn model(&self) -> &'m Hsmm<E, D> {
-        self.model
+    pub fn model(&self) -> &Hsmm<E, D> {
+        &self.model
     }
 
     /// Number of states K.

@@ -1,7 +1,8 @@
 //! What each state's duration saw in training: the [`LearnedRange`] of the
 //! visits of the final segmentations, recorded on the fitted durations so
 //! that conditioning on an input far outside it is bounded (eq. 5-9).
-use crate::{visits, Emission, Fitted, Hsmm, HsmmError, Model, Recording};
+use crate::learn::visits;
+use crate::{Emission, Fitted, Hsmm, HsmmError, Model, Recording};
 use duration::{DurationKind, LearnedRange};
 
 /// `fitted` with each duration's [`LearnedRange`]: per state, the range of

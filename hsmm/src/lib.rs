@@ -10,9 +10,10 @@
 //! GMM-conditioned on an input: ADHSMM; geometric: HMM).
 //!
 //! - [`forward`] / [`forward_rows`] (`adhsmm forward`): `h_t` of eq. (3),
-//!   the online [`Filter`] run T times (eq. 3 itself: `src/forward.rs`, `Recursion::advance`);
-//!   [`forward_each`] / [`forward_rows_each`] also hand each `h_t` over as it is computed,
-//!   [`forward_rows_from`] reads [`ObservationRows`] that may still be arriving.
+//!   the online [`Filter`] run T times (eq. 3 itself: `src/recursion/`,
+//!   `Recursion::advance`); [`forward_rows`] takes [`ForwardRows`] (tables,
+//!   rows that may still be arriving, a work budget) and hands each `h_t`
+//!   over as it is computed.
 //! - [`fit`] (`adhsmm fit`): [`Recording`]s + [`FitOptions`] -> [`Fitted`]
 //!   (a [`Model`]: the [`Hsmm`] with `nb_deriv` and `dt`, and a [`TrainingReport`]).
 //! - [`reproduction_states`] (`adhsmm reproduce`): the state sequence.
@@ -38,33 +39,27 @@
 //! ```
 
 mod em;
-mod emission;
+pub mod emission;
 mod error;
-mod filter;
+pub mod filter;
 mod forward;
-mod hmm;
+pub mod hmm;
 pub mod learn;
 mod learned;
-mod reproduce;
+mod recursion;
+pub mod reproduce;
 mod segment;
 mod semi_markov;
 mod simd;
 
-pub use emission::{Emission, FitEmission, PackedGaussians, SuffStat, MAX_PACKED_DIM};
+pub use emission::{Emission, FitEmission, SuffStat};
 pub use error::HsmmError;
-pub use filter::{state_memory, Filter, FilterStep, HISTORY_FACTOR, MIN_HISTORY};
+pub use filter::{Filter, FilterStep, ModelRef};
 pub use forward::{
-    forward, forward_each, forward_rows, forward_rows_each, forward_rows_from, forward_rows_within,
-    Inputs, Kernel, ObservationRows, StateProbabilities, TableRows,
+    forward, forward_rows, ForwardRows, Inputs, ObservationRows, StateProbabilities, TableRows,
 };
-pub use hmm::{BaumWelchOptions, BaumWelchReport, Hmm, Posterior};
-pub use learn::{
-    fit, visits, FitOptions, Fitted, Recording, StatesSelection, Topology, TrainingReport, Visit,
-    DURATION_VAR_MAX, VAR_PER_STATE,
-};
+pub use hmm::Hmm;
+pub use learn::{fit, FitOptions, Fitted, Recording, Topology, TrainingReport};
 pub use learned::with_learned_ranges;
-pub use reproduce::{
-    most_likely_state, reproduction_states, reproduction_states_within, End, NaturalEnd,
-    Reproduction, MAX_NATURAL_STEPS,
-};
+pub use reproduce::{most_likely_state, reproduction_states, End, Reproduction};
 pub use semi_markov::{Adhsmm, Hsmm, Model};

@@ -7,10 +7,27 @@ use duration::{DurationDistribution, DurationKind, DurationModel, GmmDuration, L
 use gauss::proptest::draw;
 use gauss::{Gaussian, Gmm};
 use hsmm::{
-    forward, forward_rows, forward_rows_each, forward_rows_within, most_likely_state, Adhsmm,
-    Filter, HsmmError, Inputs,
+    forward, forward_rows, most_likely_state, Adhsmm, Filter, ForwardRows, HsmmError, Inputs,
+    ObservationRows, StateProbabilities, TableRows,
 };
 use proptest::prelude::*;
+
+/// [`forward_rows`] on tables, with an `each` that keeps nothing.
+fn table_rows<E: hsmm::Emission, D: DurationModel>(
+    model: &hsmm::Hsmm<E, D>,
+    observations: Option<&[Vec<f64>]>,
+    inputs: Option<&[Vec<f64>]>,
+    steps: Option<usize>,
+) -> Result<StateProbabilities, HsmmError> {
+    let obs = observations.map(TableRows);
+    let rows = ForwardRows {
+        observations: obs.as_ref().map(|r| r as &dyn ObservationRows),
+        inputs,
+        steps,
+        ..ForwardRows::default()
+    };
+    forward_rows(model, rows, &mut |_, _| {})
+}
 
 fn lognormal_chain(medians: &[f64], var: f64, cyclic: bool) -> Adhsmm {
     let k = medians.len();
@@ -266,7 +283,12 @@ fn the_work_budget_stops_the_run_where_its_terms_pass_it() {
     let model = lognormal_chain(&[1000.0, 1000.0], 0.01, true);
     let terms = |t: usize| 2 * (t * (t + 1) / 2) as u64; // steps 0..t, min(dmax, s + 1) = s + 1
     let run = |max_terms, steps| {
-        forward_rows_within(&model, None, None, Some(steps), max_terms, &mut |_, _| {})
+        let rows = ForwardRows {
+            steps: Some(steps),
+            max_terms,
+            ..ForwardRows::default()
+        };
+        forward_rows(&model, rows, &mut |_, _| {})
     };
     // The durations at step 0 (before any input) are those of every step.
     match run(terms(300), 1000) {
@@ -282,7 +304,7 @@ fn the_work_budget_stops_the_run_where_its_terms_pass_it() {
     }
     assert_eq!(
         run(terms(300), 300).unwrap(),
-        forward_rows(&model, None, None, Some(300)).unwrap()
+        table_rows(&model, None, None, Some(300)).unwrap()
     );
 }
 
@@ -353,7 +375,7 @@ fn growing_dmax_beyond_the_history() {
     assert_eq!((step, state, history), (t, 0, 20));
     assert!(dmax > 20 && t >= 20);
     assert!(model.durations()[0].condition(&inputs[t]).unwrap().dmax() == dmax);
-    let batch = forward_rows(&model, None, Some(&inputs), None).unwrap();
+    let batch = table_rows(&model, None, Some(&inputs), None).unwrap();
     let mut full = Filter::with_history(&model, steps).unwrap();
     for (t, u) in inputs.iter().enumerate() {
         assert_eq!(full.step(None, u).unwrap().h, batch.row(t));
@@ -361,7 +383,7 @@ fn growing_dmax_beyond_the_history() {
     assert_rows_handed_over(&model, None, &inputs);
 }
 
-/// `forward_rows_each` hands over every row as computed, in order (from
+/// `forward_rows` hands over every row as computed, in order (from
 /// step 0 again after a restart), and the last run's rows are the result.
 fn assert_rows_handed_over<E: hsmm::Emission, D: DurationModel>(
     model: &hsmm::Hsmm<E, D>,
@@ -376,7 +398,13 @@ fn assert_rows_handed_over<E: hsmm::Emission, D: DurationModel>(
         assert_eq!(t, seen.len(), "rows handed over in order");
         seen.push(h.to_vec());
     };
-    let batch = forward_rows_each(model, obs, Some(inputs), None, &mut each).unwrap();
+    let obs = obs.map(TableRows);
+    let rows = ForwardRows {
+        observations: obs.as_ref().map(|r| r as &dyn ObservationRows),
+        inputs: Some(inputs),
+        ..ForwardRows::default()
+    };
+    let batch = forward_rows(model, rows, &mut each).unwrap();
     assert_eq!(seen.len(), batch.len());
     for (t, row) in seen.iter().enumerate() {
         assert_eq!(row.as_slice(), batch.row(t));
@@ -395,10 +423,6 @@ fn rows_are_handed_over_as_computed() {
         11,
     );
     assert_rows_handed_over(&model, Some(&obs), &inputs);
-    assert_eq!(
-        forward_rows_each(&model, Some(&obs), Some(&inputs), None, &mut |_, _| {}).unwrap(),
-        forward_rows(&model, Some(&obs), Some(&inputs), None).unwrap()
-    );
 }
 
 #[test]
@@ -433,31 +457,31 @@ fn bad_arguments_are_errors_and_leave_the_filter_usable() {
     assert_eq!(e.to_string(), "step 1: observation: 3 values, expected 2");
     assert!(Filter::with_history(&model, 0).is_err());
     // forward_rows: the length and the tables must agree.
-    assert!(forward_rows(&model, Some(&obs), Some(&u3), None).is_err());
-    assert!(forward_rows(&model, Some(&obs), Some(&u3[..1]), Some(4)).is_err());
-    assert!(forward_rows(&model, None, None, Some(4)).is_err());
+    assert!(table_rows(&model, Some(&obs), Some(&u3), None).is_err());
+    assert!(table_rows(&model, Some(&obs), Some(&u3[..1]), Some(4)).is_err());
+    assert!(table_rows(&model, None, None, Some(4)).is_err());
     assert_eq!(
-        forward_rows(&model, Some(&obs), Some(&u3[..1]), None)
+        table_rows(&model, Some(&obs), Some(&u3[..1]), None)
             .unwrap()
             .len(),
         5
     );
     // Without observations, several input rows set the length; a step
     // count must agree with them.
-    assert!(forward_rows(&model, None, Some(&u3), Some(8)).is_err());
+    assert!(table_rows(&model, None, Some(&u3), Some(8)).is_err());
     assert_eq!(
-        forward_rows(&model, None, Some(&u3), Some(3)),
-        forward_rows(&model, None, Some(&u3), None)
+        table_rows(&model, None, Some(&u3), Some(3)),
+        table_rows(&model, None, Some(&u3), None)
     );
     assert_eq!(
-        forward_rows(&model, None, Some(&u3[..1]), Some(8))
+        table_rows(&model, None, Some(&u3[..1]), Some(8))
             .unwrap()
             .len(),
         8
     );
     // A lognormal model reads no input.
-    assert_eq!(forward_rows(&ln, None, None, Some(3)).unwrap().len(), 3);
-    assert_eq!(forward_rows(&ln, None, Some(&u3), None).unwrap().len(), 3);
+    assert_eq!(table_rows(&ln, None, None, Some(3)).unwrap().len(), 3);
+    assert_eq!(table_rows(&ln, None, Some(&u3), None).unwrap().len(), 3);
 }
 
 #[test]

@@ -6,7 +6,8 @@ use common::{emissions, rows};
 use duration::{DurationDistribution, DurationModel};
 use gauss::proptest::{left_right_with_stay, normals, probability_vector, stochastic_matrix};
 use gauss::Gaussian;
-use hsmm::{BaumWelchOptions, Filter, Hmm};
+use hsmm::hmm::BaumWelchOptions;
+use hsmm::{Filter, Hmm};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 

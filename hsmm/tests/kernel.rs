@@ -7,7 +7,8 @@ mod common;
 use common::{model as random_model, normalise, reference_log_alpha, rows};
 use duration::{DurationKind, Lognormal};
 use gauss::Gaussian;
-use hsmm::{forward, Adhsmm, Filter, HsmmError, Inputs, Kernel};
+use hsmm::filter::Kernel;
+use hsmm::{forward, Adhsmm, Filter, HsmmError, Inputs};
 use proptest::prelude::*;
 
 /// `a` and `b` agree to 1e-10 relative (entries both below 1e-290, where no

@@ -64,7 +64,7 @@ fn fit_recovers_the_duration_dependence_on_the_input() {
     let opts = FitOptions::new(3, 1, 0.04).unwrap().with_seed(1);
     let fitted = fit::<Gaussian, DurationKind>(&demos, &opts).unwrap();
     for (p, d) in fitted.segmentations.iter().zip(&truth_d) {
-        let lens: Vec<usize> = hsmm::visits(p).iter().map(|v| v.len).collect();
+        let lens: Vec<usize> = hsmm::learn::visits(p).iter().map(|v| v.len).collect();
         assert_eq!(&lens, d, "the segmentation recovers the sampled durations");
     }
     assert_eq!(fitted.report.visits, vec![15, 15, 15]);

@@ -3,7 +3,8 @@
 
 use duration::{DurationDistribution, DurationKind, DurationModel};
 use gauss::{Gaussian, Rng};
-use hsmm::{fit, visits, with_learned_ranges, Filter, FitOptions, Fitted, Recording};
+use hsmm::learn::visits;
+use hsmm::{fit, with_learned_ranges, Filter, FitOptions, Fitted, Recording};
 
 /// The input of step `t` of a demonstration of `n` steps for `u`: it
 /// drifts by +-0.1 over the demonstration.

@@ -159,7 +159,10 @@ fn a_short_state_between_long_ones_is_reproduced() {
         .collect();
     let fitted = fit(&demos, &FitOptions::new(8, 1, 1.0).unwrap().with_seed(1));
     let rep = hsmm::reproduction_states(fitted.model.hsmm(), None, None).unwrap();
-    let order: Vec<usize> = hsmm::visits(&rep.states).iter().map(|v| v.state).collect();
+    let order: Vec<usize> = hsmm::learn::visits(&rep.states)
+        .iter()
+        .map(|v| v.state)
+        .collect();
     assert_eq!(order, (0..8).collect::<Vec<_>>(), "{fitted}");
     assert_never_decreases(&fitted.history);
 }

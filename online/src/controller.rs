@@ -5,7 +5,8 @@ use crate::fault::{Faults, InputUse, SafeStop, Sample};
 use crate::OnlineError;
 use duration::DurationModel;
 use gauss::GaussianView;
-use hsmm::{most_likely_state, Emission, Filter, Hsmm, HsmmError, Model, NaturalEnd};
+use hsmm::reproduce::NaturalEnd;
+use hsmm::{most_likely_state, Emission, Filter, HsmmError, Model, ModelRef};
 use lqr::{Controller, DoubleIntegrator, LqrTracker, Reference};
 use trajectory::{RecedingHorizon, Retriever, Trajectory};
 
@@ -197,18 +198,20 @@ impl<'m, E: Emission, D: DurationModel> OnlineController<'m, E, D>
 where
     D::Distribution: Clone,
 {
-    /// The controller of `model`, retrieving with `retriever` (built from
-    /// the model's emissions, its `nb_deriv` and `dt`; the LQR runs on the
+    /// The controller of `model` (borrowed, or shared by an `Arc` for a
+    /// `'static` controller), retrieving with `retriever` (built from the
+    /// model's emissions, its `nb_deriv` and `dt`; the LQR runs on the
     /// double integrator with that `dt`).
     ///
     /// # Errors
     /// [`OnlineError::Mismatch`] when the retriever's states or dimension
     /// differ from the model's, and those of the planner and the LQR.
     pub fn new(
-        model: &'m Hsmm<E, D>,
+        model: impl Into<ModelRef<'m, E, D>>,
         retriever: Retriever,
         options: OnlineOptions,
     ) -> Result<Self, OnlineError> {
+        let model = model.into();
         let phi = retriever.phi();
         let (d, nb_deriv, dt) = (phi.position_dim(), phi.nb_deriv(), phi.dt());
         for (what, m, r) in [
@@ -237,8 +240,8 @@ where
             .enumerate()
             .all(|(j, row)| row[..j].iter().all(|&a| a == 0.0));
         Ok(OnlineController {
-            filter: Filter::new(model),
-            ahead: Filter::new(model),
+            filter: Filter::new(model.clone()),
+            ahead: Filter::new(model.clone()),
             planner,
             reference,
             tracker,

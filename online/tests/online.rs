@@ -5,7 +5,8 @@
 mod common;
 use duration::{DurationKind, Lognormal};
 use gauss::Gaussian;
-use hsmm::{most_likely_state, Adhsmm, Filter, NaturalEnd};
+use hsmm::reproduce::NaturalEnd;
+use hsmm::{most_likely_state, Adhsmm, Filter};
 use lqr::{Controller, DoubleIntegrator, LqrTracker, Reference};
 use online::{OnlineController, OnlineError, OnlineOptions};
 use trajectory::RecedingHorizon;

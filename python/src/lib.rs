@@ -1,14 +1,14 @@
 //! `adhsmm._adhsmm`: the Python bindings of the ADHSMM toolkit (Rozo et al.
 //! 2016). A thin layer: every function converts numpy arrays to the rows
 //! the `adhsmm` command reads from its CSV files and calls the same
-//! function of `adhsmm_cli` the command calls, so the numbers are the same
+//! function of the `adhsmm` crate the command calls, so the numbers are the same
 //! bits and the errors (raised as `ValueError`) the same one-line messages.
 //! Long computations run without the GIL.
 //!
 //! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
 //! The conventions every crate, the CLI and outside tools share.
 
-use adhsmm_cli::{durations, fit, forward, gains, reproduce, retrieve, states, CliError, Inputs};
+use adhsmm::{durations, fit, forward, gains, reproduce, retrieve, states, Error, Inputs};
 use csv_table::{CsvError, Table};
 use hsmm::{Adhsmm, Topology};
 use model_file::{AdhsmmFile, AdhsmmModel};
@@ -27,7 +27,7 @@ type Vector<'py> = Bound<'py, PyArray1<f64>>;
 /// A `ValueError` with the message the CLI would print (one line, control
 /// characters escaped, long words and the whole shortened with their length).
 fn value_error(e: impl std::fmt::Display) -> PyErr {
-    PyValueError::new_err(adhsmm_cli::printable(&e.to_string()))
+    PyValueError::new_err(adhsmm::printable(&e.to_string()))
 }
 
 /// `obj` as a float64 array: its values in row-major order and its shape.
@@ -332,7 +332,7 @@ impl Model {
         let inputs = read_inputs(inputs, "inputs", m)?;
         let steps = steps.map(|s| whole(s, "steps")).transpose()?;
         let (states, traj) = py
-            .detach(|| -> Result<_, CliError> {
+            .detach(|| -> Result<_, Error> {
                 let rep = reproduce::states(m, inputs.as_ref(), steps)?;
                 let traj = retrieve::retrieve(m, &rep.states, scale)?;
                 Ok((rep.states, traj))
@@ -375,7 +375,7 @@ impl Model {
         let states = read_states(states, m)?;
         let (t, d) = (states.len(), m.position_dim());
         let k = py
-            .detach(|| -> Result<Vec<f64>, CliError> {
+            .detach(|| -> Result<Vec<f64>, Error> {
                 let traj = retrieve::retrieve(m, &states, scale)?;
                 Ok(gains::tracker(&traj, m.dt(), r, false)?.gains().to_vec())
             })
@@ -399,28 +399,21 @@ impl Model {
 /// The online forward filter: one step of eq. (3) per call.
 #[pyclass(module = "adhsmm")]
 struct Filter {
-    // Declared first, so dropped before the model file it borrows.
+    /// Owns its share of the model (`'static`).
     filter: hsmm::Filter<'static, gauss::Gaussian, duration::DurationKind>,
     vanished: bool,
     clamped: bool,
-    _model: Arc<AdhsmmFile>,
 }
 
 #[pymethods]
 impl Filter {
     #[new]
     fn new(model: &Model) -> Self {
-        let file = Arc::clone(&model.inner);
-        // SAFETY: the model file lives on the heap behind an Arc that this
-        // struct owns and drops after `filter` (field order); it is shared
-        // read-only (never mutated or moved), so the reference stays valid
-        // as long as `filter`.
-        let hsmm: &'static Adhsmm = unsafe { (*Arc::as_ptr(&file)).model.hsmm() };
+        let hsmm: Arc<Adhsmm> = Arc::new(model.inner.model.hsmm().clone());
         Filter {
             filter: hsmm::Filter::new(hsmm),
             vanished: false,
             clamped: false,
-            _model: file,
         }
     }
 

@@ -2,11 +2,12 @@
 //! 4.2), one control period per call, for a user's own robot loop.
 
 use crate::{value_error, vector, whole, Model, Vector};
-use model_file::{AdhsmmFile, AdhsmmModel};
+use model_file::AdhsmmModel;
 use numpy::PyArray1;
 use online::{OnlineController as Controller, OnlineOptions};
 use pyo3::prelude::*;
 use std::sync::Arc;
+use trajectory::Retriever;
 
 /// What the last step gave.
 #[derive(Default)]
@@ -26,10 +27,9 @@ struct Last {
 /// command (eq. 21-22) on the double integrator.
 #[pyclass(module = "adhsmm")]
 pub struct OnlineController {
-    // Declared first, so dropped before the model file it borrows.
+    /// Owns its share of the model (`'static`).
     ctrl: Controller<'static, gauss::Gaussian, duration::DurationKind>,
     last: Last,
-    _model: Arc<AdhsmmFile>,
 }
 
 #[pymethods]
@@ -50,16 +50,15 @@ impl OnlineController {
             .and_then(|o| o.with_scale(scale))
             .map_err(value_error)?
             .with_feedforward(feedforward);
-        let file = Arc::clone(&model.inner);
-        // SAFETY: as for `Filter`: the model file lives on the heap behind
-        // an Arc that this struct owns and drops after `ctrl` (field
-        // order); it is shared read-only, never mutated or moved.
-        let m: &'static AdhsmmModel = unsafe { &(*Arc::as_ptr(&file)).model };
-        let ctrl = Controller::from_model(m, options).map_err(value_error)?;
+        let m: &AdhsmmModel = &model.inner.model;
+        let retriever =
+            Retriever::new(m.emissions(), m.nb_deriv().get(), m.dt()).map_err(value_error)?;
+        // The controller owns its share of the model (`'static`).
+        let ctrl =
+            Controller::new(Arc::new(m.hsmm().clone()), retriever, options).map_err(value_error)?;
         Ok(OnlineController {
             ctrl,
             last: Last::default(),
-            _model: file,
         })
     }
 

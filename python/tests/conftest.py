@@ -70,7 +70,7 @@ class Cli:
 
 
 # The CLI prints a word longer than 64 characters (a long path) as its first
-# 48 characters, "...", and its length (adhsmm_cli::printable).
+# 48 characters, "...", and its length (adhsmm::printable).
 LONG_WORD, KEPT = 64, 48
 
 

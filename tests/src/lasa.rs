@@ -7,7 +7,8 @@ use crate::{mean_distance, repo_data, resample};
 use csv_table::Table;
 use duration::DurationKind;
 use gauss::Gaussian;
-use hsmm::{fit, reproduction_states, visits, FitOptions, Recording};
+use hsmm::learn::visits;
+use hsmm::{fit, reproduction_states, FitOptions, Recording};
 use std::time::Instant;
 use trajectory::Retriever;
 

@@ -180,7 +180,7 @@ pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
         if !cols.is_empty() {
             options = options.with_duration_components(components)?;
         }
-        let fitted = crate::fit::fit_recordings(&data, &options)?;
+        let fitted = adhsmm::fit::fit_recordings(&data, &options)?;
         let hsmm = fitted.model.hsmm().clone();
         let retriever = Retriever::new(fitted.model.emissions(), 2, fitted.model.dt())?;
         Ok(Learned {

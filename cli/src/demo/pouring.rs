@@ -1,8 +1,8 @@
 //! The pouring experiment (section 4.1, Fig. 2-3).
 
 use super::{create_dir, most_likely_state, save_model, save_table, within_95, SEED};
-use crate::gains;
 use crate::CliError;
+use adhsmm::gains;
 use csv_table::Table;
 use duration::DurationKind;
 use gauss::Gaussian;
@@ -115,7 +115,7 @@ pub fn learn(dir: &Path) -> Result<Pouring, CliError> {
     let options = FitOptions::new(6, 2, teacher.record_dt)?
         .with_duration_components(1)?
         .with_seed(SEED);
-    let fitted = crate::fit::fit_recordings(&data, &options)?;
+    let fitted = adhsmm::fit::fit_recordings(&data, &options)?;
     save_model(dir, "model.json", &ModelFile::from_fitted(&fitted))?;
     let model = &fitted.model;
     let hsmm = model.hsmm().clone();
