@@ -9,11 +9,9 @@ use std::io::Write;
 use std::path::Path;
 use thiserror::Error;
 
-mod ahead;
 #[cfg(test)]
 mod fuzz;
 pub mod limits;
-pub use ahead::RowsAhead;
 
 /// Errors of reading, parsing and writing CSV tables.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -353,38 +351,16 @@ impl Table {
     /// # Errors
     /// [`CsvError::Csv`] naming the line, [`CsvError::CsvFile`] for a
     /// file without header.
-    ///
-    /// A large text (from 256 KiB of rows per core) is parsed on several
-    /// threads, each a stretch of whole lines: the table and the error are
-    /// the same as on one.
     pub fn parse(text: &str, source_name: &str) -> Result<Self, CsvError> {
-        Self::parse_on(text, source_name, None)
-    }
-
-    /// [`Table::parse`] on `threads` threads (`None`: as many as the text's
-    /// length and the cores warrant).
-    fn parse_on(text: &str, source_name: &str, threads: Option<usize>) -> Result<Self, CsvError> {
         let head = Head::parse(text, source_name)?;
-        let threads = threads.unwrap_or_else(|| parse_threads(head.body.len()));
-        let chunks = body_chunks(head.body, threads, head.body_newlines);
         let (width, nb_rows) = (head.header.len(), head.nb_rows);
-        let parse = |&(first_line, lines, chunk): &(usize, usize, &str)| {
-            parse_rows(chunk, first_line, lines, width, nb_rows, source_name)
-        };
-        // The first stretch on this thread, the others (if any) on their own.
-        let parsed: Vec<Result<Rows, CsvError>> = std::thread::scope(|s| {
-            let workers: Vec<_> = (chunks[1..].iter())
-                .map(|chunk| s.spawn(move || parse(chunk)))
-                .collect();
-            let mut all = vec![parse(&chunks[0])];
-            all.extend(
-                workers
-                    .into_iter()
-                    .map(|w| w.join().unwrap_or_else(|_| Err(thread_failed(source_name)))),
-            );
-            all
-        });
-        let rows = merge_rows(parsed, nb_rows, source_name)?;
+        let rows = parse_rows(
+            head.body,
+            head.body_newlines + 1,
+            width,
+            nb_rows,
+            source_name,
+        )?;
         Ok(Table {
             header: head.header,
             rows,
@@ -505,110 +481,32 @@ pub fn push_row(line: &mut String, values: &[f64]) {
     line.push('\n');
 }
 
-/// Rows a thread of [`write_rows`] formats at a time.
+/// Rows [`write_rows`] formats into one buffer before writing it.
 const WRITE_BLOCK_ROWS: usize = 4096;
 
 /// Writes rows `0..n` as CSV lines ([`push_row`]), the values of row `t`
-/// put by `row(t, values)` into an empty buffer. From two blocks of
-/// [`WRITE_BLOCK_ROWS`] rows on, the rows are formatted by several threads
-/// (at most the cores available, and 8), each a block at a time, and
-/// written in order: the same bytes as one thread, with at most two blocks
-/// of text per helper thread and one of the caller's held.
+/// put by `row(t, values)` into an empty buffer, [`WRITE_BLOCK_ROWS`] rows
+/// to a write.
 ///
 /// # Errors
 /// The writer's I/O error.
 pub fn write_rows<W: Write + ?Sized>(
     w: &mut W,
     n: usize,
-    row: impl Fn(usize, &mut Vec<f64>) + Sync,
+    row: impl Fn(usize, &mut Vec<f64>),
 ) -> std::io::Result<()> {
-    let threads = cores().min(n.div_ceil(WRITE_BLOCK_ROWS)).max(1);
-    write_rows_on(w, n, threads, WRITE_BLOCK_ROWS, &row)
-}
-
-/// [`write_rows`] on `threads` threads, in blocks of `block` rows: helper
-/// `h` formats blocks `h, h + threads, ...` into texts the calling thread
-/// writes in order (and gives back to be reused) between the blocks it
-/// formats itself; a helper runs at most two blocks ahead.
-fn write_rows_on<W: Write + ?Sized>(
-    w: &mut W,
-    n: usize,
-    threads: usize,
-    block: usize,
-    row: &(impl Fn(usize, &mut Vec<f64>) + Sync),
-) -> std::io::Result<()> {
-    let format = |b: usize, text: &mut String, values: &mut Vec<f64>| {
+    let (mut text, mut values) = (String::new(), Vec::new());
+    for block in (0..n).step_by(WRITE_BLOCK_ROWS) {
         text.clear();
-        for t in b * block..((b + 1) * block).min(n) {
+        for t in block..(block + WRITE_BLOCK_ROWS).min(n) {
             values.clear();
-            row(t, values);
-            push_row(text, values);
+            row(t, &mut values);
+            push_row(&mut text, &values);
         }
-    };
-    let blocks = n.div_ceil(block.max(1));
-    let (mut own, mut values) = (String::new(), Vec::new());
-    if threads <= 1 || blocks <= 1 {
-        for b in 0..blocks {
-            format(b, &mut own, &mut values);
-            w.write_all(own.as_bytes())?;
-        }
-        return Ok(());
+        w.write_all(text.as_bytes())?;
     }
-    std::thread::scope(|s| {
-        let lanes: Vec<_> = (1..threads)
-            .map(|h| {
-                let (full_tx, full_rx) = std::sync::mpsc::sync_channel::<String>(1);
-                let (empty_tx, empty_rx) = std::sync::mpsc::channel::<String>();
-                for _ in 0..2 {
-                    // The receiver is alive: the send cannot fail.
-                    let _ = empty_tx.send(String::new());
-                }
-                let format = &format;
-                s.spawn(move || {
-                    let mut values = Vec::new();
-                    for b in (h..blocks).step_by(threads) {
-                        // Either end gone: the writer stopped (an error).
-                        let Ok(mut text) = empty_rx.recv() else {
-                            return;
-                        };
-                        format(b, &mut text, &mut values);
-                        if full_tx.send(text).is_err() {
-                            return;
-                        }
-                    }
-                });
-                (full_rx, empty_tx)
-            })
-            .collect();
-        for b in 0..blocks {
-            match b % threads {
-                0 => {
-                    format(b, &mut own, &mut values);
-                    w.write_all(own.as_bytes())?;
-                }
-                lane => {
-                    let (full, empty) = &lanes[lane - 1];
-                    let text = full
-                        .recv()
-                        .map_err(|_| std::io::Error::other("a formatting thread failed"))?;
-                    w.write_all(text.as_bytes())?;
-                    let _ = empty.send(text);
-                }
-            }
-        }
-        Ok(())
-    })
+    Ok(())
 }
-
-/// The data rows of one stretch of a table, and its first blank line (after
-/// which only blank lines follow within the stretch).
-pub(crate) struct Rows {
-    pub(crate) rows: Vec<Vec<f64>>,
-    pub(crate) blank_at: Option<usize>,
-}
-
-/// Bytes of data rows below which a table is parsed on one thread.
-const PARSE_CHUNK_BYTES: usize = 256 * 1024;
 
 /// What precedes the rows of a CSV text: its header, checked, and the
 /// body's extent, checked against the memory budget.
@@ -681,42 +579,6 @@ impl<'t> Head<'t> {
     }
 }
 
-/// The rows of the stretches parsed apart, in order, as one pass over the
-/// lines would give them: the first error, and a blank line followed by a
-/// row (or by a malformed line) anywhere later refused at the blank.
-pub(crate) fn merge_rows(
-    parts: impl IntoIterator<Item = Result<Rows, CsvError>>,
-    nb_rows: u64,
-    source_name: &str,
-) -> Result<Vec<Vec<f64>>, CsvError> {
-    let mut rows = Vec::new();
-    let mut blank_at: Option<usize> = None;
-    for part in parts {
-        if let Some(line) = blank_at {
-            if part.as_ref().map_or(true, |p| !p.rows.is_empty()) {
-                return Err(blank_before_end(source_name, line));
-            }
-            continue;
-        }
-        let mut part = part?;
-        if rows.is_empty() {
-            rows = part.rows;
-        } else {
-            reserve_rows(&mut rows, part.rows.len(), nb_rows, source_name)?;
-            rows.append(&mut part.rows);
-        }
-        blank_at = part.blank_at;
-    }
-    Ok(rows)
-}
-
-pub(crate) fn thread_failed(source_name: &str) -> CsvError {
-    CsvError::CsvFile {
-        source_name: source_name.into(),
-        reason: "a parsing thread failed".into(),
-    }
-}
-
 /// A file's text, in one bounded read (its fields are parsed in place), and
 /// its name for errors.
 pub(crate) fn read_named(path: &Path) -> Result<(String, String), CsvError> {
@@ -725,19 +587,6 @@ pub(crate) fn read_named(path: &Path) -> Result<(String, String), CsvError> {
         Ok(text) => Ok((text, name)),
         Err(reason) => Err(CsvError::Io { path: name, reason }),
     }
-}
-
-/// Threads for parsing `bytes` bytes of rows: one per [`PARSE_CHUNK_BYTES`],
-/// at most the cores available (and 8).
-pub(crate) fn parse_threads(bytes: usize) -> usize {
-    cores().min(bytes / PARSE_CHUNK_BYTES).max(1)
-}
-
-/// The cores available to this process (asked once), at most 8: the
-/// threads of a parse or a write.
-pub(crate) fn cores() -> usize {
-    static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
-    *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get().min(8)))
 }
 
 /// The number of `\n` bytes, counted in runs of 255 bytes by byte-wide
@@ -749,43 +598,21 @@ pub(crate) fn count_newlines(bytes: &[u8]) -> usize {
         .sum()
 }
 
-/// `body` (the text after the header line, with `newlines` newlines) cut
-/// into `n` stretches of about equal length, each ending after a newline
-/// but the last: `(line number of its first line, its lines at most, text)`.
-pub(crate) fn body_chunks(body: &str, n: usize, newlines: usize) -> Vec<(usize, usize, &str)> {
-    let mut chunks = Vec::with_capacity(n);
-    let (mut rest, mut line) = (body, 2);
-    for i in (1..n).rev() {
-        let target = rest.len() / (i + 1);
-        let Some(p) = rest.as_bytes()[target..].iter().position(|&b| b == b'\n') else {
-            break;
-        };
-        let (chunk, tail) = rest.split_at(target + p + 1);
-        let lines = count_newlines(chunk.as_bytes());
-        chunks.push((line, lines, chunk));
-        line += lines;
-        rest = tail;
-    }
-    chunks.push((line, newlines + 3 - line, rest));
-    chunks
-}
-
-/// Parses the rows of `text` (at most `capacity` lines), whose first line
-/// is line `first_line` of the file (of `of` lines), each of `width` finite
-/// numbers.
-pub(crate) fn parse_rows(
-    text: &str,
-    first_line: usize,
+/// Parses the rows of `body` (the text after the header, at most
+/// `capacity` lines; the file has `of` lines), each of `width` finite
+/// numbers. Blank lines are accepted only at the end.
+fn parse_rows(
+    body: &str,
     capacity: usize,
     width: usize,
     of: u64,
     source_name: &str,
-) -> Result<Rows, CsvError> {
+) -> Result<Vec<Vec<f64>>, CsvError> {
     let mut rows = Vec::new();
     reserve_rows(&mut rows, capacity, of, source_name)?;
     let mut blank_at: Option<usize> = None;
-    for (i, line) in lines(text).enumerate() {
-        let line_no = first_line + i;
+    for (i, line) in lines(body).enumerate() {
+        let line_no = 2 + i;
         if line.trim().is_empty() {
             blank_at.get_or_insert(line_no);
             continue;
@@ -818,7 +645,7 @@ pub(crate) fn parse_rows(
         }
         rows.push(row);
     }
-    Ok(Rows { rows, blank_at })
+    Ok(rows)
 }
 
 /// Room for `more` rows in `rows` (a file of `of` rows), or an error.
@@ -988,10 +815,8 @@ mod tests {
 
     proptest! {
         #[test]
-        fn rows_formatted_by_threads_are_the_bytes_of_one(
-            rows in proptest::collection::vec(proptest::collection::vec(-1e30f64..1e30, 0..4), 0..30),
-            threads in 1usize..5,
-            block in 1usize..7,
+        fn rows_written_in_blocks_are_the_rows_line_by_line(
+            rows in proptest::collection::vec(proptest::collection::vec(-1e30f64..1e30, 0..4), 0..9000),
         ) {
             let fill = |t: usize, v: &mut Vec<f64>| v.extend_from_slice(&rows[t]);
             let mut one = Vec::new();
@@ -1001,7 +826,7 @@ mod tests {
                 one.extend_from_slice(line.as_bytes());
             }
             let mut many = Vec::new();
-            write_rows_on(&mut many, rows.len(), threads, block, &fill).unwrap();
+            write_rows(&mut many, rows.len(), fill).unwrap();
             prop_assert_eq!(String::from_utf8(many).unwrap(), String::from_utf8(one).unwrap());
         }
 
