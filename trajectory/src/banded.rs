@@ -32,7 +32,7 @@ pub(crate) struct BandSpd {
     /// Full interior blocks still being reduced ([`Pipeline`]).
     pipe: Pipeline,
     /// Every block through the code for any shape (tests compare the
-    /// fixed-size code with it, bit for bit).
+    /// fixed-size code with it, bit for bit; read only in tests).
     generic_only: bool,
     /// No AVX2 code even where the CPU has it (tests, likewise).
     portable_only: bool,
@@ -109,7 +109,14 @@ impl BandSpd {
     /// not bypass them).
     #[cfg(target_arch = "x86_64")]
     fn use_avx2(&self) -> bool {
-        !self.portable_only && std::arch::is_x86_feature_detected!("avx2")
+        !(cfg!(test) && self.portable_only) && std::arch::is_x86_feature_detected!("avx2")
+    }
+
+    /// Whether the fixed-size code for the interior blocks is bypassed:
+    /// only ever in tests (`cfg!(test)` folds the check away elsewhere, where
+    /// a run-time check costs the coupled retrieval 40 %).
+    fn generic_only(&self) -> bool {
+        cfg!(test) && self.generic_only
     }
 
     /// Starts the QR of an `? x n` matrix whose `R` has half-bandwidth `w`,
@@ -255,7 +262,7 @@ impl BandSpd {
         self.emit_rows(col, y, st)?;
         self.end = self.end.max(col + width);
         self.zero_rows(self.end, st);
-        match (w, full && !self.generic_only) {
+        match (w, full && !self.generic_only()) {
             (2, true) => self.pipelined::<3>(col, a, b, y),
             (3, true) => self.pipelined::<4>(col, a, b, y),
             (5, true) => self.pipelined::<6>(col, a, b, y),
@@ -521,7 +528,7 @@ impl BandSpd {
         for i in (0..n).rev() {
             let len = (i + w).min(n - 1) - i;
             // Rows of the interior with the sizes known to the compiler.
-            match (w, len == w && !self.generic_only) {
+            match (w, len == w && !self.generic_only()) {
                 (2, true) => self.invert_row_full::<3>(y, i),
                 (3, true) => self.invert_row_full::<4>(y, i),
                 (5, true) => self.invert_row_full::<6>(y, i),
