@@ -1,7 +1,7 @@
 //! Gaussian mixture models trained by EM, initialised by seeded k-means++.
 
+use crate::exp::log_sum_exp;
 use crate::gaussian::SuffStats;
-use crate::logsumexp::log_sum_exp;
 use crate::rng::Rng;
 use crate::{GaussError, Gaussian};
 use nalgebra::DMatrix;

@@ -31,10 +31,10 @@
 #[cfg(feature = "alloc-count")]
 pub mod alloc_count;
 mod error;
+pub mod exp;
 pub mod gaussian;
 pub mod gmm;
 pub mod gmr;
-pub mod logsumexp;
 mod nb_deriv;
 #[cfg(any(test, feature = "proptest-support"))]
 pub mod proptest;
@@ -44,10 +44,10 @@ mod simplex;
 mod view;
 
 pub use error::GaussError;
+pub use exp::{exp_branchless, exp_nonpositive, log_sum_exp, LogSumExp};
 pub use gaussian::{Gaussian, SuffStats};
 pub use gmm::{kmeans, EmFit, EmOptions, Gmm};
 pub use gmr::Gmr;
-pub use logsumexp::{exp_branchless, exp_nonpositive, log_sum_exp, LogSumExp};
 pub use nb_deriv::{NbDeriv, NbDerivError};
 pub use rng::Rng;
 pub use simplex::{check_simplex, SimplexError, SUM_TOLERANCE};

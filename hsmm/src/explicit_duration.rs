@@ -1,7 +1,7 @@
 //! The explicit-duration forward-backward of an HSMM over one observed
 //! sequence (Guédon 2003; Yu 2010, "Hidden semi-Markov models", section 3)
 //! and its Viterbi counterpart, in log space: the E-step of the semi-Markov
-//! EM ([`crate::em`]).
+//! EM ([`crate::semi_markov_em`]).
 //!
 //! The duration weights are those of the forward variable (eq. 2-3, the conventions
 //! sections 2-3): `N(ln d | mu_hat_i, var_hat_i)` for `1 <= d <= dmax_i`,

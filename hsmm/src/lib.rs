@@ -38,18 +38,18 @@
 //! # Ok::<(), hsmm::HsmmError>(())
 //! ```
 
-mod em;
 pub mod emission;
 mod error;
+mod explicit_duration;
 pub mod filter;
 mod forward;
 pub mod hmm;
 pub mod learn;
-mod learned;
+mod learned_range;
 mod recursion;
 pub mod reproduce;
-mod segment;
 mod semi_markov;
+mod semi_markov_em;
 mod simd;
 
 pub use emission::{Emission, FitEmission, SuffStat};
@@ -60,6 +60,6 @@ pub use forward::{
 };
 pub use hmm::Hmm;
 pub use learn::{fit, FitOptions, Fitted, Recording, Topology, TrainingReport};
-pub use learned::with_learned_ranges;
+pub use learned_range::with_learned_ranges;
 pub use reproduce::{most_likely_state, reproduction_states, End, Reproduction};
 pub use semi_markov::{Adhsmm, Hsmm, Model};

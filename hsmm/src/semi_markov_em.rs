@@ -1,6 +1,6 @@
 //! Semi-Markov EM: emissions, durations, priors and transitions of an HSMM
 //! learnt under the HSMM itself (Guédon 2003; Yu 2010, section 3.1), with
-//! the explicit-duration forward-backward of [`crate::segment`] as E-step.
+//! the explicit-duration forward-backward of [`crate::explicit_duration`] as E-step.
 //!
 //! Generic over the emission ([`FitEmission`]) and the duration model
 //! ([`FitDuration`]): one path for the model file's types and a user's.
@@ -29,8 +29,8 @@
 //! matching, need not maximise it). Should even that one fall (round-off,
 //! or a user's duration step that is not exact), the run ends there
 //! ([`EmReport::stopped_on_decrease`]).
+use crate::explicit_duration::{forward_backward_segments, viterbi, SegmentData, SegmentModel};
 use crate::learn::threads::map_items;
-use crate::segment::{forward_backward_segments, viterbi, SegmentData, SegmentModel};
 use crate::{Emission, FitEmission, Hsmm, HsmmError};
 use duration::{DurationModel, ExpectedVisits, FitDuration, RefitOptions};
 use nalgebra::DMatrix;

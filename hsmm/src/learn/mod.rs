@@ -21,26 +21,26 @@
 //! recordings are segmented by the explicit-duration Viterbi path.
 //!
 //! Modules: [`options`] (what to fit), [`recording`] (the training data),
-//! [`segment`] (visits and the counts of the segmentations), this pipeline.
+//! [`visits`] (visits and the counts of the segmentations), this pipeline.
 pub mod options;
 pub mod recording;
-pub mod segment;
 pub(crate) mod threads;
+pub mod visits;
 
 pub use options::{FitOptions, Topology, DURATION_VAR_MAX, VAR_PER_STATE};
 pub use recording::Recording;
-pub use segment::{visits, Visit};
+pub use visits::{visits, Visit};
 
-use crate::em::{best_of_starts, segmentations as segment_paths, EmSettings, Sequence};
 use crate::hmm::{BaumWelchOptions, Hmm};
+use crate::semi_markov_em::{best_of_starts, segmentations as segment_paths, EmSettings, Sequence};
 use crate::{FitEmission, Hsmm, HsmmError, Model};
 use duration::{DurationFitOptions, FitDuration};
 use gauss::{kmeans, EmOptions};
 use nalgebra::{DMatrix, DVector};
-use segment::segment_statistics;
 use std::fmt;
+use visits::segment_statistics;
 
-pub use crate::em::START_ITERATIONS;
+pub use crate::semi_markov_em::START_ITERATIONS;
 
 /// How [`fit`] trained a model: the `training` object of the model file.
 #[derive(Debug, Clone, PartialEq)]
