@@ -192,6 +192,13 @@ pub(crate) fn forward_backward_segments<W: DurationDistribution + PartialEq>(
 /// (O(T · K) memory).
 const MAX_WEIGHTS: usize = 1 << 21;
 
+thread_local! {
+    /// The `by_start` table of the last [`LinearWeights`] dropped on this
+    /// thread, for the next to reuse: the E-steps of the semi-Markov EM
+    /// build one per demonstration and iteration.
+    static SPARE_WEIGHTS: std::cell::Cell<Vec<f64>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
 /// `exp` of `ln N^D_d` for the segments of [`scaled`], tabulated once per
 /// call: one table per state whose weight does not vary, else by start step:
 /// the segment of state `i` from `s` lasting `d` (weight of its end step,
@@ -229,7 +236,12 @@ impl LinearWeights {
             return None;
         }
         // 0 past each end step's dmax.
-        let mut by_start = vec![0.0; size];
+        // Every entry a pass reads is written below, so the table of the
+        // last call on this thread is reused as it is (no zeroing).
+        let mut by_start = SPARE_WEIGHTS.take();
+        if by_start.len() < size {
+            by_start.resize(size, 0.0);
+        }
         // The weights of one end step's distribution, d = 1..=n at d - 1,
         // filled (and exponentiated, a loop that vectorises) only where the
         // distribution changes.
@@ -251,8 +263,9 @@ impl LinearWeights {
                     filled = Some((dist, n));
                 }
                 // The segment of d steps ending at e starts at e + 1 - d:
-                // row e + 1 - d, entry d - 1.
-                for (d, &w) in (1..=n).zip(&row[..n]) {
+                // row e + 1 - d, entry d - 1; 0 past the step's dmax.
+                let weights = row[..n].iter().copied().chain(std::iter::repeat(0.0));
+                for (d, w) in (1..=stride.min(e + 1)).zip(weights) {
                     rows[(e + 1 - d) * stride + d - 1] = w;
                 }
             }
@@ -276,6 +289,12 @@ impl LinearWeights {
                 &self.by_start[o..o + dm]
             }
         }
+    }
+}
+
+impl Drop for LinearWeights {
+    fn drop(&mut self) {
+        SPARE_WEIGHTS.set(std::mem::take(&mut self.by_start));
     }
 }
 
