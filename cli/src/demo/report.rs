@@ -143,9 +143,32 @@ pub fn claims(
     pour_trials: &PourStats,
     hand_trials: &[HandoverStats],
 ) -> Result<Vec<Claim>, CliError> {
+    let mut out = pouring_model_claims(pour)?;
+    out.extend(pouring_reproduction_claims(pour, reps, pour_trials));
+    let (slow, fast) = match (show(shows, "reactive_slow"), show(shows, "reactive_fast")) {
+        (Some(a), Some(b)) => (a, b),
+        _ => return Err(CliError::input("the reactive reproductions are missing")),
+    };
+    out.extend(reactive_regeneration_claims(exp, slow, fast, hand_trials));
+    out.extend(reactive_sequence_claims(exp, slow, fast));
+    out.extend(proactive_stop_claims(exp, shows, hand_trials)?);
+    out.extend(limitation_claims(exp, shows, hand_trials)?);
+    Ok(out)
+}
+
+/// The showcase run `name`.
+fn show<'a>(shows: &'a [(&'static str, Outcome)], name: &str) -> Option<&'a Outcome> {
+    shows.iter().find(|(n, _)| *n == name).map(|(_, o)| o)
+}
+
+/// The object was taken and delivered.
+fn delivered(o: &Outcome) -> bool {
+    o.grasp.is_some() && o.end_error < DELIVERED
+}
+
+/// 4.1.1: what the pouring model encodes (Fig. 2A, 2D).
+fn pouring_model_claims(pour: &Pouring) -> Result<Vec<Claim>, CliError> {
     let mut out = Vec::new();
-    let dt = pour.fitted.model.dt();
-    // 4.1.1 pouring.
     out.push(claim(
         "4.1.1",
         "The Gaussians encode the local correlations between q7 and dq7 (Fig. 2A)",
@@ -203,6 +226,17 @@ pub fn claims(
         &mut out,
         format!("state 4 is input-independent here (previous row); against states 2-3 (at least {core23:.2}) states 5-6 change {:.0} times less", core23 / tail.max(1e-9)),
     );
+    Ok(out)
+}
+
+/// 4.1.1: the pouring reproductions (Fig. 2C) and the trial bottles.
+fn pouring_reproduction_claims(
+    pour: &Pouring,
+    reps: &[PourRep],
+    pour_trials: &PourStats,
+) -> Vec<Claim> {
+    let mut out = Vec::new();
+    let dt = pour.fitted.model.dt();
     let steps: Vec<usize> = reps.iter().map(|r| r.states.len()).collect();
     let core_t: Vec<f64> = reps
         .iter()
@@ -249,7 +283,18 @@ pub fn claims(
         max_rms < 0.05 && min_poured > 0.9 && pour_trials.min_poured() > 0.9,
         json!({"max_q7_rms_rad": max_rms, "min_poured_fraction": min_poured}),
     ));
-    // 4.2.1.1 reactive.
+    out
+}
+
+/// 4.2.1.1: the handover model and its reproductions for a slow and a
+/// fast hand (Fig. 5).
+fn reactive_regeneration_claims(
+    exp: &Experiment,
+    slow: &Outcome,
+    fast: &Outcome,
+    hand_trials: &[HandoverStats],
+) -> Vec<Claim> {
+    let mut out = Vec::new();
     out.push(claim(
         "4.2.1.1",
         "The model encodes the local correlations of the task-space variables (Fig. 5A)",
@@ -260,13 +305,6 @@ pub fn claims(
         exp.within_95 >= 0.9,
         json!({"within_95": exp.within_95}),
     ));
-    let show = |name: &str| shows.iter().find(|(n, _)| *n == name).map(|(_, o)| o);
-    let (slow, fast) = match (show("reactive_slow"), show("reactive_fast")) {
-        (Some(a), Some(b)) => (a, b),
-        _ => return Err(CliError::input("the reactive reproductions are missing")),
-    };
-    let ok = |o: &Outcome| o.grasp.is_some() && o.end_error < DELIVERED;
-    let hdt = exp.position.fitted.model.dt();
     out.push(claim(
         "4.2.1.1",
         "The movement is correctly regenerated for two hand velocities (Fig. 5C)",
@@ -274,7 +312,7 @@ pub fn claims(
             "slow: {}, closest approach {:.3} m, end {:.3} m from the destination; fast: {}, closest {:.3} m, end {:.3} m",
             taken(slow), slow.closest, slow.end_error, taken(fast), fast.closest, fast.end_error
         ),
-        ok(slow) && ok(fast),
+        delivered(slow) && delivered(fast),
         json!({"slow_grasp_s": slow.grasp, "fast_grasp_s": fast.grasp, "slow_closest_m": slow.closest,
                "fast_closest_m": fast.closest, "slow_end_error_m": slow.end_error, "fast_end_error_m": fast.end_error}),
     ));
@@ -289,6 +327,13 @@ pub fn claims(
             rate("slow", HandoverInput::DistanceSpeed), rate("fast", HandoverInput::DistanceSpeed)
         ),
     );
+    out
+}
+
+/// 4.2.1.1: the state sequences of the slow and the fast hand (Fig. 6).
+fn reactive_sequence_claims(exp: &Experiment, slow: &Outcome, fast: &Outcome) -> Vec<Claim> {
+    let mut out = Vec::new();
+    let hdt = exp.position.fitted.model.dt();
     let all_states = |o: &Outcome| {
         let mut seen: Vec<usize> = o.states.clone();
         seen.dedup();
@@ -333,8 +378,18 @@ pub fn claims(
         rel < 0.2,
         json!({"slow_states_4_9_s": s49, "fast_states_4_9_s": f49}),
     ));
-    // 4.2.1.2 proactive.
-    let stop = show("proactive_stop").ok_or_else(|| CliError::input("no proactive run"))?;
+    out
+}
+
+/// 4.2.1.2: a partner who stops, and resumes (Fig. 7).
+fn proactive_stop_claims(
+    exp: &Experiment,
+    shows: &[(&'static str, Outcome)],
+    hand_trials: &[HandoverStats],
+) -> Result<Vec<Claim>, CliError> {
+    let mut out = Vec::new();
+    let hdt = exp.position.fitted.model.dt();
+    let stop = show(shows, "proactive_stop").ok_or_else(|| CliError::input("no proactive run"))?;
     let (left, d1) = stop.left_first.unwrap_or((f64::NAN, f64::NAN));
     let stopped = stop.stopped_at.unwrap_or(f64::NAN);
     let early = trial(hand_trials, "stops early", HandoverInput::Position);
@@ -368,7 +423,7 @@ pub fn claims(
             stop.waiting, taken(stop), stop.closest, stop.end_error,
             100.0 * early.map_or(f64::NAN, |t| t.success)
         ),
-        stop.resumed_at.is_some() && ok(stop),
+        stop.resumed_at.is_some() && delivered(stop),
         json!({"resumed_s": stop.resumed_at, "waiting_s": stop.waiting, "grasp_s": stop.grasp, "closest_m": stop.closest}),
     ));
     because(
@@ -378,7 +433,18 @@ pub fn claims(
             stop.closest
         ),
     );
-    let never = show("never_resumes").ok_or_else(|| CliError::input("no never-resumes run"))?;
+    Ok(out)
+}
+
+/// 4.2.1.2: a partner who never resumes, without and with the force gate.
+fn limitation_claims(
+    exp: &Experiment,
+    shows: &[(&'static str, Outcome)],
+    hand_trials: &[HandoverStats],
+) -> Result<Vec<Claim>, CliError> {
+    let mut out = Vec::new();
+    let never =
+        show(shows, "never_resumes").ok_or_else(|| CliError::input("no never-resumes run"))?;
     out.push(claim(
         "4.2.1.2",
         "Limitation: a partner who never resumes makes the robot finish the task without the object",
@@ -389,7 +455,8 @@ pub fn claims(
         never.grasp.is_none() && never.end_error < DELIVERED,
         json!({"grasp_s": never.grasp, "end_s": never.end_time, "closest_m": never.closest}),
     ));
-    let gated = show("never_resumes_gated").ok_or_else(|| CliError::input("no gated run"))?;
+    let gated =
+        show(shows, "never_resumes_gated").ok_or_else(|| CliError::input("no gated run"))?;
     let held = gated
         .states
         .iter()
