@@ -541,6 +541,25 @@ pub fn write(
     pour_trials: &PourStats,
     hand_trials: &[HandoverStats],
 ) -> Result<String, CliError> {
+    let md = markdown(opts, claims, figures, pour_trials, hand_trials);
+    std::fs::write(out.join("report.md"), md)
+        .map_err(|e| CliError::input(format!("report.md: {e}")))?;
+    let json = report_json(opts, claims, figures, pour_trials, hand_trials);
+    let text = serde_json::to_string_pretty(&json)
+        .map_err(|e| CliError::input(format!("report.json: {e}")))?;
+    std::fs::write(out.join("report.json"), text + "\n")
+        .map_err(|e| CliError::input(format!("report.json: {e}")))?;
+    Ok(console_summary(&out.join("report.md"), claims, hand_trials))
+}
+
+/// `report.md`: the claims, the trials and the figures.
+fn markdown(
+    opts: &DemoOptions,
+    claims: &[Claim],
+    figures: &[(String, String)],
+    pour_trials: &PourStats,
+    hand_trials: &[HandoverStats],
+) -> String {
     let holds = claims.iter().filter(|c| c.holds).count();
     let mut md = String::new();
     let _ = writeln!(
@@ -616,9 +635,18 @@ pub fn write(
     for (path, caption) in figures {
         let _ = writeln!(md, "**{caption}**\n\n![{caption}]({path})\n");
     }
-    std::fs::write(out.join("report.md"), md)
-        .map_err(|e| CliError::input(format!("report.md: {e}")))?;
-    let json = json!({
+    md
+}
+
+/// `report.json`: what `report.md` says, with every claim's numbers.
+fn report_json(
+    opts: &DemoOptions,
+    claims: &[Claim],
+    figures: &[(String, String)],
+    pour_trials: &PourStats,
+    hand_trials: &[HandoverStats],
+) -> Value {
+    json!({
         "seed": SEED,
         "handover_input": opts.handover_input.name(),
         "trials": opts.trials,
@@ -629,17 +657,18 @@ pub fn write(
         "handover_trials": hand_trials.iter().map(HandoverStats::json).collect::<Vec<_>>(),
         "pouring_trials": pour_trials.json(),
         "figures": figures.iter().map(|(p, c)| json!({"file": p, "caption": c})).collect::<Vec<_>>(),
-    });
-    let text = serde_json::to_string_pretty(&json)
-        .map_err(|e| CliError::input(format!("report.json: {e}")))?;
-    std::fs::write(out.join("report.json"), text + "\n")
-        .map_err(|e| CliError::input(format!("report.json: {e}")))?;
+    })
+}
+
+/// The table `adhsmm demo` prints: each claim and the trial rates.
+fn console_summary(report: &Path, claims: &[Claim], hand_trials: &[HandoverStats]) -> String {
+    let holds = claims.iter().filter(|c| c.holds).count();
     let mut table = String::new();
     let _ = writeln!(
         table,
         "\nThe paper's claims, measured ({holds} of {} hold; details in {}):",
         claims.len(),
-        out.join("report.md").display()
+        report.display()
     );
     for c in claims {
         let _ = writeln!(
@@ -682,5 +711,5 @@ pub fn write(
             .collect();
         let _ = writeln!(table, "  {:<14} {}", cond.name, cells.join(" | "));
     }
-    Ok(table)
+    table
 }
