@@ -387,6 +387,51 @@ pub struct Outcome {
 }
 
 impl Outcome {
+    /// One model step: its time, followed and most likely state, `h`, the
+    /// measured hand, the reference and the end effector `[x, dx]`.
+    fn record(
+        &mut self,
+        t: f64,
+        (state, raw, h): (usize, usize, Vec<f64>),
+        hand: [f64; 3],
+        zeta: &[f64; 6],
+        xi: &[f64; 6],
+    ) {
+        self.t.push(t);
+        self.states.push(state);
+        self.raw_states.push(raw);
+        self.h.push(h);
+        self.hand.push(hand);
+        self.reference.push([zeta[0], zeta[1], zeta[2]]);
+        self.ee.push([xi[0], xi[1], xi[2]]);
+    }
+
+    /// What the world shows after a step of `dt`: the grasp, the partner's
+    /// stop and resumption, and the closest approach of the true hand and
+    /// gripper (not the sensors) before the grasp.
+    fn observe(&mut self, world: &World, dt: f64) {
+        if self.grasp.is_none() && world.holding_object() {
+            self.grasp = Some(world.time());
+        }
+        if let Some(hp) = world.human().map(|h| h.phase()) {
+            if hp == HandPhase::Waiting {
+                self.waiting += dt;
+                self.stopped_at.get_or_insert(world.time());
+            } else if self.stopped_at.is_some() && self.resumed_at.is_none() {
+                self.resumed_at = Some(world.time());
+            }
+        }
+        if let Some(true_hand) = world
+            .human()
+            .filter(|_| self.grasp.is_none())
+            .map(|h| *h.position())
+        {
+            let arm = world.arm();
+            let gripper = Frames::new(arm.model(), arm.q()).tool(arm.model());
+            self.closest = self.closest.min((true_hand - gripper).norm());
+        }
+    }
+
     /// Steps where the followed state went back (0 under conventions section 3's rule).
     pub fn backward_steps(&self) -> usize {
         self.states.windows(2).filter(|w| w[1] < w[0]).count()
@@ -590,39 +635,13 @@ fn reproduce(
             }
         }
         last = Some((s, h.clone(), zeta));
-        o.t.push(t);
-        o.states.push(s);
-        o.raw_states.push(raw);
-        o.h.push(h);
-        o.hand.push([hand.x, hand.y, hand.z]);
-        o.reference.push([zeta[0], zeta[1], zeta[2]]);
-        o.ee.push([xi[0], xi[1], xi[2]]);
+        o.record(t, (s, raw, h), [hand.x, hand.y, hand.z], &zeta, &xi);
         err2 += (0..3).map(|i| (xi[i] - zeta[i]).powi(2)).sum::<f64>();
         let report = tracker.advance(world, &nu)?;
         o.saturated += usize::from(report.saturated != 0);
         feel.read(world, &xi);
 
-        if o.grasp.is_none() && world.holding_object() {
-            o.grasp = Some(world.time());
-        }
-        if let Some(hp) = world.human().map(|h| h.phase()) {
-            if hp == HandPhase::Waiting {
-                o.waiting += dt;
-                o.stopped_at.get_or_insert(world.time());
-            } else if o.stopped_at.is_some() && o.resumed_at.is_none() {
-                o.resumed_at = Some(world.time());
-            }
-        }
-        // The true hand and gripper (not the sensors) for the closest approach.
-        if let Some(true_hand) = world
-            .human()
-            .filter(|_| o.grasp.is_none())
-            .map(|h| *h.position())
-        {
-            let arm = world.arm();
-            let gripper = Frames::new(arm.model(), arm.q()).tool(arm.model());
-            o.closest = o.closest.min((true_hand - gripper).norm());
-        }
+        o.observe(world, dt);
         // The task's natural end (conventions section 8); a paused robot waits until the
         // longest reproduction time.
         if finished {
