@@ -234,8 +234,14 @@ fn speed_shade(s: Speed) -> Rgb {
 }
 
 fn fig5(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Result<Figure, CliError> {
+    let mut panels = fig5_views(exp);
+    panels.extend([fig5_demos(exp), fig5_approach(shows), fig5_x(shows)]);
+    Ok(Figure::new("Fig. 5: handover and transport, 9 states over [x, dx], K^D = 2 durations on the 3-D hand position", panels, 3))
+}
+
+/// Fig. 5A: the states and demonstrations in the three views.
+fn fig5_views(exp: &Experiment) -> Vec<Panel> {
     let model = &exp.position.fitted.model;
-    let dt = model.dt();
     let axes = [("x", "y", 0, 1), ("x", "z", 0, 2), ("y", "z", 1, 2)];
     let mut panels = Vec::new();
     for (an, bn, a, b) in axes {
@@ -265,6 +271,12 @@ fn fig5(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Result<Figure, C
         p.legend = Legend::LowerLeft;
         panels.push(p);
     }
+    panels
+}
+
+/// Fig. 5B: the demonstrations over time.
+fn fig5_demos(exp: &Experiment) -> Panel {
+    let dt = exp.position.fitted.model.dt();
     let mut b = Panel::new(
         "B: demonstrations (lighter = faster partner)",
         "t (s)",
@@ -282,6 +294,11 @@ fn fig5(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Result<Figure, C
         b.series.push(s);
     }
     b.legend = Legend::LowerRight;
+    b
+}
+
+/// Fig. 5C: the reproductions' distance to the partner's hand.
+fn fig5_approach(shows: &[(&'static str, Outcome)]) -> Panel {
     let mut c = Panel::new(
         "C: reproductions, distance to the partner's hand",
         "t (s)",
@@ -325,6 +342,11 @@ fn fig5(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Result<Figure, C
         .styled(Style::Dashed, 1)
         .labelled("grasp distance 5 cm"),
     );
+    c
+}
+
+/// Fig. 5C: the reproductions' end-effector and hand x.
+fn fig5_x(shows: &[(&'static str, Outcome)]) -> Panel {
     let mut d = Panel::new(
         "C: reproductions on the arm, end-effector x",
         "t (s)",
@@ -353,8 +375,7 @@ fn fig5(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Result<Figure, C
         );
     }
     d.legend = Legend::LowerLeft;
-    panels.extend([b, c, d]);
-    Ok(Figure::new("Fig. 5: handover and transport, 9 states over [x, dx], K^D = 2 durations on the 3-D hand position", panels, 3))
+    d
 }
 
 fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
