@@ -134,11 +134,10 @@ impl Experiment {
     }
 }
 
-/// Records the twelve demonstrations (four per speed level), writes them as
-/// `low_1.csv ... fast_4.csv`, and fits the three models (`model.json`, the
-/// paper's; `model_distance_speed.json`; `model_hsmm.json`).
-pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
-    create_dir(dir)?;
+/// Records the twelve demonstrations (four per speed level, `low_1` ...
+/// `fast_4`) and fits the three models (the paper's, distance-speed, plain
+/// HSMM).
+pub fn learn() -> Result<Experiment, CliError> {
     let teacher = HandoverDemonstrator::default();
     let mut rng = Rng::new(SEED + 1);
     let mut demos = Vec::new();
@@ -150,9 +149,7 @@ pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
             grasp_rows
                 .push(((rec.grasp_time / teacher.record_dt).ceil() as usize).saturating_sub(1));
             let name = format!("{}_{n}", speed.name());
-            let table = rec.demonstration;
-            save_table(dir, &format!("{name}.csv"), &table)?;
-            demos.push((speed, name, table));
+            demos.push((speed, name, rec.demonstration));
         }
     }
     let fit_with = |input: HandoverInput| -> Result<Learned, CliError> {
@@ -192,17 +189,6 @@ pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
     let position = fit_with(HandoverInput::Position)?;
     let distance_speed = fit_with(HandoverInput::DistanceSpeed)?;
     let plain = fit_with(HandoverInput::None)?;
-    save_model(dir, "model.json", &ModelFile::from_fitted(&position.fitted))?;
-    save_model(
-        dir,
-        "model_distance_speed.json",
-        &ModelFile::from_fitted(&distance_speed.fitted),
-    )?;
-    save_model(
-        dir,
-        "model_hsmm.json",
-        &ModelFile::from_fitted(&plain.fitted),
-    )?;
     let obs: Vec<Recording> = demos
         .iter()
         .map(|(_, _, t)| {
@@ -227,6 +213,31 @@ pub fn learn(dir: &Path) -> Result<Experiment, CliError> {
         plain,
         within_95: within,
     })
+}
+
+/// Writes the demonstrations (`<name>.csv`), the three models
+/// (`model.json`, the paper's; `model_distance_speed.json`;
+/// `model_hsmm.json`) and the showcase runs (`<name>.csv`) under `dir`.
+pub fn write(
+    dir: &Path,
+    exp: &Experiment,
+    shows: &[(&'static str, Outcome)],
+) -> Result<(), CliError> {
+    create_dir(dir)?;
+    for (_, name, table) in &exp.demos {
+        save_table(dir, &format!("{name}.csv"), table)?;
+    }
+    for (file, learned) in [
+        ("model.json", &exp.position),
+        ("model_distance_speed.json", &exp.distance_speed),
+        ("model_hsmm.json", &exp.plain),
+    ] {
+        save_model(dir, file, &ModelFile::from_fitted(&learned.fitted))?;
+    }
+    for (name, o) in shows {
+        save_table(dir, &format!("{name}.csv"), &outcome_table(o)?)?;
+    }
+    Ok(())
 }
 
 /// The columns `x,y,z` of a demonstration, then `extra`.

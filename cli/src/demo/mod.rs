@@ -70,8 +70,8 @@ impl Progress {
     }
 }
 
-/// Runs both experiments and the trials, writes every file under `out`,
-/// returns the claims table.
+/// Runs both experiments and the trials, then writes every file under
+/// `out` from their results; returns the claims table.
 ///
 /// # Errors
 /// Options out of range, a simulation or learning failure, or a file that
@@ -89,7 +89,7 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
         "adhsmm demo: the experiments of Rozo et al. 2016 on the simulated WAM (files in {})",
         out.display()
     ));
-    let (pour, pour_reps) = pouring::run(&out.join("pouring"))?;
+    let (pour, pour_reps) = pouring::run()?;
     progress.line(&format!(
         "== Pouring (4.1): 6 demonstrations, model ({}), reproductions: {}",
         pour.fitted,
@@ -99,13 +99,12 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
             .collect::<Vec<_>>()
             .join(", ")
     ));
-    let hdir = out.join("handover");
-    let exp = handover::learn(&hdir)?;
+    let exp = handover::learn()?;
     progress.line(&format!(
         "== Handover (4.2): 12 demonstrations, models fitted: paper's (3-D hand, K^D = 2), distance-speed (K^D = 1), plain HSMM; paper's: {}",
         exp.position.fitted
     ));
-    let shows = report::handover_showcase(&exp, opts.handover_input, &hdir)?;
+    let shows = report::handover_showcase(&exp, opts.handover_input)?;
     for (name, o) in &shows {
         progress.line(&format!(
             "   {name}: object {}, closest approach {:.3} m, end {:.2} s, states {}",
@@ -131,6 +130,9 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
         opts.trials
     ));
     let claims = report::claims(&pour, &pour_reps, &exp, &shows, &pour_trials, &hand_trials)?;
+    // Every file, from the results above.
+    pouring::write(&out.join("pouring"), &pour, &pour_reps)?;
+    handover::write(&out.join("handover"), &exp, &shows)?;
     let figures = figs::all(out, &pour, &pour_reps, &exp, &shows, &hand_trials)?;
     progress.line(&format!("figures: {} PNG files", figures.len()));
     let table = report::write(out, opts, &claims, &figures, &pour_trials, &hand_trials)?;

@@ -25,6 +25,8 @@ const R: f64 = 1e-3;
 
 /// A demonstration: fill level, input (N), the table `u0,q6,q7`.
 pub struct PourDemo {
+    /// Its file name, `empty_1` ... `full_3`.
+    pub name: String,
     /// Fill level in [0, 1].
     pub fill: f64,
     /// The vertical wrist force at the start (N).
@@ -89,22 +91,20 @@ impl PourRep {
     }
 }
 
-/// Records six demonstrations (`empty_1..3`, `full_1..3`), fits the
-/// ADHSMM (K = 6, `K^D = 1`) and writes `model.json`.
-pub fn learn(dir: &Path) -> Result<Pouring, CliError> {
-    create_dir(dir)?;
+/// Records six demonstrations (`empty_1..3`, `full_1..3`) and fits the
+/// ADHSMM (K = 6, `K^D = 1`).
+pub fn learn() -> Result<Pouring, CliError> {
     let teacher = PouringDemonstrator::default();
     let mut rng = Rng::new(SEED);
     let mut demos = Vec::new();
     for (kind, fill) in [("empty", EMPTY), ("full", FULL)] {
         for n in 1..=3 {
             let rec = teacher.record(fill, &mut rng)?;
-            let table = rec.demonstration;
-            save_table(dir, &format!("{kind}_{n}.csv"), &table)?;
             demos.push(PourDemo {
+                name: format!("{kind}_{n}"),
                 fill,
                 u0: rec.u0,
-                table,
+                table: rec.demonstration,
             });
         }
     }
@@ -116,7 +116,6 @@ pub fn learn(dir: &Path) -> Result<Pouring, CliError> {
         .with_duration_components(1)?
         .with_seed(SEED);
     let fitted = adhsmm::fit::fit_recordings(&data, &options)?;
-    save_model(dir, "model.json", &ModelFile::from_fitted(&fitted))?;
     let model = &fitted.model;
     let hsmm = model.hsmm().clone();
     let retriever = Retriever::new(model.emissions(), model.nb_deriv().get(), model.dt())?;
@@ -209,18 +208,30 @@ pub fn rep_table(r: &PourRep, dt: f64) -> Result<Table, CliError> {
 }
 
 /// Learns, then reproduces the almost empty, half-full and full bottles
-/// (`reproduction_<name>.csv`).
-pub fn run(dir: &Path) -> Result<(Pouring, Vec<PourRep>), CliError> {
-    let p = learn(dir)?;
+/// ([`REPRODUCED`], in that order).
+pub fn run() -> Result<(Pouring, Vec<PourRep>), CliError> {
+    let p = learn()?;
     let mut reps = Vec::new();
-    for (n, &(name, fill)) in REPRODUCED.iter().enumerate() {
-        let r = p.reproduce(fill, SEED + 100 + n as u64)?;
+    for (n, &(_, fill)) in REPRODUCED.iter().enumerate() {
+        reps.push(p.reproduce(fill, SEED + 100 + n as u64)?);
+    }
+    Ok((p, reps))
+}
+
+/// Writes the demonstrations (`<name>.csv`), the model (`model.json`) and
+/// the reproductions (`reproduction_<name>.csv`) under `dir`.
+pub fn write(dir: &Path, p: &Pouring, reps: &[PourRep]) -> Result<(), CliError> {
+    create_dir(dir)?;
+    for d in &p.demos {
+        save_table(dir, &format!("{}.csv", d.name), &d.table)?;
+    }
+    save_model(dir, "model.json", &ModelFile::from_fitted(&p.fitted))?;
+    for (&(name, _), r) in REPRODUCED.iter().zip(reps) {
         save_table(
             dir,
             &format!("reproduction_{name}.csv"),
-            &rep_table(&r, p.fitted.model.dt())?,
+            &rep_table(r, p.fitted.model.dt())?,
         )?;
-        reps.push(r);
     }
-    Ok((p, reps))
+    Ok(())
 }

@@ -1,10 +1,10 @@
 //! The claims of sections 4.1.1 and 4.2.1 beside what was measured, written
 //! as `report.md` (figures inline), `report.json`, and a terminal table.
 
-use super::handover::{self, outcome_table, Condition, Experiment, HandoverInput, Outcome};
+use super::handover::{self, Condition, Experiment, HandoverInput, Outcome};
 use super::pouring::{PourRep, Pouring, EMPTY, FULL};
 use super::trials::{HandoverStats, PourStats, Variant, ABLATION, DELIVERED};
-use super::{save_table, DemoOptions, SEED};
+use super::{DemoOptions, SEED};
 use crate::CliError;
 use robot_sim::{Speed, Stop};
 use serde_json::{json, Value};
@@ -86,19 +86,19 @@ const SHOWCASE: [(&str, Condition, bool); 5] = [
     ),
 ];
 
-/// Runs and writes (`<name>.csv`) the showcase reproductions with `input`.
+/// Runs the showcase reproductions with `input`.
 pub fn handover_showcase(
     exp: &Experiment,
     input: HandoverInput,
-    dir: &Path,
 ) -> Result<Vec<(&'static str, Outcome)>, CliError> {
     let mut out = Vec::new();
     for (n, (name, c, gated)) in SHOWCASE.iter().enumerate() {
         // The gated run meets the same partner as the ungated one before it.
         let seed = SEED + 200 + n as u64 - u64::from(*gated);
-        let o = handover::reproduce_with(exp, input, c, seed, *gated)?;
-        save_table(dir, &format!("{name}.csv"), &outcome_table(&o)?)?;
-        out.push((*name, o));
+        out.push((
+            *name,
+            handover::reproduce_with(exp, input, c, seed, *gated)?,
+        ));
     }
     Ok(out)
 }
