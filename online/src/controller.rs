@@ -25,7 +25,8 @@ pub struct OnlineOptions {
 impl OnlineOptions {
     /// Control weight `R = r I` (eq. 21), a window of 10 past and 50
     /// planned steps, `scale` 1, no feed-forward, an input held 25 periods
-    /// (1 s at 0.04 s) when it fails, no command limit.
+    /// (1 s at 0.04 s) when it fails, and commands limited only to the
+    /// finite range of `f64` (every command is finite).
     ///
     /// # Errors
     /// [`OnlineError::InvalidOption`] for `r` not positive and finite.
@@ -43,7 +44,7 @@ impl OnlineOptions {
             scale: 1.0,
             feedforward: false,
             input_hold: 25,
-            max_command: f64::INFINITY,
+            max_command: f64::MAX,
         })
     }
 
@@ -55,10 +56,11 @@ impl OnlineOptions {
         self
     }
 
-    /// Clips every entry of the command to `[-max, max]` (an acceleration).
+    /// Clips every entry of the command to `[-max, max]` (an acceleration;
+    /// infinity: the finite range of `f64`, the default).
     ///
     /// # Errors
-    /// [`OnlineError::InvalidOption`] for `max` not positive (infinity: no limit).
+    /// [`OnlineError::InvalidOption`] for `max` not positive.
     pub fn with_max_command(mut self, max: f64) -> Result<Self, OnlineError> {
         if max.is_nan() || max <= 0.0 {
             return Err(OnlineError::InvalidOption {
@@ -66,7 +68,7 @@ impl OnlineOptions {
                 reason: "must be > 0",
             });
         }
-        self.max_command = max;
+        self.max_command = max.min(f64::MAX);
         Ok(self)
     }
 
@@ -498,7 +500,8 @@ where
     }
 
     /// The safe-stop command: `-dx / dt` (the double integrator at rest one
-    /// period later), 0 where `dx` is not finite, clipped to the limit.
+    /// period later), 0 where `dx` is not finite, clipped to the limit (a
+    /// quotient that overflows is clipped like any other).
     fn safe_stop(&mut self, plant_state: &[f64], faults: &mut Faults) {
         let (d, dt) = (self.d, self.dt);
         for (c, v) in self.command.iter_mut().zip(&plant_state[d..]) {
@@ -507,10 +510,16 @@ where
         self.clip(faults);
     }
 
+    /// Every entry of the command within `[-max_command, max_command]`
+    /// (finite: an infinity is clipped, a NaN, which no path gives, becomes
+    /// 0).
     fn clip(&mut self, faults: &mut Faults) {
         let max = self.options.max_command;
         for c in &mut self.command {
-            if c.abs() > max {
+            if c.is_nan() {
+                *c = 0.0;
+                faults.command_clipped = true;
+            } else if c.abs() > max {
                 *c = c.clamp(-max, max);
                 faults.command_clipped = true;
             }

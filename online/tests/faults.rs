@@ -161,6 +161,73 @@ fn commands_are_clipped_to_the_limit() {
     assert!(got.command.iter().all(|c| c.abs() <= 0.5) && got.command.contains(&0.5));
 }
 
+/// Any f64, the extremes and the specials weighted up.
+fn any_value() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        -1e3f64..1e3,
+        any::<f64>(),
+        Just(f64::MAX),
+        Just(-f64::MAX),
+        Just(f64::MIN_POSITIVE / 4.0),
+        Just(f64::NAN),
+        Just(f64::INFINITY),
+        Just(f64::NEG_INFINITY),
+        Just(1e308),
+        Just(-1.7e308),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+    /// Plant states across the whole f64 range (and observations, through
+    /// the sensed step): every command either step returns is finite and
+    /// within the limit, the default one included; a plant state that is
+    /// not finite is refused by the strict step.
+    #[test]
+    fn commands_are_finite_and_limited_whatever_the_plant_state(
+        states in proptest::collection::vec(proptest::collection::vec(any_value(), 6), 1..6),
+        limit in prop_oneof![Just(None), (1e-3f64..1e3).prop_map(Some)],
+    ) {
+        let model = common::model();
+        let mut options = OnlineOptions::new(1e-3).unwrap().with_window(4, 12).unwrap();
+        if let Some(max) = limit {
+            options = options.with_max_command(max).unwrap();
+        }
+        let max = limit.unwrap_or(f64::MAX);
+        let retriever = common::retriever(&model);
+        let mut strict = OnlineController::new(&model, retriever.clone(), options).unwrap();
+        let mut sensed = OnlineController::new(&model, retriever, options).unwrap();
+        for xi in &states {
+            let obs = Sample::Fresh(&xi[..]);
+            let got = sensed.step_sensed(Some(obs), Sample::Fresh(&[1.0, 0.0]), xi).unwrap();
+            prop_assert!(got.command.iter().all(|c| c.is_finite() && c.abs() <= max), "{:?} -> {:?}", xi, got.command);
+            match strict.step(None, &[1.0, 0.0], xi) {
+                Ok(got) => prop_assert!(got.command.iter().all(|c| c.is_finite() && c.abs() <= max), "{:?} -> {:?}", xi, got.command),
+                Err(e) => prop_assert!(xi.iter().any(|v| !v.is_finite()), "{:?}: {}", xi, e),
+            }
+        }
+    }
+}
+
+#[test]
+fn huge_finite_plant_states_give_finite_commands_by_default() {
+    let model = common::model();
+    let options = OnlineOptions::new(1e-3).unwrap();
+    let mut a = OnlineController::new(&model, common::retriever(&model), options).unwrap();
+    for xi in [
+        [1e308, 0.0, 0.0, 1e308, 0.0, 0.0],
+        [1.7e308, 0.0, 0.0, -1.7e308, 0.0, 0.0],
+        [1e308, -1e308, 0.0, 0.0, 0.0, 0.0],
+    ] {
+        let got = a.step(None, &[1.0, 0.0], &xi).unwrap();
+        assert!(
+            got.command.iter().all(|c| c.is_finite()),
+            "{xi:?} -> {:?}",
+            got.command
+        );
+    }
+}
+
 /// A fault of one period of the property test.
 #[derive(Debug, Clone, Copy)]
 enum Fault {

@@ -137,6 +137,7 @@ class OnlineController:
         ahead: int = 50,
         scale: float = 1.0,
         feedforward: bool = False,
+        max_command: Optional[float] = None,
     ) -> None: ...
     def step(
         self,
@@ -147,7 +148,8 @@ class OnlineController:
         """One control period: the measured plant state ``xi_t = [x, dx]`` (2D,),
         the observation ``zeta_t`` (E,) or None (every N = 1) and the input
         ``u_t`` (input_dim,) or None give the command
-        ``nu_t = K_t ([x_hat_t, dx_hat_t] - xi_t)`` (D,), an acceleration."""
+        ``nu_t = K_t ([x_hat_t, dx_hat_t] - xi_t)`` (D,), an acceleration:
+        always finite, each entry within ``max_command`` when it is given."""
     @property
     def state(self) -> Optional[int]:
         """The state followed at the last step (None before the first): in a
@@ -167,6 +169,14 @@ class OnlineController:
     @property
     def clamped(self) -> bool:
         """Whether the last step conditioned a duration on the input clamped to the learned range."""
+    @property
+    def safe_stop(self) -> Optional[str]:
+        """Why the last command was a safe stop (``-dx / dt``, the plant at
+        rest one period later): ``"command"`` (the LQR command overflowed), or None."""
+    @property
+    def command_clipped(self) -> bool:
+        """Whether an entry of the last command was clipped to ``max_command``
+        (without it, to the range of a float)."""
     @property
     def steps(self) -> int:
         """Number of steps done."""

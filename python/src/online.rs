@@ -4,7 +4,7 @@
 use crate::{value_error, vector, whole, Model, Vector};
 use model_file::AdhsmmModel;
 use numpy::PyArray1;
-use online::{OnlineController as Controller, OnlineOptions};
+use online::{OnlineController as Controller, OnlineOptions, SafeStop};
 use pyo3::prelude::*;
 use std::sync::Arc;
 use trajectory::Retriever;
@@ -18,6 +18,9 @@ struct Last {
     vanished: bool,
     finished: bool,
     clamped: bool,
+    /// The step's command was a safe stop (why) or was clipped.
+    safe_stop: Option<&'static str>,
+    command_clipped: bool,
 }
 
 /// Every control period: one step of the forward filter (eq. 3, durations
@@ -35,7 +38,8 @@ pub struct OnlineController {
 #[pymethods]
 impl OnlineController {
     #[new]
-    #[pyo3(signature = (model, r, past=10, ahead=50, scale=1.0, feedforward=false))]
+    #[pyo3(signature = (model, r, past=10, ahead=50, scale=1.0, feedforward=false, max_command=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Model,
         r: f64,
@@ -43,13 +47,17 @@ impl OnlineController {
         ahead: i128,
         scale: f64,
         feedforward: bool,
+        max_command: Option<f64>,
     ) -> PyResult<Self> {
         let (past, ahead) = (whole(past, "past")?, whole(ahead, "ahead")?);
-        let options = OnlineOptions::new(r)
+        let mut options = OnlineOptions::new(r)
             .and_then(|o| o.with_window(past, ahead))
             .and_then(|o| o.with_scale(scale))
             .map_err(value_error)?
             .with_feedforward(feedforward);
+        if let Some(max) = max_command {
+            options = options.with_max_command(max).map_err(value_error)?;
+        }
         let m: &AdhsmmModel = &model.inner.model;
         let retriever =
             Retriever::new(m.emissions(), m.nb_deriv().get(), m.dt()).map_err(value_error)?;
@@ -88,6 +96,12 @@ impl OnlineController {
             vanished: s.vanished,
             finished: s.finished,
             clamped: s.clamped,
+            safe_stop: s.faults.safe_stop.map(|why| match why {
+                SafeStop::PlantState => "plant_state",
+                SafeStop::NoInput => "no_input",
+                SafeStop::Command => "command",
+            }),
+            command_clipped: s.faults.command_clipped,
         };
         Ok(PyArray1::from_slice(py, s.command))
     }
@@ -130,6 +144,21 @@ impl OnlineController {
     #[getter]
     fn clamped(&self) -> bool {
         self.last.clamped
+    }
+
+    /// Why the last command was a safe stop (`-dx / dt`, the plant at rest
+    /// one period later): "command" (the LQR command overflowed), or None.
+    #[getter]
+    fn safe_stop(&self) -> Option<&'static str> {
+        self.last.safe_stop
+    }
+
+    /// Whether an entry of the last command was clipped to `max_command`
+    /// (every command is finite; without `max_command`, within the range of
+    /// a float).
+    #[getter]
+    fn command_clipped(&self) -> bool {
+        self.last.command_clipped
     }
 
     /// Number of steps done.

@@ -70,3 +70,22 @@ def test_inputs_far_outside_the_learned_range_are_clamped_and_said(files):
         ctrl = adhsmm.OnlineController(model, r=1e-3)
         nu = ctrl.step([0.0, 0.0], input=[far])
         assert ctrl.clamped is expected and np.all(np.isfinite(nu))
+
+
+def test_commands_are_finite_and_limited_and_the_safe_stop_is_said(files):
+    model = adhsmm.load(files["reach_model"])
+    ctrl = adhsmm.OnlineController(model, r=1e-3)
+    assert ctrl.safe_stop is None and ctrl.command_clipped is False
+    for xi in ([1e308, 0.0], [1.7e308, -1.7e308], [1e308, 1e308], [-1e308, 1e-320]):
+        nu = ctrl.step(xi, input=[1.0])
+        assert np.all(np.isfinite(nu)), (xi, nu)
+    # A state far enough to overflow the LQR command: a safe stop, said so.
+    ctrl.step([1e308, 1e308], input=[1.0])
+    assert ctrl.safe_stop == "command" and ctrl.command_clipped
+    ctrl.step([0.0, 0.0], input=[1.0])
+    assert ctrl.safe_stop is None
+    limited = adhsmm.OnlineController(model, r=1e-3, max_command=0.25)
+    nu = limited.step([5.0, -5.0], input=[1.0])
+    assert np.all(np.abs(nu) <= 0.25) and limited.command_clipped
+    with pytest.raises(ValueError, match="max_command"):
+        adhsmm.OnlineController(model, r=1e-3, max_command=0.0)
