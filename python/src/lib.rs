@@ -32,15 +32,45 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
 
 /// `obj` as a float64 array: its values in row-major order and its shape.
 fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<usize>)> {
-    let arr = obj
-        .py()
-        .import("numpy")?
-        .call_method1("asarray", (obj, "float64"))
+    let numpy = obj.py().import("numpy")?;
+    // As given (no copy of an array), so that its kind and size are known
+    // before anything is converted or copied.
+    let given = numpy
+        .call_method1("asarray", (obj,))
+        .map_err(|e| value_error(format!("{name}: {e}")))?;
+    let dtype = given.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "f" | "i" | "u") {
+        return Err(value_error(format!(
+            "{name}: an array of {}, expected real numbers",
+            dtype.str()?
+        )));
+    }
+    let shape: Vec<usize> = given.getattr("shape")?.extract()?;
+    check_array_budget(name, &shape)?;
+    let arr = numpy
+        .call_method1("asarray", (given, "float64"))
         .map_err(|e| value_error(format!("{name}: {e}")))?
         .cast_into::<PyArrayDyn<f64>>()?;
     let view = arr.readonly();
     let view = view.as_array();
     Ok((view.iter().copied().collect(), view.shape().to_vec()))
+}
+
+/// The memory an array of `shape` takes once read as rows (each row a
+/// vector: its values and about 40 bytes, as a CSV table's rows), checked
+/// against the memory budget before any copy: a broadcast or zero-width
+/// array of a huge shape is refused, not allocated.
+fn check_array_budget(name: &str, shape: &[usize]) -> PyResult<()> {
+    let product = |dims: &[usize]| dims.iter().fold(1u64, |a, &b| a.saturating_mul(b as u64));
+    // A 1-D array is one row; otherwise the first axis counts the rows.
+    let (rows, width) = match shape {
+        [n, rest @ ..] if !rest.is_empty() => (*n as u64, product(rest)),
+        _ => (1, product(shape)),
+    };
+    let bytes = rows.saturating_mul(width.saturating_mul(8).saturating_add(40));
+    csv_table::limits::check_budget(&format!("{name} (shape {shape:?})"), bytes)
+        .map_err(value_error)
 }
 
 /// Refuses non-finite values as the CLI refuses them in a CSV file, rows

@@ -171,3 +171,17 @@ def test_empty_arrays_are_files_without_rows(files, tmp_path, cli):
     assert refused(model.retrieve, []) == cli.error(
         "retrieve", "--model", m, "--states", spath
     ).replace(str(spath), "states")
+
+
+def test_arrays_are_checked_before_they_are_copied(files):
+    model = adhsmm.load(files["reach_model"])
+    # Shapes far over the memory budget: refused from the shape alone (a
+    # zero-width or broadcast array takes no memory until it is copied).
+    huge = refused(adhsmm.fit, [np.empty((10**12, 0))], 2, 1, 0.1)
+    assert "memory budget" in huge and "shape [1000000000000, 0]" in huge
+    wide = np.broadcast_to(np.zeros(2), (10**9, 2))
+    assert "memory budget" in refused(model.forward, obs=wide)
+    # Complex, boolean and text arrays are not real numbers.
+    for bad in (np.zeros((3, 2), dtype=complex), np.zeros((3, 2), dtype=bool), [["a", "b"]]):
+        message = refused(model.forward, obs=bad)
+        assert message.startswith("obs: an array of") and "expected real numbers" in message
