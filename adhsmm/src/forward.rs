@@ -4,7 +4,7 @@ use crate::inputs::Inputs;
 use crate::output::Csv;
 use crate::Error;
 use csv_table::Table;
-use hsmm::{forward_rows, ForwardRows, HsmmError, ObservationRows, StateProbabilities, TableRows};
+use hsmm::{forward_rows, ForwardRows, HsmmError, StateProbabilities};
 use model_file::AdhsmmModel as Model;
 use std::path::Path;
 
@@ -50,9 +50,14 @@ pub fn run_files(
         }
     };
     let inputs = input.map(|p| Inputs::read(p, model)).transpose()?;
-    let rows = obs.as_deref().map(TableRows);
-    let rows = rows.as_ref().map(|r| r as &dyn ObservationRows);
-    let h = compute_each(model, rows, &source, inputs.as_ref(), steps, &mut |_, _| {})?;
+    let h = compute_each(
+        model,
+        obs.as_deref(),
+        &source,
+        inputs.as_ref(),
+        steps,
+        &mut |_, _| {},
+    )?;
     out.header((0..h.num_states()).map(|i| format!("h{i}")))?;
     out.rows(h.len(), |t, values| values.extend_from_slice(h.row(t)))?;
     Ok(inputs)
@@ -106,16 +111,21 @@ pub fn compute(
     inputs: Option<&Inputs>,
     steps: Option<usize>,
 ) -> Result<StateProbabilities, Error> {
-    let rows = observations.map(TableRows);
-    let rows = rows.as_ref().map(|r| r as &dyn ObservationRows);
-    compute_each(model, rows, OBSERVATIONS, inputs, steps, &mut |_, _| {})
+    compute_each(
+        model,
+        observations,
+        OBSERVATIONS,
+        inputs,
+        steps,
+        &mut |_, _| {},
+    )
 }
 
 /// The steps of the run and the bytes it needs, checked against the
 /// memory budget.
 fn plan(
     model: &Model,
-    observations: Option<&dyn ObservationRows>,
+    observations: Option<&[Vec<f64>]>,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
 ) -> Result<(usize, u64), Error> {
@@ -143,14 +153,13 @@ fn plan(
 /// [`csv_table::limits::work_budget`]).
 pub fn compute_each(
     model: &Model,
-    observations: Option<&dyn ObservationRows>,
+    observations: Option<&[Vec<f64>]>,
     source: &str,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
     each: &mut dyn FnMut(usize, &[f64]),
 ) -> Result<StateProbabilities, Error> {
     let (t, _) = plan(model, observations, inputs, steps)?;
-    let hsmm = model.hsmm().clone();
     let budget = csv_table::limits::work_budget();
     let rows = ForwardRows {
         observations,
@@ -158,13 +167,13 @@ pub fn compute_each(
         steps: Some(t),
         max_terms: budget,
     };
-    forward_rows(&hsmm, rows, each).map_err(|e| {
+    forward_rows(model.hsmm(), rows, each).map_err(|e| {
         // A vanishing caused by an observation no emission can have said so.
-        let unseen = |x: &[f64]| {
+        let unseen = |x: &Vec<f64>| {
             (model.emissions().iter()).all(|g| g.log_pdf_unchecked(x) == f64::NEG_INFINITY)
         };
         match (e, observations) {
-            (HsmmError::Vanished { step }, Some(o)) if o.row(step).is_some_and(unseen) => {
+            (HsmmError::Vanished { step }, Some(o)) if o.get(step).is_some_and(unseen) => {
                 Error::input(format!(
                 "{source} line {}: zero density under every state's emission (too far from all)",
                 step + 2

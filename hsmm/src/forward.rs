@@ -119,46 +119,12 @@ pub fn forward<E: Emission, D: DurationModel>(
     inputs: Inputs<'_>,
     steps: usize,
 ) -> Result<StateProbabilities, HsmmError> {
-    let rows = observations.map(TableRows);
-    let rows = rows.as_ref().map(|r| r as &dyn ObservationRows);
-    forward_from(model, rows, inputs, steps, u64::MAX, &mut |_, _| {})
-}
-
-/// Observation rows that a batch run reads in order, by index
-/// ([`forward_rows`]), such as rows still arriving from a file parsed
-/// alongside the run, or a table in memory ([`TableRows`]).
-pub trait ObservationRows {
-    /// Number of rows (the steps they set).
-    fn len(&self) -> usize;
-
-    /// Whether there is no row.
-    fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    /// Row `t` (`t < len()`), waiting for it if it is still to come; `None`
-    /// when it cannot be had (its source failed), which stops the run with
-    /// [`HsmmError::Length`].
-    fn row(&self, t: usize) -> Option<&[f64]>;
-}
-
-/// The rows of a table in memory as [`ObservationRows`].
-#[derive(Debug, Clone, Copy)]
-pub struct TableRows<'a>(pub &'a [Vec<f64>]);
-
-impl ObservationRows for TableRows<'_> {
-    fn len(&self) -> usize {
-        self.0.len()
-    }
-
-    fn row(&self, t: usize) -> Option<&[f64]> {
-        self.0.get(t).map(Vec::as_slice)
-    }
+    forward_from(model, observations, inputs, steps, u64::MAX, &mut |_, _| {})
 }
 
 fn forward_from<E: Emission, D: DurationModel>(
     model: &Hsmm<E, D>,
-    observations: Option<&dyn ObservationRows>,
+    observations: Option<&[Vec<f64>]>,
     inputs: Inputs<'_>,
     steps: usize,
     max_terms: u64,
@@ -186,7 +152,7 @@ fn forward_from<E: Emission, D: DurationModel>(
 
 fn run<E: Emission, D: DurationModel>(
     mut filter: Filter<'_, E, D>,
-    observations: Option<&dyn ObservationRows>,
+    observations: Option<&[Vec<f64>]>,
     inputs: Inputs<'_>,
     steps: usize,
     max_terms: u64,
@@ -198,12 +164,7 @@ fn run<E: Emission, D: DurationModel>(
     data.try_reserve_exact(steps.saturating_mul(k))
         .map_err(|_| HsmmError::Length(format!("{steps} steps do not fit in memory")))?;
     for t in 0..steps {
-        let obs = match observations {
-            Some(o) => Some(o.row(t).ok_or_else(|| {
-                HsmmError::Length(format!("observation row {t} could not be read"))
-            })?),
-            None => None,
-        };
+        let obs = observations.map(|o| o[t].as_slice());
         budget.charge(&filter, t)?;
         let step = filter.step(obs, inputs.at(t))?;
         if step.vanished {
@@ -220,11 +181,10 @@ fn run<E: Emission, D: DurationModel>(
 
 /// What [`forward_rows`] runs on: the rows of an observation table, an
 /// input table and a step count, any of them optional, and a work budget.
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 pub struct ForwardRows<'a> {
-    /// `zeta_t`, read in order as the run reaches them (`None`: every
-    /// `N_{s,i} = 1`).
-    pub observations: Option<&'a dyn ObservationRows>,
+    /// `zeta_t`, one row per step (`None`: every `N_{s,i} = 1`).
+    pub observations: Option<&'a [Vec<f64>]>,
     /// `u_t`: one row (constant) or one per step.
     pub inputs: Option<&'a [Vec<f64>]>,
     /// T, where neither table sets it.
@@ -262,9 +222,8 @@ impl Default for ForwardRows<'_> {
 /// reads no input (a given one only sets T).
 ///
 /// # Errors
-/// [`HsmmError::Length`] when T is not determined, the tables disagree or
-/// a row cannot be had; [`HsmmError::Dimension`] for rows of the wrong
-/// width; [`HsmmError::WorkBudget`] past `max_terms`; those of [`forward`].
+/// [`HsmmError::Length`] when T is not determined or the tables disagree;
+/// [`HsmmError::Dimension`] for rows of the wrong width; [`HsmmError::WorkBudget`] past `max_terms`; those of [`forward`].
 pub fn forward_rows<E: Emission, D: DurationModel>(
     model: &Hsmm<E, D>,
     rows: ForwardRows<'_>,

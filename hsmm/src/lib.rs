@@ -11,8 +11,8 @@
 //!
 //! - [`forward`] / [`forward_rows`] (`adhsmm forward`): `h_t` of eq. (3),
 //!   the online [`Filter`] run T times (eq. 3 itself: `src/recursion/`,
-//!   `Recursion::advance`); [`forward_rows`] takes [`ForwardRows`] (tables,
-//!   rows that may still be arriving, a work budget) and hands each `h_t`
+//!   `Recursion::advance`); [`forward_rows`] takes [`ForwardRows`] (the tables,
+//!   a step count, a work budget) and hands each `h_t`
 //!   over as it is computed.
 //! - [`fit`] (`adhsmm fit`): [`Recording`]s + [`FitOptions`] -> [`Fitted`]
 //!   (a [`Model`]: the [`Hsmm`] with `nb_deriv` and `dt`, and a [`TrainingReport`]).
@@ -55,9 +55,7 @@ mod simd;
 pub use emission::{Emission, FitEmission, SuffStat};
 pub use error::HsmmError;
 pub use filter::{Filter, FilterStep, ModelRef};
-pub use forward::{
-    forward, forward_rows, ForwardRows, Inputs, ObservationRows, StateProbabilities, TableRows,
-};
+pub use forward::{forward, forward_rows, ForwardRows, Inputs, StateProbabilities};
 pub use hmm::Hmm;
 pub use learn::{fit, FitOptions, Fitted, Recording, Topology, TrainingReport};
 pub use learned_range::with_learned_ranges;

@@ -8,7 +8,7 @@ use gauss::proptest::draw;
 use gauss::{Gaussian, Gmm};
 use hsmm::{
     forward, forward_rows, most_likely_state, Adhsmm, Filter, ForwardRows, HsmmError, Inputs,
-    ObservationRows, StateProbabilities, TableRows,
+    StateProbabilities,
 };
 use proptest::prelude::*;
 
@@ -19,9 +19,8 @@ fn table_rows<E: hsmm::Emission, D: DurationModel>(
     inputs: Option<&[Vec<f64>]>,
     steps: Option<usize>,
 ) -> Result<StateProbabilities, HsmmError> {
-    let obs = observations.map(TableRows);
     let rows = ForwardRows {
-        observations: obs.as_ref().map(|r| r as &dyn ObservationRows),
+        observations,
         inputs,
         steps,
         ..ForwardRows::default()
@@ -398,9 +397,8 @@ fn assert_rows_handed_over<E: hsmm::Emission, D: DurationModel>(
         assert_eq!(t, seen.len(), "rows handed over in order");
         seen.push(h.to_vec());
     };
-    let obs = obs.map(TableRows);
     let rows = ForwardRows {
-        observations: obs.as_ref().map(|r| r as &dyn ObservationRows),
+        observations: obs,
         inputs: Some(inputs),
         ..ForwardRows::default()
     };
