@@ -39,13 +39,8 @@ impl<'a> Csv<'a> {
     }
 
     /// Rows `0..n`, the values of row `t` put by `row(t, values)`: the
-    /// lines [`Csv::row`] writes, formatted by several threads when there
-    /// are many ([`csv_table::write_rows`]).
-    pub fn rows(
-        &mut self,
-        n: usize,
-        row: impl Fn(usize, &mut Vec<f64>) + Sync,
-    ) -> std::io::Result<()> {
+    /// lines [`Csv::row`] writes ([`csv_table::write_rows`]).
+    pub fn rows(&mut self, n: usize, row: impl Fn(usize, &mut Vec<f64>)) -> std::io::Result<()> {
         csv_table::write_rows(&mut *self.w, n, row)
     }
 

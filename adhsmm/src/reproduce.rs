@@ -20,10 +20,9 @@ pub fn states(
     let bytes =
         crate::retrieve::memory(model, n) + crate::forward::filter_memory(model, u0, n as u64);
     csv_table::limits::check_budget(&format!("reproducing {n} steps"), bytes)?;
-    let hsmm = model.hsmm().clone();
     let budget = csv_table::limits::work_budget();
-    let rep = reproduction_states_within(&hsmm, inputs.map(Inputs::rows), steps, budget).map_err(
-        |e| match e {
+    let rep = reproduction_states_within(model.hsmm(), inputs.map(Inputs::rows), steps, budget)
+        .map_err(|e| match e {
             HsmmError::WorkBudget { .. } => Error::input(format!(
                 "{e}; {}raise {} (millions)",
                 if length.is_some() {
@@ -34,8 +33,7 @@ pub fn states(
                 csv_table::limits::WORK_BUDGET_VAR
             )),
             e => e.into(),
-        },
-    )?;
+        })?;
     if rep.end == End::Limit {
         crate::note!(
             "adhsmm reproduce: no natural end within {MAX_NATURAL_STEPS} steps; stopped there"

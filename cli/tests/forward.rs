@@ -309,9 +309,8 @@ fn long_runs_stay_normalised_and_bad_input_is_refused() {
     );
 }
 
-/// The rows are formatted on a second thread while the filter runs, in
-/// blocks, up to a cap on the text held: whatever the length and the cap,
-/// the output is the rows in order, and a run that fails late prints none.
+/// Whatever the length and the memory budget, the output is the rows in
+/// order, and a run that fails late prints none.
 #[test]
 fn rows_formatted_during_the_run_are_the_rows_in_order() {
     let dir = scratch("forward_overlap");
@@ -322,8 +321,8 @@ fn rows_formatted_during_the_run_are_the_rows_in_order() {
         assert_eq!(run.code, 0, "{}", run.stderr);
         run.stdout
     };
-    // 60 000 rows of two numbers: ~2.4 MB of text; a 2 MiB budget leaves
-    // ~1 MiB to hold, so formatting stops midway and resumes after the run.
+    // 60 000 rows of two numbers (~2.4 MB of text), also under a 2 MiB
+    // budget.
     let long = steps(60_000, &[]);
     assert_eq!(steps(60_000, &[("ADHSMM_MEMORY_MB", "2")]), long);
     let lines: Vec<&str> = long.lines().collect();
@@ -344,17 +343,16 @@ fn rows_formatted_during_the_run_are_the_rows_in_order() {
     );
 }
 
-/// The observation file is parsed on a second thread while the run reads
-/// it: the output is that of the rows read whole first (the library's
+/// The output of an observation file is that of its rows (the library's
 /// `forward::compute` on the parsed table), and the file's errors come
-/// first, as they would if it were read whole before the run.
+/// first, before the inputs' and the run's.
 #[test]
-fn observations_parsed_alongside_the_run_are_read_as_a_whole_file() {
+fn an_observation_file_gives_the_output_of_its_rows() {
     let dir = scratch("forward_alongside");
     let model = two_state_model();
     let m = write(&dir, "m.json", &model.to_string());
     let m = m.to_str().unwrap();
-    // ~30 000 rows of ~20 bytes: many stretches of 64 KiB.
+    // ~30 000 rows of ~20 bytes.
     let values: Vec<f64> = (0..30_000)
         .map(|t| (t as f64 * 0.013).sin() * 0.8 + 0.4)
         .collect();

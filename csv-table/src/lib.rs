@@ -449,7 +449,7 @@ impl Table {
 ///
 /// # Errors
 /// The writer's I/O error.
-pub fn write<W: Write, S: AsRef<str>, R: AsRef<[f64]> + Sync>(
+pub fn write<W: Write, S: AsRef<str>, R: AsRef<[f64]>>(
     mut w: W,
     header: &[S],
     rows: &[R],

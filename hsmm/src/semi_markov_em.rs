@@ -113,13 +113,10 @@ fn ln_all(p: &[f64]) -> Vec<f64> {
 }
 
 /// The T x K log-emissions and conditioned durations of one sequence.
-fn terms<E: FitEmission, D: DurationModel>(
+fn terms<E: FitEmission, D: FitDuration>(
     model: &Hsmm<E, D>,
     seq: &Sequence,
-) -> Result<(Vec<f64>, Vec<D::Distribution>), HsmmError>
-where
-    D::Distribution: Clone,
-{
+) -> Result<(Vec<f64>, Vec<D::Distribution>), HsmmError> {
     let k = model.num_states();
     let mut log_emission = Vec::with_capacity(seq.obs.len() * k);
     let mut durations: Vec<D::Distribution> = Vec::with_capacity(seq.obs.len() * k);
@@ -476,14 +473,11 @@ fn semi_markov_em<E: FitEmission, D: FitDuration>(
 ///
 /// # Errors
 /// As [`semi_markov_em`].
-pub(crate) fn segmentations<E: FitEmission, D: DurationModel>(
+pub(crate) fn segmentations<E: FitEmission, D: FitDuration>(
     model: &Hsmm<E, D>,
     seqs: &[Sequence],
     end_in_last: bool,
-) -> Result<Vec<Vec<usize>>, HsmmError>
-where
-    D::Distribution: PartialEq + Clone,
-{
+) -> Result<Vec<Vec<usize>>, HsmmError> {
     let (log_prior, log_transition, log_end) = log_parts(model, end_in_last);
     let parts = SegmentModel {
         log_prior: &log_prior,
