@@ -121,8 +121,8 @@ pub fn compute(
     )
 }
 
-/// The steps of the run and the bytes it needs, checked against the
-/// memory budget.
+/// The steps of the run and the bytes it needs (its output, the filter,
+/// and the tables it reads), checked against the memory budget.
 fn plan(
     model: &Model,
     observations: Option<&[Vec<f64>]>,
@@ -142,7 +142,12 @@ fn plan(
     let k = model.num_states() as u64;
     let what = format!("{t} steps of the forward variable");
     let u0 = inputs.and_then(|u| u.at(0)).unwrap_or(&[]);
-    let bytes = (t as u64).saturating_mul(8 * k) + filter_memory(model, u0, t as u64);
+    let bytes = (t as u64).saturating_mul(8 * k)
+        + filter_memory(model, u0, t as u64)
+        + observations.map_or(0, |o| {
+            csv_table::limits::table_bytes(o.len() as u64, o.first().map_or(0, Vec::len))
+        })
+        + inputs.map_or(0, Inputs::bytes);
     csv_table::limits::check_budget(&what, bytes)?;
     Ok((t, bytes))
 }

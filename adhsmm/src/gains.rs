@@ -7,7 +7,19 @@ use trajectory::Trajectory;
 
 /// The tracker of a retrieved trajectory: `Q_t = diag((Sigma^x_t)^-1, 0)`,
 /// `R = r I`, on the double integrator with the model's `dt` (eq. 21-22).
+/// The tracker's memory (its reference and gains, beside the trajectory's
+/// own) is checked against the memory budget first.
 pub fn tracker(traj: &Trajectory, dt: f64, r: f64, feedforward: bool) -> Result<LqrTracker, Error> {
+    let (t, d) = (traj.len() as u64, traj.position_dim() as u64);
+    let e = d * traj.nb_deriv() as u64;
+    // zeta, eigenbases, variances; gains, targets, feedforward.
+    let per_step = 8 * (e + d * d + d + 2 * d * d + 2 * d + d);
+    let trajectory =
+        traj.zeta_hat().len() as u64 * 8 + traj.position_covariances().len() as u64 * 8;
+    csv_table::limits::check_budget(
+        &format!("the gains of {t} steps"),
+        t.saturating_mul(per_step).saturating_add(trajectory),
+    )?;
     let system = DoubleIntegrator::new(traj.position_dim(), dt)?;
     let reference = Reference::new(
         traj.position_dim(),

@@ -46,6 +46,12 @@ impl Inputs {
         })
     }
 
+    /// The bytes its rows take ([`csv_table::limits::table_bytes`]).
+    pub fn bytes(&self) -> u64 {
+        let width = self.rows.first().map_or(0, Vec::len);
+        csv_table::limits::table_bytes(self.rows.len() as u64, width)
+    }
+
     /// Number of rows in the file.
     pub fn len(&self) -> usize {
         self.rows.len()

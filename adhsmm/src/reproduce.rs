@@ -17,8 +17,9 @@ pub fn states(
     let length = steps.or(inputs.filter(|u| !u.is_constant()).map(Inputs::len));
     let n = length.unwrap_or(MAX_NATURAL_STEPS);
     let u0 = inputs.and_then(|u| u.at(0)).unwrap_or(&[]);
-    let bytes =
-        crate::retrieve::memory(model, n) + crate::forward::filter_memory(model, u0, n as u64);
+    let bytes = crate::retrieve::memory(model, n)
+        + crate::forward::filter_memory(model, u0, n as u64)
+        + inputs.map_or(0, Inputs::bytes);
     csv_table::limits::check_budget(&format!("reproducing {n} steps"), bytes)?;
     let budget = csv_table::limits::work_budget();
     let rep = reproduction_states_within(model.hsmm(), inputs.map(Inputs::rows), steps, budget)

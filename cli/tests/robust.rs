@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{adhsmm, adhsmm_env, assert_refused, scratch, write, Run};
+use common::{adhsmm, adhsmm_env, adhsmm_within, assert_refused, scratch, write, Run};
 use proptest::prelude::*;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -65,23 +65,6 @@ fn huge_step_counts_are_refused_at_once_naming_the_budget() {
     assert_refused(&run, "over the memory budget of 1 MiB");
 }
 
-/// Runs the built binary with its address space limited to `mib` MiB
-/// (`ulimit -v`), so that a run needing more fails.
-fn adhsmm_within(mib: u64, args: &[&str]) -> Run {
-    let out = std::process::Command::new("sh")
-        .arg("-c")
-        .arg(format!("ulimit -v {}; exec \"$0\" \"$@\"", mib * 1024))
-        .arg(env!("CARGO_BIN_EXE_adhsmm"))
-        .args(args)
-        .output()
-        .expect("sh runs");
-    Run {
-        code: out.status.code().unwrap_or(-1),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
-
 #[test]
 fn one_step_takes_little_memory_whatever_dmax() {
     let dir = scratch("robust-history");
@@ -105,10 +88,10 @@ fn one_step_takes_little_memory_whatever_dmax() {
             vec![duration.as_str(); k].join(", "),
         );
         let m = write(&dir, &format!("m{mu}.json"), &text);
-        let run = adhsmm_within(50, &["forward", "--model", s(&m), "--steps", "1"]);
+        let run = adhsmm_within(50, &[], &["forward", "--model", s(&m), "--steps", "1"]);
         assert_eq!(run.code, 0, "mu = {mu}: {}", run.stderr);
         assert_eq!(run.stdout, "h0,h1,h2,h3,h4,h5\n1.0,0.0,0.0,0.0,0.0,0.0\n");
-        let run = adhsmm_within(50, &["forward", "--model", s(&m), "--steps", "2000"]);
+        let run = adhsmm_within(50, &[], &["forward", "--model", s(&m), "--steps", "2000"]);
         assert_eq!(run.code, 0, "mu = {mu}: {}", run.stderr);
         assert_eq!(run.stdout.lines().count(), 2001);
     }
@@ -210,7 +193,7 @@ fn devices_and_huge_files_are_not_read_without_bound() {
     let big = dir.join("big.csv");
     std::fs::write(&big, format!("s\n{}", "0\n".repeat(20_000_000))).unwrap();
     let run = adhsmm(["retrieve", "--model", s(&m), "--states", s(&big)]);
-    assert_refused(&run, "(20000002 rows) needs about");
+    assert_refused(&run, "(20000001 lines) needs about");
     std::fs::remove_file(&big).unwrap();
 }
 

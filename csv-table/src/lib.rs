@@ -353,12 +353,12 @@ impl Table {
     /// file without header.
     pub fn parse(text: &str, source_name: &str) -> Result<Self, CsvError> {
         let head = Head::parse(text, source_name)?;
-        let (width, nb_rows) = (head.header.len(), head.nb_rows);
+        let (width, nb_lines) = (head.header.len(), head.nb_lines);
         let rows = parse_rows(
             head.body,
             head.body_newlines + 1,
             width,
-            nb_rows,
+            nb_lines,
             source_name,
         )?;
         Ok(Table {
@@ -516,8 +516,8 @@ pub(crate) struct Head<'t> {
     pub(crate) body: &'t str,
     /// Newlines in the body.
     pub(crate) body_newlines: usize,
-    /// Lines of the whole text, at most (the budget's count).
-    pub(crate) nb_rows: u64,
+    /// Lines of the whole text, the header's among them.
+    pub(crate) nb_lines: u64,
 }
 
 impl<'t> Head<'t> {
@@ -561,20 +561,18 @@ impl<'t> Head<'t> {
                 reason: "the header is all numbers: the first row must name the columns".into(),
             });
         }
-        // A row costs its numbers plus a Vec (pointer, length, capacity, and
-        // the allocator's header): refuse before allocating past the budget.
+        // The text and the rows it becomes: refused before the rows are
+        // allocated past the budget.
         let newlines = count_newlines(text.as_bytes());
-        let nb_rows = newlines as u64 + 1;
-        let row_bytes = 8 * header.len().max(1) as u64 + 40;
-        crate::limits::check_budget(
-            &format!("{source_name} ({nb_rows} rows)"),
-            nb_rows.saturating_mul(row_bytes),
-        )?;
+        let nb_lines = newlines as u64 + u64::from(!text.ends_with('\n'));
+        let bytes =
+            (text.len() as u64).saturating_add(crate::limits::table_bytes(nb_lines, header.len()));
+        crate::limits::check_budget(&format!("{source_name} ({nb_lines} lines)"), bytes)?;
         Ok(Head {
             header,
             body,
             body_newlines: newlines - usize::from(header_ended),
-            nb_rows,
+            nb_lines,
         })
     }
 }
@@ -620,7 +618,15 @@ fn parse_rows(
         if let Some(b) = blank_at {
             return Err(blank_before_end(source_name, b));
         }
-        let mut row = Vec::with_capacity(width);
+        let mut row = Vec::new();
+        if row.try_reserve_exact(width).is_err() {
+            // The rows go first: the message needs memory too.
+            drop(rows);
+            return Err(CsvError::CsvFile {
+                source_name: source_name.into(),
+                reason: format!("out of memory at line {line_no} of {of}"),
+            });
+        }
         for (c, field) in split(line).enumerate() {
             let value: f64 = field.parse().map_err(|_| CsvError::Csv {
                 source_name: source_name.into(),
@@ -657,7 +663,7 @@ fn reserve_rows(
 ) -> Result<(), CsvError> {
     rows.try_reserve_exact(more).map_err(|_| CsvError::CsvFile {
         source_name: source_name.into(),
-        reason: format!("{of} rows do not fit in memory"),
+        reason: format!("{of} lines do not fit in memory"),
     })
 }
 

@@ -51,6 +51,17 @@ pub fn work_budget() -> u64 {
         .saturating_mul(1_000_000)
 }
 
+/// Bytes a table of `rows` rows of `width` numbers takes as the reader
+/// holds it (measured: `adhsmm durations` on 2 M one-column rows peaks at
+/// 62 B a row with the text): per row a `Vec<f64>` (24 B) and its heap
+/// block, the values plus the allocator's 8 B header rounded up to 16 B,
+/// at least 32 B (glibc's smallest block).
+pub fn table_bytes(rows: u64, width: usize) -> u64 {
+    let values = (width as u64).saturating_mul(8).saturating_add(8);
+    let block = values.div_ceil(16).saturating_mul(16).max(32);
+    rows.saturating_mul(block.saturating_add(24))
+}
+
 /// Refuses `what` when its estimated `bytes` exceed the memory budget.
 ///
 /// # Errors
@@ -126,6 +137,15 @@ mod tests {
         std::fs::write(&path, b"\xEF\xBB\xBFa\n1\n").unwrap();
         assert_eq!(read_text(&path).unwrap(), "a\n1\n");
         std::fs::remove_file(&path).unwrap();
+    }
+
+    #[test]
+    fn a_table_costs_its_rows_blocks() {
+        assert_eq!(table_bytes(1, 0), 56);
+        assert_eq!(table_bytes(2, 1), 112);
+        assert_eq!(table_bytes(1, 4), 24 + 48);
+        assert_eq!(table_bytes(u64::MAX, 1 << 40), u64::MAX);
+        assert_eq!(table_bytes(2, usize::MAX), u64::MAX);
     }
 
     #[test]

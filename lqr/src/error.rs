@@ -47,9 +47,23 @@ pub enum LqrError {
     /// A valid problem whose numbers leave the floating-point range.
     #[error("{0}")]
     OutOfRange(String),
+    /// A buffer that follows the reference's length could not be allocated.
+    #[error("{what}: cannot reserve storage for {len} values")]
+    OutOfMemory { what: &'static str, len: usize },
     /// Something that needs at least one element has none.
     #[error("{0}: empty")]
     Empty(&'static str),
+}
+
+/// Resizes `v` to `len` values (new ones 0), the growth reserved
+/// fallibly: a failed allocation is [`LqrError::OutOfMemory`], not an abort.
+pub(crate) fn resize(v: &mut Vec<f64>, len: usize, what: &'static str) -> Result<(), LqrError> {
+    if let Some(more) = len.checked_sub(v.len()) {
+        v.try_reserve_exact(more)
+            .map_err(|_| LqrError::OutOfMemory { what, len })?;
+    }
+    v.resize(len, 0.0);
+    Ok(())
 }
 
 /// A number as `Display` prints it, or in exponent form when that would be

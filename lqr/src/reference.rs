@@ -2,6 +2,7 @@
 //! section 4) and position covariances, replaceable in place.
 
 use crate::dare::is_symmetric;
+use crate::error::resize;
 use crate::system::check_len;
 use crate::LqrError;
 use nalgebra::{
@@ -94,9 +95,10 @@ impl Reference {
         }
         (self.d, self.nb_deriv) = (d, nb_deriv);
         self.zeta.clear();
-        self.zeta.extend_from_slice(zeta_hat);
-        self.basis.resize(len * d * d, 0.0);
-        self.variances.resize(len * d, 0.0);
+        resize(&mut self.zeta, zeta_hat.len(), "zeta_hat")?;
+        self.zeta.copy_from_slice(zeta_hat);
+        resize(&mut self.basis, len * d * d, "position_covs")?;
+        resize(&mut self.variances, len * d, "position_covs")?;
         for t in 0..len {
             let cov = &position_covs[t * d * d..(t + 1) * d * d];
             let not = |kind| LqrError::NotDefinite {

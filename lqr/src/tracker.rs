@@ -3,6 +3,7 @@
 
 use crate::batch::finite_horizon;
 use crate::dare::{solve_axis, solve_dare};
+use crate::error::resize;
 use crate::system::{check_len, LinearSystem};
 use crate::{Controller, LqrError, Reference};
 use nalgebra::DMatrix;
@@ -150,9 +151,10 @@ impl LqrTracker {
             None => {}
         }
         let len = reference.len();
-        self.gains.resize(len * m * n, 0.0);
-        self.targets.resize(len * n, 0.0);
-        self.feedforward.resize(len * m, 0.0);
+        let size = |a: usize, b: usize| a.saturating_mul(b);
+        resize(&mut self.gains, size(len, m * n), "gains")?;
+        resize(&mut self.targets, size(len, n), "targets")?;
+        resize(&mut self.feedforward, size(len, m), "feedforward")?;
         for t in 0..len {
             for k in 0..n / d {
                 reference.block(t, k, &mut self.targets[t * n + k * d..t * n + (k + 1) * d]);

@@ -14,6 +14,9 @@ pub enum ModelError {
     /// Reading or writing a file failed.
     #[error("{path}: {reason}")]
     Io { path: String, reason: String },
+    /// Parsing the file would take more memory than the budget allows.
+    #[error(transparent)]
+    Budget(csv_table::CsvError),
     /// An error inside a named file.
     #[error("{path}: {error}")]
     InFile {

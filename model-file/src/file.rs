@@ -79,8 +79,11 @@ impl<D: FileDuration> ModelFile<D> {
     ///
     /// # Errors
     /// [`ModelError::Json`] for text that is not JSON, [`ModelError::Field`]
-    /// naming the field for anything conventions section 6 refuses.
+    /// naming the field for anything conventions section 6 refuses (a key
+    /// given twice among them), [`ModelError::Budget`] for a text whose
+    /// parse would pass the memory budget (refused before it starts).
     pub fn from_json(text: &str) -> Result<Self, ModelError> {
+        crate::scan::check(text)?;
         let value: Value =
             serde_json::from_str(text).map_err(|e| ModelError::Json(e.to_string()))?;
         read::parse_model(&value)

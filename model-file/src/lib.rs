@@ -29,6 +29,7 @@ mod file;
 #[cfg(test)]
 mod fuzz;
 mod read;
+mod scan;
 mod write;
 
 pub use durations::FileDuration;

@@ -31,7 +31,13 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
 }
 
 /// `obj` as a float64 array: its values in row-major order and its shape.
-fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<usize>)> {
+/// Where `column`, a 1-D array is read as one value a row (a state file),
+/// else as one row.
+fn float_array(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    column: bool,
+) -> PyResult<(Vec<f64>, Vec<usize>)> {
     let numpy = obj.py().import("numpy")?;
     // As given (no copy of an array), so that its kind and size are known
     // before anything is converted or copied.
@@ -47,7 +53,7 @@ fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<us
         )));
     }
     let shape: Vec<usize> = given.getattr("shape")?.extract()?;
-    check_array_budget(name, &shape)?;
+    check_array_budget(name, &shape, column)?;
     let arr = numpy
         .call_method1("asarray", (given, "float64"))
         .map_err(|e| value_error(format!("{name}: {e}")))?
@@ -57,18 +63,22 @@ fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, Vec<us
     Ok((view.iter().copied().collect(), view.shape().to_vec()))
 }
 
-/// The memory an array of `shape` takes once read as rows (each row a
-/// vector: its values and about 40 bytes, as a CSV table's rows), checked
+/// The memory an array of `shape` takes once read: its values copied, then
+/// its rows as a CSV table's ([`csv_table::limits::table_bytes`]), checked
 /// against the memory budget before any copy: a broadcast or zero-width
 /// array of a huge shape is refused, not allocated.
-fn check_array_budget(name: &str, shape: &[usize]) -> PyResult<()> {
+fn check_array_budget(name: &str, shape: &[usize], column: bool) -> PyResult<()> {
     let product = |dims: &[usize]| dims.iter().fold(1u64, |a, &b| a.saturating_mul(b as u64));
-    // A 1-D array is one row; otherwise the first axis counts the rows.
+    // A 1-D array is one row (or a column); otherwise the first axis counts
+    // the rows.
     let (rows, width) = match shape {
         [n, rest @ ..] if !rest.is_empty() => (*n as u64, product(rest)),
+        [n] if column => (*n as u64, 1),
         _ => (1, product(shape)),
     };
-    let bytes = rows.saturating_mul(width.saturating_mul(8).saturating_add(40));
+    let width = usize::try_from(width).unwrap_or(usize::MAX);
+    let values = rows.saturating_mul(width as u64).saturating_mul(8);
+    let bytes = values.saturating_add(csv_table::limits::table_bytes(rows, width));
     csv_table::limits::check_budget(&format!("{name} (shape {shape:?})"), bytes)
         .map_err(value_error)
 }
@@ -95,7 +105,7 @@ fn wrong_ndim(name: &str, ndim: usize, expected: &str) -> PyErr {
 /// `obj` as the CSV table the CLI would read: a 2-D array (rows = time
 /// steps), or, where `one_row`, a 1-D array as a single row.
 fn rows(obj: &Bound<'_, PyAny>, name: &str, one_row: bool) -> PyResult<Table> {
-    let (data, shape) = float_array(obj, name)?;
+    let (data, shape) = float_array(obj, name, false)?;
     let (rows, width) = match *shape.as_slice() {
         [w] if one_row => (vec![data], w),
         [n, 0] => (vec![Vec::new(); n], 0),
@@ -110,7 +120,7 @@ fn rows(obj: &Bound<'_, PyAny>, name: &str, one_row: bool) -> PyResult<Table> {
 
 /// `obj` as one vector (a 1-D array).
 fn vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
-    let (data, shape) = float_array(obj, name)?;
+    let (data, shape) = float_array(obj, name, false)?;
     if shape.len() != 1 {
         return Err(wrong_ndim(name, shape.len(), "1-D"));
     }
@@ -164,7 +174,7 @@ fn read_inputs(
 }
 
 fn read_states(states: &Bound<'_, PyAny>, model: &AdhsmmModel) -> PyResult<Vec<usize>> {
-    let (data, shape) = float_array(states, "states")?;
+    let (data, shape) = float_array(states, "states", true)?;
     if shape.len() != 1 {
         return Err(wrong_ndim("states", shape.len(), "1-D"));
     }

@@ -2,6 +2,7 @@
 input (a file's path replaced by the argument's name), never a crash."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -185,3 +186,49 @@ def test_arrays_are_checked_before_they_are_copied(files):
     for bad in (np.zeros((3, 2), dtype=complex), np.zeros((3, 2), dtype=bool), [["a", "b"]]):
         message = refused(model.forward, obs=bad)
         assert message.startswith("obs: an array of") and "expected real numbers" in message
+
+
+LIMITED = r"""
+import resource, sys
+import numpy as np
+import adhsmm
+held = next(int(l.split()[1]) * 1024 for l in open("/proc/self/status") if l.startswith("VmSize:"))
+resource.setrlimit(resource.RLIMIT_AS, (held + MARGIN, held + MARGIN))
+model = adhsmm.load(sys.argv[1])
+calls = {
+    "fit_zero_width": lambda: adhsmm.fit([np.empty((10**12, 0))], 2, 1, 0.1),
+    "forward_broadcast": lambda: model.forward(obs=np.broadcast_to(np.zeros(2), (10**9, 2))),
+    "retrieve_long": lambda: model.retrieve(np.zeros(3 * 10**7, dtype=np.int64)),
+    "load_many_values": lambda: adhsmm.load(sys.argv[2]),
+}
+for name, call in calls.items():
+    try:
+        call()
+        print(name, "ran")
+    except ValueError as e:
+        print(name, "refused:", e)
+"""
+
+
+def test_hostile_inputs_are_refused_within_an_address_space_limit(files, tmp_path):
+    """Run in a child interpreter whose address space is capped (1.5 GB
+    over what it holds at start): an allocation that is not checked first
+    aborts the child, and the test sees the signal."""
+    import subprocess
+    import sys
+
+    values = tmp_path / "values.json"
+    zeros = ",".join(["0"] * 20_000_000)
+    values.write_text('{"format": "adhsmm/1", "nb_deriv": 1, "dt": 0.1, "prior": [' + zeros + "]}")
+    script = LIMITED.replace("MARGIN", str(3 << 29))
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    run = subprocess.run(
+        [sys.executable, "-c", script, str(files["reach_model"]), str(values)],
+        capture_output=True, text=True, env=env, timeout=300,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    lines = dict(line.split(" ", 1) for line in run.stdout.splitlines())
+    assert set(lines) == {"fit_zero_width", "forward_broadcast", "retrieve_long", "load_many_values"}
+    for name, said in lines.items():
+        assert said.startswith("refused:") and "memory budget" in said, (name, said)
+    assert "20000005 JSON values" in lines["load_many_values"]

@@ -53,6 +53,25 @@ where
     }
 }
 
+/// Runs `adhsmm` with `args`, the environment variables `env` added, and
+/// its address space limited to `mib` MiB (`ulimit -v`): a run that needs
+/// more sees its allocations fail (an abort shows as code -1, a signal).
+pub fn adhsmm_within(mib: u64, env: &[(&str, &str)], args: &[&str]) -> Run {
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit -v {}; exec \"$0\" \"$@\"", mib * 1024))
+        .arg(env!("CARGO_BIN_EXE_adhsmm"))
+        .args(args)
+        .envs(env.iter().copied())
+        .output()
+        .expect("sh runs");
+    Run {
+        code: out.status.code().unwrap_or(-1),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
 /// Asserts a bad-input run: exit code 2, nothing on stdout, one line on stderr
 /// containing `needle`.
 pub fn assert_refused(run: &Run, needle: &str) {

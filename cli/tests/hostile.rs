@@ -1,0 +1,132 @@
+//! Inputs built to exhaust the tools (issue 23, second robustness pass),
+//! each run on the built binary under an address-space limit where the
+//! case is about memory: a refusal (exit 2, one line) or a result, never an
+//! abort, and memory checked before it is taken.
+
+mod common;
+
+use common::{adhsmm_env, adhsmm_within, assert_refused, scratch, write};
+use std::path::{Path, PathBuf};
+
+/// Two states, D = 1; the second state's duration reads one input.
+const MODEL: &str = r#"{"format": "adhsmm/1", "nb_deriv": 1, "dt": 0.04,
+  "prior": [1.0, 0.0], "transition": [[0.0, 1.0], [0.0, 0.0]],
+  "emissions": [{"mean": [0.5], "cov": [[0.1]]}, {"mean": [1.0], "cov": [[0.1]]}],
+  "durations": [{"type": "lognormal", "mu": 2.3, "var": 0.05},
+    {"type": "gmm", "input_dim": 1, "weights": [1.0],
+     "means": [[12.5, 2.1]], "covs": [[[0.4, 0.02], [0.02, 0.03]]]}]}"#;
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// A one-column CSV file of `rows` rows of `value`.
+fn column(dir: &Path, name: &str, header: &str, value: &str, rows: usize) -> PathBuf {
+    let mut text = String::with_capacity(header.len() + rows * (value.len() + 1) + 1);
+    text.push_str(header);
+    text.push('\n');
+    for _ in 0..rows {
+        text.push_str(value);
+        text.push('\n');
+    }
+    write(dir, name, &text)
+}
+
+#[test]
+fn a_model_file_of_many_values_is_refused_before_it_is_parsed() {
+    let dir = scratch("hostile-model-values");
+    // 2 M zeros: 4 MB on disk, ~90 MB once parsed. Under a 16 MiB budget
+    // and a 60 MiB address space the parse would abort; it is refused
+    // from the count of values instead.
+    let zeros = vec!["0"; 2_000_000].join(",");
+    let text = format!(r#"{{"format": "adhsmm/1", "nb_deriv": 1, "dt": 0.1, "prior": [{zeros}]}}"#);
+    let m = write(&dir, "m.json", &text);
+    let u = write(&dir, "u.csv", "u\n12.5\n");
+    let env = [("ADHSMM_MEMORY_MB", "16")];
+    for args in [
+        vec!["durations", "--model", s(&m), "--input", s(&u)],
+        vec!["forward", "--model", s(&m), "--steps", "3"],
+        vec!["reproduce", "--model", s(&m), "--steps", "3"],
+        vec!["lqr", "--model", s(&m), "--states", s(&u), "--r", "0.1"],
+    ] {
+        let run = adhsmm_within(60, &env, &args);
+        assert_refused(
+            &run,
+            "a model file of 2000005 JSON values needs about 187 MiB",
+        );
+        assert!(run.stderr.contains(s(&m)), "{}", run.stderr);
+    }
+    // Under the budget the parse goes on, and the file's fault is named.
+    let zeros = vec!["0"; 100_000].join(",");
+    let text = format!(r#"{{"format": "adhsmm/1", "nb_deriv": 1, "dt": 0.1, "prior": [{zeros}]}}"#);
+    let m = write(&dir, "small.json", &text);
+    let run = adhsmm_within(60, &env, &["forward", "--model", s(&m), "--steps", "3"]);
+    assert_refused(&run, "transition: missing");
+}
+
+#[test]
+fn a_key_given_twice_is_refused() {
+    let dir = scratch("hostile-duplicate-key");
+    let text = MODEL.replacen(r#""dt": 0.04,"#, r#""dt": 0.04, "dt": 0.05,"#, 1);
+    let m = write(&dir, "m.json", &text);
+    let run = adhsmm_env(["forward", "--model", s(&m), "--steps", "2"], &[]);
+    assert_refused(&run, r#"m.json: the model file: key "dt" appears twice"#);
+    let text = MODEL.replacen(r#""mean": [0.5],"#, r#""mean": [0.5], "mean": [9.0],"#, 1);
+    let m = write(&dir, "e.json", &text);
+    let run = adhsmm_env(["forward", "--model", s(&m), "--steps", "2"], &[]);
+    assert_refused(&run, r#"emissions[0]: key "mean" appears twice"#);
+}
+
+#[test]
+fn csv_rows_are_estimated_as_they_are_held() {
+    let dir = scratch("hostile-csv-rows");
+    let m = write(&dir, "m.json", MODEL);
+    // 600 000 rows of one column take ~37 MB (62 B a row with the text);
+    // the old estimate, 48 B a row, let them pass a 32 MiB budget.
+    let u = column(&dir, "u.csv", "u", "12.5", 600_000);
+    let env = [("ADHSMM_MEMORY_MB", "32")];
+    let run = adhsmm_within(
+        200,
+        &env,
+        &["durations", "--model", s(&m), "--input", s(&u)],
+    );
+    assert_refused(&run, "u.csv (600001 lines) needs about 35 MiB");
+    // A table that fits the budget runs.
+    let env = [("ADHSMM_MEMORY_MB", "40")];
+    let run = adhsmm_within(
+        200,
+        &env,
+        &["durations", "--model", s(&m), "--input", s(&u)],
+    );
+    assert_eq!(run.code, 0, "{}", run.stderr);
+}
+
+#[test]
+fn a_budget_above_the_memory_there_is_gives_errors_not_aborts() {
+    let dir = scratch("hostile-csv-oom");
+    let m = write(&dir, "m.json", MODEL);
+    // 2 M rows take ~125 MB; a budget of 100 GB lets them past the
+    // estimate, and a 100 MiB address space makes the allocations fail.
+    let u = column(&dir, "u.csv", "u", "12.5", 2_000_000);
+    let o = column(&dir, "o.csv", "x", "0.5", 2_000_000);
+    let st = column(&dir, "s.csv", "state", "0", 2_000_000);
+    let env = [("ADHSMM_MEMORY_MB", "100000")];
+    for args in [
+        vec!["durations", "--model", s(&m), "--input", s(&u)],
+        vec![
+            "forward",
+            "--model",
+            s(&m),
+            "--obs",
+            s(&o),
+            "--input",
+            s(&u),
+        ],
+        vec!["reproduce", "--model", s(&m), "--input", s(&u)],
+        vec!["retrieve", "--model", s(&m), "--states", s(&st)],
+        vec!["lqr", "--model", s(&m), "--states", s(&st), "--r", "0.1"],
+    ] {
+        let run = adhsmm_within(100, &env, &args);
+        assert_refused(&run, "out of memory");
+    }
+}
