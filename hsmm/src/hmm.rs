@@ -195,6 +195,11 @@ impl<E: Emission> Hmm<E> {
             for i in 0..k {
                 let ai = &a[i * k..(i + 1) * k];
                 let s: f64 = ai.iter().zip(&next).map(|(x, y)| x * y).sum();
+                if !s.is_finite() {
+                    // A state the forward pass gives no weight can have a
+                    // scaled beta past f64 (its gamma would be 0 x inf).
+                    return self.log_posterior(obs);
+                }
                 beta[t * k + i] = s;
                 let al = alpha[t * k + i];
                 if al != 0.0 {

@@ -178,3 +178,28 @@ fn a_vanishing_scaled_forward_variable_falls_back_to_log_space() {
             < 1e-9
     );
 }
+
+/// A state the forward pass never reaches, whose emission fits the data
+/// far better than the state that holds it: its scaled beta grows by
+/// `e^12.5` a step and passes f64 after ~57 steps (a 10 000-row
+/// demonstration once failed to fit: gamma = 0 x inf gave a NaN prior).
+/// The log-space recursion gives it gamma 0.
+#[test]
+fn a_scaled_beta_past_f64_falls_back_to_log_space() {
+    let unit = |m: f64| Gaussian::new(nalgebra::dvector![m], DMatrix::identity(1, 1)).unwrap();
+    let hmm = Hmm::new(
+        vec![1.0, 0.0],
+        vec![vec![1.0, 0.0], vec![0.0, 1.0]],
+        vec![unit(0.0), unit(5.0)],
+    )
+    .unwrap();
+    let obs = vec![vec![5.0]; 100];
+    let scaled = hmm.posterior(&obs).unwrap();
+    assert!(
+        scaled.gamma.iter().all(|g| g.is_finite()),
+        "{:?}",
+        &scaled.gamma[..4]
+    );
+    assert_eq!(scaled, hmm.log_posterior(&obs).unwrap());
+    assert!(scaled.gamma.iter().skip(1).step_by(2).all(|&g| g == 0.0));
+}
