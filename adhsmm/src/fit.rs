@@ -157,12 +157,14 @@ pub fn from_tables(
         States::Fixed(k) => (k, k),
         States::Auto { min, max } => (min, max),
     };
+    let budget = csv_table::limits::fit_work_budget();
     let options = FitOptions::new(min, args.nb_deriv, args.dt)?
         .with_duration_components(args.duration_components)?
         .with_topology(args.topology)
-        .with_seed(args.seed);
+        .with_seed(args.seed)
+        .with_max_terms(budget);
     let mut first: Option<(&str, &[String])> = None;
-    let mut observations = 0;
+    let mut lengths = Vec::with_capacity(tables.len());
     let demos = tables
         .iter()
         .map(|(name, table)| {
@@ -181,23 +183,45 @@ pub fn from_tables(
             let rec = Recording::from_table(table, &args.input_cols)
                 .map_err(|e| Error::input(format!("{name}: {e}")))?;
             // A derivative too large to learn from, named in its file.
-            observations += rec
-                .checked_observations(options.nb_deriv(), args.dt)
-                .map_err(|e| Error::input(format!("{name}: {e}")))?
-                .len();
+            lengths.push(
+                rec.checked_observations(options.nb_deriv(), args.dt)
+                    .map_err(|e| Error::input(format!("{name}: {e}")))?
+                    .len(),
+            );
             Ok(rec)
         })
         .collect::<Result<Vec<_>, _>>()?;
+    let Some(demo) = demos.first() else {
+        return Err(Error::input("no demonstration given"));
+    };
+    let observations: usize = lengths.iter().sum();
+    let emission_dim = demo.position_dim() * options.nb_deriv().get();
+    let per_state = parameters_per_state(emission_dim, demo.input_dim(), args);
+    // More free parameters than observations leave BIC (and the fit)
+    // without meaning: the range stops there, so a huge MAX is not a
+    // million refusals.
+    let tried = match args.states {
+        States::Fixed(_) => max,
+        States::Auto { .. } => max.min((observations.saturating_sub(1) / per_state).max(min)),
+    };
+    let held: u64 = tables
+        .iter()
+        .map(|(_, t)| csv_table::limits::table_bytes(t.rows.len() as u64, t.width()))
+        .sum();
+    let largest = options.clone().with_states(tried)?;
+    let bytes = held.saturating_add(hsmm::learn::fit_memory(&lengths, emission_dim, &largest));
+    csv_table::limits::check_budget(
+        &format!("fitting K = {tried} states to {observations} observations"),
+        bytes,
+    )?;
     if let States::Fixed(_) = args.states {
-        return fit_recordings(&demos, &options);
+        return bounded_fit(&demos, &options, budget);
     }
-    // K states need K observations: larger K fail at once, so the range
-    // stops at the observations (a huge MAX is not a million refusals).
-    let tried = max.min(observations.max(min));
     crate::note!("adhsmm fit: choosing K by BIC = -2 ln L + p ln N (HSMM likelihood)");
     if tried < max {
         crate::note!(
-            "adhsmm fit: K = {}-{max} skipped: more states than the {observations} observations",
+            "adhsmm fit: K = {}-{max} skipped: {per_state} parameters a state, more than the \
+             {observations} observations allow",
             tried + 1
         );
     }
@@ -205,9 +229,15 @@ pub fn from_tables(
     let max = tried;
     let mut best: Option<Fitted<Gaussian, DurationKind>> = None;
     let mut candidates = Vec::new();
+    let mut used = 0u64;
     for k in min..=max {
-        match fit_recordings(&demos, &options.clone().with_states(k)?) {
+        let options = options
+            .clone()
+            .with_states(k)?
+            .with_max_terms(budget - used);
+        match bounded_fit(&demos, &options, budget) {
             Ok(f) => {
+                used += f.report.duration_terms;
                 let (ll, p, bic) = (f.report.log_likelihood, f.report.parameters, f.bic());
                 crate::note!("{k},{ll},{p},{bic}");
                 candidates.push((k, Ok((ll, p, bic))));
@@ -231,6 +261,45 @@ pub fn from_tables(
         chosen,
     });
     Ok(best)
+}
+
+/// Free parameters a state adds (as BIC counts them): its emission's mean
+/// and covariance, its duration model, its transition.
+fn parameters_per_state(e: usize, m: usize, args: &FitArgs) -> usize {
+    let duration = if m == 0 {
+        2
+    } else {
+        let c = args.duration_components.max(1);
+        c * ((m + 1) + (m + 1) * (m + 2) / 2) + c - 1
+    };
+    e + e * (e + 1) / 2 + duration + 1
+}
+
+/// [`fit_recordings`] within the work of `options` (a part of the fit
+/// command's `budget`): said on stderr where it stopped the EM, and an
+/// error that says how to change it where not even one E-step fits.
+fn bounded_fit(
+    demos: &[Recording],
+    options: &FitOptions,
+    budget: u64,
+) -> Result<Fitted<Gaussian, DurationKind>, Error> {
+    let var = csv_table::limits::FIT_WORK_BUDGET_VAR;
+    let fitted = fit_recordings(demos, options).map_err(|e| match e {
+        Error::Hsmm(e @ hsmm::HsmmError::FitWorkBudget { .. }) => Error::input(format!(
+            "{e}; raise {var} (millions, now {}) or shorten the demos (work ~T^2)",
+            budget / 1_000_000
+        )),
+        e => e,
+    })?;
+    if fitted.report.stopped_on_work_bound {
+        crate::note!(
+            "adhsmm fit: K = {}: the semi-Markov EM stopped at the work budget of {} million \
+             duration terms ({var}), before it converged",
+            options.states(),
+            budget / 1_000_000
+        );
+    }
+    Ok(fitted)
 }
 
 /// The ADHSMM fitted to `demos` ([`hsmm::fit`]), each duration recording

@@ -42,10 +42,13 @@ pub use {csv_table, duration, gauss, hsmm, lqr, model_file, online, trajectory};
 /// # Errors
 /// [`Error::Input`] naming the variable and its value.
 pub fn check_budget_variables() -> Result<(), Error> {
-    use csv_table::limits::{budget_value, MEMORY_BUDGET_VAR, WORK_BUDGET_VAR};
+    use csv_table::limits::{
+        budget_value, FIT_WORK_BUDGET_VAR, MEMORY_BUDGET_VAR, WORK_BUDGET_VAR,
+    };
     for (var, unit) in [
         (MEMORY_BUDGET_VAR, "MiB"),
         (WORK_BUDGET_VAR, "millions of terms"),
+        (FIT_WORK_BUDGET_VAR, "millions of terms"),
     ] {
         let Some(value) = std::env::var_os(var) else {
             continue;

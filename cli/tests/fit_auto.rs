@@ -96,11 +96,13 @@ fn auto_states_choose_by_bic_and_record_the_choice() {
         short.to_str().unwrap(),
     ]);
     assert!(
-        huge.stderr
-            .contains("K = 6-18446744073709551615 skipped: more states than the 5 observations"),
+        huge.stderr.contains(
+            "K = 3-18446744073709551615 skipped: 5 parameters a state, more than the 5 \
+             observations allow"
+        ),
         "{}",
         huge.stderr
     );
-    assert!(!huge.stderr.contains("\n6,"), "{}", huge.stderr);
+    assert!(!huge.stderr.contains("\n3,"), "{}", huge.stderr);
     assert!(huge.stderr.lines().count() < 12, "{}", huge.stderr);
 }

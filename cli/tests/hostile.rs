@@ -130,3 +130,133 @@ fn a_budget_above_the_memory_there_is_gives_errors_not_aborts() {
         assert_refused(&run, "out of memory");
     }
 }
+
+/// A demonstration of `rows` rows of a slow sine with noise (one column).
+fn sine_demo(dir: &Path, name: &str, rows: usize) -> PathBuf {
+    let mut state = 1u64;
+    let mut text = String::from("x\n");
+    for t in 0..rows {
+        // A small linear congruential noise, uniform in [-0.01, 0.01).
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let noise = ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.02;
+        text.push_str(&format!(
+            "{}\n",
+            (3.0 * t as f64 / rows as f64).sin() + noise
+        ));
+    }
+    write(dir, name, &text)
+}
+
+#[test]
+fn fit_is_refused_over_the_memory_budget_before_it_starts() {
+    let dir = scratch("hostile-fit-memory");
+    // K = 40 on 100 000 rows once took 760 MB and ran for more than ten
+    // minutes; its estimate (~1.3 GB) is refused at once.
+    let demo = sine_demo(&dir, "long.csv", 100_000);
+    let out = dir.join("m.json");
+    let args = [
+        "fit",
+        "--states",
+        "40",
+        "--nb-deriv",
+        "2",
+        "--dt",
+        "0.01",
+        "--out",
+        s(&out),
+        s(&demo),
+    ];
+    let start = std::time::Instant::now();
+    let run = adhsmm_env(args, &[]);
+    assert_refused(
+        &run,
+        "fitting K = 40 states to 99999 observations needs about",
+    );
+    assert!(start.elapsed().as_secs() < 20, "{:?}", start.elapsed());
+    assert!(!out.exists());
+}
+
+#[test]
+fn fit_stops_at_its_work_budget() {
+    let dir = scratch("hostile-fit-work");
+    let demo = sine_demo(&dir, "d.csv", 2000);
+    let out = dir.join("m.json");
+    let args = [
+        "fit",
+        "--states",
+        "6",
+        "--nb-deriv",
+        "2",
+        "--dt",
+        "0.01",
+        "--out",
+        s(&out),
+        s(&demo),
+    ];
+    // Not even one E-step fits: refused, saying how to change it.
+    let run = adhsmm_env(args, &[("ADHSMM_FIT_MTERMS", "1")]);
+    assert_refused(
+        &run,
+        "would pass the work bound of 1000000 (0 used); raise ADHSMM_FIT_MTERMS",
+    );
+    assert!(!out.exists());
+    // Room for a few: the model so far, written, and said to be unfinished.
+    let run = adhsmm_env(args, &[("ADHSMM_FIT_MTERMS", "20")]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert!(
+        run.stderr
+            .contains("stopped at the work budget of 20 million"),
+        "{}",
+        run.stderr
+    );
+    assert!(
+        run.stderr.contains("would pass the work bound"),
+        "{}",
+        run.stderr
+    );
+    assert!(out.exists());
+    // The variable is checked like the others.
+    let run = adhsmm_env(args, &[("ADHSMM_FIT_MTERMS", "0")]);
+    assert_refused(&run, "ADHSMM_FIT_MTERMS=\"0\": not a positive whole number");
+}
+
+#[test]
+fn states_auto_stops_where_the_parameters_pass_the_observations() {
+    let dir = scratch("hostile-fit-auto");
+    let demo = sine_demo(&dir, "d.csv", 60);
+    let out = dir.join("m.json");
+    let args = [
+        "fit",
+        "--states",
+        "auto:1-100000000000",
+        "--nb-deriv",
+        "1",
+        "--dt",
+        "0.1",
+        "--out",
+        s(&out),
+        s(&demo),
+    ];
+    let run = adhsmm_env(args, &[]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    // E = 1: 5 parameters a state, so at most 11 states for 60 observations.
+    assert!(
+        run.stderr.contains(
+            "K = 12-100000000000 skipped: 5 parameters a state, more than the 60 observations allow"
+        ),
+        "{}",
+        run.stderr
+    );
+    assert!(
+        run.stderr.lines().any(|l| l.starts_with("11,")),
+        "{}",
+        run.stderr
+    );
+    assert!(
+        !run.stderr.lines().any(|l| l.starts_with("12,")),
+        "{}",
+        run.stderr
+    );
+}

@@ -62,6 +62,24 @@ pub fn table_bytes(rows: u64, width: usize) -> u64 {
     rows.saturating_mul(block.saturating_add(24))
 }
 
+/// Default work budget of a fit, in millions of duration terms (the
+/// E-steps' `sum_n sum_i sum_t min(dmax_i, t + 1)`, every iteration's:
+/// under a minute on 2 cores).
+pub const DEFAULT_FIT_WORK_MTERMS: u64 = 10_000;
+
+/// Environment variable overriding the fit's work budget, in millions of
+/// terms.
+pub const FIT_WORK_BUDGET_VAR: &str = "ADHSMM_FIT_MTERMS";
+
+/// The fit's work budget in duration terms: [`FIT_WORK_BUDGET_VAR`] if it
+/// holds a positive whole number, else [`DEFAULT_FIT_WORK_MTERMS`], times
+/// 10^6.
+pub fn fit_work_budget() -> u64 {
+    budget_variable(FIT_WORK_BUDGET_VAR)
+        .unwrap_or(DEFAULT_FIT_WORK_MTERMS)
+        .saturating_mul(1_000_000)
+}
+
 /// Refuses `what` when its estimated `bytes` exceed the memory budget.
 ///
 /// # Errors

@@ -35,6 +35,17 @@ pub enum HsmmError {
         max_terms: u64,
         dmax: f64,
     },
+    /// A fit's next E-step would pass its work bound
+    /// ([`crate::FitOptions::with_max_terms`]).
+    #[error(
+        "fit: an E-step of {e_step} duration terms would pass the work bound of {max_terms} \
+         ({used} used)"
+    )]
+    FitWorkBudget {
+        max_terms: u64,
+        used: u64,
+        e_step: u64,
+    },
     /// A `dmax` needs more past steps than the filter retained.
     #[error(
         "step {step}: state {state} has dmax = {dmax}, beyond the {history} steps of history \

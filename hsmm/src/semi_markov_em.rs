@@ -32,8 +32,10 @@
 use crate::explicit_duration::{forward_backward_segments, viterbi, SegmentData, SegmentModel};
 use crate::learn::threads::map_items;
 use crate::{Emission, FitEmission, Hsmm, HsmmError};
-use duration::{DurationModel, ExpectedVisits, FitDuration, RefitOptions};
+use duration::{DurationDistribution, DurationModel, ExpectedVisits, FitDuration, RefitOptions};
 use nalgebra::DMatrix;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 
 /// One demonstration as the EM reads it: observations `zeta_t` and the
 /// input `u_t` of each of them (`inputs[t]` empty without input).
@@ -45,8 +47,48 @@ pub(crate) struct Sequence<'a> {
     pub(crate) inputs: &'a [Vec<f64>],
 }
 
+/// The duration terms the E-steps of one fit may sum
+/// ([`crate::FitOptions::with_max_terms`]) and those summed so far, shared
+/// by every start: an E-step is charged before it runs, so a fit that
+/// would pass the bound is not run: the EM stops with the model it has
+/// ([`EmReport::stopped_on_work_bound`]), or, before any model, with
+/// [`HsmmError::FitWorkBudget`].
+#[derive(Debug)]
+pub(crate) struct WorkMeter {
+    max: u64,
+    used: AtomicU64,
+}
+
+impl WorkMeter {
+    pub(crate) fn new(max: u64) -> Self {
+        WorkMeter {
+            max,
+            used: AtomicU64::new(0),
+        }
+    }
+
+    /// The terms charged so far.
+    pub(crate) fn used(&self) -> u64 {
+        self.used.load(Ordering::Relaxed)
+    }
+
+    /// Charges `terms`, or refuses them where the total would pass the bound.
+    fn charge(&self, terms: u64) -> Result<(), HsmmError> {
+        let used = self.used();
+        if used.saturating_add(terms) > self.max {
+            return Err(HsmmError::FitWorkBudget {
+                max_terms: self.max,
+                used,
+                e_step: terms,
+            });
+        }
+        self.used.store(used + terms, Ordering::Relaxed);
+        Ok(())
+    }
+}
+
 /// Settings of the semi-Markov EM (checked by the caller, `fit`'s options).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub(crate) struct EmSettings<P> {
     /// Most M-steps.
     pub(crate) max_iterations: usize,
@@ -69,6 +111,8 @@ pub(crate) struct EmSettings<P> {
     /// Threads the E-step shares the sequences among, and the M-step the
     /// states (1: all on the caller's); the result does not depend on it.
     pub(crate) threads: usize,
+    /// The work bound of the whole fit, shared by its starts.
+    pub(crate) work: Arc<WorkMeter>,
 }
 
 /// What the semi-Markov EM did.
@@ -80,6 +124,8 @@ pub(crate) struct EmReport {
     pub(crate) converged: bool,
     /// An M-step that would have lowered the objective was refused.
     pub(crate) stopped_on_decrease: bool,
+    /// The next E-step would have passed the fit's work bound.
+    pub(crate) stopped_on_work_bound: bool,
     /// `sum_n ln P(zeta^n)` under the returned model.
     pub(crate) log_likelihood: f64,
     /// The objective after the initialisation and after every accepted
@@ -249,6 +295,40 @@ fn sequence_expectation<E: FitEmission, D: FitDuration>(
     })
 }
 
+/// The duration terms the E-step of `seq` sums: `sum_i sum_t min(dmax_i(u_t),
+/// t + 1)` over its T steps (the forward and the backward pass each read
+/// them once), as the forward filter's work budget counts them.
+fn segment_terms<E: Emission, D: DurationModel>(
+    model: &Hsmm<E, D>,
+    seq: &Sequence,
+) -> Result<u64, HsmmError> {
+    let len = seq.obs.len() as u64;
+    // sum_{t=1..T} min(m, t).
+    let run = |m: u64| {
+        let m = m.min(len);
+        m * (m + 1) / 2 + (len - m) * m
+    };
+    let mut total = 0u64;
+    for (i, d) in model.durations().iter().enumerate() {
+        let at = |t: usize, u: &[f64]| {
+            d.condition(u).map_err(|source| HsmmError::DurationAt {
+                step: t,
+                state: i,
+                source,
+            })
+        };
+        if d.input_dim() == 0 {
+            total = total.saturating_add(run(at(0, &[])?.dmax() as u64));
+            continue;
+        }
+        for t in 0..seq.obs.len() {
+            let u = seq.inputs.get(t).map_or(&[][..], Vec::as_slice);
+            total = total.saturating_add((at(t, u)?.dmax() as u64).min(t as u64 + 1));
+        }
+    }
+    Ok(total)
+}
+
 /// The E-step over every sequence, the sequences shared out among
 /// `settings.threads` threads and their contributions summed in their order
 /// (the same bits for any number of threads).
@@ -257,8 +337,14 @@ fn expectation<E: FitEmission, D: FitDuration>(
     seqs: &[Sequence],
     threads: usize,
     end_in_last: bool,
+    work: &WorkMeter,
 ) -> Result<Expectation, HsmmError> {
     let k = model.num_states();
+    let mut terms = 0u64;
+    for seq in seqs {
+        terms = terms.saturating_add(segment_terms(model, seq)?);
+    }
+    work.charge(terms)?;
     let (log_prior, log_transition, log_end) = log_parts(model, end_in_last);
     let parts = SegmentModel {
         log_prior: &log_prior,
@@ -417,7 +503,8 @@ fn semi_markov_em<E: FitEmission, D: FitDuration>(
         )));
     }
     let (threads, end_in_last) = (settings.threads, settings.end_in_last);
-    let e_step = |m: &Hsmm<E, D>| expectation::<E, D>(m, seqs, threads, end_in_last);
+    let e_step =
+        |m: &Hsmm<E, D>| expectation::<E, D>(m, seqs, threads, end_in_last, &settings.work);
     let objective_of = |m: &Hsmm<E, D>, e: &Result<Expectation, HsmmError>| {
         e.as_ref().map_or(f64::NEG_INFINITY, |e| {
             e.log_likelihood + log_prior::<E, D>(m, settings)
@@ -430,19 +517,27 @@ fn semi_markov_em<E: FitEmission, D: FitDuration>(
         iterations: 0,
         converged: false,
         stopped_on_decrease: false,
+        stopped_on_work_bound: false,
         log_likelihood: ex.log_likelihood,
         history: vec![objective],
     };
     while report.iterations < settings.max_iterations {
         // Round-off of the sums over T x K x dmax terms is not a decrease.
         let slack = 1e-9 * objective.abs().max(1.0);
+        let over_bound =
+            |e: &Result<Expectation, HsmmError>| matches!(e, Err(HsmmError::FitWorkBudget { .. }));
         let mut next = maximisation::<E, D>(&model, &ex, seqs, settings, false)?;
         let mut next_ex = e_step(&next);
         let mut next_objective = objective_of(&next, &next_ex);
-        if next_objective.is_nan() || next_objective < objective - slack {
+        if !over_bound(&next_ex) && (next_objective.is_nan() || next_objective < objective - slack)
+        {
             next = maximisation::<E, D>(&model, &ex, seqs, settings, true)?;
             next_ex = e_step(&next);
             next_objective = objective_of(&next, &next_ex);
+        }
+        if over_bound(&next_ex) {
+            report.stopped_on_work_bound = true;
+            break;
         }
         let next_ex = match next_ex {
             Ok(e) if next_objective >= objective - slack => e,
@@ -540,6 +635,14 @@ pub(crate) fn best_of_starts<E: FitEmission, D: FitDuration>(
                     best = Some((model, em, r));
                 }
             }
+            // Out of work: the starts so far decide (none: the error).
+            Err(e @ HsmmError::FitWorkBudget { .. }) => match best {
+                Some((model, mut em, r)) => {
+                    em.stopped_on_work_bound = true;
+                    return Ok((model, em, r));
+                }
+                None => return Err(e),
+            },
             Err(e) => {
                 first_error.get_or_insert(e);
             }
@@ -548,15 +651,26 @@ pub(crate) fn best_of_starts<E: FitEmission, D: FitDuration>(
     let Some((model, mut em, r)) = best else {
         return Err(first_error.unwrap_or_else(|| HsmmError::Data("no start".into())));
     };
-    if em.converged || em.stopped_on_decrease || em.iterations >= max_iterations {
+    if em.converged
+        || em.stopped_on_decrease
+        || em.stopped_on_work_bound
+        || em.iterations >= max_iterations
+    {
         return Ok((model, em, r));
     }
     let mut rest = settings.clone();
     rest.max_iterations = max_iterations - em.iterations;
-    let (model, more) = semi_markov_em::<E, D>(model, seqs, &rest, |_, _, _| true)?;
+    let (model, more) = match semi_markov_em::<E, D>(model.clone(), seqs, &rest, |_, _, _| true) {
+        Err(HsmmError::FitWorkBudget { .. }) => {
+            em.stopped_on_work_bound = true;
+            return Ok((model, em, r));
+        }
+        run => run?,
+    };
     em.iterations += more.iterations;
     em.converged = more.converged;
     em.stopped_on_decrease = more.stopped_on_decrease;
+    em.stopped_on_work_bound = more.stopped_on_work_bound;
     em.log_likelihood = more.log_likelihood;
     em.history.extend_from_slice(&more.history[1..]);
     Ok((model, em, r))

@@ -315,3 +315,61 @@ fn demo_from_a_table_splits_inputs_and_positions() {
     );
     assert!(Recording::from_table(&t, &["z"]).is_err());
 }
+
+/// The work bound: a fit counts the duration terms of its E-steps, keeps
+/// the best model so far when the next one would pass the bound, and fails
+/// when not even the first fits under it.
+#[test]
+fn the_work_bound_stops_the_semi_markov_em() {
+    let mut r = Rng::new(3);
+    let demos: Vec<Recording> = (0..3)
+        .map(|n| {
+            piecewise_demo(
+                &mut r,
+                &[0.0, 1.0, -1.0],
+                &[12 + n, 20 - n, 9],
+                0.0,
+                0.02,
+                3,
+            )
+        })
+        .map(|d| Recording::new(d.observations(gauss::NbDeriv::ONE, 0.1), Vec::new()).unwrap())
+        .collect();
+    let opts = FitOptions::new(3, 2, 0.1).unwrap().with_threads(1).unwrap();
+    let free = fit::<Gaussian, DurationKind>(&demos, &opts).unwrap();
+    let used = free.report.duration_terms;
+    assert!(used > 0 && !free.report.stopped_on_work_bound);
+    // The same fit under exactly its own work: the same model.
+    let exact = fit::<Gaussian, DurationKind>(&demos, &opts.clone().with_max_terms(used)).unwrap();
+    assert_eq!(exact.model, free.model);
+    // Under half: the starts after the first cut short, and said so.
+    let half =
+        fit::<Gaussian, DurationKind>(&demos, &opts.clone().with_max_terms(used / 2)).unwrap();
+    assert!(half.report.stopped_on_work_bound, "{half}");
+    assert!(half.report.duration_terms <= used / 2);
+    assert!(
+        half.to_string()
+            .contains("the other starts stopped at the work bound"),
+        "{half}"
+    );
+    // Under one term: no model at all; the error gives the first E-step's work.
+    let e = fit::<Gaussian, DurationKind>(&demos, &opts.clone().with_max_terms(1)).unwrap_err();
+    let HsmmError::FitWorkBudget {
+        max_terms: 1,
+        used: 0,
+        e_step,
+    } = e
+    else {
+        panic!("{e}");
+    };
+    // Room for one E-step and a half: the first start's model as it began.
+    let one = fit::<Gaussian, DurationKind>(&demos, &opts.with_max_terms(e_step * 3 / 2)).unwrap();
+    assert!(one.report.stopped_on_work_bound && !one.report.converged);
+    assert_eq!(
+        (one.report.iterations, one.report.duration_terms),
+        (0, e_step)
+    );
+    assert!(one
+        .to_string()
+        .contains("(stopped: the next E-step would pass the work bound"));
+}

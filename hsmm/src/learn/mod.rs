@@ -32,12 +32,15 @@ pub use recording::Recording;
 pub use visits::{visits, Visit};
 
 use crate::hmm::{BaumWelchOptions, Hmm};
-use crate::semi_markov_em::{best_of_starts, segmentations as segment_paths, EmSettings, Sequence};
+use crate::semi_markov_em::{
+    best_of_starts, segmentations as segment_paths, EmSettings, Sequence, WorkMeter,
+};
 use crate::{FitEmission, Hsmm, HsmmError, Model};
 use duration::{DurationFitOptions, FitDuration};
 use gauss::{kmeans, EmOptions};
 use nalgebra::{DMatrix, DVector};
 use std::fmt;
+use std::sync::Arc;
 use visits::segment_statistics;
 
 pub use crate::semi_markov_em::START_ITERATIONS;
@@ -77,6 +80,9 @@ pub struct TrainingReport {
     pub iterations: usize,
     /// Whether it reached its tolerance.
     pub converged: bool,
+    /// Whether it stopped because its next E-step would have passed the
+    /// work bound ([`FitOptions::with_max_terms`]).
+    pub stopped_on_work_bound: bool,
     /// HSMM log-likelihood of the observations under the returned model.
     pub log_likelihood: f64,
     /// Free parameters of the model (for BIC).
@@ -92,6 +98,9 @@ pub struct TrainingReport {
     pub duration_var_max: f64,
     /// Visits per state.
     pub visits: Vec<usize>,
+    /// Duration terms the semi-Markov E-steps summed, every start's: the
+    /// fit's work ([`FitOptions::with_max_terms`]).
+    pub duration_terms: u64,
     /// How K was chosen, when it was (`fit --states auto`).
     pub states_selection: Option<StatesSelection>,
 }
@@ -152,16 +161,20 @@ impl<E, D> fmt::Display for Fitted<E, D> {
     /// The short training summary `adhsmm fit` prints to stderr.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let r = &self.report;
-        let state = if r.converged {
-            "converged"
-        } else if self.stopped_on_decrease {
-            "stopped: the next M-step would lower the objective"
-        } else {
-            "not converged"
+        let state = match (
+            r.converged,
+            self.stopped_on_decrease,
+            r.stopped_on_work_bound,
+        ) {
+            (true, _, false) => "converged",
+            (true, _, true) => "converged; the other starts stopped at the work bound",
+            (false, true, _) => "stopped: the next M-step would lower the objective",
+            (false, false, true) => "stopped: the next E-step would pass the work bound",
+            (false, false, false) => "not converged",
         };
         write!(
             f,
-            "{} states from {} demos: HMM Baum-Welch {} iterations, then semi-Markov EM {} iterations ({state}, best of {} starts: {}), objective {:.6} (penalised HSMM log-likelihood), log-likelihood {:.6}, visits per state {:?}",
+            "{} states from {} demos: HMM Baum-Welch {} iterations, then semi-Markov EM {} iterations ({state}, best of {} starts: {}), objective {:.6} (penalised HSMM log-likelihood), log-likelihood {:.6}, visits per state {:?}, {:.1} M duration terms",
             r.states,
             self.segmentations.len(),
             r.hmm_iterations,
@@ -171,6 +184,7 @@ impl<E, D> fmt::Display for Fitted<E, D> {
             r.objective_value,
             r.log_likelihood,
             r.visits,
+            r.duration_terms as f64 / 1e6,
         )
     }
 }
@@ -283,6 +297,7 @@ where
         best_start: 0,
         iterations: 0,
         converged: false,
+        stopped_on_work_bound: false,
         log_likelihood: report.log_likelihood,
         parameters: 0,
         emission_regularization: options.emission_regularization,
@@ -290,6 +305,7 @@ where
         duration_var_floor: options.duration_var_floor,
         duration_var_max: var_max,
         visits: visit_counts,
+        duration_terms: 0,
         states_selection: None,
     };
     // The semi-Markov stage (module doc).
@@ -343,6 +359,7 @@ where
         duration_var_max: var_max,
         end_in_last: options.topology == Topology::LeftRight,
         threads: options.threads().get(),
+        work: Arc::new(WorkMeter::new(options.max_terms)),
     };
     let (best, em, best_start) = best_of_starts(starts, &seqs, &settings)?;
     let segmentations = segment_paths(&best, &seqs, settings.end_in_last)?;
@@ -350,6 +367,7 @@ where
     report.best_start = best_start;
     report.iterations = em.iterations;
     report.converged = em.converged;
+    report.stopped_on_work_bound = em.stopped_on_work_bound;
     report.log_likelihood = em.log_likelihood;
     report.visits = (0..k)
         .map(|i| {
@@ -360,6 +378,7 @@ where
         })
         .collect();
     report.parameters = parameter_count(&best);
+    report.duration_terms = settings.work.used();
     let model = Model::new(best, nb_deriv, options.dt)?;
     Ok(Fitted {
         model,
@@ -368,6 +387,37 @@ where
         history: em.history,
         stopped_on_decrease: em.stopped_on_decrease,
     })
+}
+
+/// Bytes a fit's E-steps take per observation and state of a demonstration
+/// in flight: its log-emission and conditioned duration, the posterior
+/// passes' per-step entries and the segments kept for the M-step
+/// (measured: 165-280 B on demonstrations of 10 000-30 000 rows at K = 6-40).
+pub const FIT_BYTES_PER_CELL: u64 = 320;
+
+/// Bytes of the duration-weight table each E-step thread may hold.
+const WEIGHT_TABLE_BYTES: u64 = 16 << 20;
+
+/// The memory [`fit`] takes, estimated before it starts, for demonstrations
+/// of `lengths` observations of `emission_dim` values under `options`:
+/// the observations, per state the posteriors of every observation, and
+/// for the demonstrations in flight (the longest, one per thread)
+/// [`FIT_BYTES_PER_CELL`] per observation and state and a weight table.
+pub fn fit_memory(lengths: &[usize], emission_dim: usize, options: &FitOptions) -> u64 {
+    let k = options.states() as u64;
+    let total: u64 = lengths.iter().map(|&t| t as u64).sum();
+    let mut longest: Vec<u64> = lengths.iter().map(|&t| t as u64).collect();
+    longest.sort_unstable_by(|a, b| b.cmp(a));
+    let in_flight: u64 = longest.iter().take(options.threads().get()).sum();
+    let observations = total.saturating_mul(8 * emission_dim as u64 + 32);
+    let posteriors = total.saturating_mul(k).saturating_mul(16);
+    let e_steps = in_flight
+        .saturating_mul(k)
+        .saturating_mul(FIT_BYTES_PER_CELL)
+        .saturating_add(WEIGHT_TABLE_BYTES.saturating_mul(options.threads().get() as u64));
+    observations
+        .saturating_add(posteriors)
+        .saturating_add(e_steps)
 }
 
 /// The default cap on the variance of `ln d` (see

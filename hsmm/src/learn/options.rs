@@ -59,6 +59,9 @@ pub struct FitOptions {
     pub(crate) em_tolerance: f64,
     /// `None`: the machine's ([`FitOptions::with_threads`]).
     pub(crate) threads: Option<NonZeroUsize>,
+    /// Most duration terms the semi-Markov E-steps sum in all
+    /// ([`FitOptions::with_max_terms`]).
+    pub(crate) max_terms: u64,
 }
 
 /// Largest variance of `ln d` by default (sd 0.22: durations within a
@@ -128,6 +131,7 @@ impl FitOptions {
             em_iterations: 100,
             em_tolerance: 1e-6,
             threads: None,
+            max_terms: u64::MAX,
         })
     }
 
@@ -157,6 +161,24 @@ impl FitOptions {
     pub fn with_seed(mut self, seed: u64) -> Self {
         self.seed = seed;
         self
+    }
+
+    /// Bounds the work of the semi-Markov EM: the duration terms its
+    /// E-steps sum in all, every start's and iteration's (each E-step sums
+    /// `sum_n sum_i sum_t min(dmax_i, t + 1)` over the demonstrations, so
+    /// O(T K dmax) for T observations). Each E-step is counted before it
+    /// runs; the one that would pass `max_terms` is not run: the fit keeps
+    /// the best model so far ([`crate::TrainingReport::stopped_on_work_bound`]),
+    /// or fails with [`HsmmError::FitWorkBudget`] when the first E-step
+    /// alone passes it. Default: no bound.
+    pub fn with_max_terms(mut self, max_terms: u64) -> Self {
+        self.max_terms = max_terms;
+        self
+    }
+
+    /// The work bound of [`FitOptions::with_max_terms`].
+    pub fn max_terms(&self) -> u64 {
+        self.max_terms
     }
 
     /// Baum-Welch: at most `max_iterations`, stop at a relative gain of
