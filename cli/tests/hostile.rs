@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{adhsmm_env, adhsmm_within, assert_refused, scratch, write};
+use common::{adhsmm_env, adhsmm_within, assert_refused, scratch, write, Run};
 use std::path::{Path, PathBuf};
 
 /// Two states, D = 1; the second state's duration reads one input.
@@ -149,6 +149,30 @@ fn sine_demo(dir: &Path, name: &str, rows: usize) -> PathBuf {
     write(dir, name, &text)
 }
 
+/// Runs `adhsmm fit` of one demonstration with the environment `env`.
+fn fit(
+    states: &str,
+    nb_deriv: &str,
+    dt: &str,
+    out: &Path,
+    demo: &Path,
+    env: &[(&str, &str)],
+) -> Run {
+    let args = [
+        "fit",
+        "--states",
+        states,
+        "--nb-deriv",
+        nb_deriv,
+        "--dt",
+        dt,
+        "--out",
+        s(out),
+        s(demo),
+    ];
+    adhsmm_env(args, env)
+}
+
 #[test]
 fn fit_is_refused_over_the_memory_budget_before_it_starts() {
     let dir = scratch("hostile-fit-memory");
@@ -156,20 +180,9 @@ fn fit_is_refused_over_the_memory_budget_before_it_starts() {
     // minutes; its estimate (~1.3 GB) is refused at once.
     let demo = sine_demo(&dir, "long.csv", 100_000);
     let out = dir.join("m.json");
-    let args = [
-        "fit",
-        "--states",
-        "40",
-        "--nb-deriv",
-        "2",
-        "--dt",
-        "0.01",
-        "--out",
-        s(&out),
-        s(&demo),
-    ];
+    let run_fit = |env: &[(&str, &str)]| fit("40", "2", "0.01", &out, &demo, env);
     let start = std::time::Instant::now();
-    let run = adhsmm_env(args, &[]);
+    let run = run_fit(&[]);
     assert_refused(
         &run,
         "fitting K = 40 states to 99999 observations needs about",
@@ -183,27 +196,16 @@ fn fit_stops_at_its_work_budget() {
     let dir = scratch("hostile-fit-work");
     let demo = sine_demo(&dir, "d.csv", 2000);
     let out = dir.join("m.json");
-    let args = [
-        "fit",
-        "--states",
-        "6",
-        "--nb-deriv",
-        "2",
-        "--dt",
-        "0.01",
-        "--out",
-        s(&out),
-        s(&demo),
-    ];
+    let run_fit = |env: &[(&str, &str)]| fit("6", "2", "0.01", &out, &demo, env);
     // Not even one E-step fits: refused, saying how to change it.
-    let run = adhsmm_env(args, &[("ADHSMM_FIT_MTERMS", "1")]);
+    let run = run_fit(&[("ADHSMM_FIT_MTERMS", "1")]);
     assert_refused(
         &run,
         "would pass the work bound of 1000000 (0 used); raise ADHSMM_FIT_MTERMS",
     );
     assert!(!out.exists());
     // Room for a few: the model so far, written, and said to be unfinished.
-    let run = adhsmm_env(args, &[("ADHSMM_FIT_MTERMS", "20")]);
+    let run = run_fit(&[("ADHSMM_FIT_MTERMS", "20")]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert!(
         run.stderr
@@ -218,7 +220,7 @@ fn fit_stops_at_its_work_budget() {
     );
     assert!(out.exists());
     // The variable is checked like the others.
-    let run = adhsmm_env(args, &[("ADHSMM_FIT_MTERMS", "0")]);
+    let run = run_fit(&[("ADHSMM_FIT_MTERMS", "0")]);
     assert_refused(&run, "ADHSMM_FIT_MTERMS=\"0\": not a positive whole number");
 }
 
@@ -227,19 +229,8 @@ fn states_auto_stops_where_the_parameters_pass_the_observations() {
     let dir = scratch("hostile-fit-auto");
     let demo = sine_demo(&dir, "d.csv", 60);
     let out = dir.join("m.json");
-    let args = [
-        "fit",
-        "--states",
-        "auto:1-100000000000",
-        "--nb-deriv",
-        "1",
-        "--dt",
-        "0.1",
-        "--out",
-        s(&out),
-        s(&demo),
-    ];
-    let run = adhsmm_env(args, &[]);
+    let run_fit = |env: &[(&str, &str)]| fit("auto:1-100000000000", "1", "0.1", &out, &demo, env);
+    let run = run_fit(&[]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     // E = 1: 5 parameters a state, so at most 11 states for 60 observations.
     assert!(
