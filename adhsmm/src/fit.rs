@@ -95,19 +95,22 @@ pub fn run(args: &FitArgs) -> Result<Fitted<Gaussian, DurationKind>, Error> {
         .find(|p| out.is_some() && std::fs::canonicalize(p).ok() == out)
     {
         return Err(Error::input(if *p == args.out {
-            format!("--out {} is one of the demonstrations", p.display())
+            format!(
+                "--out {} is one of the demonstrations",
+                csv_table::path_name(p)
+            )
         } else {
             format!(
                 "--out {} is the demonstration {} (the same file)",
-                args.out.display(),
-                p.display()
+                csv_table::path_name(&args.out),
+                csv_table::path_name(p)
             )
         }));
     }
     let tables = args
         .demos
         .iter()
-        .map(|p| Ok((p.display().to_string(), Table::read(p)?)))
+        .map(|p| Ok((csv_table::path_name(p), Table::read(p)?)))
         .collect::<Result<Vec<_>, Error>>()?;
     from_tables(args, &tables)
 }
@@ -151,6 +154,12 @@ pub fn from_tables(
             args.dt,
             args.nb_deriv,
             2 * k
+        )));
+    }
+    if args.dt > 0.0 && !(1.0 / (args.dt * args.dt)).is_finite() {
+        return Err(Error::input(format!(
+            "--dt {:e} is too small: 1/dt^2 overflows (the derivatives of eq. 10-11)",
+            args.dt
         )));
     }
     let (min, max) = match args.states {

@@ -44,7 +44,7 @@ pub fn run_files(
     let (obs, source) = match observations {
         None => (None, OBSERVATIONS.to_string()),
         Some(path) => {
-            let source = path.display().to_string();
+            let source = csv_table::path_name(path);
             let table = Table::read(path)?;
             (Some(self::observations(table, &source, model)?), source)
         }
@@ -184,6 +184,12 @@ pub fn compute_each(
                 step + 2
             ))
             }
+            // With observations, dmax alone need not be the cause.
+            (HsmmError::Vanished { step }, Some(_)) => Error::input(format!(
+                "step {step}: forward variable vanished: every state outlasted its dmax or \
+                 gives {source} line {} zero density",
+                step + 2
+            )),
             (e @ HsmmError::WorkBudget { .. }, _) => Error::input(format!(
                 "{e}; run fewer steps or raise {} (millions)",
                 csv_table::limits::WORK_BUDGET_VAR

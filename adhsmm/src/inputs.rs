@@ -19,7 +19,7 @@ impl Inputs {
     /// (any, ignored, when the model reads no input) and at least one row.
     pub fn read(path: &Path, model: &Model) -> Result<Self, Error> {
         let table = Table::read(path)?;
-        Self::from_table(table, &path.display().to_string(), model)
+        Self::from_table(table, &csv_table::path_name(path), model)
     }
 
     /// As [`Self::read`], from a parsed table; `source` names it in errors.

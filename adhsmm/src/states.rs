@@ -7,7 +7,7 @@ use std::path::Path;
 
 /// Reads a state sequence for a model of `k` states.
 pub fn read(path: &Path, k: usize) -> Result<Vec<usize>, Error> {
-    from_table(&Table::read(path)?, &path.display().to_string(), k)
+    from_table(&Table::read(path)?, &csv_table::path_name(path), k)
 }
 
 /// As [`read`], from a parsed table; `name` names it in errors.
@@ -28,8 +28,15 @@ pub fn from_table(table: &Table, name: &str, k: usize) -> Result<Vec<usize>, Err
         .map(|(t, row)| {
             let v = row[0];
             if v.fract() != 0.0 || v < 0.0 || v >= k as f64 {
+                // Past 2^53 the number read is not the one written: its
+                // exponent form says so rather than print other digits.
+                let shown = if v.abs() < 9_007_199_254_740_992.0 {
+                    format!("{v}")
+                } else {
+                    format!("a number of about {v:e}")
+                };
                 Err(Error::input(format!(
-                    "{name} line {}: {v} is not a state index in 0..{k}",
+                    "{name} line {}: {shown} is not a state index in 0..{k}",
                     t + 2
                 )))
             } else {

@@ -104,8 +104,33 @@ enum Command {
     },
 }
 
+/// Refuses a closed standard output (`>&-`), where a run would exit 0
+/// having written nothing: the Rust runtime opens `/dev/null` for reading
+/// and writing on a standard descriptor it finds closed, which a shell's
+/// `> /dev/null` (write only) does not (Linux, through `/proc`).
+fn check_stdout_open() -> Result<(), CliError> {
+    let on_null = std::fs::read_link("/proc/self/fd/1")
+        .is_ok_and(|target| target == std::path::Path::new("/dev/null"));
+    let read_write = || {
+        let info = std::fs::read_to_string("/proc/self/fdinfo/1").unwrap_or_default();
+        info.lines()
+            .find_map(|l| l.strip_prefix("flags:"))
+            .and_then(|f| u32::from_str_radix(f.trim(), 8).ok())
+            .is_some_and(|flags| flags & 0o3 == 0o2)
+    };
+    if on_null && read_write() {
+        return Err(CliError::input(
+            "standard output is closed: the output would be lost",
+        ));
+    }
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<(), CliError> {
     adhsmm::check_budget_variables()?;
+    if !matches!(cli.command, Command::Fit(_)) {
+        check_stdout_open()?;
+    }
     let stdout = std::io::stdout();
     let mut out = Csv::new(stdout.lock());
     // Said once on stderr, after a run that succeeded.

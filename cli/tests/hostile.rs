@@ -251,3 +251,130 @@ fn states_auto_stops_where_the_parameters_pass_the_observations() {
         run.stderr
     );
 }
+
+#[test]
+fn a_model_file_is_usable_by_every_command_or_by_none() {
+    let dir = scratch("hostile-one-rule");
+    let u = write(&dir, "u.csv", "u\n12.5\n");
+    let st = write(&dir, "s.csv", "s\n0\n1\n");
+    let tiny = write(
+        &dir,
+        "tiny.json",
+        &MODEL.replacen("[[0.1]]", "[[1e-320]]", 1),
+    );
+    let fine_dt = |dt: &str| MODEL.replacen(r#""dt": 0.04"#, &format!(r#""dt": {dt}"#), 1);
+    let small_dt = write(&dir, "dt.json", &fine_dt("1e-200"));
+    for (m, needle) in [
+        (
+            &tiny,
+            "tiny.json: emissions[0].cov: positive definite, but its inverse overflows",
+        ),
+        (
+            &small_dt,
+            "dt.json: dt: 1e-200 is too small: 1/dt^2 overflows",
+        ),
+    ] {
+        for args in [
+            vec!["durations", "--model", s(m), "--input", s(&u)],
+            vec!["forward", "--model", s(m), "--steps", "2", "--input", s(&u)],
+            vec![
+                "reproduce",
+                "--model",
+                s(m),
+                "--steps",
+                "2",
+                "--input",
+                s(&u),
+            ],
+            vec!["retrieve", "--model", s(m), "--states", s(&st)],
+            vec!["lqr", "--model", s(m), "--states", s(&st), "--r", "0.1"],
+        ] {
+            assert_refused(&adhsmm_env(&args, &[]), needle);
+        }
+    }
+    let demo = write(&dir, "d.csv", "x\n0\n1\n2\n3\n4\n5\n");
+    let out = dir.join("m.json");
+    let run = fit("2", "1", "1e-200", &out, &demo, &[]);
+    assert_refused(&run, "--dt 1e-200 is too small: 1/dt^2 overflows");
+}
+
+#[test]
+fn messages_name_what_is_wrong() {
+    let dir = scratch("hostile-messages");
+    let m = write(&dir, "m.json", MODEL);
+    // A state index past 2^53 is not printed as another number.
+    let st = write(&dir, "s.csv", "s\n0\n9007199254740993\n");
+    let run = adhsmm_env(["retrieve", "--model", s(&m), "--states", s(&st)], &[]);
+    assert_refused(
+        &run,
+        "line 3: a number of about 9.007199254740992e15 is not a state index",
+    );
+    // A vanishing with observations is not blamed on dmax alone.
+    let o = write(&dir, "o.csv", &format!("x\n{}", "0.5\n".repeat(40)));
+    let u = write(&dir, "u.csv", "u\n12.5\n");
+    let run = adhsmm_env(
+        [
+            "forward",
+            "--model",
+            s(&m),
+            "--obs",
+            s(&o),
+            "--input",
+            s(&u),
+        ],
+        &[],
+    );
+    assert_refused(
+        &run,
+        "forward variable vanished: every state outlasted its dmax or gives",
+    );
+    // Bytes that are not UTF-8 are escaped, not replaced.
+    use std::os::unix::ffi::OsStrExt;
+    let name = std::ffi::OsStr::from_bytes(b"bad\xFF\xFEname.json");
+    let run = adhsmm_env(
+        [
+            std::ffi::OsStr::new("forward"),
+            "--model".as_ref(),
+            name,
+            "--steps".as_ref(),
+            "2".as_ref(),
+        ],
+        &[],
+    );
+    assert_refused(&run, r"bad\xFF\xFEname.json: No such file or directory");
+    // Key given twice: see a_key_given_twice_is_refused.
+}
+
+#[test]
+fn a_closed_standard_output_is_an_error() {
+    let dir = scratch("hostile-stdout");
+    let m = write(&dir, "m.json", MODEL);
+    let u = write(&dir, "u.csv", "u\n12.5\n");
+    let run = |redirect: &str| {
+        let out = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(format!("exec \"$0\" \"$@\" {redirect}"))
+            .arg(env!("CARGO_BIN_EXE_adhsmm"))
+            .args([
+                "reproduce",
+                "--model",
+                s(&m),
+                "--steps",
+                "3",
+                "--input",
+                s(&u),
+            ])
+            .output()
+            .expect("sh runs");
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (code, stderr) = run(">&-");
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("standard output is closed"), "{stderr}");
+    assert_eq!(run("> /dev/null"), (Some(0), String::new()));
+    let (code, stderr) = run("> /dev/full");
+    assert_eq!(code, Some(2), "{stderr}");
+}

@@ -13,6 +13,27 @@ use thiserror::Error;
 mod fuzz;
 pub mod limits;
 
+/// A path as messages name it: its text, with each byte that is not UTF-8
+/// escaped as `\xNN` (where `Path::display` would print U+FFFD and lose it).
+pub fn path_name(path: &Path) -> String {
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let mut out = String::new();
+        for chunk in path.as_os_str().as_bytes().utf8_chunks() {
+            out.push_str(chunk.valid());
+            for b in chunk.invalid() {
+                out.push_str(&format!("\\x{b:02X}"));
+            }
+        }
+        out
+    }
+    #[cfg(not(unix))]
+    {
+        path.display().to_string()
+    }
+}
+
 /// Errors of reading, parsing and writing CSV tables.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
@@ -434,7 +455,7 @@ impl Table {
     pub fn write_file(&self, path: impl AsRef<Path>) -> Result<(), CsvError> {
         let path = path.as_ref();
         let io = |e: std::io::Error| CsvError::Io {
-            path: path.display().to_string(),
+            path: path_name(path),
             reason: e.to_string(),
         };
         let file = std::fs::File::create(path).map_err(io)?;
@@ -580,7 +601,7 @@ impl<'t> Head<'t> {
 /// A file's text, in one bounded read (its fields are parsed in place), and
 /// its name for errors.
 pub(crate) fn read_named(path: &Path) -> Result<(String, String), CsvError> {
-    let name = path.display().to_string();
+    let name = path_name(path);
     match limits::read_text(path) {
         Ok(text) => Ok((text, name)),
         Err(reason) => Err(CsvError::Io { path: name, reason }),

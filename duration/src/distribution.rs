@@ -269,7 +269,7 @@ impl VarTerms {
             return Err(DurationError::InvalidParameter {
                 name: "var",
                 reason: format!(
-                    "{} is too small for mu = {mu}: every weight underflows",
+                    "{:e} is too small for mu = {mu}: every weight underflows",
                     self.var
                 ),
             });

@@ -162,13 +162,23 @@ pub struct Model<E, D> {
 
 impl<E: Emission, D: DurationModel> Model<E, D> {
     /// # Errors
-    /// [`HsmmError::InvalidModel`]: `dt` not finite positive (field `dt`),
-    /// `E` not a multiple of `nb_deriv` (field `emissions[0].mean`).
+    /// [`HsmmError::InvalidModel`]: `dt` not finite positive, or so small
+    /// that `1/dt^2` overflows (field `dt`; retrieval's derivatives, eq.
+    /// 10-11, divide by it), `E` not a multiple of `nb_deriv` (field
+    /// `emissions[0].mean`).
     pub fn new(hsmm: Hsmm<E, D>, nb_deriv: NbDeriv, dt: f64) -> Result<Self, HsmmError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(HsmmError::InvalidModel {
                 field: "dt".into(),
                 reason: format!("{dt} is not a finite positive number"),
+            });
+        }
+        if !(1.0 / (dt * dt)).is_finite() {
+            return Err(HsmmError::InvalidModel {
+                field: "dt".into(),
+                reason: format!(
+                    "{dt:e} is too small: 1/dt^2 overflows (the derivatives of eq. 10-11)"
+                ),
             });
         }
         let e = hsmm.emission_dim();

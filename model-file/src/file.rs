@@ -97,11 +97,11 @@ impl<D: FileDuration> ModelFile<D> {
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ModelError> {
         let path = path.as_ref();
         let text = csv_table::limits::read_text(path).map_err(|reason| ModelError::Io {
-            path: path.display().to_string(),
+            path: csv_table::path_name(path),
             reason,
         })?;
         Self::from_json(&text).map_err(|e| ModelError::InFile {
-            path: path.display().to_string(),
+            path: csv_table::path_name(path),
             error: Box::new(e),
         })
     }
@@ -125,7 +125,7 @@ impl<D: FileDuration> ModelFile<D> {
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), ModelError> {
         let given = path.as_ref();
         let err = |reason: String| ModelError::Io {
-            path: given.display().to_string(),
+            path: csv_table::path_name(given),
             reason,
         };
         let io = |e: std::io::Error| err(e.to_string());

@@ -86,8 +86,17 @@ pub(crate) fn gaussian(
     cov: DMatrix<f64>,
     cov_path: &str,
 ) -> Result<Gaussian, ModelError> {
-    Gaussian::new(DVector::from_vec(mean), cov)
-        .map_err(|e| ModelError::field(cov_path, e.to_string()))
+    let g = Gaussian::new(DVector::from_vec(mean), cov)
+        .map_err(|e| ModelError::field(cov_path, e.to_string()))?;
+    // Retrieval and the tracker read the inverse: a covariance whose
+    // inverse overflows is refused here, for every command alike.
+    if g.precision().iter().any(|x| !x.is_finite()) {
+        return Err(ModelError::field(
+            cov_path,
+            "positive definite, but its inverse overflows (an eigenvalue below ~1e-308)",
+        ));
+    }
+    Ok(g)
 }
 
 pub(crate) fn parse_model<D: FileDuration>(v: &Value) -> Result<ModelFile<D>, ModelError> {

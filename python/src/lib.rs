@@ -43,7 +43,7 @@ fn float_array(
     // before anything is converted or copied.
     let given = numpy
         .call_method1("asarray", (obj,))
-        .map_err(|e| value_error(format!("{name}: {e}")))?;
+        .map_err(|e| reading_error(obj.py(), e, name))?;
     let dtype = given.getattr("dtype")?;
     let kind: String = dtype.getattr("kind")?.extract()?;
     if !matches!(kind.as_str(), "f" | "i" | "u") {
@@ -56,7 +56,7 @@ fn float_array(
     check_array_budget(name, &shape, column)?;
     let arr = numpy
         .call_method1("asarray", (given, "float64"))
-        .map_err(|e| value_error(format!("{name}: {e}")))?
+        .map_err(|e| reading_error(obj.py(), e, name))?
         .cast_into::<PyArrayDyn<f64>>()?;
     let view = arr.readonly();
     let view = view.as_array();
@@ -136,8 +136,40 @@ fn table(rows: Vec<Vec<f64>>, width: usize) -> Table {
 }
 
 /// A count or seed given from Python (a negative number is a `ValueError`).
-fn whole<T: TryFrom<i128>>(value: i128, name: &str) -> PyResult<T> {
+fn whole<T: TryFrom<i128>>(value: Whole, name: &str) -> PyResult<T> {
+    let Whole(value) = value;
     T::try_from(value).map_err(|_| value_error(format!("{name}: {value} is out of range")))
+}
+
+/// A whole-number argument: a Python or numpy integer. A bool, which
+/// Python counts as an int, is refused (`steps=True` is not one step).
+pub(crate) struct Whole(i128);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Whole {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        if obj.is_instance_of::<pyo3::types::PyBool>() {
+            return Err(pyo3::exceptions::PyTypeError::new_err(
+                "expected a whole number, not a bool",
+            ));
+        }
+        Ok(Whole(obj.extract()?))
+    }
+}
+
+/// An exception raised while a Python object was read, as the error of
+/// the argument `name`: a `ValueError` naming it, except for those that
+/// are not about the value (`KeyboardInterrupt`, `SystemExit`,
+/// `MemoryError`), which propagate as they are.
+fn reading_error(py: Python<'_>, e: PyErr, name: &str) -> PyErr {
+    let about_the_value = e.is_instance_of::<pyo3::exceptions::PyException>(py)
+        && !e.is_instance_of::<pyo3::exceptions::PyMemoryError>(py);
+    if about_the_value {
+        value_error(format!("{name}: {e}"))
+    } else {
+        e
+    }
 }
 
 /// `states`: a whole number K, or `"auto"` / `"auto:MIN-MAX"` (K by BIC, as
@@ -153,7 +185,7 @@ fn states_arg(states: &Bound<'_, PyAny>) -> PyResult<fit::States> {
             .parse()
             .map_err(|e: String| value_error(format!("states: {e}")));
     }
-    let k: i128 = states
+    let k: Whole = states
         .extract()
         .map_err(|_| value_error("states: expected a whole number or \"auto[:MIN-MAX]\""))?;
     Ok(fit::States::Fixed(whole(k, "states")?))
@@ -341,7 +373,7 @@ impl Model {
         py: Python<'py>,
         obs: Option<&Bound<'py, PyAny>>,
         inputs: Option<&Bound<'py, PyAny>>,
-        steps: Option<i128>,
+        steps: Option<Whole>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let m = &self.inner.model;
         let obs = obs
@@ -365,7 +397,7 @@ impl Model {
         &self,
         py: Python<'py>,
         inputs: Option<&Bound<'py, PyAny>>,
-        steps: Option<i128>,
+        steps: Option<Whole>,
         scale: f64,
     ) -> PyResult<(Bound<'py, PyArray1<i64>>, Array<'py>, Array<'py>)> {
         let m = &self.inner.model;
@@ -508,18 +540,18 @@ impl Filter {
 /// rows = time steps; the columns `input_cols` are the input u, all others
 /// positions; velocities and accelerations by forward differences (eq. 10-11).
 #[pyfunction]
-#[pyo3(name = "fit", signature = (demos, states, nb_deriv, dt, input_cols=None, duration_components=1, topology="left-right", seed=0))]
+#[pyo3(name = "fit", signature = (demos, states, nb_deriv, dt, input_cols=None, duration_components=Whole(1), topology="left-right", seed=Whole(0)))]
 #[allow(clippy::too_many_arguments)]
 fn fit_model(
     py: Python<'_>,
     demos: Vec<Bound<'_, PyAny>>,
     states: &Bound<'_, PyAny>,
-    nb_deriv: i128,
+    nb_deriv: Whole,
     dt: f64,
-    input_cols: Option<Vec<i128>>,
-    duration_components: i128,
+    input_cols: Option<Vec<Whole>>,
+    duration_components: Whole,
     topology: &str,
-    seed: i128,
+    seed: Whole,
 ) -> PyResult<Model> {
     let args = fit::FitArgs {
         states: states_arg(states)?,
@@ -529,7 +561,7 @@ fn fit_model(
         input_cols: input_cols
             .unwrap_or_default()
             .iter()
-            .map(|c| c.to_string())
+            .map(|Whole(c)| c.to_string())
             .collect(),
         topology: topology.parse::<Topology>().map_err(value_error)?,
         seed: whole(seed, "seed")?,

@@ -1,7 +1,7 @@
 //! `adhsmm.OnlineController`: the paper's online controller (section 3.3,
 //! 4.2), one control period per call, for a user's own robot loop.
 
-use crate::{value_error, vector, whole, Model, Vector};
+use crate::{value_error, vector, whole, Model, Vector, Whole};
 use model_file::AdhsmmModel;
 use numpy::PyArray1;
 use online::{OnlineController as Controller, OnlineOptions, SafeStop};
@@ -38,13 +38,13 @@ pub struct OnlineController {
 #[pymethods]
 impl OnlineController {
     #[new]
-    #[pyo3(signature = (model, r, past=10, ahead=50, scale=1.0, feedforward=false, max_command=None))]
+    #[pyo3(signature = (model, r, past=Whole(10), ahead=Whole(50), scale=1.0, feedforward=false, max_command=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Model,
         r: f64,
-        past: i128,
-        ahead: i128,
+        past: Whole,
+        ahead: Whole,
         scale: f64,
         feedforward: bool,
         max_command: Option<f64>,

@@ -232,3 +232,31 @@ def test_hostile_inputs_are_refused_within_an_address_space_limit(files, tmp_pat
     for name, said in lines.items():
         assert said.startswith("refused:") and "memory budget" in said, (name, said)
     assert "20000005 JSON values" in lines["load_many_values"]
+
+
+def test_interrupts_and_bools_are_not_taken_for_values(files):
+    model = adhsmm.load(files["reach_model"])
+
+    class Raising:
+        def __init__(self, error):
+            self.error = error
+
+        def __array__(self, dtype=None, copy=None):
+            raise self.error
+
+    # Ctrl-C and an exhausted interpreter propagate as they are; an error
+    # about the value becomes the ValueError naming the argument.
+    with pytest.raises(KeyboardInterrupt):
+        model.forward(obs=Raising(KeyboardInterrupt()))
+    with pytest.raises(MemoryError):
+        model.retrieve(Raising(MemoryError()))
+    assert refused(model.forward, obs=Raising(RuntimeError("bad"))) == "obs: RuntimeError: bad"
+    # A bool is not a whole number, though Python counts it as an int.
+    for call in (
+        lambda: model.forward(steps=True),
+        lambda: model.reproduce(steps=False),
+        lambda: adhsmm.fit([np.zeros((20, 1))], 2, True, 0.1),
+        lambda: adhsmm.OnlineController(model, 0.1, past=True),
+    ):
+        with pytest.raises(TypeError, match="not a bool"):
+            call()
