@@ -26,8 +26,6 @@
 mod durations;
 mod error;
 mod file;
-#[cfg(test)]
-mod fuzz;
 mod read;
 mod scan;
 mod write;

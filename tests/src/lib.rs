@@ -6,6 +6,7 @@
 
 use std::path::PathBuf;
 
+pub mod fuzz;
 pub mod lasa;
 
 /// The repository's data folder (`data/` at the workspace root), where the

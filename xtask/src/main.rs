@@ -8,8 +8,11 @@
 //!   2*10^5 steps (D = 3, nb_deriv = 3), output included: it must grow
 //!   linearly (ratio at most ~14);
 //! - `cargo xtask lasa [SHAPE..] [--states K,..]`: the LASA benchmark table
-//!   (fit, reproduce and score every handwriting shape at K = 6..24).
+//!   (fit, reproduce and score every handwriting shape at K = 6..24);
+//! - `cargo xtask fuzz [--minutes M] [--seed S]`: the readers fuzzed for M
+//!   minutes (see `fuzz.rs`).
 
+mod fuzz;
 mod lasa;
 
 mod bench;
@@ -181,12 +184,14 @@ fn main() -> ExitCode {
             .and_then(|(filter, runs)| bench::run(&root, &cargo, filter, runs)),
         Some("scaling") => scaling(&root, &cargo),
         Some("lasa") => lasa::run(&root, &cargo, &args[1..]),
+        Some("fuzz") => fuzz::run(&root, &cargo, &args[1..]),
         _ => {
-            eprintln!("usage: cargo xtask <ci | bench [FILTER] [--runs N] | scaling | lasa [SHAPE..] [--states K,..] [--var-max V]>");
+            eprintln!("usage: cargo xtask <ci | bench [FILTER] [--runs N] | scaling | lasa [SHAPE..] [--states K,..] [--var-max V] | fuzz [--minutes M] [--seed S]>");
             eprintln!("  ci       run .ci/run: cargo test --workspace, cargo fmt --check, cargo clippy -D warnings, the Python tests");
             eprintln!("  bench    the criterion benches (optionally those matching FILTER), quick mode, and the CLI timings: one table, target/bench-summary.md; --runs N: each row's least median over N runs");
             eprintln!("  scaling  time adhsmm retrieve at T = 2e4 and 2e5 steps: linear growth");
             eprintln!("  lasa     the LASA table: path error, RMSE ratio, length ratio, states in order, fit time");
+            eprintln!("  fuzz     hostile model files, CSV files and Python arrays for M minutes (default 10) from seed S: no abort, no memory past the budget, nothing non-finite");
             return ExitCode::from(2);
         }
     };
