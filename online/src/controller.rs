@@ -19,14 +19,18 @@ pub struct OnlineOptions {
     scale: f64,
     feedforward: bool,
     input_hold: usize,
-    max_command: f64,
+    /// `None`: [`command_bound`] of the model where the controller sees its
+    /// emissions ([`OnlineController::from_model`]), else the range of `f64`.
+    max_command: Option<f64>,
 }
 
 impl OnlineOptions {
     /// Control weight `R = r I` (eq. 21), a window of 10 past and 50
     /// planned steps, `scale` 1, no feed-forward, an input held 25 periods
-    /// (1 s at 0.04 s) when it fails, and commands limited only to the
-    /// finite range of `f64` (every command is finite).
+    /// (1 s at 0.04 s) when it fails, and commands limited to the model's
+    /// [`command_bound`] ([`OnlineController::from_model`]; with
+    /// [`OnlineController::new`], which does not see the emissions' means,
+    /// to the finite range of `f64`): every command is finite.
     ///
     /// # Errors
     /// [`OnlineError::InvalidOption`] for `r` not positive and finite.
@@ -44,7 +48,7 @@ impl OnlineOptions {
             scale: 1.0,
             feedforward: false,
             input_hold: 25,
-            max_command: f64::MAX,
+            max_command: None,
         })
     }
 
@@ -57,7 +61,7 @@ impl OnlineOptions {
     }
 
     /// Clips every entry of the command to `[-max, max]` (an acceleration;
-    /// infinity: the finite range of `f64`, the default).
+    /// infinity: the finite range of `f64`), in place of the default.
     ///
     /// # Errors
     /// [`OnlineError::InvalidOption`] for `max` not positive.
@@ -68,7 +72,7 @@ impl OnlineOptions {
                 reason: "must be > 0",
             });
         }
-        self.max_command = max.min(f64::MAX);
+        self.max_command = Some(max.min(f64::MAX));
         Ok(self)
     }
 
@@ -181,6 +185,45 @@ pub struct OnlineController<'m, E, D: DurationModel> {
     hold_reference: Vec<f64>,
 }
 
+/// Times the largest command of the demonstrated region that
+/// [`command_bound`] allows.
+pub const COMMAND_BOUND_FACTOR: f64 = 10.0;
+
+/// The default limit of the command (an acceleration) for a model with
+/// `emissions`, `nb_deriv` blocks and period `dt`: [`COMMAND_BOUND_FACTOR`]
+/// times the dead-beat command `span_x / dt^2 + span_dx / dt` that would
+/// cancel, in one period, a position error across the whole region the
+/// states cover (per axis, the means +- 3 sd) and a velocity error across
+/// theirs (without velocities, `span_x / dt`); the largest over the axes.
+/// A command beyond it would take the robot off the map of the task (a
+/// plant state of 1e308 asks for one). The range of `f64` where the
+/// emissions give no finite span.
+pub fn command_bound<G: GaussianView>(emissions: &[G], nb_deriv: usize, dt: f64) -> f64 {
+    let e = emissions.first().map_or(0, |g| g.view_mean().len());
+    let d = e / nb_deriv.max(1);
+    let span = |index: usize| {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for g in emissions {
+            let (m, sd) = (g.view_mean()[index], g.view_cov()[(index, index)].sqrt());
+            lo = lo.min(m - 3.0 * sd);
+            hi = hi.max(m + 3.0 * sd);
+        }
+        hi - lo
+    };
+    let bound = (0..d)
+        .map(|p| {
+            let x = span(p);
+            let v = if nb_deriv >= 2 { span(d + p) } else { x / dt };
+            COMMAND_BOUND_FACTOR * (x / (dt * dt) + v / dt)
+        })
+        .fold(0.0, f64::max);
+    if bound.is_finite() && bound > 0.0 {
+        bound
+    } else {
+        f64::MAX
+    }
+}
+
 impl<'m, E: Emission + GaussianView, D: DurationModel> OnlineController<'m, E, D>
 where
     D::Distribution: Clone,
@@ -190,8 +233,15 @@ where
     ///
     /// # Errors
     /// Those of [`Retriever::new`] and [`OnlineController::new`].
-    pub fn from_model(model: &'m Model<E, D>, options: OnlineOptions) -> Result<Self, OnlineError> {
-        let retriever = Retriever::new(model.emissions(), model.nb_deriv().get(), model.dt())?;
+    pub fn from_model(
+        model: &'m Model<E, D>,
+        mut options: OnlineOptions,
+    ) -> Result<Self, OnlineError> {
+        let (nb_deriv, dt) = (model.nb_deriv().get(), model.dt());
+        let retriever = Retriever::new(model.emissions(), nb_deriv, dt)?;
+        options.max_command = options
+            .max_command
+            .or_else(|| Some(command_bound(model.emissions(), nb_deriv, dt)));
         Self::new(model.hsmm(), retriever, options)
     }
 }
@@ -514,7 +564,7 @@ where
     /// (finite: an infinity is clipped, a NaN, which no path gives, becomes
     /// 0).
     fn clip(&mut self, faults: &mut Faults) {
-        let max = self.options.max_command;
+        let max = self.options.max_command.unwrap_or(f64::MAX);
         for c in &mut self.command {
             if c.is_nan() {
                 *c = 0.0;

@@ -44,6 +44,8 @@ mod controller;
 mod error;
 pub mod fault;
 
-pub use controller::{OnlineController, OnlineOptions, OnlineStep};
+pub use controller::{
+    command_bound, OnlineController, OnlineOptions, OnlineStep, COMMAND_BOUND_FACTOR,
+};
 pub use error::OnlineError;
 pub use fault::{Faults, InputUse, SafeStop, Sample};

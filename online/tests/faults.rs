@@ -425,3 +425,27 @@ fn a_scripted_fault_sequence_on_the_arm_gets_each_documented_behaviour() {
     assert_eq!(run.states_visited, 3);
     assert!(run.max_abs_command <= arm::MAX_COMMAND && run.max_abs_torque.is_finite());
 }
+
+/// The default limit of `from_model`: the model's command bound, which a
+/// plant state far off the task's region reaches and no further.
+#[test]
+fn from_model_limits_commands_to_the_models_bound() {
+    let nb_deriv = gauss::NbDeriv::new(2).unwrap();
+    let model = hsmm::Model::new(common::model(), nb_deriv, common::DT).unwrap();
+    let bound = online::command_bound(model.emissions(), 2, common::DT);
+    // Positions span 0.46 (+- 3 sd of 0.01 around 0..0.4), velocities 0.6.
+    let expected = 10.0 * (0.46 / (common::DT * common::DT) + 0.6 / common::DT);
+    assert!(
+        (bound - expected).abs() < 1e-9 * expected,
+        "{bound} vs {expected}"
+    );
+    let mut ctrl = OnlineController::from_model(&model, OnlineOptions::new(1e-3).unwrap()).unwrap();
+    let mut far = vec![1e300; 6];
+    far[3..].fill(0.0);
+    let step = ctrl.step(None, &[0.5, 0.3], &far).unwrap();
+    assert!(
+        step.command.iter().all(|c| c.abs() == bound),
+        "{:?}",
+        step.command
+    );
+}

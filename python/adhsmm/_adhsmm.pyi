@@ -149,7 +149,9 @@ class OnlineController:
         the observation ``zeta_t`` (E,) or None (every N = 1) and the input
         ``u_t`` (input_dim,) or None give the command
         ``nu_t = K_t ([x_hat_t, dx_hat_t] - xi_t)`` (D,), an acceleration:
-        always finite, each entry within ``max_command`` when it is given."""
+        always finite, each entry within ``max_command`` (by default the
+        model's bound: 10 times the dead-beat command ``span_x / dt^2 +
+        span_dx / dt`` across the region its states cover, means +- 3 sd)."""
     @property
     def state(self) -> Optional[int]:
         """The state followed at the last step (None before the first): in a
@@ -176,7 +178,7 @@ class OnlineController:
     @property
     def command_clipped(self) -> bool:
         """Whether an entry of the last command was clipped to ``max_command``
-        (without it, to the range of a float)."""
+        (without it, to the model's bound)."""
     @property
     def steps(self) -> int:
         """Number of steps done."""

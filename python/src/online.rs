@@ -55,10 +55,12 @@ impl OnlineController {
             .and_then(|o| o.with_scale(scale))
             .map_err(value_error)?
             .with_feedforward(feedforward);
-        if let Some(max) = max_command {
-            options = options.with_max_command(max).map_err(value_error)?;
-        }
         let m: &AdhsmmModel = &model.inner.model;
+        // The model's bound unless one is given (`OnlineController::from_model`
+        // does the same; this controller shares the model through an `Arc`).
+        let (nb_deriv, dt) = (m.nb_deriv().get(), m.dt());
+        let max = max_command.unwrap_or_else(|| online::command_bound(m.emissions(), nb_deriv, dt));
+        options = options.with_max_command(max).map_err(value_error)?;
         let retriever =
             Retriever::new(m.emissions(), m.nb_deriv().get(), m.dt()).map_err(value_error)?;
         // The controller owns its share of the model (`'static`).
@@ -154,8 +156,8 @@ impl OnlineController {
     }
 
     /// Whether an entry of the last command was clipped to `max_command`
-    /// (every command is finite; without `max_command`, within the range of
-    /// a float).
+    /// (every command is finite; without `max_command`, within the model's
+    /// bound, `online::command_bound`).
     #[getter]
     fn command_clipped(&self) -> bool {
         self.last.command_clipped

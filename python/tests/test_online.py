@@ -76,9 +76,18 @@ def test_commands_are_finite_and_limited_and_the_safe_stop_is_said(files):
     model = adhsmm.load(files["reach_model"])
     ctrl = adhsmm.OnlineController(model, r=1e-3)
     assert ctrl.safe_stop is None and ctrl.command_clipped is False
+    # Without max_command, the model's bound: 10 x the dead-beat command
+    # across the region its states cover.
+    means, sds = model.means, np.sqrt(np.diagonal(model.covariances, axis1=1, axis2=2))
+    d, dt = model.dim, model.dt
+    span = lambda j: (means[:, j] + 3 * sds[:, j]).max() - (means[:, j] - 3 * sds[:, j]).min()
+    bound = max(10 * (span(p) / dt**2 + span(d + p) / dt) for p in range(d))
     for xi in ([1e308, 0.0], [1.7e308, -1.7e308], [1e308, 1e308], [-1e308, 1e-320]):
         nu = ctrl.step(xi, input=[1.0])
-        assert np.all(np.isfinite(nu)), (xi, nu)
+        assert np.all(np.isfinite(nu)) and np.all(np.abs(nu) <= bound), (xi, nu, bound)
+    # A finite command past the bound is clipped to it.
+    nu = ctrl.step([1e300, 0.0], input=[1.0])
+    assert ctrl.command_clipped and np.all(np.abs(nu) == bound) and bound < 1e6, (nu, bound)
     # A state far enough to overflow the LQR command: a safe stop, said so.
     ctrl.step([1e308, 1e308], input=[1.0])
     assert ctrl.safe_stop == "command" and ctrl.command_clipped
