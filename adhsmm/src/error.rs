@@ -8,10 +8,18 @@ use thiserror::Error;
 pub enum Error {
     /// A model file is unusable.
     #[error(transparent)]
-    Model(#[from] model_file::ModelError),
+    Model(model_file::ModelError),
     /// A CSV file is unusable.
     #[error(transparent)]
-    Csv(#[from] csv_table::CsvError),
+    Csv(csv_table::CsvError),
+    /// A run or a file would need more memory than the budget allows
+    /// ([`crate::budget`]).
+    #[error("{what} needs about {needed_mib} MiB, over the memory budget of {budget_mib} MiB (set {} to change it)", crate::budget::MEMORY_VAR)]
+    Budget {
+        what: String,
+        needed_mib: u64,
+        budget_mib: u64,
+    },
     /// A duration model could not be conditioned.
     #[error(transparent)]
     Duration(#[from] duration::DurationError),
@@ -33,6 +41,54 @@ pub enum Error {
     /// Writing the output failed.
     #[error("writing the output: {0}")]
     Output(#[from] std::io::Error),
+}
+
+impl From<csv_table::CsvError> for Error {
+    /// A CSV error; one over the budget as [`Error::Budget`], which names
+    /// its variable.
+    fn from(e: csv_table::CsvError) -> Self {
+        match e {
+            csv_table::CsvError::Budget {
+                what,
+                needed_mib,
+                budget_mib,
+            } => Error::Budget {
+                what,
+                needed_mib,
+                budget_mib,
+            },
+            e => Error::Csv(e),
+        }
+    }
+}
+
+impl From<model_file::ModelError> for Error {
+    /// A model-file error; one over the budget (in a named file or not) as
+    /// [`Error::Budget`], which names its variable.
+    fn from(e: model_file::ModelError) -> Self {
+        use model_file::ModelError;
+        let over = |prefix: &str, e: &csv_table::CsvError| match e {
+            csv_table::CsvError::Budget {
+                what,
+                needed_mib,
+                budget_mib,
+            } => Some(Error::Budget {
+                what: format!("{prefix}{what}"),
+                needed_mib: *needed_mib,
+                budget_mib: *budget_mib,
+            }),
+            _ => None,
+        };
+        let budget = match &e {
+            ModelError::Budget(b) => over("", b),
+            ModelError::InFile { path, error } => match error.as_ref() {
+                ModelError::Budget(b) => over(&format!("{path}: "), b),
+                _ => None,
+            },
+            _ => None,
+        };
+        budget.unwrap_or(Error::Model(e))
+    }
 }
 
 impl Error {

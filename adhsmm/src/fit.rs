@@ -110,7 +110,7 @@ pub fn run(args: &FitArgs) -> Result<Fitted<Gaussian, DurationKind>, Error> {
     let tables = args
         .demos
         .iter()
-        .map(|p| Ok((csv_table::path_name(p), Table::read(p)?)))
+        .map(|p| Ok((csv_table::path_name(p), crate::budget::read_table(p)?)))
         .collect::<Result<Vec<_>, Error>>()?;
     from_tables(args, &tables)
 }
@@ -166,7 +166,7 @@ pub fn from_tables(
         States::Fixed(k) => (k, k),
         States::Auto { min, max } => (min, max),
     };
-    let budget = csv_table::limits::fit_work_budget();
+    let budget = crate::budget::fit_work();
     let options = FitOptions::new(min, args.nb_deriv, args.dt)?
         .with_duration_components(args.duration_components)?
         .with_topology(args.topology)
@@ -219,7 +219,7 @@ pub fn from_tables(
         .sum();
     let largest = options.clone().with_states(tried)?;
     let bytes = held.saturating_add(hsmm::learn::fit_memory(&lengths, emission_dim, &largest));
-    csv_table::limits::check_budget(
+    crate::budget::check(
         &format!("fitting K = {tried} states to {observations} observations"),
         bytes,
     )?;
@@ -292,7 +292,7 @@ fn bounded_fit(
     options: &FitOptions,
     budget: u64,
 ) -> Result<Fitted<Gaussian, DurationKind>, Error> {
-    let var = csv_table::limits::FIT_WORK_BUDGET_VAR;
+    let var = crate::budget::FIT_WORK_VAR;
     let fitted = fit_recordings(demos, options).map_err(|e| match e {
         Error::Hsmm(e @ hsmm::HsmmError::FitWorkBudget { .. }) => Error::input(format!(
             "{e}; raise {var} (millions, now {}) or shorten the demos (work ~T^2)",

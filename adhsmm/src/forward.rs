@@ -45,7 +45,7 @@ pub fn run_files(
         None => (None, OBSERVATIONS.to_string()),
         Some(path) => {
             let source = csv_table::path_name(path);
-            let table = Table::read(path)?;
+            let table = crate::budget::read_table(path)?;
             (Some(self::observations(table, &source, model)?), source)
         }
     };
@@ -148,14 +148,14 @@ fn plan(
             csv_table::limits::table_bytes(o.len() as u64, o.first().map_or(0, Vec::len))
         })
         + inputs.map_or(0, Inputs::bytes);
-    csv_table::limits::check_budget(&what, bytes)?;
+    crate::budget::check(&what, bytes)?;
     Ok((t, bytes))
 }
 
 /// [`compute`], handing each `h_t` to `each` as it is computed (`source`
 /// names the observations in errors: their file, or "observations")
 /// ([`hsmm::forward_rows`], within the work budget of
-/// [`csv_table::limits::work_budget`]).
+/// [`crate::budget::work`]).
 pub fn compute_each(
     model: &Model,
     observations: Option<&[Vec<f64>]>,
@@ -165,7 +165,7 @@ pub fn compute_each(
     each: &mut dyn FnMut(usize, &[f64]),
 ) -> Result<StateProbabilities, Error> {
     let (t, _) = plan(model, observations, inputs, steps)?;
-    let budget = csv_table::limits::work_budget();
+    let budget = crate::budget::work();
     let rows = ForwardRows {
         observations,
         inputs: inputs.map(Inputs::rows),
@@ -192,7 +192,7 @@ pub fn compute_each(
             )),
             (e @ HsmmError::WorkBudget { .. }, _) => Error::input(format!(
                 "{e}; run fewer steps or raise {} (millions)",
-                csv_table::limits::WORK_BUDGET_VAR
+                crate::budget::WORK_VAR
             )),
             (e, _) => e.into(),
         }

@@ -16,7 +16,7 @@ pub fn tracker(traj: &Trajectory, dt: f64, r: f64, feedforward: bool) -> Result<
     let per_step = 8 * (e + d * d + d + 2 * d * d + 2 * d + d);
     let trajectory =
         traj.zeta_hat().len() as u64 * 8 + traj.position_covariances().len() as u64 * 8;
-    csv_table::limits::check_budget(
+    crate::budget::check(
         &format!("the gains of {t} steps"),
         t.saturating_mul(per_step).saturating_add(trajectory),
     )?;

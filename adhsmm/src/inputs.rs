@@ -18,7 +18,7 @@ impl Inputs {
     /// Reads `path` for `model`: it must have `model.input_dim()` columns
     /// (any, ignored, when the model reads no input) and at least one row.
     pub fn read(path: &Path, model: &Model) -> Result<Self, Error> {
-        let table = Table::read(path)?;
+        let table = crate::budget::read_table(path)?;
         Self::from_table(table, &csv_table::path_name(path), model)
     }
 

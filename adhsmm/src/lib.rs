@@ -18,6 +18,7 @@ macro_rules! note {
     }};
 }
 
+pub mod budget;
 pub mod durations;
 pub mod error;
 pub mod fit;
@@ -34,31 +35,3 @@ pub use inputs::Inputs;
 pub use output::Csv;
 
 pub use {csv_table, duration, gauss, hsmm, lqr, model_file, online, trajectory};
-
-/// The budgets' environment variables ([`csv_table::limits`]), where set,
-/// hold positive whole numbers: a value that does not (`abc`, `0`, `-5`)
-/// is refused, not silently replaced by the default.
-///
-/// # Errors
-/// [`Error::Input`] naming the variable and its value.
-pub fn check_budget_variables() -> Result<(), Error> {
-    use csv_table::limits::{
-        budget_value, FIT_WORK_BUDGET_VAR, MEMORY_BUDGET_VAR, WORK_BUDGET_VAR,
-    };
-    for (var, unit) in [
-        (MEMORY_BUDGET_VAR, "MiB"),
-        (WORK_BUDGET_VAR, "millions of terms"),
-        (FIT_WORK_BUDGET_VAR, "millions of terms"),
-    ] {
-        let Some(value) = std::env::var_os(var) else {
-            continue;
-        };
-        let text = value.to_string_lossy();
-        if budget_value(&text).is_none() {
-            return Err(Error::input(format!(
-                "{var}={text:?}: not a positive whole number ({unit})"
-            )));
-        }
-    }
-    Ok(())
-}

@@ -20,8 +20,8 @@ pub fn states(
     let bytes = crate::retrieve::memory(model, n)
         + crate::forward::filter_memory(model, u0, n as u64)
         + inputs.map_or(0, Inputs::bytes);
-    csv_table::limits::check_budget(&format!("reproducing {n} steps"), bytes)?;
-    let budget = csv_table::limits::work_budget();
+    crate::budget::check(&format!("reproducing {n} steps"), bytes)?;
+    let budget = crate::budget::work();
     let rep = reproduction_states_within(model.hsmm(), inputs.map(Inputs::rows), steps, budget)
         .map_err(|e| match e {
             HsmmError::WorkBudget { .. } => Error::input(format!(
@@ -31,7 +31,7 @@ pub fn states(
                 } else {
                     ""
                 },
-                csv_table::limits::WORK_BUDGET_VAR
+                crate::budget::WORK_VAR
             )),
             e => e.into(),
         })?;

@@ -2,7 +2,7 @@
 
 use crate::output::Csv;
 use crate::Error;
-use model_file::{AdhsmmFile, AdhsmmModel as Model};
+use model_file::AdhsmmModel as Model;
 use trajectory::{Retriever, Trajectory};
 
 /// Column names of a retrieved trajectory: `x0..`, `dx0..`, `ddx0..` (as
@@ -23,7 +23,7 @@ pub fn from_files(
     states: &std::path::Path,
     scale: f64,
 ) -> Result<(Model, Trajectory), Error> {
-    let model = AdhsmmFile::load(model)?.model;
+    let model = crate::budget::load_model(model)?.model;
     let states = crate::states::read(states, model.num_states())?;
     let traj = retrieve(&model, &states, scale)?;
     Ok((model, traj))
@@ -41,7 +41,7 @@ pub fn memory(model: &Model, steps: usize) -> u64 {
 /// is refused rather than printed.
 pub fn retrieve(model: &Model, states: &[usize], scale: f64) -> Result<Trajectory, Error> {
     let what = format!("retrieving {} steps", states.len());
-    csv_table::limits::check_budget(&what, memory(model, states.len()))?;
+    crate::budget::check(&what, memory(model, states.len()))?;
     let retriever = Retriever::new(model.emissions(), model.nb_deriv().get(), model.dt())?;
     let mut traj = Trajectory::with_capacity(retriever.phi(), states.len())?;
     retriever.retrieve_into(states, scale, &mut traj)?;

@@ -7,7 +7,11 @@ use std::path::Path;
 
 /// Reads a state sequence for a model of `k` states.
 pub fn read(path: &Path, k: usize) -> Result<Vec<usize>, Error> {
-    from_table(&Table::read(path)?, &csv_table::path_name(path), k)
+    from_table(
+        &crate::budget::read_table(path)?,
+        &csv_table::path_name(path),
+        k,
+    )
 }
 
 /// As [`read`], from a parsed table; `name` names it in errors.

@@ -5,7 +5,7 @@
 use adhsmm::{durations, fit, forward, gains, reproduce, retrieve, Csv, Inputs};
 use adhsmm_cli::{demo, CliError};
 use clap::{Parser, Subcommand};
-use model_file::{AdhsmmFile, ModelFile};
+use model_file::ModelFile;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -127,7 +127,7 @@ fn check_stdout_open() -> Result<(), CliError> {
 }
 
 fn run(cli: Cli) -> Result<(), CliError> {
-    adhsmm::check_budget_variables()?;
+    adhsmm::budget::check_variables()?;
     if !matches!(cli.command, Command::Fit(_)) {
         check_stdout_open()?;
     }
@@ -137,7 +137,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let mut note = None;
     match cli.command {
         Command::Durations { model, input } => {
-            let model = AdhsmmFile::load(&model)?.model;
+            let model = adhsmm::budget::load_model(&model)?.model;
             let inputs = Inputs::read(&input, &model)?;
             durations::run(&model, &inputs, &mut out)?;
             note = inputs.clamp_note(&model).map(|n| ("durations", n));
@@ -156,7 +156,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             input,
             steps,
         } => {
-            let model = AdhsmmFile::load(&model)?.model;
+            let model = adhsmm::budget::load_model(&model)?.model;
             let inputs =
                 forward::run_files(&model, obs.as_deref(), input.as_deref(), steps, &mut out)?;
             note = inputs
@@ -174,7 +174,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             steps,
             scale,
         } => {
-            let model = AdhsmmFile::load(&model)?.model;
+            let model = adhsmm::budget::load_model(&model)?.model;
             let inputs = input.map(|p| Inputs::read(&p, &model)).transpose()?;
             reproduce::run(&model, inputs.as_ref(), steps, scale, &mut out)?;
             note = inputs

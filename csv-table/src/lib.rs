@@ -49,7 +49,7 @@ pub enum CsvError {
         reason: String,
     },
     /// A run or a file would need more memory than the budget allows.
-    #[error("{what} needs about {needed_mib} MiB, over the memory budget of {budget_mib} MiB (set ADHSMM_MEMORY_MB to change it)")]
+    #[error("{what} needs about {needed_mib} MiB, over the memory budget of {budget_mib} MiB")]
     Budget {
         what: String,
         needed_mib: u64,
@@ -371,9 +371,19 @@ impl Table {
     ///
     /// # Errors
     /// [`CsvError::Csv`] naming the line, [`CsvError::CsvFile`] for a
-    /// file without header.
+    /// file without header or rows that do not fit in memory.
     pub fn parse(text: &str, source_name: &str) -> Result<Self, CsvError> {
-        let head = Head::parse(text, source_name)?;
+        Self::parse_within(text, source_name, u64::MAX)
+    }
+
+    /// [`Self::parse`], refused before the rows are allocated when the text
+    /// and the rows it becomes ([`limits::table_bytes`]) would take more
+    /// than `budget` bytes.
+    ///
+    /// # Errors
+    /// Those of [`Self::parse`], and [`CsvError::Budget`].
+    pub fn parse_within(text: &str, source_name: &str, budget: u64) -> Result<Self, CsvError> {
+        let head = Head::parse(text, source_name, budget)?;
         let (width, nb_lines) = (head.header.len(), head.nb_lines);
         let rows = parse_rows(
             head.body,
@@ -393,8 +403,16 @@ impl Table {
     /// # Errors
     /// [`CsvError::Io`], or those of [`Self::parse`].
     pub fn read(path: impl AsRef<Path>) -> Result<Self, CsvError> {
+        Self::read_within(path, u64::MAX)
+    }
+
+    /// [`Self::read`] within `budget` bytes ([`Self::parse_within`]).
+    ///
+    /// # Errors
+    /// Those of [`Self::read`], and [`CsvError::Budget`].
+    pub fn read_within(path: impl AsRef<Path>, budget: u64) -> Result<Self, CsvError> {
         let (text, name) = read_named(path.as_ref())?;
-        Self::parse(&text, &name)
+        Self::parse_within(&text, &name, budget)
     }
 
     /// Number of columns.
@@ -530,7 +548,7 @@ pub fn write_rows<W: Write + ?Sized>(
 }
 
 /// What precedes the rows of a CSV text: its header, checked, and the
-/// body's extent, checked against the memory budget.
+/// body's extent, checked against a memory budget.
 pub(crate) struct Head<'t> {
     pub(crate) header: Vec<String>,
     /// The text after the header line.
@@ -542,7 +560,7 @@ pub(crate) struct Head<'t> {
 }
 
 impl<'t> Head<'t> {
-    pub(crate) fn parse(text: &'t str, source_name: &str) -> Result<Self, CsvError> {
+    pub(crate) fn parse(text: &'t str, source_name: &str, budget: u64) -> Result<Self, CsvError> {
         if text.is_empty() {
             return Err(CsvError::CsvFile {
                 source_name: source_name.into(),
@@ -588,7 +606,7 @@ impl<'t> Head<'t> {
         let nb_lines = newlines as u64 + u64::from(!text.ends_with('\n'));
         let bytes =
             (text.len() as u64).saturating_add(crate::limits::table_bytes(nb_lines, header.len()));
-        crate::limits::check_budget(&format!("{source_name} ({nb_lines} lines)"), bytes)?;
+        crate::limits::check_within(&format!("{source_name} ({nb_lines} lines)"), bytes, budget)?;
         Ok(Head {
             header,
             body,

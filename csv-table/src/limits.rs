@@ -1,6 +1,7 @@
-//! What the readers and the commands refuse rather than exhaust: a size cap
-//! on every file read, and a memory budget that a run's estimated working
-//! set must fit (configurable through [`MEMORY_BUDGET_VAR`]).
+//! What the readers refuse rather than exhaust: a size cap on every file
+//! read, the memory a table takes, and the check of an estimate against a
+//! budget the caller gives (the budgets themselves, and the variables that
+//! set them, are the `adhsmm` crate's policy).
 
 use crate::CsvError;
 use std::io::Read;
@@ -9,47 +10,6 @@ use std::path::Path;
 /// Largest file a reader accepts, in bytes (256 MiB). A device or a pipe is
 /// read up to this bound and no further.
 pub const MAX_FILE_BYTES: u64 = 256 << 20;
-
-/// Default memory budget of one command, in MiB.
-pub const DEFAULT_MEMORY_BUDGET_MIB: u64 = 512;
-
-/// Environment variable overriding the memory budget, in MiB.
-pub const MEMORY_BUDGET_VAR: &str = "ADHSMM_MEMORY_MB";
-
-/// The memory budget in bytes: [`MEMORY_BUDGET_VAR`] if it holds a positive
-/// whole number of MiB, else [`DEFAULT_MEMORY_BUDGET_MIB`].
-pub fn memory_budget() -> u64 {
-    budget_variable(MEMORY_BUDGET_VAR)
-        .unwrap_or(DEFAULT_MEMORY_BUDGET_MIB)
-        .saturating_mul(1 << 20)
-}
-
-/// A budget variable's value: a positive whole number (spaces around it
-/// allowed), `None` for anything else.
-pub fn budget_value(text: &str) -> Option<u64> {
-    text.trim().parse::<u64>().ok().filter(|&m| m > 0)
-}
-
-/// [`budget_value`] of the environment variable `var`, `None` where it is
-/// unset or not one.
-fn budget_variable(var: &str) -> Option<u64> {
-    std::env::var(var).ok().as_deref().and_then(budget_value)
-}
-
-/// Default work budget of a reproduction, in millions of duration terms
-/// (`sum_t sum_i min(dmax_i, t + 1)`, a few seconds of filtering).
-pub const DEFAULT_WORK_BUDGET_MTERMS: u64 = 500;
-
-/// Environment variable overriding the work budget, in millions of terms.
-pub const WORK_BUDGET_VAR: &str = "ADHSMM_WORK_MTERMS";
-
-/// The work budget in duration terms: [`WORK_BUDGET_VAR`] if it holds a
-/// positive whole number, else [`DEFAULT_WORK_BUDGET_MTERMS`], times 10^6.
-pub fn work_budget() -> u64 {
-    budget_variable(WORK_BUDGET_VAR)
-        .unwrap_or(DEFAULT_WORK_BUDGET_MTERMS)
-        .saturating_mul(1_000_000)
-}
 
 /// Bytes a table of `rows` rows of `width` numbers takes as the reader
 /// holds it (measured: `adhsmm durations` on 2 M one-column rows peaks at
@@ -62,30 +22,13 @@ pub fn table_bytes(rows: u64, width: usize) -> u64 {
     rows.saturating_mul(block.saturating_add(24))
 }
 
-/// Default work budget of a fit, in millions of duration terms (the
-/// E-steps' `sum_n sum_i sum_t min(dmax_i, t + 1)`, every iteration's:
-/// under a minute on 2 cores).
-pub const DEFAULT_FIT_WORK_MTERMS: u64 = 10_000;
-
-/// Environment variable overriding the fit's work budget, in millions of
-/// terms.
-pub const FIT_WORK_BUDGET_VAR: &str = "ADHSMM_FIT_MTERMS";
-
-/// The fit's work budget in duration terms: [`FIT_WORK_BUDGET_VAR`] if it
-/// holds a positive whole number, else [`DEFAULT_FIT_WORK_MTERMS`], times
-/// 10^6.
-pub fn fit_work_budget() -> u64 {
-    budget_variable(FIT_WORK_BUDGET_VAR)
-        .unwrap_or(DEFAULT_FIT_WORK_MTERMS)
-        .saturating_mul(1_000_000)
-}
-
-/// Refuses `what` when its estimated `bytes` exceed the memory budget.
+/// Refuses `what` when its estimated `bytes` exceed `budget` bytes (the
+/// caller's policy: the `adhsmm` crate's is a memory budget set by an
+/// environment variable).
 ///
 /// # Errors
-/// [`CsvError::Budget`] naming the estimate, the budget and how to change it.
-pub fn check_budget(what: &str, bytes: u64) -> Result<(), CsvError> {
-    let budget = memory_budget();
+/// [`CsvError::Budget`] naming the estimate and the budget.
+pub fn check_within(what: &str, bytes: u64, budget: u64) -> Result<(), CsvError> {
     if bytes > budget {
         return Err(CsvError::Budget {
             what: what.into(),
@@ -167,9 +110,9 @@ mod tests {
     }
 
     #[test]
-    fn the_budget_is_named() {
-        let e = check_budget("x", u64::MAX).unwrap_err().to_string();
-        assert!(e.contains(MEMORY_BUDGET_VAR), "{e}");
-        assert!(check_budget("x", 1).is_ok());
+    fn an_estimate_past_the_budget_is_named() {
+        let e = check_within("x", 3 << 20, 2 << 20).unwrap_err().to_string();
+        assert_eq!(e, "x needs about 3 MiB, over the memory budget of 2 MiB");
+        assert!(check_within("x", 2 << 20, 2 << 20).is_ok());
     }
 }

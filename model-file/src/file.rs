@@ -80,10 +80,19 @@ impl<D: FileDuration> ModelFile<D> {
     /// # Errors
     /// [`ModelError::Json`] for text that is not JSON, [`ModelError::Field`]
     /// naming the field for anything conventions section 6 refuses (a key
-    /// given twice among them), [`ModelError::Budget`] for a text whose
-    /// parse would pass the memory budget (refused before it starts).
+    /// given twice among them).
     pub fn from_json(text: &str) -> Result<Self, ModelError> {
-        crate::scan::check(text)?;
+        Self::from_json_within(text, u64::MAX)
+    }
+
+    /// [`Self::from_json`], refused before the parse when it would take
+    /// more than `budget` bytes (its JSON values counted first, about 96
+    /// bytes each).
+    ///
+    /// # Errors
+    /// Those of [`Self::from_json`], and [`ModelError::Budget`].
+    pub fn from_json_within(text: &str, budget: u64) -> Result<Self, ModelError> {
+        crate::scan::check(text, budget)?;
         let value: Value =
             serde_json::from_str(text).map_err(|e| ModelError::Json(e.to_string()))?;
         read::parse_model(&value)
@@ -95,12 +104,21 @@ impl<D: FileDuration> ModelFile<D> {
     /// [`ModelError::Io`], or [`ModelError::InFile`] around those of
     /// [`Self::from_json`].
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ModelError> {
+        Self::load_within(path, u64::MAX)
+    }
+
+    /// [`Self::load`] within `budget` bytes ([`Self::from_json_within`]).
+    ///
+    /// # Errors
+    /// Those of [`Self::load`], and [`ModelError::InFile`] around
+    /// [`ModelError::Budget`].
+    pub fn load_within(path: impl AsRef<Path>, budget: u64) -> Result<Self, ModelError> {
         let path = path.as_ref();
         let text = csv_table::limits::read_text(path).map_err(|reason| ModelError::Io {
             path: csv_table::path_name(path),
             reason,
         })?;
-        Self::from_json(&text).map_err(|e| ModelError::InFile {
+        Self::from_json_within(&text, budget).map_err(|e| ModelError::InFile {
             path: csv_table::path_name(path),
             error: Box::new(e),
         })

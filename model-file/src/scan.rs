@@ -1,5 +1,5 @@
 //! One pass over a model file's bytes before it is parsed: the JSON values
-//! it holds are counted and checked against the memory budget (a parsed
+//! it holds are counted and checked against a memory budget (a parsed
 //! value takes tens of bytes where its text takes two), and a key that
 //! appears twice in one object is refused (conventions section 6: every
 //! field once). Syntax is left to the parser; this pass only sees structure.
@@ -26,13 +26,13 @@ enum Frame {
     },
 }
 
-/// Refuses a model file's text whose parse would pass the memory budget,
-/// or that repeats a key within one object.
+/// Refuses a model file's text whose parse would take more than `budget`
+/// bytes, or that repeats a key within one object.
 ///
 /// # Errors
 /// [`ModelError::Budget`] with the estimate; [`ModelError::Field`] naming
 /// the object and the repeated key.
-pub(crate) fn check(text: &str) -> Result<(), ModelError> {
+pub(crate) fn check(text: &str, budget: u64) -> Result<(), ModelError> {
     let bytes = text.as_bytes();
     let mut stack: Vec<Frame> = Vec::new();
     let mut values: u64 = 0;
@@ -104,8 +104,8 @@ pub(crate) fn check(text: &str) -> Result<(), ModelError> {
     let needed = values
         .saturating_mul(BYTES_PER_VALUE)
         .saturating_add(text.len() as u64);
-    csv_table::limits::check_budget(&format!("a model file of {values} JSON values"), needed)
-        .map_err(ModelError::Budget)
+    let what = format!("a model file of {values} JSON values");
+    csv_table::limits::check_within(&what, needed, budget).map_err(ModelError::Budget)
 }
 
 /// The index just past the string opening at `start` (or the text's end).
@@ -147,28 +147,37 @@ mod tests {
 
     #[test]
     fn a_repeated_key_is_named_with_its_object() {
-        let e = check(r#"{"a": 1, "b": [{"x": 1}, {"x": 2, "y": "s", "x": 3}]}"#).unwrap_err();
+        let e = check(
+            r#"{"a": 1, "b": [{"x": 1}, {"x": 2, "y": "s", "x": 3}]}"#,
+            u64::MAX,
+        )
+        .unwrap_err();
         assert_eq!(e.to_string(), r#"b[1]: key "x" appears twice"#);
-        let e = check(r#"{"prior": [1], "pri\u006fr": [1]}"#).unwrap_err();
+        let e = check(r#"{"prior": [1], "pri\u006fr": [1]}"#, u64::MAX).unwrap_err();
         assert_eq!(
             e.to_string(),
             r#"the model file: key "prior" appears twice"#
         );
         // Strings holding braces, commas and quotes are not structure.
-        check(r#"{"a": "{\"a\": 1, \"a\": 2}", "b": ["x,", "}"], "c": {"a": 1}}"#).unwrap();
+        check(
+            r#"{"a": "{\"a\": 1, \"a\": 2}", "b": ["x,", "}"], "c": {"a": 1}}"#,
+            u64::MAX,
+        )
+        .unwrap();
     }
 
     #[test]
     fn values_past_the_budget_are_refused_before_parsing() {
-        let budget = csv_table::limits::memory_budget();
+        let budget = 16 << 20;
         let n = budget / BYTES_PER_VALUE + 1;
         let zeros = vec!["0"; n as usize].join(",");
         let text = format!(r#"{{"prior": [{zeros}]}}"#);
-        let e = check(&text).unwrap_err().to_string();
+        let e = check(&text, budget).unwrap_err().to_string();
         assert!(
-            e.contains("JSON values") && e.contains("ADHSMM_MEMORY_MB"),
+            e.contains("JSON values needs about") && e.contains("of 16 MiB"),
             "{e}"
         );
-        check(r#"{"prior": [0, 1e-3, -2, true, null]}"#).unwrap();
+        check(&text, 2 * budget).unwrap();
+        check(r#"{"prior": [0, 1e-3, -2, true, null]}"#, 1 << 20).unwrap();
     }
 }

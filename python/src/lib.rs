@@ -79,8 +79,7 @@ fn check_array_budget(name: &str, shape: &[usize], column: bool) -> PyResult<()>
     let width = usize::try_from(width).unwrap_or(usize::MAX);
     let values = rows.saturating_mul(width as u64).saturating_mul(8);
     let bytes = values.saturating_add(csv_table::limits::table_bytes(rows, width));
-    csv_table::limits::check_budget(&format!("{name} (shape {shape:?})"), bytes)
-        .map_err(value_error)
+    adhsmm::budget::check(&format!("{name} (shape {shape:?})"), bytes).map_err(value_error)
 }
 
 /// Refuses non-finite values as the CLI refuses them in a CSV file, rows
@@ -591,7 +590,7 @@ fn fit_model(
 /// Reads a model file (`adhsmm/1`, validated as the CLI does).
 #[pyfunction]
 fn load(path: PathBuf) -> PyResult<Model> {
-    let m = AdhsmmFile::load(&path).map_err(value_error)?;
+    let m = adhsmm::budget::load_model(&path).map_err(value_error)?;
     Ok(Model { inner: Arc::new(m) })
 }
 
