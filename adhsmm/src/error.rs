@@ -99,10 +99,10 @@ impl Error {
 }
 
 /// Longest message printed on standard error, in characters.
-const MAX_MESSAGE: usize = 200;
+pub const MAX_MESSAGE: usize = 200;
 
 /// Longest word kept whole in a message (a value echoed from a file).
-const MAX_WORD: usize = 48;
+pub const MAX_WORD: usize = 48;
 
 /// A message as one line of at most [`MAX_MESSAGE`] characters: control
 /// characters escaped (`\n` in a path), long words shortened with their

@@ -80,7 +80,7 @@ pub fn format_number(x: f64) -> String {
 /// Appends [`format_number`]'s text to `line`, without allocating beyond
 /// `line`'s growth (the writers reuse one line buffer): exactly the bytes
 /// of `format!("{x:?}")` (conventions section 8), laid out by
-/// [`debug_layout`] from the shortest round-trip digits of `zmij`.
+/// `debug_layout` from the shortest round-trip digits of `zmij`.
 pub fn push_number(line: &mut String, x: f64) {
     let abs = x.abs();
     // zmij's fixed notation (decimal exponents -5..=15) is `{:?}`'s over
@@ -524,7 +524,7 @@ pub fn push_row(line: &mut String, values: &[f64]) {
 const WRITE_BLOCK_ROWS: usize = 4096;
 
 /// Writes rows `0..n` as CSV lines ([`push_row`]), the values of row `t`
-/// put by `row(t, values)` into an empty buffer, [`WRITE_BLOCK_ROWS`] rows
+/// put by `row(t, values)` into an empty buffer, `WRITE_BLOCK_ROWS` rows
 /// to a write.
 ///
 /// # Errors

@@ -507,8 +507,8 @@ impl DurationDistribution for LogDuration {
         }
     }
 
-    /// The weight is `log_norm` plus its [`exponent`], so its largest
-    /// value is at [`largest_exponent`].
+    /// The weight is `log_norm` plus its `exponent`, so its largest
+    /// value is at `largest_exponent`.
     fn max_log_weight(&self, upto: usize) -> f64 {
         let upto = upto.min(self.dmax);
         if upto == 0 {

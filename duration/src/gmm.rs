@@ -104,7 +104,7 @@ impl DurationModel for GmmDuration {
 
     /// `N(mu_hat, var_hat)` of eq. (5)-(6), responsibilities of eq. (9) in
     /// log space; with a [`LearnedRange`], at the input clamped to its
-    /// bounds (the distribution then says [`LogDuration::clamped`]).
+    /// bounds (the distribution then says `LogDuration::clamped`).
     fn condition(&self, u: &[f64]) -> Result<LogDuration, DurationError> {
         let m = self.gmr.input_dim();
         if u.len() < m {

@@ -21,7 +21,7 @@
 //! recordings are segmented by the explicit-duration Viterbi path.
 //!
 //! Modules: [`options`] (what to fit), [`recording`] (the training data),
-//! [`visits`] (visits and the counts of the segmentations), this pipeline.
+//! [`visits`](mod@visits) (visits and the counts of the segmentations), this pipeline.
 pub mod options;
 pub mod recording;
 pub(crate) mod threads;
