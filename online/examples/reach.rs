@@ -3,7 +3,7 @@
 //! through a via point 10 cm up), reproduced online at 0.04 s per step in
 //! task space, ending at the task's natural end.
 //!
-//! Run with `cargo run -p online --example reach`.
+//! Run with `cargo run -p adhsmm-online --example reach`.
 
 use duration::{DurationKind, Lognormal};
 use gauss::Gaussian;

@@ -366,7 +366,7 @@ fn memory_kb() -> (u64, u64) {
 /// One hour at 500 Hz (1.8 M arm steps, 90 000 controller steps) under a
 /// fault every ~10 s: finite throughout, resident memory flat after the
 /// first minute. Release only:
-/// `cargo test -p online --release --test faults -- --ignored --nocapture one_hour`.
+/// `cargo test -p adhsmm-online --release --test faults -- --ignored --nocapture one_hour`.
 #[test]
 #[ignore]
 fn one_hour_at_500_hz_stays_finite_with_flat_memory() {

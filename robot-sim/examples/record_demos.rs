@@ -2,7 +2,7 @@
 //! six pouring demonstrations (three almost empty, three full) and twelve
 //! handover demonstrations (four per speed level).
 //!
-//! `cargo run -p robot-sim --example record_demos -- OUT_DIR`
+//! `cargo run -p adhsmm-robot-sim --example record_demos -- OUT_DIR`
 
 use std::fs::File;
 use std::io::BufWriter;
