@@ -177,7 +177,7 @@ fn fit(
 fn fit_is_refused_over_the_memory_budget_before_it_starts() {
     let dir = scratch("hostile-fit-memory");
     // K = 40 on 100 000 rows once took 760 MB and ran for more than ten
-    // minutes; its estimate (~1.3 GB) is refused at once.
+    // minutes; its estimate (~1.6 GB) is refused at once.
     let demo = sine_demo(&dir, "long.csv", 100_000);
     let out = dir.join("m.json");
     let run_fit = |env: &[(&str, &str)]| fit("40", "2", "0.01", &out, &demo, env);

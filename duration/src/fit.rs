@@ -27,7 +27,7 @@ pub struct DurationFitOptions {
 /// states among threads, hence `Send + Sync`; the recursion compares the
 /// distributions of consecutive steps to reuse their weights.)
 pub trait FitDuration:
-    DurationModel<Distribution: PartialEq + Clone> + Clone + Send + Sync + Sized
+    DurationModel<Distribution: PartialEq + Clone + Send + Sync> + Clone + Send + Sync + Sized
 {
     /// The model of one state from its visits, each `input_dim` input values
     /// (at the visit's last step) then `ln(visit length)`.

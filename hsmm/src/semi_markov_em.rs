@@ -250,6 +250,7 @@ fn sequence_expectation<E: FitEmission, D: FitDuration>(
     parts: &SegmentModel,
     seq: &Sequence,
     n: usize,
+    (log_emission, durations, _): &Prepared<D::Distribution>,
 ) -> Result<SequenceExpectation, HsmmError> {
     let k = model.num_states();
     let m = model.input_dim();
@@ -258,10 +259,9 @@ fn sequence_expectation<E: FitEmission, D: FitDuration>(
         .iter()
         .map(|d| d.input_dim() > 0)
         .collect();
-    let (log_emission, durations) = terms(model, seq)?;
     let data = SegmentData {
-        log_emission: &log_emission,
-        durations: &durations,
+        log_emission,
+        durations,
     };
     let ln_d: Vec<f64> = (0..=seq.obs.len()).map(|d| (d as f64).ln()).collect();
     let mut visits = vec![ExpectedVisits::default(); k];
@@ -295,39 +295,25 @@ fn sequence_expectation<E: FitEmission, D: FitDuration>(
     })
 }
 
-/// The duration terms the E-step of `seq` sums: `sum_i sum_t min(dmax_i(u_t),
-/// t + 1)` over its T steps (the forward and the backward pass each read
+/// The duration terms the E-step of a sequence of `len` steps sums, from
+/// its conditioned `durations` (T rows of K, [`terms`]): `sum_t sum_i
+/// min(dmax_i(u_t), t + 1)` (the forward and the backward pass each read
 /// them once), as the forward filter's work budget counts them.
-fn segment_terms<E: Emission, D: DurationModel>(
-    model: &Hsmm<E, D>,
-    seq: &Sequence,
-) -> Result<u64, HsmmError> {
-    let len = seq.obs.len() as u64;
-    // sum_{t=1..T} min(m, t).
-    let run = |m: u64| {
-        let m = m.min(len);
-        m * (m + 1) / 2 + (len - m) * m
-    };
-    let mut total = 0u64;
-    for (i, d) in model.durations().iter().enumerate() {
-        let at = |t: usize, u: &[f64]| {
-            d.condition(u).map_err(|source| HsmmError::DurationAt {
-                step: t,
-                state: i,
-                source,
-            })
-        };
-        if d.input_dim() == 0 {
-            total = total.saturating_add(run(at(0, &[])?.dmax() as u64));
-            continue;
-        }
-        for t in 0..seq.obs.len() {
-            let u = seq.inputs.get(t).map_or(&[][..], Vec::as_slice);
-            total = total.saturating_add((at(t, u)?.dmax() as u64).min(t as u64 + 1));
-        }
-    }
-    Ok(total)
+fn segment_terms<W: DurationDistribution>(durations: &[W], k: usize) -> u64 {
+    durations
+        .chunks(k.max(1))
+        .enumerate()
+        .map(|(t, row)| {
+            row.iter()
+                .map(|w| (w.dmax() as u64).min(t as u64 + 1))
+                .fold(0u64, u64::saturating_add)
+        })
+        .fold(0u64, u64::saturating_add)
 }
+
+/// One sequence's log-emissions and conditioned durations ([`terms`]) and
+/// the duration terms its E-step will sum ([`segment_terms`]).
+type Prepared<W> = (Vec<f64>, Vec<W>, u64);
 
 /// The E-step over every sequence, the sequences shared out among
 /// `settings.threads` threads and their contributions summed in their order
@@ -340,19 +326,25 @@ fn expectation<E: FitEmission, D: FitDuration>(
     work: &WorkMeter,
 ) -> Result<Expectation, HsmmError> {
     let k = model.num_states();
-    let mut terms = 0u64;
-    for seq in seqs {
-        terms = terms.saturating_add(segment_terms(model, seq)?);
-    }
-    work.charge(terms)?;
+    // The terms first (conditioning every step's durations once), so that
+    // the E-step's work is charged before its recursions run.
+    let prepared = map_items(seqs, threads, |_, seq| {
+        terms(model, seq).map(|(log_emission, durations)| {
+            let count = segment_terms(&durations, k);
+            (log_emission, durations, count)
+        })
+    })
+    .into_iter()
+    .collect::<Result<Vec<Prepared<D::Distribution>>, _>>()?;
+    work.charge(prepared.iter().map(|p| p.2).fold(0, u64::saturating_add))?;
     let (log_prior, log_transition, log_end) = log_parts(model, end_in_last);
     let parts = SegmentModel {
         log_prior: &log_prior,
         log_transition: &log_transition,
         log_end: &log_end,
     };
-    let each = map_items(seqs, threads, |n, seq| {
-        sequence_expectation::<E, D>(model, &parts, seq, n)
+    let each = map_items(&prepared, threads, |n, p| {
+        sequence_expectation::<E, D>(model, &parts, &seqs[n], n, p)
     })
     .into_iter()
     .collect::<Result<Vec<_>, _>>()?;

@@ -398,11 +398,18 @@ pub const FIT_BYTES_PER_CELL: u64 = 320;
 /// Bytes of the duration-weight table each E-step thread may hold.
 const WEIGHT_TABLE_BYTES: u64 = 16 << 20;
 
+/// Bytes a fit holds per observation and state of every demonstration
+/// during an E-step: the posterior, its log-emission and its conditioned
+/// duration (all prepared before the recursions run, so that their work is
+/// counted first).
+const HELD_BYTES_PER_CELL: u64 = 80;
+
 /// The memory [`fit`] takes, estimated before it starts, for demonstrations
 /// of `lengths` observations of `emission_dim` values under `options`:
-/// the observations, per state the posteriors of every observation, and
-/// for the demonstrations in flight (the longest, one per thread)
-/// [`FIT_BYTES_PER_CELL`] per observation and state and a weight table.
+/// the observations, [`HELD_BYTES_PER_CELL`] per observation and state of
+/// every demonstration, and for the demonstrations in flight (the longest,
+/// one per thread) [`FIT_BYTES_PER_CELL`] per observation and state and a
+/// weight table.
 pub fn fit_memory(lengths: &[usize], emission_dim: usize, options: &FitOptions) -> u64 {
     let k = options.states() as u64;
     let total: u64 = lengths.iter().map(|&t| t as u64).sum();
@@ -410,7 +417,7 @@ pub fn fit_memory(lengths: &[usize], emission_dim: usize, options: &FitOptions) 
     longest.sort_unstable_by(|a, b| b.cmp(a));
     let in_flight: u64 = longest.iter().take(options.threads().get()).sum();
     let observations = total.saturating_mul(8 * emission_dim as u64 + 32);
-    let posteriors = total.saturating_mul(k).saturating_mul(16);
+    let posteriors = total.saturating_mul(k).saturating_mul(HELD_BYTES_PER_CELL);
     let e_steps = in_flight
         .saturating_mul(k)
         .saturating_mul(FIT_BYTES_PER_CELL)
