@@ -402,7 +402,7 @@ const WEIGHT_TABLE_BYTES: u64 = 16 << 20;
 /// during an E-step: the posterior, its log-emission and its conditioned
 /// duration (all prepared before the recursions run, so that their work is
 /// counted first).
-const HELD_BYTES_PER_CELL: u64 = 80;
+pub const HELD_BYTES_PER_CELL: u64 = 80;
 
 /// The memory [`fit`] takes, estimated before it starts, for demonstrations
 /// of `lengths` observations of `emission_dim` values under `options`:
