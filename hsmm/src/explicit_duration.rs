@@ -669,15 +669,27 @@ impl SegmentPosterior {
     }
 }
 
+/// The most likely segmentation of [`viterbi`].
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ViterbiPath {
+    /// The state of every step.
+    pub states: Vec<usize>,
+    /// Its segments `(state, first step, duration)`, in time order.
+    pub segments: Vec<(usize, usize, usize)>,
+    /// `ln P(path, zeta)`.
+    pub log_probability: f64,
+}
+
 /// The most likely segmentation (explicit-duration Viterbi): the state of
-/// every step and the log-probability of the path with the sequence.
+/// every step, the segments and the log-probability of the path with the
+/// sequence.
 ///
 /// # Errors
 /// As [`forward_backward_segments`].
 pub(crate) fn viterbi<W: DurationDistribution + PartialEq>(
     model: &SegmentModel,
     data: &SegmentData<W>,
-) -> Result<(Vec<usize>, f64), HsmmError> {
+) -> Result<ViterbiPath, HsmmError> {
     let (k, len) = check(model, data)?;
     let cum = prefix(k, len, data.log_emission);
     let at = |t: usize, i: usize| t * k + i;
@@ -721,18 +733,25 @@ pub(crate) fn viterbi<W: DurationDistribution + PartialEq>(
         )));
     }
     let mut path = vec![0; len];
+    let mut segments = Vec::new();
     let mut t = len - 1;
     loop {
         let d = dur[at(t, i)];
         let s = t + 1 - d;
         path[s..=t].fill(i);
+        segments.push((i, s, d));
         if s == 0 {
             break;
         }
         i = from[at(s, i)];
         t = s - 1;
     }
-    Ok((path, best))
+    segments.reverse();
+    Ok(ViterbiPath {
+        states: path,
+        segments,
+        log_probability: best,
+    })
 }
 
 #[cfg(test)]
@@ -850,7 +869,14 @@ mod tests {
                 cover[s..s + d].iter_mut().for_each(|c| *c += w);
             }
             prop_assert!(cover.iter().all(|c| (c - 1.0).abs() < 1e-9), "{:?}", cover);
-            let (path, best) = viterbi(&model, &data).unwrap();
+            let vit = viterbi(&model, &data).unwrap();
+            let (path, best) = (vit.states.clone(), vit.log_probability);
+            let mut covered = Vec::new();
+            for &(i, s, d) in &vit.segments {
+                prop_assert_eq!(s, covered.len());
+                covered.extend(std::iter::repeat_n(i, d));
+            }
+            prop_assert_eq!(&covered, &path);
             let top = all.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
             prop_assert!((best - top).abs() < 1e-9 * top.abs().max(1.0));
             let own = all.iter().find(|(p, _)| *p == path).map(|p| p.1);

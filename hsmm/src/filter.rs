@@ -217,6 +217,15 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
             .map_or(self.model.prior(), |r| r.h())
     }
 
+    /// `ln sum_i alpha_{t,i}` of the last step, the normaliser of eq. (3)
+    /// (`h_t` is `alpha_t` over it): with observations, `ln P(zeta_0..zeta_t,
+    /// a segment ends at t)`, the log-likelihood of the steps so far as a
+    /// prefix of a task ([`crate::score`]). 0 before step 0; `-inf` from the
+    /// first step where every alpha vanished on.
+    pub fn log_normaliser(&self) -> f64 {
+        self.recursion.as_ref().map_or(0.0, |r| r.log_total())
+    }
+
     /// The duration distributions of the last step (conditioned on its input).
     pub fn durations(&self) -> &[D::Distribution] {
         &self.durations
@@ -349,6 +358,11 @@ impl TermBudget {
         }
     }
 
+    /// The terms charged so far.
+    pub(crate) fn used(&self) -> u64 {
+        self.terms
+    }
+
     /// Charges step `t` before it runs, the durations of the previous step
     /// standing for its own.
     ///
@@ -359,15 +373,13 @@ impl TermBudget {
         filter: &Filter<'_, E, D>,
         t: usize,
     ) -> Result<(), HsmmError> {
-        if self.max_terms == u64::MAX {
-            return Ok(());
-        }
-        let mut dmax = 0.0f64;
         for d in filter.durations() {
-            dmax = dmax.max(d.dmax_exact());
             self.terms = self.terms.saturating_add(d.dmax().min(t + 1) as u64);
         }
         if self.terms > self.max_terms {
+            let dmax = (filter.durations().iter())
+                .map(|d| d.dmax_exact())
+                .fold(0.0, f64::max);
             return Err(HsmmError::WorkBudget {
                 step: t,
                 max_terms: self.max_terms,

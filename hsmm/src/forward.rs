@@ -76,6 +76,11 @@ pub struct StateProbabilities {
 }
 
 impl StateProbabilities {
+    /// From T rows of `num_states` values, row-major.
+    pub(crate) fn from_rows(num_states: usize, data: Vec<f64>) -> Self {
+        StateProbabilities { num_states, data }
+    }
+
     /// Number of steps T.
     pub fn len(&self) -> usize {
         self.data.len() / self.num_states

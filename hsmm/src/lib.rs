@@ -17,6 +17,9 @@
 //! - [`fit`] (`adhsmm fit`): [`Recording`]s + [`FitOptions`] -> [`Fitted`]
 //!   (a [`Model`]: the [`Hsmm`] with `nb_deriv` and `dt`, and a [`TrainingReport`]).
 //! - [`reproduction_states`] (`adhsmm reproduce`): the state sequence.
+//! - [`score`] / [`decode`] (`adhsmm score`, `adhsmm decode`): the
+//!   log-likelihood of new data, its explicit-duration Viterbi path and its
+//!   state posteriors.
 //! - [`Hmm`]: forward-backward, Viterbi, Baum-Welch (trains the emissions).
 //!
 //! ```
@@ -48,6 +51,7 @@ pub mod learn;
 mod learned_range;
 mod recursion;
 pub mod reproduce;
+pub mod score;
 mod semi_markov;
 mod semi_markov_em;
 mod simd;
@@ -60,4 +64,5 @@ pub use hmm::Hmm;
 pub use learn::{fit, FitOptions, Fitted, Recording, Topology, TrainingReport};
 pub use learned_range::with_learned_ranges;
 pub use reproduce::{most_likely_state, reproduction_states, End, Reproduction};
+pub use score::{decode, score, Decoding, Ending, Score, Segment};
 pub use semi_markov::{Adhsmm, Hsmm, Model};

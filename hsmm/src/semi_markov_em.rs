@@ -159,7 +159,7 @@ fn ln_all(p: &[f64]) -> Vec<f64> {
 }
 
 /// The T x K log-emissions and conditioned durations of one sequence.
-fn terms<E: FitEmission, D: FitDuration>(
+pub(crate) fn terms<E: Emission, D: DurationModel<Distribution: Clone>>(
     model: &Hsmm<E, D>,
     seq: &Sequence,
 ) -> Result<(Vec<f64>, Vec<D::Distribution>), HsmmError> {
@@ -299,7 +299,7 @@ fn sequence_expectation<E: FitEmission, D: FitDuration>(
 /// its conditioned `durations` (T rows of K, [`terms`]): `sum_t sum_i
 /// min(dmax_i(u_t), t + 1)` (the forward and the backward pass each read
 /// them once), as the forward filter's work budget counts them.
-fn segment_terms<W: DurationDistribution>(durations: &[W], k: usize) -> u64 {
+pub(crate) fn segment_terms<W: DurationDistribution>(durations: &[W], k: usize) -> u64 {
     durations
         .chunks(k.max(1))
         .enumerate()
@@ -579,10 +579,12 @@ pub(crate) fn segmentations<E: FitEmission, D: FitDuration>(
                 log_emission: &log_emission,
                 durations: &durations,
             };
-            viterbi(&parts, &data).map(|(p, _)| p).map_err(|e| match e {
-                HsmmError::Infeasible(m) => HsmmError::Infeasible(format!("demo {n}: {m}")),
-                e => HsmmError::Data(format!("demo {n}: {e}")),
-            })
+            viterbi(&parts, &data)
+                .map(|p| p.states)
+                .map_err(|e| match e {
+                    HsmmError::Infeasible(m) => HsmmError::Infeasible(format!("demo {n}: {m}")),
+                    e => HsmmError::Data(format!("demo {n}: {e}")),
+                })
         })
         .collect()
 }

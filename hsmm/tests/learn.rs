@@ -90,6 +90,19 @@ fn fit_recovers_the_duration_dependence_on_the_input() {
     assert_eq!(training.states, 3);
     assert_eq!(training.topology, Topology::LeftRight);
     assert!(training.log_likelihood.is_finite());
+    // Scoring the demonstrations gives the likelihood the EM reports.
+    let mut total = 0.0;
+    for (demo, path) in demos.iter().zip(&fitted.segmentations) {
+        let rows = hsmm::score::recording_rows(&fitted.model, demo).unwrap();
+        let (obs, u) = (&rows.observations, hsmm::Inputs::Rows(&rows.inputs));
+        let s = hsmm::score(&model, obs, u, hsmm::Ending::Complete, u64::MAX).unwrap();
+        let d = hsmm::decode(&model, obs, u, hsmm::Ending::Complete, u64::MAX).unwrap();
+        assert!((d.log_likelihood - s.log_likelihood).abs() < 1e-9 * s.log_likelihood.abs());
+        assert_eq!(&d.states, path, "decoding is the fit's segmentation");
+        total += s.log_likelihood;
+    }
+    let ll = training.log_likelihood;
+    assert!((total - ll).abs() < 1e-9 * ll.abs(), "{total} vs {ll}");
 }
 
 /// Pouring-like demos: rotate, hold the tilt longer for a heavier bottle,

@@ -103,6 +103,9 @@ pub(crate) struct Recursion {
     t: usize,
     lanes: Vec<Lane>,
     l_prev: f64,
+    /// `G_t = ln sum_i alpha_{t,i}` (the sum of the `l_s`), `-inf` from the
+    /// first step where every alpha vanished on.
+    log_total: f64,
     /// `log_in[i * k + j] = ln a_{j,i}`, `lin_in[i * k + j] = a_{j,i}`.
     log_in: Vec<f64>,
     lin_in: Vec<f64>,
@@ -142,6 +145,7 @@ impl Clone for Recursion {
         self.t = s.t;
         self.lanes.clone_from(&s.lanes);
         self.l_prev = s.l_prev;
+        self.log_total = s.log_total;
         self.log_in.clone_from(&s.log_in);
         self.lin_in.clone_from(&s.lin_in);
         self.preds.clone_from(&s.preds);
@@ -204,6 +208,7 @@ impl Recursion {
             t: 0,
             lanes,
             l_prev: 0.0,
+            log_total: 0.0,
             log_in,
             lin_in,
             preds,
@@ -229,6 +234,12 @@ impl Recursion {
     /// The last `h_t` (the prior before step 0).
     pub(crate) fn h(&self) -> &[f64] {
         &self.h
+    }
+
+    /// `ln sum_i alpha_{t,i}` of the last step (0 before step 0; `-inf`
+    /// once a step vanished).
+    pub(crate) fn log_total(&self) -> f64 {
+        self.log_total
     }
 
     /// Values the buffers of the recursion have room for (its memory is
@@ -344,6 +355,11 @@ impl Recursion {
             }
         }
         self.l_prev = if vanished { 0.0 } else { l };
+        self.log_total = if vanished {
+            f64::NEG_INFINITY
+        } else {
+            self.log_total + l
+        };
         self.t += 1;
         Ok(vanished)
     }
