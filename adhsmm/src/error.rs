@@ -38,6 +38,11 @@ pub enum Error {
     /// The arguments or the files do not fit together.
     #[error("{0}")]
     Input(String),
+    /// The forward variable vanished at `step` (every alpha is 0,
+    /// conventions section 3); `message` says why, naming the step and,
+    /// with observations, their row. The steps before it were computed.
+    #[error("{message}")]
+    Vanished { step: usize, message: String },
     /// Writing the output failed.
     #[error("writing the output: {0}")]
     Output(#[from] std::io::Error),

@@ -121,18 +121,6 @@ pub fn from_tables(
     args: &FitArgs,
     tables: &[(String, Table)],
 ) -> Result<Fitted<Gaussian, DurationKind>, Error> {
-    if let Some((i, c)) = args
-        .input_cols
-        .iter()
-        .enumerate()
-        .find(|(i, c)| args.input_cols[..*i].contains(c))
-    {
-        return Err(Error::input(format!(
-            "--input-cols: {c:?} given twice (entries {} and {})",
-            args.input_cols.iter().position(|x| x == c).unwrap_or(0) + 1,
-            i + 1
-        )));
-    }
     if args.input_cols.is_empty() && args.duration_components > 1 {
         return Err(Error::input(format!(
             "--duration-components {} needs --input-cols: without an input the durations are \
@@ -172,34 +160,16 @@ pub fn from_tables(
         .with_topology(args.topology)
         .with_seed(args.seed)
         .with_max_terms(budget);
-    let mut first: Option<(&str, &[String])> = None;
+    let demos = recordings(tables, &args.input_cols)?;
     let mut lengths = Vec::with_capacity(tables.len());
-    let demos = tables
-        .iter()
-        .map(|(name, table)| {
-            match first {
-                None => first = Some((name, &table.header)),
-                Some((q, header)) if header != table.header.as_slice() => {
-                    return Err(Error::input(format!(
-                        "{name}: columns {} differ from those of {q} ({}): every demonstration \
-                         names the same columns in the same order",
-                        table.header.join(","),
-                        header.join(",")
-                    )))
-                }
-                Some(_) => {}
-            }
-            let rec = Recording::from_table(table, &args.input_cols)
-                .map_err(|e| Error::input(format!("{name}: {e}")))?;
-            // A derivative too large to learn from, named in its file.
-            lengths.push(
-                rec.checked_observations(options.nb_deriv(), args.dt)
-                    .map_err(|e| Error::input(format!("{name}: {e}")))?
-                    .len(),
-            );
-            Ok(rec)
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    for ((name, _), rec) in tables.iter().zip(&demos) {
+        // A derivative too large to learn from, named in its file.
+        lengths.push(
+            rec.checked_observations(options.nb_deriv(), args.dt)
+                .map_err(|e| Error::input(format!("{name}: {e}")))?
+                .len(),
+        );
+    }
     let Some(demo) = demos.first() else {
         return Err(Error::input("no demonstration given"));
     };
@@ -270,6 +240,51 @@ pub fn from_tables(
         chosen,
     });
     Ok(best)
+}
+
+/// The demonstrations of `fit` (and `score`, `decode`) from their tables,
+/// each named by its file: the columns named in `input_cols` are the input
+/// u, all others positions (conventions section 8); every table names the
+/// same columns in the same order.
+///
+/// # Errors
+/// An input column given twice or missing, tables with different columns,
+/// the errors of [`Recording::new`], each naming its file.
+pub fn recordings<S: AsRef<str>>(
+    tables: &[(String, Table)],
+    input_cols: &[S],
+) -> Result<Vec<Recording>, Error> {
+    let cols: Vec<&str> = input_cols.iter().map(AsRef::as_ref).collect();
+    if let Some((i, c)) = cols
+        .iter()
+        .enumerate()
+        .find(|(i, c)| cols[..*i].contains(c))
+    {
+        return Err(Error::input(format!(
+            "--input-cols: {c:?} given twice (entries {} and {})",
+            cols.iter().position(|x| x == c).unwrap_or(0) + 1,
+            i + 1
+        )));
+    }
+    let mut first: Option<(&str, &[String])> = None;
+    tables
+        .iter()
+        .map(|(name, table)| {
+            match first {
+                None => first = Some((name, &table.header)),
+                Some((q, header)) if header != table.header.as_slice() => {
+                    return Err(Error::input(format!(
+                        "{name}: columns {} differ from those of {q} ({}): every demonstration \
+                         names the same columns in the same order",
+                        table.header.join(","),
+                        header.join(",")
+                    )))
+                }
+                Some(_) => {}
+            }
+            Recording::from_table(table, &cols).map_err(|e| Error::input(format!("{name}: {e}")))
+        })
+        .collect()
 }
 
 /// Free parameters a state adds (as BIC counts them): its emission's mean

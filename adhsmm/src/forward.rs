@@ -179,17 +179,28 @@ pub fn compute_each(
         };
         match (e, observations) {
             (HsmmError::Vanished { step }, Some(o)) if o.get(step).is_some_and(unseen) => {
-                Error::input(format!(
-                "{source} line {}: zero density under every state's emission (too far from all)",
-                step + 2
-            ))
+                Error::Vanished {
+                    step,
+                    message: format!(
+                        "{source} line {}: zero density under every state's emission (too far \
+                         from all)",
+                        step + 2
+                    ),
+                }
             }
             // With observations, dmax alone need not be the cause.
-            (HsmmError::Vanished { step }, Some(_)) => Error::input(format!(
-                "step {step}: forward variable vanished: every state outlasted its dmax or \
-                 gives {source} line {} zero density",
-                step + 2
-            )),
+            (HsmmError::Vanished { step }, Some(_)) => Error::Vanished {
+                step,
+                message: format!(
+                    "step {step}: forward variable vanished: every state outlasted its dmax or \
+                     gives {source} line {} zero density",
+                    step + 2
+                ),
+            },
+            (e @ HsmmError::Vanished { step }, None) => Error::Vanished {
+                step,
+                message: e.to_string(),
+            },
             (e @ HsmmError::WorkBudget { .. }, _) => Error::input(format!(
                 "{e}; run fewer steps or raise {} (millions)",
                 crate::budget::WORK_VAR

@@ -28,6 +28,7 @@ pub mod inputs;
 pub mod output;
 pub mod reproduce;
 pub mod retrieve;
+pub mod score;
 pub mod states;
 
 pub use error::{printable, Error};

@@ -2,7 +2,7 @@
 //! Results go to standard output as CSV; errors to standard error as one
 //! line, exit code 2.
 
-use adhsmm::{durations, fit, forward, gains, reproduce, retrieve, Csv, Inputs};
+use adhsmm::{durations, fit, forward, gains, reproduce, retrieve, score, Csv, Inputs};
 use adhsmm_cli::{demo, CliError};
 use clap::{Parser, Subcommand};
 use model_file::ModelFile;
@@ -48,6 +48,21 @@ enum Command {
     },
     /// Learn a model file from demonstrations (one CSV file each).
     Fit(fit::FitArgs),
+    /// The log-likelihood of demonstrations under a model (the normaliser of eq. 3); BIC and AIC on stderr.
+    Score {
+        #[command(flatten)]
+        read: Reading,
+        /// Demonstration files, as fit reads them.
+        #[arg(required = true)]
+        demos: Vec<PathBuf>,
+    },
+    /// The most likely state sequence of a demonstration (explicit-duration Viterbi) and the posterior of every state.
+    Decode {
+        #[command(flatten)]
+        read: Reading,
+        /// Demonstration file, as fit reads it.
+        demo: PathBuf,
+    },
     /// The state sequence without observations, then its trajectory.
     Reproduce {
         /// Model file (adhsmm/1).
@@ -102,6 +117,20 @@ enum Command {
         #[arg(long, default_value_t = 20)]
         trials: usize,
     },
+}
+
+/// How `score` and `decode` read demonstrations under a model.
+#[derive(clap::Args, Debug)]
+struct Reading {
+    /// Model file (adhsmm/1).
+    #[arg(long)]
+    model: PathBuf,
+    /// The input columns, as fit was given them; all others are positions.
+    #[arg(long = "input-cols", value_delimiter = ',')]
+    input_cols: Vec<String>,
+    /// The demonstrations may stop in any state (else they end in a final state, as whole tasks).
+    #[arg(long)]
+    prefix: bool,
 }
 
 /// Refuses a closed standard output (`>&-`), where a run would exit 0
@@ -167,6 +196,22 @@ fn run(cli: Cli) -> Result<(), CliError> {
             let fitted = fit::run(&args)?;
             ModelFile::from_fitted(&fitted).save(&args.out)?;
             adhsmm::note!("adhsmm fit: {fitted}");
+        }
+        Command::Score { read, demos } => {
+            let model = adhsmm::budget::load_model(&read.model)?.model;
+            let ending = score::ending(read.prefix);
+            let scores = score::run_files(&model, &demos, &read.input_cols, ending, &mut out)?;
+            out.finish()?;
+            adhsmm::note!("adhsmm score: {scores}");
+            return Ok(());
+        }
+        Command::Decode { read, demo } => {
+            let model = adhsmm::budget::load_model(&read.model)?.model;
+            let ending = score::ending(read.prefix);
+            let decoding = score::run_file(&model, &demo, &read.input_cols, ending, &mut out)?;
+            out.finish()?;
+            adhsmm::note!("adhsmm decode: {}", score::summary(&decoding));
+            return Ok(());
         }
         Command::Reproduce {
             model,
@@ -241,7 +286,7 @@ fn main() -> ExitCode {
                 return ExitCode::SUCCESS;
             }
             if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                adhsmm::note!("adhsmm: no command (durations, forward, fit, reproduce, retrieve, lqr, demo); see adhsmm --help");
+                adhsmm::note!("adhsmm: no command (durations, forward, fit, score, decode, reproduce, retrieve, lqr, demo); see adhsmm --help");
                 return ExitCode::from(2);
             }
             adhsmm::note!(

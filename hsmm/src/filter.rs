@@ -220,7 +220,7 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
     /// `ln sum_i alpha_{t,i}` of the last step, the normaliser of eq. (3)
     /// (`h_t` is `alpha_t` over it): with observations, `ln P(zeta_0..zeta_t,
     /// a segment ends at t)`, the log-likelihood of the steps so far as a
-    /// prefix of a task ([`crate::score`]). 0 before step 0; `-inf` from the
+    /// prefix of a task ([`crate::score()`]). 0 before step 0; `-inf` from the
     /// first step where every alpha vanished on.
     pub fn log_normaliser(&self) -> f64 {
         self.recursion.as_ref().map_or(0.0, |r| r.log_total())

@@ -17,7 +17,7 @@
 //! - [`fit`] (`adhsmm fit`): [`Recording`]s + [`FitOptions`] -> [`Fitted`]
 //!   (a [`Model`]: the [`Hsmm`] with `nb_deriv` and `dt`, and a [`TrainingReport`]).
 //! - [`reproduction_states`] (`adhsmm reproduce`): the state sequence.
-//! - [`score`] / [`decode`] (`adhsmm score`, `adhsmm decode`): the
+//! - [`score()`] / [`decode()`] (`adhsmm score`, `adhsmm decode`): the
 //!   log-likelihood of new data, its explicit-duration Viterbi path and its
 //!   state posteriors.
 //! - [`Hmm`]: forward-backward, Viterbi, Baum-Welch (trains the emissions).

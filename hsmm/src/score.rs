@@ -48,6 +48,9 @@ pub struct Score {
     /// before the vanishing (all `T` without one): the log-likelihood of
     /// what could be scored, as a prefix.
     pub prefix_log_likelihood: f64,
+    /// The duration terms of eq. (3) summed, `sum_t sum_i min(dmax_i, t +
+    /// 1)`: the run's work, as `max_terms` counts it.
+    pub duration_terms: u64,
 }
 
 /// One segment of a decoding: `state` occupies steps `start..start + duration`.
@@ -138,17 +141,6 @@ pub fn score<E: Emission, D: DurationModel>(
     ending: Ending,
     max_terms: u64,
 ) -> Result<Score, HsmmError> {
-    score_counting(model, observations, inputs, ending, max_terms).map(|(s, _)| s)
-}
-
-/// [`score`] and the duration terms it summed.
-fn score_counting<E: Emission, D: DurationModel>(
-    model: &Hsmm<E, D>,
-    observations: &[Vec<f64>],
-    inputs: Inputs<'_>,
-    ending: Ending,
-    max_terms: u64,
-) -> Result<(Score, u64), HsmmError> {
     if observations.is_empty() {
         return Err(HsmmError::Length("no observation to score".into()));
     }
@@ -168,7 +160,7 @@ fn score_with<E: Emission, D: DurationModel>(
     inputs: Inputs<'_>,
     ending: Ending,
     max_terms: u64,
-) -> Result<(Score, u64), HsmmError> {
+) -> Result<Score, HsmmError> {
     let mut budget = TermBudget::new(max_terms);
     let (mut vanished_at, mut prefix) = (None, f64::NEG_INFINITY);
     for (t, z) in observations.iter().enumerate() {
@@ -184,13 +176,13 @@ fn score_with<E: Emission, D: DurationModel>(
         (None, Ending::Prefix) => prefix,
         (None, Ending::Complete) => prefix + final_mass(filter.model(), filter.h()).ln(),
     };
-    let score = Score {
+    Ok(Score {
         log_likelihood,
         steps: observations.len(),
         vanished_at,
         prefix_log_likelihood: prefix,
-    };
-    Ok((score, budget.used()))
+        duration_terms: budget.used(),
+    })
 }
 
 /// The share of `h` in the states a complete sequence may end in.
@@ -221,7 +213,8 @@ pub fn decode<E: Emission, D: DurationModel<Distribution: Clone + PartialEq>>(
     ending: Ending,
     max_terms: u64,
 ) -> Result<Decoding, HsmmError> {
-    let (score, used) = score_counting(model, observations, inputs, ending, max_terms)?;
+    let score = score(model, observations, inputs, ending, max_terms)?;
+    let used = score.duration_terms;
     let k = model.num_states();
     let (n, ending) = match score.vanished_at {
         Some(v) => (v, Ending::Prefix),
@@ -238,8 +231,9 @@ pub fn decode<E: Emission, D: DurationModel<Distribution: Clone + PartialEq>>(
         });
     }
     if score.vanished_at.is_none() && score.log_likelihood == f64::NEG_INFINITY {
+        let steps = if n == 1 { "step" } else { "steps" };
         return Err(HsmmError::Infeasible(format!(
-            "the {n} steps cannot end in a final state (decode them as a prefix)"
+            "the {n} {steps} cannot end in a final state"
         )));
     }
     let rows: Vec<Vec<f64>> = (0..n).map(|t| inputs.at(t).to_vec()).collect();
@@ -419,7 +413,7 @@ mod tests {
                 prop_assert_eq!(d.states.len(), len);
                 prop_assert!(d.posteriors.rows().all(|row| (row.iter().sum::<f64>() - 1.0).abs() < 1e-9));
                 let log = Filter::new(&m).with_kernel(Kernel::Log);
-                let (l, _) = score_with(log, &obs, Inputs::None, ending, u64::MAX).unwrap();
+                let l = score_with(log, &obs, Inputs::None, ending, u64::MAX).unwrap();
                 prop_assert!((l.log_likelihood - s.log_likelihood).abs() < tol);
             }
         }
@@ -479,9 +473,9 @@ mod tests {
     fn work_and_bad_rows_are_refused() {
         let m = model(2, true, &[2.0], 0.1);
         let obs: Vec<Vec<f64>> = (0..20).map(|t| vec![f64::from(t >= 10)]).collect();
-        let all = score_counting(&m, &obs, Inputs::None, Ending::Complete, u64::MAX)
+        let all = score(&m, &obs, Inputs::None, Ending::Complete, u64::MAX)
             .unwrap()
-            .1;
+            .duration_terms;
         assert!(score(&m, &obs, Inputs::None, Ending::Complete, all).is_ok());
         let e = score(&m, &obs, Inputs::None, Ending::Complete, all - 1).unwrap_err();
         assert!(matches!(e, HsmmError::WorkBudget { .. }), "{e}");

@@ -11,6 +11,12 @@ byte, and the same one-line error messages, raised as ``ValueError``.
 - :meth:`Model.durations` (eq. 5-9), :meth:`Model.forward` (eq. 2-3),
   :meth:`Model.reproduce`, :meth:`Model.retrieve` (eq. 13-20),
   :meth:`Model.lqr_gains` (eq. 21-22).
+- :meth:`Model.score` (the log-likelihood of new demonstrations, with BIC
+  and AIC: a :class:`Score`) and :meth:`Model.decode` (their most likely
+  state sequence and the state posteriors: a :class:`Decoding`).
+- A run whose forward variable vanishes says where: :meth:`Model.forward`
+  raises :class:`VanishedError` carrying the rows computed before it;
+  score and decode return what they computed, with ``vanished_at``.
 - :class:`Filter` is the online forward filter, one step of eq. (3) per call;
   :class:`OnlineController` the paper's online controller (section 3.3):
   filter, look-ahead, receding-horizon retrieval and LQR command per step.
@@ -19,6 +25,24 @@ Error messages count the rows of an array as the CLI counts the lines of its
 CSV files: the first row is line 2 (line 1 is the header).
 """
 
-from ._adhsmm import Filter, Model, OnlineController, fit, load
+from ._adhsmm import (
+    Decoding,
+    Filter,
+    Model,
+    OnlineController,
+    Score,
+    VanishedError,
+    fit,
+    load,
+)
 
-__all__ = ["Filter", "Model", "OnlineController", "fit", "load"]
+__all__ = [
+    "Decoding",
+    "Filter",
+    "Model",
+    "OnlineController",
+    "Score",
+    "VanishedError",
+    "fit",
+    "load",
+]

@@ -6,7 +6,7 @@ input is a ``ValueError`` carrying the CLI's one-line message.
 """
 
 from os import PathLike
-from typing import Optional, Sequence, Tuple, Union
+from typing import List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -70,7 +70,35 @@ class Model:
         (None: every N = 1); ``inputs``: (T, input_dim), or one row (1-D or
         (1, input_dim)) held for every step. T = rows of obs, else of a
         several-row input, else ``steps``, as ``adhsmm forward``; a forward
-        variable that vanishes is a ValueError naming the step."""
+        variable that vanishes raises :class:`VanishedError` (a ValueError)
+        naming the step and carrying the rows computed before it."""
+    def score(
+        self,
+        demos: Sequence[ArrayLike],
+        input_cols: Optional[Sequence[int]] = None,
+        prefix: bool = False,
+    ) -> Score:
+        """``adhsmm score``: the log-likelihood of demonstrations, each a 2-D
+        array as :func:`fit` takes it (the columns ``input_cols`` are the
+        input u, all others positions; velocities and accelerations by
+        forward differences, so ``nb_deriv - 1`` fewer observations than
+        rows): ``ln sum_i alpha_{T-1,i}`` of eq. (3), over the final states
+        unless ``prefix`` (a task under way may stop in any state). The score
+        of a model's own training data is its fit's log-likelihood. A
+        demonstration whose forward variable vanishes scores ``-inf``, and
+        its steps before the vanishing are scored as a prefix."""
+    def decode(
+        self,
+        demo: ArrayLike,
+        input_cols: Optional[Sequence[int]] = None,
+        prefix: bool = False,
+    ) -> Decoding:
+        """``adhsmm decode``: one demonstration, read as :meth:`score` reads it:
+        its most likely state sequence (explicit-duration Viterbi: states and
+        segments) and the posterior of every state at every step
+        (forward-backward). A complete demonstration (``prefix`` False) must
+        end in a final state; one whose forward variable vanishes is decoded
+        up to there as a prefix."""
     def reproduce(
         self,
         inputs: Optional[ArrayLike] = None,
@@ -93,6 +121,72 @@ class Model:
         double integrator, ``Q_t = diag((Sigma^x_t)^-1, 0)``, ``R = r I``
         (eq. 21-22), tracking the retrieved trajectory; shape (T, D, 2D).
         The command is ``nu_t = K_t ([x_hat_t, dx_hat_t] - xi_t)``."""
+
+class Score:
+    """The log-likelihood of demonstrations under a model (:meth:`Model.score`);
+    ``float(score)`` is the total."""
+
+    @property
+    def log_likelihood(self) -> float:
+        """The total log-likelihood (``-inf`` where the model cannot produce a demonstration)."""
+    @property
+    def per_demo(self) -> Float:
+        """Each demonstration's log-likelihood, shape (n,)."""
+    @property
+    def prefix_log_likelihood(self) -> Float:
+        """Each demonstration's log-likelihood as a prefix (any last state),
+        over the steps before its forward variable vanished; shape (n,)."""
+    @property
+    def steps(self) -> npt.NDArray[np.int64]:
+        """Each demonstration's observations, shape (n,), int64."""
+    @property
+    def vanished_at(self) -> List[Optional[int]]:
+        """Per demonstration, the step where its forward variable vanished, or None."""
+    @property
+    def observations(self) -> int:
+        """The observations scored, N."""
+    @property
+    def parameters(self) -> int:
+        """The model's free parameters p, as ``fit`` counts them for BIC."""
+    @property
+    def bic(self) -> float:
+        """``-2 ln L + p ln N`` (lower is better)."""
+    @property
+    def aic(self) -> float:
+        """``-2 ln L + 2 p`` (lower is better)."""
+    def __float__(self) -> float: ...
+
+class Decoding:
+    """The decoding of a demonstration (:meth:`Model.decode`)."""
+
+    @property
+    def states(self) -> npt.NDArray[np.int64]:
+        """The most likely state of every decoded step (explicit-duration Viterbi), shape (T,)."""
+    @property
+    def segments(self) -> npt.NDArray[np.int64]:
+        """The path's segments, rows of (state, first step, duration), shape (n, 3)."""
+    @property
+    def log_probability(self) -> float:
+        """``ln P(states, data)`` of the path."""
+    @property
+    def posteriors(self) -> Float:
+        """``P(s_t = i | data)`` of every decoded step, shape (T, K)."""
+    @property
+    def log_likelihood(self) -> float:
+        """``ln P(data)`` of the decoded steps."""
+    @property
+    def vanished_at(self) -> Optional[int]:
+        """The step where the forward variable vanished (the steps before it
+        are decoded as a prefix, the others not), or None."""
+
+class VanishedError(ValueError):
+    """The forward variable vanished (every alpha_t is 0): the run outlasted
+    every state's dmax, or an observation has zero density under every state."""
+
+    step: int
+    """The step where it vanished."""
+    h: Float
+    """The rows of h computed before it, shape (step, K)."""
 
 class Filter:
     """The online forward filter (eq. 3), one step per call, for a user's own

@@ -8,7 +8,7 @@
 //! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
 //! The conventions every crate, the CLI and outside tools share.
 
-use adhsmm::{durations, fit, forward, gains, reproduce, retrieve, states, Error, Inputs};
+use adhsmm::{durations, fit, forward, gains, reproduce, retrieve, score, states, Error, Inputs};
 use csv_table::{CsvError, Table};
 use hsmm::{Adhsmm, Topology};
 use model_file::{AdhsmmFile, AdhsmmModel};
@@ -23,6 +23,15 @@ mod online;
 /// A float64 array of any shape, and one of shape (K,).
 type Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 type Vector<'py> = Bound<'py, PyArray1<f64>>;
+
+pyo3::create_exception!(
+    adhsmm,
+    VanishedError,
+    PyValueError,
+    "The forward variable vanished (every alpha_t is 0): the run has outlasted every \
+     state's dmax, or an observation has zero density under every state. `step` is the \
+     step, `h` the rows computed before it, shape (step, K)."
+);
 
 /// A `ValueError` with the message the CLI would print (one line, control
 /// characters escaped, long words and the whole shortened with their length).
@@ -380,10 +389,30 @@ impl Model {
             .transpose()?;
         let inputs = read_inputs(inputs, "inputs", m)?;
         let steps = steps.map(|s| whole(s, "steps")).transpose()?;
-        let h = py
-            .detach(|| forward::compute(m, obs.as_deref(), inputs.as_ref(), steps))
-            .map_err(value_error)?;
         let k = m.num_states();
+        // The rows computed, for the error of a run that vanishes (a run
+        // started again with a longer history hands over step 0 again).
+        let mut partial: Vec<f64> = Vec::new();
+        let mut keep = |t: usize, h: &[f64]| {
+            if t == 0 {
+                partial.clear();
+            }
+            partial.extend_from_slice(h);
+        };
+        let run = py.detach(|| {
+            forward::compute_each(m, obs.as_deref(), "obs", inputs.as_ref(), steps, &mut keep)
+        });
+        let h = match run {
+            Ok(h) => h,
+            Err(Error::Vanished { step, message }) => {
+                let err = VanishedError::new_err(adhsmm::printable(&message));
+                let value = err.value(py);
+                value.setattr("step", step)?;
+                value.setattr("h", array(py, partial, &[step, k])?)?;
+                return Err(err);
+            }
+            Err(e) => return Err(value_error(e)),
+        };
         let data: Vec<f64> = h.rows().flatten().copied().collect();
         PyArray1::from_vec(py, data).reshape([h.len(), k])
     }
@@ -452,6 +481,51 @@ impl Model {
             })
             .map_err(value_error)?;
         array(py, k, &[t, d, 2 * d])
+    }
+
+    /// The log-likelihood of demonstrations under the model (`adhsmm
+    /// score`): each a 2-D array as `fit` takes it (the columns
+    /// `input_cols` are the input u, all others positions; the derivatives
+    /// by forward differences), scored by the normaliser of the forward
+    /// variable (eq. 3). `prefix`: they may stop in any state (else they
+    /// end in a final state, as whole tasks).
+    #[pyo3(signature = (demos, input_cols=None, prefix=false))]
+    fn score(
+        &self,
+        py: Python<'_>,
+        demos: Vec<Bound<'_, PyAny>>,
+        input_cols: Option<Vec<Whole>>,
+        prefix: bool,
+    ) -> PyResult<Score> {
+        let tables = demo_tables(&demos)?;
+        let cols = column_names(input_cols);
+        let m = &self.inner.model;
+        let scores = py
+            .detach(|| score::score_tables(m, &tables, &cols, score::ending(prefix)))
+            .map_err(value_error)?;
+        Ok(Score { scores })
+    }
+
+    /// The decoding of one demonstration (`adhsmm decode`), read as
+    /// :meth:`score` reads it: the most likely state sequence
+    /// (explicit-duration Viterbi), its segments, and the posterior of every
+    /// state at every step (forward-backward).
+    #[pyo3(signature = (demo, input_cols=None, prefix=false))]
+    fn decode(
+        &self,
+        py: Python<'_>,
+        demo: &Bound<'_, PyAny>,
+        input_cols: Option<Vec<Whole>>,
+        prefix: bool,
+    ) -> PyResult<Decoding> {
+        let name = "demo";
+        let table = rows(demo, name, false)?;
+        let cols = column_names(input_cols);
+        let m = &self.inner.model;
+        let decoding = py
+            .detach(|| score::decode_table(m, name, table, &cols, score::ending(prefix)))
+            .map_err(value_error)?;
+        Ok(Decoding { decoding })
     }
 
     fn __repr__(&self) -> String {
@@ -535,6 +609,163 @@ impl Filter {
     }
 }
 
+/// Demonstrations given from Python as the tables `fit` reads: `demos[n]`.
+fn demo_tables(demos: &[Bound<'_, PyAny>]) -> PyResult<Vec<(String, Table)>> {
+    if demos.is_empty() {
+        return Err(value_error("no demonstration given"));
+    }
+    demos
+        .iter()
+        .enumerate()
+        .map(|(n, d)| {
+            let name = format!("demos[{n}]");
+            let t = rows(d, &name, false)?;
+            Ok((name, t))
+        })
+        .collect()
+}
+
+/// Column indices as the names of [`table`]'s columns.
+fn column_names(cols: Option<Vec<Whole>>) -> Vec<String> {
+    cols.unwrap_or_default()
+        .iter()
+        .map(|Whole(c)| c.to_string())
+        .collect()
+}
+
+/// The log-likelihood of demonstrations (:meth:`Model.score`); `float()`
+/// of it is the total.
+#[pyclass(module = "adhsmm", frozen)]
+struct Score {
+    scores: score::Scores,
+}
+
+#[pymethods]
+impl Score {
+    /// The total log-likelihood, `-inf` where the model cannot produce a
+    /// demonstration.
+    #[getter]
+    fn log_likelihood(&self) -> f64 {
+        self.scores.log_likelihood
+    }
+
+    /// Each demonstration's log-likelihood, shape (n,).
+    #[getter]
+    fn per_demo<'py>(&self, py: Python<'py>) -> Vector<'py> {
+        PyArray1::from_iter(py, self.scores.each.iter().map(|s| s.log_likelihood))
+    }
+
+    /// Each demonstration's log-likelihood as a prefix of a task, over the
+    /// steps before its forward variable vanished (all, if it did not).
+    #[getter]
+    fn prefix_log_likelihood<'py>(&self, py: Python<'py>) -> Vector<'py> {
+        PyArray1::from_iter(py, self.scores.each.iter().map(|s| s.prefix_log_likelihood))
+    }
+
+    /// Each demonstration's observations (rows less `nb_deriv - 1`), int64.
+    #[getter]
+    fn steps<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        PyArray1::from_iter(py, self.scores.each.iter().map(|s| s.steps as i64))
+    }
+
+    /// Per demonstration, the step where its forward variable vanished
+    /// (the steps from it on are not scored), or None.
+    #[getter]
+    fn vanished_at(&self) -> Vec<Option<usize>> {
+        self.scores.each.iter().map(|s| s.vanished_at).collect()
+    }
+
+    /// The observations scored, N.
+    #[getter]
+    fn observations(&self) -> usize {
+        self.scores.observations
+    }
+
+    /// The model's free parameters p (as `fit` counts them for BIC).
+    #[getter]
+    fn parameters(&self) -> usize {
+        self.scores.parameters
+    }
+
+    /// ``-2 ln L + p ln N`` (lower is better).
+    #[getter]
+    fn bic(&self) -> f64 {
+        self.scores.bic()
+    }
+
+    /// ``-2 ln L + 2 p`` (lower is better).
+    #[getter]
+    fn aic(&self) -> f64 {
+        self.scores.aic()
+    }
+
+    fn __float__(&self) -> f64 {
+        self.scores.log_likelihood
+    }
+
+    fn __repr__(&self) -> String {
+        format!("adhsmm.Score({})", self.scores)
+    }
+}
+
+/// The decoding of a demonstration (:meth:`Model.decode`).
+#[pyclass(module = "adhsmm", frozen)]
+struct Decoding {
+    decoding: hsmm::Decoding,
+}
+
+#[pymethods]
+impl Decoding {
+    /// The most likely state of every decoded step (explicit-duration
+    /// Viterbi), shape (T,), int64.
+    #[getter]
+    fn states<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        PyArray1::from_iter(py, self.decoding.states.iter().map(|&s| s as i64))
+    }
+
+    /// Its segments, one row each: state, first step, duration; shape (n, 3), int64.
+    #[getter]
+    fn segments<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
+        let s = &self.decoding.segments;
+        let data: Vec<i64> = s
+            .iter()
+            .flat_map(|g| [g.state, g.start, g.duration].map(|v| v as i64))
+            .collect();
+        PyArray1::from_vec(py, data).reshape([s.len(), 3])
+    }
+
+    /// ``ln P(states, data)`` of that path.
+    #[getter]
+    fn log_probability(&self) -> f64 {
+        self.decoding.log_probability
+    }
+
+    /// ``P(s_t = i | data)`` of every decoded step, shape (T, K).
+    #[getter]
+    fn posteriors<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
+        let p = &self.decoding.posteriors;
+        let data: Vec<f64> = p.rows().flatten().copied().collect();
+        array(py, data, &[p.len(), p.num_states()])
+    }
+
+    /// ``ln P(data)`` of the decoded steps.
+    #[getter]
+    fn log_likelihood(&self) -> f64 {
+        self.decoding.log_likelihood
+    }
+
+    /// The step where the forward variable vanished (the steps before it
+    /// are decoded as a prefix, the others not), or None.
+    #[getter]
+    fn vanished_at(&self) -> Option<usize> {
+        self.decoding.vanished_at
+    }
+
+    fn __repr__(&self) -> String {
+        format!("adhsmm.Decoding({})", score::summary(&self.decoding))
+    }
+}
+
 /// Learns a model from demonstrations (`adhsmm fit`): each a 2-D array,
 /// rows = time steps; the columns `input_cols` are the input u, all others
 /// positions; velocities and accelerations by forward differences (eq. 10-11).
@@ -557,28 +788,13 @@ fn fit_model(
         nb_deriv: whole(nb_deriv, "nb_deriv")?,
         dt,
         duration_components: whole(duration_components, "duration_components")?,
-        input_cols: input_cols
-            .unwrap_or_default()
-            .iter()
-            .map(|Whole(c)| c.to_string())
-            .collect(),
+        input_cols: column_names(input_cols),
         topology: topology.parse::<Topology>().map_err(value_error)?,
         seed: whole(seed, "seed")?,
         out: PathBuf::new(),
         demos: Vec::new(),
     };
-    if demos.is_empty() {
-        return Err(value_error("no demonstration given"));
-    }
-    let tables = demos
-        .iter()
-        .enumerate()
-        .map(|(n, d)| {
-            let name = format!("demos[{n}]");
-            let t = rows(d, &name, false)?;
-            Ok((name, t))
-        })
-        .collect::<PyResult<Vec<_>>>()?;
+    let tables = demo_tables(&demos)?;
     let fitted = py
         .detach(|| fit::from_tables(&args, &tables))
         .map_err(value_error)?;
@@ -598,6 +814,9 @@ fn load(path: PathBuf) -> PyResult<Model> {
 fn _adhsmm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add_class::<Filter>()?;
+    m.add_class::<Score>()?;
+    m.add("VanishedError", m.py().get_type::<VanishedError>())?;
+    m.add_class::<Decoding>()?;
     m.add_class::<online::OnlineController>()?;
     m.add_function(wrap_pyfunction!(fit_model, m)?)?;
     m.add_function(wrap_pyfunction!(load, m)?)?;

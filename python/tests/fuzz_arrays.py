@@ -111,6 +111,15 @@ def fuzz(seconds, seed, cases=None):
         "lqr_gains": lambda a, b: model.lqr_gains(a, 0.1),
         "durations": lambda a, b: model.durations(a),
         "fit": lambda a, b: adhsmm.fit([a], 2, 1, 0.1),
+        # -inf is a score's answer for a demonstration the model cannot produce; NaN never is.
+        "score": lambda a, b: tuple(
+            np.where(np.isneginf(x), 0.0, x)
+            for s in [model.score([a], input_cols=[1], prefix=bool(rng.integers(2)))]
+            for x in (s.per_demo, s.prefix_log_likelihood)
+        ),
+        "decode": lambda a, b: (lambda d: (d.posteriors, d.states))(
+            model.decode(a, input_cols=[1], prefix=bool(rng.integers(2)))
+        ),
         "Filter.step": lambda a, b: adhsmm.Filter(model).step(a, b),
         "OnlineController.step": lambda a, b: adhsmm.OnlineController(model, 0.1).step(a, None, b),
     }
@@ -123,6 +132,8 @@ def fuzz(seconds, seed, cases=None):
         "lqr_gains": lambda t: (np.sort(near_valid(rng, (t,), 0, 2, True)), None),
         "durations": lambda t: (near_valid(rng, (1,), 11, 14), None),
         "fit": lambda t: (near_valid(rng, (t + 10, 1), 0, 2), None),
+        "score": lambda t: (np.column_stack([near_valid(rng, (t + 2,), 0, 1.5), near_valid(rng, (t + 2,), 11, 14)]), None),
+        "decode": lambda t: (np.column_stack([near_valid(rng, (t + 2,), 0, 1.5), near_valid(rng, (t + 2,), 11, 14)]), None),
         "Filter.step": lambda t: (near_valid(rng, (2,), 0, 1.5), near_valid(rng, (1,), 11, 14)),
         "OnlineController.step": lambda t: (near_valid(rng, (2,), 0, 1.5), near_valid(rng, (1,), 11, 14)),
     }

@@ -31,7 +31,10 @@ def test_stubs_match_the_module():
         if members is None:
             assert obj.__doc__
             continue
-        assert members == public(dir(obj)), name
+        # An exception's own members, past those of every exception (its
+        # attributes `step`, `h` are set on the instance it raises).
+        inherited = public(dir(BaseException)) if issubclass(obj, BaseException) else set()
+        assert members == public(dir(obj)) - inherited, name
         for m in members:
             assert getattr(obj, m).__doc__, f"{name}.{m}"
 

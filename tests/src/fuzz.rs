@@ -120,7 +120,7 @@ fn draw_case(rng: &mut Rng, dir: &Path) -> Result<Vec<String>, String> {
     let obs = write(dir, "o.csv", &csv(rng, "x", "0.6", 3))?;
     let states = write(dir, "s.csv", &csv(rng, "s", "1", 3))?;
     let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
-    Ok(match rng.below(7) {
+    Ok(match rng.below(9) {
         0 => s(&["durations", "--model", &model, "--input", &inputs]),
         1 => s(&[
             "forward", "--model", &model, "--obs", &obs, "--input", &inputs,
@@ -131,6 +131,15 @@ fn draw_case(rng: &mut Rng, dir: &Path) -> Result<Vec<String>, String> {
         3 => s(&["reproduce", "--model", &model, "--input", &inputs]),
         4 => s(&["retrieve", "--model", &model, "--states", &states]),
         5 => s(&["lqr", "--model", &model, "--states", &states, "--r", "0.1"]),
+        6 | 7 => {
+            let demo = write(dir, "d.csv", &demo_text(rng))?;
+            let command = ["score", "decode"][rng.below(2)];
+            let mut args = s(&[command, "--model", &model, "--input-cols", "u", &demo]);
+            if rng.below(2) == 0 {
+                args.push("--prefix".into());
+            }
+            args
+        }
         _ => {
             let demo = write(dir, "d.csv", &demo_text(rng))?;
             let out = dir.join("fit.json").to_string_lossy().into_owned();
@@ -307,11 +316,14 @@ fn check(adhsmm: &Path, args: &[String], dir: &Path) -> Result<bool, String> {
     let (stdout, stderr) = (read("stdout")?, read("stderr")?);
     match status.code() {
         Some(0) => {
+            // `score` prints -inf for a demonstration the model cannot
+            // produce (conventions, "Scoring and decoding"); nothing prints NaN.
+            let impossible = |f: &str| args[0] == "score" && f == "-inf";
             if let Some(bad) = stdout
                 .lines()
                 .skip(1)
                 .flat_map(|l| l.split(','))
-                .find(|f| !f.parse::<f64>().is_ok_and(f64::is_finite))
+                .find(|f| !f.parse::<f64>().is_ok_and(f64::is_finite) && !impossible(f))
             {
                 return Err(format!("exit 0 with {bad:?} on stdout"));
             }

@@ -448,7 +448,7 @@ fn default_var_max(obs: &[Vec<Vec<f64>>], k: usize, floor: f64) -> f64 {
 /// duration model's ([`FitEmission::parameters`],
 /// [`FitDuration::parameters`]), plus the prior and transition entries that
 /// are neither 0 nor forced by a row summing to 1.
-fn parameter_count<E: FitEmission, D: FitDuration>(model: &Hsmm<E, D>) -> usize {
+pub fn parameter_count<E: FitEmission, D: FitDuration>(model: &Hsmm<E, D>) -> usize {
     let free = |row: &[f64]| row.iter().filter(|&&a| a > 0.0).count().saturating_sub(1);
     model.emissions().iter().map(E::parameters).sum::<usize>()
         + model.durations().iter().map(D::parameters).sum::<usize>()
