@@ -2,7 +2,7 @@
 
 use crate::inputs::Inputs;
 use crate::output::Csv;
-use crate::Error;
+use crate::{Error, Origin};
 use csv_table::Table;
 use hsmm::{forward_rows, ForwardRows, HsmmError, StateProbabilities};
 use model_file::AdhsmmModel as Model;
@@ -53,7 +53,7 @@ pub fn run_files(
     let h = compute_each(
         model,
         obs.as_deref(),
-        &source,
+        Origin::File(&source),
         inputs.as_ref(),
         steps,
         &mut |_, _| {},
@@ -114,7 +114,7 @@ pub fn compute(
     compute_each(
         model,
         observations,
-        OBSERVATIONS,
+        Origin::File(OBSERVATIONS),
         inputs,
         steps,
         &mut |_, _| {},
@@ -153,13 +153,14 @@ fn plan(
 }
 
 /// [`compute`], handing each `h_t` to `each` as it is computed (`source`
-/// names the observations in errors: their file, or "observations")
+/// names the observations' rows in errors: their file, an array, or
+/// "observations")
 /// ([`hsmm::forward_rows`], within the work budget of
 /// [`crate::budget::work`]).
 pub fn compute_each(
     model: &Model,
     observations: Option<&[Vec<f64>]>,
-    source: &str,
+    source: Origin<'_>,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
     each: &mut dyn FnMut(usize, &[f64]),
@@ -182,9 +183,8 @@ pub fn compute_each(
                 Error::Vanished {
                     step,
                     message: format!(
-                        "{source} line {}: zero density under every state's emission (too far \
-                         from all)",
-                        step + 2
+                        "{}: zero density under every state's emission (too far from all)",
+                        source.row(step)
                     ),
                 }
             }
@@ -193,8 +193,8 @@ pub fn compute_each(
                 step,
                 message: format!(
                     "step {step}: forward variable vanished: every state outlasted its dmax or \
-                     gives {source} line {} zero density",
-                    step + 2
+                     gives {} zero density",
+                    source.row(step)
                 ),
             },
             (e @ HsmmError::Vanished { step }, None) => Error::Vanished {

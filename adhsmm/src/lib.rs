@@ -25,6 +25,7 @@ pub mod fit;
 pub mod forward;
 pub mod gains;
 pub mod inputs;
+pub mod origin;
 pub mod output;
 pub mod reproduce;
 pub mod retrieve;
@@ -33,6 +34,7 @@ pub mod states;
 
 pub use error::{printable, Error};
 pub use inputs::Inputs;
+pub use origin::Origin;
 pub use output::Csv;
 
 pub use {csv_table, duration, gauss, hsmm, lqr, model_file, online, trajectory};

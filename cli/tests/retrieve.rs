@@ -219,7 +219,25 @@ fn bad_states_are_refused() {
         "0.5 is not a state index",
     );
     assert_refused(&run(&s("empty.csv", "s\n"), &[]), "no data row");
-    assert_refused(&run(&s("wide.csv", "a,b\n0,1\n"), &[]), "2 columns");
+    assert_refused(
+        &run(&s("wide.csv", "a,b\n0,1\n"), &[]),
+        "wide.csv: 2 columns and none named state",
+    );
+    // The output of reproduce and decode: its state column is read.
+    let reproduced = adhsmm(["reproduce", "--model", m, "--steps", "30"]);
+    assert_eq!(reproduced.code, 0, "{}", reproduced.stderr);
+    let from_reproduce = run(&s("reproduced.csv", &reproduced.stdout), &[]);
+    assert_eq!(from_reproduce.code, 0, "{}", from_reproduce.stderr);
+    let (_, rows) = parse_csv(&reproduced.stdout);
+    let states: Vec<Vec<f64>> = rows.iter().map(|r| vec![r[0]]).collect();
+    let alone = run(&s("states.csv", &csv(&["s"], &states)), &[]);
+    assert_eq!(from_reproduce.stdout, alone.stdout);
+    let gains = |states: &str| adhsmm(["lqr", "--model", m, "--states", states, "--r", "0.1"]);
+    let (a, b) = (
+        gains(&s("r2.csv", &reproduced.stdout)),
+        gains(&s("s2.csv", &csv(&["s"], &states))),
+    );
+    assert_eq!((a.code, &a.stdout), (0, &b.stdout), "{}", a.stderr);
     assert_refused(&run(&s("ok2.csv", "s\n0\n"), &["--scale", "0"]), "scale");
     assert_refused(&run(&s("ok3.csv", "s\n0\n"), &["--scale", "-1"]), "scale");
     assert_refused(&run(&s("ok4.csv", "s\n0\n"), &["--scale", "nan"]), "scale");

@@ -21,8 +21,8 @@ byte, and the same one-line error messages, raised as ``ValueError``.
   :class:`OnlineController` the paper's online controller (section 3.3):
   filter, look-ahead, receding-horizon retrieval and LQR command per step.
 
-Error messages count the rows of an array as the CLI counts the lines of its
-CSV files: the first row is line 2 (line 1 is the header).
+Error messages name a value of an array by its index, as numpy does
+(``obs[3, 1]``, ``states[7]``), where the CLI names the line of its CSV file.
 """
 
 from ._adhsmm import (

@@ -8,8 +8,10 @@
 //! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
 //! The conventions every crate, the CLI and outside tools share.
 
-use adhsmm::{durations, fit, forward, gains, reproduce, retrieve, score, states, Error, Inputs};
-use csv_table::{CsvError, Table};
+use adhsmm::{
+    durations, fit, forward, gains, reproduce, retrieve, score, states, Error, Inputs, Origin,
+};
+use csv_table::Table;
 use hsmm::{Adhsmm, Topology};
 use model_file::{AdhsmmFile, AdhsmmModel};
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
@@ -91,16 +93,24 @@ fn check_array_budget(name: &str, shape: &[usize], column: bool) -> PyResult<()>
     adhsmm::budget::check(&format!("{name} (shape {shape:?})"), bytes).map_err(value_error)
 }
 
-/// Refuses non-finite values as the CLI refuses them in a CSV file, rows
-/// counted as the file's lines (the first row is line 2, after the header).
-fn finite(rows: Vec<Vec<f64>>, name: &str) -> PyResult<Vec<Vec<f64>>> {
+/// Refuses non-finite values as the CLI refuses them in a CSV file, the
+/// value named by its index as numpy names it (`obs[3, 1]`; `u[1]` for a
+/// vector).
+fn finite(rows: Vec<Vec<f64>>, name: &str, ndim: usize) -> PyResult<Vec<Vec<f64>>> {
     for (t, row) in rows.iter().enumerate() {
         if let Some(c) = row.iter().position(|v| !v.is_finite()) {
-            return Err(value_error(CsvError::Csv {
-                source_name: name.into(),
-                line: t + 2,
-                reason: format!("column {}: {:?} is not a finite number", c + 1, row[c]),
-            }));
+            let at = match ndim {
+                1 => format!("{name}[{}]", t.max(c)),
+                _ => format!("{name}[{t}, {c}]"),
+            };
+            // As numpy prints it.
+            let v = row[c];
+            let shown = match () {
+                _ if v.is_nan() => "nan",
+                _ if v > 0.0 => "inf",
+                _ => "-inf",
+            };
+            return Err(value_error(format!("{at}: {shown} is not a finite number")));
         }
     }
     Ok(rows)
@@ -123,7 +133,7 @@ fn rows(obj: &Bound<'_, PyAny>, name: &str, one_row: bool) -> PyResult<Table> {
             return Err(wrong_ndim(name, shape.len(), expected));
         }
     };
-    Ok(table(finite(rows, name)?, width))
+    Ok(table(finite(rows, name, shape.len())?, width))
 }
 
 /// `obj` as one vector (a 1-D array).
@@ -132,7 +142,7 @@ fn vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
     if shape.len() != 1 {
         return Err(wrong_ndim(name, shape.len(), "1-D"));
     }
-    Ok(finite(vec![data], name)?.remove(0))
+    Ok(finite(vec![data], name, 1)?.remove(0))
 }
 
 /// Rows of `width` values as a CSV table: columns named by their index.
@@ -219,10 +229,10 @@ fn read_states(states: &Bound<'_, PyAny>, model: &AdhsmmModel) -> PyResult<Vec<u
         return Err(wrong_ndim("states", shape.len(), "1-D"));
     }
     let t = table(
-        finite(data.into_iter().map(|s| vec![s]).collect(), "states")?,
+        finite(data.into_iter().map(|s| vec![s]).collect(), "states", 1)?,
         1,
     );
-    states::from_table(&t, "states", model.num_states()).map_err(value_error)
+    states::from_table(&t, Origin::Array("states"), model.num_states()).map_err(value_error)
 }
 
 /// `data` (row-major) as an array of `shape`.
@@ -400,7 +410,15 @@ impl Model {
             partial.extend_from_slice(h);
         };
         let run = py.detach(|| {
-            forward::compute_each(m, obs.as_deref(), "obs", inputs.as_ref(), steps, &mut keep)
+            let obs = obs.as_deref();
+            forward::compute_each(
+                m,
+                obs,
+                Origin::Array("obs"),
+                inputs.as_ref(),
+                steps,
+                &mut keep,
+            )
         });
         let h = match run {
             Ok(h) => h,

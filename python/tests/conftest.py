@@ -2,6 +2,7 @@
 with), CSV files in and out, and a few models fitted once per session."""
 
 import os
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -87,6 +88,13 @@ class Printed(str):
             if len(word) > LONG_WORD:
                 out = out.replace(f"{word[:KEPT]}... ({len(word)} characters)", new + suffix)
         return Printed(str.replace(out, old, new, count))
+
+    def as_rows(self, path, name):
+        """The message about the file `path` as Python says it about the
+        array `name`: its line n (the header is line 1) is `name[n - 2]`."""
+        out = str(self.replace(str(path), "\0"))
+        out = re.sub(r"\0 line (\d+)", lambda m: f"{name}[{int(m.group(1)) - 2}]", out)
+        return Printed(out.replace("\0", name))
 
 
 @pytest.fixture(scope="session")

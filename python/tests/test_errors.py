@@ -63,7 +63,7 @@ def test_forward_errors(files, tmp_path, cli):
     assert "vanish" in refused(lasa.forward, steps=20000)
     # Not CSV-expressible: values the CLI's parser refuses, shapes, types.
     assert "is not a finite number" in refused(model.forward, inputs=[[1.0], [np.nan]])
-    assert "inputs line 3" in refused(model.forward, inputs=[[1.0], [np.nan]])
+    assert "inputs[1, 0]: nan is not a finite number" in refused(model.forward, inputs=[[1.0], [np.nan]])
     assert "3-D" in refused(model.forward, obs=np.zeros((2, 2, 2)))
     assert "obs" in refused(model.forward, obs=[["a", "b"]])
     assert "steps" in refused(model.forward, inputs=[1.0], steps=-1)
@@ -75,9 +75,9 @@ def test_retrieve_and_lqr_errors(files, tmp_path, cli):
     states = np.array([0, 1, 6, 2])
     spath = write_csv(tmp_path / "states", ["state"], states[:, None])
     expected = cli.error("retrieve", "--model", m, "--states", spath)
-    assert refused(model.retrieve, states) == expected.replace(str(spath), "states")
-    assert refused(model.retrieve, [0, 1.5]).startswith("states line 3")
-    assert refused(model.retrieve, [0, -1]).startswith("states line 3")
+    assert refused(model.retrieve, states) == expected.as_rows(spath, "states")
+    assert refused(model.retrieve, [0, 1.5]).startswith("states[1]: 1.5 is not a state index")
+    assert refused(model.retrieve, [0, -1]).startswith("states[1]: -1 is not a state index")
     assert "1-D" in refused(model.retrieve, [[0, 1]])
     ok = write_csv(tmp_path / "ok", ["state"], [[0], [1], [1]])
     assert refused(model.retrieve, [0, 1, 1], scale=-1.0) == cli.error(
@@ -145,7 +145,9 @@ def test_fit_errors(files, tmp_path, cli):
     assert refused(adhsmm.fit, [], 4, 2, dt) == "no demonstration given"
     assert "states" in refused(adhsmm.fit, demos, -3, 2, dt)
     assert "demos[1]" in refused(adhsmm.fit, [demos[0], demos[1][:, 0]], 4, 2, dt)
-    assert "demos[0] line 2" in refused(adhsmm.fit, [np.full((30, 2), np.inf)], 2, 2, dt)
+    assert "demos[0][0, 0]: inf is not a finite number" in refused(
+        adhsmm.fit, [np.full((30, 2), np.inf)], 2, 2, dt
+    )
 
 
 def test_filter_errors(files):

@@ -172,14 +172,18 @@ impl<E, D> fmt::Display for Fitted<E, D> {
             (false, false, true) => "stopped: the next E-step would pass the work bound",
             (false, false, false) => "not converged",
         };
+        let n = |count: usize, one: &str| {
+            let s = if count == 1 { "" } else { "s" };
+            format!("{count} {one}{s}")
+        };
         write!(
             f,
-            "{} states from {} demos: HMM Baum-Welch {} iterations, then semi-Markov EM {} iterations ({state}, best of {} starts: {}), objective {:.6} (penalised HSMM log-likelihood), log-likelihood {:.6}, visits per state {:?}, {:.1} M duration terms",
-            r.states,
-            self.segmentations.len(),
-            r.hmm_iterations,
-            r.iterations,
-            r.restarts,
+            "{} from {}: HMM Baum-Welch {}, then semi-Markov EM {} ({state}, best of {}: {}), objective {:.6} (penalised HSMM log-likelihood), log-likelihood {:.6}, visits per state {:?}, {:.1} M duration terms",
+            n(r.states, "state"),
+            n(self.segmentations.len(), "demo"),
+            n(r.hmm_iterations, "iteration"),
+            n(r.iterations, "iteration"),
+            n(r.restarts, "start"),
             r.best_start,
             r.objective_value,
             r.log_likelihood,
