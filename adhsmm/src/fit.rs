@@ -115,12 +115,56 @@ pub fn run(args: &FitArgs) -> Result<Fitted<Gaussian, DurationKind>, Error> {
     from_tables(args, &tables)
 }
 
-/// Fits the model to demonstrations already parsed, each named for its
-/// errors (`args.demos` and `args.out` are not read).
+/// What a fit says as it goes: the choice of K, a range it skipped or
+/// whose edge it chose, an EM stopped at the work budget.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Note {
+    /// How much it matters.
+    pub kind: NoteKind,
+    /// One line.
+    pub text: String,
+}
+
+/// The kind of a [`Note`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NoteKind {
+    /// What the fit does.
+    Info,
+    /// What the user may want to change (a choice at the edge of its
+    /// range, an EM stopped before it converged).
+    Warning,
+    /// A line of the candidates' table of `--states auto`
+    /// (`K,log_likelihood,parameters,bic`, header first).
+    Table,
+}
+
+/// A note as `adhsmm fit` prints it on stderr: the table's lines bare,
+/// the others after `adhsmm fit: `.
+pub fn print_note(note: Note) {
+    match note.kind {
+        NoteKind::Table => crate::note!("{}", note.text),
+        NoteKind::Info => crate::note!("adhsmm fit: {}", note.text),
+        NoteKind::Warning => crate::note!("adhsmm fit: warning: {}", note.text),
+    }
+}
+
+/// [`from_tables_noting`], the notes printed on stderr ([`print_note`]).
 pub fn from_tables(
     args: &FitArgs,
     tables: &[(String, Table)],
 ) -> Result<Fitted<Gaussian, DurationKind>, Error> {
+    from_tables_noting(args, tables, &mut print_note)
+}
+
+/// Fits the model to demonstrations already parsed, each named for its
+/// errors (`args.demos` and `args.out` are not read), handing what it says
+/// to `notes` as it goes.
+pub fn from_tables_noting(
+    args: &FitArgs,
+    tables: &[(String, Table)],
+    notes: &mut dyn FnMut(Note),
+) -> Result<Fitted<Gaussian, DurationKind>, Error> {
+    let mut say = |kind, text: String| notes(Note { kind, text });
     if args.input_cols.is_empty() && args.duration_components > 1 {
         return Err(Error::input(format!(
             "--duration-components {} needs --input-cols: without an input the durations are \
@@ -194,17 +238,24 @@ pub fn from_tables(
         bytes,
     )?;
     if let States::Fixed(_) = args.states {
-        return bounded_fit(&demos, &options, budget);
+        return bounded_fit(&demos, &options, budget, &mut say);
     }
-    crate::note!("adhsmm fit: choosing K by BIC = -2 ln L + p ln N (HSMM likelihood)");
+    say(
+        NoteKind::Info,
+        "choosing K by BIC = -2 ln L + p ln N (HSMM likelihood)".into(),
+    );
     if tried < max {
-        crate::note!(
-            "adhsmm fit: K = {}-{max} skipped: {per_state} parameters a state, more than the \
-             {observations} observations allow",
-            tried + 1
+        say(
+            NoteKind::Info,
+            format!(
+                "K = {}-{max} skipped: {per_state} parameters a state, more than the \
+                 {observations} observations allow",
+                tried + 1
+            ),
         );
     }
-    crate::note!("K,log_likelihood,parameters,bic");
+    say(NoteKind::Table, "K,log_likelihood,parameters,bic".into());
+    let capped = tried < max;
     let max = tried;
     let mut best: Option<Fitted<Gaussian, DurationKind>> = None;
     let mut candidates = Vec::new();
@@ -214,18 +265,18 @@ pub fn from_tables(
             .clone()
             .with_states(k)?
             .with_max_terms(budget - used);
-        match bounded_fit(&demos, &options, budget) {
+        match bounded_fit(&demos, &options, budget, &mut say) {
             Ok(f) => {
                 used += f.report.duration_terms;
                 let (ll, p, bic) = (f.report.log_likelihood, f.report.parameters, f.bic());
-                crate::note!("{k},{ll},{p},{bic}");
+                say(NoteKind::Table, format!("{k},{ll},{p},{bic}"));
                 candidates.push((k, Ok((ll, p, bic))));
                 if best.as_ref().is_none_or(|b| bic < b.bic()) {
                     best = Some(f);
                 }
             }
             Err(e) => {
-                crate::note!("{k},,,failed: {e}");
+                say(NoteKind::Table, format!("{k},,,failed: {e}"));
                 candidates.push((k, Err(e.to_string())));
             }
         }
@@ -233,7 +284,10 @@ pub fn from_tables(
     let mut best =
         best.ok_or_else(|| Error::input(format!("no K in {min}-{max} could be fitted")))?;
     let chosen = best.report.states;
-    crate::note!("adhsmm fit: chose K = {chosen} (lowest BIC)");
+    say(NoteKind::Info, format!("chose K = {chosen} (lowest BIC)"));
+    if let Some(edge) = range_edge(chosen, (min, max), capped) {
+        say(NoteKind::Warning, edge);
+    }
     best.report.states_selection = Some(StatesSelection {
         criterion: "BIC = -2 ln L + p ln N, L the HSMM likelihood of the demonstrations, p the free parameters, N the observations",
         candidates,
@@ -299,13 +353,38 @@ fn parameters_per_state(e: usize, m: usize, args: &FitArgs) -> usize {
     e + e * (e + 1) / 2 + duration + 1
 }
 
+/// What to say when BIC chose an edge of the range `min..=max` of
+/// `--states auto` (`capped`: the range was cut short by the parameters
+/// the observations allow, so its top could not be passed anyway).
+fn range_edge(chosen: usize, (min, max): (usize, usize), capped: bool) -> Option<String> {
+    if min == max {
+        return None;
+    }
+    if chosen == max && !capped {
+        Some(format!(
+            "K = {chosen} is the top of the range {min}-{max}: BIC may fall further with more \
+             states; widen the range (--states auto:{min}-{}, states=\"auto:{min}-{}\" in Python)",
+            2 * max,
+            2 * max
+        ))
+    } else if chosen == min && min > 1 {
+        Some(format!(
+            "K = {chosen} is the bottom of the range {min}-{max}: BIC may be lower with fewer \
+             states; widen the range (--states auto:1-{max})"
+        ))
+    } else {
+        None
+    }
+}
+
 /// [`fit_recordings`] within the work of `options` (a part of the fit
-/// command's `budget`): said on stderr where it stopped the EM, and an
+/// command's `budget`): said to `say` where it stopped the EM, and an
 /// error that says how to change it where not even one E-step fits.
 fn bounded_fit(
     demos: &[Recording],
     options: &FitOptions,
     budget: u64,
+    say: &mut dyn FnMut(NoteKind, String),
 ) -> Result<Fitted<Gaussian, DurationKind>, Error> {
     let var = crate::budget::FIT_WORK_VAR;
     let fitted = fit_recordings(demos, options).map_err(|e| match e {
@@ -316,11 +395,14 @@ fn bounded_fit(
         e => e,
     })?;
     if fitted.report.stopped_on_work_bound {
-        crate::note!(
-            "adhsmm fit: K = {}: the semi-Markov EM stopped at the work budget of {} million \
-             duration terms ({var}), before it converged",
-            options.states(),
-            budget / 1_000_000
+        say(
+            NoteKind::Warning,
+            format!(
+                "K = {}: the semi-Markov EM stopped at the work budget of {} million duration \
+                 terms ({var}), before it converged",
+                options.states(),
+                budget / 1_000_000
+            ),
         );
     }
     Ok(fitted)
@@ -334,4 +416,26 @@ pub fn fit_recordings(
 ) -> Result<Fitted<Gaussian, DurationKind>, Error> {
     let fitted = fit::<Gaussian, DurationKind>(demos, options)?;
     Ok(hsmm::with_learned_ranges(fitted, demos)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_choice_at_an_edge_of_the_range_is_said() {
+        let top = range_edge(12, (2, 12), false).unwrap();
+        assert!(
+            top.starts_with("K = 12 is the top of the range 2-12"),
+            "{top}"
+        );
+        assert!(top.contains("--states auto:2-24"), "{top}");
+        let bottom = range_edge(2, (2, 12), false).unwrap();
+        assert!(bottom.contains("--states auto:1-12"), "{bottom}");
+        // Inside the range, a range of one, a top the observations cap, K = 1.
+        assert_eq!(range_edge(5, (2, 12), false), None);
+        assert_eq!(range_edge(4, (4, 4), false), None);
+        assert_eq!(range_edge(9, (2, 9), true), None);
+        assert_eq!(range_edge(1, (1, 6), false), None);
+    }
 }

@@ -50,6 +50,16 @@ class Model:
     @property
     def covariances(self) -> Float:
         """Emission covariances Sigma_i (eq. 12), shape (K, E, E), read-only."""
+    @property
+    def training(self) -> Optional[dict]:
+        """How the model was trained: the model file's ``training`` record
+        (``log_likelihood``, ``iterations``, ``converged``, ``parameters``,
+        ``states_selection``, ...) as a dict; None for a model not fitted."""
+    @property
+    def states_selection(self) -> Optional[List[dict]]:
+        """How ``fit(states="auto")`` chose K: one record per candidate, in the
+        order tried (``states``, ``log_likelihood``, ``parameters``, ``bic``;
+        ``error`` for one that could not be fitted); None where K was given."""
     def save(self, path: Path) -> None:
         """Writes the model file: the CLI's ``adhsmm/1`` file, byte for byte."""
     def to_json(self) -> str:
@@ -292,10 +302,13 @@ def fit(
     u, all others positions (D of them); velocities and accelerations are
     forward differences (eq. 10-11). Durations: lognormal without input, a
     GMM of ``duration_components`` components over [u, log d] with one
-    (eq. 5-9). ``states``: K, or ``"auto"`` / ``"auto:MIN-MAX"`` to choose K
-    by BIC on the HSMM likelihood (the candidates' table goes to stderr, the
-    choice to the model's training record). ``topology``: "left-right" or
-    "full". Same seed, same data: the same model, byte for byte."""
+    (eq. 5-9). ``states``: K, or ``"auto"`` (2-12) / ``"auto:MIN-MAX"`` to
+    choose K by BIC on the HSMM likelihood: the candidates are
+    :attr:`Model.states_selection`, and what the fit says (the table, the
+    choice, a warning when it sits at the edge of the range or the EM
+    stopped at the work budget) goes to the logger ``"adhsmm"`` of
+    :mod:`logging`, not to stderr. ``topology``: "left-right" or "full".
+    Same seed, same data: the same model, byte for byte."""
 
 def load(path: Path) -> Model:
     """Reads and validates a model file ``adhsmm/1``."""

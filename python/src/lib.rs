@@ -265,6 +265,18 @@ struct Model {
     inner: Arc<AdhsmmFile>,
 }
 
+impl Model {
+    /// The model file's top-level field `key` beside the model (training
+    /// records), as Python objects.
+    fn metadata<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let Some(value) = self.inner.metadata().get(key) else {
+            return Ok(None);
+        };
+        let json = py.import("json")?;
+        Ok(Some(json.call_method1("loads", (value.to_string(),))?))
+    }
+}
+
 #[pymethods]
 impl Model {
     /// Number of states K.
@@ -360,6 +372,28 @@ impl Model {
     /// The model file's text.
     fn to_json(&self) -> String {
         self.inner.to_json()
+    }
+
+    /// How the model was trained (the model file's `training` record: the
+    /// method, iterations, convergence, log-likelihood, parameters, ...),
+    /// as a dict; None for a model that was not fitted.
+    #[getter]
+    fn training<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.metadata(py, "training")
+    }
+
+    /// How `fit(states="auto")` chose K: one record per candidate
+    /// (`states`, `log_likelihood`, `parameters`, `bic`, or `error`), in
+    /// the order tried; None where K was given.
+    #[getter]
+    fn states_selection<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let Some(training) = self.metadata(py, "training")? else {
+            return Ok(None);
+        };
+        match training.get_item("states_selection") {
+            Ok(sel) => Ok(Some(sel.get_item("candidates")?)),
+            Err(_) => Ok(None),
+        }
     }
 
     /// The duration of every state given the input u (eq. 5-9): mean and
@@ -813,12 +847,33 @@ fn fit_model(
         demos: Vec::new(),
     };
     let tables = demo_tables(&demos)?;
-    let fitted = py
-        .detach(|| fit::from_tables(&args, &tables))
-        .map_err(value_error)?;
+    let mut notes = Vec::new();
+    let fitted = py.detach(|| fit::from_tables_noting(&args, &tables, &mut |n| notes.push(n)));
+    log_notes(py, notes)?;
+    let fitted = fitted.map_err(value_error)?;
     Ok(Model {
         inner: Arc::new(AdhsmmFile::from_fitted(&fitted)),
     })
+}
+
+/// What a fit said, to the logger `adhsmm` of Python's `logging`
+/// (warnings at WARNING, the rest, the candidates' table among it, at INFO),
+/// where the command prints it on stderr.
+fn log_notes(py: Python<'_>, notes: Vec<fit::Note>) -> PyResult<()> {
+    if notes.is_empty() {
+        return Ok(());
+    }
+    let logger = py
+        .import("logging")?
+        .call_method1("getLogger", ("adhsmm",))?;
+    for note in notes {
+        let level = match note.kind {
+            fit::NoteKind::Table | fit::NoteKind::Info => "info",
+            fit::NoteKind::Warning => "warning",
+        };
+        logger.call_method1(level, ("fit: %s", note.text))?;
+    }
+    Ok(())
 }
 
 /// Reads a model file (`adhsmm/1`, validated as the CLI does).

@@ -2,6 +2,7 @@
 the same numbers to the last bit, the same model file byte for byte."""
 
 import json
+import logging
 import threading
 
 import numpy as np
@@ -189,12 +190,39 @@ def test_long_computations_release_the_gil(files):
     assert len(ticks) > 20, len(ticks)
 
 
-def test_fit_auto_states_matches_the_cli(files, tmp_path, cli):
+def test_fit_auto_states_matches_the_cli_and_says_it_through_logging(
+    files, tmp_path, cli, caplog, capfd
+):
     cli_auto = tmp_path / "auto.json"
-    cli.ok(
+    code, _, cli_said = cli.run(
         "fit", "--states", "auto:2-3", "--nb-deriv", 2, "--dt", 0.04,
         "--input-cols", "u", "--out", cli_auto, *files["reach_files"],
     )
-    py_auto = adhsmm.fit(files["reach_demos"], "auto:2-3", 2, 0.04, input_cols=[0])
+    assert code == 0, cli_said
+    capfd.readouterr()
+    with caplog.at_level(logging.INFO, logger="adhsmm"):
+        py_auto = adhsmm.fit(files["reach_demos"], "auto:2-3", 2, 0.04, input_cols=[0])
     assert py_auto.to_json().encode() == cli_auto.read_bytes()
-    assert json.loads(py_auto.to_json())["training"]["states_selection"]["chosen"] in (2, 3)
+    # Nothing on the file descriptors; the notes are log records.
+    assert capfd.readouterr() == ("", "")
+    said = [r.getMessage() for r in caplog.records if r.name == "adhsmm"]
+    assert said[0] == "fit: choosing K by BIC = -2 ln L + p ln N (HSMM likelihood)"
+    assert "fit: K,log_likelihood,parameters,bic" in said
+    # The command prints the same lines on stderr.
+    for line in said:
+        text = line[len("fit: "):]
+        assert text in cli_said, (text, cli_said)
+    training = py_auto.training
+    assert training == json.loads(py_auto.to_json())["training"]
+    records = py_auto.states_selection
+    assert [r["states"] for r in records] == [2, 3]
+    best = min(records, key=lambda r: r["bic"])
+    assert training["states_selection"]["chosen"] == best["states"] == py_auto.num_states
+    for r in records:
+        assert f"{r['states']},{r['log_likelihood']!r},{r['parameters']},{r['bic']!r}" in cli_said
+    # K = 3 is the top of 2-3 (the three-segment reach): said as a warning.
+    warnings = [r for r in caplog.records if r.levelno == logging.WARNING]
+    assert [w.getMessage().startswith("fit: K = 3 is the top of the range 2-3") for w in warnings] == [
+        best["states"] == 3
+    ]
+    assert adhsmm.fit(files["reach_demos"], 3, 2, 0.04, input_cols=[0]).states_selection is None
