@@ -253,7 +253,7 @@ mod tests {
         );
         assert_eq!(
             err(|v| v["transition"] = serde_json::json!([[0.0, 1.0]])),
-            "transition: 1 rows, expected K = 2 (the length of prior)"
+            "transition: 1 row, expected K = 2 (the length of prior)"
         );
         assert_eq!(
             err(|v| v["emissions"][1]["cov"] = serde_json::json!([[1.0, 2.0], [2.0, 1.0]])),

@@ -63,12 +63,17 @@ pub(crate) fn vector(v: &Value, path: &str, len: Option<usize>) -> Result<Vec<f6
         .collect()
 }
 
+/// `1 row`, `n rows`.
+fn rows(n: usize) -> String {
+    format!("{n} row{}", if n == 1 { "" } else { "s" })
+}
+
 pub(crate) fn matrix(v: &Value, path: &str, n: usize) -> Result<DMatrix<f64>, ModelError> {
     let a = array(v, path)?;
     if a.len() != n {
         return Err(ModelError::field(
             path,
-            format!("{} rows, expected {n}", a.len()),
+            format!("{}, expected {n}", rows(a.len())),
         ));
     }
     let mut m = DMatrix::zeros(n, n);
@@ -118,8 +123,8 @@ pub(crate) fn parse_model<D: FileDuration>(v: &Value) -> Result<ModelFile<D>, Mo
         return Err(ModelError::field(
             "transition",
             format!(
-                "{} rows, expected K = {k} (the length of prior)",
-                trans_v.len()
+                "{}, expected K = {k} (the length of prior)",
+                rows(trans_v.len())
             ),
         ));
     }

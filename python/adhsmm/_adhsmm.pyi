@@ -50,6 +50,34 @@ class Model:
     @property
     def covariances(self) -> Float:
         """Emission covariances Sigma_i (eq. 12), shape (K, E, E), read-only."""
+    @staticmethod
+    def from_json(text: str) -> Model:
+        """The model a model file's text holds: the inverse of :meth:`to_json`,
+        validated as :func:`load` validates a file. Pickle and ``copy.deepcopy``
+        go through it."""
+    @staticmethod
+    def from_arrays(
+        prior: ArrayLike,
+        transition: ArrayLike,
+        means: ArrayLike,
+        covariances: ArrayLike,
+        durations: Union[ArrayLike, Sequence[dict]],
+        nb_deriv: int,
+        dt: float,
+    ) -> Model:
+        """A model from its parameters (learned elsewhere: pbdlib, hmmlearn),
+        validated as a model file is, the message naming the field:
+        ``prior`` (K,), ``transition`` (K, K), ``means`` (K, E),
+        ``covariances`` (K, E, E), ``durations`` the model file's entries
+        (:attr:`duration_models`) or a (K, 2) array of the lognormal
+        ``(mu, var)`` of ``log d`` per state, and the sampling ``nb_deriv``
+        (E = D * nb_deriv) and ``dt``."""
+    @property
+    def duration_models(self) -> List[dict]:
+        """Every state's duration model as the model file writes it
+        (``{"type": "lognormal", "mu", "var"}`` or ``{"type": "gmm",
+        "input_dim", "weights", "means", "covs", ...}``)."""
+    def __reduce__(self) -> Tuple[object, Tuple[str]]: ...
     @property
     def training(self) -> Optional[dict]:
         """How the model was trained: the model file's ``training`` record

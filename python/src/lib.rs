@@ -103,17 +103,22 @@ fn finite(rows: Vec<Vec<f64>>, name: &str, ndim: usize) -> PyResult<Vec<Vec<f64>
                 1 => format!("{name}[{}]", t.max(c)),
                 _ => format!("{name}[{t}, {c}]"),
             };
-            // As numpy prints it.
-            let v = row[c];
-            let shown = match () {
-                _ if v.is_nan() => "nan",
-                _ if v > 0.0 => "inf",
-                _ => "-inf",
-            };
+            let shown = numpy_text(row[c]);
             return Err(value_error(format!("{at}: {shown} is not a finite number")));
         }
     }
     Ok(rows)
+}
+
+/// A value that is not finite as numpy prints it: `nan`, `inf`, `-inf`.
+fn numpy_text(v: f64) -> &'static str {
+    if v.is_nan() {
+        "nan"
+    } else if v > 0.0 {
+        "inf"
+    } else {
+        "-inf"
+    }
 }
 
 fn wrong_ndim(name: &str, ndim: usize, expected: &str) -> PyErr {
@@ -372,6 +377,157 @@ impl Model {
     /// The model file's text.
     fn to_json(&self) -> String {
         self.inner.to_json()
+    }
+
+    /// The model a model file's text holds (the inverse of `to_json`),
+    /// validated as `load` validates a file.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Model> {
+        let file = AdhsmmFile::from_json_within(text, adhsmm::budget::memory())
+            .map_err(|e| value_error(Error::from(e)))?;
+        Ok(Model {
+            inner: Arc::new(file),
+        })
+    }
+
+    /// A model from its parameters, validated as a model file is (a message
+    /// names the field, e.g. `emissions[1].cov: not positive definite`), so
+    /// that parameters learned elsewhere (pbdlib, hmmlearn) come in:
+    /// `prior` (K,), `transition` (K, K), `means` (K, E), `covariances`
+    /// (K, E, E), `durations` the model file's entries (a list of dicts,
+    /// as :attr:`duration_models` gives them) or a (K, 2) array of the
+    /// lognormal `(mu, var)` of `log d` per state, and the sampling
+    /// `nb_deriv`, `dt`.
+    #[staticmethod]
+    #[pyo3(signature = (prior, transition, means, covariances, durations, nb_deriv, dt))]
+    #[allow(clippy::too_many_arguments)]
+    fn from_arrays(
+        py: Python<'_>,
+        prior: &Bound<'_, PyAny>,
+        transition: &Bound<'_, PyAny>,
+        means: &Bound<'_, PyAny>,
+        covariances: &Bound<'_, PyAny>,
+        durations: &Bound<'_, PyAny>,
+        nb_deriv: Whole,
+        dt: f64,
+    ) -> PyResult<Model> {
+        use serde_json::{json, Value};
+        // Arrays as nested JSON lists, each checked finite as the file's
+        // numbers are.
+        let nested = |obj: &Bound<'_, PyAny>, name: &str, ndim: usize| -> PyResult<Value> {
+            let (data, shape) = float_array(obj, name, false)?;
+            if shape.len() != ndim {
+                return Err(wrong_ndim(name, shape.len(), &format!("{ndim}-D")));
+            }
+            if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+                let mut index = Vec::with_capacity(shape.len());
+                let mut rest = i;
+                for &n in shape.iter().rev() {
+                    index.push((rest % n.max(1)).to_string());
+                    rest /= n.max(1);
+                }
+                index.reverse();
+                return Err(value_error(format!(
+                    "{name}[{}]: {} is not a finite number",
+                    index.join(", "),
+                    numpy_text(data[i])
+                )));
+            }
+            fn build(data: &[f64], shape: &[usize]) -> Value {
+                match shape {
+                    [] | [_] => Value::from(data.to_vec()),
+                    [n, rest @ ..] => {
+                        let size = rest.iter().product::<usize>();
+                        Value::Array(
+                            (0..*n)
+                                .map(|i| build(&data[i * size..(i + 1) * size], rest))
+                                .collect(),
+                        )
+                    }
+                }
+            }
+            Ok(build(&data, &shape))
+        };
+        let means = nested(means, "means", 2)?;
+        let covs = nested(covariances, "covariances", 3)?;
+        let (Value::Array(means), Value::Array(covs)) = (means, covs) else {
+            return Err(value_error("means and covariances: expected arrays"));
+        };
+        if means.len() != covs.len() {
+            return Err(value_error(format!(
+                "means: {} states, covariances: {}",
+                means.len(),
+                covs.len()
+            )));
+        }
+        let emissions: Vec<Value> = means
+            .into_iter()
+            .zip(covs)
+            .map(|(m, c)| json!({"mean": m, "cov": c}))
+            .collect();
+        let sequence = durations.is_instance_of::<pyo3::types::PyList>()
+            || durations.is_instance_of::<pyo3::types::PyTuple>();
+        let entries = sequence
+            && durations
+                .get_item(0)
+                .is_ok_and(|d| d.is_instance_of::<pyo3::types::PyDict>());
+        let durations: Value = if entries {
+            let text: String = py
+                .import("json")?
+                .call_method1("dumps", (durations,))
+                .map_err(|e| reading_error(py, e, "durations"))?
+                .extract()?;
+            serde_json::from_str(&text).map_err(|e| value_error(format!("durations: {e}")))?
+        } else {
+            let Value::Array(rows) = nested(durations, "durations", 2)? else {
+                return Err(value_error("durations: expected a (K, 2) array"));
+            };
+            let entries = rows
+                .into_iter()
+                .map(|r| match r.as_array().map(Vec::as_slice) {
+                    Some([mu, var]) => Ok(json!({"type": "lognormal", "mu": mu, "var": var})),
+                    _ => Err(value_error(
+                        "durations: a (K, 2) array of (mu, var) per state, or the model \
+                         file's entries",
+                    )),
+                })
+                .collect::<PyResult<Vec<Value>>>()?;
+            Value::Array(entries)
+        };
+        let nb_deriv: usize = whole(nb_deriv, "nb_deriv")?;
+        let doc = json!({
+            "format": "adhsmm/1",
+            "nb_deriv": nb_deriv,
+            "dt": dt,
+            "prior": nested(prior, "prior", 1)?,
+            "transition": nested(transition, "transition", 2)?,
+            "emissions": emissions,
+            "durations": durations,
+        });
+        // serde_json refuses non-finite numbers: dt is checked here.
+        if !dt.is_finite() {
+            return Err(value_error(format!("dt: {dt} is not finite")));
+        }
+        Model::from_json(&doc.to_string())
+    }
+
+    /// The duration model of every state as the model file writes it (a
+    /// list of dicts: `{"type": "lognormal", "mu", "var"}` or `{"type":
+    /// "gmm", "input_dim", "weights", "means", "covs", ...}`), the
+    /// `durations` argument of :meth:`from_arrays`.
+    #[getter]
+    fn duration_models<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let doc = py
+            .import("json")?
+            .call_method1("loads", (self.inner.to_json(),))?;
+        doc.get_item("durations")
+    }
+
+    /// Pickling and `copy.deepcopy`: the model file's text, read back by
+    /// :meth:`from_json`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let from_json = py.get_type::<Model>().getattr("from_json")?;
+        Ok((from_json, (self.inner.to_json(),)))
     }
 
     /// How the model was trained (the model file's `training` record: the
