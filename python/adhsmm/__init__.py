@@ -17,6 +17,9 @@ byte, and the same one-line error messages, raised as ``ValueError``.
 - A run whose forward variable vanishes says where: :meth:`Model.forward`
   raises :class:`VanishedError` carrying the rows computed before it;
   score and decode return what they computed, with ``vanished_at``.
+- :class:`ADHSMM` is the same in scikit-learn's idiom: ``ADHSMM(n_states=6,
+  nb_deriv=2, dt=...).fit(demos)``, then ``score``, ``predict``,
+  ``decode``, ``reproduce``, ``sample``, ``means_``, ``transmat_``, ...
 - :class:`Filter` is the online forward filter, one step of eq. (3) per call;
   :class:`OnlineController` the paper's online controller (section 3.3):
   filter, look-ahead, receding-horizon retrieval and LQR command per step.
@@ -35,8 +38,10 @@ from ._adhsmm import (
     fit,
     load,
 )
+from .estimator import ADHSMM
 
 __all__ = [
+    "ADHSMM",
     "Decoding",
     "Filter",
     "Model",

@@ -25,7 +25,8 @@ def test_stubs_match_the_module():
             )
         elif isinstance(node, ast.FunctionDef):
             top[node.name] = None
-    assert set(top) == public(dir(_adhsmm)) == set(adhsmm.__all__)
+    # The package adds, in Python, the estimator (typed in its own module).
+    assert set(top) == public(dir(_adhsmm)) == set(adhsmm.__all__) - {"ADHSMM"}
     for name, members in top.items():
         obj = getattr(_adhsmm, name)
         if members is None:
