@@ -7,7 +7,7 @@ use duration::DurationModel;
 use gauss::GaussianView;
 use hsmm::reproduce::NaturalEnd;
 use hsmm::{most_likely_state, Emission, Filter, HsmmError, Model, ModelRef};
-use lqr::{Controller, DoubleIntegrator, LqrTracker, Reference};
+use lqr::{Controller, DoubleIntegrator, LinearSystem, LqrTracker, Reference};
 use trajectory::{RecedingHorizon, Retriever, Trajectory};
 
 /// The settings of an [`OnlineController`], checked once, at construction.
@@ -318,6 +318,57 @@ where
         })
     }
 
+    /// This controller driving `plant` instead of the double integrator:
+    /// any `xi_{t+1} = A xi_t + B nu_t` whose state is whole blocks of the
+    /// reference's `D` (`[x]`, `[x, dx]`, `[x, dx, ddx]`: the first `k`
+    /// blocks of `zeta_hat_t` are its target, eq. 21-22 with `Q_t =
+    /// diag((Sigma^x_t)^-1, 0)`). The plant state then has the system's
+    /// `n` values and the command its `m`; a safe stop is the zero
+    /// command (the double integrator's `-dx / dt` needs its structure);
+    /// without a feed-forward (the double integrator's alone). Each
+    /// re-plan solves a DARE of size `n` (the double integrator's per-axis
+    /// path and its allocation-free steps are its own).
+    ///
+    /// # Errors
+    /// [`OnlineError::Lqr`] when the system's state is not whole blocks of
+    /// `D`, or a feed-forward was asked.
+    pub fn with_plant(mut self, plant: LinearSystem) -> Result<Self, OnlineError> {
+        self.tracker = LqrTracker::infinite_horizon(
+            plant,
+            &self.reference,
+            self.options.r,
+            self.options.feedforward,
+        )?;
+        self.command = vec![0.0; self.tracker.system().command_dim()];
+        Ok(self)
+    }
+
+    /// The position covariance `Sigma^x_t` of the last step's reference
+    /// (`D x D` row-major, eq. 20, scaled): `Q_t` of eq. 22 is its
+    /// inverse. `None` before the first step.
+    pub fn covariance(&self) -> Option<&[f64]> {
+        if self.window.is_empty() {
+            return None;
+        }
+        let at = self.window.len().saturating_sub(self.options.ahead);
+        self.planner.last_plan().position_cov(at).ok()
+    }
+
+    /// The plant the commands drive ([`Self::with_plant`]; the double
+    /// integrator by default).
+    pub fn plant(&self) -> &LinearSystem {
+        self.tracker.system()
+    }
+
+    /// The LQR gain `K_t` of the last step (eq. 22), `m x n` row-major
+    /// (`m` = [`Self::command_dim`], `n` the plant state's size): the
+    /// command was `K_t (target_t - xi_t)` (before the first step, the
+    /// gain of the initial reference: the origin, identity covariance).
+    pub fn gain(&self) -> &[f64] {
+        let (m, n) = (self.command.len(), self.tracker.system().state_dim());
+        &self.tracker.gains()[..m * n]
+    }
+
     /// The input that conditions the durations once a failed input has
     /// been held past the hold time (or before any valid input), e.g. the
     /// mean input of the demonstrations.
@@ -399,7 +450,11 @@ where
         let model = self.filter.model();
         for (what, expected, found) in [
             ("input", model.input_dim(), input.len()),
-            ("plant state", 2 * self.d, plant_state.len()),
+            (
+                "plant state",
+                self.tracker.system().state_dim(),
+                plant_state.len(),
+            ),
         ] {
             if expected != found {
                 return Err(OnlineError::Dimension {
@@ -452,7 +507,11 @@ where
         let sizes = [
             ("observation", e, observation.and_then(|o| o.values())),
             ("input", m, input.values()),
-            ("plant state", 2 * self.d, Some(plant_state)),
+            (
+                "plant state",
+                self.tracker.system().state_dim(),
+                Some(plant_state),
+            ),
         ];
         for (what, expected, v) in sizes {
             if let Some(v) = v.filter(|v| v.len() != expected) {
@@ -549,13 +608,18 @@ where
         }
     }
 
-    /// The safe-stop command: `-dx / dt` (the double integrator at rest one
-    /// period later), 0 where `dx` is not finite, clipped to the limit (a
-    /// quotient that overflows is clipped like any other).
+    /// The safe-stop command: on the double integrator `-dx / dt` (at rest
+    /// one period later), 0 where `dx` is not finite, clipped to the limit
+    /// (a quotient that overflows is clipped like any other); on another
+    /// plant ([`Self::with_plant`]) the zero command.
     fn safe_stop(&mut self, plant_state: &[f64], faults: &mut Faults) {
         let (d, dt) = (self.d, self.dt);
-        for (c, v) in self.command.iter_mut().zip(&plant_state[d..]) {
-            *c = if v.is_finite() { -v / dt } else { 0.0 };
+        if self.tracker.system().as_double_integrator().is_some() {
+            for (c, v) in self.command.iter_mut().zip(&plant_state[d..]) {
+                *c = if v.is_finite() { -v / dt } else { 0.0 };
+            }
+        } else {
+            self.command.fill(0.0);
         }
         self.clip(faults);
     }
@@ -696,9 +760,10 @@ where
         &self.filter
     }
 
-    /// `D`: entries of the command (the plant state has `2D`).
+    /// Entries of the command: `D` on the double integrator (whose state
+    /// has `2D`), the plant's `m` otherwise ([`Self::with_plant`]).
     pub fn command_dim(&self) -> usize {
-        self.d
+        self.command.len()
     }
 }
 

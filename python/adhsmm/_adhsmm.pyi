@@ -232,7 +232,7 @@ class Filter:
 
     def __init__(self, model: Model) -> None: ...
     def step(
-        self, observation: Optional[ArrayLike] = None, input: Optional[ArrayLike] = None
+        self, *, observation: Optional[ArrayLike] = None, input: Optional[ArrayLike] = None
     ) -> Float:
         """Advances one step: ``h_t`` of eq. (3), shape (K,), given the observation
         ``zeta_t`` (E,) (None: every N_{t,i} = 1) and the input ``u_t``
@@ -270,10 +270,22 @@ class OnlineController:
         scale: float = 1.0,
         feedforward: bool = False,
         max_command: Optional[float] = None,
-    ) -> None: ...
+        *,
+        plant: Optional[Tuple[ArrayLike, ArrayLike]] = None,
+        input_range: Optional[Tuple[ArrayLike, ArrayLike]] = None,
+        fallback_input: Optional[ArrayLike] = None,
+        input_hold: int = 25,
+    ) -> None:
+        """``plant=(A, B)`` drives any linear system ``xi' = A xi + B nu`` whose
+        state is whole blocks of D (``[x]``, ``[x, dx]``, ...) instead of the
+        double integrator; its commands are then in its own units, limited
+        only by ``max_command`` when given. ``input_range=(low, high)``,
+        ``fallback_input`` and ``input_hold`` (periods) set the input fault
+        policy of :meth:`step_sensed`."""
     def step(
         self,
         plant_state: ArrayLike,
+        *,
         observation: Optional[ArrayLike] = None,
         input: Optional[ArrayLike] = None,
     ) -> Float:
@@ -284,6 +296,38 @@ class OnlineController:
         always finite, each entry within ``max_command`` (by default the
         model's bound: 10 times the dead-beat command ``span_x / dt^2 +
         span_dx / dt`` across the region its states cover, means +- 3 sd)."""
+    def step_sensed(
+        self,
+        plant_state: ArrayLike,
+        *,
+        observation: Optional[ArrayLike] = None,
+        input: Optional[ArrayLike] = None,
+        observation_stale: bool = False,
+        input_stale: bool = False,
+        observed: bool = True,
+    ) -> Float:
+        """One control period with faulty sensors (docs/sensor-faults.md):
+        ``observation`` None is a dropped frame (``observed=False``: the
+        controller runs without observations, no fault), ``input`` None a
+        missing input, ``*_stale`` a reading that repeats an earlier one;
+        samples and plant state may hold NaN. The command is always finite
+        and within the limit; :attr:`observation_skipped`,
+        :attr:`input_use` and :attr:`safe_stop` say what was done."""
+    @property
+    def covariance(self) -> Float:
+        """The position covariance of the last step's reference, (D, D) (eq. 20,
+        scaled); Q_t of eq. (22) is its inverse. Shape (0, 0) before the first step."""
+    @property
+    def gain(self) -> Float:
+        """The LQR gain K_t of the last step (eq. 22), shape (m, n): the command
+        was K_t (target_t - xi_t)."""
+    @property
+    def observation_skipped(self) -> bool:
+        """Whether the last step ran the filter without its observation."""
+    @property
+    def input_use(self) -> Optional[str]:
+        """The input of the last step: "fresh", "held", "fallback" or "none"
+        (a safe stop); None before the first step."""
     @property
     def state(self) -> Optional[int]:
         """The state followed at the last step (None before the first): in a
@@ -305,8 +349,10 @@ class OnlineController:
         """Whether the last step conditioned a duration on the input clamped to the learned range."""
     @property
     def safe_stop(self) -> Optional[str]:
-        """Why the last command was a safe stop (``-dx / dt``, the plant at
-        rest one period later): ``"command"`` (the LQR command overflowed), or None."""
+        """Why the last command was a safe stop (on the double integrator
+        ``-dx / dt``, at rest one period later; on another plant the zero
+        command): ``"command"`` (the LQR command overflowed),
+        ``"plant_state"`` (NaN in it), ``"no_input"``, or None."""
     @property
     def command_clipped(self) -> bool:
         """Whether an entry of the last command was clipped to ``max_command``

@@ -23,7 +23,7 @@ use std::sync::Arc;
 mod online;
 
 /// A float64 array of any shape, and one of shape (K,).
-type Array<'py> = Bound<'py, PyArrayDyn<f64>>;
+pub(crate) type Array<'py> = Bound<'py, PyArrayDyn<f64>>;
 type Vector<'py> = Bound<'py, PyArray1<f64>>;
 
 pyo3::create_exception!(
@@ -44,7 +44,7 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
 /// `obj` as a float64 array: its values in row-major order and its shape.
 /// Where `column`, a 1-D array is read as one value a row (a state file),
 /// else as one row.
-fn float_array(
+pub(crate) fn float_array(
     obj: &Bound<'_, PyAny>,
     name: &str,
     column: bool,
@@ -121,7 +121,7 @@ fn numpy_text(v: f64) -> &'static str {
     }
 }
 
-fn wrong_ndim(name: &str, ndim: usize, expected: &str) -> PyErr {
+pub(crate) fn wrong_ndim(name: &str, ndim: usize, expected: &str) -> PyErr {
     value_error(format!("{name}: a {ndim}-D array, expected {expected}"))
 }
 
@@ -241,7 +241,7 @@ fn read_states(states: &Bound<'_, PyAny>, model: &AdhsmmModel) -> PyResult<Vec<u
 }
 
 /// `data` (row-major) as an array of `shape`.
-fn array<'py>(py: Python<'py>, data: Vec<f64>, shape: &[usize]) -> PyResult<Array<'py>> {
+pub(crate) fn array<'py>(py: Python<'py>, data: Vec<f64>, shape: &[usize]) -> PyResult<Array<'py>> {
     PyArray1::from_vec(py, data).reshape(shape)
 }
 
@@ -774,7 +774,7 @@ impl Filter {
     /// (None: every N_{t,i} = 1) and the input u_t (None for a model
     /// without input), shape (K,). When every alpha_t is 0 the last h is
     /// returned and `vanished` is True.
-    #[pyo3(signature = (observation=None, input=None))]
+    #[pyo3(signature = (*, observation=None, input=None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,

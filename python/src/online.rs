@@ -1,10 +1,12 @@
 //! `adhsmm.OnlineController`: the paper's online controller (section 3.3,
 //! 4.2), one control period per call, for a user's own robot loop.
 
-use crate::{value_error, vector, whole, Model, Vector, Whole};
+use crate::{float_array, value_error, vector, whole, wrong_ndim, Array, Model, Vector, Whole};
 use model_file::AdhsmmModel;
 use numpy::PyArray1;
-use online::{OnlineController as Controller, OnlineOptions, SafeStop};
+use online::{
+    InputUse, OnlineController as Controller, OnlineOptions, OnlineStep, SafeStop, Sample,
+};
 use pyo3::prelude::*;
 use std::sync::Arc;
 use trajectory::Retriever;
@@ -21,6 +23,61 @@ struct Last {
     /// The step's command was a safe stop (why) or was clipped.
     safe_stop: Option<&'static str>,
     command_clipped: bool,
+    /// What `step_sensed` did with its samples.
+    observation_skipped: bool,
+    input_use: Option<&'static str>,
+}
+
+impl Last {
+    fn of(s: &OnlineStep<'_>) -> Self {
+        Last {
+            state: Some(s.state),
+            h: s.h.to_vec(),
+            reference: s.reference.to_vec(),
+            vanished: s.vanished,
+            finished: s.finished,
+            clamped: s.clamped,
+            safe_stop: s.faults.safe_stop.map(|why| match why {
+                SafeStop::PlantState => "plant_state",
+                SafeStop::NoInput => "no_input",
+                SafeStop::Command => "command",
+            }),
+            command_clipped: s.faults.command_clipped,
+            observation_skipped: s.faults.observation_skipped,
+            input_use: Some(match s.faults.input {
+                InputUse::Fresh => "fresh",
+                InputUse::Held { .. } => "held",
+                InputUse::Fallback => "fallback",
+                InputUse::None => "none",
+            }),
+        }
+    }
+}
+
+/// `obj` as a vector that may hold NaN or infinities (a faulty sensor's
+/// sample, for `step_sensed`).
+fn raw_vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    let (data, shape) = float_array(obj, name, false)?;
+    if shape.len() != 1 {
+        return Err(wrong_ndim(name, shape.len(), "1-D"));
+    }
+    Ok(data)
+}
+
+/// `(A, B)` from Python as a linear system.
+fn plant_system(plant: &Bound<'_, PyAny>) -> PyResult<lqr::LinearSystem> {
+    let (a, b): (Bound<'_, PyAny>, Bound<'_, PyAny>) = plant
+        .extract()
+        .map_err(|_| value_error("plant: expected a pair (A, B) of 2-D arrays"))?;
+    let matrix = |obj: &Bound<'_, PyAny>, name: &str| -> PyResult<nalgebra::DMatrix<f64>> {
+        let (data, shape) = float_array(obj, name, false)?;
+        match *shape.as_slice() {
+            [r, c] => Ok(nalgebra::DMatrix::from_row_slice(r, c, &data)),
+            _ => Err(wrong_ndim(name, shape.len(), "2-D")),
+        }
+    };
+    lqr::LinearSystem::new(matrix(&a, "plant A")?, matrix(&b, "plant B")?)
+        .map_err(|e| value_error(format!("plant: {e}")))
 }
 
 /// Every control period: one step of the forward filter (eq. 3, durations
@@ -38,7 +95,11 @@ pub struct OnlineController {
 #[pymethods]
 impl OnlineController {
     #[new]
-    #[pyo3(signature = (model, r, past=Whole(10), ahead=Whole(50), scale=1.0, feedforward=false, max_command=None))]
+    #[pyo3(signature = (
+        model, r, past=Whole(10), ahead=Whole(50), scale=1.0, feedforward=false,
+        max_command=None, *, plant=None, input_range=None, fallback_input=None,
+        input_hold=Whole(25)
+    ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &Model,
@@ -48,35 +109,65 @@ impl OnlineController {
         scale: f64,
         feedforward: bool,
         max_command: Option<f64>,
+        plant: Option<&Bound<'_, PyAny>>,
+        input_range: Option<(Bound<'_, PyAny>, Bound<'_, PyAny>)>,
+        fallback_input: Option<&Bound<'_, PyAny>>,
+        input_hold: Whole,
     ) -> PyResult<Self> {
         let (past, ahead) = (whole(past, "past")?, whole(ahead, "ahead")?);
         let mut options = OnlineOptions::new(r)
             .and_then(|o| o.with_window(past, ahead))
             .and_then(|o| o.with_scale(scale))
             .map_err(value_error)?
-            .with_feedforward(feedforward);
+            .with_feedforward(feedforward)
+            .with_input_hold(whole(input_hold, "input_hold")?);
         let m: &AdhsmmModel = &model.inner.model;
-        // The model's bound unless one is given (`OnlineController::from_model`
-        // does the same; this controller shares the model through an `Arc`).
+        let plant = plant.map(plant_system).transpose()?;
+        // The model's bound on the double integrator's accelerations unless
+        // one is given (`OnlineController::from_model` does the same; this
+        // controller shares the model through an `Arc`); another plant's
+        // commands are in its own units: no default bound but f64's.
         let (nb_deriv, dt) = (m.nb_deriv().get(), m.dt());
-        let max = max_command.unwrap_or_else(|| online::command_bound(m.emissions(), nb_deriv, dt));
+        let max = match (max_command, &plant) {
+            (Some(max), _) => max,
+            (None, None) => online::command_bound(m.emissions(), nb_deriv, dt),
+            (None, Some(_)) => f64::MAX,
+        };
         options = options.with_max_command(max).map_err(value_error)?;
         let retriever =
             Retriever::new(m.emissions(), m.nb_deriv().get(), m.dt()).map_err(value_error)?;
         // The controller owns its share of the model (`'static`).
-        let ctrl =
+        let mut ctrl =
             Controller::new(Arc::new(m.hsmm().clone()), retriever, options).map_err(value_error)?;
+        if let Some(plant) = plant {
+            ctrl = ctrl
+                .with_plant(plant)
+                .map_err(|e| value_error(format!("plant: {e}")))?;
+        }
+        if let Some((low, high)) = input_range {
+            let (low, high) = (
+                vector(&low, "input_range low")?,
+                vector(&high, "input_range high")?,
+            );
+            ctrl.set_input_range(&low, &high).map_err(value_error)?;
+        }
+        if let Some(f) = fallback_input {
+            ctrl.set_fallback_input(&vector(f, "fallback_input")?)
+                .map_err(value_error)?;
+        }
         Ok(OnlineController {
             ctrl,
             last: Last::default(),
         })
     }
 
-    /// One control period: the measured plant state xi_t = [x, dx] (2D,),
-    /// the observation zeta_t (E,) or None (every N = 1) and the input u_t
-    /// (None without input) give the command nu_t (D,), an acceleration:
-    /// nu_t = K_t ([x_hat_t, dx_hat_t] - xi_t) (eq. 21-22).
-    #[pyo3(signature = (plant_state, observation=None, input=None))]
+    /// One control period: the measured plant state xi_t ([x, dx], 2D
+    /// values, on the double integrator; the plant's n otherwise), the
+    /// observation zeta_t (E,) or None (every N = 1) and the input u_t
+    /// (None without input) give the command nu_t: on the double
+    /// integrator an acceleration (D,), nu_t = K_t ([x_hat_t, dx_hat_t] -
+    /// xi_t) (eq. 21-22).
+    #[pyo3(signature = (plant_state, *, observation=None, input=None))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -91,21 +182,100 @@ impl OnlineController {
             .ctrl
             .step(x.as_deref(), u.as_deref().unwrap_or_default(), &xi)
             .map_err(value_error)?;
-        self.last = Last {
-            state: Some(s.state),
-            h: s.h.to_vec(),
-            reference: s.reference.to_vec(),
-            vanished: s.vanished,
-            finished: s.finished,
-            clamped: s.clamped,
-            safe_stop: s.faults.safe_stop.map(|why| match why {
-                SafeStop::PlantState => "plant_state",
-                SafeStop::NoInput => "no_input",
-                SafeStop::Command => "command",
-            }),
-            command_clipped: s.faults.command_clipped,
-        };
+        self.last = Last::of(&s);
         Ok(PyArray1::from_slice(py, s.command))
+    }
+
+    /// One control period with faulty sensors (the fault policy of
+    /// docs/sensor-faults.md): `observation` None is a dropped frame (with
+    /// `observed=False`, the controller runs without observations, which is
+    /// no fault), `input` None a missing input; `*_stale` marks a reading
+    /// known to repeat an earlier one; the samples and the plant state may
+    /// hold NaN. The command is always finite and within the limit;
+    /// `observation_skipped`, `input_use` and `safe_stop` say what was done.
+    #[pyo3(signature = (
+        plant_state, *, observation=None, input=None, observation_stale=false,
+        input_stale=false, observed=true
+    ))]
+    #[allow(clippy::too_many_arguments)]
+    fn step_sensed<'py>(
+        &mut self,
+        py: Python<'py>,
+        plant_state: &Bound<'py, PyAny>,
+        observation: Option<&Bound<'py, PyAny>>,
+        input: Option<&Bound<'py, PyAny>>,
+        observation_stale: bool,
+        input_stale: bool,
+        observed: bool,
+    ) -> PyResult<Vector<'py>> {
+        let xi = raw_vector(plant_state, "plant_state")?;
+        if !observed && observation.is_some() {
+            return Err(value_error(
+                "observation: given with observed=False (the controller runs without observations)",
+            ));
+        }
+        let x = observation
+            .map(|o| raw_vector(o, "observation"))
+            .transpose()?;
+        let u = input.map(|u| raw_vector(u, "input")).transpose()?;
+        fn sample(v: Option<&[f64]>, stale: bool) -> Sample<'_> {
+            match (v, stale) {
+                (None, _) => Sample::Missing,
+                (Some(v), false) => Sample::Fresh(v),
+                (Some(v), true) => Sample::Stale(v),
+            }
+        }
+        let obs = observed.then(|| sample(x.as_deref(), observation_stale));
+        // A model without input reads none: an absent input is no fault.
+        let input = match (u.as_deref(), self.ctrl.filter().model().input_dim()) {
+            (None, 0) => Sample::Fresh(&[]),
+            (u, _) => sample(u, input_stale),
+        };
+        let s = self
+            .ctrl
+            .step_sensed(obs, input, &xi)
+            .map_err(value_error)?;
+        self.last = Last::of(&s);
+        Ok(PyArray1::from_slice(py, s.command))
+    }
+
+    /// The position covariance Sigma^x_t of the last step's reference, shape
+    /// (D, D) (eq. 20, scaled): Q_t of eq. (22) is its inverse. Empty
+    /// (shape (0, 0)) before the first step.
+    #[getter]
+    fn covariance<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
+        match self.ctrl.covariance() {
+            Some(c) => {
+                let d = (c.len() as f64).sqrt() as usize;
+                crate::array(py, c.to_vec(), &[d, d])
+            }
+            None => crate::array(py, Vec::new(), &[0, 0]),
+        }
+    }
+
+    /// The LQR gain K_t of the last step (eq. 22), shape (m, n): the
+    /// command was K_t (target_t - xi_t).
+    #[getter]
+    fn gain<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
+        let g = self.ctrl.gain();
+        let m = self.ctrl.command_dim();
+        crate::array(py, g.to_vec(), &[m, g.len() / m.max(1)])
+    }
+
+    /// Whether the last `step_sensed` stepped the filter without its
+    /// observation (missing, stale, not finite, or an outlier no state can have).
+    #[getter]
+    fn observation_skipped(&self) -> bool {
+        self.last.observation_skipped
+    }
+
+    /// Which input conditioned the durations at the last step: "fresh",
+    /// "held" (the last valid one, within the hold), "fallback" (past it),
+    /// or "none" (no valid input yet and no fallback: a safe stop); None
+    /// before the first step.
+    #[getter]
+    fn input_use(&self) -> Option<&'static str> {
+        self.last.input_use
     }
 
     /// The state followed at the last step (None before the first): in a
@@ -148,8 +318,10 @@ impl OnlineController {
         self.last.clamped
     }
 
-    /// Why the last command was a safe stop (`-dx / dt`, the plant at rest
-    /// one period later): "command" (the LQR command overflowed), or None.
+    /// Why the last command was a safe stop (on the double integrator
+    /// `-dx / dt`, at rest one period later; on another plant the zero
+    /// command): "command" (the LQR command overflowed), "plant_state" (it
+    /// held NaN), "no_input" (no valid input yet), or None.
     #[getter]
     fn safe_stop(&self) -> Option<&'static str> {
         self.last.safe_stop

@@ -120,8 +120,8 @@ def fuzz(seconds, seed, cases=None):
         "decode": lambda a, b: (lambda d: (d.posteriors, d.states))(
             model.decode(a, input_cols=[1], prefix=bool(rng.integers(2)))
         ),
-        "Filter.step": lambda a, b: adhsmm.Filter(model).step(a, b),
-        "OnlineController.step": lambda a, b: adhsmm.OnlineController(model, 0.1).step(a, None, b),
+        "Filter.step": lambda a, b: adhsmm.Filter(model).step(observation=a, input=b),
+        "OnlineController.step": lambda a, b: adhsmm.OnlineController(model, 0.1).step(a, input=b),
     }
     # The shapes each call expects: (first argument, second argument).
     valid = {

@@ -154,11 +154,14 @@ def test_filter_errors(files):
     model = adhsmm.load(files["reach_model"])
     f = adhsmm.Filter(model)
     assert "input" in refused(f.step)
-    assert "observation" in refused(f.step, [1.0, 2.0, 3.0], [1.0])
-    assert "observation" in refused(f.step, [np.nan, 0.0], [1.0])
+    assert "observation" in refused(f.step, observation=[1.0, 2.0, 3.0], input=[1.0])
+    assert "observation" in refused(f.step, observation=[np.nan, 0.0], input=[1.0])
+    # The samples are keywords: a positional one is a TypeError.
+    with pytest.raises(TypeError):
+        f.step([0.0, 0.0], [1.0])
     # Refused steps leave the filter as it was.
     assert f.steps == 0
-    f.step([0.0, 0.0], [1.0])
+    f.step(observation=[0.0, 0.0], input=[1.0])
     assert f.steps == 1
 
 

@@ -98,3 +98,69 @@ def test_commands_are_finite_and_limited_and_the_safe_stop_is_said(files):
     assert np.all(np.abs(nu) <= 0.25) and limited.command_clipped
     with pytest.raises(ValueError, match="max_command"):
         adhsmm.OnlineController(model, r=1e-3, max_command=0.0)
+
+
+def test_any_linear_plant_a_velocity_commanded_point(files):
+    # x_{t+1} = x_t + dt nu_t: the state is [x] (one block), nu a velocity.
+    model = adhsmm.load(files["lasa_model"])
+    dt, d = model.dt, model.dim
+    plant = (np.eye(d), dt * np.eye(d))
+    ctrl = adhsmm.OnlineController(model, r=1e-4, plant=plant)
+    x = files["lasa_demos"][0][0].copy()
+    for _ in range(5000):
+        nu = ctrl.step(x)
+        assert nu.shape == (d,) and np.all(np.isfinite(nu))
+        assert ctrl.gain.shape == (d, d) and ctrl.covariance.shape == (d, d)
+        x = x + dt * nu
+        if ctrl.finished:
+            break
+    assert ctrl.finished and ctrl.state == model.num_states - 1
+    # It follows the reference to within a hundredth of the shape's extent.
+    extent = np.ptp(np.vstack(files["lasa_demos"]), axis=0).max()
+    assert np.linalg.norm(x - ctrl.reference[:d]) < 0.01 * extent
+    # Its gain is the DARE's: K = (R + B'PB)^-1 B'PA with Q = Sigma^-1.
+    q = np.linalg.inv(ctrl.covariance)
+    a, b = plant
+    p = q.copy()
+    for _ in range(2000):
+        k = np.linalg.solve(1e-4 * np.eye(d) + b.T @ p @ b, b.T @ p @ a)
+        p = q + a.T @ p @ (a - b @ k)
+    np.testing.assert_allclose(ctrl.gain, k, rtol=1e-6, atol=1e-9)
+    with pytest.raises(ValueError, match="plant state: expected 2 values, found 4"):
+        ctrl.step(np.zeros(2 * d))
+    with pytest.raises(ValueError, match="plant"):
+        adhsmm.OnlineController(model, r=1e-4, plant=(np.eye(3), np.eye(3)))
+    with pytest.raises(ValueError, match="plant"):
+        adhsmm.OnlineController(model, r=1e-4, plant=np.eye(2))
+
+
+def test_faulty_sensors_from_python(files):
+    model = adhsmm.load(files["reach_model"])
+    ctrl = adhsmm.OnlineController(
+        model, r=1e-3, input_range=([0.0], [3.0]), fallback_input=[1.0], input_hold=2
+    )
+    assert ctrl.input_use is None and ctrl.covariance.shape == (0, 0)
+    obs = model.means[0]
+    ctrl.step_sensed([0.0, 0.0], observation=obs, input=[1.5])
+    assert ctrl.input_use == "fresh" and not ctrl.observation_skipped
+    # A spike outside the range is held over, then falls back.
+    for use in ("held", "held", "fallback"):
+        nu = ctrl.step_sensed([0.0, 0.0], observation=obs, input=[50.0])
+        assert ctrl.input_use == use and np.all(np.isfinite(nu))
+    # A dropped, a stale or a NaN frame is skipped; so is an outlier.
+    for kwargs in ({}, {"observation": obs, "observation_stale": True},
+                   {"observation": [np.nan, 0.0]}, {"observation": [1e200, 0.0]}):
+        ctrl.step_sensed([0.0, 0.0], input=[1.5], **kwargs)
+        assert ctrl.observation_skipped, kwargs
+    # Without observations at all: no fault.
+    ctrl.step_sensed([0.0, 0.0], input=[1.5], observed=False)
+    assert not ctrl.observation_skipped
+    # A plant state of NaN is a safe stop: at rest one period later.
+    nu = ctrl.step_sensed([np.nan, 0.5], input=[1.5], observed=False)
+    assert ctrl.safe_stop == "plant_state" and nu[0] == -0.5 / model.dt
+    with pytest.raises(ValueError, match="observed=False"):
+        ctrl.step_sensed([0.0, 0.0], observation=obs, observed=False)
+    # No valid input yet and no fallback: a safe stop, the filter waits.
+    fresh = adhsmm.OnlineController(model, r=1e-3)
+    fresh.step_sensed([0.0, 0.2], observed=False)
+    assert fresh.safe_stop == "no_input" and fresh.input_use == "none"

@@ -98,7 +98,7 @@ def test_filter_steps_are_the_forward_variable(files):
     f = adhsmm.Filter(model)
     same(f.h, model.prior)
     for t in range(len(obs)):
-        same(f.step(obs[t], u[t]), h[t])
+        same(f.step(observation=obs[t], input=u[t]), h[t])
         assert not f.vanished
     assert f.steps == len(obs)
     g = adhsmm.Filter(model)

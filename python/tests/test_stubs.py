@@ -56,6 +56,6 @@ def test_signatures_match_the_stubs():
             obj = getattr(obj, part)
         if isinstance(obj, property) or not callable(obj) or key.endswith("__init__"):
             continue
-        params = [a.arg for a in f.args.args if a.arg != "self"]
+        params = [a.arg for a in f.args.args + f.args.kwonlyargs if a.arg != "self"]
         actual = [p for p in inspect.signature(obj).parameters if p != "self"]
         assert params == actual, key
