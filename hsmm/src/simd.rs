@@ -26,7 +26,13 @@ pub(crate) fn exp_above_cut(z: f64) -> f64 {
 
 /// `gauss::exp_nonpositive(z)` is `+0` for every `z` below this (it clamps
 /// them to it, where its power of two is 0).
+#[cfg(test)]
 const EXP_ZERO_BELOW: f64 = -746.2;
+
+/// Terms of [`log_sum_exp_of_sums`] this far below its largest are left
+/// out, four at a time: `e^-46` ~ 1e-20, so the 4096 terms of the longest
+/// history change the sum by 4e-17 of it at most, below its round-off.
+const NEGLIGIBLE_BELOW: f64 = -46.0;
 
 /// The independent sums of [`dot`].
 const DOT_LANES: usize = 8;
@@ -210,10 +216,12 @@ fn log_sum_exp_of_sums_body(a: &[f64], b: &[f64]) -> f64 {
         let mut some = false;
         for l in 0..LANES {
             z[l] = x[l] + y[l] - max;
-            some |= z[l] >= EXP_ZERO_BELOW || z[l].is_nan();
+            some |= z[l] >= NEGLIGIBLE_BELOW || z[l].is_nan();
         }
-        // Otherwise every exponential is +0 and adds nothing (a block of
-        // the old end of a history, far below the largest term).
+        // Otherwise every exponential is below e^-46 of the largest term
+        // (a block of the old end of a history, or of durations of tiny
+        // weight): at most 4096 of them change the sum by less than its
+        // round-off, and each would cost an exponential.
         if some {
             for l in 0..LANES {
                 acc[l] += gauss::exp_nonpositive(z[l]);

@@ -6,7 +6,8 @@
 //! controller each, built outside the timing), so that every phase of the
 //! task is in the median; throughput = ticks, so `cargo xtask bench`'s
 //! "per step" is one tick (group = operation, function `adhsmm`,
-//! parameter = ticks).
+//! parameter = ticks). The second group is the same tick on a long-duration
+//! model (LASA Sshape, K = 12), with observations.
 use criterion::{
     black_box, criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput,
 };
@@ -38,5 +39,41 @@ fn tick(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, tick);
+/// The tick on a long-duration model: LASA Sshape at K = 12 (dmax 69-124,
+/// `data/lasa/Sshape/model_k12.json`), stepped with the observations of a
+/// demonstration (positions and their differences), the plant on it.
+fn lasa_tick(c: &mut Criterion) {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/lasa/Sshape/");
+    let file =
+        model_file::ModelFile::<duration::DurationKind>::load(format!("{root}model_k12.json"))
+            .expect("the LASA model file");
+    let model = file.model;
+    let demo = csv_table::Table::read(format!("{root}demo_0.csv")).expect("the demonstration");
+    let (x, dt) = (&demo.rows, model.dt());
+    let obs: Vec<[f64; 4]> = (0..x.len() - 1)
+        .map(|t| {
+            let v = |j: usize| (x[t + 1][j] - x[t][j]) / dt;
+            [x[t][0], x[t][1], v(0), v(1)]
+        })
+        .collect();
+    let options = online::OnlineOptions::new(1e-4).expect("options");
+    let mut group = c.benchmark_group("online tick, LASA Sshape model K=12, with observations");
+    group.throughput(Throughput::Elements(obs.len() as u64));
+    group.bench_function(BenchmarkId::new("adhsmm", obs.len()), |b| {
+        b.iter_batched_ref(
+            || OnlineController::from_model(&model, options).expect("controller"),
+            |ctrl| {
+                let mut sum = 0.0;
+                for z in &obs {
+                    sum += ctrl.step(Some(z), &[], z).expect("step").command[0];
+                }
+                black_box(sum)
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    group.finish();
+}
+
+criterion_group!(benches, tick, lasa_tick);
 criterion_main!(benches);

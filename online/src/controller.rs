@@ -680,7 +680,14 @@ where
         let at = self.window.len();
         self.window.push(state);
         let mut predicted = state;
+        let last = self.h.len().saturating_sub(1);
         for _ in 1..self.options.ahead {
+            // In a left-right model the state followed never decreases:
+            // once it is the last, so is every later one.
+            if self.left_right && predicted == last {
+                self.window.push(last);
+                continue;
+            }
             let next = self.ahead.step(None, &self.input)?;
             predicted = follow(self.left_right, Some(predicted), next.h);
             self.window.push(predicted);

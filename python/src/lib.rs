@@ -143,11 +143,33 @@ fn rows(obj: &Bound<'_, PyAny>, name: &str, one_row: bool) -> PyResult<Table> {
 
 /// `obj` as one vector (a 1-D array).
 fn vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    let data = raw_vector(obj, name)?;
+    Ok(finite(vec![data], name, 1)?.remove(0))
+}
+
+/// Most values of a float64 vector read without the checks of
+/// [`float_array`] (a sample of a control loop: its size is no budget's
+/// concern, and the calls into numpy would cost more than the step).
+const SMALL_VECTOR: usize = 4096;
+
+/// `obj` as one vector (a 1-D array) whose values may be NaN or infinite
+/// (a faulty sensor's sample). A float64 ndarray of at most
+/// [`SMALL_VECTOR`] values is read directly; anything else through
+/// [`float_array`].
+pub(crate) fn raw_vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    if let Ok(arr) = obj.cast::<PyArray1<f64>>() {
+        if let Ok(view) = arr.try_readonly() {
+            let view = view.as_array();
+            if view.len() <= SMALL_VECTOR {
+                return Ok(view.iter().copied().collect());
+            }
+        }
+    }
     let (data, shape) = float_array(obj, name, false)?;
     if shape.len() != 1 {
         return Err(wrong_ndim(name, shape.len(), "1-D"));
     }
-    Ok(finite(vec![data], name, 1)?.remove(0))
+    Ok(data)
 }
 
 /// Rows of `width` values as a CSV table: columns named by their index.

@@ -1,7 +1,9 @@
 //! `adhsmm.OnlineController`: the paper's online controller (section 3.3,
 //! 4.2), one control period per call, for a user's own robot loop.
 
-use crate::{float_array, value_error, vector, whole, wrong_ndim, Array, Model, Vector, Whole};
+use crate::{
+    float_array, raw_vector, value_error, vector, whole, wrong_ndim, Array, Model, Vector, Whole,
+};
 use model_file::AdhsmmModel;
 use numpy::PyArray1;
 use online::{
@@ -52,16 +54,6 @@ impl Last {
             }),
         }
     }
-}
-
-/// `obj` as a vector that may hold NaN or infinities (a faulty sensor's
-/// sample, for `step_sensed`).
-fn raw_vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
-    let (data, shape) = float_array(obj, name, false)?;
-    if shape.len() != 1 {
-        return Err(wrong_ndim(name, shape.len(), "1-D"));
-    }
-    Ok(data)
 }
 
 /// `(A, B)` from Python as a linear system.

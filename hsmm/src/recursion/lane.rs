@@ -49,6 +49,10 @@ pub(super) struct Lane {
     pub(super) tab: usize,
     pub(super) filled_log: usize,
     pub(super) filled_w: usize,
+    /// How many of the newest entries are `-inf` (no mass), so that a
+    /// window of them is known empty without reading it (the states a run
+    /// has not reached, or whose mass underflowed).
+    pub(super) empty: usize,
 }
 
 /// `clone_from` reuses the buffers (a predictor copied every control step).
@@ -81,6 +85,7 @@ impl Clone for Lane {
         self.tab = s.tab;
         self.filled_log = s.filled_log;
         self.filled_w = s.filled_w;
+        self.empty = s.empty;
     }
 }
 
@@ -159,6 +164,7 @@ impl Lane {
             keep,
             valid: 1,
             live: 1,
+            empty: usize::from(p == 0.0),
             ..Lane::default()
         }
     }
@@ -249,6 +255,7 @@ impl Lane {
     #[inline]
     pub(super) fn advance_head(&mut self) -> usize {
         self.head -= 1;
+        self.empty = self.empty.saturating_add(1).min(self.len + 1);
         self.len = (self.len + 1).min(self.keep);
         self.fresh = (self.fresh + 1).min(self.len);
         self.older = (self.older.start + 1).min(self.len)..(self.older.end + 1).min(self.len);
@@ -317,6 +324,9 @@ impl Lane {
             *v += shift;
         }
         self.q = 0.0;
+        if shift == f64::NEG_INFINITY {
+            self.empty = self.len;
+        }
         if !self.lin.is_empty() {
             self.scale += shift;
             if !self.scale.is_finite() {
@@ -348,6 +358,14 @@ impl Lane {
         self.live = r.iter().rposition(|&x| x != 0.0).map_or(0, |p| p + 1);
     }
 
+    /// Whether the `n` newest log entries (after [`Lane::log_entries`] of
+    /// at least `n`) are all below `floor`; the newest is read first, as
+    /// it is the largest while a state fills.
+    pub(super) fn entries_below(&self, n: usize, floor: f64) -> bool {
+        let window = &self.off[self.head..self.head + n];
+        window.first().is_none_or(|&e| e < floor) && window.iter().all(|&e| e < floor)
+    }
+
     /// Re-derives the `n` newest linear entries from the log ones, scaled
     /// by their largest.
     pub(super) fn rederive(&mut self, n: usize) {
@@ -367,6 +385,16 @@ impl Lane {
     pub(super) fn push_log(&mut self, e: f64) {
         let s = self.advance_head();
         self.off[s] = e;
+        if e > f64::NEG_INFINITY {
+            self.empty = 0;
+        }
+    }
+
+    /// Whether the `n` newest entries are all `-inf` (known without
+    /// reading them).
+    #[inline]
+    pub(super) fn is_empty_window(&self, n: usize) -> bool {
+        self.empty >= n
     }
 
     /// Linear kernel: writes `e = off + ln m` as the newest entry
@@ -375,6 +403,10 @@ impl Lane {
     #[inline]
     pub(super) fn push_linear(&mut self, off: f64, m: f64, x: f64, window: usize) {
         let s = self.advance_head();
+        // e = off + ln m (m >= 0): -inf where either says so.
+        if off > f64::NEG_INFINITY && m > 0.0 {
+            self.empty = 0;
+        }
         if m == 1.0 && self.fresh == 1 {
             // The one entry that may need a fold has none.
             self.fresh = 0;

@@ -414,7 +414,12 @@ impl Recursion {
         durations: &[T],
     ) -> Result<(bool, f64), HsmmError> {
         for (i, (lane, dur)) in self.lanes.iter_mut().zip(durations).enumerate() {
-            self.log_alpha[i] = lane.q + lane.log_window(dur, self.window[i]);
+            let n = self.window[i];
+            self.log_alpha[i] = if lane.is_empty_window(n) {
+                f64::NEG_INFINITY
+            } else {
+                lane.q + lane.log_window(dur, n)
+            };
         }
         let l = log_sum_exp(&self.log_alpha);
         self.check(l)?;
@@ -438,6 +443,11 @@ impl Recursion {
         let lanes = self.lanes.iter_mut().zip(durations).zip(&self.window);
         let sums = self.log_alpha.iter_mut().zip(&mut self.mant);
         for (((lane, dur), &n), (log_alpha, mant)) in lanes.zip(sums) {
+            if lane.is_empty_window(n) {
+                // No mass in the window: alpha is 0, nothing to sum.
+                (*log_alpha, *mant) = (f64::NEG_INFINITY, 1.0);
+                continue;
+            }
             if n > lane.valid {
                 lane.rederive(n);
             }
@@ -448,7 +458,16 @@ impl Recursion {
                 lane.q + lane.scale + lane.wmax + ln_2e
             } else {
                 let la = lane.q + lane.log_window(dur, n);
-                if la > f64::NEG_INFINITY && la - lane.q - lane.wmax < lane.scale - STALE_SCALE {
+                // Re-derived where the entries have fallen far below the
+                // scale, not where the weights make the sum small (a state
+                // whose mass sits at durations of tiny weight would be
+                // re-derived every step, its window's exponentials for
+                // nothing: 64 % of the LASA K = 12 tick's instructions).
+                let floor = lane.scale - STALE_SCALE;
+                if la > f64::NEG_INFINITY
+                    && la - lane.q - lane.wmax < floor
+                    && lane.entries_below(n, floor)
+                {
                     lane.rederive(n);
                 }
                 *mant = 1.0;
