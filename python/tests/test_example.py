@@ -15,8 +15,9 @@ def test_lasa_example_runs(tmp_path):
         capture_output=True, text=True, cwd=tmp_path,
     )
     assert p.returncode == 0, p.stderr
-    assert "CShape: 7 demonstrations" in p.stdout
-    assert "reproduction:" in p.stdout
+    assert "CShape: 6 demonstrations" in p.stdout
+    assert "held-out demonstration decoded: " in p.stdout
+    assert "reproduction:" in p.stdout and "position gain up to" in p.stdout
     try:
         import matplotlib  # noqa: F401
     except ImportError:
