@@ -359,11 +359,12 @@ impl Lane {
     }
 
     /// Whether the `n` newest log entries (after [`Lane::log_entries`] of
-    /// at least `n`) are all below `floor`; the newest is read first, as
-    /// it is the largest while a state fills.
+    /// at least `n`) are all below `floor`, read newest first (the largest
+    /// while a state fills, so that the answer is usually at once).
     pub(super) fn entries_below(&self, n: usize, floor: f64) -> bool {
-        let window = &self.off[self.head..self.head + n];
-        window.first().is_none_or(|&e| e < floor) && window.iter().all(|&e| e < floor)
+        self.off[self.head..self.head + n]
+            .iter()
+            .all(|&e| e < floor)
     }
 
     /// Re-derives the `n` newest linear entries from the log ones, scaled
