@@ -54,7 +54,9 @@ pub fn run(seed: u64) -> Result<OnlineRun, ExampleError> {
         states.push(step.state);
         vanished_steps += usize::from(step.vanished);
         tracker.advance(&mut world, step.command)?;
-        if step.finished {
+        // The natural end (the arm, with its own dynamics under the
+        // double integrator's commands, need not settle within one sd).
+        if step.ended {
             break;
         }
         if states.len() >= limit {

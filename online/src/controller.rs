@@ -133,7 +133,15 @@ pub struct OnlineStep<'a> {
     pub command: &'a [f64],
     /// Every `alpha_t` is 0 (the sequence outran every `dmax`): the state is held.
     pub vanished: bool,
-    /// The task's natural end is reached at this step (conventions section 8).
+    /// The task's natural end (conventions section 8) has been reached, at
+    /// this step or before: from then on the controller holds the goal
+    /// ([`OnlineController::goal`]) instead of re-planning.
+    pub ended: bool,
+    /// The task is done: it has [`Self::ended`] and the plant has settled
+    /// at the goal, its position within one standard deviation of it (the
+    /// Mahalanobis distance under the goal's covariance at most 1) and, on
+    /// the double integrator, its velocity within one standard deviation a
+    /// second. Stepping on holds the goal.
     pub finished: bool,
     /// A state's duration was conditioned on the input clamped to its
     /// learned range ([`hsmm::FilterStep::clamped`]).
@@ -183,6 +191,16 @@ pub struct OnlineController<'m, E, D: DurationModel> {
     fallback: Option<Vec<f64>>,
     input_range: Option<(Vec<f64>, Vec<f64>)>,
     hold_reference: Vec<f64>,
+    /// From the natural end on: the goal held (`zeta` at rest, `D nb_deriv`
+    /// values) and the Cholesky factor of its position covariance (`D x D`,
+    /// row-major, lower), room reserved at construction.
+    ended: bool,
+    /// The states followed, the last `past + ahead` of them (the goal's plan).
+    followed: Vec<usize>,
+    goal: Vec<f64>,
+    goal_cov: Vec<f64>,
+    goal_chol: Vec<f64>,
+    scratch: Vec<f64>,
 }
 
 /// Times the largest command of the demonstrated region that
@@ -315,6 +333,12 @@ where
             fallback: None,
             input_range: None,
             hold_reference: vec![0.0; d * nb_deriv],
+            ended: false,
+            followed: Vec::with_capacity(window),
+            goal: vec![0.0; d * nb_deriv],
+            goal_cov: vec![0.0; d * d],
+            goal_chol: vec![0.0; d * d],
+            scratch: vec![0.0; d],
         })
     }
 
@@ -347,11 +371,21 @@ where
     /// (`D x D` row-major, eq. 20, scaled): `Q_t` of eq. 22 is its
     /// inverse. `None` before the first step.
     pub fn covariance(&self) -> Option<&[f64]> {
+        if self.ended {
+            return Some(&self.goal_cov);
+        }
         if self.window.is_empty() {
             return None;
         }
         let at = self.window.len().saturating_sub(self.options.ahead);
         self.planner.last_plan().position_cov(at).ok()
+    }
+
+    /// The goal held since the natural end (`zeta` at rest: the position
+    /// at the end of a plan over the last `past + ahead` states followed,
+    /// every derivative 0), or `None` before it.
+    pub fn goal(&self) -> Option<&[f64]> {
+        self.ended.then_some(&self.goal[..])
     }
 
     /// The plant the commands drive ([`Self::with_plant`]; the double
@@ -559,6 +593,7 @@ where
                 reference: &self.hold_reference,
                 command: &self.command,
                 vanished: false,
+                ended: self.ended,
                 finished: false,
                 clamped: false,
                 faults,
@@ -671,32 +706,17 @@ where
         let state = self.follow(self.state, &self.h);
         self.state = Some(state);
         self.steps += 1;
-        let finished = self.end.reached(&self.filter, state);
-
-        // The next states, predicted with the input held.
-        self.ahead.clone_from(&self.filter);
-        self.window.clear();
-        self.window.extend_from_slice(&self.past);
-        let at = self.window.len();
-        self.window.push(state);
-        let mut predicted = state;
-        let last = self.h.len().saturating_sub(1);
-        for _ in 1..self.options.ahead {
-            // In a left-right model the state followed never decreases:
-            // once it is the last, so is every later one.
-            if self.left_right && predicted == last {
-                self.window.push(last);
-                continue;
-            }
-            let next = self.ahead.step(None, &self.input)?;
-            predicted = follow(self.left_right, Some(predicted), next.h);
-            self.window.push(predicted);
+        if self.followed.len() == self.options.past + self.options.ahead {
+            self.followed.remove(0);
         }
-        let plan = self.planner.plan(&self.window, self.options.scale)?;
-        let reference = plan.zeta_row(at)?;
-        self.reference
-            .assign(self.d, self.nb_deriv, reference, plan.position_cov(at)?)?;
-        self.tracker.set_reference(&self.reference)?;
+        self.followed.push(state);
+        let reached = self.end.reached(&self.filter, state);
+        if self.ended {
+            // The goal's one-step reference, from its start again.
+            self.tracker.seek(0)?;
+        } else {
+            self.replan(state, reached)?;
+        }
         if plant_state.iter().all(|v| v.is_finite()) {
             self.tracker.command(plant_state, &mut self.command)?;
             if self.command.iter().any(|v| !v.is_finite()) {
@@ -717,17 +737,101 @@ where
             }
             self.past.push(state);
         }
+        let finished = self.ended && self.settled(plant_state);
+        let reference = match self.ended {
+            true => &self.goal[..],
+            false => {
+                let at = self.window.len().saturating_sub(self.options.ahead);
+                self.planner.last_plan().zeta_row(at)?
+            }
+        };
         Ok(OnlineStep {
             step,
             state,
             h: &self.h,
-            reference: self.planner.last_plan().zeta_row(at)?,
+            reference,
             command: &self.command,
             vanished,
+            ended: self.ended,
             finished,
             clamped,
             faults,
         })
+    }
+
+    /// The look-ahead prediction and the receding-horizon plan of a step
+    /// following `state`, and the tracker's reference; where the natural
+    /// end is `reached`, the goal instead: the last row of a plan over the
+    /// states followed so far (the end of a trajectory, as the batch
+    /// reproduction ends at the natural end), at rest, held from then on.
+    fn replan(&mut self, state: usize, reached: bool) -> Result<(), OnlineError> {
+        // The next states, predicted with the input held.
+        self.ahead.clone_from(&self.filter);
+        self.window.clear();
+        self.window.extend_from_slice(&self.past);
+        let at = self.window.len();
+        self.window.push(state);
+        let mut predicted = state;
+        let last = self.h.len().saturating_sub(1);
+        for _ in 1..self.options.ahead {
+            // In a left-right model the state followed never decreases:
+            // once it is the last, so is every later one.
+            if self.left_right && predicted == last {
+                self.window.push(last);
+                continue;
+            }
+            let next = self.ahead.step(None, &self.input)?;
+            predicted = follow(self.left_right, Some(predicted), next.h);
+            self.window.push(predicted);
+        }
+        if !reached {
+            let plan = self.planner.plan(&self.window, self.options.scale)?;
+            let reference = plan.zeta_row(at)?;
+            self.reference
+                .assign(self.d, self.nb_deriv, reference, plan.position_cov(at)?)?;
+            self.tracker.set_reference(&self.reference)?;
+            return Ok(());
+        }
+        // The end of a plan over the states followed so far (the last
+        // horizon of them), as a batch reproduction ends at its natural end.
+        let plan = self.planner.plan(&self.followed, self.options.scale)?;
+        let d = self.d;
+        let last = self.followed.len() - 1;
+        self.goal.copy_from_slice(plan.zeta_row(last)?);
+        self.goal[d..].fill(0.0);
+        self.goal_cov.copy_from_slice(plan.position_cov(last)?);
+        self.reference
+            .assign(d, self.nb_deriv, &self.goal, &self.goal_cov)?;
+        self.tracker.set_reference(&self.reference)?;
+        cholesky(&self.goal_cov, &mut self.goal_chol, d);
+        self.ended = true;
+        Ok(())
+    }
+
+    /// Whether the plant is settled at the goal: its position (the first
+    /// `D` values of its state) within one standard deviation of it, and on
+    /// the double integrator its velocity within one a second.
+    fn settled(&mut self, plant_state: &[f64]) -> bool {
+        let d = self.d;
+        if plant_state.len() < d || !plant_state.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        for (s, (p, g)) in self
+            .scratch
+            .iter_mut()
+            .zip(plant_state.iter().zip(&self.goal))
+        {
+            *s = p - g;
+        }
+        if mahalanobis_sq(&self.goal_chol, &mut self.scratch, d) > 1.0 {
+            return false;
+        }
+        if self.tracker.system().as_double_integrator().is_none() {
+            return true;
+        }
+        // The velocity over one second, against the same ellipse.
+        self.scratch.copy_from_slice(&plant_state[d..2 * d]);
+        mahalanobis_sq(&self.goal_chol, &mut self.scratch, d) <= 1.0
     }
 
     fn follow(&self, last: Option<usize>, h: &[f64]) -> usize {
@@ -772,6 +876,41 @@ where
     pub fn command_dim(&self) -> usize {
         self.command.len()
     }
+}
+
+/// The lower Cholesky factor of the `d x d` row-major `a` into `l`
+/// (symmetric positive definite; a pivot that is not positive is kept at
+/// the smallest positive value, so that the factor stays usable).
+fn cholesky(a: &[f64], l: &mut [f64], d: usize) {
+    l.fill(0.0);
+    for i in 0..d {
+        for j in 0..=i {
+            let mut s = a[i * d + j];
+            for k in 0..j {
+                s -= l[i * d + k] * l[j * d + k];
+            }
+            l[i * d + j] = if i == j {
+                s.max(f64::MIN_POSITIVE).sqrt()
+            } else {
+                s / l[j * d + j]
+            };
+        }
+    }
+}
+
+/// `v' Sigma^-1 v` for `Sigma = L L'` (`l` from [`cholesky`]), overwriting
+/// `v` with `L^-1 v`.
+fn mahalanobis_sq(l: &[f64], v: &mut [f64], d: usize) -> f64 {
+    let mut norm = 0.0;
+    for i in 0..d {
+        let mut x = v[i];
+        for j in 0..i {
+            x -= l[i * d + j] * v[j];
+        }
+        v[i] = x / l[i * d + i];
+        norm += v[i] * v[i];
+    }
+    norm
 }
 
 /// conventions section 3's state: `max(last, argmax h)` in a left-right model,

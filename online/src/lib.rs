@@ -33,7 +33,7 @@
 //! loop {
 //!     let step = ctrl.step(None, &[], &xi)?; // no observation, no input
 //!     plant.step(&mut xi, step.command)?;
-//!     if step.finished { break; }
+//!     if step.finished { break; } // ended, and settled at the goal
 //! }
 //! assert_eq!(ctrl.state(), Some(1));
 //! assert!((xi[0] - 1.0).abs() < 0.05, "{}", xi[0]);

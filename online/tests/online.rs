@@ -61,38 +61,65 @@ fn steps_are_the_pipeline_written_out_and_the_state_never_goes_back() {
             let next = most_likely_state(ahead_filter.step(None, &u).unwrap().h);
             window.push(next.max(*window.last().unwrap()));
         }
-        let plan = planner.plan(&window, 1.0).unwrap();
-        let reference = Reference::new(
-            3,
-            2,
-            plan.zeta_row(at).unwrap(),
-            plan.position_cov(at).unwrap(),
-        )
-        .unwrap();
+        let ended = end.reached(&filter, s);
+        // At the natural end, the goal: the last row of a plan over the
+        // last past + ahead states followed, at rest.
+        let mut followed: Vec<usize> = states.clone();
+        followed.push(s);
+        let followed = &followed[followed.len().saturating_sub(past + ahead)..];
+        let (plan, row) = match ended {
+            false => (planner.plan(&window, 1.0).unwrap().clone(), at),
+            true => (
+                planner.plan(followed, 1.0).unwrap().clone(),
+                followed.len() - 1,
+            ),
+        };
+        let mut target = plan.zeta_row(row).unwrap().to_vec();
+        if ended {
+            target[3..].fill(0.0);
+        }
+        let reference = Reference::new(3, 2, &target, plan.position_cov(row).unwrap()).unwrap();
         let mut tracker = LqrTracker::infinite_horizon(plant, &reference, 1e-3, false).unwrap();
         let mut nu = [0.0; 3];
         tracker.command(&xi, &mut nu).unwrap();
         assert_eq!((got.step, got.state), (t, s));
         assert_eq!(got.h, &h[..]);
-        assert_eq!(got.reference, plan.zeta_row(at).unwrap());
+        assert_eq!(got.reference, &target[..]);
         assert_eq!(got.command, &nu[..], "step {t}");
         assert!(!got.vanished);
-        assert_eq!(got.finished, end.reached(&filter, s));
-        let done = got.finished;
+        assert_eq!(got.ended, ended);
         assert_eq!(ctrl.window(), &window[..]);
-        assert_eq!(ctrl.plan(), plan);
         plant.step(&mut xi, &nu).unwrap();
         states.push(s);
-        if done {
+        if ended {
+            assert_eq!(ctrl.goal(), Some(&target[..]));
             finished = Some(t);
             break;
         }
+        assert_eq!(ctrl.plan(), &plan);
     }
     assert!(states.windows(2).all(|w| w[0] <= w[1]));
     assert_eq!(states.last(), Some(&2));
     assert!(finished.is_some(), "the natural end is reached");
-    // The arm follows the references toward the last state's position.
-    assert!((xi[0] - 0.4).abs() < 0.02, "{xi:?}");
+    // Stepped on, the controller holds the goal until the plant settles
+    // there: within one sd of it, its velocity within one sd a second.
+    let goal = ctrl.goal().unwrap().to_vec();
+    let sd = ctrl.covariance().unwrap()[0].sqrt();
+    let mut settled = None;
+    for t in 0..2000 {
+        let got = ctrl.step(None, &input(t), &xi).unwrap();
+        assert!(got.ended && got.reference == &goal[..]);
+        let nu = got.command.to_vec();
+        if got.finished {
+            settled = Some(t);
+            break;
+        }
+        plant.step(&mut xi, &nu).unwrap();
+    }
+    assert!(settled.is_some(), "the plant settles at the goal");
+    assert!((xi[0] - goal[0]).abs() <= sd, "{xi:?} vs {goal:?}");
+    // The goal is the last state's position, as a batch reproduction ends.
+    assert!((goal[0] - 0.4).abs() < 0.02, "{goal:?}");
 }
 
 #[test]

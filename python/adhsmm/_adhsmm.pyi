@@ -342,8 +342,15 @@ class OnlineController:
     def vanished(self) -> bool:
         """Whether every alpha_t was 0 at the last step (the state is held)."""
     @property
+    def ended(self) -> bool:
+        """Whether the task's natural end has been reached (a final state most
+        likely for its median duration): from then on the controller holds the
+        goal, the end of the plan over the states so far, at rest."""
+    @property
     def finished(self) -> bool:
-        """Whether the task's natural end was reached at the last step."""
+        """Whether the task is done: ended, and the plant settled at the goal
+        (within one standard deviation of it; on the double integrator its
+        velocity within one a second). Stepping on holds the goal."""
     @property
     def clamped(self) -> bool:
         """Whether the last step conditioned a duration on the input clamped to the learned range."""

@@ -20,6 +20,7 @@ struct Last {
     h: Vec<f64>,
     reference: Vec<f64>,
     vanished: bool,
+    ended: bool,
     finished: bool,
     clamped: bool,
     /// The step's command was a safe stop (why) or was clipped.
@@ -37,6 +38,7 @@ impl Last {
             h: s.h.to_vec(),
             reference: s.reference.to_vec(),
             vanished: s.vanished,
+            ended: s.ended,
             finished: s.finished,
             clamped: s.clamped,
             safe_stop: s.faults.safe_stop.map(|why| match why {
@@ -296,8 +298,17 @@ impl OnlineController {
         self.last.vanished
     }
 
-    /// Whether the task's natural end was reached at the last step (a final
-    /// state most likely for its median duration).
+    /// Whether the task's natural end has been reached (a final state most
+    /// likely for its median duration): from then on the controller holds
+    /// the goal, the end of the plan over the states so far, at rest.
+    #[getter]
+    fn ended(&self) -> bool {
+        self.last.ended
+    }
+
+    /// Whether the task is done: ended, and the plant settled at the goal
+    /// (its position within one standard deviation of it, and on the double
+    /// integrator its velocity within one a second). Stepping on holds the goal.
     #[getter]
     fn finished(&self) -> bool {
         self.last.finished

@@ -164,3 +164,37 @@ def test_faulty_sensors_from_python(files):
     fresh = adhsmm.OnlineController(model, r=1e-3)
     fresh.step_sensed([0.0, 0.2], observed=False)
     assert fresh.safe_stop == "no_input" and fresh.input_use == "none"
+
+
+def test_the_task_ends_then_finishes_settled_at_its_goal(files):
+    from conftest import ROOT
+
+    model = adhsmm.load(ROOT / "data/lasa/Sshape/model_k12.json")
+    demos = [np.loadtxt(ROOT / f"data/lasa/Sshape/demo_{i}.csv", delimiter=",", skiprows=1)
+             for i in range(7)]
+    dt = model.dt
+    ctrl = adhsmm.OnlineController(model, r=1e-4)
+    x, v = demos[0][0].copy(), np.zeros(2)
+    ended = finished = None
+    for t in range(8000):
+        nu = ctrl.step(np.concatenate([x, v]))
+        x, v = x + dt * v + 0.5 * dt * dt * nu, v + dt * nu
+        if ctrl.ended and ended is None:
+            ended, goal = t, ctrl.reference.copy()
+        if ctrl.finished:
+            finished = t
+            break
+    # The natural end first; then the plant settles within one sd of the goal.
+    assert ended is not None and finished is not None and finished > ended
+    assert np.all(goal[2:] == 0.0), goal
+    sd = np.sqrt(np.linalg.eigvalsh(ctrl.covariance))
+    assert np.linalg.norm(x - goal[:2]) <= sd.max()
+    # Stepped on, the controller holds the goal and the plant stays there.
+    for _ in range(3000):
+        nu = ctrl.step(np.concatenate([x, v]))
+        x, v = x + dt * v + 0.5 * dt * dt * nu, v + dt * nu
+        assert ctrl.finished and np.array_equal(ctrl.reference, goal)
+    assert np.linalg.norm(x - goal[:2]) < 1e-9
+    # The goal is where the demonstrations end (mean end at the origin).
+    end = np.mean([d[-1] for d in demos], axis=0)
+    assert np.linalg.norm(goal[:2] - end) < 0.5, goal

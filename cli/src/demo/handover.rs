@@ -626,7 +626,7 @@ fn reproduce(
                 nu.copy_from_slice(step.command);
                 let mut r = [0.0; 6];
                 r.copy_from_slice(&step.reference[..6]);
-                (step.state, step.h.to_vec(), r, step.finished)
+                (step.state, step.h.to_vec(), r, step.ended)
             }
         };
         let raw = most_likely_state(&h);
