@@ -298,6 +298,14 @@ fn main() -> ExitCode {
     };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader of the output stopped reading (`adhsmm ... | head`):
+        // what it read is what it asked for, as a pipe's writer ends on
+        // SIGPIPE without a word.
+        Err(CliError::Toolkit(adhsmm::Error::Output(e)))
+            if e.kind() == std::io::ErrorKind::BrokenPipe =>
+        {
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             adhsmm::note!("adhsmm: {}", adhsmm::printable(&e.to_string()));
             ExitCode::from(2)

@@ -346,6 +346,44 @@ fn messages_name_what_is_wrong() {
 }
 
 #[test]
+fn a_reader_that_stops_reading_ends_the_run_quietly() {
+    use std::io::Read;
+    let dir = scratch("hostile-pipe");
+    let m = write(&dir, "m.json", MODEL);
+    let u = write(&dir, "u.csv", "u\n12.5\n");
+    // Far more output than a pipe holds; the reader takes 100 bytes and goes.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_adhsmm"))
+        .args([
+            "reproduce",
+            "--model",
+            s(&m),
+            "--steps",
+            "200000",
+            "--input",
+            s(&u),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("adhsmm runs");
+    let mut head = [0u8; 100];
+    child
+        .stdout
+        .take()
+        .expect("a pipe")
+        .read_exact(&mut head)
+        .expect("the first rows");
+    let out = child.wait_with_output().expect("adhsmm ends");
+    assert!(
+        head.starts_with(b"state,x0"),
+        "{}",
+        String::from_utf8_lossy(&head)
+    );
+    assert_eq!(out.status.code(), Some(0));
+    assert_eq!(String::from_utf8_lossy(&out.stderr), "");
+}
+
+#[test]
 fn a_closed_standard_output_is_an_error() {
     let dir = scratch("hostile-stdout");
     let m = write(&dir, "m.json", MODEL);
