@@ -66,21 +66,29 @@ fn a_velocity_commanded_plant_follows_the_reference() {
     assert_eq!(ctrl.covariance(), None);
     let mut x = [0.0; 3];
     let mut last_ref = vec![];
-    for _ in 0..120 {
+    for t in 0..120 {
         let step = ctrl.step(None, &[0.5, 0.3], &x).unwrap();
         last_ref = step.reference[..3].to_vec();
-        let nu = step.command.to_vec();
+        let (nu, ended) = (step.command.to_vec(), step.ended);
+        // Before the natural end, the reference's covariance is the plan's
+        // at the current step (the state's own emission, 1e-4 on the
+        // diagonal, narrowed by the retrieval).
+        if !ended && t % 10 == 0 {
+            let cov = ctrl.covariance().unwrap();
+            let at = ctrl.window().len() - 12;
+            assert_eq!(
+                cov,
+                &ctrl.plan().position_covariances()[at * 9..(at + 1) * 9]
+            );
+            assert!(cov[0] > 0.0 && cov[0] < 1e-4 && cov[1] == cov[3], "{cov:?}");
+        }
         plant.step(&mut x, &nu).unwrap();
     }
-    // The reference's covariance is the plan's at the current step (the
-    // state's own emission, 1e-4 on the diagonal, narrowed by the retrieval).
+    // After it, the goal's: the last row of its plan.
     let cov = ctrl.covariance().unwrap();
-    let at = ctrl.window().len() - 12;
-    assert_eq!(
-        cov,
-        &ctrl.plan().position_covariances()[at * 9..(at + 1) * 9]
-    );
-    assert!(cov[0] > 0.0 && cov[0] < 1e-4 && cov[1] == cov[3], "{cov:?}");
+    let plan = ctrl.plan().position_covariances();
+    assert!(ctrl.goal().is_some());
+    assert_eq!(cov, &plan[plan.len() - 9..]);
     assert_eq!(ctrl.gain().len(), 9);
     // The last state's mean is (0.4, 0.2, 0.2); the plant is within 1 cm.
     assert_eq!(ctrl.state(), Some(2));
