@@ -236,10 +236,19 @@ pub fn decode<E: Emission, D: DurationModel<Distribution: Clone + PartialEq>>(
             "the {n} {steps} cannot end in a final state"
         )));
     }
-    let rows: Vec<Vec<f64>> = (0..n).map(|t| inputs.at(t).to_vec()).collect();
+    // One input row per step: the given rows where they cover the steps,
+    // else each step's input written out (a constant, or a held last row).
+    let built: Vec<Vec<f64>>;
+    let rows = match inputs {
+        Inputs::Rows(r) if r.len() >= n => &r[..n],
+        _ => {
+            built = (0..n).map(|t| inputs.at(t).to_vec()).collect();
+            &built[..]
+        }
+    };
     let seq = Sequence {
         obs: &observations[..n],
-        inputs: &rows,
+        inputs: rows,
     };
     let (log_emission, durations) = terms(model, &seq)?;
     let passes = segment_terms(&durations, k).saturating_mul(3);

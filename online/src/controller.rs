@@ -177,7 +177,6 @@ pub struct OnlineController<'m, E, D: DurationModel> {
     left_right: bool,
     d: usize,
     nb_deriv: usize,
-    past: Vec<usize>,
     window: Vec<usize>,
     state: Option<usize>,
     h: Vec<f64>,
@@ -319,7 +318,6 @@ where
             left_right,
             d,
             nb_deriv,
-            past: Vec::with_capacity(options.past + 1),
             window: Vec::with_capacity(window),
             state: None,
             h: model.prior().to_vec(),
@@ -731,12 +729,6 @@ where
             self.clip(&mut faults);
         }
 
-        if self.options.past > 0 {
-            if self.past.len() == self.options.past {
-                self.past.remove(0);
-            }
-            self.past.push(state);
-        }
         let finished = self.ended && self.settled(plant_state);
         let reference = match self.ended {
             true => &self.goal[..],
@@ -767,10 +759,12 @@ where
     fn replan(&mut self, state: usize, reached: bool) -> Result<(), OnlineError> {
         // The next states, predicted with the input held.
         self.ahead.clone_from(&self.filter);
+        // The past states and this one: the newest of those followed
+        // (`state` the last of them).
+        let from = self.followed.len().saturating_sub(self.options.past + 1);
         self.window.clear();
-        self.window.extend_from_slice(&self.past);
-        let at = self.window.len();
-        self.window.push(state);
+        self.window.extend_from_slice(&self.followed[from..]);
+        let at = self.window.len() - 1;
         let mut predicted = state;
         let last = self.h.len().saturating_sub(1);
         for _ in 1..self.options.ahead {

@@ -147,24 +147,24 @@ class ADHSMM:
         )
         return self
 
+    def _score(self, demos: Union[Any, Sequence[Any]], prefix: bool = False):
+        """:meth:`Model.score` of demonstrations; one 2-D array is one."""
+        demos = _as_list(demos)
+        cols = self._input_indices(demos[0])
+        return self.model_.score([np.asarray(d) for d in demos], cols, prefix)
+
     def score(self, demos: Union[Any, Sequence[Any]], prefix: bool = False) -> float:
         """The total log-likelihood of demonstrations (:meth:`Model.score`);
         one 2-D array is one demonstration."""
-        demos = _as_list(demos)
-        cols = self._input_indices(demos[0])
-        return float(self.model_.score([np.asarray(d) for d in demos], cols, prefix))
+        return float(self._score(demos, prefix))
 
     def bic(self, demos: Union[Any, Sequence[Any]]) -> float:
         """``-2 ln L + p ln N`` on demonstrations (lower is better)."""
-        demos = _as_list(demos)
-        cols = self._input_indices(demos[0])
-        return self.model_.score([np.asarray(d) for d in demos], cols).bic
+        return self._score(demos).bic
 
     def aic(self, demos: Union[Any, Sequence[Any]]) -> float:
         """``-2 ln L + 2 p`` on demonstrations (lower is better)."""
-        demos = _as_list(demos)
-        cols = self._input_indices(demos[0])
-        return self.model_.score([np.asarray(d) for d in demos], cols).aic
+        return self._score(demos).aic
 
     def decode(self, demo: Any, prefix: bool = False) -> Decoding:
         """The explicit-duration Viterbi path and the state posteriors of a
