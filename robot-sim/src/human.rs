@@ -1,7 +1,8 @@
-//! The human partner of the handover: each partner starts from their own
-//! place and brings the object along minimum-jerk paths at their own pace
-//! (with an early or late peak speed, perhaps a pause) to their own handover
-//! point, where the hand stays; a partner may stop mid-way until the robot
+//! The human partner of the handover: a partner starts from a place (one
+//! place in the paper's setting, their own in [`HumanSpec::varied`]) and
+//! brings the object along minimum-jerk paths at their own pace (with an
+//! early or late peak speed and perhaps a pause, when varied) to their own
+//! handover point, where the hand stays; a partner may stop mid-way until the robot
 //! moves toward it (or for good), and lets go of the object only once the
 //! robot's hand is within grasp distance.
 
@@ -102,27 +103,43 @@ pub struct HumanSpec {
 }
 
 impl Default for HumanSpec {
-    /// A partner standing in front of the robot (base frame at the shoulder,
-    /// x forward, z up), reaching in 3.0, 2.0 or 1.2 s from anywhere within
-    /// about 25 cm (2 SD) of the mean start.
+    /// The paper's setting (section 4.2): one collaborator standing in front
+    /// of the robot (base frame at the shoulder, x forward, z up), starting
+    /// from the same place (within about 2 cm, 2 SD) and reaching in 3.0,
+    /// 2.0 or 1.2 s along one speed profile, without pauses.
     fn default() -> Self {
         HumanSpec {
             start: Vector3::new(1.05, -0.35, -0.25),
-            start_spread: Vector3::new(0.1, 0.12, 0.08),
+            start_spread: Vector3::new(0.006, 0.006, 0.006),
             handover: Vector3::new(0.72, -0.05, 0.05),
             location_jitter: 0.012,
             rest: Vector3::new(1.1, -0.3, -0.3),
             start_delay: 0.4,
             durations: [3.0, 2.0, 1.2],
             duration_jitter: 0.08,
-            profile_jitter: 0.15,
-            hesitation: 0.3,
+            profile_jitter: 0.0,
+            hesitation: 0.0,
             hesitation_pause: 0.3,
             grasp_distance: 0.05,
             stop: None,
             resume_distance: 0.04,
             release_delay: 0.3,
             retract_duration: 1.0,
+        }
+    }
+}
+
+impl HumanSpec {
+    /// Many partners (beyond the paper's setting): each starts from their own
+    /// place (about 25 cm spread, 2 SD), reaches along their own speed
+    /// profile (an early or late peak speed), and pauses once with
+    /// probability 0.3; otherwise as [`HumanSpec::default`].
+    pub fn varied() -> Self {
+        HumanSpec {
+            start_spread: Vector3::new(0.1, 0.12, 0.08),
+            profile_jitter: 0.15,
+            hesitation: 0.3,
+            ..HumanSpec::default()
         }
     }
 }
@@ -446,8 +463,8 @@ mod tests {
     }
 
     #[test]
-    fn partners_start_from_different_places() {
-        let spec = HumanSpec::default();
+    fn varied_partners_start_from_different_places() {
+        let spec = HumanSpec::varied();
         let mut rng = Rng::new(5);
         let starts: Vec<_> = (0..12)
             .map(|_| *Human::new(spec, Speed::Medium, &mut rng).unwrap().start())
@@ -464,6 +481,19 @@ mod tests {
         assert!(smallest.sqrt() > 0.03, "{eig:?}");
         let largest = eig.iter().copied().fold(0.0, f64::max);
         assert!(largest.sqrt() > 0.08, "{eig:?}");
+    }
+
+    #[test]
+    fn the_papers_collaborator_starts_from_one_place_without_pauses() {
+        let spec = HumanSpec::default();
+        let mut rng = Rng::new(5);
+        for _ in 0..50 {
+            let h = Human::new(spec, Speed::Low, &mut rng).unwrap();
+            assert!((h.start() - spec.start).norm() < 0.03, "{}", h.start());
+            // One move from the start to the handover point: no pause.
+            assert_eq!(h.plan.len(), 1);
+            assert_eq!(h.warp, 1.0);
+        }
     }
 
     #[test]

@@ -32,8 +32,11 @@ pub struct PouringDemonstrator {
     pub rotate_per_fill: f64,
     /// Duration of the rotation back (s), independent of the bottle.
     pub return_duration: f64,
-    /// Rest before and after the movement (s).
+    /// Rest before the movement (s).
     pub rest: f64,
+    /// Rest after the movement, before the recording ends (s): short, as in
+    /// the paper's data, whose last states are the rotation back (5-6).
+    pub final_rest: f64,
     /// Relative standard deviation of every duration.
     pub jitter: f64,
     /// Teacher's reaction time after the stream stops (s).
@@ -63,6 +66,7 @@ impl Default for PouringDemonstrator {
             rotate_per_fill: 1.2,
             return_duration: 1.2,
             rest: 0.6,
+            final_rest: 0.2,
             jitter: 0.08,
             reaction: 0.25,
             q6_sway: 0.04,
@@ -172,6 +176,7 @@ impl PouringDemonstrator {
             ("rotate_duration", self.rotate_duration),
             ("return_duration", self.return_duration),
             ("rest", self.rest),
+            ("final_rest", self.final_rest),
             ("max_pour", self.max_pour),
         ] {
             positive(what, v)?;
@@ -194,7 +199,7 @@ impl PouringDemonstrator {
         let rest_before = self.rest * scale(rng, self.jitter);
         let rotate = (self.rotate_duration + self.rotate_per_fill * fill) * scale(rng, self.jitter);
         let back = self.return_duration * scale(rng, self.jitter);
-        let rest_after = self.rest * scale(rng, self.jitter);
+        let rest_after = self.final_rest * scale(rng, self.jitter);
         let reaction = (self.reaction * scale(rng, 2.0 * self.jitter)).max(0.05);
         let rotation = self.pour_rotation * scale(rng, 0.03);
         let sway = self.q6_sway * scale(rng, 0.3);
