@@ -1,5 +1,5 @@
 //! The user's model of [`crate::user_model`] driving the arm online, the
-//! paper's loop (section 3.3) through `online::OnlineController`: every
+//! handover's loop (section 4.2) through `online::OnlineController`: every
 //! 0.04 s the forward filter observes the arm's own `[q, dq]`, a look-ahead
 //! copy predicts the next states, the window is retrieved and the LQR gain
 //! of the step gives the command; the run stops at the task's natural end.

@@ -120,7 +120,7 @@ impl LqrTracker {
     }
 
     /// Re-plans for a new `reference` in place and goes back to its step 0
-    /// (the receding-horizon loop of the paper's section 3.3). On error the
+    /// (the receding-horizon loop of `online::OnlineController`). On error the
     /// tracker has no steps until a reference is set again.
     ///
     /// # Errors

@@ -1,4 +1,4 @@
-//! The online controller of section 3.3 and 4.2: filter -> predictor ->
+//! The online controller (ours, for the handover of 4.2): filter -> predictor ->
 //! receding-horizon retrieval -> LQR gains, one control period per call.
 
 use crate::fault::{Faults, InputUse, SafeStop, Sample};
@@ -151,7 +151,7 @@ pub struct OnlineStep<'a> {
     pub faults: Faults,
 }
 
-/// The paper's online controller (section 3.3, used in 4.2): every control
+/// The online controller (ours; the paper, 4.2, does not detail one): every control
 /// period, one step of the forward filter (eq. 3, durations conditioned on
 /// the input), a look-ahead predictor (a copy of the filter run ahead
 /// without observations, the input held) that gives the next states, a

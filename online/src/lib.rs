@@ -1,5 +1,7 @@
-//! The online controller of Rozo et al. 2016 (section 3.3, the handover of
-//! section 4.2) as a library type: [`OnlineController`] owns the forward
+//! An online controller for the ADHSMM of Rozo et al. 2016 (used in the
+//! handover of section 4.2; the paper does not say how its reference is
+//! recomputed online, so the look-ahead and receding horizon are ours) as
+//! a library type: [`OnlineController`] owns the forward
 //! filter (eq. 3, durations conditioned on the input), a look-ahead
 //! predictor (the filter copied and run ahead without observations), the
 //! receding-horizon retrieval (eq. 19-20), the LQR gains (eq. 21-22) and

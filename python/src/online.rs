@@ -1,5 +1,5 @@
-//! `adhsmm.OnlineController`: the paper's online controller (section 3.3,
-//! 4.2), one control period per call, for a user's own robot loop.
+//! `adhsmm.OnlineController`: the online controller of the `online` crate
+//! (ours, for the handover of 4.2), one control period per call, for a user's own robot loop.
 
 use crate::{
     float_array, raw_vector, value_error, vector, whole, wrong_ndim, Array, Model, Vector, Whole,
