@@ -113,9 +113,12 @@ enum Command {
         /// Input of the handover durations in the reproductions: the paper's 3-D hand position, or the hand's distance and speed.
         #[arg(long, value_enum, default_value = "position")]
         handover_input: demo::HandoverInput,
-        /// Seeded partners per handover condition and bottles in the pouring trials.
+        /// Seeded partners per handover condition and draw, and bottles in the pouring trials.
         #[arg(long, default_value_t = 20)]
         trials: usize,
+        /// Demonstration draws (seeds) per setting; the first gives the figures.
+        #[arg(long, default_value_t = 5)]
+        draws: usize,
     },
 }
 
@@ -230,10 +233,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
             out: dir,
             handover_input,
             trials,
+            draws,
         } => {
             let options = demo::DemoOptions {
                 handover_input,
                 trials,
+                draws,
             };
             let report = demo::run(&dir, &options)?;
             out.text(&report)?;

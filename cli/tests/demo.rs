@@ -1,5 +1,6 @@
-//! `adhsmm demo` at reduced size (`--trials 2`): the paper's experiments end
-//! to end on the simulated arm, checked from the files it writes.
+//! `adhsmm demo` at reduced size (`--trials 2 --draws 2`): the paper's
+//! experiments end to end on the simulated arm, checked from the files it
+//! writes.
 
 mod common;
 use common::*;
@@ -36,10 +37,20 @@ fn durations(dir: &Path, model: &Path, header: &[&str], u: &[f64]) -> Vec<(f64, 
 #[test]
 fn the_experiments_reproduce_the_papers_behaviours() {
     let dir = scratch("demo");
-    let run = adhsmm(["demo", "--out", dir.to_str().unwrap(), "--trials", "2"]);
+    let run = adhsmm([
+        "demo",
+        "--out",
+        dir.to_str().unwrap(),
+        "--trials",
+        "2",
+        "--draws",
+        "2",
+    ]);
     assert_eq!(run.code, 0, "{}", run.stderr);
     assert!(run.stdout.contains("== Pouring") && run.stdout.contains("== Handover"));
-    assert!(run.stdout.contains("The paper's claims, measured"));
+    assert!(run
+        .stdout
+        .contains("The paper's claims in its setting, measured"));
 
     // The layout outside tools read.
     let p = dir.join("pouring");
@@ -66,14 +77,14 @@ fn the_experiments_reproduce_the_papers_behaviours() {
     assert_eq!(model["prior"].as_array().unwrap().len(), 9);
     assert_eq!(model["nb_deriv"], 2);
     assert_eq!(model["emissions"][0]["mean"].as_array().unwrap().len(), 6);
-    // K^D = 2 asked of the fit; EM may drop a component that no visit
-    // supports, but the approach states (1-3) keep both.
+    // K^D = 2 asked of the fit; EM drops a component that the twelve
+    // visits do not support.
     assert_eq!(model["training"]["duration_components"], 2);
     for (i, d) in model["durations"].as_array().unwrap().iter().enumerate() {
         assert_eq!(d["type"], "gmm");
         assert_eq!(d["input_dim"], 3);
         let n = d["weights"].as_array().unwrap().len();
-        assert!(n == 2 || (i >= 3 && n == 1), "state {i}: {n} components");
+        assert!(n == 1 || n == 2, "state {i}: {n} components");
     }
     for f in [
         "report.md",
@@ -90,7 +101,32 @@ fn the_experiments_reproduce_the_papers_behaviours() {
     }
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
-    assert!(report["claims"].as_array().unwrap().len() >= 10);
+    let claims = report["claims"].as_array().unwrap();
+    assert!(claims.len() >= 10);
+    for c in claims {
+        assert_eq!(c["draws"], 2, "{c}");
+        let held = c["draws_held"].as_u64().unwrap();
+        // The verdict: the default draw and four fifths of the draws.
+        assert_eq!(
+            c["holds"].as_bool().unwrap(),
+            c["holds_on_default_seed"].as_bool().unwrap() && held == 2,
+            "{c}"
+        );
+    }
+    let rows = report["handover_trials"].as_array().unwrap();
+    for setting in ["paper", "generalisation"] {
+        assert!(rows.iter().any(|r| r["setting"] == setting), "{setting}");
+    }
+    for r in rows {
+        assert_eq!(r["seeds"].as_array().unwrap().len(), 2, "{r}");
+        assert_eq!(r["runs"], 4, "{r}");
+        let rate = r["success_rate"].as_f64().unwrap();
+        let ci = r["success_ci95"].as_array().unwrap();
+        let (lo, hi) = (ci[0].as_f64().unwrap(), ci[1].as_f64().unwrap());
+        assert!(0.0 <= lo && lo <= rate && rate <= hi && hi <= 1.0, "{r}");
+        assert!(hi - lo > 0.3, "4 runs leave a wide interval: {r}");
+    }
+    assert!(!report["departures"].as_array().unwrap().is_empty());
 
     // The durations depend on the input: a heavier bottle lengthens state 2
     // (1-based), and the hand's position changes the handover durations.
@@ -144,6 +180,7 @@ fn the_experiments_reproduce_the_papers_behaviours() {
         "reactive_slow",
         "reactive_fast",
         "proactive_stop",
+        "proactive_no_stop",
         "never_resumes",
     ] {
         let (header, rows) = rows_of(&h.join(format!("{name}.csv")));
@@ -198,7 +235,16 @@ fn the_experiments_reproduce_the_papers_behaviours() {
     // Deterministic: a second run writes the same model files.
     let again = scratch("demo_again");
     assert_eq!(
-        adhsmm(["demo", "--out", again.to_str().unwrap(), "--trials", "1"]).code,
+        adhsmm([
+            "demo",
+            "--out",
+            again.to_str().unwrap(),
+            "--trials",
+            "1",
+            "--draws",
+            "1"
+        ])
+        .code,
         0
     );
     for f in ["pouring/model.json", "handover/model.json"] {

@@ -1,9 +1,9 @@
 //! The paper's figures (Fig. 2, 3, 5, 6, 7) and the trial statistics, as
 //! PNG files drawn by the `figures` crate from the demo's data.
 
-use super::handover::{Experiment, Outcome, CONDITIONS};
+use super::handover::{Experiment, Outcome, Setting};
 use super::pouring::{PourRep, Pouring, REPRODUCED};
-use super::trials::{HandoverStats, ABLATION};
+use super::trials::{trial_conditions, variants, SettingTrials};
 use crate::CliError;
 use figures::{
     grey, lighten, state_color, Bar, Ellipse, Figure, Legend, Marker, Panel, Rgb, Series, Style,
@@ -25,7 +25,7 @@ pub fn all(
     reps: &[PourRep],
     exp: &Experiment,
     shows: &[(&'static str, Outcome)],
-    trials: &[HandoverStats],
+    trials: &[SettingTrials],
 ) -> Result<Vec<(String, String)>, CliError> {
     let mut done = Vec::new();
     let mut save = |rel: &str, caption: &str, f: Figure| -> Result<(), CliError> {
@@ -60,7 +60,7 @@ pub fn all(
     )?;
     save(
         "trials.png",
-        "Trials: success, time to handover and closest approach per condition and model",
+        "Trials: success rate with its 95 % interval per condition and controller, in both settings",
         trial_figure(trials),
     )?;
     Ok(done)
@@ -157,8 +157,15 @@ fn fig2(pour: &Pouring, reps: &[PourRep]) -> Result<Figure, CliError> {
             Series::line(over_time(&r.q7, dt), color)
                 .labelled(format!("{name} (u = {:.1} N)", r.u0)),
         );
-        c.series
-            .push(Series::line(over_time(&r.q7_ref, dt), color).styled(Style::Dashed, 1));
+    }
+    // The references on top of the measured curves, in the states' red.
+    for (n, r) in reps.iter().enumerate() {
+        let mut s = Series::line(over_time(&r.q7_ref, dt), lighten(RED, 0.5 * n as f64 / 2.0))
+            .styled(Style::Dashed, 2);
+        if n == 0 {
+            s.label = Some("references".into());
+        }
+        c.series.push(s);
     }
     let mut d = Panel::new(
         "D: duration densities per state (lighter = lighter bottle)",
@@ -185,7 +192,14 @@ fn fig2(pour: &Pouring, reps: &[PourRep]) -> Result<Figure, CliError> {
             d.series.push(s);
         }
     }
-    d.x_range = Some((0.0, 5.0));
+    // Up to the longest d_i^max of the three bottles.
+    let mut longest: f64 = 1.0;
+    for r in reps {
+        for (mu, var) in pour.durations_at(r.u0)? {
+            longest = longest.max((mu + 2.0 * var.sqrt()).exp() * dt);
+        }
+    }
+    d.x_range = Some((0.0, 1.1 * longest));
     Ok(Figure::new(
         "Fig. 2: pouring, model of 6 states, K^D = 1 durations on the wrist force",
         vec![a, b, c, d],
@@ -241,7 +255,7 @@ fn fig5(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Result<Figure, C
 
 /// Fig. 5A: the states and demonstrations in the three views.
 fn fig5_views(exp: &Experiment) -> Vec<Panel> {
-    let model = &exp.position.fitted.model;
+    let model = &exp.paper().fitted.model;
     let axes = [("x", "y", 0, 1), ("x", "z", 0, 2), ("y", "z", 1, 2)];
     let mut panels = Vec::new();
     for (an, bn, a, b) in axes {
@@ -266,7 +280,9 @@ fn fig5_views(exp: &Experiment) -> Vec<Panel> {
             p.series.push(h);
         }
         for (i, g) in model.emissions().iter().enumerate() {
-            p.ellipses.push(ellipse(g, a, b, state_color(i), None));
+            // State labels in the legend of the first view.
+            let label = (a == 0 && b == 1).then(|| format!("state {}", i + 1));
+            p.ellipses.push(ellipse(g, a, b, state_color(i), label));
         }
         p.legend = Legend::LowerLeft;
         panels.push(p);
@@ -276,7 +292,7 @@ fn fig5_views(exp: &Experiment) -> Vec<Panel> {
 
 /// Fig. 5B: the demonstrations over time.
 fn fig5_demos(exp: &Experiment) -> Panel {
-    let dt = exp.position.fitted.model.dt();
+    let dt = exp.paper().fitted.model.dt();
     let mut b = Panel::new(
         "B: demonstrations (lighter = faster partner)",
         "t (s)",
@@ -337,7 +353,7 @@ fn fig5_approach(shows: &[(&'static str, Outcome)]) -> Panel {
                     0.05,
                 ),
             ],
-            RED,
+            BLACK,
         )
         .styled(Style::Dashed, 1)
         .labelled("grasp distance 5 cm"),
@@ -348,7 +364,7 @@ fn fig5_approach(shows: &[(&'static str, Outcome)]) -> Panel {
 /// Fig. 5C: the reproductions' end-effector and hand x.
 fn fig5_x(shows: &[(&'static str, Outcome)]) -> Panel {
     let mut d = Panel::new(
-        "C: reproductions on the arm, end-effector x",
+        "D: reproductions on the arm, end-effector x",
         "t (s)",
         "x (m)",
     );
@@ -411,7 +427,7 @@ fn state_panel(title: String, o: &Outcome) -> Panel {
 }
 
 fn fig6(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Figure {
-    let dt = exp.position.fitted.model.dt();
+    let dt = exp.paper().fitted.model.dt();
     let mut panels = Vec::new();
     for (name, o) in shows.iter().filter(|(n, _)| n.starts_with("reactive")) {
         let mut p = h_panel(format!("{} partner: h_t", &name[9..]), &o.h, dt);
@@ -422,7 +438,11 @@ fn fig6(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Figure {
                 color: BLACK,
             });
         }
-        p.legend = Legend::Hidden;
+        p.legend = if panels.is_empty() {
+            Legend::UpperRight
+        } else {
+            Legend::Hidden
+        };
         p.x_range = Some((0.0, 8.0));
         panels.push(p);
         let mut s = state_panel(format!("{} partner: state sequence", &name[9..]), o);
@@ -433,14 +453,15 @@ fn fig6(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Figure {
 }
 
 fn fig7(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Figure {
-    let dt = exp.position.fitted.model.dt();
+    let dt = exp.paper().fitted.model.dt();
     let goal = exp.teacher.human.handover;
     let mut panels = Vec::new();
-    for (name, o) in shows.iter().filter(|(n, _)| !n.starts_with("reactive")) {
-        let title = if *name == "proactive_stop" {
-            "partner stops early, resumes"
-        } else {
-            "partner stops early, never resumes"
+    for (name, o) in shows {
+        let title = match *name {
+            "proactive_stop" => "partner stops early, resumes",
+            "never_resumes" => "partner stops early, never resumes",
+            "never_resumes_gated" => "never resumes, with the force gate (h_t held while paused)",
+            _ => continue,
         };
         let mut top = Panel::new(
             format!("{title}: hand and robot"),
@@ -470,37 +491,39 @@ fn fig7(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Figure {
         );
         let mut h = h_panel(format!("{title}: h_t"), &o.h, dt);
         h.legend = Legend::Hidden;
-        for p in [&mut top, &mut h] {
-            if let Some((left, d1)) = o.left_first {
-                p.markers.push(Marker {
-                    x: d1,
-                    text: format!("d1max {d1:.2} s"),
-                    color: RED,
-                });
+        // The partner's events labelled above, the model's below.
+        if let Some((left, d1)) = o.left_first {
+            h.markers.push(Marker {
+                x: d1,
+                text: format!("d1max {d1:.2} s"),
+                color: RED,
+            });
+            for p in [&mut top, &mut h] {
                 p.markers.push(Marker {
                     x: left,
                     text: String::new(),
                     color: state_color(1),
                 });
             }
-            if let Some(s) = o.stopped_at {
-                p.markers.push(Marker {
-                    x: s,
-                    text: "stops".into(),
+        }
+        for (at, text) in [(o.stopped_at, "stops"), (o.resumed_at, "resumes")] {
+            if let Some(x) = at {
+                top.markers.push(Marker {
+                    x,
+                    text: text.into(),
                     color: grey(0.6),
                 });
             }
-            if let Some(r) = o.resumed_at {
-                p.markers.push(Marker {
-                    x: r,
-                    text: "resumes".into(),
-                    color: grey(0.6),
-                });
-            }
-            if let Some(gr) = o.grasp {
+        }
+        if let Some(gr) = o.grasp {
+            for p in [&mut top, &mut h] {
                 p.markers.push(Marker {
                     x: gr,
-                    text: "grasp".into(),
+                    text: if p.title.ends_with("h_t") {
+                        String::new()
+                    } else {
+                        "grasp".into()
+                    },
                     color: BLACK,
                 });
             }
@@ -508,70 +531,65 @@ fn fig7(exp: &Experiment, shows: &[(&'static str, Outcome)]) -> Figure {
         let st = state_panel(format!("{title}: state sequence"), o);
         panels.extend([top, h, st]);
     }
-    Figure::new("Fig. 7: proactive behaviour: state 1 ends by d_1^max (red), the partner resumes; bottom: with the force gate the robot waits at the handover pose", panels, 3)
+    Figure::new("Fig. 7: proactive behaviour: state 1 ends by d_1^max (red), the partner resumes; middle: the partner never resumes; bottom: with the force gate the robot waits at the handover pose", panels, 3)
 }
 
-/// A number of a condition's trial statistics.
-type Metric = fn(&HandoverStats) -> f64;
-
-fn trial_figure(trials: &[HandoverStats]) -> Figure {
-    let names: Vec<String> = CONDITIONS.iter().map(|c| c.name.to_string()).collect();
+/// The trials' success rates with their 95 % intervals, a panel per setting.
+fn trial_figure(trials: &[SettingTrials]) -> Figure {
+    let conds = trial_conditions();
+    let names: Vec<String> = conds.iter().map(|c| c.name.to_string()).collect();
     let mut panels = Vec::new();
-    let metrics: [(&str, &str, Metric); 3] = [
-        ("success rate", "share of partners", |t| t.success),
-        ("time to handover (successes)", "t (s)", |t| {
-            t.time_to_handover
-        }),
-        ("closest approach (mean)", "m", |t| t.closest_mean),
-    ];
-    for (title, unit, f) in metrics {
-        let mut p = Panel::new(title, "condition", unit);
+    for st in trials {
+        let vars = variants(st.setting);
+        let first = st.stats.first();
+        let title = format!(
+            "{}: {} draws x {} partners per condition",
+            match st.setting {
+                Setting::Paper => "the paper's setting",
+                Setting::Generalisation => "generalisation (beyond the paper)",
+            },
+            first.map_or(0, |t| t.seeds.len()),
+            first.map_or(0, |t| t.partners)
+        );
+        let mut p = Panel::new(title, "condition", "success rate (95 % interval)");
         p.categories = names.clone();
-        for (c, cond) in CONDITIONS.iter().enumerate() {
-            for (m, input) in ABLATION.iter().enumerate() {
-                let Some(t) = trials
-                    .iter()
-                    .find(|t| t.condition == cond.name && t.input == *input)
-                else {
+        let width = 0.8 / vars.len() as f64;
+        for (c, cond) in conds.iter().enumerate() {
+            for (m, v) in vars.iter().enumerate() {
+                let Some(t) = st.get(cond.name, *v) else {
                     continue;
                 };
-                let v = f(t);
-                if v.is_finite() {
-                    let x0 = c as f64 - 0.36 + 0.24 * m as f64;
-                    p.bars.push(Bar {
-                        x0,
-                        x1: x0 + 0.22,
-                        height: v,
-                        color: state_color(m),
-                    });
-                }
+                let x0 = c as f64 - 0.4 + width * m as f64;
+                let xm = x0 + 0.45 * width;
+                p.bars.push(Bar {
+                    x0,
+                    x1: x0 + 0.9 * width,
+                    height: t.success,
+                    color: state_color(m),
+                });
+                let [lo, hi] = t.success_ci95();
+                p.series
+                    .push(Series::line(vec![(xm, lo), (xm, hi)], BLACK).styled(Style::Line, 2));
             }
         }
-        for (m, input) in ABLATION.iter().enumerate() {
-            // Legend entries: a dot per model.
+        for (m, v) in vars.iter().enumerate() {
+            // Legend entries: a dot per controller.
             p.series.push(
                 Series::line(vec![(0.0, 0.0)], state_color(m))
                     .styled(Style::Dots, 0)
-                    .labelled(input.name()),
+                    .labelled(v.name()),
             );
         }
-        p.x_range = Some((-0.6, CONDITIONS.len() as f64 - 0.4));
+        p.x_range = Some((-0.6, conds.len() as f64 - 0.4));
+        p.y_range = Some((0.0, 1.45));
         p.legend = Legend::UpperRight;
         panels.push(p);
     }
-    for (i, p) in panels.iter_mut().enumerate() {
-        if i == 0 {
-            p.y_range = Some((0.0, 1.5));
-        } else {
-            p.legend = Legend::Hidden;
-        }
-    }
-    let n = trials.first().map_or(0, |t| t.n);
     let mut f = Figure::new(
-        format!("Trials: {n} seeded partners per condition, the same partners for every model"),
+        "Trials: success rates with their 95 % Wilson intervals",
         panels,
         1,
     );
-    f.panel_size = (1100, 330);
+    f.panel_size = (1100, 360);
     f
 }

@@ -29,6 +29,14 @@ const PAST: usize = 10;
 const AHEAD: usize = 50;
 /// Longest reproduction (s).
 const MAX_TIME: f64 = 12.0;
+/// The duration prior of the handover models (the fit's
+/// `duration_regularization`, default 0.01): each state's twelve visits
+/// fit a 2-component GMM over `[u (3-D), ln d]` of 29 parameters, and with
+/// the default prior the regression on the hand's position swings with a
+/// few cm of the hand (over 5 draws, slow partners succeed for 5 %); 0.3 of
+/// the pooled variance keeps the regression on the direction the hand
+/// moves (47 %), measured by `adhsmm demo` (docs/demo.md).
+const DURATION_REGULARIZATION: f64 = 0.3;
 /// States K of the handover model (the paper's 9).
 pub const STATES: usize = 9;
 /// Where an early stop happens: a tenth of the way, while the robot is
@@ -75,26 +83,77 @@ impl HandoverInput {
     }
 }
 
+/// Where the partners of the demonstrations and trials come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Setting {
+    /// The paper's (section 4.2): one collaborator standing at one place
+    /// (start within about 2 cm), reaching at three paces without pauses.
+    Paper,
+    /// Beyond the paper: partners who start from anywhere within about
+    /// 25 cm, with their own speed profiles and pauses.
+    Generalisation,
+}
+
+impl Setting {
+    /// Both settings, the paper's first.
+    pub const ALL: [Setting; 2] = [Setting::Paper, Setting::Generalisation];
+
+    /// Name in files and tables: `paper`, `generalisation`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Setting::Paper => "paper",
+            Setting::Generalisation => "generalisation",
+        }
+    }
+
+    /// The partners of this setting.
+    pub fn human(self) -> HumanSpec {
+        match self {
+            Setting::Paper => HumanSpec::default(),
+            Setting::Generalisation => HumanSpec::varied(),
+        }
+    }
+}
+
+impl Setting {
+    /// The duration inputs of the models fitted in every draw of this
+    /// setting: the paper's 3-D hand position first, then the plain HSMM
+    /// and, in the generalisation setting, the distance-speed variant.
+    pub fn inputs(self) -> &'static [HandoverInput] {
+        match self {
+            Setting::Paper => &[HandoverInput::Position, HandoverInput::None],
+            Setting::Generalisation => &[
+                HandoverInput::Position,
+                HandoverInput::None,
+                HandoverInput::DistanceSpeed,
+            ],
+        }
+    }
+}
+
 /// A learned handover model and what reproduces it.
 pub struct Learned {
+    /// What its durations are conditioned on.
+    pub input: HandoverInput,
     /// The fit (model file, segmentations).
     pub fitted: Fitted<Gaussian, DurationKind>,
     hsmm: Adhsmm,
     retriever: Retriever,
 }
 
-/// The demonstrations, the three models and the teacher.
+/// The demonstrations of one draw, its models and the teacher.
 pub struct Experiment {
+    /// Where the partners come from.
+    pub setting: Setting,
+    /// The seed of the demonstrations.
+    pub seed: u64,
     /// The teacher (and the nominal partner).
     pub teacher: HandoverDemonstrator,
     /// Demonstrations: speed, file name, the table `x,y,z,u0,u1,u2`.
     pub demos: Vec<(Speed, String, Table)>,
-    /// The paper's model (3-D hand position, `K^D = 2`).
-    pub position: Learned,
-    /// The distance-and-speed variant.
-    pub distance_speed: Learned,
-    /// The plain HSMM.
-    pub plain: Learned,
+    /// The models of [`Setting::inputs`], in that order; the first is the
+    /// paper's (3-D hand position, `K^D = 2`).
+    pub models: Vec<Learned>,
     /// Share of the demonstrations' observations `[x, dx]` inside the 95 %
     /// region of their Viterbi state's Gaussian.
     pub within_95: f64,
@@ -125,21 +184,41 @@ fn grasp_state(paths: &[Vec<usize>], rows: &[usize], num_states: usize) -> usize
 
 impl Experiment {
     /// The model of variant `input`.
-    pub fn model(&self, input: HandoverInput) -> &Learned {
-        match input {
-            HandoverInput::Position => &self.position,
-            HandoverInput::DistanceSpeed => &self.distance_speed,
-            HandoverInput::None => &self.plain,
-        }
+    ///
+    /// # Errors
+    /// A variant not fitted in this setting.
+    pub fn model(&self, input: HandoverInput) -> Result<&Learned, CliError> {
+        self.models
+            .iter()
+            .find(|m| m.input == input)
+            .ok_or_else(|| {
+                CliError::input(format!(
+                    "no {} model in the {} setting",
+                    input.name(),
+                    self.setting.name()
+                ))
+            })
+    }
+
+    /// The paper's model (3-D hand position).
+    pub fn paper(&self) -> &Learned {
+        &self.models[0]
     }
 }
 
-/// Records the twelve demonstrations (four per speed level, `low_1` ...
-/// `fast_4`) and fits the three models (the paper's, distance-speed, plain
-/// HSMM).
-pub fn learn() -> Result<Experiment, CliError> {
-    let teacher = HandoverDemonstrator::default();
-    let mut rng = Rng::new(SEED + 1);
+/// Records the twelve demonstrations of `setting` drawn from `seed` (four
+/// per speed level, `low_1` ... `fast_4`) and fits the models of
+/// [`Setting::inputs`], and that of `extra` if it is not among them.
+pub fn learn(
+    setting: Setting,
+    seed: u64,
+    extra: Option<HandoverInput>,
+) -> Result<Experiment, CliError> {
+    let teacher = HandoverDemonstrator {
+        human: setting.human(),
+        ..HandoverDemonstrator::default()
+    };
+    let mut rng = Rng::new(seed);
     let mut demos = Vec::new();
     let mut grasp_rows = Vec::new();
     for speed in Speed::ALL {
@@ -177,18 +256,27 @@ pub fn learn() -> Result<Experiment, CliError> {
         if !cols.is_empty() {
             options = options.with_duration_components(components)?;
         }
+        // The default emission prior and log-duration floor.
+        options = options.with_regularization(1e-3, DURATION_REGULARIZATION, 5e-3)?;
         let fitted = adhsmm::fit::fit_recordings(&data, &options)?;
         let hsmm = fitted.model.hsmm().clone();
         let retriever = Retriever::new(fitted.model.emissions(), 2, fitted.model.dt())?;
         Ok(Learned {
+            input,
             fitted,
             hsmm,
             retriever,
         })
     };
-    let position = fit_with(HandoverInput::Position)?;
-    let distance_speed = fit_with(HandoverInput::DistanceSpeed)?;
-    let plain = fit_with(HandoverInput::None)?;
+    let mut inputs = setting.inputs().to_vec();
+    if let Some(e) = extra.filter(|e| !inputs.contains(e)) {
+        inputs.push(e);
+    }
+    let models = inputs
+        .into_iter()
+        .map(fit_with)
+        .collect::<Result<Vec<_>, _>>()?;
+    let position = &models[0];
     let obs: Vec<Recording> = demos
         .iter()
         .map(|(_, _, t)| {
@@ -205,19 +293,19 @@ pub fn learn() -> Result<Experiment, CliError> {
         position.fitted.model.hsmm().num_states(),
     );
     Ok(Experiment {
+        setting,
+        seed,
         grasp_state,
         teacher,
         demos,
-        position,
-        distance_speed,
-        plain,
+        models,
         within_95: within,
     })
 }
 
-/// Writes the demonstrations (`<name>.csv`), the three models
-/// (`model.json`, the paper's; `model_distance_speed.json`;
-/// `model_hsmm.json`) and the showcase runs (`<name>.csv`) under `dir`.
+/// Writes the demonstrations (`<name>.csv`), the models (`model.json`, the
+/// paper's; `model_distance_speed.json`; `model_hsmm.json`) and the
+/// showcase runs (`<name>.csv`) under `dir`.
 pub fn write(
     dir: &Path,
     exp: &Experiment,
@@ -227,11 +315,12 @@ pub fn write(
     for (_, name, table) in &exp.demos {
         save_table(dir, &format!("{name}.csv"), table)?;
     }
-    for (file, learned) in [
-        ("model.json", &exp.position),
-        ("model_distance_speed.json", &exp.distance_speed),
-        ("model_hsmm.json", &exp.plain),
-    ] {
+    for learned in &exp.models {
+        let file = match learned.input {
+            HandoverInput::Position => "model.json",
+            HandoverInput::DistanceSpeed => "model_distance_speed.json",
+            HandoverInput::None => "model_hsmm.json",
+        };
         save_model(dir, file, &ModelFile::from_fitted(&learned.fitted))?;
     }
     for (name, o) in shows {
@@ -488,7 +577,7 @@ pub fn reproduce_with(
     };
     let mut rng = Rng::new(seed);
     let mut world = exp.teacher.setup(&spec, c.speed, &mut rng)?;
-    let learned = exp.model(input);
+    let learned = exp.model(input)?;
     let mut out = reproduce(
         &learned.hsmm,
         &learned.retriever,

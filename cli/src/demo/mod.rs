@@ -26,7 +26,7 @@ mod pouring;
 mod report;
 mod trials;
 
-pub use handover::HandoverInput;
+pub use handover::{HandoverInput, Setting};
 
 use crate::CliError;
 use csv_table::Table;
@@ -41,13 +41,23 @@ use std::time::Instant;
 /// Seed of every random draw of the demo: the same run, bit for bit.
 pub const SEED: u64 = 2016;
 
+/// The seed of demonstration draw `d`: the pouring demonstrations are drawn
+/// from it, the handover's from the next seed. Draw 0 (seeds 2016 and 2017)
+/// gives the figures and the showcase runs.
+pub fn draw_seed(d: usize) -> u64 {
+    SEED + 100 * d as u64
+}
+
 /// What the demo runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DemoOptions {
     /// The input of the handover model shown in the reproductions.
     pub handover_input: HandoverInput,
-    /// Partners per handover condition and bottles of the pouring trials.
+    /// Partners per handover condition and draw, and bottles of the
+    /// pouring trials.
     pub trials: usize,
+    /// Demonstration draws per setting.
+    pub draws: usize,
 }
 
 impl Default for DemoOptions {
@@ -55,6 +65,7 @@ impl Default for DemoOptions {
         DemoOptions {
             handover_input: HandoverInput::Position,
             trials: 20,
+            draws: 5,
         }
     }
 }
@@ -70,6 +81,21 @@ impl Progress {
     }
 }
 
+/// One demonstration draw in the paper's setting: both experiments learned
+/// from it, and the showcase runs of its handover model.
+pub struct Draw {
+    /// The seed of the draw ([`draw_seed`]).
+    pub seed: u64,
+    /// The pouring experiment.
+    pub pour: pouring::Pouring,
+    /// Its reproductions for the almost empty, half-full and full bottles.
+    pub pour_reps: Vec<pouring::PourRep>,
+    /// The handover experiment.
+    pub exp: handover::Experiment,
+    /// Its showcase runs (Fig. 5C, 6, 7).
+    pub shows: Vec<(&'static str, handover::Outcome)>,
+}
+
 /// Runs both experiments and the trials, then writes every file under
 /// `out` from their results; returns the claims table.
 ///
@@ -83,60 +109,111 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
             opts.trials
         )));
     }
+    if !(1..=20).contains(&opts.draws) {
+        return Err(CliError::input(format!(
+            "--draws {}: expected 1 to 20",
+            opts.draws
+        )));
+    }
     create_dir(out)?;
     let progress = Progress(Instant::now());
     progress.line(&format!(
         "adhsmm demo: the experiments of Rozo et al. 2016 on the simulated WAM (files in {})",
         out.display()
     ));
-    let (pour, pour_reps) = pouring::run()?;
+    let mut draws = Vec::new();
+    for d in 0..opts.draws {
+        let seed = draw_seed(d);
+        let (pour, pour_reps) = pouring::run(seed)?;
+        let exp = handover::learn(Setting::Paper, seed + 1, Some(opts.handover_input))?;
+        let shows = report::handover_showcase(&exp, opts.handover_input)?;
+        if d == 0 {
+            progress.line(&format!(
+                "== Pouring (4.1): 6 demonstrations, model ({}), reproductions: {}",
+                pour.fitted,
+                pour_reps
+                    .iter()
+                    .map(|r| format!("fill {:.2} -> {} steps", r.fill, r.states.len()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+            progress.line(&format!(
+                "== Handover (4.2), the paper's setting: 12 demonstrations, models fitted: paper's (3-D hand, K^D = 2), plain HSMM; paper's: {}",
+                exp.paper().fitted
+            ));
+            for (name, o) in &shows {
+                progress.line(&format!(
+                    "   {name}: object {}, closest approach {:.3} m, end {:.2} s, states {}",
+                    o.grasp
+                        .map_or("NOT taken".to_string(), |g| format!("taken at {g:.2} s")),
+                    o.closest,
+                    o.end_time,
+                    o.runs()
+                ));
+            }
+        }
+        draws.push(Draw {
+            seed,
+            pour,
+            pour_reps,
+            exp,
+            shows,
+        });
+    }
     progress.line(&format!(
-        "== Pouring (4.1): 6 demonstrations, model ({}), reproductions: {}",
-        pour.fitted,
-        pour_reps
+        "draws: {} demonstration seeds learned in the paper's setting ({})",
+        draws.len(),
+        draws
             .iter()
-            .map(|r| format!("fill {:.2} -> {} steps", r.fill, r.states.len()))
+            .map(|d| d.seed.to_string())
             .collect::<Vec<_>>()
             .join(", ")
     ));
-    let exp = handover::learn()?;
-    progress.line(&format!(
-        "== Handover (4.2): 12 demonstrations, models fitted: paper's (3-D hand, K^D = 2), distance-speed (K^D = 1), plain HSMM; paper's: {}",
-        exp.position.fitted
-    ));
-    let shows = report::handover_showcase(&exp, opts.handover_input)?;
-    for (name, o) in &shows {
-        progress.line(&format!(
-            "   {name}: object {}, closest approach {:.3} m, end {:.2} s, states {}",
-            o.grasp
-                .map_or("NOT taken".to_string(), |g| format!("taken at {g:.2} s")),
-            o.closest,
-            o.end_time,
-            o.runs()
-        ));
-    }
-    let pour_trials = trials::pouring(&pour, opts.trials)?;
+    let general = (0..opts.draws)
+        .map(|d| handover::learn(Setting::Generalisation, draw_seed(d) + 1, None))
+        .collect::<Result<Vec<_>, _>>()?;
+    progress.line("generalisation setting: models learned for every draw");
+    let first = &draws[0];
+    let pour_trials = trials::pouring(&first.pour, opts.trials)?;
     progress.line(&format!(
         "pouring trials: {} bottles (fill 0.1-1.0), correlation fill/duration {:.3}, least poured {:.3}",
         pour_trials.runs.len(),
         pour_trials.correlation(),
         pour_trials.min_poured()
     ));
-    let hand_trials = trials::handover(&exp, opts.trials)?;
+    let paper_exps: Vec<&handover::Experiment> = draws.iter().map(|d| &d.exp).collect();
+    let paper_trials = trials::handover(&paper_exps, opts.trials)?;
+    let general_refs: Vec<&handover::Experiment> = general.iter().collect();
+    let mut hand_trials = vec![paper_trials];
+    if !general_refs.is_empty() {
+        hand_trials.push(trials::handover(&general_refs, opts.trials)?);
+    }
     progress.line(&format!(
-        "handover trials: {} conditions x {} models x {} partners",
-        handover::CONDITIONS.len(),
-        trials::ABLATION.len(),
-        opts.trials
+        "handover trials: {} draws x {} conditions x {} partners; paper's setting {} controllers, generalisation {}",
+        opts.draws,
+        trials::trial_conditions().len(),
+        opts.trials,
+        trials::variants(Setting::Paper).len(),
+        trials::variants(Setting::Generalisation).len()
     ));
-    let claims = report::claims(&pour, &pour_reps, &exp, &shows, &pour_trials, &hand_trials)?;
+    let claims = report::claims(&draws, &pour_trials, &hand_trials)?;
     // Every file, from the results above.
-    pouring::write(&out.join("pouring"), &pour, &pour_reps)?;
-    handover::write(&out.join("handover"), &exp, &shows)?;
-    let figures = figs::all(out, &pour, &pour_reps, &exp, &shows, &hand_trials)?;
+    pouring::write(&out.join("pouring"), &first.pour, &first.pour_reps)?;
+    handover::write(&out.join("handover"), &first.exp, &first.shows)?;
+    let figures = figs::all(
+        out,
+        &first.pour,
+        &first.pour_reps,
+        &first.exp,
+        &first.shows,
+        &hand_trials,
+    )?;
     progress.line(&format!("figures: {} PNG files", figures.len()));
     let table = report::write(out, opts, &claims, &figures, &pour_trials, &hand_trials)?;
-    progress.line("report: report.md, report.json");
+    progress.line(&format!(
+        "report: report.md, report.json ({:.1} s in all)",
+        progress.0.elapsed().as_secs_f64()
+    ));
     Ok(table)
 }
 

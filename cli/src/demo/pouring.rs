@@ -91,11 +91,11 @@ impl PourRep {
     }
 }
 
-/// Records six demonstrations (`empty_1..3`, `full_1..3`) and fits the
-/// ADHSMM (K = 6, `K^D = 1`).
-pub fn learn() -> Result<Pouring, CliError> {
+/// Records six demonstrations (`empty_1..3`, `full_1..3`) drawn from
+/// `seed` and fits the ADHSMM (K = 6, `K^D = 1`).
+pub fn learn(seed: u64) -> Result<Pouring, CliError> {
     let teacher = PouringDemonstrator::default();
-    let mut rng = Rng::new(SEED);
+    let mut rng = Rng::new(seed);
     let mut demos = Vec::new();
     for (kind, fill) in [("empty", EMPTY), ("full", FULL)] {
         for n in 1..=3 {
@@ -207,10 +207,10 @@ pub fn rep_table(r: &PourRep, dt: f64) -> Result<Table, CliError> {
     Ok(table)
 }
 
-/// Learns, then reproduces the almost empty, half-full and full bottles
-/// ([`REPRODUCED`], in that order).
-pub fn run() -> Result<(Pouring, Vec<PourRep>), CliError> {
-    let p = learn()?;
+/// Learns from the demonstrations of `seed`, then reproduces the almost
+/// empty, half-full and full bottles ([`REPRODUCED`], in that order).
+pub fn run(seed: u64) -> Result<(Pouring, Vec<PourRep>), CliError> {
+    let p = learn(seed)?;
     let mut reps = Vec::new();
     for (n, &(_, fill)) in REPRODUCED.iter().enumerate() {
         reps.push(p.reproduce(fill, SEED + 100 + n as u64)?);

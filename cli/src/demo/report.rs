@@ -1,10 +1,10 @@
 //! The claims of sections 4.1.1 and 4.2.1 beside what was measured, written
 //! as `report.md` (figures inline), `report.json`, and a terminal table.
 
-use super::handover::{self, Condition, Experiment, HandoverInput, Outcome};
+use super::handover::{self, Condition, Experiment, HandoverInput, Outcome, Setting};
 use super::pouring::{PourRep, Pouring, EMPTY, FULL};
-use super::trials::{HandoverStats, PourStats, Variant, ABLATION, DELIVERED};
-use super::{DemoOptions, SEED};
+use super::trials::{self, PourStats, SettingTrials, Variant, DELIVERED};
+use super::{DemoOptions, Draw, SEED};
 use crate::CliError;
 use robot_sim::{Speed, Stop};
 use serde_json::{json, Value};
@@ -20,16 +20,41 @@ pub struct Claim {
     pub claim: &'static str,
     /// The measured value(s), in words and numbers.
     pub measured: String,
-    /// Whether it holds here.
+    /// The verdict: it holds on the default draw and on at least four
+    /// fifths of the draws ([`needed`]).
     pub holds: bool,
+    /// Whether it holds on the default draw (the figures').
+    pub holds_on_default: bool,
+    /// Draws on which it holds.
+    pub draws_held: usize,
+    /// Draws.
+    pub draws: usize,
     /// The numbers, for `report.json`.
     pub numbers: Value,
     /// Why it does not hold (shown only then).
     pub why: String,
 }
 
-/// The showcase reproductions (Fig. 5C, 6, 7): name, condition, gated.
-const SHOWCASE: [(&str, Condition, bool); 5] = [
+/// A partner at medium pace who stops early, resuming or not.
+const fn stops_early(resumes: bool) -> Condition {
+    Condition {
+        name: if resumes {
+            "stops early"
+        } else {
+            "never resumes"
+        },
+        speed: Speed::Medium,
+        stop: Some(Stop {
+            at: handover::EARLY_STOP,
+            resumes,
+        }),
+    }
+}
+
+/// The showcase reproductions (Fig. 5C, 6, 7): name, condition, gated, and
+/// the partner's seed offset (the same partner for the runs that compare
+/// a stop with no stop, and the gate with no gate).
+const SHOWCASE: [(&str, Condition, bool, u64); 6] = [
     (
         "reactive_slow",
         Condition {
@@ -38,6 +63,7 @@ const SHOWCASE: [(&str, Condition, bool); 5] = [
             stop: None,
         },
         false,
+        0,
     ),
     (
         "reactive_fast",
@@ -47,43 +73,21 @@ const SHOWCASE: [(&str, Condition, bool); 5] = [
             stop: None,
         },
         false,
+        1,
     ),
+    ("proactive_stop", stops_early(true), false, 2),
     (
-        "proactive_stop",
+        "proactive_no_stop",
         Condition {
-            name: "stops early",
+            name: "medium",
             speed: Speed::Medium,
-            stop: Some(Stop {
-                at: handover::EARLY_STOP,
-                resumes: true,
-            }),
+            stop: None,
         },
         false,
+        2,
     ),
-    (
-        "never_resumes",
-        Condition {
-            name: "never resumes",
-            speed: Speed::Medium,
-            stop: Some(Stop {
-                at: handover::EARLY_STOP,
-                resumes: false,
-            }),
-        },
-        false,
-    ),
-    (
-        "never_resumes_gated",
-        Condition {
-            name: "never resumes",
-            speed: Speed::Medium,
-            stop: Some(Stop {
-                at: handover::EARLY_STOP,
-                resumes: false,
-            }),
-        },
-        true,
-    ),
+    ("never_resumes", stops_early(false), false, 3),
+    ("never_resumes_gated", stops_early(false), true, 3),
 ];
 
 /// Runs the showcase reproductions with `input`.
@@ -92,15 +96,19 @@ pub fn handover_showcase(
     input: HandoverInput,
 ) -> Result<Vec<(&'static str, Outcome)>, CliError> {
     let mut out = Vec::new();
-    for (n, (name, c, gated)) in SHOWCASE.iter().enumerate() {
-        // The gated run meets the same partner as the ungated one before it.
-        let seed = SEED + 200 + n as u64 - u64::from(*gated);
+    for (name, c, gated, partner) in &SHOWCASE {
+        let seed = SEED + 200 + partner;
         out.push((
             *name,
             handover::reproduce_with(exp, input, c, seed, *gated)?,
         ));
     }
     Ok(out)
+}
+
+/// Draws a claim must hold on, of `draws`: four fifths, rounded up.
+pub fn needed(draws: usize) -> usize {
+    (4 * draws).div_ceil(5)
 }
 
 fn claim(
@@ -115,6 +123,9 @@ fn claim(
         claim: text,
         measured,
         holds,
+        holds_on_default: holds,
+        draws_held: usize::from(holds),
+        draws: 1,
         numbers,
         why: String::new(),
     }
@@ -134,25 +145,60 @@ fn medians(p: &Pouring, u: f64) -> Result<Vec<f64>, CliError> {
     Ok(p.durations_at(u)?.iter().map(|(mu, _)| mu.exp()).collect())
 }
 
-/// Every claim of 4.1.1 and 4.2.1, measured.
+/// Every claim of 4.1.1 and 4.2.1, measured on every draw of the paper's
+/// setting: the numbers are the default draw's, the verdict says on how many
+/// draws it holds.
 pub fn claims(
-    pour: &Pouring,
-    reps: &[PourRep],
-    exp: &Experiment,
-    shows: &[(&'static str, Outcome)],
+    draws: &[Draw],
     pour_trials: &PourStats,
-    hand_trials: &[HandoverStats],
+    hand_trials: &[SettingTrials],
 ) -> Result<Vec<Claim>, CliError> {
+    let paper = hand_trials
+        .iter()
+        .find(|t| t.setting == Setting::Paper)
+        .ok_or_else(|| CliError::input("no trials in the paper's setting"))?;
+    let per_draw = draws
+        .iter()
+        .enumerate()
+        .map(|(d, draw)| draw_claims(draw, d, pour_trials, paper))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut out = per_draw
+        .first()
+        .cloned()
+        .ok_or_else(|| CliError::input("claims without a draw"))?;
+    for (i, c) in out.iter_mut().enumerate() {
+        c.draws = draws.len();
+        c.draws_held = per_draw.iter().filter(|cs| cs[i].holds).count();
+        c.holds_on_default = c.holds;
+        c.holds = c.holds && c.draws_held >= needed(draws.len());
+        if c.holds_on_default && !c.holds {
+            c.why = format!(
+                "it holds on the default draw but only on {} of {} draws",
+                c.draws_held, c.draws
+            );
+        }
+    }
+    Ok(out)
+}
+
+/// The claims measured on draw `d`.
+fn draw_claims(
+    draw: &Draw,
+    d: usize,
+    pour_trials: &PourStats,
+    paper: &SettingTrials,
+) -> Result<Vec<Claim>, CliError> {
+    let (pour, reps, exp, shows) = (&draw.pour, &draw.pour_reps, &draw.exp, &draw.shows);
     let mut out = pouring_model_claims(pour)?;
     out.extend(pouring_reproduction_claims(pour, reps, pour_trials));
     let (slow, fast) = match (show(shows, "reactive_slow"), show(shows, "reactive_fast")) {
         (Some(a), Some(b)) => (a, b),
         _ => return Err(CliError::input("the reactive reproductions are missing")),
     };
-    out.extend(reactive_regeneration_claims(exp, slow, fast, hand_trials));
+    out.extend(reactive_regeneration_claims(exp, slow, fast, paper));
     out.extend(reactive_sequence_claims(exp, slow, fast));
-    out.extend(proactive_stop_claims(exp, shows, hand_trials)?);
-    out.extend(limitation_claims(exp, shows, hand_trials)?);
+    out.extend(proactive_stop_claims(exp, shows, paper, d)?);
+    out.extend(limitation_claims(exp, shows)?);
     Ok(out)
 }
 
@@ -292,7 +338,7 @@ fn reactive_regeneration_claims(
     exp: &Experiment,
     slow: &Outcome,
     fast: &Outcome,
-    hand_trials: &[HandoverStats],
+    paper: &SettingTrials,
 ) -> Vec<Claim> {
     let mut out = Vec::new();
     out.push(claim(
@@ -316,15 +362,16 @@ fn reactive_regeneration_claims(
         json!({"slow_grasp_s": slow.grasp, "fast_grasp_s": fast.grasp, "slow_closest_m": slow.closest,
                "fast_closest_m": fast.closest, "slow_end_error_m": slow.end_error, "fast_end_error_m": fast.end_error}),
     ));
-    let rate = |cond: &str, i: HandoverInput| {
-        trial(hand_trials, cond, i).map_or(f64::NAN, |t| 100.0 * t.success)
+    let rate = |cond: &str| {
+        paper
+            .get(cond, Variant::PAPER)
+            .map_or(f64::NAN, |t| 100.0 * t.success)
     };
     because(
         &mut out,
         format!(
-            "a partner is missed when the robot passes the handover pose before the hand is there: the 3-D position of hands that reach from anywhere within about 25 cm tells the model little of the partner's pace (trials with this input: slow {:.0} %, fast {:.0} %); the hand's distance and speed do (distance-speed variant: slow {:.0} %, fast {:.0} %)",
-            rate("slow", HandoverInput::Position), rate("fast", HandoverInput::Position),
-            rate("slow", HandoverInput::DistanceSpeed), rate("fast", HandoverInput::DistanceSpeed)
+            "a partner is missed when the robot passes the handover pose before the hand is there (trials in this setting: slow {:.0} %, fast {:.0} %)",
+            rate("slow"), rate("fast")
         ),
     );
     out
@@ -333,7 +380,7 @@ fn reactive_regeneration_claims(
 /// 4.2.1.1: the state sequences of the slow and the fast hand (Fig. 6).
 fn reactive_sequence_claims(exp: &Experiment, slow: &Outcome, fast: &Outcome) -> Vec<Claim> {
     let mut out = Vec::new();
-    let hdt = exp.position.fitted.model.dt();
+    let hdt = exp.paper().fitted.model.dt();
     let all_states = |o: &Outcome| {
         let mut seen: Vec<usize> = o.states.clone();
         seen.dedup();
@@ -381,39 +428,62 @@ fn reactive_sequence_claims(exp: &Experiment, slow: &Outcome, fast: &Outcome) ->
     out
 }
 
-/// 4.2.1.2: a partner who stops, and resumes (Fig. 7).
+/// 4.2.1.2: a partner who stops, and resumes (Fig. 7), against the same
+/// partner without the stop.
 fn proactive_stop_claims(
     exp: &Experiment,
     shows: &[(&'static str, Outcome)],
-    hand_trials: &[HandoverStats],
+    paper: &SettingTrials,
+    d: usize,
 ) -> Result<Vec<Claim>, CliError> {
     let mut out = Vec::new();
-    let hdt = exp.position.fitted.model.dt();
+    let hdt = exp.paper().fitted.model.dt();
     let stop = show(shows, "proactive_stop").ok_or_else(|| CliError::input("no proactive run"))?;
+    let plain =
+        show(shows, "proactive_no_stop").ok_or_else(|| CliError::input("no run without stop"))?;
     let (left, d1) = stop.left_first.unwrap_or((f64::NAN, f64::NAN));
+    let left_plain = plain.left_first.map_or(f64::NAN, |l| l.0);
     let stopped = stop.stopped_at.unwrap_or(f64::NAN);
-    let early = trial(hand_trials, "stops early", HandoverInput::Position);
+    let pairs = paper.proactive.iter().find(|p| p.input == Variant::PAPER);
+    let share = |k: usize, n: usize| 100.0 * k as f64 / n.max(1) as f64;
+    let draw_share = pairs
+        .and_then(|p| p.per_draw.get(d))
+        .copied()
+        .unwrap_or(0.0);
+    let at_max = (left - d1).abs() <= hdt + 1e-9;
     out.push(claim(
         "4.2.1.2",
-        "A partner stops while reaching: the robot leaves state 1 at the latest when its duration exceeds d_1^max (Fig. 7)",
+        "A partner stops while reaching: the robot waits in state 1, then leaves it when its duration exceeds d_1^max (Fig. 7)",
         format!(
-            "partner stopped at {stopped:.2} s; robot left state 1 at {left:.2} s, d_1^max = {d1:.2} s; trials: {:.0} % of {} partners left by d_1^max (mean {:.2} s vs {:.2} s)",
-            100.0 * early.map_or(f64::NAN, |t| t.left_by_d1max),
-            early.map_or(0, |t| t.n),
-            early.map_or(f64::NAN, |t| t.left_first),
-            early.map_or(f64::NAN, |t| t.d1max)
+            "partner stopped at {stopped:.2} s; the robot left state 1 at {left:.2} s (d_1^max for the stopped hand {d1:.2} s) against {left_plain:.2} s for the same partner without the stop; trial pairs: state 1 longer with the stop in {:.0} %, left at d_1^max (within {hdt:.2} s) in {:.0} % of {} (mean {:.2} s with the stop, {:.2} s without; d_1^max {:.2} s); all three with the task completed in {:.0} % of this draw's pairs",
+            pairs.map_or(f64::NAN, |p| share(p.longer, p.n)),
+            pairs.map_or(f64::NAN, |p| share(p.at_d1max, p.n)),
+            pairs.map_or(0, |p| p.n),
+            pairs.map_or(f64::NAN, |p| p.first_with),
+            pairs.map_or(f64::NAN, |p| p.first_without),
+            pairs.map_or(f64::NAN, |p| p.d1max),
+            100.0 * draw_share
         ),
-        left <= d1 + hdt + 1e-9 && stopped < left && early.is_some_and(|t| t.left_by_d1max == 1.0),
-        json!({"stopped_s": stop.stopped_at, "left_state_1_s": left, "d1max_s": d1}),
+        stopped < left && left > left_plain && at_max && draw_share >= 0.85,
+        json!({"stopped_s": stop.stopped_at, "left_state_1_s": left, "d1max_s": d1,
+               "left_state_1_without_stop_s": left_plain, "pairs_all_three_this_draw": draw_share}),
     ));
     because(
         &mut out,
         if stopped >= left {
             format!("this partner stopped at {stopped:.2} s, after the robot had left state 1 ({left:.2} s)")
+        } else if left <= left_plain {
+            format!("state 1 did not last longer with the stop ({left:.2} s against {left_plain:.2} s): the stopped hand does not lengthen it")
+        } else if !at_max {
+            format!("the robot left state 1 at {left:.2} s, not at d_1^max ({d1:.2} s): another state's mass overtook h_1 first")
         } else {
-            "some trial partner left state 1 after d_1^max".into()
+            format!(
+                "only {:.0} % of this draw's trial pairs waited until d_1^max and completed",
+                100.0 * draw_share
+            )
         },
     );
+    let early = paper.get("stops early", Variant::PAPER);
     out.push(claim(
         "4.2.1.2",
         "The robot moves on and guides the partner, who resumes; the task completes",
@@ -429,7 +499,7 @@ fn proactive_stop_claims(
     because(
         &mut out,
         format!(
-            "the partner resumed, but the robot had passed the handover pose before the hand arrived (closest approach {:.3} m > 5 cm): the model plans the timing of a partner who did not stop",
+            "the partner resumed, but the robot had passed the handover pose before the hand arrived (closest approach {:.3} m > 5 cm)",
             stop.closest
         ),
     );
@@ -440,7 +510,6 @@ fn proactive_stop_claims(
 fn limitation_claims(
     exp: &Experiment,
     shows: &[(&'static str, Outcome)],
-    hand_trials: &[HandoverStats],
 ) -> Result<Vec<Claim>, CliError> {
     let mut out = Vec::new();
     let never =
@@ -463,31 +532,15 @@ fn limitation_claims(
         .copied()
         .max()
         .is_some_and(|s| s <= exp.grasp_state);
-    let gated_rate = |cond: &str| {
-        hand_trials
-            .iter()
-            .find(|t| {
-                t.condition == cond
-                    && t.input
-                        == Variant {
-                            input: HandoverInput::Position,
-                            gated: true,
-                        }
-            })
-            .map_or(f64::NAN, |t| 100.0 * t.success)
-    };
     out.push(claim(
         "beyond 4.2.1.2",
         "The paper's suggestion: verify with another sensor before moving on; with a wrist force gate the robot does not transport an empty gripper",
         format!(
-            "gated, partner never resumes: {}, highest state {} (transport starts after state {}), waited at the handover pose until {:.2} s; gated trials: slow {:.0} %, stops early {:.0} %, stops midway {:.0} % success",
+            "gated, partner never resumes: {}, highest state {} (transport starts after state {}), waited at the handover pose until {:.2} s",
             taken(gated),
             gated.states.iter().max().map_or(0, |s| s + 1),
             exp.grasp_state + 1,
             gated.end_time,
-            gated_rate("slow"),
-            gated_rate("stops early"),
-            gated_rate("stops midway")
         ),
         gated.grasp.is_none() && held,
         json!({"grasp_state": exp.grasp_state, "highest_state": gated.states.iter().max(), "end_s": gated.end_time}),
@@ -511,18 +564,6 @@ fn mean_u(p: &Pouring, fill: f64) -> f64 {
     us.iter().sum::<f64>() / us.len().max(1) as f64
 }
 
-fn trial<'a>(
-    t: &'a [HandoverStats],
-    cond: &str,
-    input: HandoverInput,
-) -> Option<&'a HandoverStats> {
-    let v = Variant {
-        input,
-        gated: false,
-    };
-    t.iter().find(|s| s.condition == cond && s.input == v)
-}
-
 fn cell(x: f64, digits: usize) -> String {
     if x.is_finite() {
         format!("{x:.digits$}")
@@ -539,7 +580,7 @@ pub fn write(
     claims: &[Claim],
     figures: &[(String, String)],
     pour_trials: &PourStats,
-    hand_trials: &[HandoverStats],
+    hand_trials: &[SettingTrials],
 ) -> Result<String, CliError> {
     let md = markdown(opts, claims, figures, pour_trials, hand_trials);
     std::fs::write(out.join("report.md"), md)
@@ -552,15 +593,77 @@ pub fn write(
     Ok(console_summary(&out.join("report.md"), claims, hand_trials))
 }
 
+/// Where the demo departs from the paper, and why (`report.md`).
+pub const DEPARTURES: [(&str, &str); 9] = [
+    (
+        "The online controller",
+        "the paper does not say how the reference is recomputed online; ours filters every 0.04 s, predicts the states ahead without observations, retrieves 10 past and 50 predicted steps (receding horizon) and applies the LQR gain of that window (the `online` crate)",
+    ),
+    (
+        "The followed state",
+        "in a left-right model the robot follows `max(s_{t-1}, argmax h_t)`, so its reference never returns to an earlier state when a new input re-shapes the durations (conventions, section 3); the paper follows `h_t`",
+    ),
+    (
+        "The input of a duration",
+        "a visit's duration sample pairs the input at the visit's last step with its length, the input the forward variable conditions a duration ending at that step on, in the learning's E-step and M-step as online; the paper says the hand position \"recorded while the system is in state i\"",
+    ),
+    (
+        "The duration models of the handover",
+        "K^D = 2 is asked of the fit, as in the paper, under a prior of 0.3 of the pooled variance of `[u, ln d]` (the fit's default is 0.01): with twelve visits per state for 29 parameters, the default prior lets the regression on the hand swing with a few cm of it; under this prior EM keeps one component where the visits do not support two",
+    ),
+    (
+        "The partners",
+        "scripted people: minimum-jerk reaches at three paces (3.0, 2.0, 1.2 s, 8 % jitter), one start place (2 cm) in the paper's setting; in the generalisation setting (ours) starts spread by 25 cm, early or late peak speeds and pauses",
+    ),
+    (
+        "The partner who stops",
+        "stops a tenth of the way and resumes once the gripper has moved 4 cm toward the hand (a rule of the simulated person); the paper's collaborator resumed when they understood the robot's intent",
+    ),
+    (
+        "Success",
+        "the object passes only when the gripper comes within 5 cm of the hand, which never moves toward the gripper, and must reach the destination within 5 cm; the paper reports no rates",
+    ),
+    (
+        "The pouring teacher",
+        "rests 0.6 s before the movement and 0.2 s after it, so the six states are the rest, the rotation, the pour and the rotation back, as the paper numbers them",
+    ),
+    (
+        "The trials and the draws",
+        "rates over several demonstration draws and many partners, with Wilson intervals, and the force-gate variant (the paper's suggestion in 4.2.1.2) are ours",
+    ),
+];
+
+/// `x` as a percentage with its 95 % interval: `85 % [78, 90]`.
+fn rate_ci(t: &trials::HandoverStats) -> String {
+    let [lo, hi] = t.success_ci95();
+    format!(
+        "{:.0} % [{:.0}, {:.0}]",
+        100.0 * t.success,
+        100.0 * lo,
+        100.0 * hi
+    )
+}
+
+/// The title of a setting's section.
+fn setting_title(s: Setting) -> &'static str {
+    match s {
+        Setting::Paper => "the paper's setting (one collaborator at one place, three paces)",
+        Setting::Generalisation => {
+            "generalisation (beyond the paper: starts spread by 25 cm, own speed profiles, pauses)"
+        }
+    }
+}
+
 /// `report.md`: the claims, the trials and the figures.
 fn markdown(
     opts: &DemoOptions,
     claims: &[Claim],
     figures: &[(String, String)],
     pour_trials: &PourStats,
-    hand_trials: &[HandoverStats],
+    hand_trials: &[SettingTrials],
 ) -> String {
     let holds = claims.iter().filter(|c| c.holds).count();
+    let draws = claims.first().map_or(0, |c| c.draws);
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -568,24 +671,25 @@ fn markdown(
     );
     let _ = writeln!(
         md,
-        "Simulated WAM, scripted teachers and partners, seed {SEED}. Handover reproductions with the {} input; {} partners per condition, {} bottles.\n",
+        "Simulated WAM, scripted teachers and partners, seed {SEED}. {draws} demonstration draws per setting; the numbers of a claim are the default draw's (the figures'), its verdict needs the default draw and {} of {draws} draws. Handover reproductions with the {} input; {} partners per condition and draw, {} bottles.\n",
+        needed(draws),
         opts.handover_input.name(),
         opts.trials,
         pour_trials.runs.len()
     );
     let _ = writeln!(
         md,
-        "## The paper's claims ({holds} of {} hold)\n",
+        "## The paper's claims, in the paper's setting ({holds} of {} hold)\n",
         claims.len()
     );
     let _ = writeln!(
         md,
-        "| section | claim | measured | holds |\n|---|---|---|---|"
+        "| section | claim | measured (default draw) | draws | holds |\n|---|---|---|---|---|"
     );
     for c in claims {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} |",
+            "| {} | {} | {} | {} of {} | {} |",
             c.section,
             c.claim,
             if c.holds {
@@ -593,45 +697,73 @@ fn markdown(
             } else {
                 format!("{}. *Why not:* {}", c.measured, c.why).replace('|', "/")
             },
+            c.draws_held,
+            c.draws,
             if c.holds { "yes" } else { "**no**" }
         );
     }
-    let _ = writeln!(md, "\n## Trials over many partners (beyond the paper)\n");
-    let _ = writeln!(
-        md,
-        "Success: the object passed (gripper within 5 cm of the partner's hand, which never moves toward the gripper) and reached the destination (within {:.0} cm). Times in s, distances in m; the same partners for every model.\n",
-        100.0 * DELIVERED
-    );
-    let _ = writeln!(md, "| condition | model | success | handover (s) | closest mean / max (m) | partner waits (s) | left state 1 / d_1^max (s) | tracking RMS (m) | saturated steps | state went back (argmax) |\n|---|---|---|---|---|---|---|---|---|---|");
-    for t in hand_trials {
+    for st in hand_trials {
+        let _ = writeln!(md, "\n## Handover trials: {}\n", setting_title(st.setting));
         let _ = writeln!(
             md,
-            "| {} | {} | {:.0} % | {} | {} / {} | {} | {} / {} | {} | {} | {} ({}) |",
-            t.condition,
-            t.input.name(),
-            100.0 * t.success,
-            cell(t.time_to_handover, 2),
-            cell(t.closest_mean, 3),
-            cell(t.closest_max, 3),
-            cell(t.waiting, 2),
-            cell(t.left_first, 2),
-            cell(t.d1max, 2),
-            cell(t.tracking, 4),
-            cell(t.saturated, 1),
-            t.backward,
-            t.raw_backward
+            "Success: the object passed (gripper within 5 cm of the partner's hand, which never moves toward the gripper) and reached the destination (within {:.0} cm); 95 % Wilson intervals over every draw. Times in s, distances in m; the same partners for every controller.\n",
+            100.0 * DELIVERED
         );
+        let _ = writeln!(md, "| condition | model | success [95 % CI] | per draw | handover (s) | closest mean / max (m) | partner waits (s) | left state 1 / d_1^max (s) | tracking RMS (m) | state went back (argmax) |\n|---|---|---|---|---|---|---|---|---|---|");
+        for t in &st.stats {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} / {} | {} | {} / {} | {} | {} ({}) |",
+                t.condition,
+                t.input.name(),
+                rate_ci(t),
+                t.per_draw
+                    .iter()
+                    .map(|r| format!("{:.0}", 100.0 * r))
+                    .collect::<Vec<_>>()
+                    .join(" / "),
+                cell(t.time_to_handover, 2),
+                cell(t.closest_mean, 3),
+                cell(t.closest_max, 3),
+                cell(t.waiting, 2),
+                cell(t.left_first, 2),
+                cell(t.d1max, 2),
+                cell(t.tracking, 4),
+                t.backward,
+                t.raw_backward
+            );
+        }
+        let _ = writeln!(md, "\nThe proactive test: each partner who stops early against the same partner without the stop.\n\n| model | pairs | state 1 longer with the stop | left at d_1^max | completed | state 1 without / with the stop (s) | d_1^max (s) |\n|---|---|---|---|---|---|---|");
+        for p in &st.proactive {
+            let pc = |k: usize| format!("{:.0} %", 100.0 * k as f64 / p.n.max(1) as f64);
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} / {} | {} |",
+                p.input.name(),
+                p.n,
+                pc(p.longer),
+                pc(p.at_d1max),
+                pc(p.completed),
+                cell(p.first_without, 2),
+                cell(p.first_with, 2),
+                cell(p.d1max, 2)
+            );
+        }
     }
     let _ = writeln!(
         md,
-        "\nPouring, {} bottles filled from 0.1 to 1.0: correlation of fill and movement duration {:.3}, least poured {:.1} %, largest q7 RMS {:.4} rad, {:.1} saturated steps on average.\n",
+        "\nPouring, {} bottles filled from 0.1 to 1.0 (default draw): correlation of fill and movement duration {:.3}, least poured {:.1} %, largest q7 RMS {:.4} rad, {:.1} saturated steps on average.\n",
         pour_trials.runs.len(),
         pour_trials.correlation(),
         100.0 * pour_trials.min_poured(),
         pour_trials.max_rms(),
         pour_trials.saturated()
     );
-    let _ = writeln!(md, "## Figures\n");
+    let _ = writeln!(md, "## Where this departs from the paper\n");
+    for (what, how) in DEPARTURES {
+        let _ = writeln!(md, "- **{what}**: {how}.");
+    }
+    let _ = writeln!(md, "\n## Figures\n");
     for (path, caption) in figures {
         let _ = writeln!(md, "**{caption}**\n\n![{caption}]({path})\n");
     }
@@ -644,72 +776,76 @@ fn report_json(
     claims: &[Claim],
     figures: &[(String, String)],
     pour_trials: &PourStats,
-    hand_trials: &[HandoverStats],
+    hand_trials: &[SettingTrials],
 ) -> Value {
     json!({
         "seed": SEED,
+        "draw_seeds": hand_trials.first().and_then(|t| t.stats.first()).map(|s| s.seeds.clone()),
         "handover_input": opts.handover_input.name(),
         "trials": opts.trials,
         "claims": claims.iter().map(|c| json!({
             "section": c.section, "claim": c.claim, "measured": c.measured, "holds": c.holds,
+            "holds_on_default_seed": c.holds_on_default, "draws_held": c.draws_held, "draws": c.draws,
             "why_not": if c.holds { Value::Null } else { json!(c.why) }, "numbers": c.numbers
         })).collect::<Vec<_>>(),
-        "handover_trials": hand_trials.iter().map(HandoverStats::json).collect::<Vec<_>>(),
+        "handover_trials": hand_trials.iter().flat_map(|t| t.stats.iter().map(trials::HandoverStats::json)).collect::<Vec<_>>(),
+        "proactive_test": hand_trials.iter().flat_map(|t| t.proactive.iter().map(trials::ProactiveStats::json)).collect::<Vec<_>>(),
+        "departures": DEPARTURES.iter().map(|(w, h)| json!({"what": w, "how": h})).collect::<Vec<_>>(),
         "pouring_trials": pour_trials.json(),
         "figures": figures.iter().map(|(p, c)| json!({"file": p, "caption": c})).collect::<Vec<_>>(),
     })
 }
 
 /// The table `adhsmm demo` prints: each claim and the trial rates.
-fn console_summary(report: &Path, claims: &[Claim], hand_trials: &[HandoverStats]) -> String {
+fn console_summary(report: &Path, claims: &[Claim], hand_trials: &[SettingTrials]) -> String {
     let holds = claims.iter().filter(|c| c.holds).count();
     let mut table = String::new();
     let _ = writeln!(
         table,
-        "\nThe paper's claims, measured ({holds} of {} hold; details in {}):",
+        "\nThe paper's claims in its setting, measured ({holds} of {} hold; details in {}):",
         claims.len(),
         report.display()
     );
     for c in claims {
         let _ = writeln!(
             table,
-            "  [{}] {:<8} {}\n               {}",
+            "  [{}] {:<8} {} ({} of {} draws)\n               {}",
             if c.holds { " ok " } else { "FAIL" },
             c.section,
             c.claim,
+            c.draws_held,
+            c.draws,
             c.measured
         );
         if !c.holds {
             let _ = writeln!(table, "               why not: {}", c.why);
         }
     }
-    let _ = writeln!(
-        table,
-        "\nTrials (success rate per controller, {} partners each):\n  {:<14} {}",
-        hand_trials.first().map_or(0, |t| t.n),
-        "condition",
-        ABLATION
-            .iter()
-            .map(Variant::name)
-            .collect::<Vec<_>>()
-            .join(" | ")
-    );
-    for cond in handover::CONDITIONS {
-        let rates: Vec<String> = ABLATION
-            .iter()
-            .map(|v| {
-                hand_trials
-                    .iter()
-                    .find(|t| t.condition == cond.name && t.input == *v)
-                    .map_or("-".into(), |t| format!("{:.0} %", 100.0 * t.success))
-            })
-            .collect();
-        let cells: Vec<String> = rates
-            .iter()
-            .zip(ABLATION.iter())
-            .map(|(r, v)| format!("{r:>w$}", w = v.name().len()))
-            .collect();
-        let _ = writeln!(table, "  {:<14} {}", cond.name, cells.join(" | "));
+    for st in hand_trials {
+        let vars = trials::variants(st.setting);
+        let first = st.stats.first();
+        let _ = writeln!(
+            table,
+            "\nTrials, {} ({} draws x {} partners, success [95 % CI]):\n  {:<14} {}",
+            setting_title(st.setting),
+            first.map_or(0, |t| t.seeds.len()),
+            first.map_or(0, |t| t.partners),
+            "condition",
+            vars.iter()
+                .map(Variant::name)
+                .collect::<Vec<_>>()
+                .join(" | ")
+        );
+        for cond in trials::trial_conditions() {
+            let cells: Vec<String> = vars
+                .iter()
+                .map(|v| {
+                    let r = st.get(cond.name, *v).map_or("-".into(), rate_ci);
+                    format!("{r:>w$}", w = v.name().len())
+                })
+                .collect();
+            let _ = writeln!(table, "  {:<14} {}", cond.name, cells.join(" | "));
+        }
     }
     table
 }
