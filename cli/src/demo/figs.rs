@@ -168,7 +168,7 @@ fn fig2(pour: &Pouring, reps: &[PourRep]) -> Result<Figure, CliError> {
         c.series.push(s);
     }
     let mut d = Panel::new(
-        "D: duration densities per state (lighter = lighter bottle)",
+        "E: duration densities per state (lighter = lighter bottle)",
         "duration d (s)",
         "N(log d | mu_i(u), var_i(u))",
     );
@@ -202,9 +202,54 @@ fn fig2(pour: &Pouring, reps: &[PourRep]) -> Result<Figure, CliError> {
     d.x_range = Some((0.0, 1.1 * longest));
     Ok(Figure::new(
         "Fig. 2: pouring, model of 6 states, K^D = 1 durations on the wrist force",
-        vec![a, b, c, d],
+        vec![a, b, c, d, transition_graph(model.hsmm().transition())],
         2,
     ))
+}
+
+/// Fig. 2D's state transition diagram: a node per state (in the states'
+/// colours) and an arrow per transition of probability above 1 %, its
+/// probability in the legend.
+fn transition_graph(a: &[Vec<f64>]) -> Panel {
+    let mut p = Panel::new(
+        "D: state transition graph (arrows: a_ij > 0.01)",
+        "state",
+        "",
+    );
+    let k = a.len();
+    let node = |i: usize| (i as f64 + 1.0, 0.0);
+    for (i, row) in a.iter().enumerate() {
+        for (j, &aij) in row.iter().enumerate().filter(|(_, &x)| x > 0.01) {
+            let ((x0, _), (x1, _)) = (node(i), node(j));
+            // Forward arrows above the nodes, backward ones below.
+            let lift = if j > i { 0.25 } else { -0.25 } * (x1 - x0).abs().sqrt();
+            let (from, to) = (
+                (x0 + 0.15 * (x1 - x0).signum(), 0.0),
+                (x1 - 0.15 * (x1 - x0).signum(), 0.0),
+            );
+            let mid = (0.5 * (from.0 + to.0), lift);
+            let head = (to.0 - 0.12 * (x1 - x0).signum(), 0.06);
+            p.series.push(
+                Series::line(vec![from, mid, to, head], grey(0.35))
+                    .styled(Style::Line, 2)
+                    .labelled(format!("a_{}{} = {aij:.2}", i + 1, j + 1)),
+            );
+        }
+    }
+    for i in 0..k {
+        let (x, y) = node(i);
+        p.ellipses.push(Ellipse {
+            center: [x, y],
+            cov: [[0.012, 0.0], [0.0, 0.012]],
+            n_sd: 1.0,
+            color: state_color(i),
+            label: None,
+        });
+    }
+    p.x_range = Some((0.5, k as f64 + 0.5));
+    p.y_range = Some((-0.9, 0.5));
+    p.legend = Legend::LowerRight;
+    p
 }
 
 fn fig3(pour: &Pouring, reps: &[PourRep]) -> Figure {
