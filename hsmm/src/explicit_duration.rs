@@ -61,13 +61,31 @@ pub(crate) struct SegmentModel<'a> {
 
 /// One sequence: `log_emission[t * K + i] = ln N(zeta_t | state i)` and
 /// `durations[t * K + i]`, the duration distribution of state `i`
-/// conditioned on `u_t` (T x K each).
+/// conditioned on `u_t` (T x K each); for input-dependent transitions,
+/// `log_transition_at[(t * K + j) * K + i] = ln a_{j,i}(u_t)`, the
+/// transition out of `j` at step `t` (T x K x K), in place of the model's.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SegmentData<'a, W> {
     /// `ln N_{t,i}`, T rows of K.
     pub(crate) log_emission: &'a [f64],
     /// `P_i(d | u_t)`, T rows of K.
     pub(crate) durations: &'a [W],
+    /// `ln a_{j,i}(u_t)`, T blocks of K x K, or `None` (the model's).
+    pub(crate) log_transition_at: Option<&'a [f64]>,
+}
+
+impl<W> SegmentData<'_, W> {
+    /// `ln a_{j,i}` of a segment of `j` ending at step `t` followed by one of `i`.
+    #[inline]
+    fn ln_a(&self, model: &SegmentModel, t: usize, j: usize, i: usize) -> f64 {
+        match self.log_transition_at {
+            Some(at) => {
+                let k = model.log_prior.len();
+                at[(t * k + j) * k + i]
+            }
+            None => model.log_transition[j][i],
+        }
+    }
 }
 
 /// The forward and backward quantities of one sequence (all T x K, log):
@@ -99,7 +117,11 @@ fn check<W>(model: &SegmentModel, data: &SegmentData<W>) -> Result<(usize, usize
         )));
     }
     let t = data.log_emission.len() / k;
-    if t == 0 || data.log_emission.len() != t * k || data.durations.len() != t * k {
+    if t == 0
+        || data.log_emission.len() != t * k
+        || data.durations.len() != t * k
+        || data.log_transition_at.is_some_and(|a| a.len() != t * k * k)
+    {
         return Err(HsmmError::Data(format!(
             "segment data: {} emission and {} duration terms, expected T x {k} each with T >= 1",
             data.log_emission.len(),
@@ -369,12 +391,21 @@ fn scaled_body<W: DurationDistribution + PartialEq>(
         *mt = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         row.iter_mut().for_each(|x| *x = (*x - *mt).exp());
     }
-    let a: Vec<f64> = model
+    let mut a: Vec<f64> = model
         .log_transition
         .iter()
         .flatten()
         .map(|l| l.exp())
         .collect();
+    // The transitions out of every state at step t (input-dependent ones).
+    let step_a = |a: &mut Vec<f64>, t: usize| {
+        if let Some(at) = data.log_transition_at {
+            let kk = k * k;
+            a.iter_mut()
+                .zip(&at[t * kk..(t + 1) * kk])
+                .for_each(|(a, l)| *a = l.exp());
+        }
+    };
     let mut start = vec![f64::NEG_INFINITY; len * k];
     let mut end = vec![f64::NEG_INFINITY; len * k];
     // Forward: y[i * len + e] = P(zeta_0..zeta_t, the segment of i open at t
@@ -405,6 +436,7 @@ fn scaled_body<W: DurationDistribution + PartialEq>(
             return None;
         }
         c = total;
+        step_a(&mut a, t);
         st.iter_mut().enumerate().for_each(|(i, s)| {
             *s = (0..k).map(|j| en[j] * a[j * k + i]).sum();
         });
@@ -428,6 +460,7 @@ fn scaled_body<W: DurationDistribution + PartialEq>(
         let prev = scale;
         scale += m[t] + g.ln();
         if t + 1 < len {
+            step_a(&mut a, t);
             for (i, e) in eb.iter_mut().enumerate() {
                 *e = a[i * k..(i + 1) * k]
                     .iter()
@@ -517,7 +550,7 @@ pub(crate) fn log_forward_backward_segments<W: DurationDistribution + PartialEq>
                 model.log_prior[i]
             } else {
                 for j in 0..k {
-                    buf[j] = end[at(t - 1, j)] + model.log_transition[j][i];
+                    buf[j] = end[at(t - 1, j)] + data.ln_a(model, t - 1, j, i);
                 }
                 log_sum_exp_pruned(&buf[..k])
             };
@@ -565,7 +598,7 @@ pub(crate) fn log_forward_backward_segments<W: DurationDistribution + PartialEq>
                 model.log_end[i]
             } else {
                 for j in 0..k {
-                    buf[j] = model.log_transition[i][j] + start_back[at(t + 1, j)];
+                    buf[j] = data.ln_a(model, t, i, j) + start_back[at(t + 1, j)];
                 }
                 log_sum_exp_pruned(&buf[..k])
             };
@@ -647,25 +680,43 @@ impl SegmentPosterior {
     }
 
     /// Expected transition counts `sum_t P(segment of j ends at t - 1,
-    /// segment of i starts at t | zeta)`, K rows of K (row = from).
-    pub fn transition_counts(&self, log_transition: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    /// segment of i starts at t | zeta)`, K rows of K (row = from), with
+    /// the transitions the sequence was run with.
+    pub fn transition_counts<W>(
+        &self,
+        model: &SegmentModel,
+        data: &SegmentData<W>,
+    ) -> Vec<Vec<f64>> {
         let k = self.k;
         let mut out = vec![vec![0.0; k]; k];
+        self.each_transition(model, data, |_, j, i, w| out[j][i] += w);
+        out
+    }
+
+    /// Calls `f(t, j, i, w)` for every step `t` at which a segment of `j`
+    /// may end followed by one of `i` at `t + 1`, `w` that posterior
+    /// probability.
+    pub fn each_transition<W>(
+        &self,
+        model: &SegmentModel,
+        data: &SegmentData<W>,
+        mut f: impl FnMut(usize, usize, usize, f64),
+    ) {
+        let k = self.k;
         for t in 1..self.len {
-            for (j, row) in out.iter_mut().enumerate() {
+            for j in 0..k {
                 let e = self.end[(t - 1) * k + j] - self.log_likelihood;
                 if e == f64::NEG_INFINITY {
                     continue;
                 }
-                for (i, x) in row.iter_mut().enumerate() {
-                    let la = log_transition[j][i];
+                for i in 0..k {
+                    let la = data.ln_a(model, t - 1, j, i);
                     if la > f64::NEG_INFINITY {
-                        *x += (e + la + self.start_back[t * k + i]).exp();
+                        f(t - 1, j, i, (e + la + self.start_back[t * k + i]).exp());
                     }
                 }
             }
         }
-        out
     }
 }
 
@@ -703,7 +754,7 @@ pub(crate) fn viterbi<W: DurationDistribution + PartialEq>(
                 start[at(t, i)] = model.log_prior[i];
             } else {
                 for j in 0..k {
-                    let v = end[at(t - 1, j)] + model.log_transition[j][i];
+                    let v = end[at(t - 1, j)] + data.ln_a(model, t - 1, j, i);
                     if v > start[at(t, i)] {
                         start[at(t, i)] = v;
                         from[at(t, i)] = j;
@@ -845,7 +896,7 @@ mod tests {
                 }
             }
             let model = SegmentModel { log_prior: &log_prior, log_transition: &log_transition, log_end: &log_end };
-            let data = SegmentData { log_emission: &log_emission, durations: &durations };
+            let data = SegmentData { log_emission: &log_emission, durations: &durations, log_transition_at: None };
             let all = brute_force(&model, &data, k);
             let mut segments = Vec::new();
             let fb = forward_backward_segments(&model, &data, 0.0, |i, s, d, w| segments.push((i, s, d, w)));
@@ -883,7 +934,7 @@ mod tests {
             prop_assert!(own.is_some_and(|v| (v - top).abs() < 1e-9 * top.abs().max(1.0)));
             let first = fb.first_state();
             prop_assert!((first.iter().sum::<f64>() - 1.0).abs() < 1e-9);
-            let xi = fb.transition_counts(&log_transition);
+            let xi = fb.transition_counts(&model, &data);
             let counted: f64 = xi.iter().flatten().sum::<f64>() + 1.0;
             let expected: f64 = segments.iter().map(|s| s.3).sum();
             prop_assert!((counted - expected).abs() < 1e-9);
@@ -927,7 +978,7 @@ mod tests {
                 .collect();
             let log_end = vec![0.0; k];
             let model = SegmentModel { log_prior: &log_prior, log_transition: &log_transition, log_end: &log_end };
-            let data = SegmentData { log_emission: &log_emission, durations: &durations };
+            let data = SegmentData { log_emission: &log_emission, durations: &durations, log_transition_at: None };
             let (mut lin, mut log) = (Vec::new(), Vec::new());
             let fast = scaled(&model, &data, (k, len), 1e-12, |i, s, d, w| lin.push((i, s, d, w)));
             let slow = log_forward_backward_segments(&model, &data, 1e-12, |i, s, d, w| log.push((i, s, d, w)));
@@ -942,8 +993,8 @@ mod tests {
             prop_assert!(close(&fast.state_posteriors(), &slow.state_posteriors()));
             prop_assert!(close(&fast.first_state(), &slow.first_state()));
             prop_assert!(close(
-                &fast.transition_counts(&log_transition).concat(),
-                &slow.transition_counts(&log_transition).concat()
+                &fast.transition_counts(&model, &data).concat(),
+                &slow.transition_counts(&model, &data).concat()
             ));
             // Weights near the floor may fall on either side of it.
             let heavy = |s: &[(usize, usize, usize, f64)]| s.iter().filter(|x| x.3 > 1e-9).copied().collect::<Vec<_>>();
@@ -971,6 +1022,7 @@ mod tests {
         let data = SegmentData {
             log_emission: &log_emission,
             durations: &durations,
+            log_transition_at: None,
         };
         let fb = forward_backward_segments(&model, &data, f64::INFINITY, |_, _, _, _| {}).unwrap();
         assert!(fb.log_likelihood.is_finite() && fb.log_likelihood < -30.0 * len as f64);

@@ -108,6 +108,8 @@ pub struct Filter<'m, E, D: DurationModel> {
     last_input: Vec<f64>,
     dirty: bool,
     log_emission: Vec<f64>,
+    /// `a_{j,i}(u_t)` of the last step, row-major (input transitions only).
+    transition_at: Vec<f64>,
     /// The emissions evaluated together ([`Emission::pack`]), shared by
     /// clones (a predictor's copy allocates nothing).
     packed: Option<Arc<PackedGaussians>>,
@@ -130,6 +132,7 @@ where
             last_input: self.last_input.clone(),
             dirty: self.dirty,
             log_emission: self.log_emission.clone(),
+            transition_at: self.transition_at.clone(),
             packed: self.packed.clone(),
             failed: self.failed,
         }
@@ -144,6 +147,7 @@ where
         self.last_input.clone_from(&source.last_input);
         self.dirty = source.dirty;
         self.log_emission.clone_from(&source.log_emission);
+        self.transition_at.clone_from(&source.transition_at);
         self.packed.clone_from(&source.packed);
         self.failed = source.failed;
     }
@@ -163,6 +167,10 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
             last_input: Vec::with_capacity(model.input_dim()),
             dirty: true,
             log_emission: vec![0.0; model.num_states()],
+            transition_at: match model.input_transitions() {
+                Some(_) => vec![0.0; model.num_states() * model.num_states()],
+                None => Vec::new(),
+            },
             packed: E::pack(model.emissions()).map(Arc::new),
             failed: false,
             model,
@@ -234,7 +242,8 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
     /// Advances by one step: `h_t` of eq. (3) given the observation
     /// `zeta_t` (`None`: every `N_{t,i} = 1`) and the input `u_t` (its
     /// first `input_dim` values are read; a model whose durations are all
-    /// lognormal reads none).
+    /// lognormal and whose transitions are constant reads none). Input
+    /// transitions out of a state at this step are conditioned on `u_t`.
     ///
     /// # Errors
     /// [`HsmmError::Dimension`] / [`HsmmError::NonFinite`] for a bad
@@ -316,6 +325,11 @@ impl<'m, E: Emission, D: DurationModel> Filter<'m, E, D> {
                 ))
             }
         };
+        if let Some(tr) = self.model.input_transitions() {
+            // The transitions out of every state at this step, at u_t.
+            tr.fill(u, &mut self.transition_at);
+            rec.set_transition(&self.transition_at);
+        }
         let log_emission = observation.map(|_| self.log_emission.as_slice());
         let vanished = match rec.advance(log_emission, &self.durations, changed) {
             Ok(v) => v,

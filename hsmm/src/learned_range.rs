@@ -70,7 +70,8 @@ pub fn with_learned_ranges<E: Emission + Clone>(
         hsmm.transition().to_vec(),
         hsmm.emissions().to_vec(),
         durations,
-    )?;
+    )?
+    .keeping_input_transitions_of(&hsmm)?;
     Ok(Fitted {
         model: Model::new(hsmm, nb_deriv, dt)?,
         report,

@@ -55,6 +55,7 @@ pub mod score;
 mod semi_markov;
 mod semi_markov_em;
 mod simd;
+pub mod transition;
 
 pub use emission::{Emission, FitEmission, SuffStat};
 pub use error::HsmmError;
@@ -66,3 +67,4 @@ pub use learned_range::with_learned_ranges;
 pub use reproduce::{most_likely_state, reproduction_states, End, Reproduction};
 pub use score::{decode, score, Decoding, Ending, Score, Segment};
 pub use semi_markov::{Adhsmm, Hsmm, Model};
+pub use transition::InputTransitions;

@@ -9,7 +9,7 @@
 //! at `t` is `N^D_{d,i}` conditioned on `u_t`, so `score` is the
 //! log-likelihood the semi-Markov EM climbs when the data are the
 //! demonstrations it was fitted to.
-use crate::explicit_duration::{forward_backward_segments, viterbi, SegmentData, SegmentModel};
+use crate::explicit_duration::{forward_backward_segments, viterbi, SegmentModel};
 use crate::filter::{Filter, TermBudget};
 use crate::forward::{Inputs, StateProbabilities};
 use crate::learn::Recording;
@@ -250,8 +250,9 @@ pub fn decode<E: Emission, D: DurationModel<Distribution: Clone + PartialEq>>(
         obs: &observations[..n],
         inputs: rows,
     };
-    let (log_emission, durations) = terms(model, &seq)?;
-    let passes = segment_terms(&durations, k).saturating_mul(3);
+    let terms = terms(model, &seq)?;
+    let durations = &terms.durations;
+    let passes = segment_terms(durations, k).saturating_mul(3);
     if used.saturating_add(passes) > max_terms {
         let dmax = durations.iter().map(|d| d.dmax_exact()).fold(0.0, f64::max);
         return Err(HsmmError::WorkBudget {
@@ -276,10 +277,7 @@ pub fn decode<E: Emission, D: DurationModel<Distribution: Clone + PartialEq>>(
         log_transition: &log_transition,
         log_end: &log_end,
     };
-    let data = SegmentData {
-        log_emission: &log_emission,
-        durations: &durations,
-    };
+    let data = terms.data();
     let posterior = forward_backward_segments(&parts, &data, f64::INFINITY, |_, _, _, _| {})?;
     let path = viterbi(&parts, &data)?;
     Ok(Decoding {

@@ -1,7 +1,7 @@
 //! The semi-Markov model: priors, transitions, one emission and one duration
 //! model per state, generic over both (HSMM with lognormal durations, ADHSMM
 //! with input-conditioned ones, HMM with geometric ones: one code path).
-use crate::{Emission, HsmmError};
+use crate::{Emission, HsmmError, InputTransitions};
 use duration::{DurationKind, DurationModel};
 use gauss::{Gaussian, NbDeriv, SimplexError};
 
@@ -11,12 +11,17 @@ use gauss::{Gaussian, NbDeriv, SimplexError};
 /// The transition matrix is used as given (conventions section 3: the
 /// self-transitions of an HSMM are 0; a non-zero `a_{i,i}` is kept in
 /// eq. 3 as written). A row of zeros marks a final state.
+///
+/// With [`Hsmm::with_input_transitions`] the transitions depend on the
+/// input ([`InputTransitions`]); the matrix then gives their topology (its
+/// non-zero entries).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hsmm<E, D> {
     prior: Vec<f64>,
     transition: Vec<Vec<f64>>,
     emissions: Vec<E>,
     durations: Vec<D>,
+    input_transitions: Option<InputTransitions>,
 }
 
 /// The model of the file format: Gaussian emissions, lognormal or GMM durations.
@@ -100,7 +105,53 @@ impl<E: Emission, D: DurationModel> Hsmm<E, D> {
             transition,
             emissions,
             durations,
+            input_transitions: None,
         })
+    }
+
+    /// This model with transitions that depend on the input (beyond the
+    /// paper, its section 5): `a_{i,j}(u_t)` of `transitions` replaces
+    /// `a_{i,j}` wherever a step leaves a state.
+    ///
+    /// # Errors
+    /// [`HsmmError::InvalidModel`] (field `transition_input`) when their
+    /// topology is not that of [`Hsmm::transition`].
+    pub fn with_input_transitions(
+        mut self,
+        transitions: InputTransitions,
+    ) -> Result<Self, HsmmError> {
+        let k = self.num_states();
+        let same = transitions.num_states() == k
+            && (0..k).all(|i| {
+                let support: Vec<usize> = (0..k).filter(|&j| self.transition[i][j] > 0.0).collect();
+                transitions.successors(i) == support.as_slice()
+            });
+        if !same {
+            return Err(HsmmError::InvalidModel {
+                field: "transition_input".into(),
+                reason: "its successors are not the non-zero entries of the transition matrix"
+                    .into(),
+            });
+        }
+        self.input_transitions = Some(transitions);
+        Ok(self)
+    }
+
+    /// This model with the input transitions of `other` (none if it has
+    /// none), for a model rebuilt from another's parts.
+    pub(crate) fn keeping_input_transitions_of<F, G>(
+        self,
+        other: &Hsmm<F, G>,
+    ) -> Result<Self, HsmmError> {
+        match &other.input_transitions {
+            Some(t) => self.with_input_transitions(t.clone()),
+            None => Ok(self),
+        }
+    }
+
+    /// The input-dependent transitions, if the model has them.
+    pub fn input_transitions(&self) -> Option<&InputTransitions> {
+        self.input_transitions.as_ref()
     }
 
     /// Number of states K.
@@ -113,7 +164,8 @@ impl<E: Emission, D: DurationModel> Hsmm<E, D> {
         &self.prior
     }
 
-    /// `a_{i,j}`: row `i` = from state `i`.
+    /// `a_{i,j}`: row `i` = from state `i` (the topology, for a model with
+    /// [`Hsmm::input_transitions`]).
     pub fn transition(&self) -> &[Vec<f64>] {
         &self.transition
     }
@@ -133,8 +185,18 @@ impl<E: Emission, D: DurationModel> Hsmm<E, D> {
         self.emissions[0].emission_dim()
     }
 
-    /// Number of input values the durations read (0: none reads an input).
+    /// Number of input values the model reads (0: none): the durations'
+    /// (the first values of a row), and the input transitions' entries.
     pub fn input_dim(&self) -> usize {
+        self.duration_input_dim().max(
+            self.input_transitions
+                .as_ref()
+                .map_or(0, InputTransitions::input_len),
+        )
+    }
+
+    /// Number of input values the durations read (the first of a row).
+    pub fn duration_input_dim(&self) -> usize {
         self.durations
             .iter()
             .map(|d| d.input_dim())

@@ -158,11 +158,31 @@ fn ln_all(p: &[f64]) -> Vec<f64> {
     p.iter().map(|x| x.ln()).collect()
 }
 
-/// The T x K log-emissions and conditioned durations of one sequence.
+/// What the segment recursions read of one sequence under a model: the
+/// T x K log-emissions and conditioned durations, and the T x K x K
+/// log-transitions at each step's input for input-dependent transitions.
+pub(crate) struct Terms<W> {
+    pub(crate) log_emission: Vec<f64>,
+    pub(crate) durations: Vec<W>,
+    pub(crate) log_transition_at: Option<Vec<f64>>,
+}
+
+impl<W> Terms<W> {
+    /// The terms as the recursions take them.
+    pub(crate) fn data(&self) -> SegmentData<'_, W> {
+        SegmentData {
+            log_emission: &self.log_emission,
+            durations: &self.durations,
+            log_transition_at: self.log_transition_at.as_deref(),
+        }
+    }
+}
+
+/// The terms of one sequence ([`Terms`]).
 pub(crate) fn terms<E: Emission, D: DurationModel<Distribution: Clone>>(
     model: &Hsmm<E, D>,
     seq: &Sequence,
-) -> Result<(Vec<f64>, Vec<D::Distribution>), HsmmError> {
+) -> Result<Terms<D::Distribution>, HsmmError> {
     let k = model.num_states();
     let mut log_emission = Vec::with_capacity(seq.obs.len() * k);
     let mut durations: Vec<D::Distribution> = Vec::with_capacity(seq.obs.len() * k);
@@ -190,7 +210,36 @@ pub(crate) fn terms<E: Emission, D: DurationModel<Distribution: Clone>>(
             })?);
         }
     }
-    Ok((log_emission, durations))
+    let log_transition_at = match model.input_transitions() {
+        Some(tr) => {
+            let kk = k * k;
+            let mut at = vec![0.0; seq.obs.len() * kk];
+            for (t, block) in at.chunks_exact_mut(kk.max(1)).enumerate() {
+                let u = seq.inputs.get(t).map_or(&[][..], |u| u.as_slice());
+                if u.len() < tr.input_len() {
+                    return Err(HsmmError::Dimension {
+                        what: format!("step {t}: input of the transitions"),
+                        expected: tr.input_len(),
+                        found: u.len(),
+                    });
+                }
+                if tr.inputs().iter().any(|&x| !u[x].is_finite()) {
+                    return Err(HsmmError::NonFinite {
+                        what: format!("step {t}: input of the transitions"),
+                    });
+                }
+                tr.fill(u, block);
+                block.iter_mut().for_each(|a| *a = a.ln());
+            }
+            Some(at)
+        }
+        None => None,
+    };
+    Ok(Terms {
+        log_emission,
+        durations,
+        log_transition_at,
+    })
 }
 
 /// The log-space parts of the model the recursion reads.
@@ -250,7 +299,7 @@ fn sequence_expectation<E: FitEmission, D: FitDuration>(
     parts: &SegmentModel,
     seq: &Sequence,
     n: usize,
-    (log_emission, durations, _): &Prepared<D::Distribution>,
+    (terms, _): &Prepared<D::Distribution>,
 ) -> Result<SequenceExpectation, HsmmError> {
     let k = model.num_states();
     let m = model.input_dim();
@@ -259,10 +308,7 @@ fn sequence_expectation<E: FitEmission, D: FitDuration>(
         .iter()
         .map(|d| d.input_dim() > 0)
         .collect();
-    let data = SegmentData {
-        log_emission,
-        durations,
-    };
+    let data = terms.data();
     let ln_d: Vec<f64> = (0..=seq.obs.len()).map(|d| (d as f64).ln()).collect();
     let mut visits = vec![ExpectedVisits::default(); k];
     let post = forward_backward_segments(parts, &data, SEGMENT_WEIGHT_FLOOR, |i, s, d, w| {
@@ -290,7 +336,7 @@ fn sequence_expectation<E: FitEmission, D: FitDuration>(
         log_likelihood: post.log_likelihood,
         gamma: post.state_posteriors(),
         first: post.first_state(),
-        transitions: post.transition_counts(parts.log_transition),
+        transitions: post.transition_counts(parts, &data),
         visits,
     })
 }
@@ -313,7 +359,7 @@ pub(crate) fn segment_terms<W: DurationDistribution>(durations: &[W], k: usize) 
 
 /// One sequence's log-emissions and conditioned durations ([`terms`]) and
 /// the duration terms its E-step will sum ([`segment_terms`]).
-type Prepared<W> = (Vec<f64>, Vec<W>, u64);
+type Prepared<W> = (Terms<W>, u64);
 
 /// The E-step over every sequence, the sequences shared out among
 /// `settings.threads` threads and their contributions summed in their order
@@ -329,14 +375,14 @@ fn expectation<E: FitEmission, D: FitDuration>(
     // The terms first (conditioning every step's durations once), so that
     // the E-step's work is charged before its recursions run.
     let prepared = map_items(seqs, threads, |_, seq| {
-        terms(model, seq).map(|(log_emission, durations)| {
-            let count = segment_terms(&durations, k);
-            (log_emission, durations, count)
+        terms(model, seq).map(|terms| {
+            let count = segment_terms(&terms.durations, k);
+            (terms, count)
         })
     })
     .into_iter()
     .collect::<Result<Vec<Prepared<D::Distribution>>, _>>()?;
-    work.charge(prepared.iter().map(|p| p.2).fold(0, u64::saturating_add))?;
+    work.charge(prepared.iter().map(|p| p.1).fold(0, u64::saturating_add))?;
     let (log_prior, log_transition, log_end) = log_parts(model, end_in_last);
     let parts = SegmentModel {
         log_prior: &log_prior,
@@ -574,12 +620,8 @@ pub(crate) fn segmentations<E: FitEmission, D: FitDuration>(
     seqs.iter()
         .enumerate()
         .map(|(n, seq)| {
-            let (log_emission, durations) = terms(model, seq)?;
-            let data = SegmentData {
-                log_emission: &log_emission,
-                durations: &durations,
-            };
-            viterbi(&parts, &data)
+            let terms = terms(model, seq)?;
+            viterbi(&parts, &terms.data())
                 .map(|p| p.states)
                 .map_err(|e| match e {
                     HsmmError::Infeasible(m) => HsmmError::Infeasible(format!("demo {n}: {m}")),
@@ -691,5 +733,6 @@ fn bounded<E: Emission, D: FitDuration + Clone, P>(
         model.transition().to_vec(),
         model.emissions().to_vec(),
         durations,
-    )
+    )?
+    .keeping_input_transitions_of(&model)
 }

@@ -28,7 +28,7 @@ pub struct ModelFile<D = DurationKind> {
 /// The ADHSMM's model file (lognormal or GMM durations): what the CLI reads.
 pub type AdhsmmFile = ModelFile<DurationKind>;
 
-pub(crate) const KNOWN_FIELDS: [&str; 7] = [
+pub(crate) const KNOWN_FIELDS: [&str; 8] = [
     "format",
     "nb_deriv",
     "dt",
@@ -36,6 +36,7 @@ pub(crate) const KNOWN_FIELDS: [&str; 7] = [
     "transition",
     "emissions",
     "durations",
+    crate::read::TRANSITION_INPUT,
 ];
 
 impl<D: FileDuration> ModelFile<D> {
@@ -215,6 +216,73 @@ mod tests {
         assert!(!m.is_final(0) && m.is_final(1));
         assert_eq!(file.metadata()["training"]["seed"], 3);
         assert_eq!(AdhsmmFile::from_json(&file.to_json()).unwrap(), file);
+    }
+
+    #[test]
+    fn input_transitions_round_trip_and_are_checked_by_name() {
+        let three = |v: &mut Value| {
+            v["prior"] = json!([1.0, 0.0, 0.0]);
+            v["transition"] = json!([[0.0, 0.7, 0.3], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]);
+            let e = v["emissions"][0].clone();
+            v["emissions"].as_array_mut().unwrap().push(e);
+            let d = v["durations"][0].clone();
+            v["durations"].as_array_mut().unwrap().push(d);
+        };
+        let with_t = |t: Value| {
+            move |v: &mut Value| {
+                three(v);
+                v["transition_input"] = t;
+            }
+        };
+        let good = json!({
+            "inputs": [1],
+            "weights": [[[0.0], [2.5], [-2.5]], [[0.0], [0.0], [0.0]], [[0.0], [0.0], [0.0]]],
+            "bias": [[0.0, 0.1, -0.2], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+        });
+        let file = with(with_t(good.clone())).unwrap();
+        let t = file.model.hsmm().input_transitions().unwrap();
+        assert_eq!(t.inputs(), &[1]);
+        assert_eq!(t.weight(0, 1), vec![2.5]);
+        assert_eq!(t.bias(0, 2), -0.2);
+        // The durations read input 0, the transitions input 1: rows of 2.
+        assert_eq!(file.model.input_dim(), 2);
+        let text = file.to_json();
+        assert!(text.contains("\"transition_input\""), "{text}");
+        assert_eq!(AdhsmmFile::from_json(&text).unwrap(), file);
+        // A file without the field has none.
+        assert!(with(three)
+            .unwrap()
+            .model
+            .hsmm()
+            .input_transitions()
+            .is_none());
+        let mut bad = good.clone();
+        bad["weights"][1][0] = json!([1.0]);
+        let e = err(with_t(bad));
+        assert!(
+            e.starts_with(
+                "transition_input.weights[1][0]: the transition 1 -> 0 is not in the topology"
+            ),
+            "{e}"
+        );
+        let mut bad = good.clone();
+        bad["weights"][0][1] = json!([1.0, 2.0]);
+        assert_eq!(
+            err(with_t(bad)),
+            "transition_input.weights[0][1]: 2 values, expected 1"
+        );
+        let mut bad = good.clone();
+        bad["bias"] = json!([[0.0, 0.0, 0.0]]);
+        assert_eq!(
+            err(with_t(bad)),
+            "transition_input.bias: 1 row, expected K = 3"
+        );
+        let mut bad = good;
+        bad["inputs"] = json!([]);
+        assert_eq!(
+            err(with_t(bad)),
+            "transition_input.inputs: no input: leave the field out"
+        );
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use crate::file::KNOWN_FIELDS;
 use crate::{FileDuration, ModelError, ModelFile, FORMAT};
 use gauss::{Gaussian, NbDeriv};
-use hsmm::{Hsmm, Model};
+use hsmm::{Hsmm, InputTransitions, Model};
 use nalgebra::{DMatrix, DVector};
 use serde_json::{Map, Value};
 
@@ -185,6 +185,83 @@ pub(crate) fn parse_model<D: FileDuration>(v: &Value) -> Result<ModelFile<D>, Mo
         .map(|(key, val)| (key.clone(), val.clone()))
         .collect();
     let hsmm = Hsmm::new(prior, transition, emissions, durations).map_err(ModelError::from)?;
+    let hsmm = match top.get(TRANSITION_INPUT) {
+        Some(t) => {
+            let t = input_transitions(t, hsmm.transition())?;
+            hsmm.with_input_transitions(t).map_err(ModelError::from)?
+        }
+        None => hsmm,
+    };
     let model = Model::new(hsmm, nb_deriv, dt).map_err(ModelError::from)?;
     Ok(ModelFile { model, metadata })
+}
+
+/// The optional field of input-dependent transitions
+/// (docs/CONVENTIONS.md, "Input-dependent transitions").
+pub(crate) const TRANSITION_INPUT: &str = "transition_input";
+
+/// `transition_input`: `{"inputs": [..], "weights": K x K x m, "bias": K x K}`.
+fn input_transitions(v: &Value, transition: &[Vec<f64>]) -> Result<InputTransitions, ModelError> {
+    let path = TRANSITION_INPUT;
+    let obj = object(v, path)?;
+    let k = transition.len();
+    let inputs_path = join(path, "inputs");
+    let inputs = array(get(obj, path, "inputs")?, &inputs_path)?
+        .iter()
+        .enumerate()
+        .map(|(n, x)| integer(x, &format!("{inputs_path}[{n}]")))
+        .collect::<Result<Vec<_>, _>>()?;
+    if inputs.is_empty() {
+        return Err(ModelError::field(
+            inputs_path,
+            "no input: leave the field out",
+        ));
+    }
+    if let Some(&big) = inputs.iter().find(|&&i| i >= 1 << 20) {
+        return Err(ModelError::field(
+            inputs_path,
+            format!("input {big} is beyond 2^20"),
+        ));
+    }
+    let m = inputs.len();
+    let w_path = join(path, "weights");
+    let w_rows = array(get(obj, path, "weights")?, &w_path)?;
+    if w_rows.len() != k {
+        return Err(ModelError::field(
+            &w_path,
+            format!("{}, expected K = {k}", rows(w_rows.len())),
+        ));
+    }
+    let mut weights = Vec::with_capacity(k);
+    for (i, row) in w_rows.iter().enumerate() {
+        let row_path = format!("{w_path}[{i}]");
+        let cells = array(row, &row_path)?;
+        if cells.len() != k {
+            return Err(ModelError::field(
+                &row_path,
+                format!("{} entries, expected K = {k}", cells.len()),
+            ));
+        }
+        weights.push(
+            cells
+                .iter()
+                .enumerate()
+                .map(|(j, c)| vector(c, &format!("{row_path}[{j}]"), Some(m)))
+                .collect::<Result<Vec<_>, _>>()?,
+        );
+    }
+    let b_path = join(path, "bias");
+    let b_rows = array(get(obj, path, "bias")?, &b_path)?;
+    if b_rows.len() != k {
+        return Err(ModelError::field(
+            &b_path,
+            format!("{}, expected K = {k}", rows(b_rows.len())),
+        ));
+    }
+    let bias = b_rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| vector(r, &format!("{b_path}[{i}]"), Some(k)))
+        .collect::<Result<Vec<_>, _>>()?;
+    InputTransitions::new(transition, inputs, weights, bias).map_err(ModelError::from)
 }

@@ -60,6 +60,29 @@ pub(crate) fn to_json<D: FileDuration>(file: &ModelFile<D>) -> String {
         ("emissions", Json::Array(emissions)),
         ("durations", Json::Array(durations)),
     ];
+    if let Some(t) = model.hsmm().input_transitions() {
+        let k = t.num_states();
+        let ints = Json::Array(
+            t.inputs()
+                .iter()
+                .map(|&i| Json::Scalar(Value::from(i)))
+                .collect(),
+        );
+        let weights = (0..k)
+            .map(|i| Json::Array((0..k).map(|j| vector(&t.weight(i, j))).collect()))
+            .collect();
+        let bias = (0..k)
+            .map(|i| vector(&(0..k).map(|j| t.bias(i, j)).collect::<Vec<_>>()))
+            .collect();
+        fields.push((
+            crate::read::TRANSITION_INPUT,
+            obj(vec![
+                ("inputs", ints),
+                ("weights", Json::Array(weights)),
+                ("bias", Json::Array(bias)),
+            ]),
+        ));
+    }
     fields.extend(
         file.metadata
             .iter()

@@ -231,6 +231,21 @@ impl Recursion {
         self.t
     }
 
+    /// The transitions of the next [`Recursion::advance`]: `a[j * K + i] =
+    /// a_{j,i}` (input-dependent transitions, conditioned on that step's
+    /// input), with the topology of the matrix the recursion was made with
+    /// (the entries outside it are not read).
+    pub(crate) fn set_transition(&mut self, a: &[f64]) {
+        let k = self.k;
+        for (i, at) in self.pred_at.windows(2).enumerate() {
+            for &j in &self.preds[at[0]..at[1]] {
+                let x = a[j * k + i];
+                self.lin_in[i * k + j] = x;
+                self.log_in[i * k + j] = x.ln();
+            }
+        }
+    }
+
     /// The last `h_t` (the prior before step 0).
     pub(crate) fn h(&self) -> &[f64] {
         &self.h
