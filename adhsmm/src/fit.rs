@@ -67,6 +67,14 @@ pub struct FitArgs {
     /// Columns of the demonstrations that are the input u (comma separated names).
     #[cfg_attr(feature = "clap", arg(long = "input-cols", value_delimiter = ','))]
     pub input_cols: Vec<String>,
+    /// Columns that drive the transitions (comma separated names; beyond
+    /// the paper): each state's successor is a softmax of them. They may
+    /// differ from --input-cols.
+    #[cfg_attr(
+        feature = "clap",
+        arg(long = "transition-input", value_delimiter = ',')
+    )]
+    pub transition_input: Vec<String>,
     /// Topology of the transition matrix.
     #[cfg_attr(feature = "clap", arg(long, default_value = "left-right"))]
     pub topology: Topology,
@@ -199,12 +207,33 @@ pub fn from_tables_noting(
         States::Auto { min, max } => (min, max),
     };
     let budget = crate::budget::fit_work();
-    let options = FitOptions::new(min, args.nb_deriv, args.dt)?
+    let mut options = FitOptions::new(min, args.nb_deriv, args.dt)?
         .with_duration_components(args.duration_components)?
         .with_topology(args.topology)
         .with_seed(args.seed)
         .with_max_terms(budget);
-    let demos = recordings(tables, &args.input_cols)?;
+    // The model's input row: --input-cols, then the transition columns not
+    // among them (conventions section 9).
+    let mut columns = args.input_cols.clone();
+    for (n, c) in args.transition_input.iter().enumerate() {
+        if args.transition_input[..n].contains(c) {
+            return Err(Error::input(format!(
+                "--transition-input names the column {c} twice"
+            )));
+        }
+        if !columns.contains(c) {
+            columns.push(c.clone());
+        }
+    }
+    if !args.transition_input.is_empty() {
+        let read = args
+            .transition_input
+            .iter()
+            .map(|c| columns.iter().position(|x| x == c).unwrap_or(0))
+            .collect();
+        options = options.with_transition_inputs(read, args.input_cols.len())?;
+    }
+    let demos = recordings(tables, &columns)?;
     let mut lengths = Vec::with_capacity(tables.len());
     for ((name, _), rec) in tables.iter().zip(&demos) {
         // A derivative too large to learn from, named in its file.
@@ -219,7 +248,7 @@ pub fn from_tables_noting(
     };
     let observations: usize = lengths.iter().sum();
     let emission_dim = demo.position_dim() * options.nb_deriv().get();
-    let per_state = parameters_per_state(emission_dim, demo.input_dim(), args);
+    let per_state = parameters_per_state(emission_dim, args.input_cols.len(), args);
     // More free parameters than observations leave BIC (and the fit)
     // without meaning: the range stops there, so a huge MAX is not a
     // million refusals.
@@ -350,7 +379,7 @@ fn parameters_per_state(e: usize, m: usize, args: &FitArgs) -> usize {
         let c = args.duration_components.max(1);
         c * ((m + 1) + (m + 1) * (m + 2) / 2) + c - 1
     };
-    e + e * (e + 1) / 2 + duration + 1
+    e + e * (e + 1) / 2 + duration + 1 + args.transition_input.len()
 }
 
 /// What to say when BIC chose an edge of the range `min..=max` of

@@ -20,14 +20,7 @@ fn column(header: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
 
 /// `adhsmm durations` of `model` for one row of input `u`: (mu, dmax) per state.
 fn durations(dir: &Path, model: &Path, header: &[&str], u: &[f64]) -> Vec<(f64, f64)> {
-    let input = write(dir, "u.csv", &csv(header, &[u.to_vec()]));
-    let run = adhsmm([
-        "durations",
-        "--model",
-        model.to_str().unwrap(),
-        "--input",
-        input.to_str().unwrap(),
-    ]);
+    let run = with_input(dir, "durations", model, header, u);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let (h, rows) = parse_csv(&run.stdout);
     let (mu, dmax) = (column(&h, &rows, "mu"), column(&h, &rows, "dmax"));

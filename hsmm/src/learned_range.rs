@@ -34,7 +34,9 @@ pub fn with_learned_ranges<E: Emission + Clone>(
             "the segmentations are not those of these recordings".into(),
         ));
     }
-    let m = model.input_dim();
+    // The durations read the first values of a row (the transitions may
+    // read more).
+    let m = model.duration_input_dim();
     let (hsmm, nb_deriv, dt) = model.into_parts();
     // Every step of every visit: its input, then ln(visit length).
     let mut samples: Vec<Vec<Vec<f64>>> = vec![Vec::new(); hsmm.num_states()];

@@ -31,6 +31,7 @@
 //! ([`EmReport::stopped_on_decrease`]).
 use crate::explicit_duration::{forward_backward_segments, viterbi, SegmentData, SegmentModel};
 use crate::learn::threads::map_items;
+use crate::transition::{Departure, InputScale};
 use crate::{Emission, FitEmission, Hsmm, HsmmError};
 use duration::{DurationDistribution, DurationModel, ExpectedVisits, FitDuration, RefitOptions};
 use nalgebra::DMatrix;
@@ -113,6 +114,9 @@ pub(crate) struct EmSettings<P> {
     pub(crate) threads: usize,
     /// The work bound of the whole fit, shared by its starts.
     pub(crate) work: Arc<WorkMeter>,
+    /// The standardisation of the inputs input-dependent transitions read
+    /// (for their prior; `None` without them).
+    pub(crate) transition_scale: Option<InputScale>,
 }
 
 /// What the semi-Markov EM did.
@@ -151,6 +155,9 @@ struct Expectation {
     transitions: Vec<Vec<f64>>,
     /// Per state, its expected visits.
     visits: Vec<ExpectedVisits>,
+    /// Per state, its expected departures with their inputs (input-dependent
+    /// transitions only), in the order of the sequences and steps.
+    departures: Vec<Vec<Departure>>,
 }
 
 /// `ln` of every entry, `-inf` for 0.
@@ -278,7 +285,11 @@ fn log_prior<E: FitEmission, D: FitDuration>(
         .zip(&settings.duration_psi)
         .map(|(d, psi)| d.log_prior(psi))
         .sum();
-    em + dur
+    let tr = match (model.input_transitions(), &settings.transition_scale) {
+        (Some(t), Some(scale)) => t.log_prior(scale),
+        _ => 0.0,
+    };
+    em + dur + tr
 }
 
 /// What one sequence contributes to an E-step, computed apart from the
@@ -291,7 +302,11 @@ struct SequenceExpectation {
     first: Vec<f64>,
     transitions: Vec<Vec<f64>>,
     visits: Vec<ExpectedVisits>,
+    departures: Vec<Vec<Departure>>,
 }
+
+/// Departures lighter than this are left out of the transitions' M-step.
+const DEPARTURE_WEIGHT_FLOOR: f64 = 1e-9;
 
 /// The E-step of sequence `n`.
 fn sequence_expectation<E: FitEmission, D: FitDuration>(
@@ -302,7 +317,7 @@ fn sequence_expectation<E: FitEmission, D: FitDuration>(
     (terms, _): &Prepared<D::Distribution>,
 ) -> Result<SequenceExpectation, HsmmError> {
     let k = model.num_states();
-    let m = model.input_dim();
+    let m = model.duration_input_dim();
     let reads_input: Vec<bool> = model
         .durations()
         .iter()
@@ -332,12 +347,31 @@ fn sequence_expectation<E: FitEmission, D: FitDuration>(
         HsmmError::Infeasible(m) => HsmmError::Infeasible(format!("demo {n}: {m}")),
         e => HsmmError::Data(format!("demo {n}: {e}")),
     })?;
+    let mut departures = vec![Vec::new(); k];
+    if let Some(tr) = model.input_transitions() {
+        // xi[t][j][i]: P(j ends at t, i starts at t + 1 | zeta).
+        let len = seq.obs.len();
+        let mut xi = vec![0.0; len * k * k];
+        post.each_transition(parts, &data, |t, j, i, w| xi[(t * k + j) * k + i] += w);
+        for t in 0..len {
+            let u = seq.inputs.get(t).map_or(&[][..], Vec::as_slice);
+            for (j, out) in departures.iter_mut().enumerate() {
+                let row = &xi[(t * k + j) * k..(t * k + j + 1) * k];
+                let counts: Vec<f64> = tr.successors(j).iter().map(|&i| row[i]).collect();
+                if counts.len() > 1 && counts.iter().sum::<f64>() > DEPARTURE_WEIGHT_FLOOR {
+                    let x = tr.inputs().iter().map(|&n| u[n]).collect();
+                    out.push(Departure { x, counts });
+                }
+            }
+        }
+    }
     Ok(SequenceExpectation {
         log_likelihood: post.log_likelihood,
         gamma: post.state_posteriors(),
         first: post.first_state(),
         transitions: post.transition_counts(parts, &data),
         visits,
+        departures,
     })
 }
 
@@ -401,6 +435,7 @@ fn expectation<E: FitEmission, D: FitDuration>(
         first: vec![0.0; k],
         transitions: vec![vec![0.0; k]; k],
         visits: vec![ExpectedVisits::default(); k],
+        departures: vec![Vec::new(); k],
     };
     for e in each {
         out.log_likelihood += e.log_likelihood;
@@ -415,6 +450,9 @@ fn expectation<E: FitEmission, D: FitDuration>(
         }
         for (all, mine) in out.visits.iter_mut().zip(e.visits) {
             all.merge(mine);
+        }
+        for (all, mine) in out.departures.iter_mut().zip(e.departures) {
+            all.extend(mine);
         }
     }
     Ok(out)
@@ -511,8 +549,19 @@ fn maximisation<E: FitEmission, D: FitDuration>(
     let emissions = emissions.into_iter().collect::<Result<Vec<_>, _>>()?;
     let durations = durations.into_iter().collect::<Result<Vec<_>, _>>()?;
     let prior = normalised(&ex.first);
-    let transition = ex.transitions.iter().map(|r| normalised(r)).collect();
-    Hsmm::new(prior, transition, emissions, durations)
+    match (model.input_transitions(), &settings.transition_scale) {
+        // Input-dependent transitions: the topology stays, the softmax
+        // parameters are raised on the expected departures.
+        (Some(tr), Some(scale)) => {
+            let refit = tr.refit(&ex.departures, scale);
+            Hsmm::new(prior, model.transition().to_vec(), emissions, durations)?
+                .with_input_transitions(refit)
+        }
+        _ => {
+            let transition = ex.transitions.iter().map(|r| normalised(r)).collect();
+            Hsmm::new(prior, transition, emissions, durations)
+        }
+    }
 }
 
 /// Runs the semi-Markov EM from `init` until the objective gains at most

@@ -6,6 +6,18 @@
 //! at `t`, the step where `i` is left. With every `w = 0` and
 //! `c_{i,j} = ln a_{i,j}` it is the constant matrix `a`.
 use crate::HsmmError;
+use nalgebra::{DMatrix, DVector};
+
+/// The weight of the Gaussian prior of the learning on each standardised
+/// parameter: the objective gains `-RIDGE / 2 sum (w~^2 + c~^2)` over every
+/// transition of the topology, `w~ = w sd` and `c~ = c + w . mean` the
+/// parameters on inputs standardised over the demonstrations, so that
+/// branches the inputs separate exactly keep finite weights.
+pub const TRANSITION_RIDGE: f64 = 1e-2;
+
+/// Newton steps of one M-step of a state's transitions (each a gain, or
+/// the step is halved until it is one).
+const NEWTON_STEPS: usize = 25;
 
 /// The softmax transitions of a model: per state its successors (the
 /// topology, fixed), and per transition `i -> j` a weight vector `w_{i,j}`
@@ -203,6 +215,198 @@ impl InputTransitions {
             }
         }
     }
+}
+
+/// The standardisation of the inputs the transitions read, fixed for one
+/// fit (the mean and standard deviation of each over every step of the
+/// demonstrations; a constant input has standard deviation 1).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct InputScale {
+    pub(crate) mean: Vec<f64>,
+    pub(crate) sd: Vec<f64>,
+}
+
+impl InputScale {
+    /// The scale of the entries `inputs` over the rows `rows`.
+    pub(crate) fn of<'a>(rows: impl Iterator<Item = &'a [f64]> + Clone, inputs: &[usize]) -> Self {
+        let n = rows.clone().count().max(1) as f64;
+        let mean: Vec<f64> = inputs
+            .iter()
+            .map(|&x| rows.clone().map(|r| r[x]).sum::<f64>() / n)
+            .collect();
+        let sd = inputs
+            .iter()
+            .zip(&mean)
+            .map(|(&x, m)| {
+                let v = rows.clone().map(|r| (r[x] - m).powi(2)).sum::<f64>() / n;
+                if v > 0.0 && v.is_finite() {
+                    v.sqrt()
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        InputScale { mean, sd }
+    }
+}
+
+/// One expected departure from a state: the inputs read at its step and
+/// the expected number of moves to each successor (in the order of
+/// [`InputTransitions::successors`]).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Departure {
+    pub(crate) x: Vec<f64>,
+    pub(crate) counts: Vec<f64>,
+}
+
+impl InputTransitions {
+    /// The parameters of state `i` on standardised inputs: per successor
+    /// `[w~ (m values), c~]`.
+    fn standardised(&self, i: usize, scale: &InputScale) -> Vec<f64> {
+        let mut theta = Vec::new();
+        for (w, &c) in self.weights[i].iter().zip(&self.bias[i]) {
+            theta.extend(w.iter().zip(&scale.sd).map(|(w, sd)| w * sd));
+            theta.push(c + w.iter().zip(&scale.mean).map(|(w, m)| w * m).sum::<f64>());
+        }
+        theta
+    }
+
+    /// Sets the parameters of state `i` from standardised ones.
+    fn set_standardised(&mut self, i: usize, theta: &[f64], scale: &InputScale) {
+        let m = self.inputs.len();
+        for (n, block) in theta.chunks_exact(m + 1).enumerate() {
+            let w: Vec<f64> = block[..m]
+                .iter()
+                .zip(&scale.sd)
+                .map(|(w, sd)| w / sd)
+                .collect();
+            let c = block[m] - w.iter().zip(&scale.mean).map(|(w, mu)| w * mu).sum::<f64>();
+            self.weights[i][n] = w;
+            self.bias[i][n] = c;
+        }
+    }
+
+    /// `ln` of the prior density of the learning ([`TRANSITION_RIDGE`]), up
+    /// to a constant.
+    pub(crate) fn log_prior(&self, scale: &InputScale) -> f64 {
+        (0..self.num_states())
+            .map(|i| {
+                let theta = self.standardised(i, scale);
+                -0.5 * TRANSITION_RIDGE * theta.iter().map(|x| x * x).sum::<f64>()
+            })
+            .sum()
+    }
+
+    /// The M-step: each state's parameters raised by Newton's method on
+    /// its expected departures `departures[i]` (weighted multinomial
+    /// logistic regression under the prior), from the current ones, so
+    /// that `sum counts ln a + log_prior` never decreases. States with one
+    /// successor or none keep theirs (their `a` is 1 or 0 whatever the
+    /// input).
+    pub(crate) fn refit(&self, departures: &[Vec<Departure>], scale: &InputScale) -> Self {
+        let mut out = self.clone();
+        for (i, deps) in departures.iter().enumerate() {
+            if self.successors[i].len() < 2 {
+                continue;
+            }
+            let theta = newton(&self.standardised(i, scale), deps, scale, self.inputs.len());
+            out.set_standardised(i, &theta, scale);
+        }
+        out
+    }
+}
+
+/// The objective of one state on standardised parameters `theta`: `sum_n
+/// sum_s y_ns ln pi_s(x_n) - RIDGE/2 |theta|^2`, with its gradient and the
+/// negated Hessian when asked.
+fn objective(
+    theta: &[f64],
+    deps: &[Departure],
+    scale: &InputScale,
+    m: usize,
+    derivatives: bool,
+) -> (f64, DVector<f64>, DMatrix<f64>) {
+    let p = theta.len();
+    let s_count = p / (m + 1);
+    let mut value = -0.5 * TRANSITION_RIDGE * theta.iter().map(|x| x * x).sum::<f64>();
+    let mut grad = DVector::from_iterator(p, theta.iter().map(|x| -TRANSITION_RIDGE * x));
+    let mut neg_h = DMatrix::<f64>::identity(p, p) * TRANSITION_RIDGE;
+    let mut z = vec![1.0; m + 1];
+    let mut pi = vec![0.0; s_count];
+    for dep in deps {
+        for (k, zk) in z.iter_mut().take(m).enumerate() {
+            *zk = (dep.x[k] - scale.mean[k]) / scale.sd[k];
+        }
+        for (s, ps) in pi.iter_mut().enumerate() {
+            *ps = theta[s * (m + 1)..(s + 1) * (m + 1)]
+                .iter()
+                .zip(&z)
+                .map(|(a, b)| a * b)
+                .sum();
+        }
+        let top = pi.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let lse = top + pi.iter().map(|x| (x - top).exp()).sum::<f64>().ln();
+        let r: f64 = dep.counts.iter().sum();
+        for (s, ps) in pi.iter_mut().enumerate() {
+            value += dep.counts[s] * (*ps - lse);
+            *ps = (*ps - lse).exp();
+        }
+        if !derivatives {
+            continue;
+        }
+        for s in 0..s_count {
+            let resid = dep.counts[s] - r * pi[s];
+            for a in 0..=m {
+                grad[s * (m + 1) + a] += resid * z[a];
+            }
+            for t in 0..s_count {
+                let c = r * pi[s] * (f64::from(u8::from(s == t)) - pi[t]);
+                if c == 0.0 {
+                    continue;
+                }
+                for a in 0..=m {
+                    for b in 0..=m {
+                        neg_h[(s * (m + 1) + a, t * (m + 1) + b)] += c * z[a] * z[b];
+                    }
+                }
+            }
+        }
+    }
+    (value, grad, neg_h)
+}
+
+/// Newton's method from `theta`, each step halved until it raises the
+/// objective (at most [`NEWTON_STEPS`] steps): never below the start.
+fn newton(theta: &[f64], deps: &[Departure], scale: &InputScale, m: usize) -> Vec<f64> {
+    let mut theta = theta.to_vec();
+    for _ in 0..NEWTON_STEPS {
+        let (value, grad, neg_h) = objective(&theta, deps, scale, m, true);
+        let Some(chol) = neg_h.cholesky() else {
+            break;
+        };
+        let step = chol.solve(&grad);
+        let mut t = 1.0;
+        let mut moved = false;
+        for _ in 0..30 {
+            let trial: Vec<f64> = theta
+                .iter()
+                .zip(step.iter())
+                .map(|(a, d)| a + t * d)
+                .collect();
+            let (v, _, _) = objective(&trial, deps, scale, m, false);
+            if v > value {
+                let gain = v - value;
+                theta = trial;
+                moved = gain > 1e-12 * value.abs().max(1.0);
+                break;
+            }
+            t *= 0.5;
+        }
+        if !moved {
+            break;
+        }
+    }
+    theta
 }
 
 #[cfg(test)]

@@ -229,3 +229,81 @@ proptest! {
         }
     }
 }
+
+/// Demonstrations of a task with a choice: from (0, 0) up to (1, 1) or down
+/// to (1, -1), then to (2, 0); the branch taken with probability
+/// `sigmoid(w u)` for the demonstration's input `u`.
+fn choice_demos(rng: &mut Rng, n: usize, w: f64) -> Vec<hsmm::Recording> {
+    (0..n)
+        .map(|_| {
+            let u = rng.uniform_in(-1.0, 1.0);
+            let up = rng.uniform() < 1.0 / (1.0 + (-w * u).exp());
+            let branch = if up { [1.0, 1.0] } else { [1.0, -1.0] };
+            let mut x = Vec::new();
+            for p in [[0.0, 0.0], branch, [2.0, 0.0]] {
+                let d = 9 + (rng.uniform() * 4.0) as usize;
+                for _ in 0..d {
+                    x.push(vec![p[0] + 0.05 * rng.normal(), p[1] + 0.05 * rng.normal()]);
+                }
+            }
+            let len = x.len();
+            hsmm::Recording::new(x, vec![vec![u]; len]).unwrap()
+        })
+        .collect()
+}
+
+#[test]
+fn em_recovers_the_weights_of_a_choice() {
+    let w = 3.0;
+    let demos = choice_demos(&mut Rng::new(21), 60, w);
+    let options = hsmm::FitOptions::new(4, 1, 0.1)
+        .unwrap()
+        .with_topology(hsmm::Topology::Full)
+        .with_transition_inputs(vec![0], 0)
+        .unwrap()
+        .with_seed(2);
+    let fitted = hsmm::fit::<Gaussian, DurationKind>(&demos, &options).unwrap();
+    let model = fitted.model.hsmm();
+    let nearest = |p: [f64; 2]| {
+        (0..4)
+            .min_by(|&a, &b| {
+                let d = |i: usize| {
+                    let m = model.emissions()[i].mean();
+                    (m[0] - p[0]).powi(2) + (m[1] - p[1]).powi(2)
+                };
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap()
+    };
+    let (start, up, down) = (
+        nearest([0.0, 0.0]),
+        nearest([1.0, 1.0]),
+        nearest([1.0, -1.0]),
+    );
+    let t = model.input_transitions().expect("input transitions");
+    // The softmax is invariant to a common shift: the difference is learnt.
+    let learnt = t.weight(start, up)[0] - t.weight(start, down)[0];
+    assert!(
+        (learnt - w).abs() < 0.25 * w,
+        "w(up) - w(down) = {learnt}, true {w}"
+    );
+    // The objective never decreased.
+    assert!(
+        fitted
+            .history
+            .windows(2)
+            .all(|p| p[1] >= p[0] - 1e-9 * p[0].abs()),
+        "{:?}",
+        fitted.history
+    );
+    // u = +1 then goes up, u = -1 down, without observations.
+    for (u, branch, other) in [(1.0, up, down), (-1.0, down, up)] {
+        let mut f = Filter::new(model);
+        let mut mass = [0.0; 4];
+        for _ in 0..25 {
+            let h = f.step(None, &[u]).unwrap().h;
+            mass.iter_mut().zip(h).for_each(|(m, x)| *m += x);
+        }
+        assert!(mass[branch] > 5.0 * mass[other], "u = {u}: {mass:?}");
+    }
+}

@@ -377,6 +377,7 @@ def fit(
     duration_components: int = 1,
     topology: str = "left-right",
     seed: int = 0,
+    transition_input_cols: Optional[Sequence[int]] = None,
 ) -> Model:
     """``adhsmm fit``: learns a model from demonstrations, each a 2-D array
     (rows = time steps, at ``dt``). The columns ``input_cols`` are the input
@@ -389,7 +390,11 @@ def fit(
     choice, a warning when it sits at the edge of the range or the EM
     stopped at the work budget) goes to the logger ``"adhsmm"`` of
     :mod:`logging`, not to stderr. ``topology``: "left-right" or "full".
-    Same seed, same data: the same model, byte for byte."""
+    ``transition_input_cols`` (beyond the paper): the columns that drive the
+    transitions, a softmax of them per state (``fit --transition-input``);
+    the model's input rows are then ``input_cols`` followed by those of
+    them not among ``input_cols``. Same seed, same data: the same model,
+    byte for byte."""
 
 def load(path: Path) -> Model:
     """Reads and validates a model file ``adhsmm/1``."""

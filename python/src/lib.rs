@@ -1000,7 +1000,7 @@ impl Decoding {
 /// rows = time steps; the columns `input_cols` are the input u, all others
 /// positions; velocities and accelerations by forward differences (eq. 10-11).
 #[pyfunction]
-#[pyo3(name = "fit", signature = (demos, states, nb_deriv, dt, input_cols=None, duration_components=Whole(1), topology="left-right", seed=Whole(0)))]
+#[pyo3(name = "fit", signature = (demos, states, nb_deriv, dt, input_cols=None, duration_components=Whole(1), topology="left-right", seed=Whole(0), transition_input_cols=None))]
 #[allow(clippy::too_many_arguments)]
 fn fit_model(
     py: Python<'_>,
@@ -1012,6 +1012,7 @@ fn fit_model(
     duration_components: Whole,
     topology: &str,
     seed: Whole,
+    transition_input_cols: Option<Vec<Whole>>,
 ) -> PyResult<Model> {
     let args = fit::FitArgs {
         states: states_arg(states)?,
@@ -1019,6 +1020,7 @@ fn fit_model(
         dt,
         duration_components: whole(duration_components, "duration_components")?,
         input_cols: column_names(input_cols),
+        transition_input: column_names(transition_input_cols),
         topology: topology.parse::<Topology>().map_err(value_error)?,
         seed: whole(seed, "seed")?,
         out: PathBuf::new(),

@@ -260,3 +260,16 @@ pub fn textbook(comps: &[Comp], u: &[f64]) -> (f64, f64) {
         - mu * mu;
     (mu, var)
 }
+
+/// `adhsmm COMMAND --model MODEL --input U.csv`, with `U.csv` (written under
+/// `dir`) one row `u` of the columns `header`.
+pub fn with_input(dir: &Path, command: &str, model: &Path, header: &[&str], u: &[f64]) -> Run {
+    let input = write(dir, "u.csv", &csv(header, &[u.to_vec()]));
+    adhsmm([
+        command,
+        "--model",
+        model.to_str().unwrap(),
+        "--input",
+        input.to_str().unwrap(),
+    ])
+}

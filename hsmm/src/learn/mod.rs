@@ -35,7 +35,8 @@ use crate::hmm::{BaumWelchOptions, Hmm};
 use crate::semi_markov_em::{
     best_of_starts, segmentations as segment_paths, EmSettings, Sequence, WorkMeter,
 };
-use crate::{FitEmission, Hsmm, HsmmError, Model};
+use crate::transition::InputScale;
+use crate::{FitEmission, Hsmm, HsmmError, InputTransitions, Model};
 use duration::{DurationFitOptions, FitDuration};
 use gauss::{kmeans, EmOptions};
 use nalgebra::{DMatrix, DVector};
@@ -215,12 +216,24 @@ where
     let first = recordings
         .first()
         .ok_or_else(|| HsmmError::Data("no demonstration".into()))?;
-    let (d_pos, m) = (first.position_dim(), first.input_dim());
+    let (d_pos, m_all) = (first.position_dim(), first.input_dim());
+    // The durations read the first m input values, the transitions theirs.
+    let m = options.duration_inputs.unwrap_or(m_all);
+    if m > m_all {
+        return Err(HsmmError::Data(format!(
+            "the durations read {m} input values, but the demonstrations have {m_all}"
+        )));
+    }
+    if let Some(x) = options.transition_inputs.iter().find(|&&x| x >= m_all) {
+        return Err(HsmmError::Data(format!(
+            "the transitions read input {x}, but the demonstrations have {m_all} inputs"
+        )));
+    }
     let mut obs = Vec::with_capacity(recordings.len());
     for (n, rec) in recordings.iter().enumerate() {
-        if rec.position_dim() != d_pos || rec.input_dim() != m {
+        if rec.position_dim() != d_pos || rec.input_dim() != m_all {
             return Err(HsmmError::Data(format!(
-                "demo {n}: {} positions and {} inputs, but demo 0 has {d_pos} and {m}",
+                "demo {n}: {} positions and {} inputs, but demo 0 has {d_pos} and {m_all}",
                 rec.position_dim(),
                 rec.input_dim()
             )));
@@ -265,7 +278,7 @@ where
             .map_err(|err| HsmmError::Data(format!("demo {n}: {err}")))?;
         segmentations.push(path);
     }
-    let (prior, counts, samples) = segment_statistics(k, &segmentations, recordings)?;
+    let (prior, counts, samples) = segment_statistics(k, m, &segmentations, recordings)?;
     let pooled: Vec<&Vec<f64>> = samples.iter().flatten().collect();
     let duration_options = DurationFitOptions {
         em: EmOptions {
@@ -279,7 +292,19 @@ where
     };
     let durations = fit_durations::<D>(&samples, m, &duration_options)?;
     let visit_counts: Vec<usize> = samples.iter().map(|s| s.len()).collect();
-    let hsmm = Hsmm::new(prior, counts, hmm.emissions().to_vec(), durations)?;
+    let with_transitions = |h: Hsmm<E, D>| match options.transition_inputs.is_empty() {
+        true => Ok(h),
+        false => {
+            let t = InputTransitions::constant(h.transition(), options.transition_inputs.clone())?;
+            h.with_input_transitions(t)
+        }
+    };
+    let hsmm = with_transitions(Hsmm::new(
+        prior,
+        counts,
+        hmm.emissions().to_vec(),
+        durations,
+    )?)?;
     let mut report = TrainingReport {
         method: FIT_METHOD,
         states: k,
@@ -316,9 +341,9 @@ where
     let mut first = Some(hsmm);
     let from_labels = |labels: &[Vec<usize>]| {
         let emissions = label_emissions::<E>(labels, &all, &emission_prior, k)?;
-        let (prior, counts, samples) = segment_statistics(k, labels, recordings)?;
+        let (prior, counts, samples) = segment_statistics(k, m, labels, recordings)?;
         let durations = fit_durations::<D>(&samples, m, &duration_options)?;
-        Hsmm::new(prior, counts, emissions, durations)
+        with_transitions(Hsmm::new(prior, counts, emissions, durations)?)
     };
     let starts = (0..options.restarts).map(|r| match first.take() {
         Some(h) => Ok(h),
@@ -364,6 +389,12 @@ where
         end_in_last: options.topology == Topology::LeftRight,
         threads: options.threads().get(),
         work: Arc::new(WorkMeter::new(options.max_terms)),
+        transition_scale: (!options.transition_inputs.is_empty()).then(|| {
+            let rows = recordings
+                .iter()
+                .flat_map(|r| r.inputs.iter().map(Vec::as_slice));
+            InputScale::of(rows, &options.transition_inputs)
+        }),
     };
     let (best, em, best_start) = best_of_starts(starts, &seqs, &settings)?;
     let segmentations = segment_paths(&best, &seqs, settings.end_in_last)?;
@@ -451,13 +482,15 @@ fn default_var_max(obs: &[Vec<Vec<f64>>], k: usize, floor: f64) -> f64 {
 /// Free parameters of an HSMM (for BIC): per state the emission's and the
 /// duration model's ([`FitEmission::parameters`],
 /// [`FitDuration::parameters`]), plus the prior and transition entries that
-/// are neither 0 nor forced by a row summing to 1.
+/// are neither 0 nor forced by a row summing to 1 (for input-dependent
+/// transitions, each such entry has a weight per input read and a bias).
 pub fn parameter_count<E: FitEmission, D: FitDuration>(model: &Hsmm<E, D>) -> usize {
     let free = |row: &[f64]| row.iter().filter(|&&a| a > 0.0).count().saturating_sub(1);
+    let per_entry = 1 + model.input_transitions().map_or(0, |t| t.inputs().len());
     model.emissions().iter().map(E::parameters).sum::<usize>()
         + model.durations().iter().map(D::parameters).sum::<usize>()
         + free(model.prior())
-        + model.transition().iter().map(|r| free(r)).sum::<usize>()
+        + per_entry * model.transition().iter().map(|r| free(r)).sum::<usize>()
 }
 
 /// The initial segmentation of start `r` (left-right: start 0 K equal

@@ -62,6 +62,12 @@ pub struct FitOptions {
     /// Most duration terms the semi-Markov E-steps sum in all
     /// ([`FitOptions::with_max_terms`]).
     pub(crate) max_terms: u64,
+    /// The entries of the input rows the transitions read (none: constant
+    /// transitions; [`FitOptions::with_transition_inputs`]).
+    pub(crate) transition_inputs: Vec<usize>,
+    /// The leading entries of the input rows the durations read (`None`:
+    /// all of them).
+    pub(crate) duration_inputs: Option<usize>,
 }
 
 /// Largest variance of `ln d` by default (sd 0.22: durations within a
@@ -132,6 +138,8 @@ impl FitOptions {
             em_tolerance: 1e-6,
             threads: None,
             max_terms: u64::MAX,
+            transition_inputs: Vec::new(),
+            duration_inputs: None,
         })
     }
 
@@ -149,6 +157,48 @@ impl FitOptions {
         }
         self.duration_components = n;
         Ok(self)
+    }
+
+    /// Transitions that depend on the input (beyond the paper, its section
+    /// 5; conventions, "Input-dependent transitions"): they read the
+    /// entries `transition_inputs` of each recording's input rows, and the
+    /// durations read its first `duration_inputs` entries (the other ones
+    /// are for the transitions alone). The semi-Markov EM fits each
+    /// state's softmax to its expected departures by Newton's method
+    /// under the prior [`crate::transition::TRANSITION_RIDGE`], from
+    /// zero weights at the initial segmentation's transition frequencies.
+    ///
+    /// # Errors
+    /// [`HsmmError::InvalidOption`] for an empty or repeated
+    /// `transition_inputs`.
+    pub fn with_transition_inputs(
+        mut self,
+        transition_inputs: Vec<usize>,
+        duration_inputs: usize,
+    ) -> Result<Self, HsmmError> {
+        if transition_inputs.is_empty() {
+            return Err(HsmmError::InvalidOption {
+                name: "transition_inputs",
+                reason: "none given".into(),
+            });
+        }
+        for (n, x) in transition_inputs.iter().enumerate() {
+            if transition_inputs[..n].contains(x) {
+                return Err(HsmmError::InvalidOption {
+                    name: "transition_inputs",
+                    reason: format!("input {x} is listed twice"),
+                });
+            }
+        }
+        self.transition_inputs = transition_inputs;
+        self.duration_inputs = Some(duration_inputs);
+        Ok(self)
+    }
+
+    /// The entries of the input rows the transitions read (empty: constant
+    /// transitions).
+    pub fn transition_inputs(&self) -> &[usize] {
+        &self.transition_inputs
     }
 
     /// Topology of the training HMM.

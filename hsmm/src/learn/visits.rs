@@ -35,13 +35,14 @@ pub(crate) type SegmentStatistics = (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<Vec<f64>>>
 
 /// Prior, transition matrix (self-transitions 0; rows of states never left
 /// all 0) and per-state duration samples `[u at the visit's last step,
-/// log(visit length)]` of the segmentations `paths[n]` of `recordings[n]`.
+/// log(visit length)]` (the first `m` input values) of the segmentations
+/// `paths[n]` of `recordings[n]`.
 pub(crate) fn segment_statistics(
     k: usize,
+    m: usize,
     paths: &[Vec<usize>],
     recordings: &[Recording],
 ) -> Result<SegmentStatistics, HsmmError> {
-    let m = recordings.first().map_or(0, |d| d.input_dim());
     let mut samples: Vec<Vec<Vec<f64>>> = vec![Vec::new(); k];
     let mut prior = vec![0.0; k];
     let mut counts = vec![vec![0.0; k]; k];
@@ -88,14 +89,14 @@ mod tests {
         let demo = |u: f64, n: usize| Recording::new(vec![vec![0.0]; n], vec![vec![u]; n]).unwrap();
         let demos = [demo(1.0, 5), demo(3.0, 4)];
         let paths = [vec![0, 0, 1, 1, 1], vec![0, 2, 2, 1]];
-        let (prior, a, samples) = segment_statistics(3, &paths, &demos).unwrap();
+        let (prior, a, samples) = segment_statistics(3, 1, &paths, &demos).unwrap();
         assert_eq!(prior, vec![1.0, 0.0, 0.0]);
         assert_eq!(
             a,
             vec![vec![0.0, 0.5, 0.5], vec![0.0; 3], vec![0.0, 1.0, 0.0]]
         );
         assert_eq!(samples[1], vec![vec![1.0, 3f64.ln()], vec![3.0, 0.0]]);
-        let e = segment_statistics(3, &paths[..1], &demos[..1]).unwrap_err();
+        let e = segment_statistics(3, 1, &paths[..1], &demos[..1]).unwrap_err();
         assert!(e.to_string().starts_with("state 2 is never visited"), "{e}");
         assert_eq!(
             visits(&[4, 4, 1]),
