@@ -153,6 +153,16 @@ fn zero_weights_are_the_constant_matrix() {
     );
     assert_eq!(da.states, db.states);
     assert!((da.log_probability - db.log_probability).abs() < 1e-12);
+    // The reproduction (without observations, to the natural end) too.
+    for row in [[0.0, 1.0], [0.0, -1.0]] {
+        let rows = vec![row.to_vec()];
+        let (ra, rb) = (
+            hsmm::reproduction_states(&model, Some(&rows), None).unwrap(),
+            hsmm::reproduction_states(&same, Some(&rows), None).unwrap(),
+        );
+        assert_eq!(ra.states, rb.states);
+        assert_eq!(ra.end, rb.end);
+    }
 }
 
 #[test]
