@@ -33,6 +33,18 @@ pub const MODEL: &str = r#"{"format": "adhsmm/1", "nb_deriv": 1, "dt": 0.04,
      "means": [[12.5, 2.1]], "covs": [[[0.4, 0.02], [0.02, 0.03]]],
      "learned_range": {"log_d": [1.8, 2.4], "input": [[11.0, 14.0]]}}]}"#;
 
+/// Three states, D = 1: state 0 then 1 or 2, the branch a softmax of the
+/// input (`transition_input`, conventions "Input-dependent transitions").
+pub const BRANCHING_MODEL: &str = r#"{"format": "adhsmm/1", "nb_deriv": 1, "dt": 0.04,
+  "prior": [1.0, 0.0, 0.0], "transition": [[0.0, 0.5, 0.5], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+  "emissions": [{"mean": [0.5], "cov": [[0.1]]}, {"mean": [1.0], "cov": [[0.1]]},
+    {"mean": [0.0], "cov": [[0.1]]}],
+  "durations": [{"type": "lognormal", "mu": 2.3, "var": 0.05},
+    {"type": "lognormal", "mu": 2.0, "var": 0.05}, {"type": "lognormal", "mu": 2.0, "var": 0.05}],
+  "transition_input": {"inputs": [0],
+    "weights": [[[0.0], [3.0], [-3.0]], [[0.0], [0.0], [0.0]], [[0.0], [0.0], [0.0]]],
+    "bias": [[0.0, 0.2, -0.2], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]}}"#;
+
 /// Numbers a hostile file might hold.
 pub const EXTREMES: [&str; 18] = [
     "1e308",
@@ -164,7 +176,7 @@ fn draw_case(rng: &mut Rng, dir: &Path) -> Result<Vec<String>, String> {
 
 /// The model text, mutated one way or another (or left valid).
 fn model_text(rng: &mut Rng) -> Vec<u8> {
-    let mut text = MODEL.to_string();
+    let mut text = [MODEL, BRANCHING_MODEL][rng.below(2)].to_string();
     match rng.below(6) {
         0 => {}
         1 => {
