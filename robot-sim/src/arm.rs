@@ -30,7 +30,9 @@ pub struct Arm {
     model: ArmModel,
     q: Vector7,
     qd: Vector7,
-    qdd: Vector7,
+    /// The saturated torques of the last step (`None` before the first:
+    /// the arm is at rest).
+    tau: Option<Vector7>,
     t: f64,
     dt: f64,
 }
@@ -65,7 +67,7 @@ impl Arm {
             model,
             q: q0,
             qd: Vector7::zeros(),
-            qdd: Vector7::zeros(),
+            tau: None,
             t: 0.0,
             dt,
         })
@@ -98,9 +100,16 @@ impl Arm {
         &self.qd
     }
 
-    /// Joint accelerations of the last step's end state (rad/s^2).
-    pub fn qdd(&self) -> &Vector7 {
-        &self.qdd
+    /// Joint accelerations (rad/s^2) at the present state under the last
+    /// step's torques (zero before the first step), computed when asked.
+    ///
+    /// # Errors
+    /// A mass matrix without Cholesky factor.
+    pub fn qdd(&self) -> Result<Vector7, SimError> {
+        match &self.tau {
+            Some(tau) => self.accel(&self.q, &self.qd, tau),
+            None => Ok(Vector7::zeros()),
+        }
     }
 
     /// Simulated time (s).
@@ -181,7 +190,7 @@ impl Arm {
         self.q = q_new;
         self.qd = qd_new;
         self.t += h;
-        self.qdd = self.accel(&q_new, &qd_new, &tau_s)?;
+        self.tau = Some(tau_s);
         Ok(report)
     }
 }

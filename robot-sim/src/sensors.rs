@@ -101,24 +101,30 @@ impl ForceTorqueSensor {
 
     /// The noise-free wrench that supports the payload of `arm`, in frame 7,
     /// from the arm's current motion (Newton-Euler on the payload).
-    pub fn true_wrench(arm: &Arm) -> Wrench {
+    ///
+    /// # Errors
+    /// See [`Arm::qdd`].
+    pub fn true_wrench(arm: &Arm) -> Result<Wrench, SimError> {
         let model = arm.model();
-        let motion = link_motions(model, arm.q(), arm.qd(), arm.qdd(), -model.gravity)[NJ - 1];
+        let motion = link_motions(model, arm.q(), arm.qd(), &arm.qdd()?, -model.gravity)[NJ - 1];
         let p = model.payload();
         let (w, wd) = (motion.w, motion.wd);
         let ac = motion.a + wd.cross(&p.com) + w.cross(&w.cross(&p.com));
         let force = ac * p.mass;
         let torque = p.inertia * wd + w.cross(&(p.inertia * w)) + p.com.cross(&force);
-        Wrench { force, torque }
+        Ok(Wrench { force, torque })
     }
 
     /// A noisy, tared reading (frame 7).
-    pub fn read(&self, arm: &Arm, rng: &mut Rng) -> Wrench {
-        let w = Self::true_wrench(arm);
-        Wrench {
+    ///
+    /// # Errors
+    /// See [`Arm::qdd`].
+    pub fn read(&self, arm: &Arm, rng: &mut Rng) -> Result<Wrench, SimError> {
+        let w = Self::true_wrench(arm)?;
+        Ok(Wrench {
             force: w.force - self.bias.force + noise3(rng, self.force_std),
             torque: w.torque - self.bias.torque + noise3(rng, self.torque_std),
-        }
+        })
     }
 
     /// Sets the bias subtracted from every later reading (e.g. the mean of
@@ -332,7 +338,7 @@ mod tests {
         let mut arm = Arm::new(ArmModel::wam7(), q, 0.002).unwrap();
         let body = RigidBody::cylinder(1.5, 0.04, 0.2, Vector3::x(), Vector3::new(0.0, 0.0, 0.1));
         arm.set_payload(body).unwrap();
-        let w = ForceTorqueSensor::true_wrench(&arm);
+        let w = ForceTorqueSensor::true_wrench(&arm).unwrap();
         let fz = ForceTorqueSensor::vertical_force(&arm, &w);
         assert!((fz - 1.5 * 9.81).abs() < 1e-9, "{fz}");
         // The horizontal components vanish in the base frame.

@@ -176,16 +176,22 @@ impl World {
     }
 
     /// A reading of the wrist force-torque sensor (frame 7).
-    pub fn read_wrench(&mut self) -> Wrench {
-        let mut w = self.ft_sensor.read(&self.arm, &mut self.rng);
+    ///
+    /// # Errors
+    /// See [`Arm::qdd`].
+    pub fn read_wrench(&mut self) -> Result<Wrench, SimError> {
+        let mut w = self.ft_sensor.read(&self.arm, &mut self.rng)?;
         w.force.z += self.faults.force_spike(self.arm.time());
-        w
+        Ok(w)
     }
 
     /// The vertical force (base z, up) of a fresh force-torque reading (N).
-    pub fn read_vertical_force(&mut self) -> f64 {
-        let w = self.read_wrench();
-        ForceTorqueSensor::vertical_force(&self.arm, &w)
+    ///
+    /// # Errors
+    /// See [`Arm::qdd`].
+    pub fn read_vertical_force(&mut self) -> Result<f64, SimError> {
+        let w = self.read_wrench()?;
+        Ok(ForceTorqueSensor::vertical_force(&self.arm, &w))
     }
 
     /// Tares the force-torque sensor with the given (mean) reading.
@@ -281,7 +287,7 @@ mod tests {
             waited += usize::from(world.human().unwrap().phase() == HandPhase::Waiting);
         }
         assert!(waited > 40, "the partner must wait: {waited}");
-        let f_before = world.read_vertical_force();
+        let f_before = world.read_vertical_force().unwrap();
         // Robot moves toward the seen hand: the partner resumes, the object passes.
         for _ in 0..150 {
             let (q, qd) = (*world.measured().0, *world.measured().1);
@@ -302,7 +308,10 @@ mod tests {
         for _ in 0..25 {
             damp(&mut world, &tracker);
         }
-        let f_after: f64 = (0..50).map(|_| world.read_vertical_force()).sum::<f64>() / 50.0;
+        let f_after: f64 = (0..50)
+            .map(|_| world.read_vertical_force().unwrap())
+            .sum::<f64>()
+            / 50.0;
         assert!(
             (f_after - f_before - 0.3 * 9.81).abs() < 0.3,
             "{f_before} -> {f_after}"

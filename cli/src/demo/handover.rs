@@ -632,20 +632,23 @@ impl ObjectSense {
     /// Largest end-effector speed at which a reading counts (m/s).
     const STILL: f64 = 0.1;
 
-    fn new(world: &mut World, object_mass: f64) -> Self {
+    fn new(world: &mut World, object_mass: f64) -> Result<Self, CliError> {
         let n = 25;
-        let baseline = (0..n).map(|_| world.read_vertical_force()).sum::<f64>() / n as f64;
-        ObjectSense {
-            baseline,
+        let mut total = 0.0;
+        for _ in 0..n {
+            total += world.read_vertical_force()?;
+        }
+        Ok(ObjectSense {
+            baseline: total / n as f64,
             threshold: 0.5 * object_mass * 9.81,
             count: 0,
-        }
+        })
     }
 
     /// One reading, with the task-space state `xi = [x, dx]`.
-    fn read(&mut self, world: &mut World, xi: &[f64; 6]) {
+    fn read(&mut self, world: &mut World, xi: &[f64; 6]) -> Result<(), CliError> {
         let speed = (xi[3] * xi[3] + xi[4] * xi[4] + xi[5] * xi[5]).sqrt();
-        let load = world.read_vertical_force() - self.baseline;
+        let load = world.read_vertical_force()? - self.baseline;
         if self.count < Self::STEPS {
             self.count = if speed < Self::STILL && load > self.threshold {
                 self.count + 1
@@ -653,6 +656,7 @@ impl ObjectSense {
                 0
             };
         }
+        Ok(())
     }
 
     fn felt(&self) -> bool {
@@ -675,7 +679,7 @@ fn reproduce(
     dt: f64,
     gate: Option<(usize, f64)>,
 ) -> Result<Outcome, CliError> {
-    let mut feel = ObjectSense::new(world, gate.map_or(0.0, |g| g.1));
+    let mut feel = ObjectSense::new(world, gate.map_or(0.0, |g| g.1))?;
     let gate = gate.map(|g| g.0);
     let tracker = Tracker::new(Space::Task, dt, DEFAULT_DT, *world.arm().q())?;
     let options = OnlineOptions::new(R)?.with_window(PAST, AHEAD)?;
@@ -739,7 +743,7 @@ fn reproduce(
         err2 += (0..3).map(|i| (xi[i] - zeta[i]).powi(2)).sum::<f64>();
         let report = tracker.advance(world, &nu)?;
         o.saturated += usize::from(report.saturated != 0);
-        feel.read(world, &xi);
+        feel.read(world, &xi)?;
 
         o.observe(world, dt);
         // The task's natural end (conventions section 8); a paused robot waits until the

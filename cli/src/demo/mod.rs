@@ -121,44 +121,45 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
         "adhsmm demo: the experiments of Rozo et al. 2016 on the simulated WAM (files in {})",
         out.display()
     ));
-    let mut draws = Vec::new();
-    for d in 0..opts.draws {
+    // Every draw on the machine's cores: the demonstrations, both fits and
+    // the showcase runs of each.
+    let draws = parallel(opts.draws, |d| {
         let seed = draw_seed(d);
         let (pour, pour_reps) = pouring::run(seed)?;
         let exp = handover::learn(Setting::Paper, seed + 1, Some(opts.handover_input))?;
         let shows = report::handover_showcase(&exp, opts.handover_input)?;
-        if d == 0 {
-            progress.line(&format!(
-                "== Pouring (4.1): 6 demonstrations, model ({}), reproductions: {}",
-                pour.fitted,
-                pour_reps
-                    .iter()
-                    .map(|r| format!("fill {:.2} -> {} steps", r.fill, r.states.len()))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ));
-            progress.line(&format!(
-                "== Handover (4.2), the paper's setting: 12 demonstrations, models fitted: paper's (3-D hand, K^D = 2), plain HSMM; paper's: {}",
-                exp.paper().fitted
-            ));
-            for (name, o) in &shows {
-                progress.line(&format!(
-                    "   {name}: object {}, closest approach {:.3} m, end {:.2} s, states {}",
-                    o.grasp
-                        .map_or("NOT taken".to_string(), |g| format!("taken at {g:.2} s")),
-                    o.closest,
-                    o.end_time,
-                    o.runs()
-                ));
-            }
-        }
-        draws.push(Draw {
+        Ok(Draw {
             seed,
             pour,
             pour_reps,
             exp,
             shows,
-        });
+        })
+    })?;
+    let first = &draws[0];
+    progress.line(&format!(
+        "== Pouring (4.1): 6 demonstrations, model ({}), reproductions: {}",
+        first.pour.fitted,
+        first
+            .pour_reps
+            .iter()
+            .map(|r| format!("fill {:.2} -> {} steps", r.fill, r.states.len()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    progress.line(&format!(
+        "== Handover (4.2), the paper's setting: 12 demonstrations, models fitted: paper's (3-D hand, K^D = 2), plain HSMM; paper's: {}",
+        first.exp.paper().fitted
+    ));
+    for (name, o) in &first.shows {
+        progress.line(&format!(
+            "   {name}: object {}, closest approach {:.3} m, end {:.2} s, states {}",
+            o.grasp
+                .map_or("NOT taken".to_string(), |g| format!("taken at {g:.2} s")),
+            o.closest,
+            o.end_time,
+            o.runs()
+        ));
     }
     progress.line(&format!(
         "draws: {} demonstration seeds learned in the paper's setting ({})",
@@ -169,11 +170,10 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
             .collect::<Vec<_>>()
             .join(", ")
     ));
-    let general = (0..opts.draws)
-        .map(|d| handover::learn(Setting::Generalisation, draw_seed(d) + 1, None))
-        .collect::<Result<Vec<_>, _>>()?;
+    let general = parallel(opts.draws, |d| {
+        handover::learn(Setting::Generalisation, draw_seed(d) + 1, None)
+    })?;
     progress.line("generalisation setting: models learned for every draw");
-    let first = &draws[0];
     let pour_trials = trials::pouring(&first.pour, opts.trials)?;
     progress.line(&format!(
         "pouring trials: {} bottles (fill 0.1-1.0), correlation fill/duration {:.3}, least poured {:.3}",
@@ -215,6 +215,49 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
         progress.0.elapsed().as_secs_f64()
     ));
     Ok(table)
+}
+
+/// Runs `jobs` on the machine's cores, each thread taking the next job
+/// from a shared counter (runs differ in length), and returns the results
+/// in job order: the same for any number of threads; the first error in
+/// that order.
+pub(crate) fn parallel<T: Send, F: Fn(usize) -> Result<T, CliError> + Sync>(
+    jobs: usize,
+    f: F,
+) -> Result<Vec<T>, CliError> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, jobs.max(1));
+    let next = AtomicUsize::new(0);
+    let done = std::thread::scope(|s| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let j = next.fetch_add(1, Ordering::Relaxed);
+                        if j >= jobs {
+                            break mine;
+                        }
+                        mine.push((j, f(j)));
+                    }
+                })
+            })
+            .collect();
+        workers.into_iter().map(|w| w.join()).collect::<Vec<_>>()
+    });
+    let mut slots: Vec<Option<Result<T, CliError>>> = (0..jobs).map(|_| None).collect();
+    for worker in done {
+        let mine = worker.map_err(|_| CliError::input("a trial thread panicked"))?;
+        for (j, r) in mine {
+            slots[j] = Some(r);
+        }
+    }
+    slots
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|| Err(CliError::input("a trial was not run"))))
+        .collect()
 }
 
 fn create_dir(dir: &Path) -> Result<(), CliError> {

@@ -7,7 +7,7 @@ use super::handover::{
     reproduce_with, Condition, Experiment, HandoverInput, Outcome, Setting, CONDITIONS,
 };
 use super::pouring::{PourRep, Pouring};
-use super::SEED;
+use super::{parallel, SEED};
 use crate::CliError;
 use robot_sim::Speed;
 use serde_json::{json, Value};
@@ -363,22 +363,6 @@ impl PourStats {
             })).collect::<Vec<_>>(),
         })
     }
-}
-
-/// Runs `jobs` on two threads (the machine's cores), keeping their order.
-fn parallel<T: Send, F: Fn(usize) -> Result<T, CliError> + Sync>(
-    jobs: usize,
-    f: F,
-) -> Result<Vec<T>, CliError> {
-    let half = jobs.div_ceil(2);
-    let (a, b) = std::thread::scope(|s| {
-        let first = s.spawn(|| (0..half).map(&f).collect::<Result<Vec<T>, _>>());
-        let second = (half..jobs).map(&f).collect::<Result<Vec<T>, _>>();
-        (first.join(), second)
-    });
-    let mut a = a.map_err(|_| CliError::input("a trial thread panicked"))??;
-    a.extend(b?);
-    Ok(a)
 }
 
 /// The seed of partner `n` of `speed` in the trials of draw `draw`: every

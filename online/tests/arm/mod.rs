@@ -102,13 +102,13 @@ pub fn run(
     let mut mocap = MotionCapture::new(30.0, 5e-4, 0.0, 0.0).unwrap();
     let mut rng = Rng::new(seed ^ 0x5eed);
     let base = Vector3::new(0.0, 0.0, 1.0);
-    let tare = world.read_wrench().force.z;
+    let tare = world.read_wrench().unwrap().force.z;
     let mut xi = [0.0; 4];
     let mut out = Run::default();
     let mut seen = [false; 3];
     let steps = (seconds / DT).round() as usize;
     for _ in 0..steps {
-        let force = world.read_wrench().force.z - tare;
+        let force = world.read_wrench().unwrap().force.z - tare;
         let u = |p: Vector3<f64>| [(p - base).norm(), force];
         let (values, stale) = match mocap.reading() {
             MocapReading::Fresh(p) => (Some(u(p)), false),

@@ -147,7 +147,7 @@ impl PouringDemonstrator {
         for k in 0..100 {
             drive(&mut world, &self.start, &zero)?;
             if k >= 100 - n_tare {
-                let w = world.read_wrench();
+                let w = world.read_wrench()?;
                 tare.force += w.force / n_tare as f64;
                 tare.torque += w.torque / n_tare as f64;
             }
@@ -160,7 +160,7 @@ impl PouringDemonstrator {
         let n_weigh = 100;
         let mut force = 0.0;
         for _ in 0..n_weigh {
-            force += world.read_vertical_force() / n_weigh as f64;
+            force += world.read_vertical_force()? / n_weigh as f64;
             drive(&mut world, &self.start, &zero)?;
         }
         Ok((world, force))
