@@ -13,7 +13,13 @@
 //!   the partner's 3-D hand position (the paper's input; `--handover-input
 //!   distance-speed` for the variant); reproduced online with a slow and a
 //!   fast partner (reactive), one who stops early and resumes when the
-//!   robot moves (proactive, Fig. 7) and one who never resumes.
+//!   robot moves (proactive, Fig. 7), the same partner without the stop,
+//!   and one who never resumes.
+//! - Both are learned from [`DemoOptions::draws`] demonstration draws
+//!   ([`draw_seed`]); the handover in two settings ([`Setting`]: the
+//!   paper's one collaborator, and varied partners beyond it). Claims are
+//!   judged on every draw of the paper's setting, trials run over every
+//!   draw of both.
 //!
 //! Layout of the output folder: `pouring/` (`empty_1..3.csv`,
 //! `full_1..3.csv`, `model.json`, reproductions, figures), `handover/`

@@ -633,7 +633,7 @@ pub const DEPARTURES: [(&str, &str); 9] = [
     ),
 ];
 
-/// `x` as a percentage with its 95 % interval: `85 % [78, 90]`.
+/// A trial row's success rate with its 95 % interval: `85 % [78, 90]`.
 fn rate_ci(t: &trials::HandoverStats) -> String {
     let [lo, hi] = t.success_ci95();
     format!(
