@@ -120,6 +120,27 @@ fn the_experiments_reproduce_the_papers_behaviours() {
         assert!(hi - lo > 0.3, "4 runs leave a wide interval: {r}");
     }
     assert!(!report["departures"].as_array().unwrap().is_empty());
+    // The handover with a choice: three conditions x two models, and a
+    // model whose transitions read the pointing hand.
+    let choice = report["choice_trials"].as_array().unwrap();
+    assert_eq!(choice.len(), 6);
+    for r in choice {
+        let rate = r["delivered_to_shown_rate"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&rate), "{r}");
+    }
+    let cm: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("choice/model.json")).unwrap())
+            .unwrap();
+    assert_eq!(cm["transition_input"]["inputs"], serde_json::json!([3]));
+    assert!(dir.join("choice/choice.png").exists());
+    for f in [
+        "left_1.csv",
+        "front_6.csv",
+        "choice_left.csv",
+        "choice_front.csv",
+    ] {
+        assert!(dir.join("choice").join(f).exists(), "{f}");
+    }
 
     // The durations depend on the input: a heavier bottle lengthens state 2
     // (1-based), and the hand's position changes the handover durations.

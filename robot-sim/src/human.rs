@@ -59,6 +59,22 @@ pub struct Stop {
     pub resumes: bool,
 }
 
+/// A partner who shows where the object should go (beyond the paper: a
+/// task with a choice): their other hand points to one side, seen as its
+/// lateral offset from their body, and may change sides once during the
+/// reach.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Choice {
+    /// The side shown first: `1.0` or `-1.0`.
+    pub side: f64,
+    /// Where the partner changes their mind, as a fraction of the way to
+    /// the handover point (`None`: never).
+    pub switch_at: Option<f64>,
+}
+
+/// How far the pointing hand is held to the side (m).
+pub const POINTING_OFFSET: f64 = 0.25;
+
 /// Where the hand goes, how fast, and how the handover happens. Each
 /// [`Human`] draws its own start, handover point, pace, speed profile and
 /// hesitation from these, as different people would.
@@ -100,6 +116,8 @@ pub struct HumanSpec {
     pub release_delay: f64,
     /// Duration of the retraction (s).
     pub retract_duration: f64,
+    /// The side the partner shows, if any (a task with a choice).
+    pub choice: Option<Choice>,
 }
 
 impl Default for HumanSpec {
@@ -125,6 +143,7 @@ impl Default for HumanSpec {
             resume_distance: 0.04,
             release_delay: 0.3,
             retract_duration: 1.0,
+            choice: None,
         }
     }
 }
@@ -165,9 +184,23 @@ impl HumanSpec {
         positive("human resume_distance", self.resume_distance)?;
         non_negative("human release_delay", self.release_delay)?;
         positive("human retract_duration", self.retract_duration)?;
+        if let Some(c) = self.choice {
+            if c.side != 1.0 && c.side != -1.0 {
+                return Err(SimError::OutOfRange {
+                    what: "human choice.side".into(),
+                    value: c.side,
+                    range: "1 or -1",
+                });
+            }
+        }
         let fractions = [
             ("human hesitation", Some(self.hesitation), 0.0..=1.0),
             ("human stop.at", self.stop.map(|s| s.at), 1e-6..=1.0 - 1e-6),
+            (
+                "human choice.switch_at",
+                self.choice.and_then(|c| c.switch_at),
+                0.0..=1.0,
+            ),
         ];
         for (what, v, range) in fractions {
             if let Some(f) = v {
@@ -238,6 +271,8 @@ pub struct Human {
     will_stop: bool,
     ee_at_stop: Vector3<f64>,
     released_at: Option<f64>,
+    /// Whether the partner has changed their mind ([`Choice::switch_at`]).
+    switched: bool,
     position: Vector3<f64>,
     velocity: Vector3<f64>,
 }
@@ -302,6 +337,7 @@ impl Human {
             will_stop: spec.stop.is_some(),
             ee_at_stop: Vector3::zeros(),
             released_at: None,
+            switched: false,
             position: start,
             velocity: Vector3::zeros(),
         })
@@ -342,6 +378,23 @@ impl Human {
         self.released_at
     }
 
+    /// The side the partner shows now (`1.0` or `-1.0`; 0 without a
+    /// choice): the first side until they have come `switch_at` of the
+    /// way, the other one after.
+    pub fn side(&self) -> f64 {
+        match self.spec.choice {
+            None => 0.0,
+            Some(c) if self.switched => -c.side,
+            Some(c) => c.side,
+        }
+    }
+
+    /// The lateral offset of the pointing hand from the partner's body (m):
+    /// [`POINTING_OFFSET`] times [`Human::side`].
+    pub fn pointing(&self) -> f64 {
+        POINTING_OFFSET * self.side()
+    }
+
     /// Fraction of the way from this partner's start to their handover
     /// point, in [0, 1].
     pub fn progress(&self) -> f64 {
@@ -374,6 +427,9 @@ impl Human {
         self.position = p;
         self.velocity = v;
         let done = self.plan.last().is_some_and(|s| t >= s.end());
+        if let Some(f) = self.spec.choice.and_then(|c| c.switch_at) {
+            self.switched |= self.phase != HandPhase::Released && self.progress() >= f;
+        }
         match self.phase {
             HandPhase::Reaching if done => {
                 if self.will_stop {
@@ -494,6 +550,48 @@ mod tests {
             assert_eq!(h.plan.len(), 1);
             assert_eq!(h.warp, 1.0);
         }
+    }
+
+    #[test]
+    fn a_partner_shows_a_side_and_may_change_their_mind() {
+        let far = Vector3::new(-5.0, 0.0, 0.0);
+        let run = |choice| {
+            let spec = HumanSpec {
+                choice,
+                ..HumanSpec::default()
+            };
+            let mut h = Human::new(spec, Speed::Medium, &mut Rng::new(4)).unwrap();
+            let mut sides = Vec::new();
+            let mut t = 0.0;
+            while h.update(t, &far).unwrap() != HandPhase::Offering {
+                sides.push((h.progress(), h.pointing()));
+                t += 0.01;
+                assert!(t < 10.0);
+            }
+            sides
+        };
+        assert!(run(None).iter().all(|s| s.1 == 0.0));
+        let steady = run(Some(Choice {
+            side: -1.0,
+            switch_at: None,
+        }));
+        assert!(steady.iter().all(|s| s.1 == -POINTING_OFFSET));
+        let switching = run(Some(Choice {
+            side: 1.0,
+            switch_at: Some(0.5),
+        }));
+        for (progress, p) in switching {
+            let want = if progress >= 0.5 { -1.0 } else { 1.0 };
+            assert_eq!(p, want * POINTING_OFFSET, "at {progress}");
+        }
+        let bad = HumanSpec {
+            choice: Some(Choice {
+                side: 0.5,
+                switch_at: None,
+            }),
+            ..HumanSpec::default()
+        };
+        assert!(Human::new(bad, Speed::Low, &mut Rng::new(0)).is_err());
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! The paper's figures (Fig. 2, 3, 5, 6, 7) and the trial statistics, as
 //! PNG files drawn by the `figures` crate from the demo's data.
 
+use super::choice::{ChoiceResults, PLACES};
 use super::handover::{Experiment, Outcome, Setting};
 use super::pouring::{PourRep, Pouring, REPRODUCED};
 use super::trials::{trial_conditions, variants, SettingTrials};
@@ -637,4 +638,62 @@ fn trial_figure(trials: &[SettingTrials]) -> Figure {
     );
     f.panel_size = (1100, 360);
     f
+}
+
+/// The handover with a choice (beyond the paper): the two reproductions on
+/// the arm seen from above with the demonstrations and both places, and
+/// `h_t` over the branch point for each place shown.
+pub fn choice(out: &Path, c: &ChoiceResults) -> Result<(String, String), CliError> {
+    let dt = c.exp.input.fitted.model.dt();
+    let mut top = Panel::new(
+        "A: end-effector from above (grey: demonstrations)",
+        "x (m)",
+        "y (m)",
+    );
+    for (_, _, t) in &c.exp.demos {
+        let pts = col(t, "x").into_iter().zip(col(t, "y")).collect();
+        top.series
+            .push(Series::line(pts, grey(0.75)).styled(Style::Line, 1));
+    }
+    for (n, (name, o)) in c.shows.iter().enumerate() {
+        let pts = o.ee.iter().map(|e| (e[0], e[1])).collect();
+        top.series.push(
+            Series::line(pts, state_color(n)).labelled(format!("partner shows {}", &name[7..])),
+        );
+    }
+    for (n, p) in PLACES.iter().enumerate() {
+        top.series.push(
+            Series::line(vec![(p.destination[0], p.destination[1])], state_color(n))
+                .styled(Style::Dots, 6)
+                .labelled(format!("{} place", p.name)),
+        );
+    }
+    top.legend = Legend::LowerLeft;
+    let mut panels = vec![top];
+    for ((name, o), letter) in c.shows.iter().zip(["B", "C"]) {
+        let mut p = h_panel(
+            format!("{letter}: h_t, partner shows {}", &name[7..]),
+            &o.h,
+            dt,
+        );
+        if let Some(g) = o.grasp {
+            p.markers.push(Marker {
+                x: g,
+                text: "grasp".into(),
+                color: BLACK,
+            });
+        }
+        p.legend = Legend::Hidden;
+        panels.push(p);
+    }
+    let rel = "choice/choice.png";
+    let caption = "A handover with a choice (beyond the paper): the partner's pointing hand decides the branch";
+    Figure::new(
+        "A handover with a choice: transitions that read the partner's pointing hand",
+        panels,
+        3,
+    )
+    .save_png(out.join(rel))
+    .map_err(fig_err)?;
+    Ok((rel.to_string(), caption.to_string()))
 }

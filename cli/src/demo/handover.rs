@@ -16,7 +16,8 @@ use nalgebra::Vector3;
 use online::{OnlineController, OnlineOptions};
 use robot_sim::kinematics::Frames;
 use robot_sim::{
-    HandPhase, HandoverDemonstrator, HumanSpec, Space, Speed, Stop, Tracker, World, DEFAULT_DT,
+    HandPhase, HandoverDemonstrator, Human, HumanSpec, Space, Speed, Stop, Tracker, World,
+    DEFAULT_DT,
 };
 use std::path::Path;
 use trajectory::Retriever;
@@ -132,13 +133,14 @@ impl Setting {
 }
 
 /// A learned handover model and what reproduces it.
+#[derive(Clone)]
 pub struct Learned {
     /// What its durations are conditioned on.
     pub input: HandoverInput,
     /// The fit (model file, segmentations).
     pub fitted: Fitted<Gaussian, DurationKind>,
-    hsmm: Adhsmm,
-    retriever: Retriever,
+    pub(crate) hsmm: Adhsmm,
+    pub(crate) retriever: Retriever,
 }
 
 /// The demonstrations of one draw, its models and the teacher.
@@ -579,12 +581,10 @@ pub fn reproduce_with(
     let mut world = exp.teacher.setup(&spec, c.speed, &mut rng)?;
     let learned = exp.model(input)?;
     let mut out = reproduce(
-        &learned.hsmm,
-        &learned.retriever,
+        learned,
         &mut world,
         input,
         &spec,
-        learned.fitted.model.dt(),
         gated.then_some((exp.grasp_state, exp.teacher.object.mass)),
     )?;
     out.end_error = (Vector3::from(out.end_position) - exp.teacher.destination).norm();
@@ -670,15 +670,18 @@ impl ObjectSense {
 /// arm. With a gate `(grasp state, object mass)`, the controller is paused
 /// (the arm held at the last reference) when it is about to leave the grasp
 /// state before the wrist feels the object, and resumes once it does.
-fn reproduce(
-    hsmm: &Adhsmm,
-    retriever: &Retriever,
+///
+/// A model that reads one input more than `input` gives (the choice
+/// experiment's transitions) gets the partner's pointing hand there.
+pub(crate) fn reproduce(
+    learned: &Learned,
     world: &mut World,
     input: HandoverInput,
     spec: &HumanSpec,
-    dt: f64,
     gate: Option<(usize, f64)>,
 ) -> Result<Outcome, CliError> {
+    let (hsmm, retriever) = (&learned.hsmm, &learned.retriever);
+    let dt = learned.fitted.model.dt();
     let mut feel = ObjectSense::new(world, gate.map_or(0.0, |g| g.1))?;
     let gate = gate.map(|g| g.0);
     let tracker = Tracker::new(Space::Task, dt, DEFAULT_DT, *world.arm().q())?;
@@ -700,7 +703,10 @@ fn reproduce(
     for _ in 0..steps {
         let t = world.time();
         let hand = world.hand_measured().unwrap_or(start);
-        let u = input.input(&hand, &spec.handover, &mut history);
+        let mut u = input.input(&hand, &spec.handover, &mut history);
+        if hsmm.input_dim() > u.len() {
+            u.push(world.human().map_or(0.0, Human::pointing));
+        }
         let (q, qd) = world.measured();
         tracker.state(world.arm().model(), q, qd, &mut xi)?;
         if paused && feel.felt() {

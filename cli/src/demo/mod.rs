@@ -21,11 +21,17 @@
 //!   judged on every draw of the paper's setting, trials run over every
 //!   draw of both.
 //!
+//! - Beyond the paper, a handover with a choice (its section 5): the partner
+//!   shows which of two places the object goes to ([`choice`]).
+//!
 //! Layout of the output folder: `pouring/` (`empty_1..3.csv`,
 //! `full_1..3.csv`, `model.json`, reproductions, figures), `handover/`
 //! (`low_1..4.csv`, `medium_1..4.csv`, `fast_1..4.csv`, `model.json`,
-//! reproductions, figures), `report.md`, `report.json`, `trials.png`.
+//! reproductions, figures), `choice/` (`left_1..6.csv`, `front_1..6.csv`,
+//! `model.json`, `model_constant.json`, reproductions, figure),
+//! `report.md`, `report.json`, `trials.png`.
 
+mod choice;
 mod figs;
 mod handover;
 mod pouring;
@@ -202,11 +208,33 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
         trials::variants(Setting::Paper).len(),
         trials::variants(Setting::Generalisation).len()
     ));
+    let choice = choice::run(opts.trials)?;
+    progress.line(&format!(
+        "a handover with a choice (beyond the paper): {} demonstrations, {} partners per condition; delivered where shown: {}",
+        choice.exp.demos.len(),
+        opts.trials,
+        choice
+            .trials
+            .iter()
+            .map(|t| format!("{} / {} {:.0} %", t.condition, t.model, 100.0 * t.rate()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    for (name, o) in &choice.shows {
+        progress.line(&format!(
+            "   {name}: object {}, end {:.3} m from its place, states {}",
+            o.grasp
+                .map_or("NOT taken".to_string(), |g| format!("taken at {g:.2} s")),
+            o.end_error,
+            o.runs()
+        ));
+    }
     let claims = report::claims(&draws, &pour_trials, &hand_trials)?;
     // Every file, from the results above.
     pouring::write(&out.join("pouring"), &first.pour, &first.pour_reps)?;
     handover::write(&out.join("handover"), &first.exp, &first.shows)?;
-    let figures = figs::all(
+    choice::write(&out.join("choice"), &choice)?;
+    let mut figures = figs::all(
         out,
         &first.pour,
         &first.pour_reps,
@@ -214,8 +242,17 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
         &first.shows,
         &hand_trials,
     )?;
+    figures.push(figs::choice(out, &choice)?);
     progress.line(&format!("figures: {} PNG files", figures.len()));
-    let table = report::write(out, opts, &claims, &figures, &pour_trials, &hand_trials)?;
+    let table = report::write(
+        out,
+        opts,
+        &claims,
+        &figures,
+        &pour_trials,
+        &hand_trials,
+        &choice.trials,
+    )?;
     progress.line(&format!(
         "report: report.md, report.json ({:.1} s in all)",
         progress.0.elapsed().as_secs_f64()

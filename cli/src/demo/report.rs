@@ -1,6 +1,7 @@
 //! The claims of sections 4.1.1 and 4.2.1 beside what was measured, written
 //! as `report.md` (figures inline), `report.json`, and a terminal table.
 
+use super::choice::ChoiceStats;
 use super::handover::{self, Condition, Experiment, HandoverInput, Outcome, Setting};
 use super::pouring::{PourRep, Pouring, EMPTY, FULL};
 use super::trials::{self, PourStats, SettingTrials, Variant, DELIVERED};
@@ -581,16 +582,74 @@ pub fn write(
     figures: &[(String, String)],
     pour_trials: &PourStats,
     hand_trials: &[SettingTrials],
+    choice: &[ChoiceStats],
 ) -> Result<String, CliError> {
-    let md = markdown(opts, claims, figures, pour_trials, hand_trials);
+    let mut md = markdown(opts, claims, figures, pour_trials, hand_trials);
+    // The choice section goes before the figures.
+    let at = md.find("\n## Figures").unwrap_or(md.len());
+    md.insert_str(at, &choice_markdown(choice));
     std::fs::write(out.join("report.md"), md)
         .map_err(|e| CliError::input(format!("report.md: {e}")))?;
-    let json = report_json(opts, claims, figures, pour_trials, hand_trials);
+    let mut json = report_json(opts, claims, figures, pour_trials, hand_trials);
+    json["choice_trials"] = Value::Array(choice.iter().map(ChoiceStats::json).collect());
     let text = serde_json::to_string_pretty(&json)
         .map_err(|e| CliError::input(format!("report.json: {e}")))?;
     std::fs::write(out.join("report.json"), text + "\n")
         .map_err(|e| CliError::input(format!("report.json: {e}")))?;
-    Ok(console_summary(&out.join("report.md"), claims, hand_trials))
+    let mut table = console_summary(&out.join("report.md"), claims, hand_trials);
+    let _ = writeln!(
+        table,
+        "\nA handover with a choice (beyond the paper), delivered to the place shown [95 % CI]:"
+    );
+    for c in choice {
+        let [lo, hi] = c.ci95();
+        let _ = writeln!(
+            table,
+            "  {:<14} {:<28} {:.0} % [{:.0}, {:.0}]",
+            c.condition,
+            c.model,
+            100.0 * c.rate(),
+            100.0 * lo,
+            100.0 * hi
+        );
+    }
+    Ok(table)
+}
+
+/// `report.md`'s section on the handover with a choice.
+fn choice_markdown(choice: &[ChoiceStats]) -> String {
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "\n## A handover with a choice (beyond the paper, its section 5)\n"
+    );
+    let _ = writeln!(
+        md,
+        "After the grasp the robot carries the object to the left or to the front; the partner (medium pace) shows which by pointing to one side with the other hand. {} demonstrations per place; a model of {} states, learned topology, durations on the 3-D hand; its transitions read the pointing hand (`fit --transition-input`), against the same model with constant transitions. A partner who changes their mind does so {:.0} % of the way to the handover. Success: the object taken and delivered within {:.0} cm of the place shown last.\n",
+        super::choice::PER_PLACE,
+        super::choice::STATES,
+        100.0 * super::choice::SWITCH_AT,
+        100.0 * DELIVERED
+    );
+    let _ = writeln!(
+        md,
+        "| condition | model | delivered where shown [95 % CI] | delivered to the other place |\n|---|---|---|---|"
+    );
+    for c in choice {
+        let [lo, hi] = c.ci95();
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.0} % [{:.0}, {:.0}] of {} | {} |",
+            c.condition,
+            c.model,
+            100.0 * c.rate(),
+            100.0 * lo,
+            100.0 * hi,
+            c.n,
+            c.other
+        );
+    }
+    md
 }
 
 /// Where the demo departs from the paper, and why (`report.md`).
@@ -629,7 +688,7 @@ pub const DEPARTURES: [(&str, &str); 9] = [
     ),
     (
         "The trials and the draws",
-        "rates over several demonstration draws and many partners, with Wilson intervals, and the force-gate variant (the paper's suggestion in 4.2.1.2) are ours",
+        "rates over several demonstration draws and many partners, with Wilson intervals, the force-gate variant (the paper's suggestion in 4.2.1.2) and the handover with a choice (its section 5) are ours",
     ),
 ];
 

@@ -83,7 +83,8 @@ impl Default for HandoverDemonstrator {
 pub struct HandoverDemo {
     /// Columns `x,y,z,u0,u1,u2`: the end-effector position from the
     /// measured joints and the partner's hand as seen by motion capture
-    /// (30 Hz, held over dropped frames), base frame (m).
+    /// (30 Hz, held over dropped frames), base frame (m); with a partner who
+    /// shows a choice, then `p`, their pointing hand's lateral offset (m).
     pub demonstration: Table,
     /// Where this partner's hand started (m).
     pub hand_start: Vector3<f64>,
@@ -120,12 +121,27 @@ impl HandoverDemonstrator {
     /// Invalid settings, a simulation failure, or [`SimError::Timeout`] if
     /// the handover or the transport does not finish within `max_time`.
     pub fn record(&self, speed: Speed, rng: &mut Rng) -> Result<HandoverDemo, SimError> {
+        self.record_to(speed, &self.via, &self.destination, rng)
+    }
+
+    /// [`Self::record`] with the transport through `via` to `destination`
+    /// (for a task with a choice, where the partner shows the destination).
+    ///
+    /// # Errors
+    /// As [`Self::record`].
+    pub fn record_to(
+        &self,
+        speed: Speed,
+        via: &Vector3<f64>,
+        destination: &Vector3<f64>,
+        rng: &mut Rng,
+    ) -> Result<HandoverDemo, SimError> {
         let per_row = steps_per_row(self.record_dt)?;
         positive("transport_duration", self.transport_duration)?;
         positive("lag", self.lag)?;
         positive("max_time", self.max_time)?;
-        crate::error::all_finite("via", self.via.iter())?;
-        crate::error::all_finite("destination", self.destination.iter())?;
+        crate::error::all_finite("via", via.iter())?;
+        crate::error::all_finite("destination", destination.iter())?;
         let mut world = self.setup(&self.human, speed, rng)?;
         let reach_duration = world.human().map_or(0.0, Human::reach_duration);
         let (hand_start, hand_goal) = world
@@ -135,7 +151,7 @@ impl HandoverDemonstrator {
             });
         let lag = self.lag * scale(rng, 0.2);
         let transport = self.transport_duration * scale(rng, self.jitter);
-        let dest = self.destination
+        let dest = destination
             + Vector3::new(rng.normal(), rng.normal(), rng.normal()) * self.destination_jitter;
         let wobble: [Wobble; 3] = std::array::from_fn(|_| Wobble::new(rng, self.path_noise));
         let (kp, kd) = (150.0, 25.0);
@@ -145,7 +161,12 @@ impl HandoverDemonstrator {
         let x0 = Frames::new(&model, &self.start).tool(&model);
         let mut x_ref = x0;
         let mut grasp: Option<(f64, Vector3<f64>)> = None;
-        let mut demo = Table::with_header(["x", "y", "z", "u0", "u1", "u2"]);
+        let choice = self.human.choice.is_some();
+        let mut header = vec!["x", "y", "z", "u0", "u1", "u2"];
+        if choice {
+            header.push("p");
+        }
+        let mut demo = Table::with_header(header);
         let dt = DEFAULT_DT;
         let max_steps = (self.max_time / dt) as usize;
         for k in 0..max_steps {
@@ -155,7 +176,11 @@ impl HandoverDemonstrator {
             let x = fr.tool(&model);
             if k % per_row == 0 {
                 let h = world.hand_measured().unwrap_or(hand_start);
-                demo.push(vec![x.x, x.y, x.z, h.x, h.y, h.z])?;
+                let mut row = vec![x.x, x.y, x.z, h.x, h.y, h.z];
+                if choice {
+                    row.push(world.human().map_or(0.0, Human::pointing));
+                }
+                demo.push(row)?;
             }
             let v_ref;
             match grasp {
@@ -186,9 +211,8 @@ impl HandoverDemonstrator {
                     }
                     // Quadratic Bezier through the via point, min-jerk timing.
                     let (s, ds, _) = min_jerk(tau);
-                    let p =
-                        xg * (1.0 - s).powi(2) + self.via * (2.0 * s * (1.0 - s)) + dest * (s * s);
-                    let dp = (self.via - xg) * (2.0 * (1.0 - s)) + (dest - self.via) * (2.0 * s);
+                    let p = xg * (1.0 - s).powi(2) + via * (2.0 * s * (1.0 - s)) + dest * (s * s);
+                    let dp = (via - xg) * (2.0 * (1.0 - s)) + (dest - via) * (2.0 * s);
                     x_ref = p;
                     v_ref = dp * (ds / transport);
                 }
