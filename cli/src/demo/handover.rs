@@ -133,7 +133,6 @@ impl Setting {
 }
 
 /// A learned handover model and what reproduces it.
-#[derive(Clone)]
 pub struct Learned {
     /// What its durations are conditioned on.
     pub input: HandoverInput,
