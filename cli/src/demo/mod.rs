@@ -22,7 +22,7 @@
 //!   draw of both.
 //!
 //! - Beyond the paper, a handover with a choice (its section 5): the partner
-//!   shows which of two places the object goes to ([`choice`]).
+//!   shows which of two places the object goes to (`choice.rs`).
 //!
 //! Layout of the output folder: `pouring/` (`empty_1..3.csv`,
 //! `full_1..3.csv`, `model.json`, reproductions, figures), `handover/`
