@@ -44,3 +44,25 @@ def test_the_input_chooses_the_branch():
     again = adhsmm.Model.from_json(model.to_json())
     _, same, _ = again.reproduce(inputs=np.array([[1.0]]))
     assert np.array_equal(same, up)
+
+
+def test_the_online_controller_takes_the_branch_the_input_shows():
+    """A double integrator driven online by the choice model goes up for
+    u = 1 and down for u = -1 (the input held at every step)."""
+    model = adhsmm.fit(
+        choice_demos(), states=5, nb_deriv=2, dt=0.1, topology="full", transition_input_cols=[2]
+    )
+    dt, d = model.dt, model.dim
+    for u, sign in [(1.0, 1.0), (-1.0, -1.0)]:
+        ctrl = adhsmm.OnlineController(model, r=1e-3)
+        x, dx = np.zeros(d), np.zeros(d)
+        ys = []
+        for _ in range(200):
+            nu = ctrl.step(np.concatenate([x, dx]), input=np.array([u]))
+            x, dx = x + dt * dx + 0.5 * dt * dt * nu, dx + dt * nu
+            ys.append(x[1])
+            if ctrl.finished:
+                break
+        assert ctrl.finished
+        assert sign * max(ys, key=abs) > 0.5, (u, max(ys), min(ys))
+        assert abs(x[0] - 3.0) < 0.3 and abs(x[1]) < 0.2, x
