@@ -195,20 +195,21 @@ impl InputTransitions {
         out.fill(0.0);
         for (i, succ) in self.successors.iter().enumerate() {
             let row = &mut out[i * k..(i + 1) * k];
-            let score = |n: usize| {
-                self.bias[i][n]
+            // The scores first, in place, then their softmax.
+            let mut top = f64::NEG_INFINITY;
+            for (n, &j) in succ.iter().enumerate() {
+                row[j] = self.bias[i][n]
                     + self.weights[i][n]
                         .iter()
                         .zip(&self.inputs)
                         .map(|(w, &x)| w * u[x])
-                        .sum::<f64>()
-            };
-            let top = (0..succ.len()).map(score).fold(f64::NEG_INFINITY, f64::max);
+                        .sum::<f64>();
+                top = top.max(row[j]);
+            }
             let mut total = 0.0;
-            for (n, &j) in succ.iter().enumerate() {
-                let e = (score(n) - top).exp();
-                row[j] = e;
-                total += e;
+            for &j in succ {
+                row[j] = (row[j] - top).exp();
+                total += row[j];
             }
             for &j in succ {
                 row[j] /= total;

@@ -43,7 +43,9 @@ class Model:
         """Initial state probabilities Pi, shape (K,), read-only."""
     @property
     def transition(self) -> Float:
-        """Transition matrix a_{i,j}, shape (K, K), read-only (rows sum to 1, or are all 0 for a final state)."""
+        """Transition matrix a_{i,j}, shape (K, K), read-only (rows sum to 1, or are all 0 for a final state).
+        For a model whose transitions read the input (``fit(transition_input_cols=...)``)
+        it is their topology; the weights are ``to_json()``'s ``transition_input``."""
     @property
     def means(self) -> Float:
         """Emission means mu_i over [x, dx, ddx] (eq. 12), shape (K, E), read-only."""

@@ -349,7 +349,9 @@ impl Model {
         frozen(py, self.inner.model.prior().to_vec(), &[k])
     }
 
-    /// Transition matrix a_{i,j}, shape (K, K).
+    /// Transition matrix a_{i,j}, shape (K, K); for a model whose
+    /// transitions read the input, their topology (the weights are the
+    /// model file's `transition_input`).
     #[getter]
     fn transition<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
         let k = self.inner.model.num_states();
