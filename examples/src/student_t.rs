@@ -107,10 +107,11 @@ impl FitEmission for StudentT {
     fn data_prior(
         samples: &[&[f64]],
         dim: usize,
+        frames: usize,
         regularization: f64,
         states: usize,
     ) -> Self::Prior {
-        <Gaussian as FitEmission>::data_prior(samples, dim, regularization, states)
+        <Gaussian as FitEmission>::data_prior(samples, dim, frames, regularization, states)
     }
 
     /// Moment matching with `nu` fixed at [`FITTED_NU`]: the mean, and the

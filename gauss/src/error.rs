@@ -16,6 +16,10 @@ pub enum GaussError {
     /// A covariance is not positive definite.
     #[error("not positive definite")]
     NotPositiveDefinite,
+    /// A matrix that must be invertible is not (or nearly: a task frame's
+    /// condition number beyond [`crate::MAX_CONDITION`]).
+    #[error("singular matrix")]
+    Singular,
     /// A number is NaN or infinite.
     #[error("not finite")]
     NonFinite,

@@ -6,6 +6,8 @@
 //! - [`Gaussian`]: full-covariance multivariate normal with a Cholesky factor
 //!   (log-density, marginals, conditioning, eq. 7-8 of Rozo et al. 2016);
 //! - [`SuffStats`]: weighted sufficient statistics, the M-step of every EM;
+//! - [`Frame`] and [`product`]: task frames and the product of Gaussians
+//!   (task-parameterised models, beyond the paper);
 //! - [`Gmm`]: Gaussian mixtures trained by EM from a seeded k-means++ start;
 //! - [`Gmr`]: Gaussian mixture regression, eq. (5)-(9);
 //! - [`log_sum_exp`] and the streaming [`LogSumExp`]: the one copy of log
@@ -32,6 +34,7 @@
 pub mod alloc_count;
 mod error;
 pub mod exp;
+mod frame;
 pub mod gaussian;
 pub mod gmm;
 pub mod gmr;
@@ -45,6 +48,7 @@ mod view;
 
 pub use error::GaussError;
 pub use exp::{exp_branchless, exp_nonpositive, log_sum_exp, LogSumExp};
+pub use frame::{product, Frame, MAX_CONDITION};
 pub use gaussian::{Gaussian, SuffStats};
 pub use gmm::{kmeans, EmFit, EmOptions, Gmm};
 pub use gmr::Gmr;

@@ -138,10 +138,13 @@ pub trait FitEmission: Emission + Send + Sync + Sized {
     /// The prior of every state of a `states`-state model trained on
     /// `samples` (all the observations, `dim` values each), of strength
     /// `regularization` relative to the data (a state holding its share of
-    /// the samples gets that fraction of the data's spread).
+    /// the samples gets that fraction of the data's spread). An observation
+    /// is `frames` blocks of `dim / frames` values, one observation seen
+    /// from each task frame (1 without frames; [`crate::TpGaussian`]).
     fn data_prior(
         samples: &[&[f64]],
         dim: usize,
+        frames: usize,
         regularization: f64,
         states: usize,
     ) -> Self::Prior;
@@ -225,10 +228,11 @@ impl FitEmission for Gaussian {
     }
 
     /// `psi = regularization * diag(variance of the data) * N / K` for `N`
-    /// samples.
+    /// samples (over the whole observation, whatever its frames).
     fn data_prior(
         samples: &[&[f64]],
         dim: usize,
+        _frames: usize,
         regularization: f64,
         states: usize,
     ) -> DMatrix<f64> {

@@ -55,6 +55,7 @@ pub mod score;
 mod semi_markov;
 mod semi_markov_em;
 mod simd;
+pub mod task_parameters;
 pub mod transition;
 
 pub use emission::{Emission, FitEmission, SuffStat};
@@ -67,4 +68,5 @@ pub use learned_range::with_learned_ranges;
 pub use reproduce::{most_likely_state, reproduction_states, End, Reproduction};
 pub use score::{decode, score, Decoding, Ending, Score, Segment};
 pub use semi_markov::{Adhsmm, Hsmm, Model};
+pub use task_parameters::TpGaussian;
 pub use transition::InputTransitions;

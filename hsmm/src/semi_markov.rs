@@ -204,6 +204,27 @@ impl<E: Emission, D: DurationModel> Hsmm<E, D> {
             .unwrap_or(0)
     }
 
+    /// The same model with other emissions, one per state (the durations
+    /// and transitions, input-dependent ones included, unchanged).
+    ///
+    /// # Errors
+    /// As [`Hsmm::new`] for the emissions.
+    pub fn with_emissions<F: Emission>(&self, emissions: Vec<F>) -> Result<Hsmm<F, D>, HsmmError>
+    where
+        D: Clone,
+    {
+        let hsmm = Hsmm::new(
+            self.prior.clone(),
+            self.transition.clone(),
+            emissions,
+            self.durations.clone(),
+        )?;
+        match &self.input_transitions {
+            Some(t) => hsmm.with_input_transitions(t.clone()),
+            None => Ok(hsmm),
+        }
+    }
+
     /// Whether state `i` is final (its transition row is all 0).
     pub fn is_final(&self, i: usize) -> bool {
         self.transition

@@ -65,7 +65,7 @@ impl FitEmission for Laplace {
             sq: vec![0.0; dim],
         }
     }
-    fn data_prior(_: &[&[f64]], _: usize, regularization: f64, _: usize) -> f64 {
+    fn data_prior(_: &[&[f64]], _: usize, _: usize, regularization: f64, _: usize) -> f64 {
         regularization
     }
     /// Moment matching: variance `2 b^2`.

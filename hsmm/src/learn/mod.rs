@@ -28,7 +28,7 @@ pub(crate) mod threads;
 pub mod visits;
 
 pub use options::{FitOptions, Topology, DURATION_VAR_MAX, VAR_PER_STATE};
-pub use recording::Recording;
+pub use recording::{read_frames, Recording, MAX_FRAME_DIM};
 pub use visits::{visits, Visit};
 
 use crate::hmm::{BaumWelchOptions, Hmm};
@@ -231,6 +231,13 @@ where
     }
     let mut obs = Vec::with_capacity(recordings.len());
     for (n, rec) in recordings.iter().enumerate() {
+        if rec.num_frames() != first.num_frames() {
+            return Err(HsmmError::Data(format!(
+                "demo {n}: {} task frames, but demo 0 has {}",
+                rec.num_frames(),
+                first.num_frames()
+            )));
+        }
         if rec.position_dim() != d_pos || rec.input_dim() != m_all {
             return Err(HsmmError::Data(format!(
                 "demo {n}: {} positions and {} inputs, but demo 0 has {d_pos} and {m_all}",
@@ -255,9 +262,10 @@ where
             "{total} observations in all, fewer than the K = {k} states need"
         )));
     }
-    let e = d_pos * nb_deriv.get();
+    let frames = first.num_frames();
+    let e = d_pos * nb_deriv.get() * frames.max(1);
     let all: Vec<&[f64]> = obs.iter().flatten().map(|x| x.as_slice()).collect();
-    let emission_prior = E::data_prior(&all, e, options.emission_regularization, k);
+    let emission_prior = E::data_prior(&all, e, frames.max(1), options.emission_regularization, k);
 
     let var_max = options
         .duration_var_max
