@@ -73,7 +73,8 @@ impl Frame {
             .try_inverse()
             .filter(|i| i.iter().all(|v| v.is_finite()))
             .ok_or(GaussError::Singular)?;
-        if !(norm(&a) * norm(&a_inv) <= MAX_CONDITION) {
+        let condition = norm(&a) * norm(&a_inv);
+        if condition.is_nan() || condition > MAX_CONDITION {
             return Err(GaussError::Singular);
         }
         Ok(Frame { a, b, a_inv })

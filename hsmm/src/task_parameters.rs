@@ -13,7 +13,7 @@
 //! that frame ([`FitEmission`]). [`TpGaussian::given`] and
 //! [`Model::given`] turn it into the Gaussian of a situation, for
 //! retrieval, the LQR and the online controller.
-use crate::{Emission, FitEmission, HsmmError, Model};
+use crate::{Emission, FitEmission, Hsmm, HsmmError, Model};
 use duration::DurationModel;
 use gauss::{product, Frame, GaussError, Gaussian, SuffStats};
 use nalgebra::DMatrix;
@@ -123,8 +123,9 @@ pub fn project(zeta: &[f64], frames: &[Frame], out: &mut [f64]) -> Result<(), Hs
         )));
     }
     for (f, o) in frames.iter().zip(out.chunks_mut(e.max(1))) {
-        f.to_local(zeta, o)
-            .map_err(|_| HsmmError::Data(format!("frame of dimension {} for {e} values", f.dim())))?;
+        f.to_local(zeta, o).map_err(|_| {
+            HsmmError::Data(format!("frame of dimension {} for {e} values", f.dim()))
+        })?;
     }
     Ok(())
 }
@@ -234,11 +235,6 @@ impl FitEmission for TpGaussian {
 }
 
 impl<D: DurationModel + Clone> Model<TpGaussian, D> {
-    /// Number of task frames `P`.
-    pub fn num_frames(&self) -> usize {
-        self.emissions()[0].num_frames()
-    }
-
     /// Position dimension `D` of the base frame (`E / (P nb_deriv)`).
     pub fn base_position_dim(&self) -> usize {
         self.emissions()[0].local_dim() / self.nb_deriv().get()
@@ -256,11 +252,18 @@ impl<D: DurationModel + Clone> Model<TpGaussian, D> {
         let hsmm = self.hsmm().with_emissions(emissions)?;
         Model::new(hsmm, self.nb_deriv(), self.dt())
     }
+}
+
+impl<D: DurationModel> Hsmm<TpGaussian, D> {
+    /// Number of task frames `P`.
+    pub fn num_frames(&self) -> usize {
+        self.emissions()[0].num_frames()
+    }
 
     /// Every state's Gaussian for `frames` ([`TpGaussian::given`]).
     ///
     /// # Errors
-    /// As [`Self::given`].
+    /// As [`TpGaussian::given`], naming the state.
     pub fn given_emissions(&self, frames: &[Frame]) -> Result<Vec<Gaussian>, HsmmError> {
         check_frames(frames, self.num_frames(), self.emissions()[0].local_dim())?;
         self.emissions()

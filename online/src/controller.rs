@@ -21,7 +21,7 @@ pub struct OnlineOptions {
     input_hold: usize,
     /// `None`: [`command_bound`] of the model where the controller sees its
     /// emissions ([`OnlineController::from_model`]), else the range of `f64`.
-    max_command: Option<f64>,
+    pub(crate) max_command: Option<f64>,
 }
 
 impl OnlineOptions {
@@ -280,12 +280,26 @@ where
         retriever: Retriever,
         options: OnlineOptions,
     ) -> Result<Self, OnlineError> {
-        let model = model.into();
+        Self::observing(model.into(), retriever, options, 1)
+    }
+
+    /// [`Self::new`] for a model whose observation is the retriever's seen
+    /// from `frames` task frames, stacked (a [`hsmm::TpGaussian`] model).
+    pub(crate) fn observing(
+        model: ModelRef<'m, E, D>,
+        retriever: Retriever,
+        options: OnlineOptions,
+        frames: usize,
+    ) -> Result<Self, OnlineError> {
         let phi = retriever.phi();
         let (d, nb_deriv, dt) = (phi.position_dim(), phi.nb_deriv(), phi.dt());
         for (what, m, r) in [
             ("states", model.num_states(), retriever.num_states()),
-            ("emission dimensions", model.emission_dim(), d * nb_deriv),
+            (
+                "emission dimensions",
+                model.emission_dim(),
+                frames * d * nb_deriv,
+            ),
         ] {
             if m != r {
                 return Err(OnlineError::Mismatch {
@@ -786,8 +800,13 @@ where
             self.tracker.set_reference(&self.reference)?;
             return Ok(());
         }
-        // The end of a plan over the states followed so far (the last
-        // horizon of them), as a batch reproduction ends at its natural end.
+        self.hold_goal()
+    }
+
+    /// Holds the goal from now on: the end of a plan over the states
+    /// followed so far (the last horizon of them), as a batch reproduction
+    /// ends at its natural end, at rest.
+    fn hold_goal(&mut self) -> Result<(), OnlineError> {
         let plan = self.planner.plan(&self.followed, self.options.scale)?;
         let d = self.d;
         let last = self.followed.len() - 1;
@@ -799,6 +818,17 @@ where
         self.tracker.set_reference(&self.reference)?;
         cholesky(&self.goal_cov, &mut self.goal_chol, d);
         self.ended = true;
+        Ok(())
+    }
+
+    /// Retrieves with `retriever` from the next step on (the product
+    /// Gaussians of new task frames); a goal already held moves to the end
+    /// of a plan under it.
+    pub(crate) fn set_retriever(&mut self, retriever: Retriever) -> Result<(), OnlineError> {
+        self.planner.set_retriever(retriever)?;
+        if self.ended {
+            self.hold_goal()?;
+        }
         Ok(())
     }
 

@@ -45,9 +45,11 @@
 mod controller;
 mod error;
 pub mod fault;
+mod task_frames;
 
 pub use controller::{
     command_bound, OnlineController, OnlineOptions, OnlineStep, COMMAND_BOUND_FACTOR,
 };
 pub use error::OnlineError;
 pub use fault::{Faults, InputUse, SafeStop, Sample};
+pub use task_frames::TpController;

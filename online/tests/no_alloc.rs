@@ -156,3 +156,42 @@ fn steps_clamped_to_the_learned_range_are_reported_and_do_not_allocate() {
     assert!(clamped == 66 && nu.iter().all(|v| v.is_finite()));
     assert_eq!(n, 0, "allocations during 199 steps, 66 of them clamped");
 }
+
+#[test]
+fn task_parameterised_steps_do_not_allocate() {
+    // common::model()'s emissions as the two frames of each state, seen
+    // from the base and from a frame turned by 90 degrees about z.
+    let plain = common::model();
+    let tp: Vec<hsmm::TpGaussian> = plain
+        .emissions()
+        .iter()
+        .map(|g| hsmm::TpGaussian::new(vec![g.clone(), g.clone()]).unwrap())
+        .collect();
+    let nb = gauss::NbDeriv::new(2).unwrap();
+    let model = hsmm::Model::new(plain.with_emissions(tp).unwrap(), nb, common::DT).unwrap();
+    let turn = gauss::Frame::from_slices(
+        &[0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+        &[0.1, 0.0, 0.0],
+    )
+    .unwrap();
+    let frames = [gauss::Frame::identity(3), turn];
+    let options = OnlineOptions::new(1e-3).unwrap();
+    let mut ctrl = online::TpController::from_model(&model, &frames, options).unwrap();
+    let plant = lqr::DoubleIntegrator::new(3, common::DT).unwrap();
+    let mut xi = [0.0; 6];
+    let mut nu = [0.0; 3];
+    let u = [0.5, 0.0];
+    nu.copy_from_slice(ctrl.step(Some(&xi), &u, &xi).unwrap().command);
+    let (states, n) = allocations(|| {
+        let mut states = 0;
+        for _ in 1..200 {
+            plant.step(&mut xi, &nu).unwrap();
+            let step = ctrl.step(Some(&xi), &u, &xi).unwrap();
+            nu.copy_from_slice(step.command);
+            states += step.state;
+        }
+        states
+    });
+    assert!(states > 0 && nu.iter().all(|v| v.is_finite()));
+    assert_eq!(n, 0, "allocations during 199 task-parameterised steps");
+}

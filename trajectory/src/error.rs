@@ -52,6 +52,9 @@ pub enum TrajectoryError {
     /// A horizon of zero steps.
     #[error("horizon: must be at least 1 step")]
     ZeroHorizon,
+    /// A replacement retriever of other states or another `Phi`.
+    #[error("replacement retriever: {states} states and its Phi, expected the {expected} states and Phi of the one it replaces")]
+    Replaced { states: usize, expected: usize },
     /// `Phi' W Phi = R'R` is not numerically positive definite: a zero (or
     /// non-finite) diagonal entry of the banded QR factor `R`.
     #[error("Phi' W Phi: not numerically positive definite at step {step} (row {row})")]

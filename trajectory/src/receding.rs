@@ -44,6 +44,25 @@ impl RecedingHorizon {
         &self.retriever
     }
 
+    /// Plans from now on with `retriever` (other state Gaussians, e.g. those
+    /// of new task frames), keeping the storage of the plans.
+    ///
+    /// # Errors
+    /// [`TrajectoryError::Replaced`] when its states or operator `Phi`
+    /// differ from those of the retriever it replaces.
+    pub fn set_retriever(&mut self, retriever: Retriever) -> Result<(), TrajectoryError> {
+        if retriever.num_states() != self.retriever.num_states()
+            || retriever.phi() != self.retriever.phi()
+        {
+            return Err(TrajectoryError::Replaced {
+                states: retriever.num_states(),
+                expected: self.retriever.num_states(),
+            });
+        }
+        self.retriever = retriever;
+        Ok(())
+    }
+
     /// The last plan (empty before the first).
     pub fn last_plan(&self) -> &Trajectory {
         &self.plan

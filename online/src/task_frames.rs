@@ -1,0 +1,170 @@
+//! The online controller of a task-parameterised model (beyond the paper,
+//! its section 5): the frames of the situation, known online (a partner
+//! seen by motion capture), give every state's Gaussian in the base frame
+//! ([`hsmm::TpGaussian::given`]); the retrieval plans from those, the
+//! filter scores each observation in every frame (the density the model
+//! was learned with).
+use crate::fault::Sample;
+use crate::{command_bound, OnlineController, OnlineError, OnlineOptions, OnlineStep};
+use duration::DurationModel;
+use gauss::{Frame, NbDeriv};
+use hsmm::{Model, ModelRef, TpGaussian};
+use trajectory::Retriever;
+
+/// An [`OnlineController`] of a [`TpGaussian`] model and the frames of its
+/// situation, which [`Self::set_frames`] changes at any step.
+///
+/// [`Self::step`] takes the observation in the base frame (`E` values) and
+/// projects it into the frames; it allocates nothing after the first call,
+/// as the plain controller. [`Self::set_frames`] computes the product
+/// Gaussians and the retrieval's whitened rows anew (it allocates, once per
+/// change of frames) and the next step re-plans from them.
+pub struct TpController<'m, D: DurationModel> {
+    controller: OnlineController<'m, TpGaussian, D>,
+    frames: Vec<Frame>,
+    projected: Vec<f64>,
+    nb_deriv: usize,
+    dt: f64,
+}
+
+impl<'m, D: DurationModel + Clone> TpController<'m, D>
+where
+    D::Distribution: Clone,
+{
+    /// The controller of `model` in the situation `frames`; commands
+    /// limited to the [`command_bound`] of its Gaussians there unless
+    /// `options` set a limit.
+    ///
+    /// # Errors
+    /// [`OnlineError::Hsmm`] for frames that are not the model's (their
+    /// number or dimension) or whose product Gaussians are singular; those
+    /// of [`Retriever::new`] and [`OnlineController::new`].
+    pub fn from_model(
+        model: &'m Model<TpGaussian, D>,
+        frames: &[Frame],
+        options: OnlineOptions,
+    ) -> Result<Self, OnlineError> {
+        Self::new(model.hsmm(), model.nb_deriv(), model.dt(), frames, options)
+    }
+
+    /// [`Self::from_model`] for a model borrowed or shared by an `Arc`,
+    /// sampled with `nb_deriv` blocks `dt` seconds apart.
+    ///
+    /// # Errors
+    /// As [`Self::from_model`].
+    pub fn new(
+        model: impl Into<ModelRef<'m, TpGaussian, D>>,
+        nb_deriv: NbDeriv,
+        dt: f64,
+        frames: &[Frame],
+        mut options: OnlineOptions,
+    ) -> Result<Self, OnlineError> {
+        let model = model.into();
+        let nb_deriv = nb_deriv.get();
+        let given = model.given_emissions(frames)?;
+        let retriever = Retriever::new(&given, nb_deriv, dt)?;
+        options.max_command = options
+            .max_command
+            .or_else(|| Some(command_bound(&given, nb_deriv, dt)));
+        let p = frames.len();
+        let controller = OnlineController::observing(model, retriever, options, p)?;
+        let e = given[0].dim();
+        Ok(TpController {
+            controller,
+            frames: frames.to_vec(),
+            projected: vec![0.0; p * e],
+            nb_deriv,
+            dt,
+        })
+    }
+
+    /// The situation changed: plans from the next step on follow the
+    /// product Gaussians of `frames`, and observations are seen from them.
+    ///
+    /// # Errors
+    /// As [`Self::from_model`]; the controller is then unchanged.
+    pub fn set_frames(&mut self, frames: &[Frame]) -> Result<(), OnlineError> {
+        let given = self.controller.filter().model().given_emissions(frames)?;
+        let retriever = Retriever::new(&given, self.nb_deriv, self.dt)?;
+        self.controller.set_retriever(retriever)?;
+        self.frames.clone_from_slice(frames);
+        Ok(())
+    }
+
+    /// The frames in use.
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+
+    /// One control period ([`OnlineController::step`]) with an observation
+    /// of the base frame (`E` values) or none.
+    ///
+    /// # Errors
+    /// [`OnlineError::Dimension`] for an observation of another size; those
+    /// of [`OnlineController::step`].
+    pub fn step(
+        &mut self,
+        observation: Option<&[f64]>,
+        input: &[f64],
+        plant_state: &[f64],
+    ) -> Result<OnlineStep<'_>, OnlineError> {
+        let seen = match observation {
+            Some(x) => {
+                self.project(x)?;
+                Some(&self.projected[..])
+            }
+            None => None,
+        };
+        self.controller.step(seen, input, plant_state)
+    }
+
+    /// One control period with faulty sensors
+    /// ([`OnlineController::step_sensed`]), the observation of the base
+    /// frame.
+    ///
+    /// # Errors
+    /// As [`OnlineController::step_sensed`].
+    pub fn step_sensed(
+        &mut self,
+        observation: Option<Sample<'_>>,
+        input: Sample<'_>,
+        plant_state: &[f64],
+    ) -> Result<OnlineStep<'_>, OnlineError> {
+        let seen = match observation {
+            Some(Sample::Fresh(x)) => {
+                self.project(x)?;
+                Some(Sample::Fresh(&self.projected[..]))
+            }
+            Some(Sample::Stale(x)) => {
+                self.project(x)?;
+                Some(Sample::Stale(&self.projected[..]))
+            }
+            other => other,
+        };
+        self.controller.step_sensed(seen, input, plant_state)
+    }
+
+    /// The plain controller underneath (its plan, gains, state, goal).
+    pub fn controller(&self) -> &OnlineController<'m, TpGaussian, D> {
+        &self.controller
+    }
+
+    /// `x` seen from every frame into `self.projected` (values that are
+    /// not finite stay so: the filter refuses them as it would in the base
+    /// frame).
+    fn project(&mut self, x: &[f64]) -> Result<(), OnlineError> {
+        let e = self.projected.len() / self.frames.len();
+        if x.len() != e {
+            return Err(OnlineError::Dimension {
+                step: self.controller.steps(),
+                what: "observation",
+                expected: e,
+                found: x.len(),
+            });
+        }
+        for (f, out) in self.frames.iter().zip(self.projected.chunks_mut(e)) {
+            f.to_local(x, out).map_err(hsmm::HsmmError::from)?;
+        }
+        Ok(())
+    }
+}
