@@ -1,11 +1,12 @@
 //! The model file `adhsmm/1` (conventions section 6): the validated model
-//! ([`hsmm::Model`] of Gaussian emissions and lognormal or GMM durations)
-//! and the extra top-level fields it carries (training metadata).
+//! ([`hsmm::Model`] of Gaussian or task-parameterised emissions and
+//! lognormal or GMM durations) and the extra top-level fields it carries
+//! (training metadata).
 
-use crate::{read, write, FileDuration, ModelError};
+use crate::{read, write, FileDuration, FileEmission, ModelError};
 use duration::DurationKind;
 use gauss::Gaussian;
-use hsmm::{Fitted, Model};
+use hsmm::{Fitted, Model, TpGaussian};
 use serde_json::{Map, Value};
 use std::path::Path;
 
@@ -15,18 +16,26 @@ pub const FORMAT: &str = "adhsmm/1";
 /// The model of the file format: Gaussian emissions, lognormal or GMM durations.
 pub type AdhsmmModel = Model<Gaussian, DurationKind>;
 
+/// A task-parameterised model: each state's emission one Gaussian per task
+/// frame ([`TpGaussian`]), lognormal or GMM durations.
+pub type TpModel = Model<TpGaussian, DurationKind>;
+
 /// A model file: the model and the extra top-level fields (metadata).
 /// `D` is [`DurationKind`] for the ADHSMM file, [`duration::Geometric`] for
-/// an HMM's.
+/// an HMM's; `E` is [`Gaussian`], or [`TpGaussian`] for a
+/// task-parameterised model's.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ModelFile<D = DurationKind> {
+pub struct ModelFile<D = DurationKind, E = Gaussian> {
     /// The model, valid by construction.
-    pub model: Model<Gaussian, D>,
+    pub model: Model<E, D>,
     pub(crate) metadata: Map<String, Value>,
 }
 
 /// The ADHSMM's model file (lognormal or GMM durations): what the CLI reads.
 pub type AdhsmmFile = ModelFile<DurationKind>;
+
+/// The model file of a task-parameterised ADHSMM (emissions of `frames`).
+pub type TpFile = ModelFile<DurationKind, TpGaussian>;
 
 pub(crate) const KNOWN_FIELDS: [&str; 8] = [
     "format",
@@ -39,9 +48,9 @@ pub(crate) const KNOWN_FIELDS: [&str; 8] = [
     crate::read::TRANSITION_INPUT,
 ];
 
-impl<D: FileDuration> ModelFile<D> {
+impl<D: FileDuration, E: FileEmission> ModelFile<D, E> {
     /// A file of `model` without metadata.
-    pub fn new(model: Model<Gaussian, D>) -> Self {
+    pub fn new(model: Model<E, D>) -> Self {
         ModelFile {
             model,
             metadata: Map::new(),
@@ -49,7 +58,7 @@ impl<D: FileDuration> ModelFile<D> {
     }
 
     /// The file of a fitted model: its `training` object records the report.
-    pub fn from_fitted(fitted: &Fitted<Gaussian, D>) -> Self {
+    pub fn from_fitted(fitted: &Fitted<E, D>) -> Self {
         let mut metadata = Map::new();
         metadata.insert("training".into(), write::training(&fitted.report));
         ModelFile {
@@ -93,10 +102,7 @@ impl<D: FileDuration> ModelFile<D> {
     /// # Errors
     /// Those of [`Self::from_json`], and [`ModelError::Budget`].
     pub fn from_json_within(text: &str, budget: u64) -> Result<Self, ModelError> {
-        crate::scan::check(text, budget)?;
-        let value: Value =
-            serde_json::from_str(text).map_err(|e| ModelError::Json(e.to_string()))?;
-        read::parse_model(&value)
+        read::parse_model(&json_value(text, budget)?)
     }
 
     /// Reads a model file; errors name the file.
@@ -114,15 +120,7 @@ impl<D: FileDuration> ModelFile<D> {
     /// Those of [`Self::load`], and [`ModelError::InFile`] around
     /// [`ModelError::Budget`].
     pub fn load_within(path: impl AsRef<Path>, budget: u64) -> Result<Self, ModelError> {
-        let path = path.as_ref();
-        let text = csv_table::limits::read_text(path).map_err(|reason| ModelError::Io {
-            path: csv_table::path_name(path),
-            reason,
-        })?;
-        Self::from_json_within(&text, budget).map_err(|e| ModelError::InFile {
-            path: csv_table::path_name(path),
-            error: Box::new(e),
-        })
+        load_text(path.as_ref(), |text| Self::from_json_within(text, budget))
     }
 
     /// The model file's text: JSON indented by two spaces, an array of
@@ -142,32 +140,157 @@ impl<D: FileDuration> ModelFile<D> {
     /// # Errors
     /// [`ModelError::Io`] naming the file.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), ModelError> {
-        let given = path.as_ref();
-        let err = |reason: String| ModelError::Io {
-            path: csv_table::path_name(given),
-            reason,
-        };
-        let io = |e: std::io::Error| err(e.to_string());
-        // Where the bytes go: the link's target, if the path is one.
-        let path = std::fs::canonicalize(given).unwrap_or_else(|_| given.to_path_buf());
-        match std::fs::metadata(&path) {
-            Ok(m) if m.is_dir() => return Err(err("is a directory".into())),
-            Ok(m) if !m.is_file() => return std::fs::write(&path, self.to_json()).map_err(io),
-            _ => {}
+        save_text(path.as_ref(), &self.to_json())
+    }
+}
+
+/// A model file's text as JSON, refused before the parse when it would
+/// take more than `budget` bytes or repeats a key.
+fn json_value(text: &str, budget: u64) -> Result<Value, ModelError> {
+    crate::scan::check(text, budget)?;
+    serde_json::from_str(text).map_err(|e| ModelError::Json(e.to_string()))
+}
+
+/// `parse` of the text of the file `path`, its errors naming the file.
+fn load_text<T>(
+    path: &Path,
+    parse: impl FnOnce(&str) -> Result<T, ModelError>,
+) -> Result<T, ModelError> {
+    let text = csv_table::limits::read_text(path).map_err(|reason| ModelError::Io {
+        path: csv_table::path_name(path),
+        reason,
+    })?;
+    parse(&text).map_err(|e| ModelError::InFile {
+        path: csv_table::path_name(path),
+        error: Box::new(e),
+    })
+}
+
+/// Writes `text` to `given` atomically ([`ModelFile::save`]).
+fn save_text(given: &Path, text: &str) -> Result<(), ModelError> {
+    let err = |reason: String| ModelError::Io {
+        path: csv_table::path_name(given),
+        reason,
+    };
+    let io = |e: std::io::Error| err(e.to_string());
+    // Where the bytes go: the link's target, if the path is one.
+    let path = std::fs::canonicalize(given).unwrap_or_else(|_| given.to_path_buf());
+    match std::fs::metadata(&path) {
+        Ok(m) if m.is_dir() => return Err(err("is a directory".into())),
+        Ok(m) if !m.is_file() => return std::fs::write(&path, text).map_err(io),
+        _ => {}
+    }
+    let name = path
+        .file_name()
+        .ok_or_else(|| err("not a file name".into()))?;
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(".tmp-{}", std::process::id()));
+    let tmp = path.with_file_name(tmp_name);
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, &path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            io(e)
+        })
+}
+
+/// A model file of either kind, told apart by its first emission: one that
+/// holds `frames` makes the file a task-parameterised model's
+/// (docs/CONVENTIONS.md, "Task parameters"); any other is read as the
+/// plain ADHSMM's, exactly as [`AdhsmmFile`] reads it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AnyFile {
+    /// Gaussian emissions (`mean`, `cov`).
+    Plain(AdhsmmFile),
+    /// Task-parameterised emissions (`frames`).
+    Tp(TpFile),
+}
+
+impl AnyFile {
+    /// Parses and validates a model file's text of either kind.
+    ///
+    /// # Errors
+    /// Those of [`ModelFile::from_json`].
+    pub fn from_json(text: &str) -> Result<Self, ModelError> {
+        Self::from_json_within(text, u64::MAX)
+    }
+
+    /// [`Self::from_json`] within `budget` bytes ([`ModelFile::from_json_within`]).
+    ///
+    /// # Errors
+    /// Those of [`ModelFile::from_json_within`].
+    pub fn from_json_within(text: &str, budget: u64) -> Result<Self, ModelError> {
+        let value = json_value(text, budget)?;
+        let first = value
+            .get("emissions")
+            .and_then(|e| e.get(0))
+            .and_then(Value::as_object);
+        if first.is_some_and(|e| e.contains_key("frames")) {
+            read::parse_model(&value).map(AnyFile::Tp)
+        } else {
+            read::parse_model(&value).map(AnyFile::Plain)
         }
-        let name = path
-            .file_name()
-            .ok_or_else(|| err("not a file name".into()))?;
-        let mut tmp_name = std::ffi::OsString::from(".");
-        tmp_name.push(name);
-        tmp_name.push(format!(".tmp-{}", std::process::id()));
-        let tmp = path.with_file_name(tmp_name);
-        std::fs::write(&tmp, self.to_json())
-            .and_then(|()| std::fs::rename(&tmp, &path))
-            .map_err(|e| {
-                let _ = std::fs::remove_file(&tmp);
-                io(e)
-            })
+    }
+
+    /// Reads a model file of either kind; errors name the file.
+    ///
+    /// # Errors
+    /// Those of [`ModelFile::load`].
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ModelError> {
+        Self::load_within(path, u64::MAX)
+    }
+
+    /// [`Self::load`] within `budget` bytes.
+    ///
+    /// # Errors
+    /// Those of [`ModelFile::load_within`].
+    pub fn load_within(path: impl AsRef<Path>, budget: u64) -> Result<Self, ModelError> {
+        load_text(path.as_ref(), |text| Self::from_json_within(text, budget))
+    }
+
+    /// The model file's text ([`ModelFile::to_json`]).
+    pub fn to_json(&self) -> String {
+        match self {
+            AnyFile::Plain(f) => f.to_json(),
+            AnyFile::Tp(f) => f.to_json(),
+        }
+    }
+
+    /// Writes the model file atomically ([`ModelFile::save`]).
+    ///
+    /// # Errors
+    /// [`ModelError::Io`] naming the file.
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), ModelError> {
+        save_text(path.as_ref(), &self.to_json())
+    }
+
+    /// Extra top-level fields (training metadata).
+    pub fn metadata(&self) -> &Map<String, Value> {
+        match self {
+            AnyFile::Plain(f) => f.metadata(),
+            AnyFile::Tp(f) => f.metadata(),
+        }
+    }
+
+    /// Task frames `P` of the model: 0 for a plain one.
+    pub fn num_frames(&self) -> usize {
+        match self {
+            AnyFile::Plain(_) => 0,
+            AnyFile::Tp(f) => f.model.num_frames(),
+        }
+    }
+}
+
+impl From<AdhsmmFile> for AnyFile {
+    fn from(f: AdhsmmFile) -> Self {
+        AnyFile::Plain(f)
+    }
+}
+
+impl From<TpFile> for AnyFile {
+    fn from(f: TpFile) -> Self {
+        AnyFile::Tp(f)
     }
 }
 
@@ -489,33 +612,204 @@ mod tests {
         (1usize..=4, 1usize..=3, 1usize..=3, 1usize..=3)
             .prop_flat_map(|(k, nb_deriv, d, input_dim)| {
                 let e = d * nb_deriv;
-                let cov = (spd(e, 0.0), 0.01f64..1.0)
-                    .prop_map(move |(c, floor)| c + DMatrix::identity(e, e) * floor);
                 let duration = prop_oneof![
                     lognormal(0.0..4.0, 0.001..0.5).prop_map(DurationKind::from),
                     gmm_duration(input_dim, 1..=3, 0.0..3.0).prop_map(DurationKind::from),
                 ];
-                let transition = vec(probability_vector(k), k).prop_map(|mut rows| {
-                    *rows.last_mut().unwrap() = vec![0.0; rows.len()];
-                    rows
-                });
-                (
-                    Just(nb_deriv),
-                    0.001f64..0.1,
-                    probability_vector(k),
-                    transition,
-                    vec(gaussian(dvector(e, -30.0..30.0), cov), k),
-                    vec(duration, k),
-                )
+                let emission = gaussian(dvector(e, -30.0..30.0), floored_spd(e));
+                random_parts(k, nb_deriv, vec(emission, k), vec(duration, k))
             })
-            .prop_filter_map(
-                "model refused",
-                |(nb_deriv, dt, prior, transition, emissions, durations)| {
-                    let hsmm = Hsmm::new(prior, transition, emissions, durations).ok()?;
-                    let nb_deriv = NbDeriv::new(nb_deriv).ok()?;
-                    Some(AdhsmmFile::new(Model::new(hsmm, nb_deriv, dt).ok()?))
-                },
-            )
+            .prop_filter_map("model refused", assemble)
+    }
+
+    /// An `e x e` covariance whose eigenvalues are at least 0.01.
+    fn floored_spd(e: usize) -> impl Strategy<Value = DMatrix<f64>> + Clone {
+        (spd(e, 0.0), 0.01f64..1.0).prop_map(move |(c, floor)| c + DMatrix::identity(e, e) * floor)
+    }
+
+    /// The parts of a random model of `k` states whose last state is final.
+    fn random_parts<E: std::fmt::Debug>(
+        k: usize,
+        nb_deriv: usize,
+        emissions: impl Strategy<Value = Vec<E>>,
+        durations: impl Strategy<Value = Vec<DurationKind>>,
+    ) -> impl Strategy<Value = Parts<E>> {
+        let transition = vec(probability_vector(k), k).prop_map(|mut rows| {
+            *rows.last_mut().unwrap() = vec![0.0; rows.len()];
+            rows
+        });
+        (
+            Just(nb_deriv),
+            0.001f64..0.1,
+            probability_vector(k),
+            transition,
+            emissions,
+            durations,
+        )
+    }
+
+    type Parts<E> = (
+        usize,
+        f64,
+        Vec<f64>,
+        Vec<Vec<f64>>,
+        Vec<E>,
+        Vec<DurationKind>,
+    );
+
+    /// The file of the parts, where they make a valid model.
+    fn assemble<E: FileEmission>(
+        (nb_deriv, dt, prior, transition, emissions, durations): Parts<E>,
+    ) -> Option<ModelFile<DurationKind, E>> {
+        let hsmm = Hsmm::new(prior, transition, emissions, durations).ok()?;
+        let nb_deriv = NbDeriv::new(nb_deriv).ok()?;
+        Some(ModelFile::new(Model::new(hsmm, nb_deriv, dt).ok()?))
+    }
+
+    /// [`EXAMPLE`] with task-parameterised emissions: two frames per state.
+    fn tp_example() -> Value {
+        let mut v: Value = serde_json::from_str(EXAMPLE).unwrap();
+        let frame = |m: f64, c: f64| json!({"mean": [m, 0.0], "cov": [[c, 0.0], [0.0, 0.02]]});
+        v["emissions"] = json!([
+            {"frames": [frame(0.1, 0.01), frame(-0.2, 0.03)]},
+            {"frames": [frame(0.5, 0.02), frame(0.0, 0.01)]}
+        ]);
+        v
+    }
+
+    fn tp_err(edit: impl FnOnce(&mut Value)) -> String {
+        let mut v = tp_example();
+        edit(&mut v);
+        AnyFile::from_json(&v.to_string()).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn a_task_parameterised_file_round_trips_and_is_told_apart() {
+        let text = tp_example().to_string();
+        let AnyFile::Tp(file) = AnyFile::from_json(&text).unwrap() else {
+            panic!("read as a plain model");
+        };
+        let m = &file.model;
+        assert_eq!(
+            (m.num_frames(), m.base_position_dim(), m.emission_dim()),
+            (2, 1, 4)
+        );
+        assert_eq!(m.emissions()[1].frames()[0].mean().as_slice(), &[0.5, 0.0]);
+        let written = file.to_json();
+        // Each frame's mean before its cov, one Gaussian per frame.
+        assert!(
+            written.contains(
+                r#""frames": [
+        {
+          "mean": [0.1, 0.0],
+          "cov": [
+            [0.01, 0.0],
+            [0.0, 0.02]
+          ]
+        },"#
+            ),
+            "{written}"
+        );
+        assert_eq!(TpFile::from_json(&written).unwrap(), file);
+        assert_eq!(
+            AnyFile::from_json(&written).unwrap(),
+            AnyFile::Tp(file.clone())
+        );
+        assert_eq!(AnyFile::from(file.clone()).num_frames(), 2);
+        // A file without frames reads as before, through either reader.
+        let plain = AdhsmmFile::from_json(EXAMPLE).unwrap();
+        assert_eq!(
+            AnyFile::from_json(EXAMPLE).unwrap(),
+            AnyFile::Plain(plain.clone())
+        );
+        assert_eq!(AnyFile::Plain(plain.clone()).to_json(), plain.to_json());
+        assert_eq!(AnyFile::Plain(plain).num_frames(), 0);
+        // The plain reader names what it found.
+        let e = AdhsmmFile::from_json(&written).unwrap_err().to_string();
+        assert!(
+            e.starts_with("emissions[0]: has frames: a task-parameterised emission"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn every_check_of_the_frames_names_its_field() {
+        assert_eq!(
+            tp_err(|v| v["emissions"][1]["frames"][1]["cov"] = json!([[1.0, 2.0], [2.0, 1.0]])),
+            "emissions[1].frames[1].cov: not positive definite"
+        );
+        assert_eq!(
+            tp_err(|v| v["emissions"][0]["frames"][1]["mean"] = json!([1.0, 2.0, 3.0, 4.0])),
+            "emissions[0].frames[1].mean: 4 values, expected 2"
+        );
+        assert_eq!(
+            tp_err(|v| v["emissions"][1]["frames"][0]["mean"] = json!([1.0])),
+            "emissions[1].frames[0].mean: 1 values, expected 2"
+        );
+        assert_eq!(
+            tp_err(|v| v["emissions"][0]["frames"][0]["mean"] = json!([1.0, 2.0, 3.0])),
+            "emissions[0].frames[0].mean: E = 3 values is not a multiple of nb_deriv = 2"
+        );
+        assert_eq!(
+            tp_err(|v| {
+                let f = v["emissions"][1]["frames"][0].clone();
+                v["emissions"][1]["frames"].as_array_mut().unwrap().push(f);
+            }),
+            "emissions[1].frames: 3 frames, expected P = 2 as in emissions[0]"
+        );
+        assert_eq!(
+            tp_err(|v| v["emissions"][0]["frames"] = json!([])),
+            "emissions[0].frames: no frame"
+        );
+        assert_eq!(
+            tp_err(|v| v["emissions"][0]["frames"] = json!({"mean": [0.0]})),
+            "emissions[0].frames: expected an array"
+        );
+        assert_eq!(
+            tp_err(|v| {
+                v["emissions"][0]["frames"][1]
+                    .as_object_mut()
+                    .unwrap()
+                    .remove("cov");
+            }),
+            "emissions[0].frames[1].cov: missing"
+        );
+        assert_eq!(
+            tp_err(|v| v["emissions"][1] =
+                json!({"mean": [0.1, 0.0], "cov": [[0.1, 0.0], [0.0, 0.1]]})),
+            "emissions[1]: has no frames, but emissions[0] has frames (task parameters): the \
+             emissions of a model are all of one kind"
+        );
+        assert_eq!(
+            tp_err(|v| v["emissions"][0]["mean"] = json!([0.0, 0.0])),
+            "emissions[0].mean: a task-parameterised emission holds its Gaussians in frames, \
+             not a mean and cov of its own"
+        );
+        // A plain file with frames in a later emission.
+        let e = err(|v| v["emissions"][1] = tp_example()["emissions"][1].clone());
+        assert_eq!(
+            e,
+            "emissions[1]: has frames (task parameters), but emissions[0] has none: the \
+             emissions of a model are all of one kind"
+        );
+        // Extra fields in a frame are ignored, as anywhere.
+        let mut v = tp_example();
+        v["emissions"][0]["frames"][0]["note"] = "x".into();
+        assert!(AnyFile::from_json(&v.to_string()).is_ok());
+    }
+
+    /// A random valid task-parameterised model: K in 1..=3, P in 1..=3,
+    /// nb_deriv in 1..=3, D in 1..=2, lognormal durations.
+    fn random_tp_model() -> impl Strategy<Value = TpFile> {
+        (1usize..=3, 1usize..=3, 1usize..=3, 1usize..=2)
+            .prop_flat_map(|(k, p, nb_deriv, d)| {
+                let e = d * nb_deriv;
+                let emission = vec(gaussian(dvector(e, -30.0..30.0), floored_spd(e)), p)
+                    .prop_map(|g| TpGaussian::new(g).unwrap());
+                let duration = lognormal(0.0..4.0, 0.001..0.5).prop_map(DurationKind::from);
+                random_parts(k, nb_deriv, vec(emission, k), vec(duration, k))
+            })
+            .prop_filter_map("model refused", assemble)
     }
 
     #[cfg(unix)]
@@ -552,6 +846,16 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn a_tp_model_saved_then_loaded_is_bit_identical(m in random_tp_model()) {
+            let text = m.to_json();
+            let AnyFile::Tp(back) = AnyFile::from_json(&text).unwrap() else {
+                panic!("read as a plain model: {text}");
+            };
+            prop_assert_eq!(&back, &m);
+            prop_assert_eq!(back.to_json(), text);
+        }
+
         #[test]
         fn save_then_load_is_bit_identical(m in random_model()) {
             let text = m.to_json();

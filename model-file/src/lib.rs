@@ -7,6 +7,10 @@
 //! (`emissions[3].cov: not positive definite`); saving then loading gives
 //! back the same numbers, bit for bit.
 //!
+//! A task-parameterised model ([`TpFile`], beyond the paper) holds in each
+//! emission one Gaussian per task frame, `{"frames": [{"mean", "cov"}, ...]}`
+//! ([`FileEmission`]); [`AnyFile`] reads a file of either kind.
+//!
 //! ```
 //! use model_file::AdhsmmFile;
 //! let text = r#"{"format": "adhsmm/1", "nb_deriv": 1, "dt": 0.04,
@@ -24,6 +28,7 @@
 //! ```
 
 mod durations;
+mod emissions;
 mod error;
 mod file;
 mod read;
@@ -31,5 +36,6 @@ mod scan;
 mod write;
 
 pub use durations::FileDuration;
+pub use emissions::FileEmission;
 pub use error::ModelError;
-pub use file::{AdhsmmFile, AdhsmmModel, ModelFile, FORMAT};
+pub use file::{AdhsmmFile, AdhsmmModel, AnyFile, ModelFile, TpFile, TpModel, FORMAT};

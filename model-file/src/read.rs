@@ -2,7 +2,7 @@
 //! naming the path of every field in errors. The model's checks are those
 //! of [`Hsmm::new`] and [`Model::new`]; this module only parses.
 use crate::file::KNOWN_FIELDS;
-use crate::{FileDuration, ModelError, ModelFile, FORMAT};
+use crate::{FileDuration, FileEmission, ModelError, ModelFile, FORMAT};
 use gauss::{Gaussian, NbDeriv};
 use hsmm::{Hsmm, InputTransitions, Model};
 use nalgebra::{DMatrix, DVector};
@@ -104,7 +104,9 @@ pub(crate) fn gaussian(
     Ok(g)
 }
 
-pub(crate) fn parse_model<D: FileDuration>(v: &Value) -> Result<ModelFile<D>, ModelError> {
+pub(crate) fn parse_model<D: FileDuration, E: FileEmission>(
+    v: &Value,
+) -> Result<ModelFile<D, E>, ModelError> {
     let top = object(v, "(top level)")?;
     let format = get(top, "", "format")?;
     if format.as_str() != Some(FORMAT) {
@@ -141,29 +143,10 @@ pub(crate) fn parse_model<D: FileDuration>(v: &Value) -> Result<ModelFile<D>, Mo
             format!("{} entries, expected K = {k}", em_v.len()),
         ));
     }
-    let mut emissions = Vec::with_capacity(k);
-    let mut e_dim = None;
+    let mut emissions: Vec<E> = Vec::with_capacity(k);
     for (i, ev) in em_v.iter().enumerate() {
-        let path = format!("emissions[{i}]");
-        let obj = object(ev, &path)?;
-        let mean = vector(get(obj, &path, "mean")?, &join(&path, "mean"), e_dim)?;
-        if mean.is_empty() {
-            return Err(ModelError::field(join(&path, "mean"), "empty"));
-        }
-        if mean.len() % nb_deriv.get() != 0 {
-            // E = D nb_deriv: named here, not as the next emission's mismatch.
-            return Err(ModelError::field(
-                join(&path, "mean"),
-                format!(
-                    "E = {} values is not a multiple of nb_deriv = {nb_deriv}",
-                    mean.len()
-                ),
-            ));
-        }
-        e_dim = Some(mean.len());
-        let cov_path = join(&path, "cov");
-        let cov = matrix(get(obj, &path, "cov")?, &cov_path, mean.len())?;
-        emissions.push(gaussian(mean, cov, &cov_path)?);
+        let e = E::parse(ev, &format!("emissions[{i}]"), nb_deriv, emissions.first())?;
+        emissions.push(e);
     }
 
     let du_v = array(get(top, "", "durations")?, "durations")?;

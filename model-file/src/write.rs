@@ -1,20 +1,18 @@
 //! The writer of the model file: the format's fields in order, then the
 //! metadata; arrays of numbers on one line, numbers in the shortest form
 //! that reads back to the same `f64`.
-use crate::{FileDuration, ModelFile, FORMAT};
+use crate::{FileDuration, FileEmission, ModelFile, FORMAT};
 use hsmm::TrainingReport;
-use nalgebra::DMatrix;
 use serde_json::{json, Map, Value};
 
 /// The model file's text: JSON indented by two spaces, an array of
 /// numbers on one line (a matrix is one row per line), numbers in the
 /// shortest form that reads back to the same `f64`, metadata after the
 /// format's fields. Deterministic: the same model gives the same bytes.
-pub(crate) fn to_json<D: FileDuration>(file: &ModelFile<D>) -> String {
+pub(crate) fn to_json<D: FileDuration, E: FileEmission>(file: &ModelFile<D, E>) -> String {
     let model = &file.model;
     let num = |x: f64| Json::Scalar(Value::from(x));
     let vector = |v: &[f64]| Json::Array(v.iter().map(|&x| num(x)).collect());
-    let matrix = |m: &DMatrix<f64>| Json::Array(rows(m).iter().map(|r| vector(r)).collect());
     let obj = |fields: Vec<(&str, Json)>| {
         Json::Object(
             fields
@@ -26,24 +24,12 @@ pub(crate) fn to_json<D: FileDuration>(file: &ModelFile<D>) -> String {
     let emissions = model
         .emissions()
         .iter()
-        .map(|g| {
-            obj(vec![
-                ("mean", vector(g.mean().as_slice())),
-                ("cov", matrix(g.cov())),
-            ])
-        })
+        .map(|g| entry(g.fields()))
         .collect();
     let durations = model
         .durations()
         .iter()
-        .map(|d| {
-            Json::Object(
-                d.fields()
-                    .into_iter()
-                    .map(|(k, v)| (k.to_string(), Json::from(&v)))
-                    .collect(),
-            )
-        })
+        .map(|d| entry(d.fields()))
         .collect();
     let mut fields = vec![
         ("format", Json::Scalar(Value::from(FORMAT))),
@@ -92,6 +78,35 @@ pub(crate) fn to_json<D: FileDuration>(file: &ModelFile<D>) -> String {
     obj(fields).write(0, &mut s);
     s.push('\n');
     s
+}
+
+/// An entry of `emissions` or `durations` from its fields, in their order;
+/// within them, a `mean` comes before its `cov` (serde_json sorts the keys
+/// of the objects it holds).
+fn entry(fields: Vec<(&'static str, Value)>) -> Json {
+    fn ordered(v: &Value) -> Json {
+        match v {
+            Value::Array(a) => Json::Array(a.iter().map(ordered).collect()),
+            Value::Object(m) => {
+                let rank = |k: &str| ["mean", "cov"].iter().position(|x| *x == k).unwrap_or(2);
+                let mut entries: Vec<(&String, &Value)> = m.iter().collect();
+                entries.sort_by_key(|(k, _)| rank(k));
+                Json::Object(
+                    entries
+                        .into_iter()
+                        .map(|(k, v)| (k.clone(), ordered(v)))
+                        .collect(),
+                )
+            }
+            scalar => Json::Scalar(scalar.clone()),
+        }
+    }
+    Json::Object(
+        fields
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), ordered(&v)))
+            .collect(),
+    )
 }
 
 /// JSON with the field order kept (the format's fields first), written
@@ -154,12 +169,6 @@ impl Json {
             }
         }
     }
-}
-
-fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows())
-        .map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect())
-        .collect()
 }
 
 /// The `training` object of a fitted model (serde_json orders its keys).
