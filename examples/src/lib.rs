@@ -15,6 +15,10 @@
 //! - [`online_loop`]: the user's model driving the arm online through
 //!   `online::OnlineController`, the filter observing the arm
 //!   (`--example online`).
+//! - [`task_frames`]: a user's own task frames (the robot's base and an
+//!   object placed anew in every demonstration) -> a task-parameterised
+//!   ADHSMM -> `online::TpController` reaching objects where no
+//!   demonstration put one, one moved on the way (`--example task_frames`).
 //!
 //! The `examples/` targets print what [`user_model::run`], [`hmm::run`] and
 //! [`online_loop::run`] did; the crate's tests run the same functions.
@@ -25,6 +29,7 @@ mod error;
 pub mod hmm;
 pub mod online_loop;
 mod student_t;
+pub mod task_frames;
 pub mod teacher;
 pub mod user_model;
 
