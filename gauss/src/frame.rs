@@ -60,24 +60,9 @@ impl Frame {
                 found: b.len(),
             });
         }
-        if a.iter().chain(b.iter()).any(|v| !v.is_finite()) {
-            return Err(GaussError::NonFinite);
-        }
-        let norm = |m: &DMatrix<f64>| {
-            m.row_iter()
-                .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
-                .fold(0.0, f64::max)
-        };
-        let a_inv = a
-            .clone()
-            .try_inverse()
-            .filter(|i| i.iter().all(|v| v.is_finite()))
-            .ok_or(GaussError::Singular)?;
-        let condition = norm(&a) * norm(&a_inv);
-        if condition.is_nan() || condition > MAX_CONDITION {
-            return Err(GaussError::Singular);
-        }
-        Ok(Frame { a, b, a_inv })
+        let mut frame = Frame::identity(a.nrows());
+        frame.set(a.transpose().as_slice(), b.as_slice())?;
+        Ok(frame)
     }
 
     /// The frame from `a` (row-major, `D x D`) and `b` (`D` values).
@@ -96,6 +81,75 @@ impl Frame {
             DMatrix::from_row_slice(d, d, a),
             DVector::from_column_slice(b),
         )
+    }
+
+    /// Moves this frame to `(a, b)` (`a` row-major, `D x D`, `b` `D`
+    /// values, of this frame's `D`) in place: no allocation for `D <= 8`
+    /// (a frame seen by motion capture, every control period).
+    ///
+    /// # Errors
+    /// As [`Frame::new`]; the frame is then unchanged.
+    pub fn set(&mut self, a: &[f64], b: &[f64]) -> Result<(), GaussError> {
+        let d = self.dim();
+        if a.len() != d * d || b.len() != d {
+            return Err(GaussError::Dimension {
+                expected: d * d,
+                found: if b.len() != d { b.len() } else { a.len() },
+            });
+        }
+        if a.iter().chain(b).any(|v| !v.is_finite()) {
+            return Err(GaussError::NonFinite);
+        }
+        let (mut inv_stack, mut work_stack) = ([0.0; 64], [0.0; 64]);
+        let mut heap = Vec::new();
+        let (inv, work) = if d * d <= 64 {
+            (&mut inv_stack[..d * d], &mut work_stack[..d * d])
+        } else {
+            heap.resize(2 * d * d, 0.0);
+            heap.split_at_mut(d * d)
+        };
+        inv.copy_from_slice(a);
+        crate::dense::invert_in_place(inv, d, work)?;
+        let norm = |m: &[f64]| {
+            m.chunks(d)
+                .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
+                .fold(0.0, f64::max)
+        };
+        let condition = norm(a) * norm(inv);
+        if condition.is_nan() || condition > MAX_CONDITION {
+            return Err(GaussError::Singular);
+        }
+        for r in 0..d {
+            for c in 0..d {
+                self.a[(r, c)] = a[r * d + c];
+                self.a_inv[(r, c)] = inv[r * d + c];
+            }
+            self.b[r] = b[r];
+        }
+        Ok(())
+    }
+
+    /// Makes this frame a copy of `other` (of the same dimension) without
+    /// allocating.
+    ///
+    /// # Errors
+    /// [`GaussError::Dimension`] for frames of different dimensions.
+    pub fn copy_from(&mut self, other: &Frame) -> Result<(), GaussError> {
+        if other.dim() != self.dim() {
+            return Err(GaussError::Dimension {
+                expected: self.dim(),
+                found: other.dim(),
+            });
+        }
+        self.a.copy_from(&other.a);
+        self.a_inv.copy_from(&other.a_inv);
+        self.b.copy_from(&other.b);
+        Ok(())
+    }
+
+    /// `A^-1`.
+    pub fn a_inv(&self) -> &DMatrix<f64> {
+        &self.a_inv
     }
 
     /// The base frame itself, `A = I`, `b = 0`.
@@ -245,6 +299,32 @@ mod tests {
             Frame::new(DMatrix::identity(2, 2), DVector::zeros(3)),
             Err(GaussError::Dimension { .. })
         ));
+    }
+
+    #[test]
+    fn a_frame_moved_in_place_is_the_frame_built_anew() {
+        let mut f = Frame::identity(2);
+        let a = rotation(0.7) * 1.5;
+        let row_major: Vec<f64> = a.transpose().as_slice().to_vec();
+        f.set(&row_major, &[0.3, -0.2]).unwrap();
+        let g = Frame::new(a, DVector::from_column_slice(&[0.3, -0.2])).unwrap();
+        assert!((f.a() - g.a()).amax() < 1e-15 && (f.a_inv() - g.a_inv()).amax() < 1e-12);
+        assert_eq!(f.b(), g.b());
+        // Refused moves leave it where it was.
+        assert_eq!(
+            f.set(&[1.0, 1.0, 1.0, 1.0], &[0.0, 0.0]),
+            Err(GaussError::Singular)
+        );
+        assert_eq!(
+            f.set(&[f64::NAN, 0.0, 0.0, 1.0], &[0.0, 0.0]),
+            Err(GaussError::NonFinite)
+        );
+        assert!(f.set(&[1.0], &[0.0, 0.0]).is_err());
+        assert_eq!(f.b(), g.b());
+        let mut h = Frame::identity(2);
+        h.copy_from(&g).unwrap();
+        assert_eq!(h, g);
+        assert!(h.copy_from(&Frame::identity(3)).is_err());
     }
 
     #[test]

@@ -32,6 +32,7 @@
 
 #[cfg(feature = "alloc-count")]
 pub mod alloc_count;
+pub mod dense;
 mod error;
 pub mod exp;
 mod frame;

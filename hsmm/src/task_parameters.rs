@@ -23,6 +23,11 @@ use nalgebra::DMatrix;
 #[derive(Debug, Clone, PartialEq)]
 pub struct TpGaussian {
     frames: Vec<Gaussian>,
+    /// Frame `j`'s `Sigma_j^-1` (`E x E`, row-major) at `[j E^2..]`, for
+    /// [`TpGaussian::given_into`].
+    precisions: Vec<f64>,
+    /// Frame `j`'s `Sigma_j^-1 mu_j` at `[j E..]`.
+    informations: Vec<f64>,
 }
 
 impl TpGaussian {
@@ -46,7 +51,19 @@ impl TpGaussian {
                 ),
             ));
         }
-        Ok(TpGaussian { frames })
+        let e = first.dim();
+        let mut precisions = Vec::with_capacity(frames.len() * e * e);
+        let mut informations = Vec::with_capacity(frames.len() * e);
+        for g in &frames {
+            let p = g.precision();
+            precisions.extend(p.transpose().iter());
+            informations.extend((&p * g.mean()).iter());
+        }
+        Ok(TpGaussian {
+            frames,
+            precisions,
+            informations,
+        })
     }
 
     /// The frame-local Gaussians.
@@ -81,6 +98,118 @@ impl TpGaussian {
             .map(|(g, f)| f.to_base(g))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(product(&mapped)?)
+    }
+}
+
+/// Buffers for [`TpGaussian::given_into`], for emissions of `E` values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProductScratch {
+    e: usize,
+    precision: Vec<f64>,
+    mapped: Vec<f64>,
+    work: Vec<f64>,
+    information: Vec<f64>,
+    local: Vec<f64>,
+}
+
+impl ProductScratch {
+    /// Buffers for emissions of `e` values.
+    pub fn new(e: usize) -> Self {
+        ProductScratch {
+            e,
+            precision: vec![0.0; e * e],
+            mapped: vec![0.0; e * e],
+            work: vec![0.0; e * e],
+            information: vec![0.0; e],
+            local: vec![0.0; e],
+        }
+    }
+}
+
+impl TpGaussian {
+    /// [`TpGaussian::given`] into `mean` (`E` values) and `cov` (`E x E`,
+    /// row-major), allocation-free: the precision `sum_j B_j^-T Sigma_j^-1
+    /// B_j^-1` and information `sum_j B_j^-T Sigma_j^-1 (mu_j + B_j^-1 b_j)`
+    /// (`B_j` = `A_j` on every derivative block, `b_j` on the positions),
+    /// then their solve.
+    ///
+    /// # Errors
+    /// As [`TpGaussian::given`]; [`HsmmError::Data`] for buffers of other
+    /// sizes.
+    pub fn given_into(
+        &self,
+        frames: &[Frame],
+        mean: &mut [f64],
+        cov: &mut [f64],
+        scratch: &mut ProductScratch,
+    ) -> Result<(), HsmmError> {
+        let e = self.local_dim();
+        check_frames(frames, self.num_frames(), e)?;
+        if scratch.e != e || mean.len() != e || cov.len() != e * e {
+            return Err(HsmmError::Data(format!(
+                "buffers of {}, {} and {} values for a product of E = {e}",
+                mean.len(),
+                cov.len(),
+                scratch.e
+            )));
+        }
+        let d = frames[0].dim();
+        let s = scratch;
+        s.precision.fill(0.0);
+        s.information.fill(0.0);
+        for (j, f) in frames.iter().enumerate() {
+            let inv = f.a_inv();
+            let lambda = &self.precisions[j * e * e..(j + 1) * e * e];
+            // B^-1 entry (k, c): A^-1 on the diagonal blocks.
+            let b_inv = |k: usize, c: usize| {
+                if k / d == c / d {
+                    inv[(k % d, c % d)]
+                } else {
+                    0.0
+                }
+            };
+            // mapped = Lambda B^-1.
+            for r in 0..e {
+                for c in 0..e {
+                    let block = (c / d) * d;
+                    s.mapped[r * e + c] = (block..block + d)
+                        .map(|k| lambda[r * e + k] * b_inv(k, c))
+                        .sum();
+                }
+            }
+            // precision += B^-T mapped.
+            for r in 0..e {
+                let block = (r / d) * d;
+                for c in 0..e {
+                    s.precision[r * e + c] += (block..block + d)
+                        .map(|k| b_inv(k, r) * s.mapped[k * e + c])
+                        .sum::<f64>();
+                }
+            }
+            // local = eta + Lambda c, c = B^-1 b (positions only).
+            for r in 0..e {
+                let lc: f64 = (0..d)
+                    .map(|k| {
+                        lambda[r * e + k] * (0..d).map(|q| inv[(k, q)] * f.b()[q]).sum::<f64>()
+                    })
+                    .sum();
+                s.local[r] = self.informations[j * e + r] + lc;
+            }
+            // information += B^-T local.
+            for r in 0..e {
+                let block = (r / d) * d;
+                s.information[r] += (block..block + d)
+                    .map(|k| b_inv(k, r) * s.local[k])
+                    .sum::<f64>();
+            }
+        }
+        // Symmetric up to round-off: its lower triangle is what counts.
+        cov.copy_from_slice(&s.precision);
+        gauss::dense::spd_inverse_in_place(cov, e, &mut s.work)?;
+        for (r, m) in mean.iter_mut().enumerate() {
+            *m = (0..e).map(|c| cov[r * e + c] * s.information[c]).sum();
+        }
+        Ok(())
     }
 }
 
@@ -282,7 +411,40 @@ impl<D: DurationModel> Hsmm<TpGaussian, D> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use gauss::proptest::{dvector, spd};
     use nalgebra::DVector;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+
+        /// The allocation-free product is the dense one: two frames over
+        /// `[x, dx]` in 2-D, turned, scaled and moved.
+        #[test]
+        fn given_into_is_given(
+            s0 in spd(4, 0.1), s1 in spd(4, 0.1),
+            m0 in dvector(4, -1.0..1.0), m1 in dvector(4, -1.0..1.0),
+            theta in -3.0f64..3.0, scale in 0.3f64..2.0, b in dvector(2, -1.0..1.0),
+        ) {
+            let tp = TpGaussian::new(vec![
+                Gaussian::new(m0, s0).unwrap(),
+                Gaussian::new(m1, s1).unwrap(),
+            ]).unwrap();
+            let (sn, cs) = theta.sin_cos();
+            let a = DMatrix::from_row_slice(2, 2, &[cs, -sn, sn, cs]) * scale;
+            let frames = [Frame::identity(2), Frame::new(a, b).unwrap()];
+            let want = tp.given(&frames).unwrap();
+            let (mut mean, mut cov) = ([0.0; 4], [0.0; 16]);
+            tp.given_into(&frames, &mut mean, &mut cov, &mut ProductScratch::new(4)).unwrap();
+            let tol = 1e-9 * (1.0 + want.cov().amax());
+            for r in 0..4 {
+                prop_assert!((mean[r] - want.mean()[r]).abs() < 1e-9 * (1.0 + want.mean().amax()));
+                for c in 0..4 {
+                    prop_assert!((cov[r * 4 + c] - want.cov()[(r, c)]).abs() < tol);
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_density_is_the_product_of_the_frames_densities() {
@@ -314,6 +476,17 @@ mod tests {
         // Two identical identity frames: the product halves the covariance.
         let p = tp.given(&[f.clone(), f]).unwrap();
         assert!((p.cov()[(0, 0)] - 0.5).abs() < 1e-12);
+        let mut scratch = ProductScratch::new(2);
+        let e = tp
+            .given_into(
+                &[Frame::identity(2), Frame::identity(2)],
+                &mut [0.0; 2],
+                &mut [0.0; 3],
+                &mut scratch,
+            )
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("buffers of 2, 3 and 2 values"), "{e}");
         let mut out = [0.0; 4];
         let frame = Frame::new(
             DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 4.0]),

@@ -822,10 +822,10 @@ where
     }
 
     /// Retrieves with `retriever` from the next step on (the product
-    /// Gaussians of new task frames); a goal already held moves to the end
-    /// of a plan under it.
-    pub(crate) fn set_retriever(&mut self, retriever: Retriever) -> Result<(), OnlineError> {
-        self.planner.set_retriever(retriever)?;
+    /// Gaussians of new task frames), which gets the one it replaces; a
+    /// goal already held moves to the end of a plan under it.
+    pub(crate) fn swap_retriever(&mut self, retriever: &mut Retriever) -> Result<(), OnlineError> {
+        self.planner.swap_retriever(retriever)?;
         if self.ended {
             self.hold_goal()?;
         }

@@ -8,23 +8,30 @@ use crate::fault::Sample;
 use crate::{command_bound, OnlineController, OnlineError, OnlineOptions, OnlineStep};
 use duration::DurationModel;
 use gauss::{Frame, NbDeriv};
+use hsmm::task_parameters::ProductScratch;
 use hsmm::{Model, ModelRef, TpGaussian};
-use trajectory::Retriever;
+use trajectory::{Retriever, StateScratch};
 
 /// An [`OnlineController`] of a [`TpGaussian`] model and the frames of its
 /// situation, which [`Self::set_frames`] changes at any step.
 ///
 /// [`Self::step`] takes the observation in the base frame (`E` values) and
-/// projects it into the frames; it allocates nothing after the first call,
-/// as the plain controller. [`Self::set_frames`] computes the product
-/// Gaussians and the retrieval's whitened rows anew (it allocates, once per
-/// change of frames) and the next step re-plans from them.
+/// projects it into the frames; [`Self::set_frames`] computes the product
+/// Gaussians and the retrieval's whitened rows anew, in place, and the next
+/// step re-plans from them. Neither allocates after the first step (for
+/// `D <= 8`, as the plain controller's bounds), so frames can follow a
+/// partner seen by motion capture every control period
+/// ([`Frame::set`] moves a frame in place).
 pub struct TpController<'m, D: DurationModel> {
     controller: OnlineController<'m, TpGaussian, D>,
     frames: Vec<Frame>,
     projected: Vec<f64>,
-    nb_deriv: usize,
-    dt: f64,
+    /// The retriever the next frames are written into, then swapped in.
+    spare: Retriever,
+    product: ProductScratch,
+    rows: StateScratch,
+    mean: Vec<f64>,
+    cov: Vec<f64>,
 }
 
 impl<'m, D: DurationModel + Clone> TpController<'m, D>
@@ -67,14 +74,18 @@ where
             .max_command
             .or_else(|| Some(command_bound(&given, nb_deriv, dt)));
         let p = frames.len();
+        let (spare, rows) = (retriever.clone(), StateScratch::new(retriever.phi()));
         let controller = OnlineController::observing(model, retriever, options, p)?;
         let e = given[0].dim();
         Ok(TpController {
             controller,
             frames: frames.to_vec(),
             projected: vec![0.0; p * e],
-            nb_deriv,
-            dt,
+            spare,
+            product: ProductScratch::new(e),
+            rows,
+            mean: vec![0.0; e],
+            cov: vec![0.0; e * e],
         })
     }
 
@@ -84,10 +95,16 @@ where
     /// # Errors
     /// As [`Self::from_model`]; the controller is then unchanged.
     pub fn set_frames(&mut self, frames: &[Frame]) -> Result<(), OnlineError> {
-        let given = self.controller.filter().model().given_emissions(frames)?;
-        let retriever = Retriever::new(&given, self.nb_deriv, self.dt)?;
-        self.controller.set_retriever(retriever)?;
-        self.frames.clone_from_slice(frames);
+        let model = self.controller.filter().model();
+        for (i, g) in model.emissions().iter().enumerate() {
+            g.given_into(frames, &mut self.mean, &mut self.cov, &mut self.product)?;
+            self.spare
+                .set_state(i, &self.mean, &self.cov, &mut self.rows)?;
+        }
+        self.controller.swap_retriever(&mut self.spare)?;
+        for (f, new) in self.frames.iter_mut().zip(frames) {
+            f.copy_from(new).map_err(hsmm::HsmmError::from)?;
+        }
         Ok(())
     }
 

@@ -174,7 +174,7 @@ fn task_parameterised_steps_do_not_allocate() {
         &[0.1, 0.0, 0.0],
     )
     .unwrap();
-    let frames = [gauss::Frame::identity(3), turn];
+    let mut frames = [gauss::Frame::identity(3), turn];
     let options = OnlineOptions::new(1e-3).unwrap();
     let mut ctrl = online::TpController::from_model(&model, &frames, options).unwrap();
     let plant = lqr::DoubleIntegrator::new(3, common::DT).unwrap();
@@ -184,7 +184,12 @@ fn task_parameterised_steps_do_not_allocate() {
     nu.copy_from_slice(ctrl.step(Some(&xi), &u, &xi).unwrap().command);
     let (states, n) = allocations(|| {
         let mut states = 0;
-        for _ in 1..200 {
+        for t in 1..200 {
+            // The second frame seen moving every period: turned and moved.
+            let (s, c) = (0.01 * t as f64).sin_cos();
+            let a = [c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0];
+            frames[1].set(&a, &[0.1 + 0.001 * t as f64, 0.0, 0.0]).unwrap();
+            ctrl.set_frames(&frames).unwrap();
             plant.step(&mut xi, &nu).unwrap();
             let step = ctrl.step(Some(&xi), &u, &xi).unwrap();
             nu.copy_from_slice(step.command);
@@ -193,5 +198,8 @@ fn task_parameterised_steps_do_not_allocate() {
         states
     });
     assert!(states > 0 && nu.iter().all(|v| v.is_finite()));
-    assert_eq!(n, 0, "allocations during 199 task-parameterised steps");
+    assert_eq!(
+        n, 0,
+        "allocations during 199 task-parameterised steps with new frames"
+    );
 }

@@ -38,4 +38,4 @@ pub mod retrieve;
 pub use error::TrajectoryError;
 pub use phi::Phi;
 pub use receding::RecedingHorizon;
-pub use retrieve::{Retriever, Trajectory};
+pub use retrieve::{Retriever, StateScratch, Trajectory};

@@ -45,12 +45,12 @@ impl RecedingHorizon {
     }
 
     /// Plans from now on with `retriever` (other state Gaussians, e.g. those
-    /// of new task frames), keeping the storage of the plans.
+    /// of new task frames), which gets the one it replaces: no allocation.
     ///
     /// # Errors
     /// [`TrajectoryError::Replaced`] when its states or operator `Phi`
-    /// differ from those of the retriever it replaces.
-    pub fn set_retriever(&mut self, retriever: Retriever) -> Result<(), TrajectoryError> {
+    /// differ from those of the retriever it replaces (both unchanged).
+    pub fn swap_retriever(&mut self, retriever: &mut Retriever) -> Result<(), TrajectoryError> {
         if retriever.num_states() != self.retriever.num_states()
             || retriever.phi() != self.retriever.phi()
         {
@@ -59,7 +59,7 @@ impl RecedingHorizon {
                 expected: self.retriever.num_states(),
             });
         }
-        self.retriever = retriever;
+        std::mem::swap(&mut self.retriever, retriever);
         Ok(())
     }
 

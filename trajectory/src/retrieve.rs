@@ -49,6 +49,34 @@ struct AxisRows {
     rhs: Vec<Vec<f64>>,
 }
 
+/// Buffers for [`Retriever::set_state`] of a retriever with operator `Phi`:
+/// the local operators `C_m` of eq. (12) and room for one state's rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateScratch {
+    phi: Phi,
+    /// `C_m`, `mD x mD` row-major, at `[m - 1]`.
+    locals: Vec<Vec<f64>>,
+    chol: Vec<f64>,
+    rows: Vec<f64>,
+    rhs: Vec<f64>,
+}
+
+impl StateScratch {
+    /// Buffers for retrievers of operator `phi`.
+    pub fn new(phi: &Phi) -> Self {
+        let e = phi.position_dim() * phi.nb_deriv();
+        StateScratch {
+            phi: *phi,
+            locals: (1..=phi.nb_deriv())
+                .map(|m| phi.local(m).transpose().as_slice().to_vec())
+                .collect(),
+            chol: vec![0.0; e * e],
+            rows: vec![0.0; e * e],
+            rhs: vec![0.0; e],
+        }
+    }
+}
+
 impl AxisRows {
     /// The rows of every axis, or `None` when `d = 1` or some row couples
     /// two axes (an entry `(a, b)`, `a != b mod D`, not exactly zero).
@@ -159,6 +187,90 @@ impl Retriever {
             rhs,
             axes,
         })
+    }
+
+    /// Replaces state `index`'s Gaussian by `N(mean, cov)` (`E` values and
+    /// `E x E` row-major, its lower triangle read), recomputing its whitened
+    /// rows in place: no allocation (the online re-plan for new task
+    /// frames). Rows that couple two axes end the per-axis solve for every
+    /// state (the coupled one gives the same numbers).
+    ///
+    /// # Errors
+    /// [`TrajectoryError::StateOutOfRange`], [`TrajectoryError::Emission`]
+    /// (sizes, a leading block not positive definite, rows not finite),
+    /// [`TrajectoryError::MeanOverflow`]; the state's rows are then
+    /// unspecified (rebuild or replace the retriever).
+    pub fn set_state(
+        &mut self,
+        index: usize,
+        mean: &[f64],
+        cov: &[f64],
+        scratch: &mut StateScratch,
+    ) -> Result<(), TrajectoryError> {
+        let (d, nb) = (self.phi.position_dim(), self.phi.nb_deriv());
+        let e = d * nb;
+        if index >= self.num_states {
+            return Err(TrajectoryError::StateOutOfRange {
+                step: 0,
+                state: index,
+                k: self.num_states,
+            });
+        }
+        let fail = |source| TrajectoryError::Emission { index, source };
+        if mean.len() != e || cov.len() != e * e || scratch.phi != self.phi {
+            return Err(fail(GaussError::Dimension {
+                expected: e,
+                found: mean.len(),
+            }));
+        }
+        if mean.iter().chain(cov).any(|v| !v.is_finite()) {
+            return Err(fail(GaussError::NonFinite));
+        }
+        for m in 1..=nb {
+            let md = m * d;
+            let (l, a, b) = (
+                &mut scratch.chol[..md * md],
+                &mut scratch.rows[..md * md],
+                &mut scratch.rhs[..md],
+            );
+            for r in 0..md {
+                l[r * md..(r + 1) * md].copy_from_slice(&cov[r * e..r * e + md]);
+            }
+            gauss::dense::cholesky_in_place(l, md).map_err(fail)?;
+            a.copy_from_slice(&scratch.locals[m - 1]);
+            b.copy_from_slice(&mean[..md]);
+            gauss::dense::solve_lower_in_place(l, md, a, md).map_err(fail)?;
+            gauss::dense::solve_lower_in_place(l, md, b, 1).map_err(fail)?;
+            gauss::dense::qr_in_place(a, md, b).map_err(fail)?;
+            if a.iter().any(|v| !v.is_finite()) {
+                return Err(fail(GaussError::NonFinite));
+            }
+            if b.iter().any(|v| !v.is_finite()) {
+                return Err(TrajectoryError::MeanOverflow { index });
+            }
+            let idx = index * nb + m - 1;
+            self.rows[idx].copy_from_slice(a);
+            self.rhs[idx].copy_from_slice(b);
+            let coupled = (0..md * md).any(|i| (i / md) % d != (i % md) % d && a[i] != 0.0);
+            if coupled {
+                self.axes = None;
+            }
+            if let Some(axes) = &mut self.axes {
+                for p in 0..d {
+                    let (rows, rhs) = (&mut axes.rows[idx * d + p], &mut axes.rhs[idx * d + p]);
+                    for (k, i) in (0..md * md)
+                        .filter(|&i| (i / md) % d == p && (i % md) % d == p)
+                        .enumerate()
+                    {
+                        rows[k] = a[i];
+                    }
+                    for (k, i) in (0..md).filter(|&i| i % d == p).enumerate() {
+                        rhs[k] = b[i];
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The operator `Phi` (dimension, `nb_deriv`, `dt`).
@@ -612,6 +724,76 @@ mod tests {
                 prop_assert_ne!(&out, &b);
             }
         }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// A state set in place retrieves what a retriever built anew does,
+        /// whether the new Gaussians couple the axes or not.
+        #[test]
+        fn a_state_set_in_place_is_a_state_built_anew(
+            (d, nb, covs, new) in (2usize..=3, 1usize..=3).prop_flat_map(|(d, nb)| {
+                (Just(d), Just(nb), vec(vec(spd(nb, 0.05), d), 2), vec(spd(d * nb, 0.05), 2))
+            }),
+            means in vec(-1.0f64..1.0, 12),
+            couple in any::<bool>(),
+            states in vec(0usize..2, 1..40),
+        ) {
+            let dt = 0.05;
+            let old = per_axis_model(d, nb, dt, true, &covs, &means);
+            let e = d * nb;
+            let replaced: Vec<Gaussian> = if couple {
+                new.iter()
+                    .enumerate()
+                    .map(|(i, c)| {
+                        let mean = nalgebra::DVector::from_fn(e, |r, _| means[(i + r) % 12]);
+                        Gaussian::new(mean, c.clone()).unwrap()
+                    })
+                    .collect()
+            } else {
+                per_axis_model(d, nb, dt, true, &covs, &means[3..])
+            };
+            let mut r = Retriever::new(&old, nb, dt).unwrap();
+            let mut scratch = StateScratch::new(r.phi());
+            for (i, g) in replaced.iter().enumerate() {
+                let cov: Vec<f64> = g.cov().transpose().as_slice().to_vec();
+                r.set_state(i, g.mean().as_slice(), &cov, &mut scratch).unwrap();
+            }
+            let fresh = Retriever::new(&replaced, nb, dt).unwrap();
+            prop_assert_eq!(r.axes.is_some(), fresh.axes.is_some());
+            let (a, b) = (r.retrieve(&states, 1.0), fresh.retrieve(&states, 1.0));
+            prop_assert_eq!(a.is_ok(), b.is_ok());
+            if let (Ok(a), Ok(b)) = (a, b) {
+                let close = |x: &[f64], y: &[f64]| {
+                    x.iter().zip(y).all(|(p, q)| (p - q).abs() <= 1e-8 * (1.0 + p.abs().max(q.abs())))
+                };
+                prop_assert!(close(a.zeta_hat(), b.zeta_hat()));
+                prop_assert!(close(a.position_covariances(), b.position_covariances()));
+            }
+        }
+    }
+
+    #[test]
+    fn set_state_refuses_what_it_cannot_use() {
+        let mut r = model();
+        let mut scratch = StateScratch::new(r.phi());
+        let cov = [0.01, 0.0, 0.0, 1.0];
+        assert!(matches!(
+            r.set_state(2, &[0.0, 0.0], &cov, &mut scratch),
+            Err(TrajectoryError::StateOutOfRange { state: 2, .. })
+        ));
+        assert!(r.set_state(0, &[0.0], &cov, &mut scratch).is_err());
+        let e = r
+            .set_state(1, &[0.0, 0.0], &[-1.0, 0.0, 0.0, 1.0], &mut scratch)
+            .unwrap_err();
+        assert!(
+            matches!(e, TrajectoryError::Emission { index: 1, .. }),
+            "{e}"
+        );
+        let other = StateScratch::new(&Phi::new(1, 2, 0.2).unwrap());
+        assert!(r
+            .set_state(0, &[0.0, 0.0], &cov, &mut other.clone())
+            .is_err());
     }
 
     #[test]
