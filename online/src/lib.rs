@@ -45,11 +45,11 @@
 mod controller;
 mod error;
 pub mod fault;
+mod options;
 mod task_frames;
 
-pub use controller::{
-    command_bound, OnlineController, OnlineOptions, OnlineStep, COMMAND_BOUND_FACTOR,
-};
+pub use controller::{OnlineController, OnlineStep};
 pub use error::OnlineError;
 pub use fault::{Faults, InputUse, SafeStop, Sample};
+pub use options::{command_bound, OnlineOptions, COMMAND_BOUND_FACTOR};
 pub use task_frames::TpController;
