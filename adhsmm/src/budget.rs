@@ -6,7 +6,7 @@
 
 use crate::Error;
 use csv_table::Table;
-use model_file::AdhsmmFile;
+use model_file::{AdhsmmFile, AnyFile};
 use std::path::Path;
 
 /// Default memory budget of one command, in MiB.
@@ -112,6 +112,15 @@ pub fn read_table(path: &Path) -> Result<Table, Error> {
 /// Those of [`AdhsmmFile::load_within`].
 pub fn load_model(path: &Path) -> Result<AdhsmmFile, Error> {
     Ok(AdhsmmFile::load_within(path, memory())?)
+}
+
+/// A model file of either kind read within the memory budget
+/// ([`AnyFile::load_within`]).
+///
+/// # Errors
+/// Those of [`AnyFile::load_within`].
+pub fn load_any(path: &Path) -> Result<AnyFile, Error> {
+    Ok(AnyFile::load_within(path, memory())?)
 }
 
 #[cfg(test)]

@@ -5,7 +5,8 @@ use csv_table::Table;
 use duration::DurationKind;
 use gauss::Gaussian;
 use hsmm::learn::StatesSelection;
-use hsmm::{fit, FitOptions, Fitted, Recording, Topology};
+use hsmm::{fit, FitEmission, FitOptions, Fitted, Recording, Topology, TpGaussian, TrainingReport};
+use model_file::{AnyFile, ModelFile};
 use std::path::PathBuf;
 use std::str::FromStr;
 
@@ -81,6 +82,12 @@ pub struct FitArgs {
     /// Seed of the initialisation.
     #[cfg_attr(feature = "clap", arg(long, default_value_t = 0))]
     pub seed: u64,
+    /// Task frames P (beyond the paper): each demonstration's columns
+    /// f{j}_b{k} and f{j}_a{r}{c}, j < P, give frame j's origin b_j and
+    /// matrix A_j at every step; they are neither positions nor inputs, and
+    /// every state learns one Gaussian per frame. 0: no frames.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 0))]
+    pub frames: usize,
     /// Where to write the model file.
     #[cfg_attr(feature = "clap", arg(long))]
     pub out: PathBuf,
@@ -89,10 +96,48 @@ pub struct FitArgs {
     pub demos: Vec<PathBuf>,
 }
 
+/// A fitted model of either kind: Gaussian emissions, or task-parameterised
+/// ones (`--frames P`).
+#[derive(Debug, Clone)]
+pub enum AnyFitted {
+    /// Gaussian emissions.
+    Plain(Fitted<Gaussian, DurationKind>),
+    /// One Gaussian per task frame in each state.
+    Tp(Fitted<TpGaussian, DurationKind>),
+}
+
+impl AnyFitted {
+    /// The model file of the fit, its `training` recording the report.
+    pub fn file(&self) -> AnyFile {
+        match self {
+            AnyFitted::Plain(f) => ModelFile::from_fitted(f).into(),
+            AnyFitted::Tp(f) => ModelFile::from_fitted(f).into(),
+        }
+    }
+
+    /// How the training went.
+    pub fn report(&self) -> &TrainingReport {
+        match self {
+            AnyFitted::Plain(f) => &f.report,
+            AnyFitted::Tp(f) => &f.report,
+        }
+    }
+}
+
+impl std::fmt::Display for AnyFitted {
+    /// The short training summary `adhsmm fit` prints to stderr.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            AnyFitted::Plain(fitted) => fitted.fmt(f),
+            AnyFitted::Tp(fitted) => fitted.fmt(f),
+        }
+    }
+}
+
 /// Reads the demonstrations and fits the model; with `--states auto`, every
 /// K of the range, the table of candidates to stderr, and the choice in the
 /// model file's `training.states_selection`.
-pub fn run(args: &FitArgs) -> Result<Fitted<Gaussian, DurationKind>, Error> {
+pub fn run(args: &FitArgs) -> Result<AnyFitted, Error> {
     if args.demos.is_empty() {
         return Err(Error::input("no demonstration file given"));
     }
@@ -157,21 +202,31 @@ pub fn print_note(note: Note) {
 }
 
 /// [`from_tables_noting`], the notes printed on stderr ([`print_note`]).
-pub fn from_tables(
-    args: &FitArgs,
-    tables: &[(String, Table)],
-) -> Result<Fitted<Gaussian, DurationKind>, Error> {
+pub fn from_tables(args: &FitArgs, tables: &[(String, Table)]) -> Result<AnyFitted, Error> {
     from_tables_noting(args, tables, &mut print_note)
 }
 
 /// Fits the model to demonstrations already parsed, each named for its
 /// errors (`args.demos` and `args.out` are not read), handing what it says
-/// to `notes` as it goes.
+/// to `notes` as it goes; with `args.frames > 0`, a task-parameterised
+/// model on the frames of the demonstrations' columns.
 pub fn from_tables_noting(
     args: &FitArgs,
     tables: &[(String, Table)],
     notes: &mut dyn FnMut(Note),
-) -> Result<Fitted<Gaussian, DurationKind>, Error> {
+) -> Result<AnyFitted, Error> {
+    match args.frames {
+        0 => fit_tables(args, tables, notes).map(AnyFitted::Plain),
+        _ => fit_tables(args, tables, notes).map(AnyFitted::Tp),
+    }
+}
+
+/// [`from_tables_noting`] for emissions of the type `E`.
+fn fit_tables<E: FitEmission + Clone>(
+    args: &FitArgs,
+    tables: &[(String, Table)],
+    notes: &mut dyn FnMut(Note),
+) -> Result<Fitted<E, DurationKind>, Error> {
     let mut say = |kind, text: String| notes(Note { kind, text });
     if args.input_cols.is_empty() && args.duration_components > 1 {
         return Err(Error::input(format!(
@@ -233,7 +288,7 @@ pub fn from_tables_noting(
             .collect();
         options = options.with_transition_inputs(read, args.input_cols.len())?;
     }
-    let demos = recordings(tables, &columns)?;
+    let demos = recordings_with_frames(tables, &columns, args.frames)?;
     let mut lengths = Vec::with_capacity(tables.len());
     for ((name, _), rec) in tables.iter().zip(&demos) {
         // A derivative too large to learn from, named in its file.
@@ -247,8 +302,10 @@ pub fn from_tables_noting(
         return Err(Error::input("no demonstration given"));
     };
     let observations: usize = lengths.iter().sum();
-    let emission_dim = demo.position_dim() * options.nb_deriv().get();
-    let per_state = parameters_per_state(emission_dim, args.input_cols.len(), args);
+    // The observation of one frame, and the stacked one of all of them.
+    let local_dim = demo.position_dim() * options.nb_deriv().get();
+    let emission_dim = local_dim * args.frames.max(1);
+    let per_state = parameters_per_state(local_dim, args.input_cols.len(), args);
     // More free parameters than observations leave BIC (and the fit)
     // without meaning: the range stops there, so a huge MAX is not a
     // million refusals.
@@ -286,7 +343,7 @@ pub fn from_tables_noting(
     say(NoteKind::Table, "K,log_likelihood,parameters,bic".into());
     let capped = tried < max;
     let max = tried;
-    let mut best: Option<Fitted<Gaussian, DurationKind>> = None;
+    let mut best: Option<Fitted<E, DurationKind>> = None;
     let mut candidates = Vec::new();
     let mut used = 0u64;
     for k in min..=max {
@@ -337,6 +394,21 @@ pub fn recordings<S: AsRef<str>>(
     tables: &[(String, Table)],
     input_cols: &[S],
 ) -> Result<Vec<Recording>, Error> {
+    recordings_with_frames(tables, input_cols, 0)
+}
+
+/// [`recordings`] with `frames` task frames in each table's columns
+/// `f{j}_b{k}` and `f{j}_a{r}{c}` (neither positions nor inputs;
+/// [`Recording::from_table_with_frames`]); `frames = 0` is [`recordings`].
+///
+/// # Errors
+/// Those of [`recordings`]; a frame column missing, a value not finite, a
+/// singular `A`, each naming its file, row and column.
+pub fn recordings_with_frames<S: AsRef<str>>(
+    tables: &[(String, Table)],
+    input_cols: &[S],
+    frames: usize,
+) -> Result<Vec<Recording>, Error> {
     let cols: Vec<&str> = input_cols.iter().map(AsRef::as_ref).collect();
     if let Some((i, c)) = cols
         .iter()
@@ -365,13 +437,15 @@ pub fn recordings<S: AsRef<str>>(
                 }
                 Some(_) => {}
             }
-            Recording::from_table(table, &cols).map_err(|e| Error::input(format!("{name}: {e}")))
+            Recording::from_table_with_frames(table, &cols, frames)
+                .map_err(|e| Error::input(format!("{name}: {e}")))
         })
         .collect()
 }
 
 /// Free parameters a state adds (as BIC counts them): its emission's mean
-/// and covariance, its duration model, its transition.
+/// and covariance (one of `e` values per task frame), its duration model,
+/// its transition.
 fn parameters_per_state(e: usize, m: usize, args: &FitArgs) -> usize {
     let duration = if m == 0 {
         2
@@ -379,7 +453,7 @@ fn parameters_per_state(e: usize, m: usize, args: &FitArgs) -> usize {
         let c = args.duration_components.max(1);
         c * ((m + 1) + (m + 1) * (m + 2) / 2) + c - 1
     };
-    e + e * (e + 1) / 2 + duration + 1 + args.transition_input.len()
+    args.frames.max(1) * (e + e * (e + 1) / 2) + duration + 1 + args.transition_input.len()
 }
 
 /// What to say when BIC chose an edge of the range `min..=max` of
@@ -409,14 +483,14 @@ fn range_edge(chosen: usize, (min, max): (usize, usize), capped: bool) -> Option
 /// [`fit_recordings`] within the work of `options` (a part of the fit
 /// command's `budget`): said to `say` where it stopped the EM, and an
 /// error that says how to change it where not even one E-step fits.
-fn bounded_fit(
+fn bounded_fit<E: FitEmission + Clone>(
     demos: &[Recording],
     options: &FitOptions,
     budget: u64,
     say: &mut dyn FnMut(NoteKind, String),
-) -> Result<Fitted<Gaussian, DurationKind>, Error> {
+) -> Result<Fitted<E, DurationKind>, Error> {
     let var = crate::budget::FIT_WORK_VAR;
-    let fitted = fit_recordings(demos, options).map_err(|e| match e {
+    let fitted = fit_emissions(demos, options).map_err(|e| match e {
         Error::Hsmm(e @ hsmm::HsmmError::FitWorkBudget { .. }) => Error::input(format!(
             "{e}; raise {var} (millions, now {}) or shorten the demos (work ~T^2)",
             budget / 1_000_000
@@ -443,7 +517,15 @@ pub fn fit_recordings(
     demos: &[Recording],
     options: &FitOptions,
 ) -> Result<Fitted<Gaussian, DurationKind>, Error> {
-    let fitted = fit::<Gaussian, DurationKind>(demos, options)?;
+    fit_emissions(demos, options)
+}
+
+/// [`fit_recordings`] for emissions of the type `E`.
+fn fit_emissions<E: FitEmission + Clone>(
+    demos: &[Recording],
+    options: &FitOptions,
+) -> Result<Fitted<E, DurationKind>, Error> {
+    let fitted = fit::<E, DurationKind>(demos, options)?;
     Ok(hsmm::with_learned_ranges(fitted, demos)?)
 }
 

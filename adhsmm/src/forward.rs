@@ -4,20 +4,30 @@ use crate::inputs::Inputs;
 use crate::output::Csv;
 use crate::{Error, Origin};
 use csv_table::Table;
+use duration::DurationKind;
 use hsmm::{forward_rows, ForwardRows, HsmmError, StateProbabilities};
-use model_file::AdhsmmModel as Model;
+use hsmm::{Emission, Model};
 use std::path::Path;
 
 /// As `adhsmm forward` reads its observations (conventions section 7):
 /// `E` columns and at least one row, from a parsed table; `source` names it
 /// in errors.
-pub fn observations(table: Table, source: &str, model: &Model) -> Result<Vec<Vec<f64>>, Error> {
+pub fn observations<E: Emission>(
+    table: Table,
+    source: &str,
+    model: &Model<E, DurationKind>,
+) -> Result<Vec<Vec<f64>>, Error> {
     check_observations(table.width(), table.rows.len(), source, model)?;
     Ok(table.rows)
 }
 
 /// An observation table of `width` columns and `rows` rows fits the model.
-fn check_observations(width: usize, rows: usize, source: &str, model: &Model) -> Result<(), Error> {
+fn check_observations<E: Emission>(
+    width: usize,
+    rows: usize,
+    source: &str,
+    model: &Model<E, DurationKind>,
+) -> Result<(), Error> {
     let e = model.emission_dim();
     if width != e {
         return Err(Error::input(format!(
@@ -34,8 +44,8 @@ fn check_observations(width: usize, rows: usize, source: &str, model: &Model) ->
 /// written to `out` once every file is read and the run succeeded; the
 /// inputs read are returned (for their clamping note). The errors of the
 /// observation file come first, then those of the inputs, then the run's.
-pub fn run_files(
-    model: &Model,
+pub fn run_files<E: Emission>(
+    model: &Model<E, DurationKind>,
     observations: Option<&Path>,
     input: Option<&Path>,
     steps: Option<usize>,
@@ -95,7 +105,7 @@ pub fn length(
 
 /// Bytes the forward filter keeps over `steps` steps, with the `dmax_i`
 /// of `u_0` ([`hsmm::filter::state_memory`]: it follows `min(dmax_i, steps)`).
-pub fn filter_memory(model: &Model, u0: &[f64], steps: u64) -> u64 {
+pub fn filter_memory<E: Emission>(model: &Model<E, DurationKind>, u0: &[f64], steps: u64) -> u64 {
     use duration::DurationModel;
     let state = |d: &duration::DurationKind| {
         let dmax = d.condition(u0).map(|c| c.dmax_exact()).unwrap_or(0.0);
@@ -105,8 +115,8 @@ pub fn filter_memory(model: &Model, u0: &[f64], steps: u64) -> u64 {
 }
 
 /// `h_t` of eq. (3) for every step of the run ([`length`] steps).
-pub fn compute(
-    model: &Model,
+pub fn compute<E: Emission>(
+    model: &Model<E, DurationKind>,
     observations: Option<&[Vec<f64>]>,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
@@ -123,8 +133,8 @@ pub fn compute(
 
 /// The steps of the run and the bytes it needs (its output, the filter,
 /// and the tables it reads), checked against the memory budget.
-fn plan(
-    model: &Model,
+fn plan<E: Emission>(
+    model: &Model<E, DurationKind>,
     observations: Option<&[Vec<f64>]>,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
@@ -157,8 +167,8 @@ fn plan(
 /// "observations")
 /// ([`hsmm::forward_rows`], within the work budget of
 /// [`crate::budget::work`]).
-pub fn compute_each(
-    model: &Model,
+pub fn compute_each<E: Emission>(
+    model: &Model<E, DurationKind>,
     observations: Option<&[Vec<f64>]>,
     source: Origin<'_>,
     inputs: Option<&Inputs>,
@@ -176,7 +186,7 @@ pub fn compute_each(
     forward_rows(model.hsmm(), rows, each).map_err(|e| {
         // A vanishing caused by an observation no emission can have said so.
         let unseen = |x: &Vec<f64>| {
-            (model.emissions().iter()).all(|g| g.log_pdf_unchecked(x) == f64::NEG_INFINITY)
+            (model.emissions().iter()).all(|g| g.log_likelihood(x) == f64::NEG_INFINITY)
         };
         match (e, observations) {
             (HsmmError::Vanished { step }, Some(o)) if o.get(step).is_some_and(unseen) => {

@@ -3,7 +3,8 @@
 
 use crate::Error;
 use csv_table::Table;
-use model_file::AdhsmmModel as Model;
+use duration::DurationKind;
+use hsmm::{Emission, Model};
 use std::path::Path;
 
 /// The input `u_t` of every step.
@@ -17,13 +18,17 @@ pub struct Inputs {
 impl Inputs {
     /// Reads `path` for `model`: it must have `model.input_dim()` columns
     /// (any, ignored, when the model reads no input) and at least one row.
-    pub fn read(path: &Path, model: &Model) -> Result<Self, Error> {
+    pub fn read<E: Emission>(path: &Path, model: &Model<E, DurationKind>) -> Result<Self, Error> {
         let table = crate::budget::read_table(path)?;
         Self::from_table(table, &csv_table::path_name(path), model)
     }
 
     /// As [`Self::read`], from a parsed table; `source` names it in errors.
-    pub fn from_table(table: Table, source: &str, model: &Model) -> Result<Self, Error> {
+    pub fn from_table<E: Emission>(
+        table: Table,
+        source: &str,
+        model: &Model<E, DurationKind>,
+    ) -> Result<Self, Error> {
         let m = model.input_dim();
         if m > 0 && table.width() != m {
             return Err(Error::input(format!(
@@ -81,7 +86,7 @@ impl Inputs {
     /// a state's learned input range (by more than [`duration::RANGE_MARGIN`]),
     /// so that its duration is conditioned on the input clamped: the first
     /// such row, state and input value, and the range.
-    pub fn clamp_note(&self, model: &Model) -> Option<String> {
+    pub fn clamp_note<E: Emission>(&self, model: &Model<E, DurationKind>) -> Option<String> {
         let ranges: Vec<(usize, &duration::LearnedRange)> = (model.durations().iter())
             .enumerate()
             .filter_map(|(i, d)| d.learned_range().map(|r| (i, r)))

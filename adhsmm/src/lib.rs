@@ -23,6 +23,7 @@ pub mod durations;
 pub mod error;
 pub mod fit;
 pub mod forward;
+pub mod frames;
 pub mod gains;
 pub mod inputs;
 pub mod origin;

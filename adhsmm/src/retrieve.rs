@@ -2,7 +2,8 @@
 
 use crate::output::Csv;
 use crate::Error;
-use model_file::AdhsmmModel as Model;
+use model_file::{AdhsmmModel as Model, AnyFile};
+use std::path::Path;
 use trajectory::{Retriever, Trajectory};
 
 /// Column names of a retrieved trajectory: `x0..`, `dx0..`, `ddx0..` (as
@@ -17,22 +18,49 @@ pub fn header(d: usize, nb_deriv: usize) -> Vec<String> {
     h
 }
 
-/// Loads a model file and a state file, and retrieves the trajectory.
+/// Loads a model file (of either kind) and a state file, and retrieves the
+/// trajectory; a task-parameterised model's under the frames of the file
+/// `frames` ([`crate::frames::retrieve`]), which `command` (`retrieve`,
+/// `lqr`) then needs. Returns the model's `dt` with it.
 pub fn from_files(
-    model: &std::path::Path,
-    states: &std::path::Path,
+    model: &Path,
+    states: &Path,
+    frames: Option<&Path>,
     scale: f64,
-) -> Result<(Model, Trajectory), Error> {
-    let model = crate::budget::load_model(model)?.model;
-    let states = crate::states::read(states, model.num_states())?;
-    let traj = retrieve(&model, &states, scale)?;
-    Ok((model, traj))
+    command: &str,
+) -> Result<(f64, Trajectory), Error> {
+    let name = csv_table::path_name(model);
+    match (crate::budget::load_any(model)?, frames) {
+        (AnyFile::Plain(file), None) => {
+            let states = crate::states::read(states, file.model.num_states())?;
+            Ok((file.model.dt(), retrieve(&file.model, &states, scale)?))
+        }
+        (AnyFile::Plain(_), Some(_)) => Err(crate::frames::unexpected(&name)),
+        (AnyFile::Tp(file), None) => Err(crate::frames::needed(
+            &name,
+            file.model.num_frames(),
+            command,
+            true,
+        )),
+        (AnyFile::Tp(file), Some(path)) => {
+            let model = &file.model;
+            let states = crate::states::read(states, model.num_states())?;
+            let frames = crate::frames::Frames::read(path, model)?;
+            let traj = crate::frames::retrieve(model, &states, &frames, scale)?;
+            Ok((model.dt(), traj))
+        }
+    }
 }
 
 /// Bytes that retrieving `steps` steps of `model` needs: the band of
 /// `R` (`T D x nb_deriv D`), `x_hat`, `zeta_hat`, `Sigma^x` and the states.
 pub fn memory(model: &Model, steps: usize) -> u64 {
-    let (d, e) = (model.position_dim() as u64, model.emission_dim() as u64);
+    memory_of(model.position_dim(), model.emission_dim(), steps)
+}
+
+/// [`memory`] for positions of `d` values and observations of `e`.
+fn memory_of(d: usize, e: usize, steps: usize) -> u64 {
+    let (d, e) = (d as u64, e as u64);
     (steps as u64).saturating_mul(8 * (d * e + d + e + d * d + 1))
 }
 
@@ -40,9 +68,24 @@ pub fn memory(model: &Model, steps: usize) -> u64 {
 /// within the memory budget; a covariance that `scale` makes underflow to 0
 /// is refused rather than printed.
 pub fn retrieve(model: &Model, states: &[usize], scale: f64) -> Result<Trajectory, Error> {
+    let (nb_deriv, dt) = (model.nb_deriv().get(), model.dt());
+    retrieve_emissions(model.emissions(), nb_deriv, dt, states, scale)
+}
+
+/// [`retrieve`] with the Gaussians `emissions` (state `i` at `[i]`) of
+/// observations of `nb_deriv` blocks sampled every `dt` seconds.
+pub fn retrieve_emissions(
+    emissions: &[gauss::Gaussian],
+    nb_deriv: usize,
+    dt: f64,
+    states: &[usize],
+    scale: f64,
+) -> Result<Trajectory, Error> {
+    let e = emissions.first().map_or(0, gauss::Gaussian::dim);
     let what = format!("retrieving {} steps", states.len());
-    crate::budget::check(&what, memory(model, states.len()))?;
-    let retriever = Retriever::new(model.emissions(), model.nb_deriv().get(), model.dt())?;
+    let bytes = memory_of(e / nb_deriv.max(1), e, states.len());
+    crate::budget::check(&what, bytes)?;
+    let retriever = Retriever::new(emissions, nb_deriv, dt)?;
     let mut traj = Trajectory::with_capacity(retriever.phi(), states.len())?;
     retriever.retrieve_into(states, scale, &mut traj)?;
     let d = traj.position_dim();

@@ -7,23 +7,97 @@
 use crate::output::{Cell, Csv};
 use crate::Error;
 use csv_table::Table;
+use duration::DurationKind;
+use gauss::Gaussian;
 use hsmm::score::{recording_rows, RecordingRows};
-use hsmm::{Decoding, Ending, HsmmError, Inputs, Score};
-use model_file::AdhsmmModel as Model;
+use hsmm::{Decoding, Ending, FitEmission, HsmmError, Inputs, Model, Recording, Score, TpGaussian};
 use std::path::Path;
+
+/// An emission whose model scores and decodes demonstrations: how many
+/// task frames each row of a demonstration carries for it, and its
+/// observations.
+pub trait DemoEmission: FitEmission + Clone {
+    /// Task frames of a demonstration's rows (0: none): read from its
+    /// columns `f{j}_b{k}` and `f{j}_a{r}{c}`.
+    fn demo_frames(model: &Model<Self, DurationKind>) -> usize;
+
+    /// The observations and inputs of `recording` (the table `table`, its
+    /// input columns `input_cols`), of the dimensions of `model`.
+    ///
+    /// # Errors
+    /// [`HsmmError::Data`]: fewer rows than `nb_deriv`, a derivative too
+    /// large to score.
+    fn rows(
+        model: &Model<Self, DurationKind>,
+        recording: &Recording,
+        table: &Table,
+        input_cols: &[String],
+    ) -> Result<RecordingRows, HsmmError>;
+}
+
+impl DemoEmission for Gaussian {
+    fn demo_frames(_: &Model<Self, DurationKind>) -> usize {
+        0
+    }
+
+    /// [`recording_rows`].
+    fn rows(
+        model: &Model<Self, DurationKind>,
+        recording: &Recording,
+        _: &Table,
+        _: &[String],
+    ) -> Result<RecordingRows, HsmmError> {
+        recording_rows(model, recording)
+    }
+}
+
+impl DemoEmission for TpGaussian {
+    fn demo_frames(model: &Model<Self, DurationKind>) -> usize {
+        model.num_frames()
+    }
+
+    /// The observations seen from each row's frames, stacked; the inputs
+    /// from the named columns of `table`.
+    fn rows(
+        model: &Model<Self, DurationKind>,
+        recording: &Recording,
+        table: &Table,
+        input_cols: &[String],
+    ) -> Result<RecordingRows, HsmmError> {
+        let nb = model.nb_deriv();
+        if recording.len() < nb.get() {
+            return Err(HsmmError::Data(format!(
+                "{} rows, fewer than nb_deriv = {nb}",
+                recording.len()
+            )));
+        }
+        let observations = recording.checked_observations(nb, model.dt())?;
+        let columns: Vec<usize> = (input_cols.iter())
+            .filter_map(|c| table.column_index(c))
+            .collect();
+        let inputs = (table.rows[..observations.len()].iter())
+            .map(|r| columns.iter().map(|&j| r[j]).collect())
+            .collect();
+        Ok(RecordingRows {
+            observations,
+            inputs,
+        })
+    }
+}
 
 /// The demonstrations of `tables` (each named by its file) as `model`
 /// reads them, checked against the memory budget: their rows and, per
 /// step, `per_step` bytes more, and `fixed` bytes.
-fn read(
-    model: &Model,
+fn read<E: DemoEmission>(
+    model: &Model<E, DurationKind>,
     tables: &[(String, Table)],
     input_cols: &[String],
     (per_step, fixed): (u64, u64),
     what: &str,
 ) -> Result<Vec<RecordingRows>, Error> {
-    let recordings = crate::fit::recordings(tables, input_cols)?;
-    let (d, m) = (model.position_dim(), model.input_dim());
+    let frames = E::demo_frames(model);
+    let recordings = crate::fit::recordings_with_frames(tables, input_cols, frames)?;
+    let (d, m) = (model.position_dim() / frames.max(1), model.input_dim());
     let steps: u64 = tables.iter().map(|(_, t)| t.rows.len() as u64).sum();
     let held: u64 = (tables.iter())
         .map(|(_, t)| csv_table::limits::table_bytes(t.rows.len() as u64, t.width()))
@@ -39,7 +113,7 @@ fn read(
     tables
         .iter()
         .zip(&recordings)
-        .map(|((name, _), rec)| {
+        .map(|((name, table), rec)| {
             if rec.input_dim() != m {
                 return Err(Error::input(format!(
                     "{name}: {} input columns named, the model's durations take an input of {m} \
@@ -48,12 +122,20 @@ fn read(
                 )));
             }
             if rec.position_dim() != d {
+                // Frame columns read as positions: the model has no frames.
+                let hint = match (frames, table.column_index("f0_b0")) {
+                    (0, Some(_)) => {
+                        " (its columns f{j}_b{k}, f{j}_a{r}{c} are task frames, but \
+                                     the model is not task-parameterised)"
+                    }
+                    _ => "",
+                };
                 return Err(Error::input(format!(
-                    "{name}: {} position columns, the model has D = {d}",
+                    "{name}: {} position columns, the model has D = {d}{hint}",
                     rec.position_dim()
                 )));
             }
-            recording_rows(model, rec).map_err(|e| Error::input(format!("{name}: {e}")))
+            E::rows(model, rec, table, input_cols).map_err(|e| Error::input(format!("{name}: {e}")))
         })
         .collect()
 }
@@ -129,8 +211,8 @@ pub fn plural<'a>(n: usize, one: &'a str, many: &'a str) -> &'a str {
 
 /// The score of every demonstration of `tables` ([`hsmm::score()`], within
 /// the work budget of [`crate::budget::work`] for them all).
-pub fn score_tables(
-    model: &Model,
+pub fn score_tables<E: DemoEmission>(
+    model: &Model<E, DurationKind>,
     tables: &[(String, Table)],
     input_cols: &[String],
     ending: Ending,
@@ -172,8 +254,8 @@ fn run_error(name: &str, e: HsmmError) -> Error {
 /// log_likelihood,prefix_log_likelihood` (`demo` its 0-based place among
 /// the files, `scored_steps < steps` where the forward variable vanished);
 /// the summary with BIC and AIC is returned for stderr.
-pub fn run_files(
-    model: &Model,
+pub fn run_files<E: DemoEmission>(
+    model: &Model<E, DurationKind>,
     demos: &[impl AsRef<Path>],
     input_cols: &[String],
     ending: Ending,
@@ -218,8 +300,8 @@ fn read_files(demos: &[impl AsRef<Path>]) -> Result<Vec<(String, Table)>, Error>
 
 /// The decoding of the demonstration `table` named `name`
 /// ([`hsmm::decode`], within the memory and work budgets).
-pub fn decode_table(
-    model: &Model,
+pub fn decode_table<E: DemoEmission>(
+    model: &Model<E, DurationKind>,
     name: &str,
     table: Table,
     input_cols: &[String],
@@ -250,8 +332,8 @@ pub fn decode_table(
 /// `adhsmm decode`: one row per decoded step, `t,state,segment,p0..p{K-1}`
 /// (the Viterbi state, the index of its segment, the posteriors); the
 /// decoding is returned for the summary on stderr.
-pub fn run_file(
-    model: &Model,
+pub fn run_file<E: DemoEmission>(
+    model: &Model<E, DurationKind>,
     demo: &Path,
     input_cols: &[String],
     ending: Ending,

@@ -2,11 +2,14 @@
 //! Results go to standard output as CSV; errors to standard error as one
 //! line, exit code 2.
 
+use adhsmm::frames::{self, Frames};
 use adhsmm::{durations, fit, forward, gains, reproduce, retrieve, score, Csv, Inputs};
 use adhsmm_cli::{demo, CliError};
 use clap::{Parser, Subcommand};
-use model_file::ModelFile;
-use std::path::PathBuf;
+use duration::DurationKind;
+use hsmm::{Emission, Model};
+use model_file::AnyFile;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
@@ -45,6 +48,9 @@ enum Command {
         /// Number of steps, when neither observations nor a several-row input set it.
         #[arg(long, allow_hyphen_values = true)]
         steps: Option<usize>,
+        /// Task frames of a task-parameterised model (columns f{j}_b{k}, f{j}_a{r}{c}): one row, the frames of every step.
+        #[arg(long)]
+        frames: Option<PathBuf>,
     },
     /// Learn a model file from demonstrations (one CSV file each).
     Fit(fit::FitArgs),
@@ -77,6 +83,9 @@ enum Command {
         /// Covariance scale sigma of eq. (20), > 0.
         #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
         scale: f64,
+        /// Task frames of a task-parameterised model (columns f{j}_b{k}, f{j}_a{r}{c}): one row (fixed), or one per step (they set the length).
+        #[arg(long)]
+        frames: Option<PathBuf>,
     },
     /// The most likely trajectory of a state sequence and its covariance (eq. 19-20).
     Retrieve {
@@ -89,6 +98,9 @@ enum Command {
         /// Covariance scale sigma of eq. (20), > 0.
         #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
         scale: f64,
+        /// Task frames of a task-parameterised model (columns f{j}_b{k}, f{j}_a{r}{c}): one row (fixed), or one per step.
+        #[arg(long)]
+        frames: Option<PathBuf>,
     },
     /// Infinite-horizon LQR gains K_t tracking the retrieved trajectory (eq. 21-22).
     Lqr {
@@ -104,6 +116,9 @@ enum Command {
         /// Covariance scale sigma of eq. (20), > 0.
         #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
         scale: f64,
+        /// Task frames of a task-parameterised model (columns f{j}_b{k}, f{j}_a{r}{c}): one row (fixed), or one per step.
+        #[arg(long)]
+        frames: Option<PathBuf>,
     },
     /// The experiments of the paper on the simulated arm: pouring, handover (reactive and proactive), trials, figures and a report.
     Demo {
@@ -169,17 +184,19 @@ fn run(cli: Cli) -> Result<(), CliError> {
     let mut note = None;
     match cli.command {
         Command::Durations { model, input } => {
-            let model = adhsmm::budget::load_model(&model)?.model;
-            let inputs = Inputs::read(&input, &model)?;
-            durations::run(&model, &inputs, &mut out)?;
-            note = inputs.clamp_note(&model).map(|n| ("durations", n));
+            note = match adhsmm::budget::load_any(&model)? {
+                AnyFile::Plain(file) => durations_of(&file.model, &input, &mut out)?,
+                AnyFile::Tp(file) => durations_of(&file.model, &input, &mut out)?,
+            };
         }
         Command::Retrieve {
             model,
             states,
             scale,
+            frames,
         } => {
-            let (_, traj) = retrieve::from_files(&model, &states, scale)?;
+            let (_, traj) =
+                retrieve::from_files(&model, &states, frames.as_deref(), scale, "retrieve")?;
             retrieve::write(&traj, None, &mut out)?;
         }
         Command::Forward {
@@ -187,31 +204,59 @@ fn run(cli: Cli) -> Result<(), CliError> {
             obs,
             input,
             steps,
+            frames,
         } => {
-            let model = adhsmm::budget::load_model(&model)?.model;
-            let inputs =
-                forward::run_files(&model, obs.as_deref(), input.as_deref(), steps, &mut out)?;
-            note = inputs
-                .and_then(|u| u.clamp_note(&model))
-                .map(|n| ("forward", n));
+            let name = csv_table::path_name(&model);
+            let (obs, input) = (obs.as_deref(), input.as_deref());
+            let clamp = match (adhsmm::budget::load_any(&model)?, frames) {
+                (AnyFile::Plain(file), None) => {
+                    forward_of(&file.model, obs, input, steps, &mut out)?
+                }
+                (AnyFile::Plain(_), Some(_)) => return Err(frames::unexpected(&name).into()),
+                // Without observations the emissions play no part.
+                (AnyFile::Tp(file), None) if obs.is_none() => {
+                    forward_of(&file.model, obs, input, steps, &mut out)?
+                }
+                (AnyFile::Tp(file), None) => {
+                    return Err(
+                        frames::needed(&name, file.model.num_frames(), "forward", false).into(),
+                    )
+                }
+                (AnyFile::Tp(file), Some(path)) => {
+                    let frames = Frames::read(&path, &file.model)?;
+                    let plain = frames.fixed_model(&file.model, "forward")?;
+                    forward_of(&plain, obs, input, steps, &mut out)?
+                }
+            };
+            note = clamp.map(|n| ("forward", n));
         }
         Command::Fit(args) => {
             let fitted = fit::run(&args)?;
-            ModelFile::from_fitted(&fitted).save(&args.out)?;
+            fitted.file().save(&args.out)?;
             adhsmm::note!("adhsmm fit: {fitted}");
         }
         Command::Score { read, demos } => {
-            let model = adhsmm::budget::load_model(&read.model)?.model;
             let ending = score::ending(read.prefix);
-            let scores = score::run_files(&model, &demos, &read.input_cols, ending, &mut out)?;
+            let cols = &read.input_cols;
+            let scores = match adhsmm::budget::load_any(&read.model)? {
+                AnyFile::Plain(file) => {
+                    score::run_files(&file.model, &demos, cols, ending, &mut out)?
+                }
+                AnyFile::Tp(file) => score::run_files(&file.model, &demos, cols, ending, &mut out)?,
+            };
             out.finish()?;
             adhsmm::note!("adhsmm score: {scores}");
             return Ok(());
         }
         Command::Decode { read, demo } => {
-            let model = adhsmm::budget::load_model(&read.model)?.model;
             let ending = score::ending(read.prefix);
-            let decoding = score::run_file(&model, &demo, &read.input_cols, ending, &mut out)?;
+            let cols = &read.input_cols;
+            let decoding = match adhsmm::budget::load_any(&read.model)? {
+                AnyFile::Plain(file) => {
+                    score::run_file(&file.model, &demo, cols, ending, &mut out)?
+                }
+                AnyFile::Tp(file) => score::run_file(&file.model, &demo, cols, ending, &mut out)?,
+            };
             out.finish()?;
             adhsmm::note!("adhsmm decode: {}", score::summary(&decoding));
             return Ok(());
@@ -221,13 +266,31 @@ fn run(cli: Cli) -> Result<(), CliError> {
             input,
             steps,
             scale,
+            frames,
         } => {
-            let model = adhsmm::budget::load_model(&model)?.model;
-            let inputs = input.map(|p| Inputs::read(&p, &model)).transpose()?;
-            reproduce::run(&model, inputs.as_ref(), steps, scale, &mut out)?;
-            note = inputs
-                .and_then(|u| u.clamp_note(&model))
-                .map(|n| ("reproduce", n));
+            let name = csv_table::path_name(&model);
+            let clamp = match (adhsmm::budget::load_any(&model)?, frames) {
+                (AnyFile::Plain(file), None) => {
+                    let model = &file.model;
+                    let inputs = input.map(|p| Inputs::read(&p, model)).transpose()?;
+                    reproduce::run(model, inputs.as_ref(), steps, scale, &mut out)?;
+                    inputs.and_then(|u| u.clamp_note(model))
+                }
+                (AnyFile::Plain(_), Some(_)) => return Err(frames::unexpected(&name).into()),
+                (AnyFile::Tp(file), None) => {
+                    return Err(
+                        frames::needed(&name, file.model.num_frames(), "reproduce", true).into(),
+                    )
+                }
+                (AnyFile::Tp(file), Some(path)) => {
+                    let model = &file.model;
+                    let inputs = input.map(|p| Inputs::read(&p, model)).transpose()?;
+                    let frames = Frames::read(&path, model)?;
+                    reproduce::run_frames(model, &frames, inputs.as_ref(), steps, scale, &mut out)?;
+                    inputs.and_then(|u| u.clamp_note(model))
+                }
+            };
+            note = clamp.map(|n| ("reproduce", n));
         }
         Command::Demo {
             out: dir,
@@ -248,9 +311,11 @@ fn run(cli: Cli) -> Result<(), CliError> {
             states,
             r,
             scale,
+            frames,
         } => {
-            let (model, traj) = retrieve::from_files(&model, &states, scale)?;
-            let tracker = gains::tracker(&traj, model.dt(), r, false)?;
+            let (dt, traj) =
+                retrieve::from_files(&model, &states, frames.as_deref(), scale, "lqr")?;
+            let tracker = gains::tracker(&traj, dt, r, false)?;
             gains::write(&tracker, traj.position_dim(), &mut out)?;
         }
     }
@@ -259,6 +324,30 @@ fn run(cli: Cli) -> Result<(), CliError> {
         adhsmm::note!("adhsmm {command}: {}", adhsmm::printable(&note));
     }
     Ok(())
+}
+
+/// `adhsmm durations` of `model` on the input file `input`: the clamping
+/// note, if any.
+fn durations_of<E: Emission>(
+    model: &Model<E, DurationKind>,
+    input: &Path,
+    out: &mut Csv,
+) -> Result<Option<(&'static str, String)>, CliError> {
+    let inputs = Inputs::read(input, model)?;
+    durations::run(model, &inputs, out)?;
+    Ok(inputs.clamp_note(model).map(|n| ("durations", n)))
+}
+
+/// `adhsmm forward` of `model` on its files: the clamping note, if any.
+fn forward_of<E: Emission>(
+    model: &Model<E, DurationKind>,
+    obs: Option<&Path>,
+    input: Option<&Path>,
+    steps: Option<usize>,
+    out: &mut Csv,
+) -> Result<Option<String>, CliError> {
+    let inputs = forward::run_files(model, obs, input, steps, out)?;
+    Ok(inputs.and_then(|u| u.clamp_note(model)))
 }
 
 /// Clap's multi-line usage error as one line: the message and its details,
