@@ -18,7 +18,21 @@ Path = Union[str, PathLike]
 class Model:
     """An ADHSMM as the model file ``adhsmm/1`` holds it: priors, transitions,
     Gaussian emissions over ``zeta = [x, dx, ddx]`` (eq. 12) and durations,
-    lognormal or conditioned on an input u by GMR (eq. 5-9)."""
+    lognormal or conditioned on an input u by GMR (eq. 5-9).
+
+    A task-parameterised model (``fit(frames=P)``, beyond the paper) holds in
+    each state one Gaussian per task frame, in that frame's coordinates; the
+    frames of a situation map them into the base frame and multiply them
+    into the state's Gaussian. Its functions that need those Gaussians
+    (:meth:`reproduce`, :meth:`retrieve`, :meth:`lqr_gains`, :meth:`forward`
+    with ``obs``) take ``frames``: an array of ``P (D + D^2)`` columns, for
+    each frame ``j`` in turn its origin ``b_j`` (D values) then its matrix
+    ``A_j`` row by row (D^2 values), so that a position ``x'`` of frame j is
+    ``A_j x' + b_j`` in the base frame (each derivative block is mapped by
+    ``A_j`` alone). One row (1-D, or 2-D of one row) holds the frames for
+    the whole run; several rows are the frames of the steps, one each.
+    :meth:`given` turns it into the plain model of one situation (for
+    :class:`Filter` and :class:`OnlineController`)."""
 
     @property
     def num_states(self) -> int:
@@ -34,10 +48,13 @@ class Model:
         """Dimension of the duration input u (0: no input)."""
     @property
     def dim(self) -> int:
-        """Position dimension D."""
+        """Position dimension D (of the base frame)."""
     @property
     def emission_dim(self) -> int:
-        """Observation dimension E = D * nb_deriv."""
+        """Observation dimension E = D * nb_deriv (of the base frame, and of each frame's Gaussian)."""
+    @property
+    def num_frames(self) -> int:
+        """Task frames P of a task-parameterised model (``fit(frames=P)``); 0 for a model without."""
     @property
     def prior(self) -> Float:
         """Initial state probabilities Pi, shape (K,), read-only."""
@@ -48,10 +65,18 @@ class Model:
         it is their topology; the weights are ``to_json()``'s ``transition_input``."""
     @property
     def means(self) -> Float:
-        """Emission means mu_i over [x, dx, ddx] (eq. 12), shape (K, E), read-only."""
+        """Emission means mu_i over [x, dx, ddx] (eq. 12), shape (K, E), read-only;
+        for a task-parameterised model each frame's, in its coordinates, (K, P, E)."""
     @property
     def covariances(self) -> Float:
-        """Emission covariances Sigma_i (eq. 12), shape (K, E, E), read-only."""
+        """Emission covariances Sigma_i (eq. 12), shape (K, E, E), read-only;
+        for a task-parameterised model each frame's, (K, P, E, E)."""
+    def given(self, frames: ArrayLike) -> Model:
+        """The plain model of a situation: each state's Gaussian the product of
+        its frames' Gaussians mapped into the base frame by ``frames`` (one
+        row, the layout of the class docstring); durations and transitions
+        unchanged. For :class:`Filter`, :class:`OnlineController` and every
+        function of a plain model."""
     @staticmethod
     def from_json(text: str) -> Model:
         """The model a model file's text holds: the inverse of :meth:`to_json`,
@@ -104,6 +129,7 @@ class Model:
         obs: Optional[ArrayLike] = None,
         inputs: Optional[ArrayLike] = None,
         steps: Optional[int] = None,
+        frames: Optional[ArrayLike] = None,
     ) -> Float:
         """The rescaled forward variable ``h_t = alpha_t / sum_k alpha_{t,k}`` of
         eq. (2)-(3), shape (T, K). ``obs``: (T, E) observations [x, dx, ddx]
@@ -111,7 +137,10 @@ class Model:
         (1, input_dim)) held for every step. T = rows of obs, else of a
         several-row input, else ``steps``, as ``adhsmm forward``; a forward
         variable that vanishes raises :class:`VanishedError` (a ValueError)
-        naming the step and carrying the rows computed before it."""
+        naming the step and carrying the rows computed before it. A
+        task-parameterised model filters ``obs`` with the Gaussians of the
+        situation ``frames`` (one row, as :meth:`given`); without ``obs`` it
+        needs none."""
     def score(
         self,
         demos: Sequence[ArrayLike],
@@ -126,7 +155,9 @@ class Model:
         unless ``prefix`` (a task under way may stop in any state). The score
         of a model's own training data is its fit's log-likelihood. A
         demonstration whose forward variable vanishes scores ``-inf``, and
-        its steps before the vanishing are scored as a prefix."""
+        its steps before the vanishing are scored as a prefix. For a
+        task-parameterised model, the last ``P (D + D^2)`` columns of each
+        demonstration are its frames at every step, as :func:`fit` reads them."""
     def decode(
         self,
         demo: ArrayLike,
@@ -144,23 +175,38 @@ class Model:
         inputs: Optional[ArrayLike] = None,
         steps: Optional[int] = None,
         scale: float = 1.0,
+        frames: Optional[ArrayLike] = None,
     ) -> Tuple[npt.NDArray[np.int64], Float, Float]:
         """``adhsmm reproduce``: the state sequence ``argmax_i h_{t,i}`` of eq. (3)
         without observations (ties to the lower index), run for ``steps``,
         else the rows of a several-row input, else to the task's natural end;
         then its trajectory as :meth:`retrieve`. Returns states (T,) int64,
-        reference (T, E), covariance (T, D, D)."""
-    def retrieve(self, states: ArrayLike, scale: float = 1.0) -> Tuple[Float, Float]:
+        reference (T, E), covariance (T, D, D). A task-parameterised model
+        needs ``frames``: one row reproduces the plain model of that
+        situation (:meth:`given`); one row per step sets the length (a
+        ``steps`` or several-row input must agree) and retrieves each step
+        with its own frames."""
+    def retrieve(
+        self, states: ArrayLike, scale: float = 1.0, frames: Optional[ArrayLike] = None
+    ) -> Tuple[Float, Float]:
         """The most likely trajectory of a state sequence (0-based, shape (T,)):
         ``x_hat = (Phi' W Phi)^-1 Phi' W mu_s`` (eq. 19) and its covariance
         ``scale * (Phi' W Phi)^-1`` (eq. 20). Returns the reference
         ``zeta_hat_t = [x, dx, ddx]`` (T, E), derivatives not defined at the
-        end set to 0, and the position block ``Sigma^x_t`` (T, D, D)."""
-    def lqr_gains(self, states: ArrayLike, r: float, scale: float = 1.0) -> Float:
+        end set to 0, and the position block ``Sigma^x_t`` (T, D, D). A
+        task-parameterised model needs ``frames``: one row, or one per state."""
+    def lqr_gains(
+        self,
+        states: ArrayLike,
+        r: float,
+        scale: float = 1.0,
+        frames: Optional[ArrayLike] = None,
+    ) -> Float:
         """Infinite-horizon LQR gains ``K_t = (R + B' P_t B)^-1 B' P_t A`` on the
         double integrator, ``Q_t = diag((Sigma^x_t)^-1, 0)``, ``R = r I``
         (eq. 21-22), tracking the retrieved trajectory; shape (T, D, 2D).
-        The command is ``nu_t = K_t ([x_hat_t, dx_hat_t] - xi_t)``."""
+        The command is ``nu_t = K_t ([x_hat_t, dx_hat_t] - xi_t)``.
+        ``frames`` as for :meth:`retrieve`."""
 
 class Score:
     """The log-likelihood of demonstrations under a model (:meth:`Model.score`);
@@ -230,7 +276,9 @@ class VanishedError(ValueError):
 
 class Filter:
     """The online forward filter (eq. 3), one step per call, for a user's own
-    robot loop. Memory O(K^2 + sum_i dmax_i), no allocation per step."""
+    robot loop. Memory O(K^2 + sum_i dmax_i), no allocation per step. For a
+    task-parameterised model, filter with the model of the situation,
+    ``Filter(model.given(frames))``."""
 
     def __init__(self, model: Model) -> None: ...
     def step(
@@ -261,7 +309,9 @@ class OnlineController:
     receding-horizon retrieval (eq. 19-20) over the last ``past`` and the
     predicted states (covariance scaled by ``scale``), and the LQR command
     of eq. (21)-(22) on the double integrator with ``R = r I`` (plus the
-    feed-forward ``ddx_hat_t`` when ``feedforward`` and nb_deriv = 3)."""
+    feed-forward ``ddx_hat_t`` when ``feedforward`` and nb_deriv = 3). For a
+    task-parameterised model, control with the model of the situation,
+    ``OnlineController(model.given(frames), ...)``."""
 
     def __init__(
         self,
@@ -380,6 +430,7 @@ def fit(
     topology: str = "left-right",
     seed: int = 0,
     transition_input_cols: Optional[Sequence[int]] = None,
+    frames: int = 0,
 ) -> Model:
     """``adhsmm fit``: learns a model from demonstrations, each a 2-D array
     (rows = time steps, at ``dt``). The columns ``input_cols`` are the input
@@ -395,8 +446,14 @@ def fit(
     ``transition_input_cols`` (beyond the paper): the columns that drive the
     transitions, a softmax of them per state (``fit --transition-input``);
     the model's input rows are then ``input_cols`` followed by those of
-    them not among ``input_cols``. Same seed, same data: the same model,
-    byte for byte."""
+    them not among ``input_cols``. ``frames`` (beyond the paper): P task
+    frames, a task-parameterised model (``fit --frames P``); the last
+    ``P (D + D^2)`` columns of each demonstration are then its frames at
+    every step (moving frames allowed), frame by frame its origin ``b_j``
+    then its matrix ``A_j`` row by row (the CLI's columns ``f{j}_b{k}``,
+    ``f{j}_a{r}{c}`` in that order), neither positions nor inputs; every
+    state learns one Gaussian per frame in that frame's coordinates. Same
+    seed, same data: the same model, byte for byte."""
 
 def load(path: Path) -> Model:
     """Reads and validates a model file ``adhsmm/1``."""

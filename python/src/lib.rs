@@ -8,12 +8,14 @@
 //! "Conventions section N" refers to `docs/CONVENTIONS.md` in the repository:
 //! The conventions every crate, the CLI and outside tools share.
 
+use adhsmm::frames::Frames;
 use adhsmm::{
     durations, fit, forward, gains, reproduce, retrieve, score, states, Error, Inputs, Origin,
 };
 use csv_table::Table;
-use hsmm::{Adhsmm, Topology};
-use model_file::{AdhsmmFile, AdhsmmModel};
+use duration::DurationKind;
+use hsmm::{Adhsmm, Emission, Topology};
+use model_file::{AdhsmmFile, AdhsmmModel, AnyFile, TpModel};
 use numpy::{PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -39,6 +41,12 @@ pyo3::create_exception!(
 /// characters escaped, long words and the whole shortened with their length).
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(adhsmm::printable(&e.to_string()))
+}
+
+/// [`value_error`] of an error about demonstrations given as arrays: a
+/// row named without the line it would have in a CSV file.
+fn array_error(e: impl std::fmt::Display) -> PyErr {
+    value_error(adhsmm::frames::without_lines(&e.to_string()))
 }
 
 /// `obj` as a float64 array: its values in row-major order and its shape.
@@ -240,17 +248,17 @@ fn input_rows(inputs: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<
     inputs.map(|u| rows(u, name, true)).transpose()
 }
 
-fn read_inputs(
+fn read_inputs<E: Emission>(
     inputs: Option<&Bound<'_, PyAny>>,
     name: &str,
-    model: &AdhsmmModel,
+    model: &hsmm::Model<E, DurationKind>,
 ) -> PyResult<Option<Inputs>> {
     input_rows(inputs, name)?
         .map(|t| Inputs::from_table(t, name, model).map_err(value_error))
         .transpose()
 }
 
-fn read_states(states: &Bound<'_, PyAny>, model: &AdhsmmModel) -> PyResult<Vec<usize>> {
+fn read_states(states: &Bound<'_, PyAny>, k: usize) -> PyResult<Vec<usize>> {
     let (data, shape) = float_array(states, "states", true)?;
     if shape.len() != 1 {
         return Err(wrong_ndim("states", shape.len(), "1-D"));
@@ -259,7 +267,79 @@ fn read_states(states: &Bound<'_, PyAny>, model: &AdhsmmModel) -> PyResult<Vec<u
         finite(data.into_iter().map(|s| vec![s]).collect(), "states", 1)?,
         1,
     );
-    states::from_table(&t, Origin::Array("states"), model.num_states()).map_err(value_error)
+    states::from_table(&t, Origin::Array("states"), k).map_err(value_error)
+}
+
+/// `frames` for a task-parameterised model: one row (1-D, or 2-D of one
+/// row) or one per step, of `P (D + D^2)` columns, frame by frame its
+/// origin `b_j` then its matrix `A_j` row by row
+/// ([`adhsmm::frames::column_names`]).
+fn read_frames(frames: &Bound<'_, PyAny>, model: &TpModel) -> PyResult<Frames> {
+    let mut table = rows(frames, "frames", true)?;
+    let (p, d) = (model.num_frames(), model.base_position_dim());
+    let names = adhsmm::frames::column_names(p, d);
+    if table.width() != names.len() {
+        return Err(value_error(format!(
+            "frames: {} columns, expected P (D + D^2) = {}: for each of the {p} frames, its \
+             origin b_j ({d} values) then its matrix A_j row by row ({} values)",
+            table.width(),
+            names.len(),
+            d * d
+        )));
+    }
+    table.header = names;
+    Frames::from_table(&table, Origin::Array("frames"), model).map_err(value_error)
+}
+
+/// Demonstrations with `p` task frames in their last columns, each frame
+/// its origin (`d` values) then its matrix row by row (`d^2`): those
+/// columns named as the CLI's files name them (`f{j}_b{k}`,
+/// `f{j}_a{r}{c}`); `input_cols` must be among the others.
+fn name_frame_columns(
+    tables: &mut [(String, Table)],
+    input_cols: &[String],
+    p: usize,
+    d: usize,
+) -> PyResult<()> {
+    let names = adhsmm::frames::column_names(p, d);
+    for (name, table) in tables.iter_mut() {
+        let w = table.width();
+        // Too few columns: `recordings` says the tables differ.
+        let Some(first) = w.checked_sub(names.len()).filter(|&f| f > 0) else {
+            return Err(value_error(format!(
+                "{name}: {w} columns, fewer than the {} of {p} frames (each D + D^2 = {}) and a \
+                 position",
+                names.len(),
+                d + d * d
+            )));
+        };
+        if let Some(c) = input_cols
+            .iter()
+            .find(|c| c.parse::<usize>().is_ok_and(|c| c >= first))
+        {
+            return Err(value_error(format!(
+                "input column {c} is a frame column: the last {} of the {w} columns of {name} \
+                 are the {p} frames",
+                names.len()
+            )));
+        }
+        table.header[first..].clone_from_slice(&names);
+    }
+    Ok(())
+}
+
+/// The position dimension `D` of demonstrations of `width` columns, of
+/// which `inputs` are inputs and the last `P (D + D^2)` the frames.
+fn frame_position_dim(width: usize, inputs: usize, p: usize) -> PyResult<usize> {
+    (1..=hsmm::learn::MAX_FRAME_DIM)
+        .find(|d| d + inputs + p * (d + d * d) == width)
+        .ok_or_else(|| {
+            value_error(format!(
+                "demos[0]: {width} columns do not split into D positions, {inputs} input \
+                 columns and {p} frames of D + D^2 columns each (D <= {})",
+                hsmm::learn::MAX_FRAME_DIM
+            ))
+        })
 }
 
 /// `data` (row-major) as an array of `shape`.
@@ -286,13 +366,110 @@ fn trajectory_arrays<'py>(
     ))
 }
 
-/// An ADHSMM as the model file `adhsmm/1` holds it (eq. 2-9, 12).
+/// `$body` with `$m` the model of the file `$file`, of either kind.
+macro_rules! either {
+    ($file:expr, $m:ident => $body:expr) => {
+        match $file {
+            AnyFile::Plain(f) => {
+                let $m = &f.model;
+                $body
+            }
+            AnyFile::Tp(f) => {
+                let $m = &f.model;
+                $body
+            }
+        }
+    };
+}
+
+/// An ADHSMM as the model file `adhsmm/1` holds it (eq. 2-9, 12), its
+/// emissions Gaussian or task-parameterised.
 #[pyclass(module = "adhsmm", frozen)]
 struct Model {
-    inner: Arc<AdhsmmFile>,
+    inner: Arc<AnyFile>,
 }
 
 impl Model {
+    /// A model of the file `file`.
+    fn of(file: impl Into<AnyFile>) -> Self {
+        Model {
+            inner: Arc::new(file.into()),
+        }
+    }
+
+    /// The plain model, or for a task-parameterised one an error saying
+    /// that `what` needs the frames of a situation.
+    pub(crate) fn plain(&self, what: &str) -> PyResult<&AdhsmmModel> {
+        match &*self.inner {
+            AnyFile::Plain(f) => Ok(&f.model),
+            AnyFile::Tp(f) => Err(value_error(format!(
+                "{what}: a task-parameterised model ({} frames) needs the frames of its \
+                 situation: make its model with Model.given(frames)",
+                f.model.num_frames()
+            ))),
+        }
+    }
+
+    /// The error of `frames` given to a model without frames, or of a
+    /// task-parameterised one whose `what` is called without them.
+    fn frames_error(&self, what: &str) -> PyErr {
+        match &*self.inner {
+            AnyFile::Plain(_) => value_error(
+                "frames: the model is not task-parameterised (its emissions have no frames)",
+            ),
+            AnyFile::Tp(f) => value_error(format!(
+                "{what}: a task-parameterised model ({} frames) needs them: pass frames=, one \
+                 row of P (D + D^2) values (each frame's origin b_j, then A_j row by row) or one \
+                 per step",
+                f.model.num_frames()
+            )),
+        }
+    }
+
+    /// The trajectory of `states` (eq. 19-20), a task-parameterised
+    /// model's under `frames`.
+    fn trajectory(
+        &self,
+        py: Python<'_>,
+        states: &Bound<'_, PyAny>,
+        scale: f64,
+        frames: Option<&Bound<'_, PyAny>>,
+        what: &str,
+    ) -> PyResult<trajectory::Trajectory> {
+        let k = either!(&*self.inner, m => m.num_states());
+        let states = read_states(states, k)?;
+        match (&*self.inner, frames) {
+            (AnyFile::Plain(f), None) => py.detach(|| retrieve::retrieve(&f.model, &states, scale)),
+            (AnyFile::Tp(f), Some(frames)) => {
+                let frames = read_frames(frames, &f.model)?;
+                py.detach(|| adhsmm::frames::retrieve(&f.model, &states, &frames, scale))
+            }
+            _ => return Err(self.frames_error(what)),
+        }
+        .map_err(value_error)
+    }
+
+    /// Every Gaussian of the emissions, state by state (and, for a
+    /// task-parameterised model, frame by frame within a state).
+    fn gaussians(&self) -> Vec<&gauss::Gaussian> {
+        match &*self.inner {
+            AnyFile::Plain(f) => f.model.emissions().iter().collect(),
+            AnyFile::Tp(f) => (f.model.emissions().iter())
+                .flat_map(|e| e.frames())
+                .collect(),
+        }
+    }
+
+    /// `dims` (states first) with the frames after the states, for a
+    /// task-parameterised model.
+    fn shape(&self, dims: &[usize]) -> Vec<usize> {
+        let mut shape = dims.to_vec();
+        if self.num_frames() > 0 {
+            shape.insert(1, self.num_frames());
+        }
+        shape
+    }
+
     /// The model file's top-level field `key` beside the model (training
     /// records), as Python objects.
     fn metadata<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
@@ -309,44 +486,56 @@ impl Model {
     /// Number of states K.
     #[getter]
     fn num_states(&self) -> usize {
-        self.inner.model.num_states()
+        either!(&*self.inner, m => m.num_states())
     }
 
     /// Derivative blocks per observation (1: x, 2: x, dx, 3: x, dx, ddx; eq. 10-12).
     #[getter]
     fn nb_deriv(&self) -> usize {
-        self.inner.model.nb_deriv().get()
+        either!(&*self.inner, m => m.nb_deriv().get())
     }
 
     /// Time step of the demonstrations (s).
     #[getter]
     fn dt(&self) -> f64 {
-        self.inner.model.dt()
+        either!(&*self.inner, m => m.dt())
     }
 
     /// Dimension of the duration input u (0 without input).
     #[getter]
     fn input_dim(&self) -> usize {
-        self.inner.model.input_dim()
+        either!(&*self.inner, m => m.input_dim())
     }
 
-    /// Position dimension D.
+    /// Position dimension D (of the base frame).
     #[getter]
     fn dim(&self) -> usize {
-        self.inner.model.position_dim()
+        match &*self.inner {
+            AnyFile::Plain(f) => f.model.position_dim(),
+            AnyFile::Tp(f) => f.model.base_position_dim(),
+        }
     }
 
-    /// Observation dimension E = D * nb_deriv.
+    /// Observation dimension E = D * nb_deriv (of the base frame, and of
+    /// each frame's Gaussian).
     #[getter]
     fn emission_dim(&self) -> usize {
-        self.inner.model.emission_dim()
+        self.dim() * self.nb_deriv()
+    }
+
+    /// Task frames P of a task-parameterised model (`fit(frames=P)`); 0
+    /// for a model without.
+    #[getter]
+    fn num_frames(&self) -> usize {
+        self.inner.num_frames()
     }
 
     /// Initial state probabilities Pi, shape (K,).
     #[getter]
     fn prior<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
-        let k = self.inner.model.num_states();
-        frozen(py, self.inner.model.prior().to_vec(), &[k])
+        let prior = either!(&*self.inner, m => m.prior().to_vec());
+        let k = prior.len();
+        frozen(py, prior, &[k])
     }
 
     /// Transition matrix a_{i,j}, shape (K, K); for a model whose
@@ -354,43 +543,50 @@ impl Model {
     /// model file's `transition_input`).
     #[getter]
     fn transition<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
-        let k = self.inner.model.num_states();
-        frozen(py, self.inner.model.transition().concat(), &[k, k])
+        let k = self.num_states();
+        let rows = either!(&*self.inner, m => m.transition().concat());
+        frozen(py, rows, &[k, k])
     }
 
-    /// Emission means mu_i over [x, dx, ddx] (eq. 12), shape (K, E).
+    /// Emission means mu_i over [x, dx, ddx] (eq. 12), shape (K, E); for a
+    /// task-parameterised model each frame's, in its coordinates, (K, P, E).
     #[getter]
     fn means<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
-        let (k, e) = (
-            self.inner.model.num_states(),
-            self.inner.model.emission_dim(),
-        );
-        let data = self
-            .inner
-            .model
-            .emissions()
+        let (k, e) = (self.num_states(), self.emission_dim());
+        let gaussians = self.gaussians();
+        let data = gaussians
             .iter()
             .flat_map(|g| g.mean().iter().copied())
             .collect();
-        frozen(py, data, &[k, e])
+        frozen(py, data, &self.shape(&[k, e]))
     }
 
-    /// Emission covariances Sigma_i (eq. 12), shape (K, E, E).
+    /// Emission covariances Sigma_i (eq. 12), shape (K, E, E); for a
+    /// task-parameterised model each frame's, (K, P, E, E).
     #[getter]
     fn covariances<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
-        let (k, e) = (
-            self.inner.model.num_states(),
-            self.inner.model.emission_dim(),
-        );
+        let (k, e) = (self.num_states(), self.emission_dim());
         // nalgebra is column-major; a covariance is symmetric, but copy row by row anyway.
         let data = self
-            .inner
-            .model
-            .emissions()
+            .gaussians()
             .iter()
             .flat_map(|g| g.cov().transpose().iter().copied().collect::<Vec<_>>())
             .collect();
-        frozen(py, data, &[k, e, e])
+        frozen(py, data, &self.shape(&[k, e, e]))
+    }
+
+    /// The plain model of a situation: every state's Gaussian the product
+    /// of its frames' Gaussians mapped into the base frame by the frames
+    /// given, one row of P (D + D^2) values (each frame's origin b_j, then
+    /// A_j row by row). For the online controller, the filter, and every
+    /// function of a plain model.
+    fn given(&self, frames: &Bound<'_, PyAny>) -> PyResult<Model> {
+        let AnyFile::Tp(f) = &*self.inner else {
+            return Err(self.frames_error("given"));
+        };
+        let frames = read_frames(frames, &f.model)?;
+        let plain = frames.fixed_model(&f.model, "given").map_err(value_error)?;
+        Ok(Model::of(AdhsmmFile::new(plain)))
     }
 
     /// Writes the model file (the CLI's `adhsmm/1` file, byte for byte).
@@ -407,11 +603,9 @@ impl Model {
     /// validated as `load` validates a file.
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Model> {
-        let file = AdhsmmFile::from_json_within(text, adhsmm::budget::memory())
+        let file = AnyFile::from_json_within(text, adhsmm::budget::memory())
             .map_err(|e| value_error(Error::from(e)))?;
-        Ok(Model {
-            inner: Arc::new(file),
-        })
+        Ok(Model::of(file))
     }
 
     /// A model from its parameters, validated as a model file is (a message
@@ -590,86 +784,76 @@ impl Model {
             None => Vec::new(),
         };
         let width = u.len();
-        let inputs = Inputs::from_table(table(vec![u], width), "u", &self.inner.model)
-            .map_err(value_error)?;
-        let rows = durations::at(&self.inner.model, &inputs, 0).map_err(value_error)?;
+        let rows = either!(&*self.inner, m => {
+            let inputs = Inputs::from_table(table(vec![u], width), "u", m).map_err(value_error)?;
+            durations::at(m, &inputs, 0).map_err(value_error)?
+        });
         let col = |j: usize| PyArray1::from_vec(py, rows.iter().map(|r| r[j]).collect());
         Ok((col(0), col(1), col(2)))
     }
 
     /// The rescaled forward variable h_t of eq. (2)-(3), shape (T, K);
-    /// T = rows of obs, else of a several-row input, else steps.
-    #[pyo3(signature = (obs=None, inputs=None, steps=None))]
+    /// T = rows of obs, else of a several-row input, else steps. A
+    /// task-parameterised model filters obs with the Gaussians of the
+    /// situation `frames` (one row); without obs it needs none.
+    #[pyo3(signature = (obs=None, inputs=None, steps=None, frames=None))]
     fn forward<'py>(
         &self,
         py: Python<'py>,
         obs: Option<&Bound<'py, PyAny>>,
         inputs: Option<&Bound<'py, PyAny>>,
         steps: Option<Whole>,
+        frames: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let m = &self.inner.model;
-        let obs = obs
-            .map(|o| forward::observations(rows(o, "obs", false)?, "obs", m).map_err(value_error))
-            .transpose()?;
-        let inputs = read_inputs(inputs, "inputs", m)?;
         let steps = steps.map(|s| whole(s, "steps")).transpose()?;
-        let k = m.num_states();
-        // The rows computed, for the error of a run that vanishes (a run
-        // started again with a longer history hands over step 0 again).
-        let mut partial: Vec<f64> = Vec::new();
-        let mut keep = |t: usize, h: &[f64]| {
-            if t == 0 {
-                partial.clear();
+        match (&*self.inner, frames) {
+            (AnyFile::Plain(f), None) => forward_of(py, &f.model, obs, inputs, steps),
+            // Without observations the emissions play no part.
+            (AnyFile::Tp(f), None) if obs.is_none() => forward_of(py, &f.model, obs, inputs, steps),
+            (AnyFile::Tp(f), Some(frames)) => {
+                let frames = read_frames(frames, &f.model)?;
+                let plain = frames
+                    .fixed_model(&f.model, "forward")
+                    .map_err(value_error)?;
+                forward_of(py, &plain, obs, inputs, steps)
             }
-            partial.extend_from_slice(h);
-        };
-        let run = py.detach(|| {
-            let obs = obs.as_deref();
-            forward::compute_each(
-                m,
-                obs,
-                Origin::Array("obs"),
-                inputs.as_ref(),
-                steps,
-                &mut keep,
-            )
-        });
-        let h = match run {
-            Ok(h) => h,
-            Err(Error::Vanished { step, message }) => {
-                let err = VanishedError::new_err(adhsmm::printable(&message));
-                let value = err.value(py);
-                value.setattr("step", step)?;
-                value.setattr("h", array(py, partial, &[step, k])?)?;
-                return Err(err);
-            }
-            Err(e) => return Err(value_error(e)),
-        };
-        let data: Vec<f64> = h.rows().flatten().copied().collect();
-        PyArray1::from_vec(py, data).reshape([h.len(), k])
+            _ => Err(self.frames_error("forward")),
+        }
     }
 
     /// The state sequence without observations (argmax of h_t, eq. 3) and
     /// its retrieved trajectory (eq. 19-20): states (T,), reference (T, E),
-    /// covariance (T, D, D).
-    #[pyo3(signature = (inputs=None, steps=None, scale=1.0))]
+    /// covariance (T, D, D). A task-parameterised model needs `frames`: one
+    /// row (fixed), or one per step (they set the length).
+    #[pyo3(signature = (inputs=None, steps=None, scale=1.0, frames=None))]
     fn reproduce<'py>(
         &self,
         py: Python<'py>,
         inputs: Option<&Bound<'py, PyAny>>,
         steps: Option<Whole>,
         scale: f64,
+        frames: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyArray1<i64>>, Array<'py>, Array<'py>)> {
-        let m = &self.inner.model;
-        let inputs = read_inputs(inputs, "inputs", m)?;
         let steps = steps.map(|s| whole(s, "steps")).transpose()?;
-        let (states, traj) = py
-            .detach(|| -> Result<_, Error> {
-                let rep = reproduce::states(m, inputs.as_ref(), steps)?;
-                let traj = retrieve::retrieve(m, &rep.states, scale)?;
-                Ok((rep.states, traj))
-            })
-            .map_err(value_error)?;
+        let (states, traj) = match (&*self.inner, frames) {
+            (AnyFile::Plain(f), None) => {
+                let m = &f.model;
+                let inputs = read_inputs(inputs, "inputs", m)?;
+                py.detach(|| -> Result<_, Error> {
+                    let rep = reproduce::states(m, inputs.as_ref(), steps)?;
+                    let traj = retrieve::retrieve(m, &rep.states, scale)?;
+                    Ok((rep.states, traj))
+                })
+            }
+            (AnyFile::Tp(f), Some(frames)) => {
+                let m = &f.model;
+                let inputs = read_inputs(inputs, "inputs", m)?;
+                let frames = read_frames(frames, m)?;
+                py.detach(|| reproduce::with_frames(m, &frames, inputs.as_ref(), steps, scale))
+            }
+            _ => return Err(self.frames_error("reproduce")),
+        }
+        .map_err(value_error)?;
         let states = PyArray1::from_vec(py, states.iter().map(|&s| s as i64).collect());
         let (reference, cov) = trajectory_arrays(py, &traj)?;
         Ok((states, reference, cov))
@@ -677,39 +861,37 @@ impl Model {
 
     /// The most likely trajectory of a state sequence and its covariance
     /// (eq. 19-20, covariance scaled by sigma = scale): reference (T, E)
-    /// [x, dx, ddx] and the position block Sigma^x_t (T, D, D).
-    #[pyo3(signature = (states, scale=1.0))]
+    /// [x, dx, ddx] and the position block Sigma^x_t (T, D, D). A
+    /// task-parameterised model needs `frames`: one row, or one per state.
+    #[pyo3(signature = (states, scale=1.0, frames=None))]
     fn retrieve<'py>(
         &self,
         py: Python<'py>,
         states: &Bound<'py, PyAny>,
         scale: f64,
+        frames: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Array<'py>, Array<'py>)> {
-        let m = &self.inner.model;
-        let states = read_states(states, m)?;
-        let traj = py
-            .detach(|| retrieve::retrieve(m, &states, scale))
-            .map_err(value_error)?;
+        let traj = self.trajectory(py, states, scale, frames, "retrieve")?;
         trajectory_arrays(py, &traj)
     }
 
     /// Infinite-horizon LQR gains K_t (eq. 21-22, Q_t = diag((Sigma^x_t)^-1, 0),
-    /// R = r I) tracking the retrieved trajectory, shape (T, D, 2D).
-    #[pyo3(signature = (states, r, scale=1.0))]
+    /// R = r I) tracking the retrieved trajectory, shape (T, D, 2D); `frames`
+    /// as for :meth:`retrieve`.
+    #[pyo3(signature = (states, r, scale=1.0, frames=None))]
     fn lqr_gains<'py>(
         &self,
         py: Python<'py>,
         states: &Bound<'py, PyAny>,
         r: f64,
         scale: f64,
+        frames: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Array<'py>> {
-        let m = &self.inner.model;
-        let states = read_states(states, m)?;
-        let (t, d) = (states.len(), m.position_dim());
+        let traj = self.trajectory(py, states, scale, frames, "lqr_gains")?;
+        let (t, d, dt) = (traj.len(), traj.position_dim(), self.dt());
         let k = py
             .detach(|| -> Result<Vec<f64>, Error> {
-                let traj = retrieve::retrieve(m, &states, scale)?;
-                Ok(gains::tracker(&traj, m.dt(), r, false)?.gains().to_vec())
+                Ok(gains::tracker(&traj, dt, r, false)?.gains().to_vec())
             })
             .map_err(value_error)?;
         array(py, k, &[t, d, 2 * d])
@@ -729,12 +911,13 @@ impl Model {
         input_cols: Option<Vec<Whole>>,
         prefix: bool,
     ) -> PyResult<Score> {
-        let tables = demo_tables(&demos)?;
+        let mut tables = demo_tables(&demos)?;
         let cols = column_names(input_cols);
-        let m = &self.inner.model;
+        self.name_frames(&mut tables, &cols)?;
+        let ending = score::ending(prefix);
         let scores = py
-            .detach(|| score::score_tables(m, &tables, &cols, score::ending(prefix)))
-            .map_err(value_error)?;
+            .detach(|| either!(&*self.inner, m => score::score_tables(m, &tables, &cols, ending)))
+            .map_err(array_error)?;
         Ok(Score { scores })
     }
 
@@ -751,26 +934,97 @@ impl Model {
         prefix: bool,
     ) -> PyResult<Decoding> {
         let name = "demo";
-        let table = rows(demo, name, false)?;
+        let mut tables = vec![(name.to_string(), rows(demo, name, false)?)];
         let cols = column_names(input_cols);
-        let m = &self.inner.model;
+        self.name_frames(&mut tables, &cols)?;
+        let (_, table) = tables.remove(0);
+        let ending = score::ending(prefix);
         let decoding = py
-            .detach(|| score::decode_table(m, name, table, &cols, score::ending(prefix)))
-            .map_err(value_error)?;
+            .detach(
+                || either!(&*self.inner, m => score::decode_table(m, name, table, &cols, ending)),
+            )
+            .map_err(array_error)?;
         Ok(Decoding { decoding })
     }
 
     fn __repr__(&self) -> String {
-        let m = &self.inner.model;
+        let frames = match self.num_frames() {
+            0 => String::new(),
+            p => format!(", num_frames={p}"),
+        };
         format!(
-            "adhsmm.Model(num_states={}, dim={}, nb_deriv={}, dt={:?}, input_dim={})",
-            m.num_states(),
-            m.position_dim(),
-            m.nb_deriv().get(),
-            m.dt(),
-            m.input_dim()
+            "adhsmm.Model(num_states={}, dim={}, nb_deriv={}, dt={:?}, input_dim={}{frames})",
+            self.num_states(),
+            self.dim(),
+            self.nb_deriv(),
+            self.dt(),
+            self.input_dim()
         )
     }
+}
+
+impl Model {
+    /// For a task-parameterised model, the frame columns of `tables` (the
+    /// last of each) named as the CLI's files name them.
+    fn name_frames(&self, tables: &mut [(String, Table)], input_cols: &[String]) -> PyResult<()> {
+        match &*self.inner {
+            AnyFile::Plain(_) => Ok(()),
+            AnyFile::Tp(f) => name_frame_columns(
+                tables,
+                input_cols,
+                f.model.num_frames(),
+                f.model.base_position_dim(),
+            ),
+        }
+    }
+}
+
+/// `Model.forward` of a model of either kind.
+fn forward_of<'py, E: Emission + Sync>(
+    py: Python<'py>,
+    m: &hsmm::Model<E, DurationKind>,
+    obs: Option<&Bound<'py, PyAny>>,
+    inputs: Option<&Bound<'py, PyAny>>,
+    steps: Option<usize>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let obs = obs
+        .map(|o| forward::observations(rows(o, "obs", false)?, "obs", m).map_err(value_error))
+        .transpose()?;
+    let inputs = read_inputs(inputs, "inputs", m)?;
+    let k = m.num_states();
+    // The rows computed, for the error of a run that vanishes (a run
+    // started again with a longer history hands over step 0 again).
+    let mut partial: Vec<f64> = Vec::new();
+    let mut keep = |t: usize, h: &[f64]| {
+        if t == 0 {
+            partial.clear();
+        }
+        partial.extend_from_slice(h);
+    };
+    let run = py.detach(|| {
+        let obs = obs.as_deref();
+        forward::compute_each(
+            m,
+            obs,
+            Origin::Array("obs"),
+            inputs.as_ref(),
+            steps,
+            &mut keep,
+        )
+    });
+    let h = match run {
+        Ok(h) => h,
+        Err(Error::Vanished { step, message }) => {
+            let err = VanishedError::new_err(adhsmm::printable(&message));
+            let value = err.value(py);
+            value.setattr("step", step)?;
+            value.setattr("h", array(py, partial, &[step, k])?)?;
+            return Err(err);
+        }
+        Err(e) => return Err(value_error(e)),
+    };
+    let data: Vec<f64> = h.rows().flatten().copied().collect();
+    PyArray1::from_vec(py, data).reshape([h.len(), k])
 }
 
 /// The online forward filter: one step of eq. (3) per call.
@@ -785,13 +1039,13 @@ struct Filter {
 #[pymethods]
 impl Filter {
     #[new]
-    fn new(model: &Model) -> Self {
-        let hsmm: Arc<Adhsmm> = Arc::new(model.inner.model.hsmm().clone());
-        Filter {
+    fn new(model: &Model) -> PyResult<Self> {
+        let hsmm: Arc<Adhsmm> = Arc::new(model.plain("Filter")?.hsmm().clone());
+        Ok(Filter {
             filter: hsmm::Filter::new(hsmm),
             vanished: false,
             clamped: false,
-        }
+        })
     }
 
     /// Advances one step: h_t of eq. (3) given the observation zeta_t
@@ -1002,7 +1256,7 @@ impl Decoding {
 /// rows = time steps; the columns `input_cols` are the input u, all others
 /// positions; velocities and accelerations by forward differences (eq. 10-11).
 #[pyfunction]
-#[pyo3(name = "fit", signature = (demos, states, nb_deriv, dt, input_cols=None, duration_components=Whole(1), topology="left-right", seed=Whole(0), transition_input_cols=None))]
+#[pyo3(name = "fit", signature = (demos, states, nb_deriv, dt, input_cols=None, duration_components=Whole(1), topology="left-right", seed=Whole(0), transition_input_cols=None, frames=Whole(0)))]
 #[allow(clippy::too_many_arguments)]
 fn fit_model(
     py: Python<'_>,
@@ -1015,6 +1269,7 @@ fn fit_model(
     topology: &str,
     seed: Whole,
     transition_input_cols: Option<Vec<Whole>>,
+    frames: Whole,
 ) -> PyResult<Model> {
     let args = fit::FitArgs {
         states: states_arg(states)?,
@@ -1025,17 +1280,25 @@ fn fit_model(
         transition_input: column_names(transition_input_cols),
         topology: topology.parse::<Topology>().map_err(value_error)?,
         seed: whole(seed, "seed")?,
+        frames: whole(frames, "frames")?,
         out: PathBuf::new(),
         demos: Vec::new(),
     };
-    let tables = demo_tables(&demos)?;
+    let mut tables = demo_tables(&demos)?;
+    if args.frames > 0 {
+        // The input row: the input columns, then the transitions' others.
+        let mut inputs = args.input_cols.clone();
+        inputs.extend(args.transition_input.iter().cloned());
+        inputs.sort();
+        inputs.dedup();
+        let d = frame_position_dim(tables[0].1.width(), inputs.len(), args.frames)?;
+        name_frame_columns(&mut tables, &inputs, args.frames, d)?;
+    }
     let mut notes = Vec::new();
     let fitted = py.detach(|| fit::from_tables_noting(&args, &tables, &mut |n| notes.push(n)));
     log_notes(py, notes)?;
-    let fitted = fitted.map_err(value_error)?;
-    Ok(Model {
-        inner: Arc::new(AdhsmmFile::from_fitted(&fitted)),
-    })
+    let fitted = fitted.map_err(array_error)?;
+    Ok(Model::of(fitted.file()))
 }
 
 /// What a fit said, to the logger `adhsmm` of Python's `logging`
@@ -1061,8 +1324,8 @@ fn log_notes(py: Python<'_>, notes: Vec<fit::Note>) -> PyResult<()> {
 /// Reads a model file (`adhsmm/1`, validated as the CLI does).
 #[pyfunction]
 fn load(path: PathBuf) -> PyResult<Model> {
-    let m = adhsmm::budget::load_model(&path).map_err(value_error)?;
-    Ok(Model { inner: Arc::new(m) })
+    let m = adhsmm::budget::load_any(&path).map_err(value_error)?;
+    Ok(Model::of(m))
 }
 
 #[pymodule]

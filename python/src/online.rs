@@ -115,7 +115,7 @@ impl OnlineController {
             .map_err(value_error)?
             .with_feedforward(feedforward)
             .with_input_hold(whole(input_hold, "input_hold")?);
-        let m: &AdhsmmModel = &model.inner.model;
+        let m: &AdhsmmModel = model.plain("OnlineController")?;
         let plant = plant.map(plant_system).transpose()?;
         // The model's bound on the double integrator's accelerations unless
         // one is given (`OnlineController::from_model` does the same; this
