@@ -288,6 +288,15 @@ fn fit_tables<E: FitEmission + Clone>(
             .collect();
         options = options.with_transition_inputs(read, args.input_cols.len())?;
     }
+    // The frames of every row, checked before they are read (D: the
+    // columns f0_b{k}).
+    let frame_bytes = |t: &Table| {
+        let d = t.header.iter().filter(|h| h.starts_with("f0_b")).count();
+        crate::frames::memory(t.rows.len(), args.frames, d)
+    };
+    let frames_held: u64 = tables.iter().map(|(_, t)| frame_bytes(t)).sum();
+    let rows: usize = tables.iter().map(|(_, t)| t.rows.len()).sum();
+    crate::budget::check(&format!("reading the frames of {rows} rows"), frames_held)?;
     let demos = recordings_with_frames(tables, &columns, args.frames)?;
     let mut lengths = Vec::with_capacity(tables.len());
     for ((name, _), rec) in tables.iter().zip(&demos) {
@@ -313,10 +322,12 @@ fn fit_tables<E: FitEmission + Clone>(
         States::Fixed(_) => max,
         States::Auto { .. } => max.min((observations.saturating_sub(1) / per_state).max(min)),
     };
+    // The tables, and the frames of their rows.
     let held: u64 = tables
         .iter()
         .map(|(_, t)| csv_table::limits::table_bytes(t.rows.len() as u64, t.width()))
-        .sum();
+        .sum::<u64>()
+        .saturating_add(frames_held);
     let largest = options.clone().with_states(tried)?;
     let bytes = held.saturating_add(hsmm::learn::fit_memory(&lengths, emission_dim, &largest));
     crate::budget::check(

@@ -23,6 +23,13 @@ pub struct Frames {
     source: String,
 }
 
+/// Bytes that `rows` rows of `p` frames of dimension `d` take once read:
+/// per frame `A`, `A^-1` and `b`, three allocations.
+pub fn memory(rows: usize, p: usize, d: usize) -> u64 {
+    let frame = 8 * (2 * d * d + d) as u64 + 3 * 48 + 24;
+    (rows as u64).saturating_mul(p as u64 * frame + 24)
+}
+
 /// The columns of `p` frames of dimension `d`, in the order an array of
 /// frames holds them: for each frame `j`, `f{j}_b0..f{j}_b{d-1}` (its
 /// origin), then `f{j}_a00, f{j}_a01, ..` (its matrix, row by row).
@@ -90,6 +97,8 @@ impl Frames {
         if table.rows.is_empty() {
             return Err(Error::input(format!("{}: no data row", origin.name())));
         }
+        let what = format!("reading the frames of {} rows", table.rows.len());
+        crate::budget::check(&what, memory(table.rows.len(), p, d))?;
         let rows = read(table, origin, p, d)?;
         Ok(Frames {
             rows,
@@ -218,12 +227,21 @@ pub fn retrieve(
         )));
     }
     let t = states.len();
-    let e = model.base_position_dim() * model.nb_deriv().get();
-    // A mean, a covariance and its factor per step, beside the retrieval.
-    let per_step = 8 * (e + 3 * e * e) as u64;
+    let (d, nb) = (model.base_position_dim(), model.nb_deriv().get());
+    let e = d * nb;
+    // Per step a Gaussian (mean, covariance, its factor twice) and the
+    // retriever's copy of it, and the retriever's whitened rows (twice, as
+    // it splits them by axis); the frames are still held.
+    let gaussian = 8 * (e + 2 * e * e + e * (e + 1) / 2) as u64 + 4 * 40;
+    let rows: u64 = (1..=nb)
+        .map(|m| 8 * ((m * d) * (m * d) + m * d) as u64 + 2 * 40)
+        .sum();
+    let bytes = (t as u64)
+        .saturating_mul(2 * gaussian + 2 * rows)
+        .saturating_add(memory(t, model.num_frames(), d));
     crate::budget::check(
-        &format!("the Gaussians of {t} steps"),
-        (t as u64).saturating_mul(per_step),
+        &format!("retrieving {t} steps, each with its frames"),
+        bytes,
     )?;
     let gaussians = states
         .iter()

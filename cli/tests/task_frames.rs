@@ -446,3 +446,21 @@ fn bad_frames_are_refused_naming_file_row_and_column() {
     let run = adhsmm(["score", "--model", arg(&base), arg(&with_frames[0])]);
     assert_refused(&run, "14 position columns, the model has D = 2 (its columns f{j}_b{k}, f{j}_a{r}{c} are task frames");
 }
+
+#[test]
+fn many_rows_of_frames_are_held_to_the_memory_budget() {
+    let (dir, _, _, tp) = fitted("task_frames_budget");
+    let rows = vec![frame_values(goal((20.0, 0.8))); 20_000];
+    let path = frames_file(&dir, "many.csv", &rows);
+    let args = ["reproduce", "--model", arg(&tp), "--frames", arg(&path)];
+    let run = adhsmm_env(args, &[("ADHSMM_MEMORY_MB", "8")]);
+    assert_refused(&run, "reading the frames of 20000 rows needs about");
+    let run = adhsmm_env(args, &[("ADHSMM_MEMORY_MB", "25")]);
+    assert_refused(
+        &run,
+        "retrieving 20000 steps, each with its frames needs about",
+    );
+    let run = adhsmm(args);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    assert_eq!(parse_csv(&run.stdout).1.len(), 20_000);
+}
