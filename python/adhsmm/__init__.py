@@ -14,6 +14,11 @@ byte, and the same one-line error messages, raised as ``ValueError``.
 - :meth:`Model.score` (the log-likelihood of new demonstrations, with BIC
   and AIC: a :class:`Score`) and :meth:`Model.decode` (their most likely
   state sequence and the state posteriors: a :class:`Decoding`).
+- Task-parameterised models (beyond the paper): ``fit(..., frames=P)``
+  learns one Gaussian per task frame in each state from the frames each
+  demonstration carries in its last columns; ``reproduce(frames=...)``,
+  ``retrieve``, ``lqr_gains`` and ``forward`` take the frames of a new
+  situation, and :meth:`Model.given` makes its plain model.
 - A run whose forward variable vanishes says where: :meth:`Model.forward`
   raises :class:`VanishedError` carrying the rows computed before it;
   score and decode return what they computed, with ``vanished_at``.
