@@ -108,6 +108,31 @@ where
         Ok(())
     }
 
+    /// This controller driving `plant` ([`OnlineController::with_plant`]).
+    ///
+    /// # Errors
+    /// As [`OnlineController::with_plant`].
+    pub fn with_plant(mut self, plant: lqr::LinearSystem) -> Result<Self, OnlineError> {
+        self.controller = self.controller.with_plant(plant)?;
+        Ok(self)
+    }
+
+    /// [`OnlineController::set_input_range`].
+    ///
+    /// # Errors
+    /// As [`OnlineController::set_input_range`].
+    pub fn set_input_range(&mut self, low: &[f64], high: &[f64]) -> Result<(), OnlineError> {
+        self.controller.set_input_range(low, high)
+    }
+
+    /// [`OnlineController::set_fallback_input`].
+    ///
+    /// # Errors
+    /// As [`OnlineController::set_fallback_input`].
+    pub fn set_fallback_input(&mut self, input: &[f64]) -> Result<(), OnlineError> {
+        self.controller.set_fallback_input(input)
+    }
+
     /// The frames in use.
     pub fn frames(&self) -> &[Frame] {
         &self.frames

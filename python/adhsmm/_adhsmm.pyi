@@ -309,9 +309,11 @@ class OnlineController:
     receding-horizon retrieval (eq. 19-20) over the last ``past`` and the
     predicted states (covariance scaled by ``scale``), and the LQR command
     of eq. (21)-(22) on the double integrator with ``R = r I`` (plus the
-    feed-forward ``ddx_hat_t`` when ``feedforward`` and nb_deriv = 3). For a
-    task-parameterised model, control with the model of the situation,
-    ``OnlineController(model.given(frames), ...)``."""
+    feed-forward ``ddx_hat_t`` when ``feedforward`` and nb_deriv = 3). A
+    task-parameterised model takes the frames of its situation
+    (``frames=``, one row of P (D + D^2) values: each frame's origin b_j,
+    then A_j row by row) and new ones at any step (:meth:`set_frames`); its
+    observations are in the base frame."""
 
     def __init__(
         self,
@@ -327,13 +329,23 @@ class OnlineController:
         input_range: Optional[Tuple[ArrayLike, ArrayLike]] = None,
         fallback_input: Optional[ArrayLike] = None,
         input_hold: int = 25,
+        frames: Optional[ArrayLike] = None,
     ) -> None:
         """``plant=(A, B)`` drives any linear system ``xi' = A xi + B nu`` whose
         state is whole blocks of D (``[x]``, ``[x, dx]``, ...) instead of the
         double integrator; its commands are then in its own units, limited
         only by ``max_command`` when given. ``input_range=(low, high)``,
         ``fallback_input`` and ``input_hold`` (periods) set the input fault
-        policy of :meth:`step_sensed`."""
+        policy of :meth:`step_sensed`. ``frames``: the situation of a
+        task-parameterised model (required for one, refused otherwise)."""
+    def set_frames(self, frames: ArrayLike) -> None:
+        """New frames of a task-parameterised model's situation (one row, as
+        ``frames=``; a partner seen by motion capture moved): the next step
+        re-plans from their product Gaussians, a goal already held moves
+        with them. Refused frames leave the controller unchanged."""
+    @property
+    def frames(self) -> Optional[Float]:
+        """The frames in use (one row, as ``frames=``); None for a plain model."""
     def step(
         self,
         plant_state: ArrayLike,

@@ -4,10 +4,13 @@
 use crate::{
     float_array, raw_vector, value_error, vector, whole, wrong_ndim, Array, Model, Vector, Whole,
 };
-use model_file::AdhsmmModel;
+use duration::DurationKind;
+use gauss::{Frame, Gaussian};
+use model_file::{AnyFile, TpModel};
 use numpy::PyArray1;
 use online::{
-    InputUse, OnlineController as Controller, OnlineOptions, OnlineStep, SafeStop, Sample,
+    InputUse, OnlineController as Controller, OnlineError, OnlineOptions, OnlineStep, SafeStop,
+    Sample, TpController,
 };
 use pyo3::prelude::*;
 use std::sync::Arc;
@@ -74,15 +77,79 @@ fn plant_system(plant: &Bound<'_, PyAny>) -> PyResult<lqr::LinearSystem> {
         .map_err(|e| value_error(format!("plant: {e}")))
 }
 
+/// The controller of a plain model, or of a task-parameterised one with
+/// the frames of its situation; each owns its share of the model
+/// (`'static`).
+enum Inner {
+    Plain(Box<Controller<'static, Gaussian, DurationKind>>),
+    Tp(Box<TpController<'static, DurationKind>>),
+}
+
+/// `$body` on the plain controller underneath either kind, as `$c`.
+macro_rules! underneath {
+    ($inner:expr, $c:ident => $body:expr) => {
+        match $inner {
+            Inner::Plain($c) => $body,
+            Inner::Tp(tp) => {
+                let $c = tp.controller();
+                $body
+            }
+        }
+    };
+}
+
+impl Inner {
+    fn step(
+        &mut self,
+        x: Option<&[f64]>,
+        u: &[f64],
+        xi: &[f64],
+    ) -> Result<OnlineStep<'_>, OnlineError> {
+        match self {
+            Inner::Plain(c) => c.step(x, u, xi),
+            Inner::Tp(c) => c.step(x, u, xi),
+        }
+    }
+
+    fn step_sensed(
+        &mut self,
+        x: Option<Sample<'_>>,
+        u: Sample<'_>,
+        xi: &[f64],
+    ) -> Result<OnlineStep<'_>, OnlineError> {
+        match self {
+            Inner::Plain(c) => c.step_sensed(x, u, xi),
+            Inner::Tp(c) => c.step_sensed(x, u, xi),
+        }
+    }
+}
+
+/// One row of frames for `model` (`P (D + D^2)` values, each frame's origin
+/// then its matrix row by row).
+fn frames_row(frames: &Bound<'_, PyAny>, model: &TpModel) -> PyResult<Vec<Frame>> {
+    let frames = crate::read_frames(frames, model)?;
+    match (frames.is_fixed(), frames.row(0)) {
+        (true, Some(row)) => Ok(row.to_vec()),
+        _ => Err(value_error(format!(
+            "frames: {} rows; the controller takes the frames of one step (one row), set_frames \
+             the next ones",
+            frames.len()
+        ))),
+    }
+}
+
 /// Every control period: one step of the forward filter (eq. 3, durations
 /// conditioned on the input), a look-ahead predictor (the filter run ahead
 /// without observations, the input held), a receding-horizon retrieval
 /// (eq. 19-20) over `past` + `ahead` steps, and the infinite-horizon LQR
-/// command (eq. 21-22) on the double integrator.
+/// command (eq. 21-22) on the double integrator. A task-parameterised
+/// model takes the frames of its situation (`frames=`, one row) and new
+/// ones at any step (`set_frames`).
 #[pyclass(module = "adhsmm")]
 pub struct OnlineController {
-    /// Owns its share of the model (`'static`).
-    ctrl: Controller<'static, gauss::Gaussian, duration::DurationKind>,
+    inner: Inner,
+    /// The model's file (a TP model reads its new frames by it).
+    file: Arc<AnyFile>,
     last: Last,
 }
 
@@ -92,7 +159,7 @@ impl OnlineController {
     #[pyo3(signature = (
         model, r, past=Whole(10), ahead=Whole(50), scale=1.0, feedforward=false,
         max_command=None, *, plant=None, input_range=None, fallback_input=None,
-        input_hold=Whole(25)
+        input_hold=Whole(25), frames=None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -107,6 +174,7 @@ impl OnlineController {
         input_range: Option<(Bound<'_, PyAny>, Bound<'_, PyAny>)>,
         fallback_input: Option<&Bound<'_, PyAny>>,
         input_hold: Whole,
+        frames: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let (past, ahead) = (whole(past, "past")?, whole(ahead, "ahead")?);
         let mut options = OnlineOptions::new(r)
@@ -115,44 +183,91 @@ impl OnlineController {
             .map_err(value_error)?
             .with_feedforward(feedforward)
             .with_input_hold(whole(input_hold, "input_hold")?);
-        let m: &AdhsmmModel = model.plain("OnlineController")?;
         let plant = plant.map(plant_system).transpose()?;
         // The model's bound on the double integrator's accelerations unless
-        // one is given (`OnlineController::from_model` does the same; this
-        // controller shares the model through an `Arc`); another plant's
-        // commands are in its own units: no default bound but f64's.
-        let (nb_deriv, dt) = (m.nb_deriv().get(), m.dt());
+        // one is given (`OnlineController::from_model` and `TpController` do
+        // the same; this controller shares the model through an `Arc`);
+        // another plant's commands are in its own units: no default bound
+        // but f64's.
         let max = match (max_command, &plant) {
-            (Some(max), _) => max,
-            (None, None) => online::command_bound(m.emissions(), nb_deriv, dt),
-            (None, Some(_)) => f64::MAX,
+            (Some(max), _) => Some(max),
+            (None, None) => None,
+            (None, Some(_)) => Some(f64::MAX),
         };
-        options = options.with_max_command(max).map_err(value_error)?;
-        let retriever =
-            Retriever::new(m.emissions(), m.nb_deriv().get(), m.dt()).map_err(value_error)?;
-        // The controller owns its share of the model (`'static`).
-        let mut ctrl =
-            Controller::new(Arc::new(m.hsmm().clone()), retriever, options).map_err(value_error)?;
+        if let Some(max) = max {
+            options = options.with_max_command(max).map_err(value_error)?;
+        }
+        let mut inner = match (&*model.inner, frames) {
+            (AnyFile::Plain(f), None) => {
+                let m = &f.model;
+                let (nb_deriv, dt) = (m.nb_deriv().get(), m.dt());
+                if max.is_none() {
+                    let bound = online::command_bound(m.emissions(), nb_deriv, dt);
+                    options = options.with_max_command(bound).map_err(value_error)?;
+                }
+                let retriever = Retriever::new(m.emissions(), nb_deriv, dt).map_err(value_error)?;
+                let ctrl = Controller::new(Arc::new(m.hsmm().clone()), retriever, options)
+                    .map_err(value_error)?;
+                Inner::Plain(Box::new(ctrl))
+            }
+            (AnyFile::Tp(f), Some(frames)) => {
+                let m = &f.model;
+                let frames = frames_row(frames, m)?;
+                let shared = Arc::new(m.hsmm().clone());
+                let ctrl = TpController::new(shared, m.nb_deriv(), m.dt(), &frames, options)
+                    .map_err(value_error)?;
+                Inner::Tp(Box::new(ctrl))
+            }
+            (AnyFile::Plain(_), Some(_)) => return Err(model.frames_error("OnlineController")),
+            (AnyFile::Tp(_), None) => return Err(model.frames_error("OnlineController")),
+        };
         if let Some(plant) = plant {
-            ctrl = ctrl
-                .with_plant(plant)
-                .map_err(|e| value_error(format!("plant: {e}")))?;
+            let plant_error = |e: OnlineError| value_error(format!("plant: {e}"));
+            inner = match inner {
+                Inner::Plain(c) => {
+                    Inner::Plain(Box::new(c.with_plant(plant).map_err(plant_error)?))
+                }
+                Inner::Tp(c) => Inner::Tp(Box::new(c.with_plant(plant).map_err(plant_error)?)),
+            };
         }
         if let Some((low, high)) = input_range {
             let (low, high) = (
                 vector(&low, "input_range low")?,
                 vector(&high, "input_range high")?,
             );
-            ctrl.set_input_range(&low, &high).map_err(value_error)?;
+            match &mut inner {
+                Inner::Plain(c) => c.set_input_range(&low, &high),
+                Inner::Tp(c) => c.set_input_range(&low, &high),
+            }
+            .map_err(value_error)?;
         }
         if let Some(f) = fallback_input {
-            ctrl.set_fallback_input(&vector(f, "fallback_input")?)
-                .map_err(value_error)?;
+            let f = vector(f, "fallback_input")?;
+            match &mut inner {
+                Inner::Plain(c) => c.set_fallback_input(&f),
+                Inner::Tp(c) => c.set_fallback_input(&f),
+            }
+            .map_err(value_error)?;
         }
         Ok(OnlineController {
-            ctrl,
+            inner,
+            file: Arc::clone(&model.inner),
             last: Last::default(),
         })
+    }
+
+    /// New frames of a task-parameterised model's situation (one row of P
+    /// (D + D^2) values, as `frames=`): the next step re-plans from their
+    /// product Gaussians (a goal already held moves with them). Refused
+    /// frames leave the controller unchanged.
+    fn set_frames(&mut self, frames: &Bound<'_, PyAny>) -> PyResult<()> {
+        let (Inner::Tp(ctrl), AnyFile::Tp(f)) = (&mut self.inner, &*self.file) else {
+            return Err(value_error(
+                "set_frames: the model is not task-parameterised (its emissions have no frames)",
+            ));
+        };
+        let frames = frames_row(frames, &f.model)?;
+        ctrl.set_frames(&frames).map_err(value_error)
     }
 
     /// One control period: the measured plant state xi_t ([x, dx], 2D
@@ -173,7 +288,7 @@ impl OnlineController {
         let x = observation.map(|o| vector(o, "observation")).transpose()?;
         let u = input.map(|u| vector(u, "input")).transpose()?;
         let s = self
-            .ctrl
+            .inner
             .step(x.as_deref(), u.as_deref().unwrap_or_default(), &xi)
             .map_err(value_error)?;
         self.last = Last::of(&s);
@@ -221,12 +336,13 @@ impl OnlineController {
         }
         let obs = observed.then(|| sample(x.as_deref(), observation_stale));
         // A model without input reads none: an absent input is no fault.
-        let input = match (u.as_deref(), self.ctrl.filter().model().input_dim()) {
+        let input_dim = underneath!(&self.inner, c => c.filter().model().input_dim());
+        let input = match (u.as_deref(), input_dim) {
             (None, 0) => Sample::Fresh(&[]),
             (u, _) => sample(u, input_stale),
         };
         let s = self
-            .ctrl
+            .inner
             .step_sensed(obs, input, &xi)
             .map_err(value_error)?;
         self.last = Last::of(&s);
@@ -238,10 +354,10 @@ impl OnlineController {
     /// (shape (0, 0)) before the first step.
     #[getter]
     fn covariance<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
-        match self.ctrl.covariance() {
+        match underneath!(&self.inner, c => c.covariance().map(<[f64]>::to_vec)) {
             Some(c) => {
                 let d = (c.len() as f64).sqrt() as usize;
-                crate::array(py, c.to_vec(), &[d, d])
+                crate::array(py, c, &[d, d])
             }
             None => crate::array(py, Vec::new(), &[0, 0]),
         }
@@ -251,9 +367,9 @@ impl OnlineController {
     /// command was K_t (target_t - xi_t).
     #[getter]
     fn gain<'py>(&self, py: Python<'py>) -> PyResult<Array<'py>> {
-        let g = self.ctrl.gain();
-        let m = self.ctrl.command_dim();
-        crate::array(py, g.to_vec(), &[m, g.len() / m.max(1)])
+        let (g, m) = underneath!(&self.inner, c => (c.gain().to_vec(), c.command_dim()));
+        let n = g.len() / m.max(1);
+        crate::array(py, g, &[m, n])
     }
 
     /// Whether the last `step_sensed` stepped the filter without its
@@ -341,6 +457,21 @@ impl OnlineController {
     /// Number of steps done.
     #[getter]
     fn steps(&self) -> usize {
-        self.ctrl.steps()
+        underneath!(&self.inner, c => c.steps())
+    }
+
+    /// The task frames in use (one row of P (D + D^2) values, as
+    /// `frames=`), None for a plain model.
+    #[getter]
+    fn frames<'py>(&self, py: Python<'py>) -> Option<Vector<'py>> {
+        let Inner::Tp(ctrl) = &self.inner else {
+            return None;
+        };
+        let mut row = Vec::new();
+        for f in ctrl.frames() {
+            row.extend(f.b().iter());
+            row.extend(f.a().transpose().iter());
+        }
+        Some(PyArray1::from_vec(py, row))
     }
 }

@@ -146,13 +146,21 @@ def test_bad_frames_are_refused_naming_row_and_column(demos, tp):
             call()
     with pytest.raises(ValueError, match="Filter: a task-parameterised model \\(2 frames\\) needs the frames"):
         adhsmm.Filter(tp)
-    with pytest.raises(ValueError, match="OnlineController: a task-parameterised model"):
+    with pytest.raises(ValueError, match="OnlineController: a task-parameterised model \\(2 frames\\) needs them"):
         adhsmm.OnlineController(tp, r=0.01)
+    with pytest.raises(ValueError, match="takes the frames of one step"):
+        adhsmm.OnlineController(tp, r=0.01, frames=np.array([good, good]))
+    with pytest.raises(ValueError, match="frames: 11 columns"):
+        adhsmm.OnlineController(tp, r=0.01, frames=good[:11])
     with pytest.raises(ValueError, match=r"^frames: 2 rows of frames, but given takes one row \(fixed frames\)"):
         tp.given(np.array([good, good]))
     base = tp.given(good)
     with pytest.raises(ValueError, match="frames: the model is not task-parameterised"):
         base.reproduce(frames=good)
+    with pytest.raises(ValueError, match="frames: the model is not task-parameterised"):
+        adhsmm.OnlineController(base, r=0.01, frames=good)
+    with pytest.raises(ValueError, match="set_frames: the model is not task-parameterised"):
+        adhsmm.OnlineController(base, r=0.01).set_frames(good)
     # Demonstrations whose frames or columns are wrong.
     bad = demos[1].copy()
     bad[4, 10:14] = 0.0
@@ -163,3 +171,45 @@ def test_bad_frames_are_refused_naming_row_and_column(demos, tp):
     with_u = [np.insert(d, 2, 0.5, axis=1) for d in demos]
     with pytest.raises(ValueError, match="input column 5 is a frame column: the last 12 of the 15"):
         adhsmm.fit(with_u, states=5, nb_deriv=2, dt=DT, frames=2, input_cols=[5])
+
+
+def drive(ctrl, moved=None, steps=600):
+    """A point mass from the origin until the task is done; the goal frame
+    moved to ``moved`` at step 20 if given. The final position."""
+    xi = np.zeros(4)
+    for t in range(steps):
+        if moved is not None and t == 20:
+            ctrl.set_frames(frames_of(moved))
+        nu = ctrl.step(xi)
+        if ctrl.finished:
+            break
+        xi[:2] += DT * xi[2:] + 0.5 * DT * DT * nu
+        xi[2:] += DT * nu
+    return xi[:2]
+
+
+def test_the_online_controller_takes_frames_and_new_ones(tp):
+    for g in [goal(20, 0.8), goal(100, 0.7)]:
+        ctrl = adhsmm.OnlineController(tp, r=1e-4, frames=frames_of(g))
+        assert np.allclose(ctrl.frames, frames_of(g))
+        end = drive(ctrl)
+        assert np.hypot(*(end - g)) < 0.05, (end, g)
+    # The goal moves while the robot is on its way: it follows.
+    start, moved = goal(-40, 0.7), goal(30, 0.9)
+    ctrl = adhsmm.OnlineController(tp, r=1e-4, frames=frames_of(start))
+    end = drive(ctrl, moved=moved)
+    assert np.hypot(*(end - moved)) < 0.05, (end, moved)
+    assert np.allclose(ctrl.frames, frames_of(moved))
+    # The same steps as the plain controller of the situation's model, up
+    # to round-off (its filter scores the observation in every frame, the
+    # plain one in the base frame: without observations they agree).
+    g = goal(20, 0.8)
+    a = adhsmm.OnlineController(tp, r=1e-4, frames=frames_of(g))
+    b = adhsmm.OnlineController(tp.given(frames_of(g)), r=1e-4)
+    xi = np.zeros(4)
+    for _ in range(30):
+        nu_a, nu_b = a.step(xi), b.step(xi)
+        assert np.allclose(nu_a, nu_b, rtol=1e-9, atol=1e-12)
+        assert np.allclose(a.reference, b.reference, rtol=1e-9, atol=1e-12)
+        xi[:2] += DT * xi[2:] + 0.5 * DT * DT * nu_a
+        xi[2:] += DT * nu_a
