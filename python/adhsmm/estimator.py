@@ -24,8 +24,9 @@ class ADHSMM:
     time step; ``input_cols`` the columns of each demonstration that are the
     input u of the durations, by index or by name (names are looked up in a
     demonstration's ``columns``, as a pandas DataFrame has them, else in
-    ``columns``); ``duration_components``, ``topology`` and ``seed`` as
-    :func:`adhsmm.fit` takes them.
+    ``columns``); ``duration_components``, ``topology``, ``seed`` and
+    ``frames`` (P task frames in each demonstration's last columns, beyond
+    the paper: docs/task_parameters.md) as :func:`adhsmm.fit` takes them.
 
     >>> import numpy as np, adhsmm
     >>> rng = np.random.default_rng(0)
@@ -45,6 +46,7 @@ class ADHSMM:
         "duration_components",
         "topology",
         "seed",
+        "frames",
     )
 
     def __init__(
@@ -57,6 +59,7 @@ class ADHSMM:
         duration_components: int = 1,
         topology: str = "left-right",
         seed: int = 0,
+        frames: int = 0,
     ) -> None:
         self.n_states = n_states
         self.nb_deriv = nb_deriv
@@ -66,6 +69,7 @@ class ADHSMM:
         self.duration_components = duration_components
         self.topology = topology
         self.seed = seed
+        self.frames = frames
 
     # --- scikit-learn's parameter protocol -------------------------------
 
@@ -144,6 +148,7 @@ class ADHSMM:
             duration_components=self.duration_components,
             topology=self.topology,
             seed=self.seed,
+            frames=self.frames,
         )
         return self
 
@@ -179,9 +184,16 @@ class ADHSMM:
         """``P(s_t = i | demo)``, shape (T, K)."""
         return self.decode(demo).posteriors
 
-    def reproduce(self, inputs: Any = None, steps: Optional[int] = None, scale: float = 1.0):
-        """States, reference and covariance without observations (:meth:`Model.reproduce`)."""
-        return self.model_.reproduce(inputs, steps, scale)
+    def reproduce(
+        self,
+        inputs: Any = None,
+        steps: Optional[int] = None,
+        scale: float = 1.0,
+        frames: Any = None,
+    ):
+        """States, reference and covariance without observations
+        (:meth:`Model.reproduce`; a task-parameterised model's for ``frames``)."""
+        return self.model_.reproduce(inputs, steps, scale, frames=frames)
 
     # --- learned parameters ------------------------------------------------
 

@@ -213,3 +213,15 @@ def test_the_online_controller_takes_frames_and_new_ones(tp):
         assert np.allclose(a.reference, b.reference, rtol=1e-9, atol=1e-12)
         xi[:2] += DT * xi[2:] + 0.5 * DT * DT * nu_a
         xi[2:] += DT * nu_a
+
+
+def test_the_estimator_takes_frames(demos, tp):
+    est = adhsmm.ADHSMM(n_states=5, nb_deriv=2, dt=DT, frames=2).fit(demos)
+    assert est.get_params()["frames"] == 2 and "frames=2" in repr(est)
+    assert est.model_.num_frames == 2
+    # The estimator's fit is fit(..., frames=2)'s, score reads each
+    # demonstration's own frames.
+    assert est.score(demos) == pytest.approx(float(tp.score(demos)), rel=1e-12)
+    g = goal(20, 0.8)
+    _, reference, _ = est.reproduce(frames=frames_of(g))
+    assert np.hypot(*(reference[-1, :2] - g)) < 0.05
