@@ -45,6 +45,16 @@ pub const BRANCHING_MODEL: &str = r#"{"format": "adhsmm/1", "nb_deriv": 1, "dt":
     "weights": [[[0.0], [3.0], [-3.0]], [[0.0], [0.0], [0.0]], [[0.0], [0.0], [0.0]]],
     "bias": [[0.0, 0.2, -0.2], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]}}"#;
 
+/// Two states, D = 1, task-parameterised: each state one Gaussian per
+/// frame (conventions, "Task parameters"), frames read by `--frames`.
+pub const TP_MODEL: &str = r#"{"format": "adhsmm/1", "nb_deriv": 1, "dt": 0.04,
+  "prior": [1.0, 0.0], "transition": [[0.0, 1.0], [0.0, 0.0]],
+  "emissions": [{"frames": [{"mean": [0.0], "cov": [[0.01]]}, {"mean": [-0.5], "cov": [[1.0]]}]},
+    {"frames": [{"mean": [0.5], "cov": [[1.0]]}, {"mean": [0.0], "cov": [[0.01]]}]}],
+  "durations": [{"type": "lognormal", "mu": 2.3, "var": 0.05},
+    {"type": "gmm", "input_dim": 1, "weights": [1.0],
+     "means": [[12.5, 2.1]], "covs": [[[0.4, 0.02], [0.02, 0.03]]]}]}"#;
+
 /// Numbers a hostile file might hold.
 pub const EXTREMES: [&str; 18] = [
     "1e308",
@@ -131,8 +141,9 @@ fn draw_case(rng: &mut Rng, dir: &Path) -> Result<Vec<String>, String> {
     let inputs = write(dir, "u.csv", &csv(rng, "u", "12.5", 3))?;
     let obs = write(dir, "o.csv", &csv(rng, "x", "0.6", 3))?;
     let states = write(dir, "s.csv", &csv(rng, "s", "1", 3))?;
+    let frames = write(dir, "f.csv", &frames_text(rng))?;
     let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
-    Ok(match rng.below(9) {
+    let mut args = match rng.below(9) {
         0 => s(&["durations", "--model", &model, "--input", &inputs]),
         1 => s(&[
             "forward", "--model", &model, "--obs", &obs, "--input", &inputs,
@@ -171,12 +182,18 @@ fn draw_case(rng: &mut Rng, dir: &Path) -> Result<Vec<String>, String> {
                 &demo,
             ])
         }
-    })
+    };
+    // A task-parameterised model needs frames; the others refuse them.
+    if rng.below(2) == 0 && ["forward", "reproduce", "retrieve", "lqr"].contains(&args[0].as_str())
+    {
+        args.extend(s(&["--frames", &frames]));
+    }
+    Ok(args)
 }
 
 /// The model text, mutated one way or another (or left valid).
 fn model_text(rng: &mut Rng) -> Vec<u8> {
-    let mut text = [MODEL, BRANCHING_MODEL][rng.below(2)].to_string();
+    let mut text = [MODEL, BRANCHING_MODEL, TP_MODEL][rng.below(3)].to_string();
     match rng.below(6) {
         0 => {}
         1 => {
@@ -241,6 +258,28 @@ fn demo_text(rng: &mut Rng) -> Vec<u8> {
     if rng.below(3) == 0 {
         let at = text.find('\n').map_or(0, |p| p + 1);
         text.insert_str(at, &format!("{},1\n", EXTREMES[rng.below(EXTREMES.len())]));
+    }
+    text.into_bytes()
+}
+
+/// The frames of [`TP_MODEL`] (D = 1, P = 2): one row, or one a step,
+/// maybe with an extreme or singular value, or mutated bytes.
+fn frames_text(rng: &mut Rng) -> Vec<u8> {
+    let mut text = String::from("f0_b0,f0_a00,f1_b0,f1_a00\n");
+    for _ in 0..[1, 3, 60][rng.below(3)] {
+        text.push_str(&format!("0,1,{},{}\n", rng.uniform(), 0.5 + rng.uniform()));
+    }
+    match rng.below(4) {
+        0 => {}
+        1 => {
+            text = text.replacen(
+                "0,1,",
+                &format!("0,{},", EXTREMES[rng.below(EXTREMES.len())]),
+                1,
+            )
+        }
+        2 => text = text.replacen("0,1,", "0,0,", 1),
+        _ => return mutate_bytes(rng, text.into_bytes()),
     }
     text.into_bytes()
 }
