@@ -1,9 +1,9 @@
 //! The simulated arm: state, torque saturation, fourth-order Runge-Kutta
 //! integration of the forward dynamics, and joint-limit stops.
 
-use crate::dynamics::{cholesky, inverse_dynamics, mass_matrix_with};
+use crate::dynamics::{cholesky, inverse_dynamics_trig, mass_matrix_with};
 use crate::error::{all_finite, positive, SimError};
-use crate::kinematics::Frames;
+use crate::kinematics::{Frames, Trig};
 use crate::wam::{ArmModel, Vector7, NJ};
 
 /// The default integration step: 500 Hz, the WAM's control rate.
@@ -134,10 +134,11 @@ impl Arm {
 
     /// Joint accelerations for torques already saturated.
     fn accel(&self, q: &Vector7, qd: &Vector7, tau: &Vector7) -> Result<Vector7, SimError> {
-        let bias = inverse_dynamics(&self.model, q, qd, &Vector7::zeros(), true)
+        let trig = Trig::new(&self.model, q);
+        let bias = inverse_dynamics_trig(&self.model, &trig, qd, &Vector7::zeros(), true)
             + self.model.friction * qd;
         let chol = cholesky(
-            mass_matrix_with(&self.model, &Frames::new(&self.model, q)),
+            mass_matrix_with(&self.model, &Frames::with_trig(&self.model, &trig)),
             self.t,
         )?;
         Ok(chol.solve(&(tau - bias)))

@@ -15,9 +15,9 @@ use lqr::Controller;
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use crate::arm::StepReport;
-use crate::dynamics::{cholesky, inverse_dynamics, mass_matrix_with};
+use crate::dynamics::{cholesky, inverse_dynamics, inverse_dynamics_trig, mass_matrix_with};
 use crate::error::{all_finite, check_joints, positive, SimError};
-use crate::kinematics::Frames;
+use crate::kinematics::{Frames, Trig};
 use crate::wam::{ArmModel, Vector7, NJ};
 use crate::world::World;
 
@@ -55,7 +55,8 @@ pub fn operational_space(
 ) -> Result<Vector7, SimError> {
     check_joints(&[("q", q), ("qd", qd), ("qdd0", qdd0)])?;
     all_finite("xdd", xdd.iter())?;
-    let fr = Frames::new(model, q);
+    let trig = Trig::new(model, q);
+    let fr = Frames::with_trig(model, &trig);
     let m = mass_matrix_with(model, &fr);
     let chol = cholesky(m, 0.0)?;
     let jv: SMatrix<f64, 3, NJ> = fr.jacobian(model).fixed_rows::<3>(0).into_owned();
@@ -74,7 +75,7 @@ pub fn operational_space(
     let tau_null = tau0 - jv.transpose() * (jbar.transpose() * tau0);
     Ok(jv.transpose() * force
         + tau_null
-        + inverse_dynamics(model, q, qd, &Vector7::zeros(), true)
+        + inverse_dynamics_trig(model, &trig, qd, &Vector7::zeros(), true)
         + model.friction * qd)
 }
 

@@ -8,7 +8,7 @@
 use nalgebra::{Cholesky, Const, Matrix3, Vector3};
 
 use crate::error::{check_joints, SimError};
-use crate::kinematics::{link_motions, Frames};
+use crate::kinematics::{link_motions, Frames, Trig};
 use crate::wam::{ArmModel, Matrix7, Vector7, NJ};
 
 /// Inverse dynamics by recursive Newton-Euler (Luh, Walker, Paul 1980) in
@@ -37,12 +37,23 @@ pub(crate) fn inverse_dynamics(
     qdd: &Vector7,
     with_gravity: bool,
 ) -> Vector7 {
+    inverse_dynamics_trig(model, &Trig::new(model, q), qd, qdd, with_gravity)
+}
+
+/// [`inverse_dynamics`] from the sines and cosines of the configuration.
+pub(crate) fn inverse_dynamics_trig(
+    model: &ArmModel,
+    trig: &Trig,
+    qd: &Vector7,
+    qdd: &Vector7,
+    with_gravity: bool,
+) -> Vector7 {
     let a0 = if with_gravity {
         -model.gravity
     } else {
         Vector3::zeros()
     };
-    let mo = link_motions(model, q, qd, qdd, a0);
+    let mo = link_motions(model, trig, qd, qdd, a0);
     let mut tau = Vector7::zeros();
     // Force and moment (about the frame origin i-1) that link i receives from
     // link i-1, in frame i; the next link's are rotated back into frame i.

@@ -10,12 +10,34 @@ use crate::wam::{ArmModel, Dh, Vector7, NJ};
 /// velocity of the tool, both in the base frame.
 pub type Jacobian = SMatrix<f64, 6, NJ>;
 
-/// The rotation and the origin of a frame in its parent frame for joint
-/// angle `theta` (standard DH: `Rz(theta) Tz(d) Tx(a) Rx(alpha)`).
+/// The sines and cosines of the joint angles `q` and of the twists of
+/// `model`, computed once per configuration for the frames and the
+/// Newton-Euler pass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Trig {
+    /// `(sin q_j, cos q_j)`.
+    pub q: [(f64, f64); NJ],
+    /// `(sin alpha_j, cos alpha_j)`.
+    pub alpha: [(f64, f64); NJ],
+}
+
+impl Trig {
+    /// The sines and cosines at `q`.
+    #[inline]
+    pub(crate) fn new(model: &ArmModel, q: &Vector7) -> Self {
+        Trig {
+            q: std::array::from_fn(|j| q[j].sin_cos()),
+            alpha: std::array::from_fn(|j| model.twist_sin_cos(j)),
+        }
+    }
+}
+
+/// The rotation and the origin of frame `j + 1` in frame `j` (standard
+/// DH: `Rz(theta) Tz(d) Tx(a) Rx(alpha)`), from the sines and cosines.
 #[inline]
-pub(crate) fn dh_transform(dh: &Dh, theta: f64) -> (Matrix3<f64>, Vector3<f64>) {
-    let (st, ct) = theta.sin_cos();
-    let (sa, ca) = dh.alpha.sin_cos();
+pub(crate) fn dh_transform(dh: &Dh, trig: &Trig, j: usize) -> (Matrix3<f64>, Vector3<f64>) {
+    let (st, ct) = trig.q[j];
+    let (sa, ca) = trig.alpha[j];
     let r = Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca);
     (r, Vector3::new(dh.a * ct, dh.a * st, dh.d))
 }
@@ -34,10 +56,15 @@ pub struct Frames {
 impl Frames {
     /// The frames of `model` at joint angles `q`.
     pub fn new(model: &ArmModel, q: &Vector7) -> Self {
+        Self::with_trig(model, &Trig::new(model, q))
+    }
+
+    /// [`Frames::new`] from the sines and cosines of the configuration.
+    pub(crate) fn with_trig(model: &ArmModel, trig: &Trig) -> Self {
         let mut rot = [Matrix3::identity(); NJ + 1];
         let mut origin = [Vector3::zeros(); NJ + 1];
         for j in 0..NJ {
-            let (r, p) = dh_transform(&model.dh[j], q[j]);
+            let (r, p) = dh_transform(&model.dh[j], trig, j);
             origin[j + 1] = origin[j] + rot[j] * p;
             rot[j + 1] = rot[j] * r;
         }
@@ -140,7 +167,7 @@ pub(crate) struct LinkMotion {
 /// `a0` is the base acceleration (`-gravity` to include gravity).
 pub(crate) fn link_motions(
     model: &ArmModel,
-    q: &Vector7,
+    trig: &Trig,
     qd: &Vector7,
     qdd: &Vector7,
     a0: Vector3<f64>,
@@ -159,9 +186,9 @@ pub(crate) fn link_motions(
     }; NJ];
     for j in 0..NJ {
         let dh = &model.dh[j];
-        let (rot, _) = dh_transform(dh, q[j]);
+        let (rot, _) = dh_transform(dh, trig, j);
         let rt = rot.transpose();
-        let (sa, ca) = dh.alpha.sin_cos();
+        let (sa, ca) = trig.alpha[j];
         let r = Vector3::new(dh.a, dh.d * sa, dh.d * ca);
         let wd_new = rt * (wd + ez * qdd[j] + w.cross(&ez) * qd[j]);
         let w_new = rt * (w + ez * qd[j]);
@@ -225,6 +252,26 @@ mod tests {
         m2.tool = Vector3::new(0.0, 0.0, 0.1);
         let (_, p) = forward_kinematics(&m2, &q).unwrap();
         assert!(close(&p, &Vector3::new(0.0, 0.5059, 0.595), 1e-12), "{p}");
+    }
+
+    #[test]
+    fn the_kept_twists_follow_a_changed_dh_table() {
+        let mut m = ArmModel::wam7();
+        let q = Vector7::from([0.1, 0.6, -0.2, 1.7, 0.3, -0.7, 0.2]);
+        let t = Trig::new(&m, &q);
+        for j in 0..NJ {
+            assert_eq!(t.alpha[j], m.dh[j].alpha.sin_cos());
+            assert_eq!(t.q[j], q[j].sin_cos());
+        }
+        assert_eq!(Frames::with_trig(&m, &t), Frames::new(&m, &q));
+        // A twist changed after construction is read, not the kept one.
+        m.dh[2].alpha += 0.3;
+        let t2 = Trig::new(&m, &q);
+        assert_eq!(t2.alpha[2], m.dh[2].alpha.sin_cos());
+        assert_ne!(t2.alpha[2], t.alpha[2]);
+        let (_, p) = forward_kinematics(&m, &q).unwrap();
+        let (_, p0) = forward_kinematics(&ArmModel::wam7(), &q).unwrap();
+        assert!((p - p0).norm() > 1e-3);
     }
 
     fn q_strategy() -> impl Strategy<Value = Vector7> {

@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use crate::arm::Arm;
 use crate::error::{finite, non_negative, positive, SimError};
 use crate::faults::{FaultSchedule, SensorFault};
-use crate::kinematics::{link_motions, Frames};
+use crate::kinematics::{link_motions, Frames, Trig};
 use crate::wam::{Vector7, NJ};
 
 fn noise3(rng: &mut Rng, std: f64) -> Vector3<f64> {
@@ -106,7 +106,13 @@ impl ForceTorqueSensor {
     /// See [`Arm::qdd`].
     pub fn true_wrench(arm: &Arm) -> Result<Wrench, SimError> {
         let model = arm.model();
-        let motion = link_motions(model, arm.q(), arm.qd(), &arm.qdd()?, -model.gravity)[NJ - 1];
+        let motion = link_motions(
+            model,
+            &Trig::new(model, arm.q()),
+            arm.qd(),
+            &arm.qdd()?,
+            -model.gravity,
+        )[NJ - 1];
         let p = model.payload();
         let (w, wd) = (motion.w, motion.wd);
         let ac = motion.a + wd.cross(&p.com) + w.cross(&w.cross(&p.com));

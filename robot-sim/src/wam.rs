@@ -160,6 +160,9 @@ pub struct ArmModel {
     pub tool: Vector3<f64>,
     payload: RigidBody,
     last_link: RigidBody,
+    /// `(alpha bits, sin alpha, cos alpha)` of each DH row as built: the
+    /// kinematics reuses them while `dh[j].alpha` is unchanged.
+    twist: [(u64, f64, f64); NJ],
 }
 
 /// Inertia matrix from its six distinct entries (row-major upper triangle).
@@ -311,6 +314,23 @@ impl ArmModel {
             tool: Vector3::zeros(),
             payload: RigidBody::zero(),
             last_link: links[NJ - 1],
+            twist: dh.map(|row| {
+                let (s, c) = row.alpha.sin_cos();
+                (row.alpha.to_bits(), s, c)
+            }),
+        }
+    }
+
+    /// `(sin, cos)` of joint `j`'s twist `dh[j].alpha`: kept from
+    /// construction while the twist is unchanged (the same bits either way).
+    #[inline]
+    pub(crate) fn twist_sin_cos(&self, j: usize) -> (f64, f64) {
+        let (bits, s, c) = self.twist[j];
+        let alpha = self.dh[j].alpha;
+        if alpha.to_bits() == bits {
+            (s, c)
+        } else {
+            alpha.sin_cos()
         }
     }
 
