@@ -218,6 +218,95 @@ impl HumanSpec {
     }
 }
 
+/// Where a partner stands (beyond the paper's setting, where the
+/// collaborator stands at one place): their handover point moved by
+/// `shift` (base frame, m) and the partner turned by `bearing` (rad, about
+/// the vertical through that point); [`HumanSpec::placed`] moves a spec
+/// there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stance {
+    /// Displacement of the handover point (m).
+    pub shift: Vector3<f64>,
+    /// Turn about the vertical axis, counter-clockwise seen from above (rad).
+    pub bearing: f64,
+}
+
+impl Stance {
+    /// Where the paper's collaborator stands: no shift, no turn.
+    pub const NOMINAL: Stance = Stance {
+        shift: Vector3::new(0.0, 0.0, 0.0),
+        bearing: 0.0,
+    };
+
+    /// A partner whose handover point `handover` is moved by `shift` and
+    /// who turns to keep facing the robot's base (the origin, seen from
+    /// above): the bearing is the change in the horizontal direction from
+    /// the handover point to the base.
+    ///
+    /// # Errors
+    /// A non-finite value, or a handover point (before or after the
+    /// shift) on the base's vertical axis, whence no direction is defined.
+    pub fn facing_base(handover: &Vector3<f64>, shift: Vector3<f64>) -> Result<Stance, SimError> {
+        all_finite("stance handover", handover.iter())?;
+        all_finite("stance shift", shift.iter())?;
+        let moved = handover + shift;
+        for (what, p) in [
+            ("stance handover", handover),
+            ("stance shifted handover", &moved),
+        ] {
+            if p.x.hypot(p.y) < 1e-6 {
+                return Err(SimError::OutOfRange {
+                    what: what.into(),
+                    value: p.x.hypot(p.y),
+                    range: "a horizontal distance from the base of at least 1e-6 m",
+                });
+            }
+        }
+        let toward = |p: &Vector3<f64>| (-p.y).atan2(-p.x);
+        // The shorter way round, in (-pi, pi].
+        let mut bearing = (toward(&moved) - toward(handover)).rem_euclid(std::f64::consts::TAU);
+        if bearing > std::f64::consts::PI {
+            bearing -= std::f64::consts::TAU;
+        }
+        Ok(Stance { shift, bearing })
+    }
+
+    /// The turn as a rotation matrix about the vertical axis (row-major,
+    /// 3 x 3): what maps the partner's own axes to the base frame's.
+    pub fn rotation(&self) -> [f64; 9] {
+        let (s, c) = self.bearing.sin_cos();
+        [c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0]
+    }
+
+    /// The horizontal distance of the shifted handover point from the
+    /// nominal one (m).
+    pub fn offset(&self) -> f64 {
+        self.shift.x.hypot(self.shift.y)
+    }
+}
+
+impl HumanSpec {
+    /// This spec with the partner standing at `stance`: the handover point
+    /// moved by its shift, and the start and the rest place turned by its
+    /// bearing about the vertical through the moved handover point (the
+    /// partner's body with them); the spreads and timings unchanged.
+    ///
+    /// # Errors
+    /// A non-finite stance.
+    pub fn placed(&self, stance: &Stance) -> Result<HumanSpec, SimError> {
+        all_finite("stance shift", stance.shift.iter())?;
+        finite("stance bearing", stance.bearing)?;
+        let r = nalgebra::Matrix3::from_row_slice(&stance.rotation());
+        let handover = self.handover + stance.shift;
+        Ok(HumanSpec {
+            start: handover + r * (self.start - self.handover),
+            handover,
+            rest: handover + r * (self.rest - self.handover),
+            ..*self
+        })
+    }
+}
+
 /// What the hand is doing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum HandPhase {
@@ -672,6 +761,42 @@ mod tests {
         let hand = *h.position();
         assert_eq!(h.update(t + 0.01, &hand).unwrap(), HandPhase::Released);
         assert!(h.released_at().is_some());
+    }
+
+    #[test]
+    fn a_placed_partner_turns_about_their_handover_point_to_face_the_base() {
+        let spec = HumanSpec::default();
+        // Nominal: nothing moves.
+        assert_eq!(spec.placed(&Stance::NOMINAL).unwrap(), spec);
+        // Moved 15 cm to the robot's right (-y): turned toward the base,
+        // clockwise seen from above.
+        let shift = Vector3::new(0.0, -0.15, 0.0);
+        let st = Stance::facing_base(&spec.handover, shift).unwrap();
+        let want = (0.05f64 / 0.72).atan() - (0.2f64 / 0.72).atan();
+        assert!((st.bearing - want).abs() < 1e-12, "{}", st.bearing);
+        assert!((st.offset() - 0.15).abs() < 1e-12);
+        let placed = spec.placed(&st).unwrap();
+        assert!((placed.handover - spec.handover - shift).norm() < 1e-12);
+        // The reach keeps its length and height, turned by the bearing.
+        let (r0, r1) = (spec.start - spec.handover, placed.start - placed.handover);
+        assert!((r0.norm() - r1.norm()).abs() < 1e-12 && (r0.z - r1.z).abs() < 1e-12);
+        let turned = r1.y.atan2(r1.x) - r0.y.atan2(r0.x);
+        assert!((turned - st.bearing).abs() < 1e-12);
+        let m = st.rotation();
+        assert!((m[0] * m[4] - m[1] * m[3] - 1.0).abs() < 1e-12 && m[8] == 1.0);
+        // A shift across the negative x axis wraps to the shorter turn.
+        let behind = Vector3::new(-1.0, 0.01, 0.0);
+        let st = Stance::facing_base(&behind, Vector3::new(0.0, -0.02, 0.0)).unwrap();
+        assert!(st.bearing.abs() < 0.1, "{}", st.bearing);
+        // No direction on the base's axis; non-finite values refused.
+        assert!(Stance::facing_base(&Vector3::zeros(), shift).is_err());
+        assert!(Stance::facing_base(&spec.handover, -spec.handover).is_err());
+        assert!(Stance::facing_base(&spec.handover, Vector3::new(f64::NAN, 0.0, 0.0)).is_err());
+        let bad = Stance {
+            shift,
+            bearing: f64::INFINITY,
+        };
+        assert!(spec.placed(&bad).is_err());
     }
 
     #[test]

@@ -76,6 +76,6 @@ pub use csv_table::Table;
 pub use demonstrator::{HandoverDemo, HandoverDemonstrator, PouringDemo, PouringDemonstrator};
 pub use error::SimError;
 pub use faults::{FaultSchedule, FaultWindow, SensorFault};
-pub use human::{Choice, HandPhase, Human, HumanSpec, Speed, Stop, POINTING_OFFSET};
+pub use human::{Choice, HandPhase, Human, HumanSpec, Speed, Stance, Stop, POINTING_OFFSET};
 pub use wam::{ArmModel, Matrix7, RigidBody, Vector7, NJ};
 pub use world::World;
