@@ -149,9 +149,14 @@ pub fn learn() -> Result<ChoiceExperiment, CliError> {
             retriever,
         })
     };
+    // Both fits at once, on the machine's cores.
+    let mut fits = parallel(2, |j| fit(j == 0))?;
+    let (Some(constant), Some(input)) = (fits.pop(), fits.pop()) else {
+        return Err(CliError::input("the choice models were not fitted"));
+    };
     Ok(ChoiceExperiment {
-        input: fit(true)?,
-        constant: fit(false)?,
+        input,
+        constant,
         teacher: base,
         demos,
     })
@@ -195,7 +200,13 @@ pub fn reproduce(
     let spec = partner(&exp.teacher, side, switch_at);
     let mut rng = Rng::new(seed);
     let mut world = exp.teacher.setup(&spec, Speed::Medium, &mut rng)?;
-    let mut out = handover::reproduce(model, &mut world, HandoverInput::Position, &spec, None)?;
+    let mut out = handover::reproduce(
+        model.runner(),
+        &mut world,
+        HandoverInput::Position,
+        &spec,
+        None,
+    )?;
     let shown = if switch_at.is_some() { -side } else { side };
     out.end_error =
         (Vector3::from(out.end_position) - Vector3::from(place(shown).destination)).norm();

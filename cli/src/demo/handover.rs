@@ -8,12 +8,11 @@ use super::{create_dir, most_likely_state, save_model, save_table, within_95, SE
 use crate::CliError;
 use csv_table::Table;
 use duration::DurationKind;
-use gauss::Gaussian;
-use gauss::Rng;
-use hsmm::{Adhsmm, FitOptions, Fitted, Recording};
+use gauss::{Frame, Gaussian, Rng};
+use hsmm::{Adhsmm, FitOptions, Fitted, Model, Recording, TpGaussian};
 use model_file::ModelFile;
 use nalgebra::Vector3;
-use online::{OnlineController, OnlineOptions};
+use online::{OnlineController, OnlineOptions, TpController};
 use robot_sim::kinematics::Frames;
 use robot_sim::{
     HandPhase, HandoverDemonstrator, Human, HumanSpec, Space, Speed, Stop, Tracker, World,
@@ -142,6 +141,126 @@ pub struct Learned {
     pub(crate) retriever: Retriever,
 }
 
+impl Learned {
+    /// What the online loop runs of this model (the hand seen in the base
+    /// frame).
+    pub(crate) fn runner(&self) -> Runner<'_> {
+        Runner::Plain {
+            hsmm: &self.hsmm,
+            retriever: &self.retriever,
+            dt: self.fitted.model.dt(),
+        }
+    }
+}
+
+/// What the online loop runs.
+#[derive(Clone, Copy)]
+pub(crate) enum Runner<'a> {
+    /// A plain model (emissions in the base frame): its HSMM, its retriever
+    /// and its period; the durations read the hand in the base frame.
+    Plain {
+        /// The HSMM.
+        hsmm: &'a Adhsmm,
+        /// Retrieval over its emissions.
+        retriever: &'a Retriever,
+        /// The model's period (s).
+        dt: f64,
+    },
+    /// A task-parameterised model in the situation `frames` (the base,
+    /// then the partner's as seen at the start); its durations read the
+    /// hand seen from `frames[1]`. With `follow`, the partner's frame moves
+    /// with the hand seen by motion capture (its axes kept) until the
+    /// object has passed.
+    Tp {
+        /// The model.
+        model: &'a Model<TpGaussian, DurationKind>,
+        /// The frames at the start.
+        frames: &'a [Frame; 2],
+        /// Whether the partner's frame follows the hand.
+        follow: bool,
+    },
+}
+
+/// The controller of a [`Runner`].
+enum Control<'m> {
+    Plain(Box<OnlineController<'m, Gaussian, DurationKind>>),
+    Tp(Box<TpController<'m, DurationKind>>),
+}
+
+/// What one control period gives: the followed state, `h_t`, the
+/// reference `[x, dx]`, the command and whether the task ended.
+struct Tick {
+    state: usize,
+    h: Vec<f64>,
+    reference: [f64; 6],
+    command: [f64; 3],
+    ended: bool,
+}
+
+impl Tick {
+    fn of(step: &online::OnlineStep<'_>) -> Tick {
+        let mut reference = [0.0; 6];
+        reference.copy_from_slice(&step.reference[..6]);
+        let mut command = [0.0; 3];
+        command.copy_from_slice(&step.command[..3]);
+        Tick {
+            state: step.state,
+            h: step.h.to_vec(),
+            reference,
+            command,
+            ended: step.ended,
+        }
+    }
+}
+
+/// `d_1^max` of a controller's filter now (steps), and the state the plan
+/// holds for the next step.
+fn first_dmax_and_next<E: hsmm::Emission>(
+    c: &OnlineController<'_, E, DurationKind>,
+) -> (f64, Option<usize>) {
+    let d1 = c
+        .filter()
+        .durations()
+        .first()
+        .map_or(0.0, |d| d.dmax_exact());
+    let next = c.window().get(PAST.min(c.steps().max(1) - 1) + 1).copied();
+    (d1, next)
+}
+
+impl<'m> Control<'m> {
+    fn new(runner: &Runner<'m>, options: OnlineOptions) -> Result<Self, CliError> {
+        Ok(match *runner {
+            Runner::Plain {
+                hsmm, retriever, ..
+            } => Control::Plain(Box::new(OnlineController::new(
+                hsmm,
+                retriever.clone(),
+                options,
+            )?)),
+            // The plain controller sets no command bound: neither does this.
+            Runner::Tp { model, frames, .. } => Control::Tp(Box::new(TpController::from_model(
+                model,
+                frames,
+                options.with_max_command(f64::MAX)?,
+            )?)),
+        })
+    }
+
+    fn step(&mut self, u: &[f64], xi: &[f64]) -> Result<Tick, CliError> {
+        Ok(match self {
+            Control::Plain(c) => Tick::of(&c.step(None, u, xi)?),
+            Control::Tp(c) => Tick::of(&c.step(None, u, xi)?),
+        })
+    }
+
+    fn first_dmax_and_next(&self) -> (f64, Option<usize>) {
+        match self {
+            Control::Plain(c) => first_dmax_and_next(c),
+            Control::Tp(c) => first_dmax_and_next(c.controller()),
+        }
+    }
+}
+
 /// The demonstrations of one draw, its models and the teacher.
 pub struct Experiment {
     /// Where the partners come from.
@@ -169,7 +288,7 @@ pub struct Experiment {
 /// gripper waits at the handover pose. (The latest over the demonstrations
 /// would be the first transport state whenever one demonstration entered it
 /// just before the grasp.)
-fn grasp_state(paths: &[Vec<usize>], rows: &[usize], num_states: usize) -> usize {
+pub(crate) fn grasp_state(paths: &[Vec<usize>], rows: &[usize], num_states: usize) -> usize {
     let mut votes = vec![0usize; num_states];
     for (path, &row) in paths.iter().zip(rows) {
         if let Some(&s) = path.get(row.min(path.len().saturating_sub(1))) {
@@ -246,19 +365,7 @@ pub fn learn(
             };
             data.push(Recording::from_table(&table, cols)?);
         }
-        // No cap on the variance of log d: the partners' pace varies by
-        // design (slow, medium, fast), so a state's durations spread with it;
-        // the cap (made for demonstrations of one pace, such as handwriting)
-        // would leave the slowest demonstrations without a feasible
-        // segmentation or make the hesitant partner's state 1 too short.
-        let mut options = FitOptions::new(STATES, 2, teacher.record_dt)?
-            .with_seed(SEED)
-            .with_duration_var_max(f64::MAX)?;
-        if !cols.is_empty() {
-            options = options.with_duration_components(components)?;
-        }
-        // The default emission prior and log-duration floor.
-        options = options.with_regularization(1e-3, DURATION_REGULARIZATION, 5e-3)?;
+        let options = fit_options(teacher.record_dt, (!cols.is_empty()).then_some(components))?;
         let fitted = adhsmm::fit::fit_recordings(&data, &options)?;
         let hsmm = fitted.model.hsmm().clone();
         let retriever = Retriever::new(fitted.model.emissions(), 2, fitted.model.dt())?;
@@ -302,6 +409,26 @@ pub fn learn(
         models,
         within_95: within,
     })
+}
+
+/// The fit options of the handover models: [`STATES`] states, `nb_deriv`
+/// = 2, sampled every `dt`, GMM durations of `components` components on the
+/// input (`None`: no input, lognormal durations), under the handover's
+/// duration prior.
+pub(crate) fn fit_options(dt: f64, components: Option<usize>) -> Result<FitOptions, CliError> {
+    // No cap on the variance of log d: the partners' pace varies by
+    // design (slow, medium, fast), so a state's durations spread with it;
+    // the cap (made for demonstrations of one pace, such as handwriting)
+    // would leave the slowest demonstrations without a feasible
+    // segmentation or make the hesitant partner's state 1 too short.
+    let mut options = FitOptions::new(STATES, 2, dt)?
+        .with_seed(SEED)
+        .with_duration_var_max(f64::MAX)?;
+    if let Some(c) = components {
+        options = options.with_duration_components(c)?;
+    }
+    // The default emission prior and log-duration floor.
+    Ok(options.with_regularization(1e-3, DURATION_REGULARIZATION, 5e-3)?)
 }
 
 /// Writes the demonstrations (`<name>.csv`), the models (`model.json`, the
@@ -580,7 +707,7 @@ pub fn reproduce_with(
     let mut world = exp.teacher.setup(&spec, c.speed, &mut rng)?;
     let learned = exp.model(input)?;
     let mut out = reproduce(
-        learned,
+        learned.runner(),
         &mut world,
         input,
         &spec,
@@ -673,19 +800,26 @@ impl ObjectSense {
 /// A model that reads one input more than `input` gives (the choice
 /// experiment's transitions) gets the partner's pointing hand there.
 pub(crate) fn reproduce(
-    learned: &Learned,
+    runner: Runner<'_>,
     world: &mut World,
     input: HandoverInput,
     spec: &HumanSpec,
     gate: Option<(usize, f64)>,
 ) -> Result<Outcome, CliError> {
-    let (hsmm, retriever) = (&learned.hsmm, &learned.retriever);
-    let dt = learned.fitted.model.dt();
+    let dt = match runner {
+        Runner::Plain { dt, .. } => dt,
+        Runner::Tp { model, .. } => model.dt(),
+    };
     let mut feel = ObjectSense::new(world, gate.map_or(0.0, |g| g.1))?;
     let gate = gate.map(|g| g.0);
     let tracker = Tracker::new(Space::Task, dt, DEFAULT_DT, *world.arm().q())?;
     let options = OnlineOptions::new(R)?.with_window(PAST, AHEAD)?;
-    let mut ctrl = OnlineController::new(hsmm, retriever.clone(), options)?;
+    let mut ctrl = Control::new(&runner, options)?;
+    // The frame the durations read the hand from, and the frames followed.
+    let (hand_frame, mut moving) = match runner {
+        Runner::Plain { .. } => (None, None),
+        Runner::Tp { frames, follow, .. } => (Some(&frames[1]), follow.then(|| frames.clone())),
+    };
     let mut xi = [0.0; 6];
     let mut o = Outcome {
         closest: f64::INFINITY,
@@ -702,8 +836,22 @@ pub(crate) fn reproduce(
     for _ in 0..steps {
         let t = world.time();
         let hand = world.hand_measured().unwrap_or(start);
-        let mut u = input.input(&hand, &spec.handover, &mut history);
-        if hsmm.input_dim() > u.len() {
+        let mut u = match hand_frame {
+            None => input.input(&hand, &spec.handover, &mut history),
+            Some(f) => {
+                let mut local = Vector3::zeros();
+                f.to_local(hand.as_slice(), local.as_mut_slice())
+                    .map_err(|e| CliError::input(format!("the hand in its frame: {e}")))?;
+                input.input(&local, &spec.handover, &mut history)
+            }
+        };
+        if let (Some(frames), Control::Tp(c)) = (moving.as_mut(), &mut ctrl) {
+            if !world.holding_object() {
+                frames[1] = follow_hand(&frames[1], &hand)?;
+                c.set_frames(frames.as_slice())?;
+            }
+        }
+        if u.len() < input_dim(&runner) {
             u.push(world.human().map_or(0.0, Human::pointing));
         }
         let (q, qd) = world.measured();
@@ -720,25 +868,18 @@ pub(crate) fn reproduce(
                 (*s, h.clone(), *r, false)
             }
             _ => {
-                let step = ctrl.step(None, &u, &xi)?;
-                nu.copy_from_slice(step.command);
-                let mut r = [0.0; 6];
-                r.copy_from_slice(&step.reference[..6]);
-                (step.state, step.h.to_vec(), r, step.ended)
+                let tick = ctrl.step(&u, &xi)?;
+                nu = tick.command;
+                (tick.state, tick.h, tick.reference, tick.ended)
             }
         };
         let raw = most_likely_state(&h);
+        let (d1, next) = ctrl.first_dmax_and_next();
         if o.left_first.is_none() && s > 0 {
-            let d1 = ctrl
-                .filter()
-                .durations()
-                .first()
-                .map_or(0.0, |d| d.dmax_exact());
             o.left_first = Some((t, d1 * dt));
         }
         // About to leave the grasp state without the object: pause.
         if let Some(g) = gate {
-            let next = ctrl.window().get(PAST.min(ctrl.steps() - 1) + 1).copied();
             if !paused && s == g && next.is_some_and(|n| n > g) && !feel.felt() {
                 paused = true;
             }
@@ -767,6 +908,23 @@ pub(crate) fn reproduce(
     tracker.state(world.arm().model(), q, qd, &mut xi)?;
     o.end_position = [xi[0], xi[1], xi[2]];
     Ok(o)
+}
+
+/// The input dimension of a runner's model.
+fn input_dim(runner: &Runner<'_>) -> usize {
+    match runner {
+        Runner::Plain { hsmm, .. } => hsmm.input_dim(),
+        Runner::Tp { model, .. } => model.hsmm().input_dim(),
+    }
+}
+
+/// `frame` moved to the hand `hand` (its axes kept).
+pub(crate) fn follow_hand(frame: &Frame, hand: &Vector3<f64>) -> Result<Frame, CliError> {
+    Frame::new(
+        frame.a().clone(),
+        nalgebra::DVector::from_column_slice(hand.as_slice()),
+    )
+    .map_err(|e| CliError::input(format!("the partner's frame at the hand: {e}")))
 }
 
 /// Gains of the hold while paused (1/s^2, 1/s): critically damped, 0.5 s.

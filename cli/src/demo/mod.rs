@@ -22,18 +22,23 @@
 //!   draw of both.
 //!
 //! - Beyond the paper, a handover with a choice (its section 5): the partner
-//!   shows which of two places the object goes to (`choice.rs`).
+//!   shows which of two places the object goes to (`choice.rs`); and
+//!   partners at other places, a task-parameterised ADHSMM with the
+//!   partner's frame against the base-frame model (`places.rs`).
 //!
 //! Layout of the output folder: `pouring/` (`empty_1..3.csv`,
 //! `full_1..3.csv`, `model.json`, reproductions, figures), `handover/`
 //! (`low_1..4.csv`, `medium_1..4.csv`, `fast_1..4.csv`, `model.json`,
 //! reproductions, figures), `choice/` (`left_1..6.csv`, `front_1..6.csv`,
-//! `model.json`, `model_constant.json`, reproductions, figure),
+//! `model.json`, `model_constant.json`, reproductions, figure), `places/`
+//! (`place{1..4}_{low,medium,fast}.csv`, `model_tp.json`,
+//! `model_tp_follow.json`, `model_base.json`, reproductions, figures),
 //! `report.md`, `report.json`, `trials.png`.
 
 mod choice;
 mod figs;
 mod handover;
+mod places;
 mod pouring;
 mod report;
 mod trials;
@@ -229,11 +234,27 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
             o.runs()
         ));
     }
+    let places = places::run_all(opts.trials)?;
+    progress.line(&format!(
+        "partners at other places (beyond the paper): {} demonstrations at {} places, {} partners per offset; delivered at offsets up to {:.0} cm: {}",
+        places.exp.demos.len(),
+        places::DEMO_DIRECTIONS.len(),
+        opts.trials,
+        100.0 * places::DEMO_RADIUS,
+        (0..places::MODELS.len())
+            .map(|m| {
+                let (k, n) = places.pooled(m, places::DEMO_RADIUS);
+                format!("{} {k} of {n}", places::MODELS[m])
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
     let claims = report::claims(&draws, &pour_trials, &hand_trials)?;
     // Every file, from the results above.
     pouring::write(&out.join("pouring"), &first.pour, &first.pour_reps)?;
     handover::write(&out.join("handover"), &first.exp, &first.shows)?;
     choice::write(&out.join("choice"), &choice)?;
+    places::write(&out.join("places"), &places)?;
     let mut figures = figs::all(
         out,
         &first.pour,
@@ -243,6 +264,7 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
         &hand_trials,
     )?;
     figures.push(figs::choice(out, &choice)?);
+    figures.extend(figs::places(out, &places)?);
     progress.line(&format!("figures: {} PNG files", figures.len()));
     let table = report::write(
         out,
@@ -251,7 +273,10 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
         &figures,
         &pour_trials,
         &hand_trials,
-        &choice.trials,
+        report::Beyond {
+            choice: &choice.trials,
+            places: &places,
+        },
     )?;
     progress.line(&format!(
         "report: report.md, report.json ({:.1} s in all)",

@@ -3,6 +3,7 @@
 
 use super::choice::ChoiceStats;
 use super::handover::{self, Condition, Experiment, HandoverInput, Outcome, Setting};
+use super::places::PlacesResults;
 use super::pouring::{PourRep, Pouring, EMPTY, FULL};
 use super::trials::{self, PourStats, SettingTrials, Variant, DELIVERED};
 use super::{DemoOptions, Draw, SEED};
@@ -573,6 +574,15 @@ fn cell(x: f64, digits: usize) -> String {
     }
 }
 
+/// The experiments beyond the paper, for the report.
+#[derive(Clone, Copy)]
+pub struct Beyond<'a> {
+    /// The handover with a choice.
+    pub choice: &'a [ChoiceStats],
+    /// The partners at other places.
+    pub places: &'a PlacesResults,
+}
+
 /// Writes `report.md` and `report.json` under `out`; returns the terminal
 /// table of the claims.
 pub fn write(
@@ -582,16 +592,18 @@ pub fn write(
     figures: &[(String, String)],
     pour_trials: &PourStats,
     hand_trials: &[SettingTrials],
-    choice: &[ChoiceStats],
+    beyond: Beyond<'_>,
 ) -> Result<String, CliError> {
+    let Beyond { choice, places } = beyond;
     let mut md = markdown(opts, claims, figures, pour_trials, hand_trials);
-    // The choice section goes before the figures.
+    // The sections beyond the paper go before the figures.
     let at = md.find("\n## Figures").unwrap_or(md.len());
-    md.insert_str(at, &choice_markdown(choice));
+    md.insert_str(at, &(choice_markdown(choice) + &places.markdown()));
     std::fs::write(out.join("report.md"), md)
         .map_err(|e| CliError::input(format!("report.md: {e}")))?;
     let mut json = report_json(opts, claims, figures, pour_trials, hand_trials);
     json["choice_trials"] = Value::Array(choice.iter().map(ChoiceStats::json).collect());
+    json["place_trials"] = places.json();
     let text = serde_json::to_string_pretty(&json)
         .map_err(|e| CliError::input(format!("report.json: {e}")))?;
     std::fs::write(out.join("report.json"), text + "\n")
@@ -613,6 +625,7 @@ pub fn write(
             100.0 * hi
         );
     }
+    table.push_str(&places.console());
     Ok(table)
 }
 
@@ -653,7 +666,7 @@ fn choice_markdown(choice: &[ChoiceStats]) -> String {
 }
 
 /// Where the demo departs from the paper, and why (`report.md`).
-pub const DEPARTURES: [(&str, &str); 9] = [
+pub const DEPARTURES: [(&str, &str); 10] = [
     (
         "The online controller",
         "the paper does not say how the reference is recomputed online; ours filters every 0.04 s, predicts the states ahead without observations, retrieves 10 past and 50 predicted steps (receding horizon) and applies the LQR gain of that window (the `online` crate)",
@@ -689,6 +702,10 @@ pub const DEPARTURES: [(&str, &str); 9] = [
     (
         "The trials and the draws",
         "rates over several demonstration draws and many partners, with Wilson intervals, the force-gate variant (the paper's suggestion in 4.2.1.2) and the handover with a choice (its section 5) are ours",
+    ),
+    (
+        "Partners at other places",
+        "the task-parameterised handover (its section 5's future work; TP-GMM, Calinon 2016) is ours: the places, the partner's frame as motion capture sees it at the start (or following the hand), the TP-ADHSMM's durations on the hand seen from that frame, the trial partners and the failure classes",
     ),
 ];
 
