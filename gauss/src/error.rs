@@ -18,7 +18,7 @@ pub enum GaussError {
     NotPositiveDefinite,
     /// A matrix that must be invertible is not (or nearly: a task frame's
     /// condition number beyond [`crate::MAX_CONDITION`]).
-    #[error("singular matrix")]
+    #[error("singular")]
     Singular,
     /// A number is NaN or infinite.
     #[error("not finite")]
