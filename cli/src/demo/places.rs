@@ -778,15 +778,43 @@ impl PlacesResults {
             .filter(|r| r.model == 0 && !succeeded(&r.outcome))
             .map(|r| r.plan_closest)
             .collect();
+        // Failures of partners who came toward the robot (x decreases),
+        // of those partners, away from the offset 0.
+        let toward = |r: &&PlaceRun| r.partner.offset > 0.0 && r.partner.direction.cos() < 0.0;
+        let tp_moved = || {
+            self.runs
+                .iter()
+                .filter(|r| r.model == 0 && r.partner.offset > 0.0)
+        };
+        let (near_failed, near_all, moved_failed) = (
+            tp_moved()
+                .filter(toward)
+                .filter(|r| !succeeded(&r.outcome))
+                .count(),
+            tp_moved().filter(toward).count(),
+            tp_moved().filter(|r| !succeeded(&r.outcome)).count(),
+        );
+        // The demonstrations' gripper-to-handover-point gap at the places
+        // moved toward the robot (or away).
+        let place_gap = |toward: bool| {
+            let mine: Vec<f64> = demos
+                .iter()
+                .filter(|d| (DEMO_DIRECTIONS[d.place].cos() < 0.0) == toward)
+                .map(|d| d.grasp_gaps[1])
+                .collect();
+            mine.iter().sum::<f64>() / mine.len().max(1) as f64
+        };
         let why = if failed.is_empty() {
             "It has no failures.".to_string()
         } else {
             format!(
-                "Its failures are plans that stop short of the hand ({}; {:.1} cm from it on average): the gripper comes within the {:.0} cm the object needs only just (the plan's closest approach {} cm by offset over all partners), so a bias of 1-2 cm decides.",
+                "Its failures are plans that stop short of the hand ({}; {:.1} cm from it on average): the gripper comes within the {:.0} cm the object needs only just (the plan's closest approach {} cm by offset over all partners), so a bias of 1-2 cm decides. Of its {moved_failed} failures at offsets above 0, {near_failed} are partners whose handover point moved toward the robot ({near_all} of the partners there): even in the demonstrations at the two places moved toward the robot, the gripper was {:.1} cm from the point where the hand would stop at the last row before the object passed, against {:.1} cm at the two moved away.",
                 failures(0),
                 100.0 * failed.iter().sum::<f64>() / failed.len() as f64,
                 100.0 * h.grasp_distance,
-                plans(0)
+                plans(0),
+                100.0 * place_gap(true),
+                100.0 * place_gap(false)
             )
         };
         out.push(format!(
