@@ -99,7 +99,7 @@ fn fit_run(demos: &[PathBuf], extra: &[&str], out: &Path) -> Run {
         "--dt",
         "0.02",
         "--out",
-        arg(&out),
+        arg(out),
     ];
     args.extend_from_slice(extra);
     args.extend(demos.iter().map(|p| arg(p)));
@@ -276,7 +276,7 @@ fn a_task_parameterised_model_file_round_trips_and_scores_its_demos() {
     assert_eq!(std::fs::read_to_string(again).unwrap(), text);
     // Scoring the training files reads their frames: the fit's likelihood.
     let mut args = vec!["score", "--model", arg(&tp)];
-    args.extend(with_frames.iter().map(|p| arg(&p)));
+    args.extend(with_frames.iter().map(|p| arg(p)));
     let run = adhsmm(&args);
     assert_eq!(run.code, 0, "{}", run.stderr);
     let total: f64 = parse_csv(&run.stdout).1.iter().map(|r| r[3]).sum();
@@ -383,7 +383,7 @@ fn bad_frames_are_refused_naming_file_row_and_column() {
         "singular.csv: row 1 (line 3), columns f1_a00-f1_a11: frame 1's A is singular",
     );
     // NaN: the CSV reader names the line and the column.
-    let mut text = csv(&FRAME_COLUMNS, &[good.clone()]);
+    let mut text = csv(&FRAME_COLUMNS, std::slice::from_ref(&good));
     text = text.replacen(&format!("{:?}", good[7]), "NaN", 1);
     let run = reproduce("nan.csv", &text);
     assert_refused(

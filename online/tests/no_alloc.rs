@@ -188,7 +188,9 @@ fn task_parameterised_steps_do_not_allocate() {
             // The second frame seen moving every period: turned and moved.
             let (s, c) = (0.01 * t as f64).sin_cos();
             let a = [c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0];
-            frames[1].set(&a, &[0.1 + 0.001 * t as f64, 0.0, 0.0]).unwrap();
+            frames[1]
+                .set(&a, &[0.1 + 0.001 * t as f64, 0.0, 0.0])
+                .unwrap();
             ctrl.set_frames(&frames).unwrap();
             plant.step(&mut xi, &nu).unwrap();
             let step = ctrl.step(Some(&xi), &u, &xi).unwrap();

@@ -131,7 +131,9 @@ impl Recording {
             return Self::from_table(table, input_cols);
         }
         let (rows, columns) = read_frames(table, frames)?;
-        let kept: Vec<usize> = (0..table.width()).filter(|j| !columns.contains(j)).collect();
+        let kept: Vec<usize> = (0..table.width())
+            .filter(|j| !columns.contains(j))
+            .collect();
         let rest = Table {
             header: kept.iter().map(|&j| table.header[j].clone()).collect(),
             rows: table
@@ -247,19 +249,19 @@ impl Recording {
         let nb_deriv = nb_deriv.get();
         let n = self.len().saturating_sub(nb_deriv - 1);
         let base = (0..n).map(|t| {
-                let x = &self.positions;
-                let mut z = x[t].clone();
-                if nb_deriv >= 2 {
-                    z.extend(x[t].iter().zip(&x[t + 1]).map(|(a, b)| (b - a) / dt));
-                }
-                if nb_deriv >= 3 {
-                    z.extend(
-                        (0..x[t].len())
-                            .map(|j| (x[t + 2][j] - 2.0 * x[t + 1][j] + x[t][j]) / (dt * dt)),
-                    );
-                }
-                z
-            });
+            let x = &self.positions;
+            let mut z = x[t].clone();
+            if nb_deriv >= 2 {
+                z.extend(x[t].iter().zip(&x[t + 1]).map(|(a, b)| (b - a) / dt));
+            }
+            if nb_deriv >= 3 {
+                z.extend(
+                    (0..x[t].len())
+                        .map(|j| (x[t + 2][j] - 2.0 * x[t + 1][j] + x[t][j]) / (dt * dt)),
+                );
+            }
+            z
+        });
         if self.frames.is_empty() {
             return base.collect();
         }
@@ -291,7 +293,10 @@ pub const MAX_FRAME_DIM: usize = 10;
 /// [`HsmmError::Data`] naming the column and the row: `frames = 0`, a
 /// frame column missing, one of a frame beyond `frames`, `D` beyond
 /// [`MAX_FRAME_DIM`], a value not finite, a singular `A`.
-pub fn read_frames(table: &Table, frames: usize) -> Result<(Vec<Vec<Frame>>, Vec<usize>), HsmmError> {
+pub fn read_frames(
+    table: &Table,
+    frames: usize,
+) -> Result<(Vec<Vec<Frame>>, Vec<usize>), HsmmError> {
     if frames == 0 {
         return Err(HsmmError::Data("0 task frames asked".into()));
     }
@@ -332,13 +337,18 @@ pub fn read_frames(table: &Table, frames: usize) -> Result<(Vec<Vec<Frame>>, Vec
             .chain((0..d * d).map(|i| format!("f{j}_a{}{}", i / d, i % d)));
         for name in names {
             columns.push(table.column_index(&name).ok_or_else(|| {
-                HsmmError::Data(format!("column {name} is missing (frame {j} of {frames}, D = {d})"))
+                HsmmError::Data(format!(
+                    "column {name} is missing (frame {j} of {frames}, D = {d})"
+                ))
             })?);
         }
     }
-    if let Some(name) = table.header.iter().enumerate().find_map(|(i, h)| {
-        (is_frame_column(h).is_some() && !columns.contains(&i)).then_some(h)
-    }) {
+    if let Some(name) = table
+        .header
+        .iter()
+        .enumerate()
+        .find_map(|(i, h)| (is_frame_column(h).is_some() && !columns.contains(&i)).then_some(h))
+    {
         return Err(HsmmError::Data(format!(
             "column {name} is not a frame column of D = {d} (f{{j}}_b{{k}}, f{{j}}_a{{r}}{{c}}, k, r, c < {d})"
         )));
