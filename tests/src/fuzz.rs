@@ -137,7 +137,8 @@ fn write(dir: &Path, name: &str, bytes: &[u8]) -> Result<String, String> {
 
 /// Writes one case's files into `dir`; its command line.
 fn draw_case(rng: &mut Rng, dir: &Path) -> Result<Vec<String>, String> {
-    let model = write(dir, "m.json", &model_text(rng))?;
+    let (text, tp) = model_text(rng);
+    let model = write(dir, "m.json", &text)?;
     let inputs = write(dir, "u.csv", &csv(rng, "u", "12.5", 3))?;
     let obs = write(dir, "o.csv", &csv(rng, "x", "0.6", 3))?;
     let states = write(dir, "s.csv", &csv(rng, "s", "1", 3))?;
@@ -183,17 +184,28 @@ fn draw_case(rng: &mut Rng, dir: &Path) -> Result<Vec<String>, String> {
             ])
         }
     };
-    // A task-parameterised model needs frames; the others refuse them.
-    if rng.below(2) == 0 && ["forward", "reproduce", "retrieve", "lqr"].contains(&args[0].as_str())
-    {
+    // A task-parameterised model needs frames (mostly given), the others
+    // refuse them (sometimes given).
+    let given = if tp {
+        rng.below(4) != 0
+    } else {
+        rng.below(8) == 0
+    };
+    if given && ["forward", "reproduce", "retrieve", "lqr"].contains(&args[0].as_str()) {
         args.extend(s(&["--frames", &frames]));
     }
     Ok(args)
 }
 
-/// The model text, mutated one way or another (or left valid).
-fn model_text(rng: &mut Rng) -> Vec<u8> {
-    let mut text = [MODEL, BRANCHING_MODEL, TP_MODEL][rng.below(3)].to_string();
+/// The model text, mutated one way or another (or left valid), and
+/// whether it is [`TP_MODEL`]'s.
+fn model_text(rng: &mut Rng) -> (Vec<u8>, bool) {
+    let pick = rng.below(3);
+    (model_bytes(rng, pick), pick == 2)
+}
+
+fn model_bytes(rng: &mut Rng, pick: usize) -> Vec<u8> {
+    let mut text = [MODEL, BRANCHING_MODEL, TP_MODEL][pick].to_string();
     match rng.below(6) {
         0 => {}
         1 => {
