@@ -128,6 +128,37 @@ fn the_experiments_reproduce_the_papers_behaviours() {
         let rate = r["delivered_to_shown_rate"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&rate), "{r}");
     }
+    // Partners at other places: every offset for the three models, the
+    // failures classed, the TP model's emissions one Gaussian per frame.
+    let places = &report["place_trials"];
+    let stats = places["stats"].as_array().unwrap();
+    assert_eq!(stats.len(), 6 * 3);
+    for r in stats {
+        let n = r["partners"].as_u64().unwrap();
+        let f = &r["failures"];
+        let failed: u64 = ["planned_off", "missed", "not_delivered"]
+            .iter()
+            .map(|k| f[k].as_u64().unwrap())
+            .sum();
+        let rate = r["success_rate"].as_f64().unwrap();
+        assert!(n > 0 && failed <= n, "{r}");
+        assert!((rate - (n - failed) as f64 / n as f64).abs() < 1e-12, "{r}");
+    }
+    assert_eq!(
+        places["pooled_up_to_demonstrated"]
+            .as_array()
+            .unwrap()
+            .len(),
+        3
+    );
+    assert!(places["bar_met"].is_boolean());
+    let tp: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("places/model_tp.json")).unwrap())
+            .unwrap();
+    assert_eq!(tp["emissions"][0]["frames"].as_array().unwrap().len(), 2);
+    for f in ["places/places.png", "places/places_offset.png"] {
+        assert!(std::fs::read(dir.join(f)).unwrap().len() > 1000, "{f}");
+    }
     let cm: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("choice/model.json")).unwrap())
             .unwrap();
