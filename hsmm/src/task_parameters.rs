@@ -15,7 +15,7 @@
 //! retrieval, the LQR and the online controller.
 use crate::{Emission, FitEmission, Hsmm, HsmmError, Model};
 use duration::DurationModel;
-use gauss::{product, Frame, GaussError, Gaussian, SuffStats};
+use gauss::{Frame, GaussError, Gaussian, SuffStats};
 use nalgebra::DMatrix;
 
 /// One state's emission: a Gaussian over `[x, dx, ddx]` in each task frame's
@@ -90,14 +90,10 @@ impl TpGaussian {
     /// `E / nb_deriv`; [`HsmmError::Gauss`] when a product is numerically
     /// singular.
     pub fn given(&self, frames: &[Frame]) -> Result<Gaussian, HsmmError> {
-        check_frames(frames, self.num_frames(), self.local_dim())?;
-        let mapped = self
-            .frames
-            .iter()
-            .zip(frames)
-            .map(|(g, f)| f.to_base(g))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(product(&mapped)?)
+        let e = self.local_dim();
+        let (mut mean, mut cov) = (vec![0.0; e], vec![0.0; e * e]);
+        self.given_into(frames, &mut mean, &mut cov, &mut ProductScratch::new(e))?;
+        Ok(Gaussian::from_slices(&mean, &cov)?)
     }
 }
 
@@ -418,10 +414,11 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(48))]
 
-        /// The allocation-free product is the dense one: two frames over
-        /// `[x, dx]` in 2-D, turned, scaled and moved.
+        /// The allocation-free product is the dense one (each frame's
+        /// Gaussian mapped to the base, then their product): two frames
+        /// over `[x, dx]` in 2-D, turned, scaled and moved.
         #[test]
-        fn given_into_is_given(
+        fn given_into_is_the_dense_product(
             s0 in spd(4, 0.1), s1 in spd(4, 0.1),
             m0 in dvector(4, -1.0..1.0), m1 in dvector(4, -1.0..1.0),
             theta in -3.0f64..3.0, scale in 0.3f64..2.0, b in dvector(2, -1.0..1.0),
@@ -433,7 +430,9 @@ mod tests {
             let (sn, cs) = theta.sin_cos();
             let a = DMatrix::from_row_slice(2, 2, &[cs, -sn, sn, cs]) * scale;
             let frames = [Frame::identity(2), Frame::new(a, b).unwrap()];
-            let want = tp.given(&frames).unwrap();
+            let mapped: Vec<Gaussian> =
+                tp.frames().iter().zip(&frames).map(|(g, f)| f.to_base(g).unwrap()).collect();
+            let want = gauss::product(&mapped).unwrap();
             let (mut mean, mut cov) = ([0.0; 4], [0.0; 16]);
             tp.given_into(&frames, &mut mean, &mut cov, &mut ProductScratch::new(4)).unwrap();
             let tol = 1e-9 * (1.0 + want.cov().amax());
