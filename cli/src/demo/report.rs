@@ -666,7 +666,7 @@ fn choice_markdown(choice: &[ChoiceStats]) -> String {
 }
 
 /// Where the demo departs from the paper, and why (`report.md`).
-pub const DEPARTURES: [(&str, &str); 10] = [
+pub const DEPARTURES: [(&str, &str); 11] = [
     (
         "The online controller",
         "the paper does not say how the reference is recomputed online; ours filters every 0.04 s, predicts the states ahead without observations, retrieves 10 past and 50 predicted steps (receding horizon) and applies the LQR gain of that window (the `online` crate)",
@@ -686,6 +686,10 @@ pub const DEPARTURES: [(&str, &str); 10] = [
     (
         "The partners",
         "scripted people: minimum-jerk reaches at three paces (3.0, 2.0, 1.2 s, 8 % jitter), one start place (2 cm) in the paper's setting; in the generalisation setting (ours) starts spread by 25 cm, early or late peak speeds and pauses",
+    ),
+    (
+        "The handover teacher",
+        "moves the gripper at the partner's pace 0.15 s behind the hand and closes it once the object is between the fingers, within 2 cm of the hand (in kinesthetic teaching the gripper is brought onto the object); in a reproduction the object passes as soon as the gripper is within the partner's 5 cm",
     ),
     (
         "The partner who stops",

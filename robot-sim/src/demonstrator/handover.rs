@@ -26,6 +26,12 @@ pub struct HandoverDemonstrator {
     pub tool: Vector3<f64>,
     /// The partner.
     pub human: HumanSpec,
+    /// The teacher closes the fingers once the grasp point is this close to
+    /// the partner's hand (m): kinesthetic teaching brings the gripper onto
+    /// the object, where a reproduction gets it as soon as it is within the
+    /// partner's [`HumanSpec::grasp_distance`]. The smaller of the two
+    /// applies while recording.
+    pub grasp_distance: f64,
     /// The object handed over, in frame 7 once grasped.
     pub object: RigidBody,
     /// The via point of the transport path (base frame, m).
@@ -56,6 +62,7 @@ impl Default for HandoverDemonstrator {
             start: Vector7::from([0.3, 0.3, 0.0, 2.0, 0.0, -0.6, 0.0]),
             tool: Vector3::new(0.0, 0.0, 0.12),
             human: HumanSpec::default(),
+            grasp_distance: 0.02,
             // A screwdriver: 0.15 kg, 0.2 m long, across the fingers.
             object: RigidBody::cylinder(
                 0.15,
@@ -139,10 +146,15 @@ impl HandoverDemonstrator {
         let per_row = steps_per_row(self.record_dt)?;
         positive("transport_duration", self.transport_duration)?;
         positive("lag", self.lag)?;
+        positive("grasp_distance", self.grasp_distance)?;
         positive("max_time", self.max_time)?;
         crate::error::all_finite("via", via.iter())?;
         crate::error::all_finite("destination", destination.iter())?;
-        let mut world = self.setup(&self.human, speed, rng)?;
+        let human = HumanSpec {
+            grasp_distance: self.grasp_distance.min(self.human.grasp_distance),
+            ..self.human
+        };
+        let mut world = self.setup(&human, speed, rng)?;
         let reach_duration = world.human().map_or(0.0, Human::reach_duration);
         let (hand_start, hand_goal) = world
             .human()
@@ -265,6 +277,35 @@ mod tests {
                 (after - d.transport_duration - d.rest).abs() < 0.5,
                 "{after}"
             );
+        }
+    }
+
+    #[test]
+    fn the_teacher_brings_the_gripper_onto_the_object() {
+        // The closest the gripper came to the hand seen by motion capture
+        // before the object passed.
+        let closest = |d: &HandoverDemonstrator| {
+            let demo = d.record(Speed::Medium, &mut Rng::new(9)).unwrap();
+            let before = (demo.grasp_time / d.record_dt).ceil() as usize;
+            demo.demonstration.rows[..before]
+                .iter()
+                .map(|r| (Vector3::new(r[0], r[1], r[2]) - Vector3::new(r[3], r[4], r[5])).norm())
+                .fold(f64::INFINITY, f64::min)
+        };
+        let kinesthetic = HandoverDemonstrator::default();
+        let loose = HandoverDemonstrator {
+            grasp_distance: kinesthetic.human.grasp_distance,
+            ..kinesthetic.clone()
+        };
+        let (near, far) = (closest(&kinesthetic), closest(&loose));
+        assert!(near < 0.025, "{near}");
+        assert!(far > 0.04 && far > near + 0.015, "{far} {near}");
+        for bad in [0.0, -0.01, f64::NAN] {
+            let d = HandoverDemonstrator {
+                grasp_distance: bad,
+                ..kinesthetic.clone()
+            };
+            assert!(d.record(Speed::Fast, &mut Rng::new(1)).is_err());
         }
     }
 }

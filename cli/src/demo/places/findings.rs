@@ -139,32 +139,48 @@ impl PlacesResults {
                 .collect();
             mine.iter().sum::<f64>() / mine.len().max(1) as f64
         };
+        let margin = |m: usize| {
+            self.get(DEMO_RADIUS, m)
+                .map_or(0.0, |s| h.grasp_distance - s.plan_mean)
+        };
         let why = if failed.is_empty() {
             "It has no failures.".to_string()
         } else {
             format!(
-                "Its failures are plans that stop short of the hand ({}; {:.1} cm from it on average): the gripper comes within the {:.0} cm the object needs only just (the plan's closest approach {} cm by offset over all partners), so a bias of 1-2 cm decides. Of its {moved_failed} failures at offsets above 0, {near_failed} are partners whose handover point moved toward the robot ({near_all} of the partners there): even in the demonstrations at the two places moved toward the robot, the gripper was {:.1} cm from the point where the hand would stop at the last row before the object passed, against {:.1} cm at the two moved away.",
+                "Its failures ({}) are plans that stopped {:.1} cm from the hand on average. Of the {moved_failed} at offsets above 0, {near_failed} are partners whose handover point moved toward the robot ({near_all} of the partners there): in the demonstrations at the two places moved toward the robot the gripper was {:.1} cm from the point where the hand would stop when the object passed, against {:.1} cm at the two moved away, so the partner's frame alone does not fix where the object passes.",
                 failures(0),
                 100.0 * failed.iter().sum::<f64>() / failed.len() as f64,
-                100.0 * h.grasp_distance,
-                plans(0),
                 100.0 * place_gap(true),
                 100.0 * place_gap(false)
             )
         };
         out.push(format!(
-            "**The TP-ADHSMM, frames at the start**, moves the handover with the partner: {}. {why}{spread} The partner's own handover point also varies by {:.1} cm (1 SD per axis) about where their start predicts, which no frame seen at the start can know.",
+            "**The TP-ADHSMM, frames at the start**, moves the handover with the partner: {}. Its plan's closest approach to the offered hand is {} cm by offset, {:.1} cm inside the {:.0} cm the object needs at the demonstrated radius. {why}{spread} The partner's own handover point also varies by {:.1} cm (1 SD per axis) about where their start predicts, which no frame seen at the start can know.",
             by_offset(0),
+            plans(0),
+            100.0 * margin(0),
+            100.0 * h.grasp_distance,
             100.0 * jitter
         ));
+        let (start, follow) = (pooled[0].0, pooled[1].0);
+        let compared = match follow.cmp(&start) {
+            std::cmp::Ordering::Greater => "more",
+            std::cmp::Ordering::Less => "fewer",
+            std::cmp::Ordering::Equal => "as many",
+        };
         out.push(format!(
-            "**The TP-ADHSMM whose partner frame follows the hand** (updated every 0.04 s from motion capture until the object passes): {}. It reproduces where the gripper was relative to the moving hand in the demonstrations, {:.1} cm from it at the last row before the object passed, so its plan's closest approach to the offered hand stays near the grasp distance ({} cm by offset; {}). The frame seen at the start is the better reference because the object passed while the hand was still arriving: the hand was then {:.1} cm from where it would stop, and the gripper {:.1} cm from that point (means over the demonstrations).",
+            "**The TP-ADHSMM whose partner frame follows the hand** (updated every 0.04 s from motion capture until the object passes): {}. It reproduces where the gripper was relative to the moving hand in the demonstrations, {:.1} cm from it at the last row before the object passed; its plan's closest approach to the offered hand is {} cm by offset ({}). Up to the demonstrated radius it succeeds for {compared} partners than the frame seen at the start ({follow} against {start}). When the object passed in the demonstrations, the hand was {:.1} cm from where it would stop and the gripper {:.1} cm from that point (means){}.",
             by_offset(1),
             100.0 * gap(0),
             plans(1),
             failures(1),
             100.0 * gap(2),
-            100.0 * gap(1)
+            100.0 * gap(1),
+            if gap(0).max(gap(1)) < 0.5 * h.grasp_distance {
+                ": either frame holds the gripper well inside the grasp distance"
+            } else {
+                ""
+            }
         ));
         out
     }
