@@ -140,7 +140,7 @@ impl Default for HumanSpec {
             hesitation_pause: 0.3,
             grasp_distance: 0.05,
             stop: None,
-            resume_distance: 0.04,
+            resume_distance: 0.025,
             release_delay: 0.3,
             retract_duration: 1.0,
             choice: None,

@@ -33,10 +33,10 @@ const MAX_TIME: f64 = 12.0;
 /// `duration_regularization`, default 0.01): each state's twelve visits
 /// fit a 2-component GMM over `[u (3-D), ln d]` of 29 parameters, and with
 /// the default prior the regression on the hand's position swings with a
-/// few cm of the hand (over 5 draws, slow partners in the paper's setting
-/// succeed for 51 %, those who stop early for 72 %); 0.3 of the pooled
-/// variance keeps the regression on the direction the hand moves (89 %,
-/// 98 %), measured by `adhsmm demo` (docs/demo.md).
+/// few cm of the hand: over 5 draws, partners who stop early succeed for
+/// 73 % and two claims fail (the proactive wait, the later states' small
+/// dependence on the hand); under 0.3 of the pooled variance 95 %, and
+/// every claim holds, measured by `adhsmm demo` (docs/demo.md).
 const DURATION_REGULARIZATION: f64 = 0.3;
 /// States K of the handover model (the paper's 9).
 pub const STATES: usize = 9;

@@ -689,11 +689,11 @@ pub const DEPARTURES: [(&str, &str); 11] = [
     ),
     (
         "The handover teacher",
-        "moves the gripper at the partner's pace 0.15 s behind the hand and closes it once the object is between the fingers, within 2 cm of the hand (in kinesthetic teaching the gripper is brought onto the object); in a reproduction the object passes as soon as the gripper is within the partner's 5 cm",
+        "moves the gripper toward the hand as it saw it 0.35 s before (a reaction time), at the partner's pace with a lag of 0.15 s, and closes it once the object is between the fingers, within 2 cm of the hand (in kinesthetic teaching the gripper is brought onto the object); in a reproduction the object passes as soon as the gripper is within the partner's 5 cm. The reaction time is what lets the hand's position at the end of a visit carry the pace: without it the gripper follows the hand's progress, and every pace ends a visit with the hand at the same place",
     ),
     (
         "The partner who stops",
-        "stops a tenth of the way and resumes once the gripper has moved 4 cm toward the hand (a rule of the simulated person); the paper's collaborator resumed when they understood the robot's intent",
+        "stops a tenth of the way and resumes once the gripper has moved 2.5 cm toward the hand (a rule of the simulated person); the paper's collaborator resumed when they understood the robot's intent",
     ),
     (
         "Success",

@@ -6,7 +6,7 @@
 use super::{scale, steps_per_row, Wobble};
 use crate::arm::{Arm, DEFAULT_DT};
 use crate::control::operational_space;
-use crate::error::{positive, SimError};
+use crate::error::{non_negative, positive, SimError};
 use crate::human::{min_jerk, Human, HumanSpec, Speed};
 use crate::kinematics::Frames;
 use crate::wam::{ArmModel, RigidBody, Vector7};
@@ -14,6 +14,7 @@ use crate::world::{barrett_hand, World};
 use csv_table::Table;
 use gauss::Rng;
 use nalgebra::Vector3;
+use std::collections::VecDeque;
 
 /// The handover-and-transport teacher: approaches the partner's hand at the
 /// partner's pace, takes the object, and carries it along a path to a
@@ -44,7 +45,13 @@ pub struct HandoverDemonstrator {
     pub transport_duration: f64,
     /// Relative standard deviation of the transport duration.
     pub jitter: f64,
-    /// The teacher's lag behind the partner's hand (s).
+    /// The teacher's reaction time (s): the gripper is moved toward the
+    /// hand as the teacher saw it this long ago (a person guiding the arm
+    /// follows what they have seen), so at a given point of the approach a
+    /// fast partner's hand is further along than a slow one's.
+    pub reaction: f64,
+    /// The teacher's lag behind the hand so seen (s): the time constant
+    /// of the gripper's first-order approach to it.
     pub lag: f64,
     /// Amplitude of the path noise (m).
     pub path_noise: f64,
@@ -76,6 +83,7 @@ impl Default for HandoverDemonstrator {
             destination_jitter: 0.01,
             transport_duration: 2.5,
             jitter: 0.06,
+            reaction: 0.35,
             lag: 0.15,
             path_noise: 0.004,
             rest: 0.4,
@@ -147,6 +155,7 @@ impl HandoverDemonstrator {
         positive("transport_duration", self.transport_duration)?;
         positive("lag", self.lag)?;
         positive("grasp_distance", self.grasp_distance)?;
+        non_negative("reaction", self.reaction)?;
         positive("max_time", self.max_time)?;
         crate::error::all_finite("via", via.iter())?;
         crate::error::all_finite("destination", destination.iter())?;
@@ -173,6 +182,10 @@ impl HandoverDemonstrator {
         let x0 = Frames::new(&model, &self.start).tool(&model);
         let mut x_ref = x0;
         let mut grasp: Option<(f64, Vector3<f64>)> = None;
+        // The hand's progress and position over the last `reaction` s: the
+        // teacher follows the oldest (at most `max_steps` entries).
+        let reaction_steps = (self.reaction / DEFAULT_DT).round() as usize;
+        let mut seen: VecDeque<(f64, Vector3<f64>)> = VecDeque::new();
         let choice = self.human.choice.is_some();
         let mut header = vec!["x", "y", "z", "u0", "u1", "u2"];
         if choice {
@@ -197,10 +210,16 @@ impl HandoverDemonstrator {
             let v_ref;
             match grasp {
                 None => {
-                    // Approach at the partner's pace, lagging behind it.
-                    let (s, hand) = world
+                    // Approach at the partner's pace, as seen `reaction` s
+                    // ago, lagging behind it.
+                    let now = world
                         .human()
                         .map_or((1.0, x0), |h| (h.progress(), *h.position()));
+                    seen.push_back(now);
+                    if seen.len() > reaction_steps.saturating_add(1) {
+                        seen.pop_front();
+                    }
+                    let (s, hand) = seen.front().copied().unwrap_or(now);
                     let target = x0 + (hand - x0) * s;
                     let noise = Vector3::from_fn(|i, _| wobble[i].at(t).0)
                         * (std::f64::consts::PI * s).sin();
@@ -304,6 +323,39 @@ mod tests {
             let d = HandoverDemonstrator {
                 grasp_distance: bad,
                 ..kinesthetic.clone()
+            };
+            assert!(d.record(Speed::Fast, &mut Rng::new(1)).is_err());
+        }
+    }
+
+    #[test]
+    fn the_teacher_follows_the_hand_it_saw_a_reaction_time_ago() {
+        // When the gripper has first moved 1 cm from where it started.
+        let moves_at = |d: &HandoverDemonstrator| {
+            let demo = d.record(Speed::Fast, &mut Rng::new(3)).unwrap();
+            let rows = &demo.demonstration.rows;
+            let at = |r: &[f64]| Vector3::new(r[0], r[1], r[2]);
+            let first = at(&rows[0]);
+            rows.iter()
+                .position(|r| (at(r) - first).norm() > 0.01)
+                .unwrap() as f64
+                * d.record_dt
+        };
+        let seen_late = HandoverDemonstrator::default();
+        let at_once = HandoverDemonstrator {
+            reaction: 0.0,
+            ..seen_late.clone()
+        };
+        let delay = moves_at(&seen_late) - moves_at(&at_once);
+        assert!(
+            (delay - seen_late.reaction).abs() < 0.1,
+            "{delay} against {}",
+            seen_late.reaction
+        );
+        for bad in [-0.1, f64::INFINITY, f64::NAN] {
+            let d = HandoverDemonstrator {
+                reaction: bad,
+                ..seen_late.clone()
             };
             assert!(d.record(Speed::Fast, &mut Rng::new(1)).is_err());
         }

@@ -147,11 +147,16 @@ impl PlacesResults {
             "It has no failures.".to_string()
         } else {
             format!(
-                "Its failures ({}) are plans that stopped {:.1} cm from the hand on average. Of the {moved_failed} at offsets above 0, {near_failed} are partners whose handover point moved toward the robot ({near_all} of the partners there): in the demonstrations at the two places moved toward the robot the gripper was {:.1} cm from the point where the hand would stop when the object passed, against {:.1} cm at the two moved away, so the partner's frame alone does not fix where the object passes.",
+                "Its failures ({}) are plans that stopped {:.1} cm from the hand on average. Of the {moved_failed} at offsets above 0, {near_failed} are partners whose handover point moved toward the robot ({near_all} of the partners there): in the demonstrations at the two places moved toward the robot the gripper was {:.1} cm from the point where the hand would stop when the object passed, against {:.1} cm at the two moved away{}.",
                 failures(0),
                 100.0 * failed.iter().sum::<f64>() / failed.len() as f64,
                 100.0 * place_gap(true),
-                100.0 * place_gap(false)
+                100.0 * place_gap(false),
+                if (place_gap(true) - place_gap(false)).abs() > 0.01 {
+                    ", so the partner's frame alone does not fix where the object passes"
+                } else {
+                    ""
+                }
             )
         };
         out.push(format!(
