@@ -77,41 +77,6 @@ impl StateScratch {
     }
 }
 
-impl AxisRows {
-    /// The rows of every axis, or `None` when `d = 1` or some row couples
-    /// two axes (an entry `(a, b)`, `a != b mod D`, not exactly zero).
-    /// `rows[idx]` is `mD x mD` with `m = idx % nb + 1`.
-    fn split(rows: &[Vec<f64>], rhs: &[Vec<f64>], d: usize, nb: usize) -> Option<Self> {
-        if d == 1 {
-            return None;
-        }
-        let mut split = AxisRows {
-            rows: Vec::with_capacity(rows.len() * d),
-            rhs: Vec::with_capacity(rows.len() * d),
-        };
-        for (idx, (r, b)) in rows.iter().zip(rhs).enumerate() {
-            let md = (idx % nb + 1) * d;
-            let coupled = (0..md * md).any(|i| (i / md) % d != (i % md) % d && r[i] != 0.0);
-            if coupled {
-                return None;
-            }
-            for p in 0..d {
-                let axis = |i: usize| i % d == p;
-                split.rows.push(
-                    (0..md * md)
-                        .filter(|&i| axis(i / md) && axis(i % md))
-                        .map(|i| r[i])
-                        .collect(),
-                );
-                split
-                    .rhs
-                    .push((0..md).filter(|&i| axis(i)).map(|i| b[i]).collect());
-            }
-        }
-        Some(split)
-    }
-}
-
 impl Retriever {
     /// Validates the emissions (dimension `E = D * nb_deriv`, position block
     /// first, conventions section 1) and precomputes the whitened rows of every
@@ -147,46 +112,40 @@ impl Retriever {
         }
         let d = e / nb_deriv;
         let phi = Phi::new(d, nb_deriv, dt)?;
-        let mut rows = Vec::with_capacity(emissions.len() * nb_deriv);
-        let mut rhs = Vec::with_capacity(emissions.len() * nb_deriv);
-        for (index, g) in emissions.iter().enumerate() {
-            if g.dim() != e {
-                return Err(TrajectoryError::EmissionDim {
-                    index,
-                    expected: e,
-                    found: g.dim(),
-                });
-            }
-            let fail = fail(index);
-            for m in 1..=nb_deriv {
-                let idx: Vec<usize> = (0..m * d).collect();
-                let marg = g.marginal(&idx).map_err(fail)?;
-                let l = marg.cholesky_factor();
-                let (a, mut b) = l
-                    .solve_lower_triangular(&phi.local(m))
-                    .zip(l.solve_lower_triangular(marg.mean()))
-                    .ok_or(fail(GaussError::NotPositiveDefinite))?;
-                let qr = a.qr();
-                qr.q_tr_mul(&mut b);
-                let r = qr.r();
-                if r.iter().any(|v| !v.is_finite()) {
-                    return Err(fail(GaussError::NonFinite));
-                }
-                if b.iter().any(|v| !v.is_finite()) {
-                    return Err(TrajectoryError::MeanOverflow { index });
-                }
-                rows.push(r.transpose().as_slice().to_vec());
-                rhs.push(b.as_slice().to_vec());
-            }
+        if let Some(index) = emissions.iter().position(|g| g.dim() != e) {
+            return Err(TrajectoryError::EmissionDim {
+                index,
+                expected: e,
+                found: emissions[index].dim(),
+            });
         }
-        let axes = AxisRows::split(&rows, &rhs, d, nb_deriv);
-        Ok(Retriever {
+        let sizes = (0..emissions.len()).flat_map(|_| 1..=nb_deriv);
+        let rows: Vec<Vec<f64>> = sizes.clone().map(|m| vec![0.0; m * d * m * d]).collect();
+        let rhs: Vec<Vec<f64>> = sizes.map(|m| vec![0.0; m * d]).collect();
+        // The per-axis rows, kept while no state's rows couple two axes.
+        let axes = (d > 1).then(|| AxisRows {
+            rows: rows
+                .iter()
+                .flat_map(|r| (0..d).map(move |_| vec![0.0; r.len() / (d * d)]))
+                .collect(),
+            rhs: rhs
+                .iter()
+                .flat_map(|b| (0..d).map(move |_| vec![0.0; b.len() / d]))
+                .collect(),
+        });
+        let mut retriever = Retriever {
             phi,
             num_states: emissions.len(),
             rows,
             rhs,
             axes,
-        })
+        };
+        let mut scratch = StateScratch::new(&phi);
+        for (index, g) in emissions.iter().enumerate() {
+            let cov = g.cov().transpose();
+            retriever.set_state(index, g.mean().as_slice(), cov.as_slice(), &mut scratch)?;
+        }
+        Ok(retriever)
     }
 
     /// Replaces state `index`'s Gaussian by `N(mean, cov)` (`E` values and
@@ -728,8 +687,9 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(48))]
-        /// A state set in place retrieves what a retriever built anew does,
-        /// whether the new Gaussians couple the axes or not.
+        /// A state set in place gives the bits of a retriever built anew
+        /// (which sets every state the same way), whether the new
+        /// Gaussians couple the axes or not.
         #[test]
         fn a_state_set_in_place_is_a_state_built_anew(
             (d, nb, covs, new) in (2usize..=3, 1usize..=3).prop_flat_map(|(d, nb)| {
@@ -764,11 +724,8 @@ mod tests {
             let (a, b) = (r.retrieve(&states, 1.0), fresh.retrieve(&states, 1.0));
             prop_assert_eq!(a.is_ok(), b.is_ok());
             if let (Ok(a), Ok(b)) = (a, b) {
-                let close = |x: &[f64], y: &[f64]| {
-                    x.iter().zip(y).all(|(p, q)| (p - q).abs() <= 1e-8 * (1.0 + p.abs().max(q.abs())))
-                };
-                prop_assert!(close(a.zeta_hat(), b.zeta_hat()));
-                prop_assert!(close(a.position_covariances(), b.position_covariances()));
+                prop_assert_eq!(a.zeta_hat(), b.zeta_hat());
+                prop_assert_eq!(a.position_covariances(), b.position_covariances());
             }
         }
     }
