@@ -15,7 +15,7 @@
 //!   a step count, a work budget) and hands each `h_t`
 //!   over as it is computed.
 //! - [`fit`] (`adhsmm fit`): [`Recording`]s + [`FitOptions`] -> [`Fitted`]
-//!   (a [`Model`]: the [`Hsmm`] with `nb_deriv` and `dt`, and a [`TrainingReport`]).
+//!   (a [`Model`]: the [`Hsmm`] with `nb_deriv` and `dt`, and a [`learn::TrainingReport`]).
 //! - [`reproduction_states`] (`adhsmm reproduce`): the state sequence.
 //! - [`score()`] / [`decode()`] (`adhsmm score`, `adhsmm decode`): the
 //!   log-likelihood of new data, its explicit-duration Viterbi path and its
@@ -60,13 +60,13 @@ pub mod transition;
 
 pub use emission::{Emission, FitEmission, SuffStat};
 pub use error::HsmmError;
-pub use filter::{Filter, FilterStep, ModelRef};
+pub use filter::Filter;
 pub use forward::{forward, forward_rows, ForwardRows, Inputs, StateProbabilities};
 pub use hmm::Hmm;
-pub use learn::{fit, FitOptions, Fitted, Recording, Topology, TrainingReport};
+pub use learn::{fit, FitOptions, Fitted, Recording, Topology};
 pub use learned_range::with_learned_ranges;
 pub use reproduce::{most_likely_state, reproduction_states, End, Reproduction};
-pub use score::{decode, score, Decoding, Ending, Score, Segment};
+pub use score::{decode, score, Decoding, Ending, Score};
 pub use semi_markov::{Adhsmm, Hsmm, Model};
 pub use task_parameters::TpGaussian;
 pub use transition::InputTransitions;

@@ -2,7 +2,7 @@
 //! metadata; arrays of numbers on one line, numbers in the shortest form
 //! that reads back to the same `f64`.
 use crate::{FileDuration, FileEmission, ModelFile, FORMAT};
-use hsmm::TrainingReport;
+use hsmm::learn::TrainingReport;
 use serde_json::{json, Map, Value};
 
 /// The model file's text: JSON indented by two spaces, an array of

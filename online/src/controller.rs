@@ -6,8 +6,9 @@ use crate::options::command_bound;
 use crate::{OnlineError, OnlineOptions};
 use duration::DurationModel;
 use gauss::GaussianView;
+use hsmm::filter::ModelRef;
 use hsmm::reproduce::NaturalEnd;
-use hsmm::{most_likely_state, Emission, Filter, HsmmError, Model, ModelRef};
+use hsmm::{most_likely_state, Emission, Filter, HsmmError, Model};
 use lqr::{Controller, DoubleIntegrator, LinearSystem, LqrTracker, Reference};
 use trajectory::{RecedingHorizon, Retriever, Trajectory};
 
@@ -40,7 +41,7 @@ pub struct OnlineStep<'a> {
     /// second. Stepping on holds the goal.
     pub finished: bool,
     /// A state's duration was conditioned on the input clamped to its
-    /// learned range ([`hsmm::FilterStep::clamped`]).
+    /// learned range ([`hsmm::filter::FilterStep::clamped`]).
     pub clamped: bool,
     /// The sensor faults met and what was done ([`crate::fault`]); always
     /// [`Faults::NONE`] from [`OnlineController::step`].

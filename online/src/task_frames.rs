@@ -8,8 +8,9 @@ use crate::fault::Sample;
 use crate::{command_bound, OnlineController, OnlineError, OnlineOptions, OnlineStep};
 use duration::DurationModel;
 use gauss::{Frame, NbDeriv};
+use hsmm::filter::ModelRef;
 use hsmm::task_parameters::ProductScratch;
-use hsmm::{Model, ModelRef, TpGaussian};
+use hsmm::{Model, TpGaussian};
 use trajectory::{Retriever, StateScratch};
 
 /// An [`OnlineController`] of a [`TpGaussian`] model and the frames of its

@@ -218,7 +218,7 @@ impl FitOptions {
     /// `sum_n sum_i sum_t min(dmax_i, t + 1)` over the demonstrations, so
     /// O(T K dmax) for T observations). Each E-step is counted before it
     /// runs; the one that would pass `max_terms` is not run: the fit keeps
-    /// the best model so far ([`crate::TrainingReport::stopped_on_work_bound`]),
+    /// the best model so far ([`crate::learn::TrainingReport::stopped_on_work_bound`]),
     /// or fails with [`HsmmError::FitWorkBudget`] when the first E-step
     /// alone passes it. Default: no bound.
     pub fn with_max_terms(mut self, max_terms: u64) -> Self {
