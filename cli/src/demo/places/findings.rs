@@ -139,9 +139,18 @@ impl PlacesResults {
                 .collect();
             mine.iter().sum::<f64>() / mine.len().max(1) as f64
         };
+        // How far inside (or beyond) the grasp distance model `m`'s plan
+        // came at the demonstrated radius, on average.
         let margin = |m: usize| {
-            self.get(DEMO_RADIUS, m)
-                .map_or(0.0, |s| h.grasp_distance - s.plan_mean)
+            let inside = self
+                .get(DEMO_RADIUS, m)
+                .map_or(0.0, |s| h.grasp_distance - s.plan_mean);
+            format!(
+                "{:.1} cm {} the {:.0} cm the object needs at the demonstrated radius",
+                100.0 * inside.abs(),
+                if inside >= 0.0 { "inside" } else { "beyond" },
+                100.0 * h.grasp_distance
+            )
         };
         let why = if failed.is_empty() {
             "It has no failures.".to_string()
@@ -160,21 +169,20 @@ impl PlacesResults {
             )
         };
         out.push(format!(
-            "**The TP-ADHSMM, frames at the start**, moves the handover with the partner: {}. Its plan's closest approach to the offered hand is {} cm by offset, {:.1} cm inside the {:.0} cm the object needs at the demonstrated radius. {why}{spread} The partner's own handover point also varies by {:.1} cm (1 SD per axis) about where their start predicts, which no frame seen at the start can know.",
+            "**The TP-ADHSMM, frames at the start**, moves the handover with the partner: {}. Its plan's closest approach to the offered hand is {} cm by offset, {}. {why}{spread} The partner's own handover point also varies by {:.1} cm (1 SD per axis) about where their start predicts, which no frame seen at the start can know.",
             by_offset(0),
             plans(0),
-            100.0 * margin(0),
-            100.0 * h.grasp_distance,
+            margin(0),
             100.0 * jitter
         ));
         let (start, follow) = (pooled[0].0, pooled[1].0);
         let compared = match follow.cmp(&start) {
-            std::cmp::Ordering::Greater => "more",
-            std::cmp::Ordering::Less => "fewer",
-            std::cmp::Ordering::Equal => "as many",
+            std::cmp::Ordering::Greater => "more partners than",
+            std::cmp::Ordering::Less => "fewer partners than",
+            std::cmp::Ordering::Equal => "as many partners as",
         };
         out.push(format!(
-            "**The TP-ADHSMM whose partner frame follows the hand** (updated every 0.04 s from motion capture until the object passes): {}. It reproduces where the gripper was relative to the moving hand in the demonstrations, {:.1} cm from it at the last row before the object passed; its plan's closest approach to the offered hand is {} cm by offset ({}). Up to the demonstrated radius it succeeds for {compared} partners than the frame seen at the start ({follow} against {start}). When the object passed in the demonstrations, the hand was {:.1} cm from where it would stop and the gripper {:.1} cm from that point (means){}.",
+            "**The TP-ADHSMM whose partner frame follows the hand** (updated every 0.04 s from motion capture until the object passes): {}. It reproduces where the gripper was relative to the moving hand in the demonstrations, {:.1} cm from it at the last row before the object passed; its plan's closest approach to the offered hand is {} cm by offset ({}). Up to the demonstrated radius it succeeds for {compared} the frame seen at the start ({follow} against {start}). When the object passed in the demonstrations, the hand was {:.1} cm from where it would stop and the gripper {:.1} cm from that point (means){}.",
             by_offset(1),
             100.0 * gap(0),
             plans(1),
