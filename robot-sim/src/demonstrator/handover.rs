@@ -182,8 +182,9 @@ impl HandoverDemonstrator {
         let x0 = Frames::new(&model, &self.start).tool(&model);
         let mut x_ref = x0;
         let mut grasp: Option<(f64, Vector3<f64>)> = None;
-        // The hand's progress and position over the last `reaction` s: the
-        // teacher follows the oldest (at most `max_steps` entries).
+        // The hand's progress and position over the last `reaction` s, one
+        // entry per step (`reaction_steps + 1` kept): the teacher follows
+        // the oldest.
         let reaction_steps = (self.reaction / DEFAULT_DT).round() as usize;
         let mut seen: VecDeque<(f64, Vector3<f64>)> = VecDeque::new();
         let choice = self.human.choice.is_some();

@@ -143,7 +143,7 @@ fn fig5_approach(shows: &[(&'static str, Outcome)]) -> Panel {
     c
 }
 
-/// Fig. 5C: the reproductions' end-effector and hand x.
+/// Fig. 5D: the reproductions' end-effector and hand x.
 fn fig5_x(shows: &[(&'static str, Outcome)]) -> Panel {
     let mut d = Panel::new(
         "D: reproductions on the arm, end-effector x",
