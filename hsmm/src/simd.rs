@@ -30,7 +30,7 @@ pub(crate) fn exp_above_cut(z: f64) -> f64 {
 const EXP_ZERO_BELOW: f64 = -746.2;
 
 /// Terms of [`log_sum_exp_of_sums`] this far below its largest are left
-/// out, four at a time: `e^-46` ~ 1e-20, so the 4096 terms of the longest
+/// out, a block at a time: `e^-46` ~ 1e-20, so the 4096 terms of the longest
 /// history change the sum by 4e-17 of it at most, below its round-off.
 const NEGLIGIBLE_BELOW: f64 = -46.0;
 
@@ -173,63 +173,129 @@ fn packed_log_pdf_body(p: &Packed<'_>, x: &[f64], out: &mut [f64]) {
     }
 }
 
-/// `ln sum_j exp(a_j + b_j)` over the common length, in two passes (the
-/// largest sum, then the exponentials relative to it) of [`DOT_LANES`]
-/// independent lanes, without storing the sums: `-inf` when every sum is
-/// (NaN if one is NaN), `+inf` if one is.
+/// `ln sum_j exp(a_j + b_j)` over the common length, in one pass over
+/// blocks of [`DOT_LANES`] terms (the last one padded with `-inf`): the
+/// exponentials are taken relative to the largest sum met so far, the sum
+/// rescaled when a block brings a larger one, and a block whose sums are all
+/// [`NEGLIGIBLE_BELOW`] that largest is left out without an exponential
+/// (most of them: the old end of a history, or durations of tiny weight).
+/// `-inf` when every sum is, `+inf` if one is, else NaN if one is NaN;
+/// with the largest `a_j` (`-inf` if none).
 #[inline(always)]
-fn log_sum_exp_of_sums_body(a: &[f64], b: &[f64]) -> f64 {
+fn log_sum_exp_of_sums_body(a: &[f64], b: &[f64]) -> (f64, f64) {
     const LANES: usize = DOT_LANES;
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let full = n / LANES * LANES;
-    let mut top = [f64::NEG_INFINITY; LANES];
+    let mut sum = LogSum {
+        top: f64::NEG_INFINITY,
+        acc: [0.0; LANES],
+        check: [0.0; LANES],
+        a_top: [f64::NEG_INFINITY; LANES],
+    };
     for (x, y) in a[..full]
         .chunks_exact(LANES)
         .zip(b[..full].chunks_exact(LANES))
     {
-        for l in 0..LANES {
-            let v = x[l] + y[l];
-            // NaN never wins, as with `f64::max`.
-            top[l] = if v > top[l] { v } else { top[l] };
+        let (x, y): (&[f64; LANES], &[f64; LANES]) = (x.try_into().unwrap(), y.try_into().unwrap());
+        if sum.add(x, y) {
+            return (f64::INFINITY, sum.a_top());
         }
     }
-    let tail = a[full..].iter().zip(&b[full..]).map(|(x, y)| x + y);
-    let max = top
-        .iter()
-        .copied()
-        .chain(tail.clone())
-        .fold(f64::NEG_INFINITY, f64::max);
-    if max == f64::NEG_INFINITY {
-        let nan = a.iter().zip(b).any(|(x, y)| (x + y).is_nan());
-        return if nan { f64::NAN } else { f64::NEG_INFINITY };
-    }
-    if max == f64::INFINITY {
-        return f64::INFINITY;
-    }
-    let mut acc = [0.0; LANES];
-    for (x, y) in a[..full]
-        .chunks_exact(LANES)
-        .zip(b[..full].chunks_exact(LANES))
-    {
-        let mut z = [0.0; LANES];
-        let mut some = false;
-        for l in 0..LANES {
-            z[l] = x[l] + y[l] - max;
-            some |= z[l] >= NEGLIGIBLE_BELOW || z[l].is_nan();
+    if full < n {
+        // Element by element: a copy of a variable length calls memcpy.
+        let (mut x, mut y) = ([f64::NEG_INFINITY; LANES], [0.0; LANES]);
+        for (l, (&p, &q)) in a[full..].iter().zip(&b[full..]).enumerate() {
+            (x[l], y[l]) = (p, q);
         }
-        // Otherwise every exponential is below e^-46 of the largest term
-        // (a block of the old end of a history, or of durations of tiny
-        // weight): at most 4096 of them change the sum by less than its
-        // round-off, and each would cost an exponential.
-        if some {
-            for l in 0..LANES {
-                acc[l] += gauss::exp_nonpositive(z[l]);
+        if sum.add(&x, &y) {
+            return (f64::INFINITY, sum.a_top());
+        }
+    }
+    (sum.finish(), sum.a_top())
+}
+
+/// The running state of [`log_sum_exp_of_sums_body`].
+struct LogSum {
+    /// The largest sum of the blocks added (`-inf` before the first).
+    top: f64,
+    /// `sum exp(z - top)` over the blocks added, per lane.
+    acc: [f64; DOT_LANES],
+    /// The sum of every `z`: NaN exactly when one is (no `z` is `+inf`).
+    check: [f64; DOT_LANES],
+    /// The largest `a_j` per lane.
+    a_top: [f64; DOT_LANES],
+}
+
+impl LogSum {
+    /// Adds the block of sums `z = x + y`; true if one is `+inf`.
+    #[inline(always)]
+    fn add(&mut self, x: &[f64; DOT_LANES], y: &[f64; DOT_LANES]) -> bool {
+        let mut z = [0.0; DOT_LANES];
+        for l in 0..DOT_LANES {
+            z[l] = x[l] + y[l];
+            self.a_top[l] = if x[l] > self.a_top[l] {
+                x[l]
+            } else {
+                self.a_top[l]
+            };
+        }
+        // The largest, as a tree (so that it vectorises; a NaN may win,
+        // which `check` reports).
+        let max = |x: f64, y: f64| if x > y { x } else { y };
+        let mut half = [0.0; DOT_LANES / 2];
+        for l in 0..DOT_LANES / 2 {
+            self.check[l] += z[l];
+            self.check[l + DOT_LANES / 2] += z[l + DOT_LANES / 2];
+            half[l] = max(z[l], z[l + DOT_LANES / 2]);
+        }
+        let hi = max(max(half[0], half[2]), max(half[1], half[3]));
+        if hi < self.top + NEGLIGIBLE_BELOW || hi == f64::NEG_INFINITY {
+            // Every exponential is below e^-46 of the largest term: at most
+            // 4096 of them change the sum by less than its round-off.
+            return false;
+        }
+        if hi > self.top {
+            if hi == f64::INFINITY {
+                return true;
             }
+            // The blocks before relative to the new largest; none if they
+            // fall below it as the skipped ones do (the first block's, from
+            // `-inf`, is an exponential saved a sum).
+            let drop = self.top - hi;
+            if drop >= NEGLIGIBLE_BELOW {
+                let factor = gauss::exp_nonpositive(drop);
+                for acc in &mut self.acc {
+                    *acc *= factor;
+                }
+            } else {
+                self.acc = [0.0; DOT_LANES];
+            }
+            self.top = hi;
         }
+        for (acc, &z) in self.acc.iter_mut().zip(&z) {
+            *acc += gauss::exp_nonpositive(z - self.top);
+        }
+        false
     }
-    let rest: f64 = tail.map(|v| gauss::exp_nonpositive(v - max)).sum();
-    max + (acc.iter().sum::<f64>() + rest).ln()
+
+    /// The largest `a_j` added.
+    #[inline(always)]
+    fn a_top(&self) -> f64 {
+        self.a_top.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// `top + ln sum acc`, or what the special values make it.
+    #[inline(always)]
+    fn finish(&self) -> f64 {
+        if self.check.iter().any(|c| c.is_nan()) {
+            return f64::NAN;
+        }
+        if self.top == f64::NEG_INFINITY {
+            return f64::NEG_INFINITY;
+        }
+        self.top + self.acc.iter().sum::<f64>().ln()
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -262,7 +328,7 @@ mod avx2 {
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn log_sum_exp_of_sums(a: &[f64], b: &[f64]) -> f64 {
+    pub(super) unsafe fn log_sum_exp_of_sums(a: &[f64], b: &[f64]) -> (f64, f64) {
         super::log_sum_exp_of_sums_body(a, b)
     }
 
@@ -359,8 +425,8 @@ pub(crate) fn packed_log_pdf(p: &Packed<'_>, x: &[f64], out: &mut [f64]) {
 }
 
 /// `ln sum_j exp(a_j + b_j)`: the log-space sum over d of eq. (3)
-/// (entries `a`, log weights `b`).
-pub(crate) fn log_sum_exp_of_sums(a: &[f64], b: &[f64]) -> f64 {
+/// (entries `a`, log weights `b`), and the largest entry.
+pub(crate) fn log_sum_exp_of_sums(a: &[f64], b: &[f64]) -> (f64, f64) {
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
         // SAFETY: AVX2 is present.
@@ -524,8 +590,8 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(256))]
 
-        /// The log-sum-exp of the sums, to rounding, and the same bits in
-        /// both builds.
+        /// The log-sum-exp of the sums, to rounding, and the largest entry;
+        /// the same bits in both builds.
         #[test]
         fn log_sum_exp_of_sums_is_gauss_of_the_sums(
             ab in proptest::collection::vec((-800.0f64..10.0, -50.0f64..0.0, 0u8..8), 0..70),
@@ -535,8 +601,11 @@ mod tests {
             let b: Vec<f64> = ab.iter().map(|x| x.1).collect();
             let sums: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + y).collect();
             let want = gauss::log_sum_exp(&sums);
-            let got = log_sum_exp_of_sums(&a, &b);
-            prop_assert_eq!(got.to_bits(), log_sum_exp_of_sums_body(&a, &b).to_bits());
+            let (got, top) = log_sum_exp_of_sums(&a, &b);
+            let (base, base_top) = log_sum_exp_of_sums_body(&a, &b);
+            prop_assert_eq!(got.to_bits(), base.to_bits());
+            prop_assert_eq!(top.to_bits(), base_top.to_bits());
+            prop_assert_eq!(top, a.iter().copied().fold(f64::NEG_INFINITY, f64::max));
             if want.is_finite() {
                 prop_assert!((got - want).abs() <= 1e-13 * want.abs().max(1.0), "{} vs {}", got, want);
             } else {
@@ -589,12 +658,18 @@ mod tests {
     #[test]
     fn log_sum_exp_of_sums_edge_cases() {
         let inf = f64::INFINITY;
-        assert_eq!(log_sum_exp_of_sums(&[], &[]), -inf);
-        assert_eq!(log_sum_exp_of_sums(&[-inf; 9], &[0.0; 9]), -inf);
-        assert!(log_sum_exp_of_sums(&[f64::NAN, -inf], &[0.0, 0.0]).is_nan());
-        assert_eq!(log_sum_exp_of_sums(&[inf, 0.0], &[0.0, 0.0]), inf);
-        let v = log_sum_exp_of_sums(&[-1000.0; 10], &[-1.0; 10]);
+        let lse = |a: &[f64], b: &[f64]| log_sum_exp_of_sums(a, b).0;
+        assert_eq!(lse(&[], &[]), -inf);
+        assert_eq!(lse(&[-inf; 9], &[0.0; 9]), -inf);
+        assert!(lse(&[f64::NAN, -inf], &[0.0, 0.0]).is_nan());
+        assert!(lse(&[0.0; 9], &[f64::NAN; 9]).is_nan());
+        assert_eq!(lse(&[inf, 0.0], &[0.0, 0.0]), inf);
+        let v = lse(&[-1000.0; 10], &[-1.0; 10]);
         assert!((v - (-1001.0 + 10f64.ln())).abs() < 1e-12);
+        // Rising sums: each block rescales the ones before.
+        let a: Vec<f64> = (0..40).map(|j| 30.0 * f64::from(j)).collect();
+        let want = 1170.0 + (1.0 + (-30f64).exp() + (-60f64).exp()).ln();
+        assert!((lse(&a, &[0.0; 40]) - want).abs() < 1e-12);
     }
 
     #[test]

@@ -53,6 +53,10 @@ pub(super) struct Lane {
     /// window of them is known empty without reading it (the states a run
     /// has not reached, or whose mass underflowed).
     pub(super) empty: usize,
+    /// The last sum over d was taken in log space and the next one is
+    /// expected to be too: the linear entries are not kept (`valid = 0`)
+    /// until a linear sum is expected to be reliable again (linear kernel).
+    pub(super) in_log: bool,
 }
 
 /// `clone_from` reuses the buffers (a predictor copied every control step).
@@ -86,6 +90,7 @@ impl Clone for Lane {
         self.filled_log = s.filled_log;
         self.filled_w = s.filled_w;
         self.empty = s.empty;
+        self.in_log = s.in_log;
     }
 }
 
@@ -338,8 +343,9 @@ impl Lane {
         }
     }
 
-    /// `LSE_{d=1..n}(e_{t-d} + ln N^D_d)` (`dur`: this step's distribution).
-    pub(super) fn log_window<T: DurationDistribution>(&mut self, dur: &T, n: usize) -> f64 {
+    /// `LSE_{d=1..n}(e_{t-d} + ln N^D_d)` (`dur`: this step's distribution),
+    /// and the largest of those entries.
+    pub(super) fn log_window<T: DurationDistribution>(&mut self, dur: &T, n: usize) -> (f64, f64) {
         self.log_entries(n);
         self.log_weights(dur, n);
         log_sum_exp_of_sums(&self.off[self.head..self.head + n], &self.log_w[..n])
@@ -356,15 +362,6 @@ impl Lane {
     pub(super) fn trim(&mut self, n: usize) {
         let r = &self.lin[self.head..self.head + n];
         self.live = r.iter().rposition(|&x| x != 0.0).map_or(0, |p| p + 1);
-    }
-
-    /// Whether the `n` newest log entries (after [`Lane::log_entries`] of
-    /// at least `n`) are all below `floor`, read newest first (the largest
-    /// while a state fills, so that the answer is usually at once).
-    pub(super) fn entries_below(&self, n: usize, floor: f64) -> bool {
-        self.off[self.head..self.head + n]
-            .iter()
-            .all(|&e| e < floor)
     }
 
     /// Re-derives the `n` newest linear entries from the log ones, scaled
@@ -414,6 +411,11 @@ impl Lane {
         }
         self.off[s] = off;
         self.m[s] = m;
+        if self.in_log {
+            // Re-derived when the sums leave log space.
+            (self.valid, self.live) = (0, 0);
+            return;
+        }
         self.lin[s] = if x <= 1.0 {
             x
         } else {

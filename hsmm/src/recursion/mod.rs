@@ -20,12 +20,11 @@ const REBASE: f64 = 4096.0;
 /// `2 K CUT`, so at most `dmax 2K 2^-111` of it): it is then redone in log
 /// space, so that underflow never reads as a vanished forward variable.
 const RELIABLE: f64 = f64::from_bits((1023 - 400) << 52);
+/// `ln RELIABLE`.
+const LN_RELIABLE: f64 = -400.0 * std::f64::consts::LN_2;
 /// An entry of a linear history that would exceed 1 rescales the history so
 /// that it becomes `e^-HEADROOM` (rescaling is then rare).
 const HEADROOM: f64 = 32.0;
-/// A log-space fallback re-derives a linear history whose largest entry in
-/// the window is below `e^-STALE_SCALE`.
-const STALE_SCALE: f64 = 64.0;
 /// A weight table first holds `min(dmax, MIN_TABLE)` entries, then doubles
 /// whenever a step needs more.
 const MIN_TABLE: usize = 256;
@@ -433,7 +432,7 @@ impl Recursion {
             self.log_alpha[i] = if lane.is_empty_window(n) {
                 f64::NEG_INFINITY
             } else {
-                lane.q + lane.log_window(dur, n)
+                lane.q + lane.log_window(dur, n).0
             };
         }
         let l = log_sum_exp(&self.log_alpha);
@@ -449,7 +448,11 @@ impl Recursion {
     }
 
     /// Linear kernel: the scaled alphas, `l_t`, `h_t`; a state whose linear
-    /// sum is below [`RELIABLE`] is summed in log space.
+    /// sum is below [`RELIABLE`] is summed in log space, and so are its next
+    /// sums until its linear one is expected to be reliable (in the LASA
+    /// K = 12 tick, most states with mass hold it only at durations of
+    /// tiny weight, step after step: their linear sums and histories would
+    /// be kept for nothing).
     fn normalise_linear<T: DurationDistribution>(
         &mut self,
         durations: &[T],
@@ -463,32 +466,25 @@ impl Recursion {
                 (*log_alpha, *mant) = (f64::NEG_INFINITY, 1.0);
                 continue;
             }
-            if n > lane.valid {
-                lane.rederive(n);
-            }
-            let dot = lane.linear_window(dur, n);
-            let la = if dot >= RELIABLE {
-                let (m, ln_2e) = split_exponent(dot);
-                *mant = m;
-                lane.q + lane.scale + lane.wmax + ln_2e
-            } else {
-                let la = lane.q + lane.log_window(dur, n);
-                // Re-derived where the entries have fallen far below the
-                // scale, not where the weights make the sum small (a state
-                // whose mass sits at durations of tiny weight would be
-                // re-derived every step, its window's exponentials for
-                // nothing: 64 % of the LASA K = 12 tick's instructions).
-                let floor = lane.scale - STALE_SCALE;
-                if la > f64::NEG_INFINITY
-                    && la - lane.q - lane.wmax < floor
-                    && lane.entries_below(n, floor)
-                {
+            if !lane.in_log {
+                if n > lane.valid {
                     lane.rederive(n);
                 }
-                *mant = 1.0;
-                la
-            };
-            *log_alpha = la;
+                let dot = lane.linear_window(dur, n);
+                if dot >= RELIABLE {
+                    let (m, ln_2e) = split_exponent(dot);
+                    let la = lane.q + lane.scale + lane.wmax + ln_2e;
+                    (*log_alpha, *mant) = (la, m);
+                    top = top.max(la);
+                    continue;
+                }
+            }
+            let (sum, e_top) = lane.log_window(dur, n);
+            // The linear sum of the entries re-derived at their largest
+            // would be `e^(sum - e_top - wmax)`, less what the cut drops.
+            lane.in_log = sum - e_top - lane.wmax < LN_RELIABLE;
+            let la = lane.q + sum;
+            (*log_alpha, *mant) = (la, 1.0);
             top = top.max(la);
         }
         self.check(top)?;
