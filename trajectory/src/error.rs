@@ -59,6 +59,10 @@ pub enum TrajectoryError {
     /// non-finite) diagonal entry of the banded QR factor `R`.
     #[error("Phi' W Phi: not numerically positive definite at step {step} (row {row})")]
     NotPositiveDefinite { step: usize, row: usize },
+    /// An anchor of an anchored retrieval is unusable (its values, or the
+    /// step's rows with it).
+    #[error("anchors.{what}: {reason}")]
+    Anchor { what: &'static str, reason: String },
     /// The result overflowed.
     #[error("{what}: not finite at step {step}")]
     NonFinite { what: &'static str, step: usize },

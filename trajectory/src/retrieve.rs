@@ -8,6 +8,9 @@ use crate::TrajectoryError;
 use gauss::{GaussError, Gaussian, GaussianView, NbDeriv};
 use nalgebra::DMatrix;
 
+mod anchors;
+pub use anchors::{Anchors, PositionPrior};
+
 /// The whitened rows of every state and border case, precomputed and
 /// validated once from the emissions (footnote 5).
 ///
@@ -207,29 +210,37 @@ impl Retriever {
             if b.iter().any(|v| !v.is_finite()) {
                 return Err(TrajectoryError::MeanOverflow { index });
             }
-            let idx = index * nb + m - 1;
-            self.rows[idx].copy_from_slice(a);
-            self.rhs[idx].copy_from_slice(b);
-            let coupled = (0..md * md).any(|i| (i / md) % d != (i % md) % d && a[i] != 0.0);
-            if coupled {
-                self.axes = None;
-            }
-            if let Some(axes) = &mut self.axes {
-                for p in 0..d {
-                    let (rows, rhs) = (&mut axes.rows[idx * d + p], &mut axes.rhs[idx * d + p]);
-                    for (k, i) in (0..md * md)
-                        .filter(|&i| (i / md) % d == p && (i % md) % d == p)
-                        .enumerate()
-                    {
-                        rows[k] = a[i];
-                    }
-                    for (k, i) in (0..md).filter(|&i| i % d == p).enumerate() {
-                        rhs[k] = b[i];
-                    }
+            self.store_rows(index * nb + m - 1, a, b);
+        }
+        Ok(())
+    }
+
+    /// Stores the whitened rows `a` (`md x md`, row-major) and their
+    /// right-hand side `b` (`md`) at `idx` (state `i`, `m` blocks: `i *
+    /// nb_deriv + m - 1`), and each axis's part while no rows couple two
+    /// axes.
+    fn store_rows(&mut self, idx: usize, a: &[f64], b: &[f64]) {
+        let (d, md) = (self.phi.position_dim(), b.len());
+        self.rows[idx].copy_from_slice(a);
+        self.rhs[idx].copy_from_slice(b);
+        let coupled = (0..md * md).any(|i| (i / md) % d != (i % md) % d && a[i] != 0.0);
+        if coupled {
+            self.axes = None;
+        }
+        if let Some(axes) = &mut self.axes {
+            for p in 0..d {
+                let (rows, rhs) = (&mut axes.rows[idx * d + p], &mut axes.rhs[idx * d + p]);
+                for (k, i) in (0..md * md)
+                    .filter(|&i| (i / md) % d == p && (i % md) % d == p)
+                    .enumerate()
+                {
+                    rows[k] = a[i];
+                }
+                for (k, i) in (0..md).filter(|&i| i % d == p).enumerate() {
+                    rhs[k] = b[i];
                 }
             }
         }
-        Ok(())
     }
 
     /// The operator `Phi` (dimension, `nb_deriv`, `dt`).
@@ -271,23 +282,7 @@ impl Retriever {
         scale: f64,
         out: &mut Trajectory,
     ) -> Result<(), TrajectoryError> {
-        if !(scale > 0.0 && scale.is_finite()) {
-            return Err(TrajectoryError::Scale(scale));
-        }
-        if states.is_empty() {
-            return Err(TrajectoryError::EmptyStates);
-        }
-        if let Some((step, &state)) = states
-            .iter()
-            .enumerate()
-            .find(|(_, &s)| s >= self.num_states)
-        {
-            return Err(TrajectoryError::StateOutOfRange {
-                step,
-                state,
-                k: self.num_states,
-            });
-        }
+        self.check_request(states, scale)?;
         out.prepare(self.phi, states.len(), scale);
         match &self.axes {
             Some(axes) => self.solve_axes(axes, states, out)?,
@@ -307,6 +302,29 @@ impl Retriever {
             return Err(TrajectoryError::NonFinite {
                 what: "Sigma^x",
                 step: i / (d * d),
+            });
+        }
+        Ok(())
+    }
+
+    /// A positive finite `scale` and a state sequence of at least one
+    /// step, every state one of this retriever's.
+    fn check_request(&self, states: &[usize], scale: f64) -> Result<(), TrajectoryError> {
+        if !(scale > 0.0 && scale.is_finite()) {
+            return Err(TrajectoryError::Scale(scale));
+        }
+        if states.is_empty() {
+            return Err(TrajectoryError::EmptyStates);
+        }
+        if let Some((step, &state)) = states
+            .iter()
+            .enumerate()
+            .find(|(_, &s)| s >= self.num_states)
+        {
+            return Err(TrajectoryError::StateOutOfRange {
+                step,
+                state,
+                k: self.num_states,
             });
         }
         Ok(())
