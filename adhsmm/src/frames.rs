@@ -256,6 +256,7 @@ pub fn retrieve(
         model.dt(),
         &steps,
         scale,
+        &retrieve::Ends::default(),
     )
 }
 

@@ -45,16 +45,18 @@ pub fn states(
     Ok(rep)
 }
 
-/// Rows `state`, then the columns of `retrieve`.
+/// Rows `state`, then the columns of `retrieve`; the trajectory starts and
+/// ends where `ends` says, if it does ([`retrieve::Ends`]).
 pub fn run(
     model: &Model,
     inputs: Option<&Inputs>,
     steps: Option<usize>,
     scale: f64,
+    ends: &retrieve::Ends,
     out: &mut Csv,
 ) -> Result<(), Error> {
     let rep = states(model, inputs, steps)?;
-    let traj = retrieve::retrieve(model, &rep.states, scale)?;
+    let traj = retrieve::retrieve_between(model, &rep.states, scale, ends)?;
     retrieve::write(&traj, Some(("state", &rep.states)), out)
 }
 

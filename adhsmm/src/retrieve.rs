@@ -4,7 +4,7 @@ use crate::output::Csv;
 use crate::Error;
 use model_file::{AdhsmmModel as Model, AnyFile};
 use std::path::Path;
-use trajectory::{Retriever, Trajectory};
+use trajectory::{Anchors, PositionPrior, Retriever, Trajectory};
 
 /// Column names of a retrieved trajectory: `x0..`, `dx0..`, `ddx0..` (as
 /// many blocks as `nb_deriv`), then `c{i}_{j}` of `Sigma^x_t`, row-major.
@@ -64,30 +64,65 @@ fn memory_of(d: usize, e: usize, steps: usize) -> u64 {
     (steps as u64).saturating_mul(8 * (d * e + d + e + d * d + 1))
 }
 
+/// Where a retrieval starts and ends, when given (ours, beyond the
+/// conventions: `reproduce --start/--end`, Python's `reproduce(start=,
+/// end=)`): positions of `D` values. Each joins eq. (19) as a Gaussian
+/// belief ([`trajectory::Anchors`]) whose covariance is [`PIN`] times its
+/// step's state's position covariance: the trajectory passes within about
+/// a thousandth of that state's spread of it, in the model's own units.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Ends {
+    /// `x_0`.
+    pub start: Option<Vec<f64>>,
+    /// `x_{T-1}`.
+    pub end: Option<Vec<f64>>,
+}
+
+/// The covariance of an end of [`Ends`] over its state's position
+/// covariance.
+pub const PIN: f64 = 1e-6;
+
 /// Retrieves the trajectory of `states` under `model` (conventions section 4),
 /// within the memory budget; a covariance that `scale` makes underflow to 0
 /// is refused rather than printed.
 pub fn retrieve(model: &Model, states: &[usize], scale: f64) -> Result<Trajectory, Error> {
-    let (nb_deriv, dt) = (model.nb_deriv().get(), model.dt());
-    retrieve_emissions(model.emissions(), nb_deriv, dt, states, scale)
+    retrieve_between(model, states, scale, &Ends::default())
 }
 
-/// [`retrieve`] with the Gaussians `emissions` (state `i` at `[i]`) of
-/// observations of `nb_deriv` blocks sampled every `dt` seconds.
+/// [`retrieve`] from and to the positions of `ends`.
+pub fn retrieve_between(
+    model: &Model,
+    states: &[usize],
+    scale: f64,
+    ends: &Ends,
+) -> Result<Trajectory, Error> {
+    let (nb_deriv, dt) = (model.nb_deriv().get(), model.dt());
+    retrieve_emissions(model.emissions(), nb_deriv, dt, states, scale, ends)
+}
+
+/// [`retrieve_between`] with the Gaussians `emissions` (state `i` at `[i]`)
+/// of observations of `nb_deriv` blocks sampled every `dt` seconds.
 pub fn retrieve_emissions(
     emissions: &[gauss::Gaussian],
     nb_deriv: usize,
     dt: f64,
     states: &[usize],
     scale: f64,
+    ends: &Ends,
 ) -> Result<Trajectory, Error> {
     let e = emissions.first().map_or(0, gauss::Gaussian::dim);
     let what = format!("retrieving {} steps", states.len());
     let bytes = memory_of(e / nb_deriv.max(1), e, states.len());
     crate::budget::check(&what, bytes)?;
     let retriever = Retriever::new(emissions, nb_deriv, dt)?;
-    let mut traj = Trajectory::with_capacity(retriever.phi(), states.len())?;
-    retriever.retrieve_into(states, scale, &mut traj)?;
+    let traj = match anchors(emissions, retriever.position_dim(), states, ends)? {
+        None => {
+            let mut traj = Trajectory::with_capacity(retriever.phi(), states.len())?;
+            retriever.retrieve_into(states, scale, &mut traj)?;
+            traj
+        }
+        Some(anchors) => retriever.retrieve_anchored(states, scale, &anchors)?,
+    };
     let d = traj.position_dim();
     let cov = traj.position_covariances();
     if let Some(t) =
@@ -98,6 +133,53 @@ pub fn retrieve_emissions(
         )));
     }
     Ok(traj)
+}
+
+/// The anchors of `ends` ([`PIN`]), or `None` without ends or for a state
+/// sequence the retrieval refuses (empty, or a state out of range: its
+/// error names the step).
+fn anchors(
+    emissions: &[gauss::Gaussian],
+    d: usize,
+    states: &[usize],
+    ends: &Ends,
+) -> Result<Option<Anchors>, Error> {
+    let (Some(&first), Some(&last)) = (states.first(), states.last()) else {
+        return Ok(None);
+    };
+    if (ends.start.is_none() && ends.end.is_none()) || states.iter().any(|&s| s >= emissions.len())
+    {
+        return Ok(None);
+    }
+    let prior = |what: &str, position: &[f64], state: usize| {
+        if position.len() != d {
+            return Err(Error::input(format!(
+                "{what}: {} {}, but the model's positions have D = {d}",
+                position.len(),
+                crate::score::plural(position.len(), "value", "values")
+            )));
+        }
+        if let Some((i, v)) = position.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(Error::input(format!(
+                "{what}[{i}]: {v} is not a finite number"
+            )));
+        }
+        let cov = emissions[state].cov();
+        let cov: Vec<f64> = (0..d * d).map(|k| PIN * cov[(k / d, k % d)]).collect();
+        PositionPrior::new(position, &cov).map_err(|e| Error::input(format!("{what}: {e}")))
+    };
+    Ok(Some(Anchors {
+        start: ends
+            .start
+            .as_deref()
+            .map(|x| prior("start", x, first))
+            .transpose()?,
+        end: ends
+            .end
+            .as_deref()
+            .map(|x| prior("end", x, last))
+            .transpose()?,
+    }))
 }
 
 /// Writes one row per step: `zeta_hat_t` then `Sigma^x_t`, after `lead`

@@ -86,6 +86,12 @@ enum Command {
         /// Task frames of a task-parameterised model (columns f{j}_b{k}, f{j}_a{r}{c}): one row (fixed), or one per step (they set the length).
         #[arg(long)]
         frames: Option<PathBuf>,
+        /// Start the trajectory at this position (D values, comma-separated; beyond the conventions: docs/cli.md).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        start: Option<Vec<f64>>,
+        /// End the trajectory at this position (D values, comma-separated; beyond the conventions: docs/cli.md).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        end: Option<Vec<f64>>,
     },
     /// The most likely trajectory of a state sequence and its covariance (eq. 19-20).
     Retrieve {
@@ -267,13 +273,16 @@ fn run(cli: Cli) -> Result<(), CliError> {
             steps,
             scale,
             frames,
+            start,
+            end,
         } => {
             let name = csv_table::path_name(&model);
+            let ends = adhsmm::retrieve::Ends { start, end };
             let clamp = match (adhsmm::budget::load_any(&model)?, frames) {
                 (AnyFile::Plain(file), None) => {
                     let model = &file.model;
                     let inputs = input.map(|p| Inputs::read(&p, model)).transpose()?;
-                    reproduce::run(model, inputs.as_ref(), steps, scale, &mut out)?;
+                    reproduce::run(model, inputs.as_ref(), steps, scale, &ends, &mut out)?;
                     inputs.and_then(|u| u.clamp_note(model))
                 }
                 (AnyFile::Plain(_), Some(_)) => return Err(frames::unexpected(&name).into()),
@@ -281,6 +290,13 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     return Err(
                         frames::needed(&name, file.model.num_frames(), "reproduce", true).into(),
                     )
+                }
+                (AnyFile::Tp(_), Some(_)) if ends != adhsmm::retrieve::Ends::default() => {
+                    return Err(adhsmm::Error::input(
+                        "--start and --end are for a plain model; a task-parameterised model's \
+                         trajectory follows its frames",
+                    )
+                    .into())
                 }
                 (AnyFile::Tp(file), Some(path)) => {
                     let model = &file.model;

@@ -176,6 +176,9 @@ class Model:
         steps: Optional[int] = None,
         scale: float = 1.0,
         frames: Optional[ArrayLike] = None,
+        *,
+        start: Optional[ArrayLike] = None,
+        end: Optional[ArrayLike] = None,
     ) -> Tuple[npt.NDArray[np.int64], Float, Float]:
         """``adhsmm reproduce``: the state sequence ``argmax_i h_{t,i}`` of eq. (3)
         without observations (ties to the lower index), run for ``steps``,
@@ -185,7 +188,11 @@ class Model:
         needs ``frames``: one row reproduces the plain model of that
         situation (:meth:`given`); one row per step sets the length (a
         ``steps`` or several-row input must agree) and retrieves each step
-        with its own frames."""
+        with its own frames. ``start`` and ``end`` (positions (D,), beyond
+        the conventions; plain models) make the trajectory start and end
+        there: each joins eq. (19) as a Gaussian belief of covariance 1e-6
+        times its state's position covariance (``adhsmm reproduce --start
+        --end``)."""
     def retrieve(
         self, states: ArrayLike, scale: float = 1.0, frames: Optional[ArrayLike] = None
     ) -> Tuple[Float, Float]:

@@ -150,6 +150,13 @@ class ADHSMM:
             seed=self.seed,
             frames=self.frames,
         )
+        # Where the demonstrations start and end, for reproduce(start=, end=).
+        if not self.frames and demos:
+            positions = [np.delete(np.asarray(d, dtype=float), cols or [], axis=1) for d in demos]
+            self.start_ = np.mean([p[0] for p in positions], axis=0)
+            self.end_ = np.mean([p[-1] for p in positions], axis=0)
+        else:
+            self.start_ = self.end_ = None
         return self
 
     def _score(self, demos: Union[Any, Sequence[Any]], prefix: bool = False):
@@ -190,10 +197,16 @@ class ADHSMM:
         steps: Optional[int] = None,
         scale: float = 1.0,
         frames: Any = None,
+        start: Any = None,
+        end: Any = None,
     ):
         """States, reference and covariance without observations
-        (:meth:`Model.reproduce`; a task-parameterised model's for ``frames``)."""
-        return self.model_.reproduce(inputs, steps, scale, frames=frames)
+        (:meth:`Model.reproduce`; a task-parameterised model's for ``frames``).
+        ``start=est.start_, end=est.end_`` makes the trajectory start and end
+        where the demonstrations did on average (``start_``, ``end_``: the
+        mean first and last positions of the demonstrations of :meth:`fit`,
+        plain models)."""
+        return self.model_.reproduce(inputs, steps, scale, frames=frames, start=start, end=end)
 
     # --- learned parameters ------------------------------------------------
 

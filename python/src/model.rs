@@ -478,8 +478,11 @@ impl Model {
     /// The state sequence without observations (argmax of h_t, eq. 3) and
     /// its retrieved trajectory (eq. 19-20): states (T,), reference (T, E),
     /// covariance (T, D, D). A task-parameterised model needs `frames`: one
-    /// row (fixed), or one per step (they set the length).
-    #[pyo3(signature = (inputs=None, steps=None, scale=1.0, frames=None))]
+    /// row (fixed), or one per step (they set the length). `start` and
+    /// `end` (positions, beyond the conventions) make a plain model's
+    /// trajectory start and end there.
+    #[pyo3(signature = (inputs=None, steps=None, scale=1.0, frames=None, *, start=None, end=None))]
+    #[allow(clippy::too_many_arguments)]
     fn reproduce<'py>(
         &self,
         py: Python<'py>,
@@ -487,17 +490,29 @@ impl Model {
         steps: Option<Whole>,
         scale: f64,
         frames: Option<&Bound<'py, PyAny>>,
+        start: Option<&Bound<'py, PyAny>>,
+        end: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyArray1<i64>>, Array<'py>, Array<'py>)> {
         let steps = steps.map(|s| whole(s, "steps")).transpose()?;
+        let ends = retrieve::Ends {
+            start: start.map(|x| vector(x, "start")).transpose()?,
+            end: end.map(|x| vector(x, "end")).transpose()?,
+        };
         let (states, traj) = match (&*self.inner, frames) {
             (AnyFile::Plain(f), None) => {
                 let m = &f.model;
                 let inputs = read_inputs(inputs, "inputs", m)?;
                 py.detach(|| -> Result<_, Error> {
                     let rep = reproduce::states(m, inputs.as_ref(), steps)?;
-                    let traj = retrieve::retrieve(m, &rep.states, scale)?;
+                    let traj = retrieve::retrieve_between(m, &rep.states, scale, &ends)?;
                     Ok((rep.states, traj))
                 })
+            }
+            (AnyFile::Tp(_), Some(_)) if ends != retrieve::Ends::default() => {
+                return Err(pyo3::exceptions::PyValueError::new_err(
+                    "start and end are for a plain model; a task-parameterised model's \
+                     trajectory follows its frames",
+                ))
             }
             (AnyFile::Tp(f), Some(frames)) => {
                 let m = &f.model;

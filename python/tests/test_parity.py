@@ -6,6 +6,7 @@ import logging
 import threading
 
 import numpy as np
+import pytest
 
 import adhsmm
 from conftest import same, write_csv
@@ -139,6 +140,38 @@ def test_reproduce(files, tmp_path, cli):
         same(ref, rows[:, 1 : 1 + e])
         same(cov, rows[:, 1 + e :].reshape(-1, d, d))
         assert header[0] == "state"
+
+
+def test_reproduce_between_given_ends(files, cli):
+    model = adhsmm.load(files["lasa_model"])
+    demos = files["lasa_demos"]
+    start, end = np.mean([d[0] for d in demos], axis=0), np.mean([d[-1] for d in demos], axis=0)
+    plain = model.reproduce()[1]
+    states, ref, cov = model.reproduce(start=start, end=end)
+    # The anchored trajectory passes at the ends; eq. (19) alone starts
+    # near the first state's mean.
+    assert np.abs(ref[0, :2] - start).max() < 1e-3 < np.abs(plain[0, :2] - start).max()
+    assert np.abs(ref[-1, :2] - end).max() < 1e-3
+    args = ["--start", ",".join(repr(float(v)) for v in start),
+            "--end", ",".join(repr(float(v)) for v in end)]
+    _, rows = cli.table("reproduce", "--model", files["lasa_model"], *args)
+    same(states, rows[:, 0].astype(np.int64))
+    same(ref, rows[:, 1:5])
+    same(cov, rows[:, 5:].reshape(-1, 2, 2))
+    with pytest.raises(ValueError, match="start: 3 values, but the model's positions have D = 2"):
+        model.reproduce(start=[0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"end\[1\]: nan is not a finite number"):
+        model.reproduce(end=[0.0, np.nan])
+    assert cli.error("reproduce", "--model", files["lasa_model"], "--start", "0,inf") == (
+        "start[1]: inf is not a finite number"
+    )
+    assert cli.error("reproduce", "--model", files["lasa_model"], "--end", "1") == (
+        "end: 1 value, but the model's positions have D = 2"
+    )
+    est = adhsmm.ADHSMM(n_states=6, nb_deriv=2, dt=files["lasa_dt"]).fit(demos)
+    same(est.start_, start)
+    same(est.end_, end)
+    same(est.reproduce(start=est.start_, end=est.end_)[1], ref)
 
 
 def test_retrieve_and_lqr_gains(files, tmp_path, cli):
