@@ -16,6 +16,8 @@ use online::OnlineController;
 #[path = "../tests/common/handover.rs"]
 #[allow(dead_code)]
 mod handover;
+#[path = "../tests/common/lasa.rs"]
+mod lasa;
 
 fn tick(c: &mut Criterion) {
     let model = handover::model();
@@ -43,20 +45,8 @@ fn tick(c: &mut Criterion) {
 /// `data/lasa/Sshape/model_k12.json`), stepped with the observations of a
 /// demonstration (positions and their differences), the plant on it.
 fn lasa_tick(c: &mut Criterion) {
-    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../data/lasa/Sshape/");
-    let file =
-        model_file::ModelFile::<duration::DurationKind>::load(format!("{root}model_k12.json"))
-            .expect("the LASA model file");
-    let model = file.model;
-    let demo = csv_table::Table::read(format!("{root}demo_0.csv")).expect("the demonstration");
-    let (x, dt) = (&demo.rows, model.dt());
-    let obs: Vec<[f64; 4]> = (0..x.len() - 1)
-        .map(|t| {
-            let v = |j: usize| (x[t + 1][j] - x[t][j]) / dt;
-            [x[t][0], x[t][1], v(0), v(1)]
-        })
-        .collect();
-    let options = online::OnlineOptions::new(1e-4).expect("options");
+    let (model, obs) = lasa::model_and_observations();
+    let options = online::OnlineOptions::new(lasa::R).expect("options");
     let mut group = c.benchmark_group("online tick, LASA Sshape model K=12, with observations");
     group.throughput(Throughput::Elements(obs.len() as u64));
     group.bench_function(BenchmarkId::new("adhsmm", obs.len()), |b| {
