@@ -1,6 +1,7 @@
 //! Estimating a state's duration model from its visits (Rozo et al. 2016,
 //! section 4): the visits of the Viterbi segmentation, each as
 //! `[u at the visit's last step, ln(visit length)]`.
+use crate::distribution::DurationDistribution;
 use crate::geometric::Geometric;
 use crate::refit::{bounded_gmm, log_prior_term, refit_gmm, refit_lognormal};
 use crate::{
@@ -74,7 +75,11 @@ pub trait FitDuration:
 
 impl FitDuration for Lognormal {
     /// Mean and variance of `ln d` ([`Lognormal::fit`]), the variance raised
-    /// to the floor, and the visits' range of `ln d`. Any input is ignored.
+    /// to the floor, and further until `dmax` (conventions section 2)
+    /// reaches the longest visit, so that the visits fitted have a positive
+    /// weight each (a start of the semi-Markov EM then admits the
+    /// segmentation it came from, however long one demonstration is); and
+    /// the visits' range of `ln d`. Any input is ignored.
     fn fit_visits(
         visits: &[Vec<f64>],
         input_dim: usize,
@@ -82,7 +87,8 @@ impl FitDuration for Lognormal {
     ) -> Result<Self, DurationError> {
         let logs: Vec<f64> = visits.iter().map(|s| s[input_dim]).collect();
         let ln = Lognormal::fit(&logs, &options.em)?;
-        let ln = Lognormal::new(ln.mu(), ln.var().max(options.var_floor))?;
+        let longest = logs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let ln = covering(ln.mu(), ln.var().max(options.var_floor), longest)?;
         let logs: Vec<Vec<f64>> = logs.into_iter().map(|x| vec![x]).collect();
         with_range(ln, &logs, 0, Lognormal::with_learned_range)
     }
@@ -117,6 +123,29 @@ impl FitDuration for Lognormal {
             self.var().clamp(var_floor, var_max.max(var_floor)),
         )
     }
+}
+
+/// `Lognormal(mu, var)` with `var` raised, if need be, until `dmax =
+/// floor(exp(mu + 2 sd))` reaches `exp(longest)` (rounded: the visits'
+/// `ln d` are logarithms of whole steps).
+fn covering(mu: f64, var: f64, longest: f64) -> Result<Lognormal, DurationError> {
+    let reach = |ln: &Lognormal| -> Result<bool, DurationError> {
+        Ok(ln.condition(&[])?.dmax() as f64 >= longest.exp().round())
+    };
+    let ln = Lognormal::new(mu, var)?;
+    if !longest.is_finite() || reach(&ln)? {
+        return Ok(ln);
+    }
+    // 2 sd = longest - mu, then up by round-off until floor() agrees.
+    let mut sd = 0.5 * (longest - mu);
+    for _ in 0..8 {
+        let wider = Lognormal::new(mu, (sd * sd).max(var))?;
+        if reach(&wider)? {
+            return Ok(wider);
+        }
+        sd *= 1.0 + 1e-12;
+    }
+    Lognormal::new(mu, (sd * sd).max(var))
 }
 
 impl FitDuration for GmmDuration {
@@ -286,6 +315,36 @@ mod tests {
         DurationFitOptions {
             em: EmOptions::default(),
             var_floor: 1e-2,
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// A lognormal fitted to visits gives each of them a weight: its
+        /// `dmax` reaches the longest; where the moments already reach it,
+        /// they are the model.
+        #[test]
+        fn fitted_lognormal_durations_reach_the_longest_visit(
+            lengths in proptest::collection::vec(1u32..400, 2..40),
+            floor in 1e-4f64..0.05,
+        ) {
+            let visits: Vec<Vec<f64>> = lengths.iter().map(|&d| vec![f64::from(d).ln()]).collect();
+            let options = DurationFitOptions { em: EmOptions::default(), var_floor: floor };
+            let fitted = Lognormal::fit_visits(&visits, 0, &options).unwrap();
+            let longest = *lengths.iter().max().unwrap() as usize;
+            proptest::prop_assert!(fitted.condition(&[]).unwrap().dmax() >= longest);
+            let logs: Vec<f64> = visits.iter().map(|v| v[0]).collect();
+            let moments = Lognormal::fit(&logs, &options.em).unwrap();
+            proptest::prop_assert_eq!(fitted.mu(), moments.mu());
+            let plain = Lognormal::new(moments.mu(), moments.var().max(floor)).unwrap();
+            if plain.condition(&[]).unwrap().dmax() >= longest {
+                proptest::prop_assert_eq!(fitted.var(), plain.var());
+            } else {
+                proptest::prop_assert!(fitted.var() > plain.var());
+                // Raised no further than needed (to round-off).
+                let sd = 0.5 * ((longest as f64).ln() - fitted.mu());
+                proptest::prop_assert!(fitted.var() <= sd * sd * (1.0 + 1e-9));
+            }
         }
     }
 

@@ -85,6 +85,27 @@ proptest! {
     }
 }
 
+/// A draw whose demonstration 8 is long (96 steps for medians of 16-19):
+/// each start's durations, fitted to its segmentation's visits, reach the
+/// longest of them, so no start finds that demonstration impossible
+/// (every start did, and `fit` failed, when a start's `dmax` was that of
+/// the visits' moments alone), and the durations still come back.
+#[test]
+fn a_long_demonstration_leaves_the_starts_feasible() {
+    let (seed, mus) = (781, [2.80, 2.95, 2.81, 2.92]);
+    let mut r = Rng::new(seed);
+    let levels = [0.0, 1.0, 2.0, 3.0];
+    let demos: Vec<Recording> = (0..20)
+        .map(|_| sample(&mut r, &levels, |i| mus[i], 0.15, 0.3, None).0)
+        .collect();
+    assert_eq!(demos[8].len(), 96);
+    let fitted = fit(&demos, &FitOptions::new(4, 1, 1.0).unwrap().with_seed(seed));
+    assert_never_decreases(&fitted.history);
+    for (i, (got, want)) in learned_mu(&fitted, &[]).iter().zip(&mus).enumerate() {
+        assert!((got - want).abs() < 0.12, "state {i}: mu {got} for {want}");
+    }
+}
+
 /// Input-conditioned durations `ln d = a_i + b_i u`: the learned GMMs,
 /// conditioned at two inputs, give the generating means within 0.1.
 #[test]
