@@ -80,7 +80,7 @@ pub struct Ends {
 
 /// The covariance of an end of [`Ends`] over its state's position
 /// covariance.
-pub const PIN: f64 = 1e-6;
+pub use trajectory::PIN;
 
 /// Retrieves the trajectory of `states` under `model` (conventions section 4),
 /// within the memory budget; a covariance that `scale` makes underflow to 0

@@ -38,4 +38,4 @@ pub mod retrieve;
 pub use error::TrajectoryError;
 pub use phi::Phi;
 pub use receding::RecedingHorizon;
-pub use retrieve::{Anchors, PositionPrior, Retriever, StateScratch, Trajectory};
+pub use retrieve::{Anchors, PositionPrior, Retriever, StateScratch, Trajectory, PIN};

@@ -44,6 +44,13 @@ impl RecedingHorizon {
         &self.retriever
     }
 
+    /// The retriever underneath, to change (e.g. to add pinned copies of
+    /// its states, [`Retriever::push_pinned_states`]); the plans' storage
+    /// does not depend on it.
+    pub fn retriever_mut(&mut self) -> &mut Retriever {
+        &mut self.retriever
+    }
+
     /// Plans from now on with `retriever` (other state Gaussians, e.g. those
     /// of new task frames), which gets the one it replaces: no allocation.
     ///

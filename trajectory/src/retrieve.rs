@@ -9,7 +9,7 @@ use gauss::{GaussError, Gaussian, GaussianView, NbDeriv};
 use nalgebra::DMatrix;
 
 mod anchors;
-pub use anchors::{Anchors, PositionPrior};
+pub use anchors::{Anchors, PositionPrior, PIN};
 
 /// The whitened rows of every state and border case, precomputed and
 /// validated once from the emissions (footnote 5).

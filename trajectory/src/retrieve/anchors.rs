@@ -10,6 +10,12 @@ use super::Retriever;
 use crate::{Trajectory, TrajectoryError};
 use gauss::dense::{cholesky_in_place, solve_lower_in_place, spd_inverse_in_place};
 
+/// The covariance of a pin over its state's position covariance, as
+/// `adhsmm reproduce --start --end` and the online controller's ends use
+/// it: a pinned trajectory passes within about a thousandth of the state's
+/// spread of the position.
+pub const PIN: f64 = 1e-6;
+
 /// A Gaussian belief `N(mean, cov)` about one step's position (`D` values).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PositionPrior {
@@ -115,7 +121,7 @@ impl Retriever {
         anchors: &Anchors,
     ) -> Result<Trajectory, TrajectoryError> {
         self.check_request(states, scale)?;
-        let (d, nb) = (self.phi.position_dim(), self.phi.nb_deriv());
+        let d = self.phi.position_dim();
         for (what, prior) in [
             ("anchor start", &anchors.start),
             ("anchor end", &anchors.end),
@@ -141,30 +147,103 @@ impl Retriever {
                 .collect()
         };
         // Each anchored step gets a state of its own: its state's rows
-        // with the anchors' terms, for every border case.
+        // with the anchors' terms.
         let mut extended = self.clone();
         let mut sequence = states.to_vec();
         for (t, priors) in steps {
             let what = if t == 0 { "start" } else { "end" };
-            let new = extended.num_states;
-            extended.num_states += 1;
-            for m in 1..=nb {
-                let base = states[t] * nb + m - 1;
-                let (rows, rhs) = anchored_rows(&self.rows[base], &self.rhs[base], d, &priors)
-                    .map_err(|reason| TrajectoryError::Anchor { what, reason })?;
-                extended.rows.push(rows.clone());
-                extended.rhs.push(rhs.clone());
-                if let Some(axes) = &mut extended.axes {
-                    for _ in 0..d {
-                        axes.rows.push(vec![0.0; m * m]);
-                        axes.rhs.push(vec![0.0; m]);
-                    }
-                }
-                extended.store_rows(new * nb + m - 1, &rows, &rhs);
-            }
-            sequence[t] = new;
+            sequence[t] = extended.push_anchored(states[t], &priors, what)?;
         }
         extended.retrieve(&sequence, scale)
+    }
+
+    /// Appends a copy of every state pinned at `position`: state `first +
+    /// i` (`first` returned, the number of states before) is state `i` with
+    /// the term of an anchor at `position` whose covariance is `ratio` times
+    /// the state's own position covariance, at whatever step it is used (an
+    /// online planner puts it at the first or last step of a plan). The
+    /// copies are of the states as they are now.
+    ///
+    /// # Errors
+    /// [`TrajectoryError::Length`] for a position of another `D`;
+    /// [`TrajectoryError::Anchor`] for a value or `ratio` that is not
+    /// finite and positive, or rows that are not finite with the anchor.
+    pub fn push_pinned_states(
+        &mut self,
+        position: &[f64],
+        ratio: f64,
+    ) -> Result<usize, TrajectoryError> {
+        let (d, nb) = (self.phi.position_dim(), self.phi.nb_deriv());
+        if position.len() != d {
+            return Err(TrajectoryError::Length {
+                what: "pinned position",
+                expected: d,
+                found: position.len(),
+            });
+        }
+        let fail = |reason: &str| TrajectoryError::Anchor {
+            what: "pin",
+            reason: reason.into(),
+        };
+        if position.iter().any(|v| !v.is_finite()) {
+            return Err(fail("a value of the position is not finite"));
+        }
+        if !(ratio > 0.0 && ratio.is_finite()) {
+            return Err(fail("the covariance ratio is not finite and positive"));
+        }
+        let first = self.num_states;
+        let mut extended = self.clone();
+        for i in 0..first {
+            // The one-block rows whiten the position alone: R'R is the
+            // inverse of the state's position covariance.
+            let r = &self.rows[i * nb];
+            let precision: Vec<f64> = (0..d * d)
+                .map(|k| {
+                    (0..d)
+                        .map(|l| r[l * d + k / d] * r[l * d + k % d])
+                        .sum::<f64>()
+                        / ratio
+                })
+                .collect();
+            if precision.iter().any(|v| !v.is_finite()) {
+                return Err(fail("the pin's precision overflows"));
+            }
+            let prior = PositionPrior {
+                mean: position.to_vec(),
+                precision,
+            };
+            extended.push_anchored(i, &[&prior], "pin")?;
+        }
+        *self = extended;
+        Ok(first)
+    }
+
+    /// Appends state `base` with the terms of `priors` at its step, for
+    /// every border case: its index.
+    fn push_anchored(
+        &mut self,
+        base: usize,
+        priors: &[&PositionPrior],
+        what: &'static str,
+    ) -> Result<usize, TrajectoryError> {
+        let (d, nb) = (self.phi.position_dim(), self.phi.nb_deriv());
+        let new = self.num_states;
+        for m in 1..=nb {
+            let at = base * nb + m - 1;
+            let (rows, rhs) = anchored_rows(&self.rows[at], &self.rhs[at], d, priors)
+                .map_err(|reason| TrajectoryError::Anchor { what, reason })?;
+            self.rows.push(rows.clone());
+            self.rhs.push(rhs.clone());
+            if let Some(axes) = &mut self.axes {
+                for _ in 0..d {
+                    axes.rows.push(vec![0.0; m * m]);
+                    axes.rhs.push(vec![0.0; m]);
+                }
+            }
+            self.store_rows(new * nb + m - 1, &rows, &rhs);
+        }
+        self.num_states += 1;
+        Ok(new)
     }
 }
 
@@ -346,6 +425,53 @@ mod tests {
             plain.position_cov(0).unwrap(),
         );
         assert!(c0[0] < 1e-6 && c1[0] > 1e-3, "{c0:?} {c1:?}");
+    }
+
+    #[test]
+    fn pinned_copies_are_anchored_states_of_the_pin_ratio() {
+        for coupled in [false, true] {
+            let model = model(coupled);
+            let mut r = Retriever::new(&model, 2, DT).unwrap();
+            let plain = r.clone();
+            let first = r.push_pinned_states(&[0.3, -0.2], 1e-4).unwrap();
+            assert_eq!((first, r.num_states()), (2, 4));
+            let states = states(20);
+            // The copies pinned at the first step and the last.
+            let mut pinned = states.clone();
+            pinned[0] += first;
+            pinned[19] += first;
+            let got = r.retrieve(&pinned, 1.0).unwrap();
+            let prior = |s: usize| {
+                let c = model[s].cov();
+                let cov: Vec<f64> = (0..4).map(|k| 1e-4 * c[(k / 2, k % 2)]).collect();
+                PositionPrior::new(&[0.3, -0.2], &cov).unwrap()
+            };
+            let anchors = Anchors {
+                start: Some(prior(states[0])),
+                end: Some(prior(states[19])),
+            };
+            let want = plain.retrieve_anchored(&states, 1.0, &anchors).unwrap();
+            for (g, w) in got.positions().iter().zip(want.positions()) {
+                assert!((g - w).abs() < 1e-9, "{g} against {w}");
+            }
+            // The original states are as they were.
+            assert_eq!(
+                r.retrieve(&states, 1.0).unwrap(),
+                plain.retrieve(&states, 1.0).unwrap()
+            );
+        }
+        let mut r = Retriever::new(&model(false), 2, DT).unwrap();
+        assert!(matches!(
+            r.push_pinned_states(&[0.0], 1e-4),
+            Err(TrajectoryError::Length {
+                expected: 2,
+                found: 1,
+                ..
+            })
+        ));
+        assert!(r.push_pinned_states(&[0.0, 0.0], 0.0).is_err());
+        assert!(r.push_pinned_states(&[f64::INFINITY, 0.0], 1e-4).is_err());
+        assert_eq!(r.num_states(), 2);
     }
 
     #[test]
