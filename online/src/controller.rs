@@ -10,7 +10,7 @@ use hsmm::filter::ModelRef;
 use hsmm::reproduce::NaturalEnd;
 use hsmm::{most_likely_state, Emission, Filter, HsmmError, Model};
 use lqr::{Controller, DoubleIntegrator, LinearSystem, LqrTracker, Reference};
-use trajectory::{RecedingHorizon, Retriever, Trajectory};
+use trajectory::{RecedingHorizon, Retriever, Trajectory, TrajectoryError};
 
 mod faults;
 
@@ -97,6 +97,19 @@ pub struct OnlineController<'m, E, D: DurationModel> {
     goal_cov: Vec<f64>,
     goal_chol: Vec<f64>,
     scratch: Vec<f64>,
+    /// The first of the retriever's copies of the states pinned at the
+    /// start and at the end ([`OnlineController::with_ends`]).
+    pins: Pins,
+    /// The states of a plan with its pinned copies (room for a window).
+    pinned: Vec<usize>,
+}
+
+/// Where [`OnlineController::with_ends`] put the pinned copies of the
+/// states in the retriever (`first + i` is state `i` pinned).
+#[derive(Debug, Clone, Copy, Default)]
+struct Pins {
+    start: Option<usize>,
+    end: Option<usize>,
 }
 
 impl<'m, E: Emission + GaussianView, D: DurationModel> OnlineController<'m, E, D>
@@ -209,7 +222,35 @@ where
             goal_cov: vec![0.0; d * d],
             goal_chol: vec![0.0; d * d],
             scratch: vec![0.0; d],
+            pins: Pins::default(),
+            pinned: Vec::with_capacity(window),
         })
+    }
+
+    /// This controller starting and ending its plans where asked (ours,
+    /// beyond the paper, as `adhsmm reproduce --start --end`): a plan that
+    /// begins at the run's first step starts at `start`, and the goal held
+    /// from the natural end is `end`, each pinned with
+    /// [`trajectory::PIN`] times its state's position covariance
+    /// ([`trajectory::Retriever::push_pinned_states`]). Eq. (19) alone
+    /// starts near the first state's mean and ends near the last one's.
+    ///
+    /// # Errors
+    /// [`OnlineError::Trajectory`] for a position of another `D` or not
+    /// finite.
+    pub fn with_ends(
+        mut self,
+        start: Option<&[f64]>,
+        end: Option<&[f64]>,
+    ) -> Result<Self, OnlineError> {
+        let retriever = self.planner.retriever_mut();
+        if let Some(x) = start {
+            self.pins.start = Some(retriever.push_pinned_states(x, trajectory::PIN)?);
+        }
+        if let Some(x) = end {
+            self.pins.end = Some(retriever.push_pinned_states(x, trajectory::PIN)?);
+        }
+        Ok(self)
     }
 
     /// This controller driving `plant` instead of the double integrator:
@@ -432,7 +473,15 @@ where
             self.window.push(predicted);
         }
         if !reached {
-            let plan = self.planner.plan(&self.window, self.options.scale)?;
+            let at_start = from == 0 && self.steps == self.followed.len();
+            let plan = plan_pinned(
+                &mut self.planner,
+                &mut self.pinned,
+                &self.window,
+                self.pins,
+                [at_start, false],
+                self.options.scale,
+            )?;
             let reference = plan.zeta_row(at)?;
             self.reference
                 .assign(self.d, self.nb_deriv, reference, plan.position_cov(at)?)?;
@@ -446,7 +495,15 @@ where
     /// followed so far (the last horizon of them), as a batch reproduction
     /// ends at its natural end, at rest.
     fn hold_goal(&mut self) -> Result<(), OnlineError> {
-        let plan = self.planner.plan(&self.followed, self.options.scale)?;
+        let at_start = self.steps == self.followed.len();
+        let plan = plan_pinned(
+            &mut self.planner,
+            &mut self.pinned,
+            &self.followed,
+            self.pins,
+            [at_start, true],
+            self.options.scale,
+        )?;
         let d = self.d;
         let last = self.followed.len() - 1;
         self.goal.copy_from_slice(plan.zeta_row(last)?);
@@ -578,6 +635,36 @@ fn mahalanobis_sq(l: &[f64], v: &mut [f64], d: usize) -> f64 {
 
 /// conventions section 3's state: `max(last, argmax h)` in a left-right model,
 /// else `argmax h` (ties to the lower index).
+/// Plans over `states`, the first mapped to its copy pinned at the start
+/// when it is the run's first step (`at[0]`) and the last to its copy
+/// pinned at the end when it is the goal's (`at[1]`; a one-step plan takes
+/// the start's): `pinned` holds the states planned then.
+fn plan_pinned<'p>(
+    planner: &'p mut RecedingHorizon,
+    pinned: &mut Vec<usize>,
+    states: &[usize],
+    pins: Pins,
+    at: [bool; 2],
+    scale: f64,
+) -> Result<&'p Trajectory, TrajectoryError> {
+    let start = pins.start.filter(|_| at[0]);
+    let end = pins
+        .end
+        .filter(|_| at[1] && !(states.len() == 1 && start.is_some()));
+    if start.is_none() && end.is_none() {
+        return planner.plan(states, scale);
+    }
+    pinned.clear();
+    pinned.extend_from_slice(states);
+    if let (Some(first), Some(s)) = (start, pinned.first_mut()) {
+        *s += first;
+    }
+    if let (Some(first), Some(s)) = (end, pinned.last_mut()) {
+        *s += first;
+    }
+    planner.plan(pinned, scale)
+}
+
 fn follow(left_right: bool, last: Option<usize>, h: &[f64]) -> usize {
     let best = most_likely_state(h);
     match last {

@@ -5,6 +5,8 @@ mod common;
 #[path = "common/handover.rs"]
 #[allow(dead_code)]
 mod handover;
+#[path = "common/lasa.rs"]
+mod lasa;
 use gauss::alloc_count::{allocations, CountingAllocator};
 use online::{OnlineController, OnlineOptions};
 
@@ -66,6 +68,34 @@ fn handover_ticks_do_not_allocate() {
         "state {states}"
     );
     assert_eq!(n, 0, "allocations during {} handover ticks", hand.len() - 1);
+}
+
+#[test]
+fn ticks_with_pinned_ends_do_not_allocate() {
+    // LASA Sshape (K = 12) with observations, planned from its start and
+    // held at its goal: past the natural end.
+    let (model, obs) = lasa::model_and_observations();
+    let options = OnlineOptions::new(lasa::R).unwrap();
+    let start = [obs[0][0], obs[0][1]];
+    let mut ctrl = OnlineController::from_model(&model, options)
+        .unwrap()
+        .with_ends(Some(&start), Some(&[0.0, 0.0]))
+        .unwrap();
+    let mut xi = [obs[0][0], obs[0][1], 0.0, 0.0];
+    ctrl.step(Some(&obs[0]), &[], &xi).unwrap();
+    let (ended, n) = allocations(|| {
+        let mut ended = false;
+        for z in obs[1..]
+            .iter()
+            .chain(std::iter::repeat_n(&obs[obs.len() - 1], 400))
+        {
+            xi = [z[0], z[1], z[2], z[3]];
+            ended |= ctrl.step(Some(z), &[], &xi).unwrap().ended;
+        }
+        ended
+    });
+    assert!(ended, "the natural end is reached");
+    assert_eq!(n, 0, "allocations during {} pinned ticks", obs.len() + 399);
 }
 
 #[test]

@@ -309,8 +309,8 @@ class Filter:
         """Number of steps done."""
 
 class OnlineController:
-    """The paper's online controller (section 3.3, 4.2), one control period
-    per call: a step of the forward filter (eq. 3, durations conditioned on
+    """The online controller (ours; the paper's 4.2 does not detail one),
+    one control period per call: a step of the forward filter (eq. 3, durations conditioned on
     the input), a look-ahead predictor (the filter run ahead without
     observations, input held) giving the next ``ahead`` states, a
     receding-horizon retrieval (eq. 19-20) over the last ``past`` and the
@@ -337,6 +337,8 @@ class OnlineController:
         fallback_input: Optional[ArrayLike] = None,
         input_hold: int = 25,
         frames: Optional[ArrayLike] = None,
+        start: Optional[ArrayLike] = None,
+        end: Optional[ArrayLike] = None,
     ) -> None:
         """``plant=(A, B)`` drives any linear system ``xi' = A xi + B nu`` whose
         state is whole blocks of D (``[x]``, ``[x, dx]``, ...) instead of the
@@ -344,7 +346,11 @@ class OnlineController:
         only by ``max_command`` when given. ``input_range=(low, high)``,
         ``fallback_input`` and ``input_hold`` (periods) set the input fault
         policy of :meth:`step_sensed`. ``frames``: the situation of a
-        task-parameterised model (required for one, refused otherwise)."""
+        task-parameterised model (required for one, refused otherwise).
+        ``start`` and ``end`` (positions (D,), beyond the paper; plain
+        models): the plans of the first steps start at ``start`` and the
+        goal held from the natural end is ``end``, as
+        :meth:`Model.reproduce` does with them."""
     def set_frames(self, frames: ArrayLike) -> None:
         """New frames of a task-parameterised model's situation (one row, as
         ``frames=``; a partner seen by motion capture moved): the next step

@@ -159,7 +159,7 @@ impl OnlineController {
     #[pyo3(signature = (
         model, r, past=Whole(10), ahead=Whole(50), scale=1.0, feedforward=false,
         max_command=None, *, plant=None, input_range=None, fallback_input=None,
-        input_hold=Whole(25), frames=None
+        input_hold=Whole(25), frames=None, start=None, end=None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -175,7 +175,11 @@ impl OnlineController {
         fallback_input: Option<&Bound<'_, PyAny>>,
         input_hold: Whole,
         frames: Option<&Bound<'_, PyAny>>,
+        start: Option<&Bound<'_, PyAny>>,
+        end: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let start = start.map(|x| vector(x, "start")).transpose()?;
+        let end = end.map(|x| vector(x, "end")).transpose()?;
         let (past, ahead) = (whole(past, "past")?, whole(ahead, "ahead")?);
         let mut options = OnlineOptions::new(r)
             .and_then(|o| o.with_window(past, ahead))
@@ -207,8 +211,15 @@ impl OnlineController {
                 }
                 let retriever = Retriever::new(m.emissions(), nb_deriv, dt).map_err(value_error)?;
                 let ctrl = Controller::new(Arc::new(m.hsmm().clone()), retriever, options)
+                    .and_then(|c| c.with_ends(start.as_deref(), end.as_deref()))
                     .map_err(value_error)?;
                 Inner::Plain(Box::new(ctrl))
+            }
+            (AnyFile::Tp(_), Some(_)) if start.is_some() || end.is_some() => {
+                return Err(value_error(
+                    "start and end are for a plain model; a task-parameterised model's plans \
+                     follow its frames",
+                ))
             }
             (AnyFile::Tp(f), Some(frames)) => {
                 let m = &f.model;

@@ -198,3 +198,35 @@ def test_the_task_ends_then_finishes_settled_at_its_goal(files):
     # The goal is where the demonstrations end (mean end at the origin).
     end = np.mean([d[-1] for d in demos], axis=0)
     assert np.linalg.norm(goal[:2] - end) < 0.5, goal
+
+
+def test_plans_start_and_end_where_asked(files):
+    """``start=``/``end=``: the first reference is the start and the goal
+    held from the natural end is the end, where without them they are the
+    first and last states' (3 mm and 0.1 mm off on LASA Sshape at K = 12)."""
+    from conftest import ROOT
+
+    model = adhsmm.load(ROOT / "data/lasa/Sshape/model_k12.json")
+    demo = np.loadtxt(ROOT / "data/lasa/Sshape/demo_0.csv", delimiter=",", skiprows=1)
+    start, end = demo[0], np.zeros(2)
+    dt = model.dt
+
+    def run(**ends):
+        ctrl = adhsmm.OnlineController(model, r=1e-4, **ends)
+        x, v = start.copy(), np.zeros(2)
+        first = None
+        for _ in range(8000):
+            nu = ctrl.step(np.concatenate([x, v]))
+            first = ctrl.reference.copy() if first is None else first
+            x, v = x + dt * v + 0.5 * dt * dt * nu, v + dt * nu
+            if ctrl.finished:
+                return first, ctrl.reference.copy(), x
+        raise AssertionError("not finished")
+
+    first, goal, _ = run()
+    assert np.linalg.norm(first[:2] - start) > 1.0 and np.linalg.norm(goal[:2] - end) > 0.05
+    first, goal, x = run(start=start, end=end)
+    assert np.linalg.norm(first[:2] - start) < 1e-3
+    assert np.linalg.norm(goal[:2] - end) < 1e-3
+    with pytest.raises(ValueError, match="expected 2 values, found 3"):
+        adhsmm.OnlineController(model, r=1e-4, start=[0.0, 0.0, 0.0])
