@@ -4,7 +4,7 @@ use crate::output::Csv;
 use crate::Error;
 use model_file::{AdhsmmModel as Model, AnyFile};
 use std::path::Path;
-use trajectory::{Anchors, PositionPrior, Retriever, Trajectory};
+use trajectory::{Retriever, Trajectory};
 
 /// Column names of a retrieved trajectory: `x0..`, `dx0..`, `ddx0..` (as
 /// many blocks as `nb_deriv`), then `c{i}_{j}` of `Sigma^x_t`, row-major.
@@ -67,9 +67,10 @@ fn memory_of(d: usize, e: usize, steps: usize) -> u64 {
 /// Where a retrieval starts and ends, when given (ours, beyond the
 /// conventions: `reproduce --start/--end`, Python's `reproduce(start=,
 /// end=)`): positions of `D` values. Each joins eq. (19) as a Gaussian
-/// belief ([`trajectory::Anchors`]) whose covariance is [`PIN`] times its
-/// step's state's position covariance: the trajectory passes within about
-/// a thousandth of that state's spread of it, in the model's own units.
+/// belief whose covariance is [`PIN`] times its step's state's position
+/// covariance ([`Retriever::push_pinned_states`]): the trajectory passes
+/// within about a thousandth of that state's spread of it, in the model's
+/// own units.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Ends {
     /// `x_0`.
@@ -115,14 +116,11 @@ pub fn retrieve_emissions(
     let bytes = memory_of(e / nb_deriv.max(1), e, states.len());
     crate::budget::check(&what, bytes)?;
     let retriever = Retriever::new(emissions, nb_deriv, dt)?;
-    let traj = match anchors(emissions, retriever.position_dim(), states, ends)? {
-        None => {
-            let mut traj = Trajectory::with_capacity(retriever.phi(), states.len())?;
-            retriever.retrieve_into(states, scale, &mut traj)?;
-            traj
-        }
-        Some(anchors) => retriever.retrieve_anchored(states, scale, &anchors)?,
-    };
+    let mut traj = Trajectory::with_capacity(retriever.phi(), states.len())?;
+    match pinned(&retriever, states, ends)? {
+        None => retriever.retrieve_into(states, scale, &mut traj)?,
+        Some((pinned, sequence)) => pinned.retrieve_into(&sequence, scale, &mut traj)?,
+    }
     let d = traj.position_dim();
     let cov = traj.position_covariances();
     if let Some(t) =
@@ -135,23 +133,10 @@ pub fn retrieve_emissions(
     Ok(traj)
 }
 
-/// The anchors of `ends` ([`PIN`]), or `None` without ends or for a state
-/// sequence the retrieval refuses (empty, or a state out of range: its
-/// error names the step).
-fn anchors(
-    emissions: &[gauss::Gaussian],
-    d: usize,
-    states: &[usize],
-    ends: &Ends,
-) -> Result<Option<Anchors>, Error> {
-    let (Some(&first), Some(&last)) = (states.first(), states.last()) else {
-        return Ok(None);
-    };
-    if (ends.start.is_none() && ends.end.is_none()) || states.iter().any(|&s| s >= emissions.len())
-    {
-        return Ok(None);
-    }
-    let prior = |what: &str, position: &[f64], state: usize| {
+/// `ends` checked: positions of `D` finite values.
+fn check_ends(ends: &Ends, d: usize) -> Result<(), Error> {
+    for (what, position) in [("start", &ends.start), ("end", &ends.end)] {
+        let Some(position) = position else { continue };
         if position.len() != d {
             return Err(Error::input(format!(
                 "{what}: {} {}, but the model's positions have D = {d}",
@@ -164,22 +149,47 @@ fn anchors(
                 "{what}[{i}]: {v} is not a finite number"
             )));
         }
-        let cov = emissions[state].cov();
-        let cov: Vec<f64> = (0..d * d).map(|k| PIN * cov[(k / d, k % d)]).collect();
-        PositionPrior::new(position, &cov).map_err(|e| Error::input(format!("{what}: {e}")))
-    };
-    Ok(Some(Anchors {
-        start: ends
-            .start
-            .as_deref()
-            .map(|x| prior("start", x, first))
-            .transpose()?,
-        end: ends
-            .end
-            .as_deref()
-            .map(|x| prior("end", x, last))
-            .transpose()?,
-    }))
+    }
+    Ok(())
+}
+
+/// `retriever` with copies of its states pinned at the ends
+/// ([`Retriever::push_pinned_states`], [`PIN`]) and `states` with its first
+/// and last steps mapped to them (a one-step sequence with both to a copy
+/// pinned at their midpoint), or `None` without ends or for a state sequence the retrieval
+/// refuses (empty, or a state out of range: its error names the step).
+fn pinned(
+    retriever: &Retriever,
+    states: &[usize],
+    ends: &Ends,
+) -> Result<Option<(Retriever, Vec<usize>)>, Error> {
+    let k = retriever.num_states();
+    if (ends.start.is_none() && ends.end.is_none())
+        || states.is_empty()
+        || states.iter().any(|&s| s >= k)
+    {
+        return Ok(None);
+    }
+    check_ends(ends, retriever.position_dim())?;
+    let (mut pinned, mut sequence) = (retriever.clone(), states.to_vec());
+    let last = sequence.len() - 1;
+    match (&ends.start, &ends.end) {
+        // Both at one step: the product of the two beliefs, of equal
+        // covariance, is the one at their midpoint of half that covariance.
+        (Some(a), Some(b)) if last == 0 => {
+            let mid: Vec<f64> = a.iter().zip(b).map(|(a, b)| 0.5 * (a + b)).collect();
+            sequence[0] += pinned.push_pinned_states(&mid, 0.5 * PIN)?;
+        }
+        (start, end) => {
+            if let Some(x) = start {
+                sequence[0] += pinned.push_pinned_states(x, PIN)?;
+            }
+            if let Some(x) = end {
+                sequence[last] += pinned.push_pinned_states(x, PIN)?;
+            }
+        }
+    }
+    Ok(Some((pinned, sequence)))
 }
 
 /// Writes one row per step: `zeta_hat_t` then `Sigma^x_t`, after `lead`
