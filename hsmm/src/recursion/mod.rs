@@ -466,7 +466,8 @@ impl Recursion {
                 (*log_alpha, *mant) = (f64::NEG_INFINITY, 1.0);
                 continue;
             }
-            if !lane.in_log {
+            let linear = !lane.in_log;
+            if linear {
                 if n > lane.valid {
                     lane.rederive(n);
                 }
@@ -483,6 +484,13 @@ impl Recursion {
             // The linear sum of the entries re-derived at their largest
             // would be `e^(sum - e_top - wmax)`, less what the cut drops.
             lane.in_log = sum - e_top - lane.wmax < LN_RELIABLE;
+            if linear && !lane.in_log {
+                // The linear sum failed for the history's scale, its entries
+                // fallen far below it (under observations unlikely for the
+                // state), not for their weights: re-derived at their own
+                // scale, the next linear sums hold.
+                lane.rederive(n);
+            }
             let la = lane.q + sum;
             (*log_alpha, *mant) = (la, 1.0);
             top = top.max(la);
