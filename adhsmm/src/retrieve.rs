@@ -115,11 +115,11 @@ pub fn retrieve_emissions(
     let what = format!("retrieving {} steps", states.len());
     let bytes = memory_of(e / nb_deriv.max(1), e, states.len());
     crate::budget::check(&what, bytes)?;
-    let retriever = Retriever::new(emissions, nb_deriv, dt)?;
+    let mut retriever = Retriever::new(emissions, nb_deriv, dt)?;
     let mut traj = Trajectory::with_capacity(retriever.phi(), states.len())?;
-    match pinned(&retriever, states, ends)? {
+    match pin_ends(&mut retriever, states, ends)? {
         None => retriever.retrieve_into(states, scale, &mut traj)?,
-        Some((pinned, sequence)) => pinned.retrieve_into(&sequence, scale, &mut traj)?,
+        Some(sequence) => retriever.retrieve_into(&sequence, scale, &mut traj)?,
     }
     let d = traj.position_dim();
     let cov = traj.position_covariances();
@@ -153,16 +153,17 @@ fn check_ends(ends: &Ends, d: usize) -> Result<(), Error> {
     Ok(())
 }
 
-/// `retriever` with copies of its states pinned at the ends
-/// ([`Retriever::push_pinned_states`], [`PIN`]) and `states` with its first
-/// and last steps mapped to them (a one-step sequence with both to a copy
-/// pinned at their midpoint), or `None` without ends or for a state sequence the retrieval
-/// refuses (empty, or a state out of range: its error names the step).
-fn pinned(
-    retriever: &Retriever,
+/// Adds to `retriever` copies of its states pinned at the ends
+/// ([`Retriever::push_pinned_states`], [`PIN`]) and gives `states` with its
+/// first and last steps mapped to them (a one-step sequence with both to a
+/// copy pinned at their midpoint); `None` without ends or for a state
+/// sequence the retrieval refuses (empty, or a state out of range: its
+/// error names the step), `retriever` then unchanged.
+fn pin_ends(
+    retriever: &mut Retriever,
     states: &[usize],
     ends: &Ends,
-) -> Result<Option<(Retriever, Vec<usize>)>, Error> {
+) -> Result<Option<Vec<usize>>, Error> {
     let k = retriever.num_states();
     if (ends.start.is_none() && ends.end.is_none())
         || states.is_empty()
@@ -171,25 +172,25 @@ fn pinned(
         return Ok(None);
     }
     check_ends(ends, retriever.position_dim())?;
-    let (mut pinned, mut sequence) = (retriever.clone(), states.to_vec());
+    let mut sequence = states.to_vec();
     let last = sequence.len() - 1;
     match (&ends.start, &ends.end) {
         // Both at one step: the product of the two beliefs, of equal
         // covariance, is the one at their midpoint of half that covariance.
         (Some(a), Some(b)) if last == 0 => {
             let mid: Vec<f64> = a.iter().zip(b).map(|(a, b)| 0.5 * (a + b)).collect();
-            sequence[0] += pinned.push_pinned_states(&mid, 0.5 * PIN)?;
+            sequence[0] += retriever.push_pinned_states(&mid, 0.5 * PIN)?;
         }
         (start, end) => {
             if let Some(x) = start {
-                sequence[0] += pinned.push_pinned_states(x, PIN)?;
+                sequence[0] += retriever.push_pinned_states(x, PIN)?;
             }
             if let Some(x) = end {
-                sequence[last] += pinned.push_pinned_states(x, PIN)?;
+                sequence[last] += retriever.push_pinned_states(x, PIN)?;
             }
         }
     }
-    Ok(Some((pinned, sequence)))
+    Ok(Some(sequence))
 }
 
 /// Writes one row per step: `zeta_hat_t` then `Sigma^x_t`, after `lead`

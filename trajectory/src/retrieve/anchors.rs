@@ -152,7 +152,8 @@ impl Retriever {
         let mut sequence = states.to_vec();
         for (t, priors) in steps {
             let what = if t == 0 { "start" } else { "end" };
-            sequence[t] = extended.push_anchored(states[t], &priors, what)?;
+            let rows = extended.anchored_state(states[t], &priors, what)?;
+            sequence[t] = extended.push_state_rows(&rows);
         }
         extended.retrieve(&sequence, scale)
     }
@@ -191,8 +192,10 @@ impl Retriever {
         if !(ratio > 0.0 && ratio.is_finite()) {
             return Err(fail("the covariance ratio is not finite and positive"));
         }
+        // Every copy's rows first, so that a failure leaves the states as
+        // they were.
         let first = self.num_states;
-        let mut extended = self.clone();
+        let mut copies = Vec::with_capacity(first);
         for i in 0..first {
             // The one-block rows whiten the position alone: R'R is the
             // inverse of the state's position covariance.
@@ -212,40 +215,57 @@ impl Retriever {
                 mean: position.to_vec(),
                 precision,
             };
-            extended.push_anchored(i, &[&prior], "pin")?;
+            copies.push(self.anchored_state(i, &[&prior], "pin")?);
         }
-        *self = extended;
+        for rows in &copies {
+            self.push_state_rows(rows);
+        }
         Ok(first)
     }
 
-    /// Appends state `base` with the terms of `priors` at its step, for
-    /// every border case: its index.
-    fn push_anchored(
-        &mut self,
+    /// The rows of state `base` with the terms of `priors` at its step, for
+    /// every border case (`m = 1..=nb_deriv` blocks), for
+    /// [`Retriever::push_state_rows`].
+    fn anchored_state(
+        &self,
         base: usize,
         priors: &[&PositionPrior],
         what: &'static str,
-    ) -> Result<usize, TrajectoryError> {
+    ) -> Result<Vec<StepRows>, TrajectoryError> {
+        let (d, nb) = (self.phi.position_dim(), self.phi.nb_deriv());
+        (0..nb)
+            .map(|m| {
+                let at = base * nb + m;
+                anchored_rows(&self.rows[at], &self.rhs[at], d, priors)
+                    .map_err(|reason| TrajectoryError::Anchor { what, reason })
+            })
+            .collect()
+    }
+
+    /// Appends a state of the rows `rows` ([`Retriever::anchored_state`]):
+    /// its index.
+    fn push_state_rows(&mut self, rows: &[StepRows]) -> usize {
         let (d, nb) = (self.phi.position_dim(), self.phi.nb_deriv());
         let new = self.num_states;
-        for m in 1..=nb {
-            let at = base * nb + m - 1;
-            let (rows, rhs) = anchored_rows(&self.rows[at], &self.rhs[at], d, priors)
-                .map_err(|reason| TrajectoryError::Anchor { what, reason })?;
-            self.rows.push(rows.clone());
-            self.rhs.push(rhs.clone());
+        for (m, (a, b)) in (1..=nb).zip(rows) {
+            self.rows.push(vec![0.0; a.len()]);
+            self.rhs.push(vec![0.0; b.len()]);
             if let Some(axes) = &mut self.axes {
                 for _ in 0..d {
                     axes.rows.push(vec![0.0; m * m]);
                     axes.rhs.push(vec![0.0; m]);
                 }
             }
-            self.store_rows(new * nb + m - 1, &rows, &rhs);
+            self.store_rows(new * nb + m - 1, a, b);
         }
         self.num_states += 1;
-        Ok(new)
+        new
     }
 }
+
+/// One border case's whitened rows (`md x md`, row-major) and their
+/// right-hand side (`md`).
+type StepRows = (Vec<f64>, Vec<f64>);
 
 /// `U` (upper triangular, `md x md` row-major) and `U^-T (R'c + sum P m)`
 /// for `U'U = R'R + sum P`, the precisions `P` of `priors` on the first
@@ -255,7 +275,7 @@ fn anchored_rows(
     c: &[f64],
     d: usize,
     priors: &[&PositionPrior],
-) -> Result<(Vec<f64>, Vec<f64>), String> {
+) -> Result<StepRows, String> {
     let md = c.len();
     let mut a = vec![0.0; md * md];
     let mut y = vec![0.0; md];
