@@ -320,8 +320,18 @@ const SUMMED_IN_FULL: f64 = 256.0;
 /// where `f` is smooth over many steps. So a state of a few hundred steps
 /// is summed term by term, and a state whose `dmax` reaches far (an input
 /// far from the demonstrations) costs a few hundred terms, not `dmax`.
-/// `tolerance = 0` sums up to `direct` terms whatever the error.
+/// `tolerance = 0` sums up to `direct` terms whatever the error. Run
+/// through [`gauss::with_avx2`]: the terms four at a time, the same bits.
 fn log_normaliser(mu: f64, var: f64, dmax: f64, direct: f64, tolerance: f64) -> f64 {
+    gauss::with_avx2(
+        #[inline(always)]
+        || log_normaliser_body(mu, var, dmax, direct, tolerance),
+    )
+}
+
+/// The body of [`log_normaliser`].
+#[inline(always)]
+fn log_normaliser_body(mu: f64, var: f64, dmax: f64, direct: f64, tolerance: f64) -> f64 {
     let top = largest_exponent(mu, var, dmax);
     // f relative to its largest term; with h = ln f and u = ln x - mu,
     // h' = -u / (var x), h'' = (u - 1) / (var x^2), h''' = (3 - 2 u) / (var
@@ -374,7 +384,8 @@ fn log_normaliser(mu: f64, var: f64, dmax: f64, direct: f64, tolerance: f64) -> 
     } else {
         0.0
     };
-    let upper_ok = error(dmax + 0.5) < tolerance;
+    // (With no tolerance nothing is integrated: no estimate needed.)
+    let upper_ok = tolerance > 0.0 && error(dmax + 0.5) < tolerance;
     // In blocks of CHUNK terms (the hand-over checked before each: a check
     // costs about two terms), each block's exponentials in one loop that
     // vectorises.

@@ -32,6 +32,7 @@
 
 #[cfg(feature = "alloc-count")]
 pub mod alloc_count;
+mod avx2;
 pub mod dense;
 mod error;
 pub mod exp;
@@ -47,6 +48,7 @@ mod scratch;
 mod simplex;
 mod view;
 
+pub use avx2::with_avx2;
 pub use error::GaussError;
 pub use exp::{exp_branchless, exp_nonpositive, log_sum_exp, LogSumExp};
 pub use frame::{product, Frame, MAX_CONDITION};

@@ -1,7 +1,6 @@
-//! The loops of the linear-space forward recursion (`forward.rs`), compiled
-//! twice on x86-64: for the baseline (SSE2) and, chosen at run time, for
-//! AVX2. Both do the same IEEE operations in the same order (no fused
-//! multiply-add), so they give the same bits; AVX2 does four at a time.
+//! The loops of the linear-space forward recursion (`forward.rs`), each run
+//! through [`gauss::with_avx2`]: compiled for the baseline and for AVX2,
+//! with the same bits.
 use crate::emission::{LANES, MAX_PACKED_DIM};
 use duration::DurationDistribution;
 
@@ -298,83 +297,13 @@ impl LogSum {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-mod avx2 {
-    /// # Safety
-    /// The CPU must have AVX2.
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn dot(a: &[f64], b: &[f64]) -> f64 {
-        super::dot_body(a, b)
-    }
-
-    /// # Safety
-    /// The CPU must have AVX2.
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn fill_log<T: super::DurationDistribution>(
-        dur: &T,
-        first: usize,
-        out: &mut [f64],
-    ) {
-        super::fill_log_body(dur, first, out)
-    }
-
-    /// # Safety
-    /// The CPU must have AVX2.
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn packed_log_pdf(p: &super::Packed<'_>, x: &[f64], out: &mut [f64]) {
-        super::packed_log_pdf_body(p, x, out)
-    }
-
-    /// # Safety
-    /// The CPU must have AVX2.
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn log_sum_exp_of_sums(a: &[f64], b: &[f64]) -> (f64, f64) {
-        super::log_sum_exp_of_sums_body(a, b)
-    }
-
-    /// # Safety
-    /// The CPU must have AVX2.
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn linear_entries(x: &mut [f64], off: &[f64], m: &[f64]) {
-        super::linear_entries_body(x, off, m)
-    }
-
-    /// # Safety
-    /// The CPU must have AVX2.
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn scaled_exp(out: &mut [f64], x: &[f64], mant: &[f64], shift: f64) {
-        super::scaled_exp_body(out, x, mant, shift)
-    }
-
-    /// # Safety
-    /// The CPU must have AVX2.
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn rescale(live: &mut [f64], least: f64, factor: f64) -> usize {
-        super::rescale_body(live, least, factor)
-    }
-
-    /// # Safety
-    /// The CPU must have AVX2.
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn exp_shifted(out: &mut [f64], x: &[f64], shift: f64) {
-        super::exp_shifted_body(out, x, shift)
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-fn has_avx2() -> bool {
-    std::arch::is_x86_feature_detected!("avx2")
-}
-
 /// `sum_j a_j b_j` over the common length, in eight independent lanes
 /// (summed in a fixed order) so that it vectorises.
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2() {
-        // SAFETY: AVX2 is present.
-        return unsafe { avx2::dot(a, b) };
-    }
-    dot_body(a, b)
+    gauss::with_avx2(
+        #[inline(always)]
+        || dot_body(a, b),
+    )
 }
 
 /// [`dot`]`(a, b)` bit for bit where `b` is 0 outside `at` (increasing
@@ -405,57 +334,47 @@ pub(crate) fn dot_at(a: &[f64], b: &[f64], at: &[usize]) -> f64 {
 /// N^D_{first+j+1}` ([`DurationDistribution::fill_log_weights_from`]),
 /// computed in the AVX2 build too where the distribution's table inlines.
 pub(crate) fn fill_log<T: DurationDistribution>(dur: &T, first: usize, out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2() {
-        // SAFETY: AVX2 is present.
-        return unsafe { avx2::fill_log(dur, first, out) };
-    }
-    fill_log_body(dur, first, out)
+    gauss::with_avx2(
+        #[inline(always)]
+        || fill_log_body(dur, first, out),
+    )
 }
 
 /// The log-likelihoods of packed Gaussians at `x` (`dim` values, at most
 /// `MAX_PACKED_DIM`), one per state into `out`.
 pub(crate) fn packed_log_pdf(p: &Packed<'_>, x: &[f64], out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2() {
-        // SAFETY: AVX2 is present.
-        return unsafe { avx2::packed_log_pdf(p, x, out) };
-    }
-    packed_log_pdf_body(p, x, out)
+    gauss::with_avx2(
+        #[inline(always)]
+        || packed_log_pdf_body(p, x, out),
+    )
 }
 
 /// `ln sum_j exp(a_j + b_j)`: the log-space sum over d of eq. (3)
 /// (entries `a`, log weights `b`), and the largest entry.
 pub(crate) fn log_sum_exp_of_sums(a: &[f64], b: &[f64]) -> (f64, f64) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2() {
-        // SAFETY: AVX2 is present.
-        return unsafe { avx2::log_sum_exp_of_sums(a, b) };
-    }
-    log_sum_exp_of_sums_body(a, b)
+    gauss::with_avx2(
+        #[inline(always)]
+        || log_sum_exp_of_sums_body(a, b),
+    )
 }
 
 /// The linear weights from the log ones: `out[j] = exp_above_cut(x[j] -
 /// shift)` over the common length.
 pub(crate) fn exp_shifted(out: &mut [f64], x: &[f64], shift: f64) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2() {
-        // SAFETY: AVX2 is present.
-        return unsafe { avx2::exp_shifted(out, x, shift) };
-    }
-    exp_shifted_body(out, x, shift)
+    gauss::with_avx2(
+        #[inline(always)]
+        || exp_shifted_body(out, x, shift),
+    )
 }
 
 /// A history rescaled by `factor`: `r = (r if r >= least, else 0) *
 /// factor` for each entry (so that none underflows when `least = CUT /
 /// factor`); returns the number of entries up to the last non-zero one.
 pub(crate) fn rescale(live: &mut [f64], least: f64, factor: f64) -> usize {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2() {
-        // SAFETY: AVX2 is present.
-        return unsafe { avx2::rescale(live, least, factor) };
-    }
-    rescale_body(live, least, factor)
+    gauss::with_avx2(
+        #[inline(always)]
+        || rescale_body(live, least, factor),
+    )
 }
 
 /// The linear forms of new entries `e = off + ln m` of the histories whose
@@ -464,23 +383,19 @@ pub(crate) fn rescale(live: &mut [f64], least: f64, factor: f64) -> usize {
 /// (or `off - scale` below [`LN_CUT`]), else infinity; over the common
 /// length.
 pub(crate) fn linear_entries(x: &mut [f64], off: &[f64], m: &[f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2() {
-        // SAFETY: AVX2 is present.
-        return unsafe { avx2::linear_entries(x, off, m) };
-    }
-    linear_entries_body(x, off, m)
+    gauss::with_avx2(
+        #[inline(always)]
+        || linear_entries_body(x, off, m),
+    )
 }
 
 /// The scaled alphas from their logarithms: `out[j] = mant[j]
 /// exp_nonpositive(x[j] - shift)` over the common length (`x[j] <= shift`).
 pub(crate) fn scaled_exp(out: &mut [f64], x: &[f64], mant: &[f64], shift: f64) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2() {
-        // SAFETY: AVX2 is present.
-        return unsafe { avx2::scaled_exp(out, x, mant, shift) };
-    }
-    scaled_exp_body(out, x, mant, shift)
+    gauss::with_avx2(
+        #[inline(always)]
+        || scaled_exp_body(out, x, mant, shift),
+    )
 }
 
 #[cfg(test)]

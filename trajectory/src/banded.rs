@@ -105,11 +105,10 @@ pub(crate) struct NotPositiveDefinite {
 
 impl BandSpd {
     /// Whether the AVX2 builds of [`Self::add_rows`] and
-    /// [`Self::invert_backward`] may run: the CPU has AVX2 (and tests did
-    /// not bypass them).
-    #[cfg(target_arch = "x86_64")]
-    fn use_avx2(&self) -> bool {
-        !(cfg!(test) && self.portable_only) && std::arch::is_x86_feature_detected!("avx2")
+    /// [`Self::invert_backward`] ([`gauss::with_avx2`]) are bypassed: only
+    /// ever in tests.
+    fn portable_only(&self) -> bool {
+        cfg!(test) && self.portable_only
     }
 
     /// Whether the fixed-size code for the interior blocks is bypassed:
@@ -223,17 +222,13 @@ impl BandSpd {
         b: &[f64],
         y: &mut [f64],
     ) -> Result<(), NotPositiveDefinite> {
-        #[cfg(target_arch = "x86_64")]
-        if self.use_avx2() {
-            // SAFETY: the CPU has AVX2.
-            return unsafe {
-                avx2(
-                    #[inline(always)]
-                    || self.add_rows_body(col, a, b, y),
-                )
-            };
+        if self.portable_only() {
+            return self.add_rows_body(col, a, b, y);
         }
-        self.add_rows_body(col, a, b, y)
+        gauss::with_avx2(
+            #[inline(always)]
+            || self.add_rows_body(col, a, b, y),
+        )
     }
 
     /// The body of [`Self::add_rows`].
@@ -506,17 +501,13 @@ impl BandSpd {
         y: &mut [f64],
         done: impl FnMut(usize, &Self, &[f64]),
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if self.use_avx2() {
-            // SAFETY: the CPU has AVX2.
-            return unsafe {
-                avx2(
-                    #[inline(always)]
-                    || self.invert_backward_body(y, done),
-                )
-            };
+        if self.portable_only() {
+            return self.invert_backward_body(y, done);
         }
-        self.invert_backward_body(y, done)
+        gauss::with_avx2(
+            #[inline(always)]
+            || self.invert_backward_body(y, done),
+        )
     }
 
     /// The body of [`Self::invert_backward`].
@@ -656,18 +647,6 @@ pub(crate) fn overwritten(v: &mut Vec<f64>, len: usize) {
     } else {
         v.resize(len, 0.0);
     }
-}
-
-/// `f()` compiled for AVX2 (with the bodies it inlines): the same
-/// operations in the same order (Rust never fuses a multiply and an add),
-/// so the same bits, in wider registers.
-///
-/// # Safety
-/// The CPU must have AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
-    f()
 }
 
 /// [`reduce_column`] for a column `j` known at run time (`j < ST`).

@@ -139,9 +139,8 @@ fn ln_scaled(x: f64, scale: f64) -> f64 {
 /// [`MAX_WEIGHTS`]): the log-space recursion then decides. `f` sees the
 /// segments of [`forward_backward_segments`].
 ///
-/// Compiled twice on x86-64, for the baseline (SSE2) and, chosen at run
-/// time, for AVX2: the same IEEE operations in the same order (no fused
-/// multiply-add), so the same bits; AVX2 does four weights at a time.
+/// Run through [`gauss::with_avx2`] (the same bits, four weights at a
+/// time).
 ///
 /// [`forward_backward_segments`]: super::forward_backward_segments
 pub(super) fn scaled<W: DurationDistribution + PartialEq>(
@@ -151,25 +150,10 @@ pub(super) fn scaled<W: DurationDistribution + PartialEq>(
     min_weight: f64,
     f: impl FnMut(usize, usize, usize, f64),
 ) -> Option<SegmentPosterior> {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: AVX2 is present.
-        return unsafe { scaled_avx2((model, data, shape, min_weight), f) };
-    }
-    scaled_body(model, data, shape, min_weight, f)
-}
-
-/// [`scaled`] for AVX2.
-///
-/// # Safety
-/// The CPU must have AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn scaled_avx2<W: DurationDistribution + PartialEq>(
-    (model, data, shape, min_weight): (&SegmentModel, &SegmentData<W>, (usize, usize), f64),
-    f: impl FnMut(usize, usize, usize, f64),
-) -> Option<SegmentPosterior> {
-    scaled_body(model, data, shape, min_weight, f)
+    gauss::with_avx2(
+        #[inline(always)]
+        || scaled_body(model, data, shape, min_weight, f),
+    )
 }
 
 /// [`scaled`], inlined into each of its builds.
