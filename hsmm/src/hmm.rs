@@ -4,6 +4,7 @@
 //! view as an HSMM with geometric durations.
 use crate::error::check_row;
 use crate::learn::threads::{default_threads, map_items};
+use crate::semi_markov::check_chain;
 use crate::{Emission, FitEmission, Hsmm, HsmmError};
 use duration::geometric::Geometric;
 use gauss::log_sum_exp;
@@ -66,14 +67,7 @@ impl<E: Emission> Hmm<E> {
         transition: Vec<Vec<f64>>,
         emissions: Vec<E>,
     ) -> Result<Self, HsmmError> {
-        let k = prior.len();
-        let durations = vec![Geometric::new(0.0)?; k];
-        Hsmm::new(
-            prior.clone(),
-            transition.clone(),
-            emissions.clone(),
-            durations,
-        )?;
+        check_chain(&prior, &transition, &emissions)?;
         if let Some(i) = transition.iter().position(|r| r.iter().all(|&a| a == 0.0)) {
             return Err(HsmmError::InvalidModel {
                 field: format!("transition[{i}]"),

@@ -27,6 +27,57 @@ pub struct Hsmm<E, D> {
 /// The model of the file format: Gaussian emissions, lognormal or GMM durations.
 pub type Adhsmm = Hsmm<Gaussian, DurationKind>;
 
+/// The checks an HMM and an HSMM share: K > 0 states, a prior and
+/// transition rows that are distributions (a transition row may be all 0),
+/// K emissions of one dimension.
+///
+/// # Errors
+/// [`HsmmError::InvalidModel`] naming the field.
+pub(crate) fn check_chain<E: Emission>(
+    prior: &[f64],
+    transition: &[Vec<f64>],
+    emissions: &[E],
+) -> Result<(), HsmmError> {
+    let k = prior.len();
+    let bad = |field: String, reason: String| HsmmError::InvalidModel { field, reason };
+    if k == 0 {
+        return Err(bad("prior".into(), "no state".into()));
+    }
+    check_simplex("prior".into(), prior, false)?;
+    if transition.len() != k {
+        return Err(bad(
+            "transition".into(),
+            format!("{} rows, expected K = {k}", transition.len()),
+        ));
+    }
+    for (i, row) in transition.iter().enumerate() {
+        if row.len() != k {
+            return Err(bad(
+                format!("transition[{i}]"),
+                format!("{} values, expected K = {k}", row.len()),
+            ));
+        }
+        check_simplex(format!("transition[{i}]"), row, true)?;
+    }
+    if emissions.len() != k {
+        return Err(bad(
+            "emissions".into(),
+            format!("{} entries, expected K = {k}", emissions.len()),
+        ));
+    }
+    let e = emissions[0].emission_dim();
+    if let Some(i) = emissions.iter().position(|x| x.emission_dim() != e) {
+        return Err(bad(
+            format!("emissions[{i}].mean"),
+            format!(
+                "{} values, expected E = {e} as in emissions[0]",
+                emissions[i].emission_dim()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 impl<E: Emission, D: DurationModel> Hsmm<E, D> {
     /// Checks and assembles a model.
     ///
@@ -41,43 +92,9 @@ impl<E: Emission, D: DurationModel> Hsmm<E, D> {
         emissions: Vec<E>,
         durations: Vec<D>,
     ) -> Result<Self, HsmmError> {
+        check_chain(&prior, &transition, &emissions)?;
         let k = prior.len();
         let bad = |field: String, reason: String| HsmmError::InvalidModel { field, reason };
-        if k == 0 {
-            return Err(bad("prior".into(), "no state".into()));
-        }
-        check_simplex("prior".into(), &prior, false)?;
-        if transition.len() != k {
-            return Err(bad(
-                "transition".into(),
-                format!("{} rows, expected K = {k}", transition.len()),
-            ));
-        }
-        for (i, row) in transition.iter().enumerate() {
-            if row.len() != k {
-                return Err(bad(
-                    format!("transition[{i}]"),
-                    format!("{} values, expected K = {k}", row.len()),
-                ));
-            }
-            check_simplex(format!("transition[{i}]"), row, true)?;
-        }
-        if emissions.len() != k {
-            return Err(bad(
-                "emissions".into(),
-                format!("{} entries, expected K = {k}", emissions.len()),
-            ));
-        }
-        let e = emissions[0].emission_dim();
-        if let Some(i) = emissions.iter().position(|x| x.emission_dim() != e) {
-            return Err(bad(
-                format!("emissions[{i}].mean"),
-                format!(
-                    "{} values, expected E = {e} as in emissions[0]",
-                    emissions[i].emission_dim()
-                ),
-            ));
-        }
         if durations.len() != k {
             return Err(bad(
                 "durations".into(),
