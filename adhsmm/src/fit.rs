@@ -83,6 +83,15 @@ pub struct FitArgs {
     /// Seed of the initialisation.
     #[cfg_attr(feature = "clap", arg(long, default_value_t = 0))]
     pub seed: u64,
+    /// The largest variance of ln d a state's durations may take (default
+    /// min(0.05, 2 K v), v the variance of the demonstrations' log-lengths;
+    /// never below the floor 0.005). A larger cap lets durations spread,
+    /// and reproductions without observations run longer.
+    #[cfg_attr(
+        feature = "clap",
+        arg(long = "duration-var-max", allow_hyphen_values = true)
+    )]
+    pub duration_var_max: Option<f64>,
     /// Task frames P (beyond the paper): each demonstration's columns
     /// f{j}_b{k} and f{j}_a{r}{c}, j < P, give frame j's origin b_j and
     /// matrix A_j at every step; they are neither positions nor inputs, and
@@ -268,6 +277,9 @@ fn fit_tables<E: FitEmission + Clone>(
         .with_topology(args.topology)
         .with_seed(args.seed)
         .with_max_terms(budget);
+    if let Some(v) = args.duration_var_max {
+        options = options.with_duration_var_max(v)?;
+    }
     // The model's input row: --input-cols, then the transition columns not
     // among them (conventions section 9).
     let mut columns = args.input_cols.clone();

@@ -178,8 +178,41 @@ fn bad_fits_are_refused() {
         "circle",
     );
     assert_refused(&base(&["--states", "2", "--input-cols", "u"]), "DEMOS");
+    for bad in ["0", "-0.1", "inf", "NaN"] {
+        assert_refused(
+            &base(&["--states", "2", "--duration-var-max", bad, demo]),
+            "duration_var_max",
+        );
+    }
+    assert_refused(
+        &base(&["--states", "2", "--duration-var-max", "wide", demo]),
+        "--duration-var-max",
+    );
     assert!(
         !std::path::Path::new(out).exists(),
         "no model file is written on failure"
     );
+}
+
+#[test]
+fn the_cap_on_the_duration_variance_is_taken_and_recorded() {
+    let dir = scratch("fit_cap");
+    let demo = write(&dir, "d.csv", "x\n0\n0.1\n0.2\n1\n1.1\n1.2\n1.3\n");
+    let fit = |cap: Option<&str>| {
+        let out = dir.join(format!("m{}.json", cap.unwrap_or("")));
+        let mut a = vec!["fit", "--states", "2", "--nb-deriv", "1", "--dt", "0.1"];
+        if let Some(c) = cap {
+            a.extend(["--duration-var-max", c]);
+        }
+        let (o, d) = (out.to_str().unwrap(), demo.to_str().unwrap());
+        a.extend(["--out", o, d]);
+        let run = adhsmm(a);
+        assert_eq!(run.code, 0, "{}", run.stderr);
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        doc["training"]["duration_var_max"].as_f64().unwrap()
+    };
+    // One demonstration: the default cap is 0.05 (docs/learning.md).
+    assert_eq!(fit(None), 0.05);
+    assert_eq!(fit(Some("0.3")), 0.3);
 }

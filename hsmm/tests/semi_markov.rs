@@ -134,24 +134,33 @@ fn input_conditioned_durations_come_back() {
     }
 }
 
+/// Ten noisy demos (emission noise 0.8, as large as the gap between
+/// neighbouring levels) of very unequal durations, and their medians.
+fn noisy_unequal_demos() -> ([f64; 5], Vec<Recording>) {
+    let mut r = Rng::new(9);
+    let medians = [8.0f64, 60.0, 15.0, 90.0, 25.0];
+    let levels = [0.0, 1.0, 0.0, 1.0, 2.0];
+    let demos = (0..10)
+        .map(|_| sample(&mut r, &levels, |i| medians[i].ln(), 0.1, 0.8, None).0)
+        .collect();
+    (medians, demos)
+}
+
 /// Noisy demos (emission noise as large as the gap between neighbouring
 /// levels) of very unequal durations: with the seeded starts every state's
 /// median duration comes back within 25 %.
 ///
 /// Ignored while it fails under the normalised weights of conventions
-/// section 2: every start ends 25-115 nats below the generating model
+/// section 2: under the default cap no start can segment every demo (the
+/// next test); with the cap lifted every start ends 25-115 nats below the
+/// generating model
 /// (EM from the truth stays there, log-likelihood -2439 against the
 /// best start's -2524), a search failure of the starts; kept as the case
 /// the next start strategy must pass.
 #[test]
 #[ignore = "starts miss the optimum under normalised weights; docs/learning.md"]
 fn seeded_starts_recover_unequal_durations_from_noisy_demos() {
-    let mut r = Rng::new(9);
-    let medians = [8.0f64, 60.0, 15.0, 90.0, 25.0];
-    let levels = [0.0, 1.0, 0.0, 1.0, 2.0];
-    let demos: Vec<Recording> = (0..10)
-        .map(|_| sample(&mut r, &levels, |i| medians[i].ln(), 0.1, 0.8, None).0)
-        .collect();
+    let (medians, demos) = noisy_unequal_demos();
     let options = FitOptions::new(5, 1, 1.0).unwrap().with_seed(3);
     let fitted = fit(&demos, &options);
     assert_never_decreases(&fitted.history);
@@ -163,6 +172,30 @@ fn seeded_starts_recover_unequal_durations_from_noisy_demos() {
         );
     }
     eprintln!("{fitted}");
+}
+
+/// Where the default cap on the variance of `ln d` leaves every start
+/// without a segmentation of some demonstration (the noisy demos of the
+/// ignored test above: demonstrations of similar lengths give a cap of
+/// about 0.0125, below the starts' spread of visits), the error names the
+/// cap and what to change; with a larger cap the same demonstrations fit.
+#[test]
+fn a_cap_too_tight_for_every_start_is_named_and_a_larger_one_fits() {
+    let (_, demos) = noisy_unequal_demos();
+    let options = FitOptions::new(5, 1, 1.0).unwrap().with_seed(3);
+    let err = hsmm::fit::<Gaussian, DurationKind>(&demos, &options).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        matches!(err, hsmm::HsmmError::Infeasible(_))
+            && text.starts_with("demo ")
+            && text.contains("under the cap 0.0125")
+            && text.contains("a larger cap or fewer states"),
+        "{text}"
+    );
+    let wider = options.with_duration_var_max(0.5).unwrap();
+    let fitted = fit(&demos, &wider);
+    assert_never_decreases(&fitted.history);
+    assert_eq!(fitted.report.duration_var_max, 0.5);
 }
 
 /// A state far shorter than the others (4 steps, the 7th of 8 states of 40,

@@ -456,6 +456,7 @@ def fit(
     seed: int = 0,
     transition_input_cols: Optional[Sequence[int]] = None,
     frames: int = 0,
+    duration_var_max: Optional[float] = None,
 ) -> Model:
     """``adhsmm fit``: learns a model from demonstrations, each a 2-D array
     (rows = time steps, at ``dt``). The columns ``input_cols`` are the input
@@ -477,8 +478,11 @@ def fit(
     every step (moving frames allowed), frame by frame its origin ``b_j``
     then its matrix ``A_j`` row by row (the CLI's columns ``f{j}_b{k}``,
     ``f{j}_a{r}{c}`` in that order), neither positions nor inputs; every
-    state learns one Gaussian per frame in that frame's coordinates. Same
-    seed, same data: the same model, byte for byte."""
+    state learns one Gaussian per frame in that frame's coordinates.
+    ``duration_var_max``: the cap on the variance of log d (``fit
+    --duration-var-max``; default min(0.05, 2 K v), v the variance of the
+    demonstrations' log-lengths). Same seed, same data: the same model,
+    byte for byte."""
 
 def load(path: Path) -> Model:
     """Reads and validates a model file ``adhsmm/1``."""

@@ -24,9 +24,10 @@ class ADHSMM:
     time step; ``input_cols`` the columns of each demonstration that are the
     input u of the durations, by index or by name (names are looked up in a
     demonstration's ``columns``, as a pandas DataFrame has them, else in
-    ``columns``); ``duration_components``, ``topology``, ``seed`` and
+    ``columns``); ``duration_components``, ``topology``, ``seed``,
     ``frames`` (P task frames in each demonstration's last columns, beyond
-    the paper: docs/task_parameters.md) as :func:`adhsmm.fit` takes them.
+    the paper: docs/task_parameters.md) and ``duration_var_max`` as
+    :func:`adhsmm.fit` takes them.
 
     >>> import numpy as np, adhsmm
     >>> rng = np.random.default_rng(0)
@@ -47,6 +48,7 @@ class ADHSMM:
         "topology",
         "seed",
         "frames",
+        "duration_var_max",
     )
 
     def __init__(
@@ -60,6 +62,7 @@ class ADHSMM:
         topology: str = "left-right",
         seed: int = 0,
         frames: int = 0,
+        duration_var_max: Optional[float] = None,
     ) -> None:
         self.n_states = n_states
         self.nb_deriv = nb_deriv
@@ -70,6 +73,7 @@ class ADHSMM:
         self.topology = topology
         self.seed = seed
         self.frames = frames
+        self.duration_var_max = duration_var_max
 
     # --- scikit-learn's parameter protocol -------------------------------
 
@@ -149,6 +153,7 @@ class ADHSMM:
             topology=self.topology,
             seed=self.seed,
             frames=self.frames,
+            duration_var_max=self.duration_var_max,
         )
         # Where the demonstrations start and end, for reproduce(start=, end=).
         if not self.frames and demos:

@@ -47,7 +47,7 @@ fn frame_position_dim(width: usize, inputs: usize, p: usize) -> PyResult<usize> 
 /// rows = time steps; the columns `input_cols` are the input u, all others
 /// positions; velocities and accelerations by forward differences (eq. 10-11).
 #[pyfunction]
-#[pyo3(name = "fit", signature = (demos, states, nb_deriv, dt, input_cols=None, duration_components=Whole(1), topology="left-right", seed=Whole(0), transition_input_cols=None, frames=Whole(0)))]
+#[pyo3(name = "fit", signature = (demos, states, nb_deriv, dt, input_cols=None, duration_components=Whole(1), topology="left-right", seed=Whole(0), transition_input_cols=None, frames=Whole(0), duration_var_max=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn fit_model(
     py: Python<'_>,
@@ -61,6 +61,7 @@ pub(crate) fn fit_model(
     seed: Whole,
     transition_input_cols: Option<Vec<Whole>>,
     frames: Whole,
+    duration_var_max: Option<f64>,
 ) -> PyResult<Model> {
     let args = fit::FitArgs {
         states: states_arg(states)?,
@@ -71,6 +72,7 @@ pub(crate) fn fit_model(
         transition_input: column_names(transition_input_cols),
         topology: topology.parse::<Topology>().map_err(value_error)?,
         seed: whole(seed, "seed")?,
+        duration_var_max,
         frames: whole(frames, "frames")?,
         out: PathBuf::new(),
         demos: Vec::new(),

@@ -35,6 +35,20 @@ def test_fit_with_input_columns_and_options(files, tmp_path, cli):
         duration_components=2, topology="full", seed=9,
     )
     assert py_full.to_json().encode() == cli_full.read_bytes()
+    # The cap on the variance of ln d: recorded, and the same as the CLI's.
+    cli_cap = tmp_path / "cap.json"
+    cli.ok(
+        "fit", "--states", 3, "--nb-deriv", 2, "--dt", 0.04, "--input-cols", "u",
+        "--duration-var-max", 0.2, "--out", cli_cap, *files["reach_files"],
+    )
+    py_cap = adhsmm.fit(files["reach_demos"], 3, 2, 0.04, input_cols=[0], duration_var_max=0.2)
+    assert py_cap.to_json().encode() == cli_cap.read_bytes()
+    assert py_cap.training["duration_var_max"] == 0.2
+    assert adhsmm.ADHSMM(n_states=3, dt=0.04, input_cols=[0], duration_var_max=0.2).fit(
+        files["reach_demos"]
+    ).model_.to_json() == py_cap.to_json()
+    with pytest.raises(ValueError, match="duration_var_max"):
+        adhsmm.fit(files["reach_demos"], 3, 2, 0.04, input_cols=[0], duration_var_max=-1.0)
 
 
 def test_load_save_round_trip_and_properties(files, tmp_path):

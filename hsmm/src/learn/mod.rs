@@ -404,7 +404,18 @@ where
             InputScale::of(rows, &options.transition_inputs)
         }),
     };
-    let (best, em, best_start) = best_of_starts(starts, &seqs, &settings)?;
+    let (best, em, best_start) = best_of_starts(starts, &seqs, &settings).map_err(|e| match e {
+        // Every start failed so: say what the user can change.
+        HsmmError::Infeasible(m) => {
+            let demo = m.split(':').next().unwrap_or("a demonstration");
+            HsmmError::Infeasible(format!(
+                "{demo}: no start of the semi-Markov EM can segment it, its durations too short \
+                 under the cap {var_max} on the variance of ln d (a larger cap or fewer states \
+                 may admit it)"
+            ))
+        }
+        e => e,
+    })?;
     let segmentations = segment_paths(&best, &seqs, settings.end_in_last)?;
     report.objective_value = em.objective();
     report.best_start = best_start;
