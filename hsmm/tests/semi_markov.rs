@@ -147,22 +147,21 @@ fn noisy_unequal_demos() -> ([f64; 5], Vec<Recording>) {
 }
 
 /// Noisy demos (emission noise as large as the gap between neighbouring
-/// levels) of very unequal durations: with the seeded starts every state's
-/// median duration comes back within 25 %.
-///
-/// Ignored while it fails under the normalised weights of conventions
-/// section 2: under the default cap no start can segment every demo (the
-/// next test); with the cap lifted every start ends 25-115 nats below the
-/// generating model
-/// (EM from the truth stays there, log-likelihood -2439 against the
-/// best start's -2524), a search failure of the starts; kept as the case
-/// the next start strategy must pass.
+/// levels, the levels 0, 1, 0, 1, 2) of very unequal durations: every
+/// state's median duration comes back within 25 %. Each recording alone
+/// hides the short segments in its noise, and no start from single
+/// recordings or random splits finds them (they end 55 nats or more below,
+/// one median 55 % off); the start from the recordings' mean does
+/// (`mean_binary_segmentation`). The cap on the variance of `ln d` is
+/// lifted here: the default one (about 0.0125 for these demos) holds the
+/// third state's median at 21 steps for 15 (docs/learning.md).
 #[test]
-#[ignore = "starts miss the optimum under normalised weights; docs/learning.md"]
 fn seeded_starts_recover_unequal_durations_from_noisy_demos() {
     let (medians, demos) = noisy_unequal_demos();
     let options = FitOptions::new(5, 1, 1.0).unwrap().with_seed(3);
-    let fitted = fit(&demos, &options);
+    // Under the default cap every start used to lack a segmentation.
+    assert_never_decreases(&fit(&demos, &options).history);
+    let fitted = fit(&demos, &options.with_duration_var_max(1.0).unwrap());
     assert_never_decreases(&fitted.history);
     for (i, (mu, want)) in learned_mu(&fitted, &[]).iter().zip(medians).enumerate() {
         let got = mu.exp();
@@ -171,31 +170,34 @@ fn seeded_starts_recover_unequal_durations_from_noisy_demos() {
             "state {i}: median {got:.1} steps for {want} ({fitted})"
         );
     }
-    eprintln!("{fitted}");
 }
 
-/// Where the default cap on the variance of `ln d` leaves every start
-/// without a segmentation of some demonstration (the noisy demos of the
-/// ignored test above: demonstrations of similar lengths give a cap of
-/// about 0.0125, below the starts' spread of visits), the error names the
-/// cap and what to change; with a larger cap the same demonstrations fit.
+/// Where the cap on the variance of `ln d` leaves every start without a
+/// segmentation of some demonstration (here one demonstration ten times
+/// as slow as the other: under the default cap of 0.05, two states'
+/// `dmax` cannot add up to its 200 steps), the error names the cap and
+/// what to change; with a larger cap the same demonstrations fit.
 #[test]
 fn a_cap_too_tight_for_every_start_is_named_and_a_larger_one_fits() {
-    let (_, demos) = noisy_unequal_demos();
-    let options = FitOptions::new(5, 1, 1.0).unwrap().with_seed(3);
+    let mut r = Rng::new(5);
+    let demos: Vec<Recording> = [10.0f64, 100.0]
+        .iter()
+        .map(|&m| sample(&mut r, &[0.0, 1.0], |_| m.ln(), 0.0, 0.05, None).0)
+        .collect();
+    let options = FitOptions::new(2, 1, 1.0).unwrap().with_seed(3);
     let err = hsmm::fit::<Gaussian, DurationKind>(&demos, &options).unwrap_err();
     let text = err.to_string();
     assert!(
         matches!(err, hsmm::HsmmError::Infeasible(_))
-            && text.starts_with("demo ")
-            && text.contains("under the cap 0.0125")
+            && text.starts_with("demo 1: ")
+            && text.contains("under the cap 0.05 on the variance of ln d")
             && text.contains("a larger cap or fewer states"),
         "{text}"
     );
-    let wider = options.with_duration_var_max(0.5).unwrap();
+    let wider = options.with_duration_var_max(1.0).unwrap();
     let fitted = fit(&demos, &wider);
     assert_never_decreases(&fitted.history);
-    assert_eq!(fitted.report.duration_var_max, 0.5);
+    assert_eq!(fitted.report.duration_var_max, 1.0);
 }
 
 /// A state far shorter than the others (4 steps, the 7th of 8 states of 40,
