@@ -2,15 +2,22 @@
 Sshape model at K = 12 (data/lasa/Sshape/model_k12.json, dmax 69-124)
 stepped along a demonstration with its observations, and the demo's
 handover model (K = 9) without. Prints the median and the 99th percentile.
+OpenBLAS runs on one thread unless OPENBLAS_NUM_THREADS says otherwise.
 
     python python/benchmarks/step.py [--runs N]
 """
 
 import argparse
+import os
 import time
 from pathlib import Path
 
-import numpy as np
+# numpy's OpenBLAS keeps worker threads that spin after a call; on a
+# machine of few cores they take the core the control loop runs on, as
+# they would in a user's loop. One thread, as a real-time loop asks for.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 import adhsmm
 
