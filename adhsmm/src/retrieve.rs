@@ -79,6 +79,15 @@ pub struct Ends {
     pub end: Option<Vec<f64>>,
 }
 
+/// The refusal of ends (`names`: how the caller spells them) given with a
+/// task-parameterised model, whose trajectory follows its frames.
+pub fn ends_need_a_plain_model(names: &str) -> Error {
+    Error::input(format!(
+        "{names} are for a plain model; a task-parameterised model's trajectory follows its \
+         frames"
+    ))
+}
+
 /// The covariance of an end of [`Ends`] over its state's position
 /// covariance.
 pub use trajectory::PIN;

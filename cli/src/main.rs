@@ -292,11 +292,9 @@ fn run(cli: Cli) -> Result<(), CliError> {
                     )
                 }
                 (AnyFile::Tp(_), Some(_)) if ends != adhsmm::retrieve::Ends::default() => {
-                    return Err(adhsmm::Error::input(
-                        "--start and --end are for a plain model; a task-parameterised model's \
-                         trajectory follows its frames",
+                    return Err(
+                        adhsmm::retrieve::ends_need_a_plain_model("--start and --end").into(),
                     )
-                    .into())
                 }
                 (AnyFile::Tp(file), Some(path)) => {
                     let model = &file.model;

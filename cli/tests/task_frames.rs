@@ -207,6 +207,19 @@ fn frames_may_move_step_by_step() {
         .collect();
     let path = frames_file(&dir, "moving.csv", &moving);
     let rows = rows_of(&["reproduce", "--model", tp, "--frames", arg(&path)]);
+    // Ends are for a plain model: a TP model's trajectory follows its frames.
+    assert_refused(
+        &adhsmm([
+            "reproduce",
+            "--model",
+            tp,
+            "--frames",
+            arg(&path),
+            "--end",
+            "0,0",
+        ]),
+        "--start and --end are for a plain model",
+    );
     let reached = end(&rows);
     let last = goal((60.0, 0.8));
     assert!(

@@ -633,8 +633,6 @@ fn mahalanobis_sq(l: &[f64], v: &mut [f64], d: usize) -> f64 {
     norm
 }
 
-/// conventions section 3's state: `max(last, argmax h)` in a left-right model,
-/// else `argmax h` (ties to the lower index).
 /// Plans over `states`, the first mapped to its copy pinned at the start
 /// when it is the run's first step (`at[0]`) and the last to its copy
 /// pinned at the end when it is the goal's (`at[1]`; a one-step plan takes
@@ -665,6 +663,8 @@ fn plan_pinned<'p>(
     planner.plan(pinned, scale)
 }
 
+/// conventions section 3's state: `max(last, argmax h)` in a left-right model,
+/// else `argmax h` (ties to the lower index).
 fn follow(left_right: bool, last: Option<usize>, h: &[f64]) -> usize {
     let best = most_likely_state(h);
     match last {

@@ -509,10 +509,9 @@ impl Model {
                 })
             }
             (AnyFile::Tp(_), Some(_)) if ends != retrieve::Ends::default() => {
-                return Err(pyo3::exceptions::PyValueError::new_err(
-                    "start and end are for a plain model; a task-parameterised model's \
-                     trajectory follows its frames",
-                ))
+                return Err(value_error(retrieve::ends_need_a_plain_model(
+                    "start and end",
+                )))
             }
             (AnyFile::Tp(f), Some(frames)) => {
                 let m = &f.model;

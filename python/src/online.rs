@@ -216,10 +216,9 @@ impl OnlineController {
                 Inner::Plain(Box::new(ctrl))
             }
             (AnyFile::Tp(_), Some(_)) if start.is_some() || end.is_some() => {
-                return Err(value_error(
-                    "start and end are for a plain model; a task-parameterised model's plans \
-                     follow its frames",
-                ))
+                return Err(value_error(adhsmm::retrieve::ends_need_a_plain_model(
+                    "start and end",
+                )))
             }
             (AnyFile::Tp(f), Some(frames)) => {
                 let m = &f.model;

@@ -152,6 +152,12 @@ def test_bad_frames_are_refused_naming_row_and_column(demos, tp):
         adhsmm.OnlineController(tp, r=0.01, frames=np.array([good, good]))
     with pytest.raises(ValueError, match="frames: 11 columns"):
         adhsmm.OnlineController(tp, r=0.01, frames=good[:11])
+    # Ends are for a plain model: a TP model's trajectory follows its frames.
+    ends = "^start and end are for a plain model; a task-parameterised model's trajectory"
+    with pytest.raises(ValueError, match=ends):
+        tp.reproduce(frames=good, start=[0.0, 0.0])
+    with pytest.raises(ValueError, match=ends):
+        adhsmm.OnlineController(tp, r=0.01, frames=good, end=[0.0, 0.0])
     with pytest.raises(ValueError, match=r"^frames: 2 rows of frames, but given takes one row \(fixed frames\)"):
         tp.given(np.array([good, good]))
     base = tp.given(good)
