@@ -3,7 +3,7 @@
 //! `[u at the visit's last step, ln(visit length)]`.
 use crate::distribution::DurationDistribution;
 use crate::geometric::Geometric;
-use crate::refit::{bounded_gmm, log_prior_term, refit_gmm, refit_lognormal};
+use crate::refit::{bounded_gmm, joint_em_step, log_prior_term, refit_gmm, refit_lognormal};
 use crate::{
     DurationError, DurationKind, DurationModel, ExpectedVisits, GmmDuration, LearnedRange,
     Lognormal, RefitOptions,
@@ -164,18 +164,19 @@ impl FitDuration for GmmDuration {
     }
 
     /// Weighted EM over the visits' `[u, ln d]`, each component's
-    /// conditional variance of `ln d` within the bounds; unchanged under
-    /// `exact_only` (the step maximises the joint density, not the
-    /// conditional one the model uses).
+    /// conditional variance of `ln d` within the bounds; under
+    /// `exact_only` taken only as far as it raises the expected log-weight
+    /// of the visits ([`refit_gmm`]).
     fn refit(
         &self,
         visits: &ExpectedVisits,
         options: &RefitOptions,
     ) -> Result<Self, DurationError> {
         if options.exact_only {
-            return Ok(self.clone());
+            refit_gmm(self, visits, options)
+        } else {
+            joint_em_step(self.gmm(), visits, options)
         }
-        refit_gmm(self.gmm(), visits, options)
     }
 
     /// Per component a weight, a mean and a covariance over `[u, ln d]`,

@@ -6,9 +6,12 @@
 //! the weights of conventions section 2 (normalised over `1..=dmax`);
 //! GMM-conditioned: weighted EM over `[u at the visit's last step, ln d]`;
 //! geometric: the maximum-likelihood stay probability.
-use crate::{DurationDistribution, DurationError, GmmDuration, LogDuration, Lognormal};
+use crate::{
+    DurationDistribution, DurationError, DurationModel, GmmDuration, LogDuration, Lognormal,
+};
 use gauss::{Gaussian, Gmm, SuffStats};
 use nalgebra::DMatrix;
+use std::collections::HashMap;
 
 /// What the E-step of the semi-Markov EM saw of one state's visits.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -76,7 +79,8 @@ pub struct RefitOptions<'a> {
     pub var_max: f64,
     /// Only a step that cannot lower the EM's objective: a model whose
     /// step is an approximation (the GMM's, which maximises the joint
-    /// density of `[u, ln d]` rather than the conditional) stays as it is.
+    /// density of `[u, ln d]` rather than the conditional) takes it only as
+    /// far as it raises the expected log-weight of the visits.
     pub exact_only: bool,
 }
 
@@ -156,9 +160,54 @@ pub(crate) fn refit_lognormal(
     Lognormal::new(best.mu(), best.var())
 }
 
+/// The part of the objective a GMM duration's M-step maximises: the
+/// expected log-weight of the visits, each under the model conditioned on
+/// its input (conventions section 2), plus the prior
+/// ([`FitDuration::log_prior`](crate::FitDuration::log_prior)); `-inf`
+/// when a visit is longer than the dmax at its input. Visits of one input
+/// share one conditioning.
+pub(crate) fn gmm_objective(
+    model: &GmmDuration,
+    visits: &ExpectedVisits,
+    scatter: &DMatrix<f64>,
+) -> Result<f64, DurationError> {
+    let m = model.input_dim();
+    let mut conditioned: HashMap<Vec<u64>, LogDuration> = HashMap::new();
+    let mut last: Option<(&[f64], LogDuration)> = None;
+    let mut q = 0.0;
+    for (x, &w) in visits.samples.chunks_exact(m + 1).zip(&visits.weights) {
+        let (u, ln_d) = x.split_at(m);
+        let l = match last {
+            Some((at, l)) if at == u => l,
+            _ => {
+                let key: Vec<u64> = u.iter().map(|v| v.to_bits()).collect();
+                let l = match conditioned.get(&key) {
+                    Some(l) => *l,
+                    None => *conditioned.entry(key).or_insert(model.condition(u)?),
+                };
+                last = Some((u, l));
+                l
+            }
+        };
+        // `ln d` of a whole number of steps: exp gives it back within
+        // round-off.
+        let d = ln_d[0].exp().round() as usize;
+        q += w * l.log_weight(d);
+    }
+    let prior: f64 = model
+        .gmm()
+        .components()
+        .iter()
+        .map(|c| log_prior_term(scatter, c))
+        .sum();
+    Ok(q + prior)
+}
+
 /// Weighted EM on `[u, ln d]` from `gmm`, each component's conditional
-/// variance of `ln d` kept within the bounds.
-pub(crate) fn refit_gmm(
+/// variance of `ln d` kept within the bounds. This maximises the joint
+/// density of `[u, ln d]`, not the conditional weights the model uses, so
+/// it is only a candidate of [`refit_gmm`].
+pub(crate) fn joint_em_step(
     gmm: &Gmm,
     visits: &ExpectedVisits,
     options: &RefitOptions,
@@ -191,6 +240,64 @@ pub(crate) fn refit_gmm(
         resp.truncate(current.len());
     }
     bounded_gmm(&current, options.var_floor, options.var_max)
+}
+
+/// Steps from the current model towards the joint EM's, tried after the
+/// whole step: `1/2, 1/4, ...` of the way.
+const GMM_HALVINGS: usize = 4;
+
+/// The M-step of a GMM duration, a generalised EM step: of the joint EM's
+/// model ([`joint_em_step`]) and the models part of the way to it from
+/// `current` (weights, means and covariances interpolated, the variance
+/// bounds applied again), the first whose [`gmm_objective`] exceeds the
+/// current model's; the current model when none does. So the step never
+/// lowers the EM's objective.
+pub(crate) fn refit_gmm(
+    current: &GmmDuration,
+    visits: &ExpectedVisits,
+    options: &RefitOptions,
+) -> Result<GmmDuration, DurationError> {
+    let full = joint_em_step(current.gmm(), visits, options)?;
+    let base = gmm_objective(current, visits, options.scatter)?;
+    if gmm_objective(&full, visits, options.scatter)? > base {
+        return Ok(full);
+    }
+    if full.gmm().len() != current.gmm().len() {
+        return Ok(current.clone());
+    }
+    let mut a = 1.0;
+    for _ in 0..GMM_HALVINGS {
+        a *= 0.5;
+        let between = interpolated(current.gmm(), full.gmm(), a)?;
+        let between = bounded_gmm(&between, options.var_floor, options.var_max)?;
+        if gmm_objective(&between, visits, options.scatter)? > base {
+            return Ok(between);
+        }
+    }
+    Ok(current.clone())
+}
+
+/// `(1 - a) from + a to`, weight by weight and component by component (a
+/// convex combination of covariances is one).
+fn interpolated(from: &Gmm, to: &Gmm, a: f64) -> Result<Gmm, DurationError> {
+    let weights = from
+        .weights()
+        .iter()
+        .zip(to.weights())
+        .map(|(p, q)| (1.0 - a) * p + a * q)
+        .collect();
+    let comps = from
+        .components()
+        .iter()
+        .zip(to.components())
+        .map(|(p, q)| {
+            Gaussian::new(
+                p.mean() * (1.0 - a) + q.mean() * a,
+                p.cov() * (1.0 - a) + q.cov() * a,
+            )
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Gmm::new(weights, comps)?)
 }
 
 /// `gmm` with every component's conditional variance of `ln d` (its last
@@ -294,34 +401,87 @@ mod tests {
             .is_err());
     }
 
-    #[test]
-    fn a_gmm_stays_as_it_is_under_exact_only_and_is_bounded_otherwise() {
-        let samples: Vec<[f64; 2]> = (0..12)
-            .map(|i| {
-                let u = i as f64;
-                [u, (10.0 + 2.0 * u).ln() + 0.01 * (i % 3) as f64]
-            })
-            .collect();
-        let g = GmmDuration::fit(&samples, &gauss::EmOptions::with_components(1)).unwrap();
+    /// Visits `[u, ln d]` with `d = round(base + slope u)` and weights, as
+    /// the E-step records them for a GMM duration.
+    fn gmm_visits(points: &[(f64, usize, f64)]) -> ExpectedVisits {
         let mut visits = ExpectedVisits::default();
-        for s in &samples {
-            visits.samples.extend_from_slice(s);
-            visits.weights.push(1.0);
-            visits.count(s[1].exp().round() as usize, 1.0);
+        for &(u, d, w) in points {
+            visits.samples.extend_from_slice(&[u, (d as f64).ln()]);
+            visits.weights.push(w);
+            visits.count(d, w);
+            visits.longest = visits.longest.max(d);
         }
+        visits
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+        /// The exact GMM refit never lowers the expected log-weight of the visits
+        /// under the conditioned model (plus its prior), whatever model it
+        /// starts from, and keeps each component's conditional variance
+        /// within the bounds where it moves.
+        #[test]
+        fn gmm_refit_never_lowers_its_objective(
+            points in proptest::collection::vec((-1.0f64..1.0, 2usize..60, 0.05f64..2.0), 6..30),
+            mu in 1.0f64..4.0,
+            slope in -1.0f64..1.0,
+            var in 0.01f64..0.4,
+            components in 1usize..3,
+        ) {
+            let visits = gmm_visits(&points);
+            let comps: Vec<Gaussian> = (0..components)
+                .map(|c| {
+                    let u0 = c as f64 - 0.5;
+                    let cov = DMatrix::from_row_slice(2, 2, &[0.3, 0.3 * slope, 0.3 * slope, 0.3 * slope * slope + var]);
+                    Gaussian::new(nalgebra::DVector::from_vec(vec![u0, mu + slope * u0]), cov).unwrap()
+                })
+                .collect();
+            let w = vec![1.0 / components as f64; components];
+            let current = GmmDuration::new(Gmm::new(w, comps).unwrap()).unwrap();
+            let psi = DMatrix::identity(2, 2) * 1e-3;
+            let options = RefitOptions { scatter: &psi, var_floor: 0.005, var_max: 1.0, exact_only: true };
+            let next = current.refit(&visits, &options).unwrap();
+            let q = |g: &GmmDuration| gmm_objective(g, &visits, &psi).unwrap();
+            prop_assert!(q(&next) >= q(&current), "{} < {}", q(&next), q(&current));
+            if next != current {
+                for c in next.gmm().components() {
+                    let s = c.cov();
+                    let v = s[(1, 1)] - s[(0, 1)] * s[(0, 1)] / s[(0, 0)];
+                    prop_assert!((0.005 * (1.0 - 1e-9)..=1.0 + 1e-9).contains(&v), "{v}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_gmm_refit_moves_to_the_visits_and_raises_the_variance_to_the_floor() {
+        // Visits lasting 10 + 2u steps, the model started 20 % short.
+        let points: Vec<(f64, usize, f64)> = (0..12).map(|i| (i as f64, 10 + 2 * i, 1.0)).collect();
+        let visits = gmm_visits(&points);
+        let start: Vec<[f64; 2]> = points
+            .iter()
+            .map(|&(u, d, _)| [u, (0.8 * d as f64).ln()])
+            .collect();
+        let g = GmmDuration::fit(&start, &gauss::EmOptions::with_components(1)).unwrap();
         let psi = DMatrix::identity(2, 2) * 1e-4;
-        let mut options = RefitOptions {
+        let options = RefitOptions {
             scatter: &psi,
             var_floor: 0.02,
             var_max: 0.05,
             exact_only: true,
         };
-        assert_eq!(g.refit(&visits, &options).unwrap(), g);
-        options.exact_only = false;
+        let q = |g: &GmmDuration| gmm_objective(g, &visits, &psi).unwrap();
         let next = g.refit(&visits, &options).unwrap();
-        // The conditional variance is raised to the floor.
-        let var = next.condition(&[5.0]).unwrap().var();
-        assert!((var - 0.02).abs() < 1e-9, "{var}");
+        assert!(q(&next) > q(&g), "{} <= {}", q(&next), q(&g));
+        // The conditional variance is raised to the floor, the median moved
+        // to the visits'.
+        let at = next.condition(&[5.0]).unwrap();
+        assert!((at.var() - 0.02).abs() < 1e-9, "{}", at.var());
+        assert!(
+            (at.median_steps() as f64 - 20.0).abs() <= 1.0,
+            "{}",
+            at.median_steps()
+        );
     }
 
     #[test]

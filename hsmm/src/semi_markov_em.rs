@@ -23,8 +23,9 @@
 //! complete-data objective or keep it; the GMM step maximises the joint
 //! density of `[u, ln d]`, not the conditional one the model uses, so where
 //! an iteration with it would lower the objective the M-step is redone
-//! with only exact steps: [`RefitOptions::exact_only`] (the GMM durations
-//! stay as they are), and each emission replaced only where that raises its
+//! with only exact steps: [`RefitOptions::exact_only`] (each GMM duration
+//! taken only as far towards that step as raises its expected
+//! log-weight), and each emission replaced only where that raises its
 //! part of the expected objective (a user's `solve`, such as moment
 //! matching, need not maximise it). Should even that one fall (round-off,
 //! or a user's duration step that is not exact), the run ends there
