@@ -147,26 +147,19 @@ fn noisy_unequal_demos() -> ([f64; 5], Vec<Recording>) {
 }
 
 /// Noisy demos (emission noise as large as the gap between neighbouring
-/// levels) of very unequal durations: with the seeded starts every state's
-/// median duration comes back within 25 %.
-///
-/// Ignored while it fails under the normalised weights of conventions
-/// section 2: under the default cap (about 0.0125 here) no start can
-/// segment every demo; with the cap lifted every start ends 25-115 nats
-/// below the generating model (EM from the truth stays there,
-/// log-likelihood -2439 against the best start's -2524), a search failure
-/// of the starts. A start from the binary segmentation of the demos' mean
-/// finds it (medians 7, 55, 17, 92, 24 with the cap lifted), but in the
-/// input-conditioned recovery (`tests/recovery.rs`) that start wins with
-/// GMM durations stuck where it began: their joint-density M-step lowers
-/// the objective and is refused at every iteration. Kept as the case the
-/// next start strategy must pass, once the GMM step is exact.
+/// levels, the levels 0, 1, 0, 1, 2) of very unequal durations: every
+/// state's median duration comes back within 25 %. Each recording alone
+/// hides the short segments in its noise, and no start from single
+/// recordings or random splits finds them (they end 25 nats or more below
+/// the generating model, one median 55 % off); the start from the
+/// recordings' mean does (`mean_binary_segmentation`). The cap on the
+/// variance of `ln d` is lifted here: the default one (about 0.0125 for
+/// these demos) holds the third state's median at 21 steps for 15.
 #[test]
-#[ignore = "starts miss the optimum under normalised weights; docs/learning.md"]
 fn seeded_starts_recover_unequal_durations_from_noisy_demos() {
     let (medians, demos) = noisy_unequal_demos();
     let options = FitOptions::new(5, 1, 1.0).unwrap().with_seed(3);
-    let fitted = fit(&demos, &options);
+    let fitted = fit(&demos, &options.with_duration_var_max(1.0).unwrap());
     assert_never_decreases(&fitted.history);
     for (i, (mu, want)) in learned_mu(&fitted, &[]).iter().zip(medians).enumerate() {
         let got = mu.exp();

@@ -16,7 +16,8 @@
 //! durations learnt under the HSMM itself, through [`FitEmission`] and
 //! [`FitDuration::refit`]: the same path for the model file's types and a
 //! user's); the others start from a binary segmentation of each recording
-//! into K segments by its changes, then random splits (left-right), or
+//! into K segments by its changes, one of the recordings' mean, then
+//! random splits (left-right), or
 //! from k-means with other seeds (full); the best objective is kept. The
 //! recordings are segmented by the explicit-duration Viterbi path.
 //!
@@ -514,8 +515,8 @@ pub fn parameter_count<E: FitEmission, D: FitDuration>(model: &Hsmm<E, D>) -> us
 
 /// The initial segmentation of start `r` (left-right: start 0 K equal
 /// segments per recording, start 1 each recording's [`binary_segmentation`],
-/// the others seeded random splits; full: k-means labels, seeded by
-/// `seed + r`).
+/// start 2 the [`mean_binary_segmentation`], the others seeded random
+/// splits; full: k-means labels, seeded by `seed + r`).
 fn initial_labels(
     obs: &[Vec<Vec<f64>>],
     all: &[&[f64]],
@@ -534,6 +535,7 @@ fn initial_labels(
                 .map(|o| binary_segmentation(o, k, &scale))
                 .collect()
         }
+        Topology::LeftRight if r == 2 => mean_binary_segmentation(obs, k, &inverse_sds(all)),
         Topology::LeftRight => {
             let lens: Vec<usize> = obs.iter().map(Vec::len).collect();
             random_splits(&lens, k, options.seed, r)
@@ -632,6 +634,59 @@ fn binary_segmentation(o: &[Vec<f64>], k: usize, scale: &[f64]) -> Vec<usize> {
         path.extend(std::iter::repeat_n(i, b - a));
     }
     path
+}
+
+/// Every recording segmented where the recordings' mean changes: each
+/// recording stretched to their median length (step `s` of the mean
+/// averages step `s n / L` of a recording of `n` steps), the mean's
+/// [`binary_segmentation`], and its boundaries at the same fractions of
+/// each recording (every segment at least one step; the equal split of a
+/// recording of fewer than `k` steps). The mean averages the recordings' noise away, so a short
+/// segment that one noisy recording hides still shows in it.
+fn mean_binary_segmentation(obs: &[Vec<Vec<f64>>], k: usize, scale: &[f64]) -> Vec<Vec<usize>> {
+    let mut lens: Vec<usize> = obs.iter().map(Vec::len).filter(|&n| n > 0).collect();
+    lens.sort_unstable();
+    let Some(&len) = lens.get(lens.len() / 2) else {
+        return obs.iter().map(|_| Vec::new()).collect();
+    };
+    let live: Vec<&Vec<Vec<f64>>> = obs.iter().filter(|o| !o.is_empty()).collect();
+    let share = 1.0 / live.len() as f64;
+    let mean: Vec<Vec<f64>> = (0..len)
+        .map(|s| {
+            let mut m = vec![0.0; scale.len()];
+            for o in &live {
+                for (mj, x) in m.iter_mut().zip(&o[s * o.len() / len]) {
+                    *mj += share * x;
+                }
+            }
+            m
+        })
+        .collect();
+    let path = binary_segmentation(&mean, k, scale);
+    // Where each state begins in the mean, as a fraction of it.
+    let begins: Vec<f64> = (0..k)
+        .map(|i| path.iter().position(|&p| p == i).unwrap_or(len) as f64 / len as f64)
+        .collect();
+    obs.iter()
+        .map(|o| {
+            let n = o.len();
+            if n < k {
+                // As binary_segmentation: the equal split.
+                return (0..n).map(|t| t * k / n).collect();
+            }
+            let mut labels = Vec::with_capacity(n);
+            for i in 0..k {
+                let end = match begins.get(i + 1) {
+                    Some(&b) => (b * n as f64).round() as usize,
+                    None => n,
+                };
+                let room = n.saturating_sub(k - 1 - i);
+                labels.resize(end.clamp((labels.len() + 1).min(room), room), i);
+            }
+            labels.resize(n, k - 1);
+            labels
+        })
+        .collect()
 }
 
 /// Left-right segmentations of sequences of `lens` steps into `k` segments
@@ -787,6 +842,62 @@ mod tests {
             let all: Vec<&[f64]> = o.iter().map(Vec::as_slice).collect();
             let k = segments.len();
             prop_assert_eq!(binary_segmentation(&o, k, &inverse_sds(&all)), want);
+        }
+
+        /// Recordings of one piecewise-constant signal at different paces
+        /// (every segment stretched by the recording's factor): the
+        /// mean's segmentation finds every recording's change points.
+        #[test]
+        fn mean_binary_segmentation_finds_the_change_points_at_every_pace(
+            segments in proptest::collection::vec((2usize..12, -5i32..5), 1..6),
+            paces in proptest::collection::vec(1usize..4, 1..4),
+        ) {
+            let mut levels: Vec<i32> = segments.iter().map(|s| s.1).collect();
+            for i in 1..levels.len() {
+                if levels[i] == levels[i - 1] {
+                    levels[i] += 11;
+                }
+            }
+            let (mut obs, mut want) = (Vec::new(), Vec::new());
+            for &pace in &paces {
+                let (mut o, mut w) = (Vec::new(), Vec::new());
+                for (i, (&(len, _), &level)) in segments.iter().zip(&levels).enumerate() {
+                    for _ in 0..len * pace {
+                        o.push(vec![f64::from(level)]);
+                        w.push(i);
+                    }
+                }
+                obs.push(o);
+                want.push(w);
+            }
+            let all: Vec<&[f64]> = obs.iter().flatten().map(Vec::as_slice).collect();
+            let k = segments.len();
+            prop_assert_eq!(mean_binary_segmentation(&obs, k, &inverse_sds(&all)), want);
+        }
+
+        /// The mean's segmentation gives every recording a left-right
+        /// labelling of its own length that visits every state (one step
+        /// each at least where it has K steps).
+        #[test]
+        fn mean_binary_segmentation_is_left_right(
+            demos in proptest::collection::vec(proptest::collection::vec(-1e3f64..1e3, 1..50), 1..5),
+            k in 1usize..8,
+        ) {
+            let obs: Vec<Vec<Vec<f64>>> =
+                demos.iter().map(|d| d.iter().map(|&x| vec![x]).collect()).collect();
+            let all: Vec<&[f64]> = obs.iter().flatten().map(Vec::as_slice).collect();
+            let paths = mean_binary_segmentation(&obs, k, &inverse_sds(&all));
+            prop_assert_eq!(paths.len(), obs.len());
+            for (path, o) in paths.iter().zip(&obs) {
+                prop_assert_eq!(path.len(), o.len());
+                prop_assert_eq!(path[0], 0);
+                prop_assert!(path.windows(2).all(|w| w[1] >= w[0]));
+                prop_assert!(*path.last().unwrap() < k);
+                if o.len() >= k {
+                    prop_assert!(path.windows(2).all(|w| w[1] <= w[0] + 1));
+                    prop_assert_eq!(*path.last().unwrap(), k - 1);
+                }
+            }
         }
 
         #[test]
