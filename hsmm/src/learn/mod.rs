@@ -34,7 +34,7 @@ pub use options::{FitOptions, Topology, DURATION_VAR_MAX, VAR_PER_STATE};
 pub use recording::{read_frames, Recording, MAX_FRAME_DIM};
 pub use visits::{visits, Visit};
 
-use crate::hmm::{BaumWelchOptions, Hmm};
+use crate::hmm::{BaumWelchOptions, BaumWelchReport, Hmm};
 use crate::semi_markov_em::{
     best_of_starts, segmentations as segment_paths, EmSettings, Sequence, WorkMeter,
 };
@@ -216,6 +216,189 @@ where
     D: FitDuration,
 {
     let k = options.states;
+    let (obs, m) = observations(recordings, options)?;
+    let frames = recordings[0].num_frames().max(1);
+    let e = recordings[0].position_dim() * options.nb_deriv.get() * frames;
+    let all: Vec<&[f64]> = obs.iter().flatten().map(|x| x.as_slice()).collect();
+    let emission_prior = E::data_prior(&all, e, frames, options.emission_regularization, k);
+    let var_max = options
+        .duration_var_max
+        .unwrap_or_else(|| default_var_max(&obs, k, options.duration_var_floor));
+
+    // The HMM stage, and the first HSMM from its Viterbi segmentations.
+    let HmmStage {
+        hmm,
+        report: hmm_report,
+        paths,
+    } = hmm_stage::<E>(&obs, &all, &emission_prior, options)?;
+    let (prior, counts, samples) = segment_statistics(k, m, &paths, recordings)?;
+    let duration_options = duration_fit_options(&samples, m, options);
+    let with_transitions = |h: Hsmm<E, D>| match options.transition_inputs.is_empty() {
+        true => Ok(h),
+        false => {
+            let t = InputTransitions::constant(h.transition(), options.transition_inputs.clone())?;
+            h.with_input_transitions(t)
+        }
+    };
+    let durations = fit_durations::<D>(&samples, m, &duration_options)?;
+    let mut first = Some(with_transitions(Hsmm::new(
+        prior,
+        counts,
+        hmm.emissions().to_vec(),
+        durations,
+    )?)?);
+
+    // The semi-Markov stage (module doc): the HMM's start, then the others.
+    let from_labels = |labels: &[Vec<usize>]| {
+        let emissions = label_emissions::<E>(labels, &all, &emission_prior, k)?;
+        let (prior, counts, samples) = segment_statistics(k, m, labels, recordings)?;
+        let durations = fit_durations::<D>(&samples, m, &duration_options)?;
+        with_transitions(Hsmm::new(prior, counts, emissions, durations)?)
+    };
+    let starts = (0..options.restarts).map(|r| match first.take() {
+        Some(h) => Ok(h),
+        None => from_labels(&initial_labels(&obs, &all, options, r)?),
+    });
+    let seqs: Vec<Sequence> = obs
+        .iter()
+        .zip(recordings)
+        .map(|(o, r)| Sequence {
+            obs: o,
+            inputs: &r.inputs,
+        })
+        .collect();
+    let settings = EmSettings {
+        max_iterations: options.em_iterations,
+        tolerance: options.em_tolerance,
+        emission_prior: emission_prior.clone(),
+        duration_psi: duration_priors(&samples, m, &duration_options, options),
+        duration_var_floor: options.duration_var_floor,
+        duration_var_max: var_max,
+        end_in_last: options.topology == Topology::LeftRight,
+        threads: options.threads().get(),
+        work: Arc::new(WorkMeter::new(options.max_terms)),
+        transition_scale: (!options.transition_inputs.is_empty()).then(|| {
+            let rows = recordings
+                .iter()
+                .flat_map(|r| r.inputs.iter().map(Vec::as_slice));
+            InputScale::of(rows, &options.transition_inputs)
+        }),
+    };
+    let (best, em, best_start) =
+        best_of_starts(starts, &seqs, &settings).map_err(|e| naming_the_cap(e, var_max))?;
+    let segmentations = segment_paths(&best, &seqs, settings.end_in_last)?;
+    let report = TrainingReport {
+        method: FIT_METHOD,
+        states: k,
+        topology: options.topology,
+        seed: options.seed,
+        duration_components: if m == 0 {
+            0
+        } else {
+            options.duration_components
+        },
+        input_dim: m,
+        recordings: recordings.len(),
+        observations: all.len(),
+        hmm_iterations: hmm_report.iterations,
+        hmm_log_likelihood: hmm_report.log_likelihood,
+        objective: OBJECTIVE,
+        objective_value: em.objective(),
+        restarts: options.restarts,
+        best_start,
+        iterations: em.iterations,
+        converged: em.converged,
+        stopped_on_work_bound: em.stopped_on_work_bound,
+        log_likelihood: em.log_likelihood,
+        parameters: parameter_count(&best),
+        emission_regularization: options.emission_regularization,
+        duration_regularization: options.duration_regularization,
+        duration_var_floor: options.duration_var_floor,
+        duration_var_max: var_max,
+        visits: (0..k)
+            .map(|i| {
+                segmentations
+                    .iter()
+                    .map(|p| visits(p).iter().filter(|v| v.state == i).count())
+                    .sum()
+            })
+            .collect(),
+        duration_terms: settings.work.used(),
+        states_selection: None,
+    };
+    Ok(Fitted {
+        model: Model::new(best, options.nb_deriv, options.dt)?,
+        report,
+        segmentations,
+        history: em.history,
+        stopped_on_decrease: em.stopped_on_decrease,
+    })
+}
+
+/// What the HMM stage of [`fit`] gives the semi-Markov one.
+struct HmmStage<E> {
+    /// The HMM after Baum-Welch.
+    hmm: Hmm<E>,
+    /// How Baum-Welch went.
+    report: BaumWelchReport,
+    /// The Viterbi path of every recording under it.
+    paths: Vec<Vec<usize>>,
+}
+
+/// The HMM stage of [`fit`]: Baum-Welch from the first start's labels,
+/// its report and the Viterbi path of every recording.
+fn hmm_stage<E: FitEmission>(
+    obs: &[Vec<Vec<f64>>],
+    all: &[&[f64]],
+    emission_prior: &E::Prior,
+    options: &FitOptions,
+) -> Result<HmmStage<E>, HsmmError> {
+    let labels = initial_labels(obs, all, options, 0)?;
+    let mut hmm = initial_hmm::<E>(obs, all, emission_prior, &labels, options)?;
+    let bw = BaumWelchOptions {
+        max_iterations: options.max_iterations,
+        tolerance: options.tolerance,
+        emission_prior: emission_prior.clone(),
+    };
+    let report = hmm.baum_welch_threads(obs, &bw, options.threads())?;
+    let paths = obs
+        .iter()
+        .enumerate()
+        .map(|(n, o)| {
+            hmm.viterbi(o)
+                .map(|(path, _)| path)
+                .map_err(|err| HsmmError::Data(format!("demo {n}: {err}")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(HmmStage { hmm, report, paths })
+}
+
+/// The error of a fit whose every start failed as infeasible, saying what
+/// the user can change; any other error as it is.
+fn naming_the_cap(e: HsmmError, var_max: f64) -> HsmmError {
+    match e {
+        HsmmError::Infeasible(m) => {
+            let demo = m.split(':').next().unwrap_or("a demonstration");
+            HsmmError::Infeasible(format!(
+                "{demo}: no start of the semi-Markov EM can segment it, its durations too short \
+                 under the cap {var_max} on the variance of ln d (a larger cap or fewer states \
+                 may admit it)"
+            ))
+        }
+        e => e,
+    }
+}
+
+/// One recording's observations `zeta_t`, T rows of E.
+type Observations = Vec<Vec<f64>>;
+
+/// The observations `zeta` of every recording ([`Recording::checked_observations`])
+/// and the number of input values the durations read, after the checks of
+/// [`fit`]'s errors.
+fn observations(
+    recordings: &[Recording],
+    options: &FitOptions,
+) -> Result<(Vec<Observations>, usize), HsmmError> {
     let nb_deriv = options.nb_deriv;
     let first = recordings
         .first()
@@ -261,38 +444,25 @@ where
         obs.push(o);
     }
     let total: usize = obs.iter().map(|o| o.len()).sum();
-    if total < k {
+    if total < options.states {
         return Err(HsmmError::Data(format!(
-            "{total} observations in all, fewer than the K = {k} states need"
+            "{total} observations in all, fewer than the K = {} states need",
+            options.states
         )));
     }
-    let frames = first.num_frames();
-    let e = d_pos * nb_deriv.get() * frames.max(1);
-    let all: Vec<&[f64]> = obs.iter().flatten().map(|x| x.as_slice()).collect();
-    let emission_prior = E::data_prior(&all, e, frames.max(1), options.emission_regularization, k);
+    Ok((obs, m))
+}
 
-    let var_max = options
-        .duration_var_max
-        .unwrap_or_else(|| default_var_max(&obs, k, options.duration_var_floor));
-    let labels = initial_labels(&obs, &all, options, 0)?;
-    let mut hmm = initial_hmm::<E>(&obs, &all, &emission_prior, &labels, options)?;
-    let bw = BaumWelchOptions {
-        max_iterations: options.max_iterations,
-        tolerance: options.tolerance,
-        emission_prior: emission_prior.clone(),
-    };
-    let report = hmm.baum_welch_threads(&obs, &bw, options.threads())?;
-
-    let mut segmentations = Vec::with_capacity(recordings.len());
-    for (n, o) in obs.iter().enumerate() {
-        let (path, _) = hmm
-            .viterbi(o)
-            .map_err(|err| HsmmError::Data(format!("demo {n}: {err}")))?;
-        segmentations.push(path);
-    }
-    let (prior, counts, samples) = segment_statistics(k, m, &segmentations, recordings)?;
+/// How the first duration models are fitted to the `[u, log d]` samples of
+/// each state's visits: the options' EM, its variance scale over the
+/// samples of every state.
+fn duration_fit_options(
+    samples: &[Vec<Vec<f64>>],
+    m: usize,
+    options: &FitOptions,
+) -> DurationFitOptions {
     let pooled: Vec<&Vec<f64>> = samples.iter().flatten().collect();
-    let duration_options = DurationFitOptions {
+    DurationFitOptions {
         em: EmOptions {
             components: options.duration_components,
             regularization: options.duration_regularization,
@@ -301,150 +471,40 @@ where
             ..EmOptions::default()
         },
         var_floor: options.duration_var_floor,
-    };
-    let durations = fit_durations::<D>(&samples, m, &duration_options)?;
-    let visit_counts: Vec<usize> = samples.iter().map(|s| s.len()).collect();
-    let with_transitions = |h: Hsmm<E, D>| match options.transition_inputs.is_empty() {
-        true => Ok(h),
-        false => {
-            let t = InputTransitions::constant(h.transition(), options.transition_inputs.clone())?;
-            h.with_input_transitions(t)
-        }
-    };
-    let hsmm = with_transitions(Hsmm::new(
-        prior,
-        counts,
-        hmm.emissions().to_vec(),
-        durations,
-    )?)?;
-    let mut report = TrainingReport {
-        method: FIT_METHOD,
-        states: k,
-        topology: options.topology,
-        seed: options.seed,
-        duration_components: if m == 0 {
-            0
-        } else {
-            options.duration_components
-        },
-        input_dim: m,
-        recordings: recordings.len(),
-        observations: total,
-        hmm_iterations: report.iterations,
-        hmm_log_likelihood: report.log_likelihood,
-        objective: OBJECTIVE,
-        objective_value: report.log_likelihood,
-        restarts: options.restarts,
-        best_start: 0,
-        iterations: 0,
-        converged: false,
-        stopped_on_work_bound: false,
-        log_likelihood: report.log_likelihood,
-        parameters: 0,
-        emission_regularization: options.emission_regularization,
-        duration_regularization: options.duration_regularization,
-        duration_var_floor: options.duration_var_floor,
-        duration_var_max: var_max,
-        visits: visit_counts,
-        duration_terms: 0,
-        states_selection: None,
-    };
-    // The semi-Markov stage (module doc).
-    let mut first = Some(hsmm);
-    let from_labels = |labels: &[Vec<usize>]| {
-        let emissions = label_emissions::<E>(labels, &all, &emission_prior, k)?;
-        let (prior, counts, samples) = segment_statistics(k, m, labels, recordings)?;
-        let durations = fit_durations::<D>(&samples, m, &duration_options)?;
-        with_transitions(Hsmm::new(prior, counts, emissions, durations)?)
-    };
-    let starts = (0..options.restarts).map(|r| match first.take() {
-        Some(h) => Ok(h),
-        None => from_labels(&initial_labels(&obs, &all, options, r)?),
-    });
+    }
+}
+
+/// Each state's prior scatter over `[u, ln d]` for the semi-Markov EM:
+/// the duration regularisation times the pooled variance scale, times the
+/// state's visits per component.
+fn duration_priors(
+    samples: &[Vec<Vec<f64>>],
+    m: usize,
+    duration_options: &DurationFitOptions,
+    options: &FitOptions,
+) -> Vec<DMatrix<f64>> {
     let components = if m == 0 {
         1
     } else {
         options.duration_components
     };
-    let pooled_scale = duration_options
+    let scale = duration_options
         .em
         .variance_scale
         .clone()
         .unwrap_or_default();
-    let duration_psi = samples
+    samples
         .iter()
         .map(|s| {
             let n = s.len() as f64 / components as f64;
             DMatrix::from_diagonal(&DVector::from_iterator(
                 m + 1,
-                pooled_scale
+                scale
                     .iter()
                     .map(|v| options.duration_regularization * v * n),
             ))
         })
-        .collect();
-    let seqs: Vec<Sequence> = obs
-        .iter()
-        .zip(recordings)
-        .map(|(o, r)| Sequence {
-            obs: o,
-            inputs: &r.inputs,
-        })
-        .collect();
-    let settings = EmSettings {
-        max_iterations: options.em_iterations,
-        tolerance: options.em_tolerance,
-        emission_prior: emission_prior.clone(),
-        duration_psi,
-        duration_var_floor: options.duration_var_floor,
-        duration_var_max: var_max,
-        end_in_last: options.topology == Topology::LeftRight,
-        threads: options.threads().get(),
-        work: Arc::new(WorkMeter::new(options.max_terms)),
-        transition_scale: (!options.transition_inputs.is_empty()).then(|| {
-            let rows = recordings
-                .iter()
-                .flat_map(|r| r.inputs.iter().map(Vec::as_slice));
-            InputScale::of(rows, &options.transition_inputs)
-        }),
-    };
-    let (best, em, best_start) = best_of_starts(starts, &seqs, &settings).map_err(|e| match e {
-        // Every start failed so: say what the user can change.
-        HsmmError::Infeasible(m) => {
-            let demo = m.split(':').next().unwrap_or("a demonstration");
-            HsmmError::Infeasible(format!(
-                "{demo}: no start of the semi-Markov EM can segment it, its durations too short \
-                 under the cap {var_max} on the variance of ln d (a larger cap or fewer states \
-                 may admit it)"
-            ))
-        }
-        e => e,
-    })?;
-    let segmentations = segment_paths(&best, &seqs, settings.end_in_last)?;
-    report.objective_value = em.objective();
-    report.best_start = best_start;
-    report.iterations = em.iterations;
-    report.converged = em.converged;
-    report.stopped_on_work_bound = em.stopped_on_work_bound;
-    report.log_likelihood = em.log_likelihood;
-    report.visits = (0..k)
-        .map(|i| {
-            segmentations
-                .iter()
-                .map(|p| visits(p).iter().filter(|v| v.state == i).count())
-                .sum()
-        })
-        .collect();
-    report.parameters = parameter_count(&best);
-    report.duration_terms = settings.work.used();
-    let model = Model::new(best, nb_deriv, options.dt)?;
-    Ok(Fitted {
-        model,
-        report,
-        segmentations,
-        history: em.history,
-        stopped_on_decrease: em.stopped_on_decrease,
-    })
+        .collect()
 }
 
 /// Bytes a fit's E-steps take per observation and state of a demonstration
