@@ -113,6 +113,21 @@ pub struct Draw {
     pub shows: Vec<(&'static str, handover::Outcome)>,
 }
 
+/// What every experiment of the demo gave, from which the files are
+/// written.
+struct Results {
+    /// The draws of the paper's setting; the first gives the figures.
+    draws: Vec<Draw>,
+    /// The pouring trials of the first draw.
+    pour_trials: trials::PourStats,
+    /// The handover trials: the paper's setting, then the generalisation.
+    hand_trials: Vec<trials::SettingTrials>,
+    /// The handover with a choice (beyond the paper).
+    choice: choice::ChoiceResults,
+    /// Partners at other places (beyond the paper).
+    places: places::PlacesResults,
+}
+
 /// Runs both experiments and the trials, then writes every file under
 /// `out` from their results; returns the claims table.
 ///
@@ -138,6 +153,17 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
         "adhsmm demo: the experiments of Rozo et al. 2016 on the simulated WAM (files in {})",
         out.display()
     ));
+    let results = experiments(opts, &progress)?;
+    let table = write(out, opts, &results, &progress)?;
+    progress.line(&format!(
+        "report: report.md, report.json ({:.1} s in all)",
+        progress.0.elapsed().as_secs_f64()
+    ));
+    Ok(table)
+}
+
+/// Every experiment and trial, each followed by its progress line.
+fn experiments(opts: &DemoOptions, progress: &Progress) -> Result<Results, CliError> {
     // Every draw on the machine's cores: the demonstrations, both fits and
     // the showcase runs of each.
     let draws = parallel(opts.draws, |d| {
@@ -153,6 +179,48 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
             shows,
         })
     })?;
+    log_paper_setting(progress, &draws);
+    let general = parallel(opts.draws, |d| {
+        handover::learn(Setting::Generalisation, draw_seed(d) + 1, None)
+    })?;
+    progress.line("generalisation setting: models learned for every draw");
+    let pour_trials = trials::pouring(&draws[0].pour, opts.trials)?;
+    progress.line(&format!(
+        "pouring trials: {} bottles (fill 0.1-1.0), correlation fill/duration {:.3}, least poured {:.3}",
+        pour_trials.runs.len(),
+        pour_trials.correlation(),
+        pour_trials.min_poured()
+    ));
+    let paper_exps: Vec<&handover::Experiment> = draws.iter().map(|d| &d.exp).collect();
+    let general_refs: Vec<&handover::Experiment> = general.iter().collect();
+    let mut hand_trials = vec![trials::handover(&paper_exps, opts.trials)?];
+    if !general_refs.is_empty() {
+        hand_trials.push(trials::handover(&general_refs, opts.trials)?);
+    }
+    progress.line(&format!(
+        "handover trials: {} draws x {} conditions x {} partners; paper's setting {} controllers, generalisation {}",
+        opts.draws,
+        trials::trial_conditions().len(),
+        opts.trials,
+        trials::variants(Setting::Paper).len(),
+        trials::variants(Setting::Generalisation).len()
+    ));
+    let choice = choice::run(opts.trials)?;
+    log_choice(progress, &choice, opts.trials);
+    let places = places::run_all(opts.trials)?;
+    log_places(progress, &places, opts.trials);
+    Ok(Results {
+        draws,
+        pour_trials,
+        hand_trials,
+        choice,
+        places,
+    })
+}
+
+/// The progress lines of the paper's setting: the first draw's models and
+/// showcase runs, and the draws' seeds.
+fn log_paper_setting(progress: &Progress, draws: &[Draw]) {
     let first = &draws[0];
     progress.line(&format!(
         "== Pouring (4.1): 6 demonstrations, model ({}), reproductions: {}",
@@ -187,37 +255,14 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
             .collect::<Vec<_>>()
             .join(", ")
     ));
-    let general = parallel(opts.draws, |d| {
-        handover::learn(Setting::Generalisation, draw_seed(d) + 1, None)
-    })?;
-    progress.line("generalisation setting: models learned for every draw");
-    let pour_trials = trials::pouring(&first.pour, opts.trials)?;
-    progress.line(&format!(
-        "pouring trials: {} bottles (fill 0.1-1.0), correlation fill/duration {:.3}, least poured {:.3}",
-        pour_trials.runs.len(),
-        pour_trials.correlation(),
-        pour_trials.min_poured()
-    ));
-    let paper_exps: Vec<&handover::Experiment> = draws.iter().map(|d| &d.exp).collect();
-    let paper_trials = trials::handover(&paper_exps, opts.trials)?;
-    let general_refs: Vec<&handover::Experiment> = general.iter().collect();
-    let mut hand_trials = vec![paper_trials];
-    if !general_refs.is_empty() {
-        hand_trials.push(trials::handover(&general_refs, opts.trials)?);
-    }
-    progress.line(&format!(
-        "handover trials: {} draws x {} conditions x {} partners; paper's setting {} controllers, generalisation {}",
-        opts.draws,
-        trials::trial_conditions().len(),
-        opts.trials,
-        trials::variants(Setting::Paper).len(),
-        trials::variants(Setting::Generalisation).len()
-    ));
-    let choice = choice::run(opts.trials)?;
+}
+
+/// The progress lines of the handover with a choice.
+fn log_choice(progress: &Progress, choice: &choice::ChoiceResults, trials: usize) {
     progress.line(&format!(
         "a handover with a choice (beyond the paper): {} demonstrations, {} partners per condition; delivered where shown: {}",
         choice.exp.demos.len(),
-        opts.trials,
+        trials,
         choice
             .trials
             .iter()
@@ -234,12 +279,15 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
             o.runs()
         ));
     }
-    let places = places::run_all(opts.trials)?;
+}
+
+/// The progress line of the partners at other places.
+fn log_places(progress: &Progress, places: &places::PlacesResults, trials: usize) {
     progress.line(&format!(
         "partners at other places (beyond the paper): {} demonstrations at {} places, {} partners per offset; delivered at offsets up to {:.0} cm: {}",
         places.exp.demos.len(),
         places::DEMO_DIRECTIONS.len(),
-        opts.trials,
+        trials,
         100.0 * places::DEMO_RADIUS,
         (0..places::MODELS.len())
             .map(|m| {
@@ -249,40 +297,45 @@ pub fn run(out: &Path, opts: &DemoOptions) -> Result<String, CliError> {
             .collect::<Vec<_>>()
             .join(", ")
     ));
-    let claims = report::claims(&draws, &pour_trials, &hand_trials)?;
-    // Every file, from the results above.
+}
+
+/// Every file under `out` from the results: the experiments' files, the
+/// figures, the report; returns the claims table.
+fn write(
+    out: &Path,
+    opts: &DemoOptions,
+    r: &Results,
+    progress: &Progress,
+) -> Result<String, CliError> {
+    let first = &r.draws[0];
+    let claims = report::claims(&r.draws, &r.pour_trials, &r.hand_trials)?;
     pouring::write(&out.join("pouring"), &first.pour, &first.pour_reps)?;
     handover::write(&out.join("handover"), &first.exp, &first.shows)?;
-    choice::write(&out.join("choice"), &choice)?;
-    places::write(&out.join("places"), &places)?;
+    choice::write(&out.join("choice"), &r.choice)?;
+    places::write(&out.join("places"), &r.places)?;
     let mut figures = figs::all(
         out,
         &first.pour,
         &first.pour_reps,
         &first.exp,
         &first.shows,
-        &hand_trials,
+        &r.hand_trials,
     )?;
-    figures.push(figs::choice(out, &choice)?);
-    figures.extend(figs::places(out, &places)?);
+    figures.push(figs::choice(out, &r.choice)?);
+    figures.extend(figs::places(out, &r.places)?);
     progress.line(&format!("figures: {} PNG files", figures.len()));
-    let table = report::write(
+    report::write(
         out,
         opts,
         &claims,
         &figures,
-        &pour_trials,
-        &hand_trials,
+        &r.pour_trials,
+        &r.hand_trials,
         report::Beyond {
-            choice: &choice.trials,
-            places: &places,
+            choice: &r.choice.trials,
+            places: &r.places,
         },
-    )?;
-    progress.line(&format!(
-        "report: report.md, report.json ({:.1} s in all)",
-        progress.0.elapsed().as_secs_f64()
-    ));
-    Ok(table)
+    )
 }
 
 /// Runs `jobs` on the machine's cores, each thread taking the next job
