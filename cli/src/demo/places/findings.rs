@@ -40,13 +40,22 @@ impl PlacesResults {
     /// What the trials show, in sentences from the numbers: the bar of the
     /// issue, and where and why each model fails.
     pub fn findings(&self) -> Vec<String> {
-        let mut out = Vec::new();
         let pooled: Vec<(usize, usize)> = (0..MODELS.len())
             .map(|m| self.pooled(m, DEMO_RADIUS))
             .collect();
+        vec![
+            self.bar_finding(&pooled),
+            self.base_finding(),
+            self.tp_start_finding(),
+            self.tp_follow_finding(&pooled),
+        ]
+    }
+
+    /// Whether the bar is met, and every model's pooled rate.
+    fn bar_finding(&self, pooled: &[(usize, usize)]) -> String {
         let (k, n) = pooled[0];
         let met = n > 0 && k as f64 >= BAR * n as f64;
-        out.push(format!(
+        format!(
             "**The bar** (at offsets up to the demonstrated {:.0} cm, the TP-ADHSMM succeeds for at least {:.0} % of partners): **{}**. TP-ADHSMM with the frames at the start {}; with the partner frame following the hand {}; base-frame ADHSMM {} (offsets 0-{:.0} cm pooled).",
             100.0 * DEMO_RADIUS,
             100.0 * BAR,
@@ -55,58 +64,61 @@ impl PlacesResults {
             rate_ci(pooled[1].0, pooled[1].1),
             rate_ci(pooled[2].0, pooled[2].1),
             100.0 * DEMO_RADIUS
-        ));
-        let by_offset = |m: usize| {
-            OFFSETS
-                .iter()
-                .filter_map(|&o| self.get(o, m))
-                .map(|s| format!("{:.0} cm {:.0} %", 100.0 * s.offset, 100.0 * s.rate()))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        let plans = |m: usize| {
-            OFFSETS
-                .iter()
-                .filter_map(|&o| self.get(o, m))
-                .map(|s| format!("{:.1}", 100.0 * s.plan_mean))
-                .collect::<Vec<_>>()
-                .join(" / ")
-        };
-        let failures = |m: usize| {
-            let (mut off, mut missed, mut nd) = (0, 0, 0);
-            for s in self.stats.iter().filter(|s| s.model == m) {
-                off += s.planned_off;
-                missed += s.missed;
-                nd += s.not_delivered;
-            }
-            format!("{off} planned off, {missed} missed, {nd} not delivered")
-        };
-        out.push(format!(
-            "**The base-frame ADHSMM** plans the handover where the demonstrations' hands were on average (the nominal place): {}. Its plan's closest approach to the offered hand by offset: {} cm at {} cm ({}).",
-            by_offset(2),
-            plans(2),
-            OFFSETS.iter().map(|o| format!("{:.0}", 100.0 * o)).collect::<Vec<_>>().join(" / "),
-            failures(2)
-        ));
+        )
+    }
+
+    /// Model `m`'s success rate at every offset: `0 cm 100 %, ...`.
+    fn by_offset(&self, m: usize) -> String {
+        OFFSETS
+            .iter()
+            .filter_map(|&o| self.get(o, m))
+            .map(|s| format!("{:.0} cm {:.0} %", 100.0 * s.offset, 100.0 * s.rate()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Model `m`'s mean closest approach of its plan (cm) at every offset.
+    fn plans(&self, m: usize) -> String {
+        OFFSETS
+            .iter()
+            .filter_map(|&o| self.get(o, m))
+            .map(|s| format!("{:.1}", 100.0 * s.plan_mean))
+            .collect::<Vec<_>>()
+            .join(" / ")
+    }
+
+    /// Model `m`'s failures by kind, over every offset.
+    fn failures(&self, m: usize) -> String {
+        let (mut off, mut missed, mut nd) = (0, 0, 0);
+        for s in self.stats.iter().filter(|s| s.model == m) {
+            off += s.planned_off;
+            missed += s.missed;
+            nd += s.not_delivered;
+        }
+        format!("{off} planned off, {missed} missed, {nd} not delivered")
+    }
+
+    /// The demonstrations' mean `grasp_gaps[k]` (m).
+    fn mean_grasp_gap(&self, k: usize) -> f64 {
         let demos = &self.exp.demos;
-        let gap = |k: usize| {
-            demos.iter().map(|d| d.grasp_gaps[k]).sum::<f64>() / demos.len().max(1) as f64
-        };
-        let h = &self.exp.teacher.human;
-        let jitter = h.location_jitter.hypot(h.start_spread.x);
-        let spread = grasp_state_spread(&self.exp).map_or(String::new(), |(b, p, lean)| {
-            format!(
-                " The grasp state (state {}) spans the end of the approach: its 1-SD spread in x, y is {:.1}, {:.1} cm in the partner's frame against {:.1}, {:.1} cm in the base frame, so the product leans {:.0} % of the way toward the base frame's mean, {:.1} cm for a hand {:.0} cm away.",
-                self.exp.tp_grasp_state + 1,
-                100.0 * p[0],
-                100.0 * p[1],
-                100.0 * b[0],
-                100.0 * b[1],
-                100.0 * lean,
-                100.0 * lean * DEMO_RADIUS,
-                100.0 * DEMO_RADIUS
-            )
-        });
+        demos.iter().map(|d| d.grasp_gaps[k]).sum::<f64>() / demos.len().max(1) as f64
+    }
+
+    /// Where the base-frame model plans, and how it fails.
+    fn base_finding(&self) -> String {
+        format!(
+            "**The base-frame ADHSMM** plans the handover where the demonstrations' hands were on average (the nominal place): {}. Its plan's closest approach to the offered hand by offset: {} cm at {} cm ({}).",
+            self.by_offset(2),
+            self.plans(2),
+            OFFSETS.iter().map(|o| format!("{:.0}", 100.0 * o)).collect::<Vec<_>>().join(" / "),
+            self.failures(2)
+        )
+    }
+
+    /// Where the TP model with the frames at the start fails: how far its
+    /// failed plans stopped, and the partners moved toward the robot.
+    fn tp_start_failures(&self) -> String {
+        let demos = &self.exp.demos;
         let failed: Vec<f64> = self
             .runs
             .iter()
@@ -139,6 +151,41 @@ impl PlacesResults {
                 .collect();
             mine.iter().sum::<f64>() / mine.len().max(1) as f64
         };
+        if failed.is_empty() {
+            "It has no failures.".to_string()
+        } else {
+            format!(
+                "Its failures ({}) are plans that stopped {:.1} cm from the hand on average. Of the {moved_failed} at offsets above 0, {near_failed} are partners whose handover point moved toward the robot ({near_all} of the partners there): in the demonstrations at the two places moved toward the robot the gripper was {:.1} cm from the point where the hand would stop when the object passed, against {:.1} cm at the two moved away{}.",
+                self.failures(0),
+                100.0 * failed.iter().sum::<f64>() / failed.len() as f64,
+                100.0 * place_gap(true),
+                100.0 * place_gap(false),
+                if (place_gap(true) - place_gap(false)).abs() > 0.01 {
+                    ", so the partner's frame alone does not fix where the object passes"
+                } else {
+                    ""
+                }
+            )
+        }
+    }
+
+    /// How the TP model with the frames at the start fails, and why.
+    fn tp_start_finding(&self) -> String {
+        let h = &self.exp.teacher.human;
+        let jitter = h.location_jitter.hypot(h.start_spread.x);
+        let spread = grasp_state_spread(&self.exp).map_or(String::new(), |(b, p, lean)| {
+            format!(
+                " The grasp state (state {}) spans the end of the approach: its 1-SD spread in x, y is {:.1}, {:.1} cm in the partner's frame against {:.1}, {:.1} cm in the base frame, so the product leans {:.0} % of the way toward the base frame's mean, {:.1} cm for a hand {:.0} cm away.",
+                self.exp.tp_grasp_state + 1,
+                100.0 * p[0],
+                100.0 * p[1],
+                100.0 * b[0],
+                100.0 * b[1],
+                100.0 * lean,
+                100.0 * lean * DEMO_RADIUS,
+                100.0 * DEMO_RADIUS
+            )
+        });
         // How far inside (or beyond) the grasp distance model `m`'s plan
         // came at the demonstrated radius, on average.
         let margin = |m: usize| {
@@ -152,41 +199,33 @@ impl PlacesResults {
                 100.0 * h.grasp_distance
             )
         };
-        let why = if failed.is_empty() {
-            "It has no failures.".to_string()
-        } else {
-            format!(
-                "Its failures ({}) are plans that stopped {:.1} cm from the hand on average. Of the {moved_failed} at offsets above 0, {near_failed} are partners whose handover point moved toward the robot ({near_all} of the partners there): in the demonstrations at the two places moved toward the robot the gripper was {:.1} cm from the point where the hand would stop when the object passed, against {:.1} cm at the two moved away{}.",
-                failures(0),
-                100.0 * failed.iter().sum::<f64>() / failed.len() as f64,
-                100.0 * place_gap(true),
-                100.0 * place_gap(false),
-                if (place_gap(true) - place_gap(false)).abs() > 0.01 {
-                    ", so the partner's frame alone does not fix where the object passes"
-                } else {
-                    ""
-                }
-            )
-        };
-        out.push(format!(
+        let why = self.tp_start_failures();
+        format!(
             "**The TP-ADHSMM, frames at the start**, moves the handover with the partner: {}. Its plan's closest approach to the offered hand is {} cm by offset, {}. {why}{spread} The partner's own handover point also varies by {:.1} cm (1 SD per axis) about where their start predicts, which no frame seen at the start can know.",
-            by_offset(0),
-            plans(0),
+            self.by_offset(0),
+            self.plans(0),
             margin(0),
             100.0 * jitter
-        ));
+        )
+    }
+
+    /// The TP model whose partner frame follows the hand, against the one
+    /// with the frames at the start.
+    fn tp_follow_finding(&self, pooled: &[(usize, usize)]) -> String {
+        let h = &self.exp.teacher.human;
+        let gap = |k: usize| self.mean_grasp_gap(k);
         let (start, follow) = (pooled[0].0, pooled[1].0);
         let compared = match follow.cmp(&start) {
             std::cmp::Ordering::Greater => "more partners than",
             std::cmp::Ordering::Less => "fewer partners than",
             std::cmp::Ordering::Equal => "as many partners as",
         };
-        out.push(format!(
+        format!(
             "**The TP-ADHSMM whose partner frame follows the hand** (updated every 0.04 s from motion capture until the object passes): {}. It reproduces where the gripper was relative to the moving hand in the demonstrations, {:.1} cm from it at the last row before the object passed; its plan's closest approach to the offered hand is {} cm by offset ({}). Up to the demonstrated radius it succeeds for {compared} the frame seen at the start ({follow} against {start}). When the object passed in the demonstrations, the hand was {:.1} cm from where it would stop and the gripper {:.1} cm from that point (means){}.",
-            by_offset(1),
+            self.by_offset(1),
             100.0 * gap(0),
-            plans(1),
-            failures(1),
+            self.plans(1),
+            self.failures(1),
             100.0 * gap(2),
             100.0 * gap(1),
             if gap(0).max(gap(1)) < 0.5 * h.grasp_distance {
@@ -194,8 +233,7 @@ impl PlacesResults {
             } else {
                 ""
             }
-        ));
-        out
+        )
     }
 
     /// `report.md`'s section.
