@@ -213,62 +213,11 @@ pub fn learn() -> Result<PlacesExperiment, CliError> {
             ..base.clone()
         };
         for speed in Speed::ALL {
-            let rec = teacher.record(speed, &mut rng)?;
-            // The last row recorded before the object passed.
-            let grasp_row =
-                ((rec.grasp_time / teacher.record_dt).ceil() as usize).saturating_sub(1);
+            let (demo, grasp_row) = record_demo(&teacher, &stance, place, speed, &mut rng)?;
+            demos.push(demo);
             grasp_rows.push(grasp_row);
-            let at = rec
-                .demonstration
-                .rows
-                .get(grasp_row)
-                .ok_or_else(|| CliError::input("a demonstration that ends before its grasp"))?;
-            let (ee, hand) = (
-                Vector3::new(at[0], at[1], at[2]),
-                hand_of(&rec.demonstration, at)?,
-            );
-            let grasp_gaps = [
-                (ee - hand).norm(),
-                (ee - rec.hand_goal).norm(),
-                (hand - rec.hand_goal).norm(),
-            ];
-            let first = rec
-                .demonstration
-                .rows
-                .first()
-                .ok_or_else(|| CliError::input("an empty demonstration"))?;
-            let seen = hand_of(&rec.demonstration, first)?;
-            let frame = partner_frame(&seen, stance.bearing + BEARING_NOISE * rng.normal())?;
-            let table = with_frame_columns(&rec.demonstration, &frame)?;
-            demos.push(PlaceDemo {
-                place,
-                speed,
-                name: format!("place{}_{}", place + 1, speed.name()),
-                frame,
-                grasp_gaps,
-                table,
-            });
         }
     }
-    // Positions, and the hand in the base frame (the base model's input)
-    // or seen from the partner's frame at the start (the TP models').
-    let recording = |d: &PlaceDemo, local: bool| -> Result<Recording, CliError> {
-        let positions = d.table.rows.iter().map(|r| r[..3].to_vec()).collect();
-        let inputs = d
-            .table
-            .rows
-            .iter()
-            .map(|r| {
-                let hand = hand_of(&d.table, r)?;
-                if local {
-                    seen_from(&d.frame, &hand)
-                } else {
-                    Ok(hand.as_slice().to_vec())
-                }
-            })
-            .collect::<Result<Vec<_>, CliError>>()?;
-        Ok(Recording::new(positions, inputs)?)
-    };
     let data = |model: usize| -> Result<Vec<Recording>, CliError> {
         demos
             .iter()
@@ -315,6 +264,72 @@ pub fn learn() -> Result<PlacesExperiment, CliError> {
         tp,
         follow,
     })
+}
+
+/// One demonstration at `place` and pace `speed` by `teacher` (standing
+/// as `stance`), with the partner's frame as motion capture sees it at
+/// the start; and the last row recorded before the object passed.
+fn record_demo(
+    teacher: &HandoverDemonstrator,
+    stance: &Stance,
+    place: usize,
+    speed: Speed,
+    rng: &mut Rng,
+) -> Result<(PlaceDemo, usize), CliError> {
+    let rec = teacher.record(speed, rng)?;
+    let grasp_row = ((rec.grasp_time / teacher.record_dt).ceil() as usize).saturating_sub(1);
+    let at = rec
+        .demonstration
+        .rows
+        .get(grasp_row)
+        .ok_or_else(|| CliError::input("a demonstration that ends before its grasp"))?;
+    let (ee, hand) = (
+        Vector3::new(at[0], at[1], at[2]),
+        hand_of(&rec.demonstration, at)?,
+    );
+    let grasp_gaps = [
+        (ee - hand).norm(),
+        (ee - rec.hand_goal).norm(),
+        (hand - rec.hand_goal).norm(),
+    ];
+    let first = rec
+        .demonstration
+        .rows
+        .first()
+        .ok_or_else(|| CliError::input("an empty demonstration"))?;
+    let seen = hand_of(&rec.demonstration, first)?;
+    let frame = partner_frame(&seen, stance.bearing + BEARING_NOISE * rng.normal())?;
+    let table = with_frame_columns(&rec.demonstration, &frame)?;
+    let demo = PlaceDemo {
+        place,
+        speed,
+        name: format!("place{}_{}", place + 1, speed.name()),
+        frame,
+        grasp_gaps,
+        table,
+    };
+    Ok((demo, grasp_row))
+}
+
+/// The positions of demonstration `d`, and the hand as its input: in the
+/// base frame (the base model's), or seen from the partner's frame at the
+/// start (`local`: the TP models').
+fn recording(d: &PlaceDemo, local: bool) -> Result<Recording, CliError> {
+    let positions = d.table.rows.iter().map(|r| r[..3].to_vec()).collect();
+    let inputs = d
+        .table
+        .rows
+        .iter()
+        .map(|r| {
+            let hand = hand_of(&d.table, r)?;
+            if local {
+                seen_from(&d.frame, &hand)
+            } else {
+                Ok(hand.as_slice().to_vec())
+            }
+        })
+        .collect::<Result<Vec<_>, CliError>>()?;
+    Ok(Recording::new(positions, inputs)?)
 }
 
 /// A fit of either kind.

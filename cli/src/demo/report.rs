@@ -381,6 +381,81 @@ fn setting_title(s: Setting) -> &'static str {
     }
 }
 
+/// The claims table of `report.md`.
+fn claims_table(md: &mut String, claims: &[Claim]) {
+    let _ = writeln!(
+        md,
+        "| section | claim | measured (default draw) | draws | holds |\n|---|---|---|---|---|"
+    );
+    for c in claims {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} of {} | {} |",
+            c.section,
+            c.claim,
+            if c.holds {
+                c.measured.replace('|', "/")
+            } else {
+                format!("{}. *Why not:* {}", c.measured, c.why).replace('|', "/")
+            },
+            c.draws_held,
+            c.draws,
+            if c.holds { "yes" } else { "**no**" }
+        );
+    }
+}
+
+/// The section of `report.md` on one setting's handover trials: every
+/// condition and model, then the proactive test.
+fn handover_trials_section(md: &mut String, st: &SettingTrials) {
+    let _ = writeln!(md, "\n## Handover trials: {}\n", setting_title(st.setting));
+    let _ = writeln!(
+        md,
+        "Success: the object passed (gripper within 5 cm of the partner's hand, which never moves toward the gripper) and reached the destination (within {:.0} cm); 95 % Wilson intervals over every draw. Times in s, distances in m; the same partners for every controller.\n",
+        100.0 * DELIVERED
+    );
+    let _ = writeln!(md, "| condition | model | success [95 % CI] | per draw | handover (s) | closest mean / max (m) | partner waits (s) | left state 1 / d_1^max (s) | tracking RMS (m) | state went back (argmax) |\n|---|---|---|---|---|---|---|---|---|---|");
+    for t in &st.stats {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} / {} | {} | {} / {} | {} | {} ({}) |",
+            t.condition,
+            t.input.name(),
+            rate_ci(t),
+            t.per_draw
+                .iter()
+                .map(|r| format!("{:.0}", 100.0 * r))
+                .collect::<Vec<_>>()
+                .join(" / "),
+            cell(t.time_to_handover, 2),
+            cell(t.closest_mean, 3),
+            cell(t.closest_max, 3),
+            cell(t.waiting, 2),
+            cell(t.left_first, 2),
+            cell(t.d1max, 2),
+            cell(t.tracking, 4),
+            t.backward,
+            t.raw_backward
+        );
+    }
+    let _ = writeln!(md, "\nThe proactive test: each partner who stops early against the same partner without the stop.\n\n| model | pairs | state 1 longer with the stop | left at d_1^max | completed | state 1 without / with the stop (s) | d_1^max (s) |\n|---|---|---|---|---|---|---|");
+    for p in &st.proactive {
+        let pc = |k: usize| format!("{:.0} %", 100.0 * k as f64 / p.n.max(1) as f64);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} / {} | {} |",
+            p.input.name(),
+            p.n,
+            pc(p.longer),
+            pc(p.at_d1max),
+            pc(p.completed),
+            cell(p.first_without, 2),
+            cell(p.first_with, 2),
+            cell(p.d1max, 2)
+        );
+    }
+}
+
 /// `report.md`: the claims, the trials and the figures.
 fn markdown(
     opts: &DemoOptions,
@@ -409,73 +484,9 @@ fn markdown(
         "## The paper's claims, in the paper's setting ({holds} of {} hold)\n",
         claims.len()
     );
-    let _ = writeln!(
-        md,
-        "| section | claim | measured (default draw) | draws | holds |\n|---|---|---|---|---|"
-    );
-    for c in claims {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} of {} | {} |",
-            c.section,
-            c.claim,
-            if c.holds {
-                c.measured.replace('|', "/")
-            } else {
-                format!("{}. *Why not:* {}", c.measured, c.why).replace('|', "/")
-            },
-            c.draws_held,
-            c.draws,
-            if c.holds { "yes" } else { "**no**" }
-        );
-    }
+    claims_table(&mut md, claims);
     for st in hand_trials {
-        let _ = writeln!(md, "\n## Handover trials: {}\n", setting_title(st.setting));
-        let _ = writeln!(
-            md,
-            "Success: the object passed (gripper within 5 cm of the partner's hand, which never moves toward the gripper) and reached the destination (within {:.0} cm); 95 % Wilson intervals over every draw. Times in s, distances in m; the same partners for every controller.\n",
-            100.0 * DELIVERED
-        );
-        let _ = writeln!(md, "| condition | model | success [95 % CI] | per draw | handover (s) | closest mean / max (m) | partner waits (s) | left state 1 / d_1^max (s) | tracking RMS (m) | state went back (argmax) |\n|---|---|---|---|---|---|---|---|---|---|");
-        for t in &st.stats {
-            let _ = writeln!(
-                md,
-                "| {} | {} | {} | {} | {} | {} / {} | {} | {} / {} | {} | {} ({}) |",
-                t.condition,
-                t.input.name(),
-                rate_ci(t),
-                t.per_draw
-                    .iter()
-                    .map(|r| format!("{:.0}", 100.0 * r))
-                    .collect::<Vec<_>>()
-                    .join(" / "),
-                cell(t.time_to_handover, 2),
-                cell(t.closest_mean, 3),
-                cell(t.closest_max, 3),
-                cell(t.waiting, 2),
-                cell(t.left_first, 2),
-                cell(t.d1max, 2),
-                cell(t.tracking, 4),
-                t.backward,
-                t.raw_backward
-            );
-        }
-        let _ = writeln!(md, "\nThe proactive test: each partner who stops early against the same partner without the stop.\n\n| model | pairs | state 1 longer with the stop | left at d_1^max | completed | state 1 without / with the stop (s) | d_1^max (s) |\n|---|---|---|---|---|---|---|");
-        for p in &st.proactive {
-            let pc = |k: usize| format!("{:.0} %", 100.0 * k as f64 / p.n.max(1) as f64);
-            let _ = writeln!(
-                md,
-                "| {} | {} | {} | {} | {} | {} / {} | {} |",
-                p.input.name(),
-                p.n,
-                pc(p.longer),
-                pc(p.at_d1max),
-                pc(p.completed),
-                cell(p.first_without, 2),
-                cell(p.first_with, 2),
-                cell(p.d1max, 2)
-            );
-        }
+        handover_trials_section(&mut md, st);
     }
     let _ = writeln!(
         md,

@@ -3,7 +3,7 @@
 //! closest approach against the offset of the partner's place.
 
 use super::*;
-use crate::demo::places::{PlacesResults, BAR, DEMO_RADIUS, OFFSETS};
+use crate::demo::places::{PlacesResults, Showcase, BAR, DEMO_RADIUS, OFFSETS};
 use crate::demo::trials::{succeeded, wilson};
 use robot_sim::Speed;
 
@@ -72,6 +72,16 @@ fn approach(o: &Outcome, goal: &[f64; 3]) -> Vec<(f64, f64)> {
 
 /// Panels A-F of the place figure.
 fn place_panels(r: &PlacesResults) -> Result<Vec<Panel>, CliError> {
+    let mut panels = demo_panels(r)?.to_vec();
+    for (s, letter) in r.shows.iter().zip(["C", "D", "E", "F"]) {
+        panels.extend(show_panel(r, s, letter)?);
+    }
+    Ok(panels)
+}
+
+/// Panels A and B: the demonstrations and the TP model's Gaussians, in
+/// the base frame and seen from each partner's.
+fn demo_panels(r: &PlacesResults) -> Result<[Panel; 2], CliError> {
     let exp = &r.exp;
     let model = &exp.tp.model;
     let [mut base, mut local] = [
@@ -129,87 +139,90 @@ fn place_panels(r: &PlacesResults) -> Result<Vec<Panel>, CliError> {
     base.y_range = Some(TOP_Y);
     base.legend = Legend::UpperRight;
     local.legend = Legend::LowerLeft;
-    let mut panels = vec![base, local];
-    let approach_states = exp.tp_grasp_state + 1;
-    for (s, letter) in r.shows.iter().zip(["C", "D", "E", "F"]) {
-        let Some(first) = s.runs.first() else {
-            continue;
-        };
-        let verdicts: Vec<String> = s
-            .runs
-            .iter()
-            .map(|run| {
-                format!(
-                    "{} {}",
-                    ["TP", "follow", "base"][run.model.min(2)],
-                    if succeeded(&run.outcome) {
-                        "ok"
-                    } else {
-                        "missed"
-                    }
-                )
-            })
-            .collect();
-        let mut p = Panel::new(
+    Ok([base, local])
+}
+
+/// Panel `letter` (C-F): the showcase `s`, every model's approach with
+/// the TP model's Gaussians for the partner's frame; `None` without runs.
+fn show_panel(r: &PlacesResults, s: &Showcase, letter: &str) -> Result<Option<Panel>, CliError> {
+    let model = &r.exp.tp.model;
+    let approach_states = r.exp.tp_grasp_state + 1;
+    let Some(first) = s.runs.first() else {
+        return Ok(None);
+    };
+    let verdicts: Vec<String> = s
+        .runs
+        .iter()
+        .map(|run| {
             format!(
-                "{letter}: {}, {:.0} cm ({})",
-                s.name,
-                100.0 * first.partner.offset,
-                verdicts.join(", ")
-            ),
-            "x (m)",
-            "y (m)",
-        );
-        let frames = [gauss::Frame::identity(3), first.frame.clone()];
-        let product = model.given_emissions(&frames)?;
-        for (i, g) in product.iter().take(approach_states).enumerate() {
-            let label = (letter == "C").then(|| format!("state {}", i + 1));
-            p.ellipses.push(ellipse(g, 0, 1, state_color(i), label));
-        }
-        let hand: Vec<(f64, f64)> = first.outcome.hand.iter().map(|h| (h[0], h[1])).collect();
-        p.series.push(
-            Series::line(hand, HAND)
-                .styled(Style::Line, 1)
-                .labelled("partner's hand (motion capture)"),
-        );
-        for run in &s.runs {
-            let (color, style, width, name) = PLACE_STYLE[run.model.min(2)];
-            p.series.push(
-                Series::line(approach(&run.outcome, &run.goal), color)
-                    .styled(style, width)
-                    .labelled(name),
-            );
-        }
-        // The partner's frame: its x' axis (long) and y' axis (short).
-        let (b, a) = (first.frame.b(), first.frame.a());
-        for (axis, len) in [(0, 0.12), (1, 0.06)] {
-            let mut line = Series::line(
-                vec![
-                    (b[0], b[1]),
-                    (b[0] + len * a[(0, axis)], b[1] + len * a[(1, axis)]),
-                ],
-                FRAME,
-            );
-            if axis == 0 {
-                line.label = Some("partner's frame (x', y')".into());
-            }
-            p.series.push(line);
-        }
-        p.series.push(
-            Series::line(vec![(first.goal[0], first.goal[1])], HAND)
-                .styled(Style::Dots, 5)
-                .labelled("where the hand offers the object"),
-        );
-        p.x_range = Some(NEAR_X);
-        p.y_range = Some(NEAR_Y);
-        p.legend = if letter == "C" {
-            Legend::UpperRight
-        } else {
-            Legend::Hidden
-        };
-        panels.push(p);
+                "{} {}",
+                ["TP", "follow", "base"][run.model.min(2)],
+                if succeeded(&run.outcome) {
+                    "ok"
+                } else {
+                    "missed"
+                }
+            )
+        })
+        .collect();
+    let mut p = Panel::new(
+        format!(
+            "{letter}: {}, {:.0} cm ({})",
+            s.name,
+            100.0 * first.partner.offset,
+            verdicts.join(", ")
+        ),
+        "x (m)",
+        "y (m)",
+    );
+    let frames = [gauss::Frame::identity(3), first.frame.clone()];
+    let product = model.given_emissions(&frames)?;
+    for (i, g) in product.iter().take(approach_states).enumerate() {
+        let label = (letter == "C").then(|| format!("state {}", i + 1));
+        p.ellipses.push(ellipse(g, 0, 1, state_color(i), label));
     }
-    Ok(panels)
+    let hand: Vec<(f64, f64)> = first.outcome.hand.iter().map(|h| (h[0], h[1])).collect();
+    p.series.push(
+        Series::line(hand, HAND)
+            .styled(Style::Line, 1)
+            .labelled("partner's hand (motion capture)"),
+    );
+    for run in &s.runs {
+        let (color, style, width, name) = PLACE_STYLE[run.model.min(2)];
+        p.series.push(
+            Series::line(approach(&run.outcome, &run.goal), color)
+                .styled(style, width)
+                .labelled(name),
+        );
+    }
+    // The partner's frame: its x' axis (long) and y' axis (short).
+    let (b, a) = (first.frame.b(), first.frame.a());
+    for (axis, len) in [(0, 0.12), (1, 0.06)] {
+        let mut line = Series::line(
+            vec![
+                (b[0], b[1]),
+                (b[0] + len * a[(0, axis)], b[1] + len * a[(1, axis)]),
+            ],
+            FRAME,
+        );
+        if axis == 0 {
+            line.label = Some("partner's frame (x', y')".into());
+        }
+        p.series.push(line);
+    }
+    p.series.push(
+        Series::line(vec![(first.goal[0], first.goal[1])], HAND)
+            .styled(Style::Dots, 5)
+            .labelled("where the hand offers the object"),
+    );
+    p.x_range = Some(NEAR_X);
+    p.y_range = Some(NEAR_Y);
+    p.legend = if letter == "C" {
+        Legend::UpperRight
+    } else {
+        Legend::Hidden
+    };
+    Ok(Some(p))
 }
 
 /// The success rate and the closest approach against the offset.

@@ -392,20 +392,11 @@ pub(crate) fn reproduce(
     // While paused: the last state, h, reference and the hold command.
     let mut paused = false;
     let mut last: Option<(usize, Vec<f64>, [f64; 6])> = None;
-    let mut nu = [0.0; 3];
     let steps = (MAX_TIME / dt) as usize;
     for _ in 0..steps {
         let t = world.time();
         let hand = world.hand_measured().unwrap_or(start);
-        let mut u = match hand_frame {
-            None => input.input(&hand, &spec.handover, &mut history),
-            Some(f) => {
-                let mut local = Vector3::zeros();
-                f.to_local(hand.as_slice(), local.as_mut_slice())
-                    .map_err(|e| CliError::input(format!("the hand in its frame: {e}")))?;
-                input.input(&local, &spec.handover, &mut history)
-            }
-        };
+        let mut u = duration_input(input, &hand, hand_frame, spec, &mut history)?;
         if let (Some(frames), Control::Tp(c)) = (moving.as_mut(), &mut ctrl) {
             if !world.holding_object() {
                 frames[1] = follow_hand(&frames[1], &hand)?;
@@ -420,18 +411,11 @@ pub(crate) fn reproduce(
         if paused && feel.felt() {
             paused = false;
         }
-        let (s, h, zeta, finished) = match (&last, paused) {
-            (Some((s, h, r)), true) => {
-                // Hold the last reference: a critically damped PD.
-                for i in 0..3 {
-                    nu[i] = HOLD_KP * (r[i] - xi[i]) - HOLD_KD * xi[3 + i];
-                }
-                (*s, h.clone(), *r, false)
-            }
+        let (s, h, zeta, nu, finished) = match (&last, paused) {
+            (Some((s, h, r)), true) => (*s, h.clone(), *r, hold(r, &xi), false),
             _ => {
                 let tick = ctrl.step(&u, &xi)?;
-                nu = tick.command;
-                (tick.state, tick.h, tick.reference, tick.ended)
+                (tick.state, tick.h, tick.reference, tick.command, tick.ended)
             }
         };
         let raw = most_likely_state(&h);
@@ -469,6 +453,36 @@ pub(crate) fn reproduce(
     tracker.state(world.arm().model(), q, qd, &mut xi)?;
     o.end_position = [xi[0], xi[1], xi[2]];
     Ok(o)
+}
+
+/// The durations' input at this step: from the hand in the base frame, or
+/// seen from `frame` (a TP model's).
+fn duration_input(
+    input: HandoverInput,
+    hand: &Vector3<f64>,
+    frame: Option<&Frame>,
+    spec: &HumanSpec,
+    history: &mut HandHistory,
+) -> Result<Vec<f64>, CliError> {
+    Ok(match frame {
+        None => input.input(hand, &spec.handover, history),
+        Some(f) => {
+            let mut local = Vector3::zeros();
+            f.to_local(hand.as_slice(), local.as_mut_slice())
+                .map_err(|e| CliError::input(format!("the hand in its frame: {e}")))?;
+            input.input(&local, &spec.handover, history)
+        }
+    })
+}
+
+/// The command that holds the reference `r` from the state `xi`: a
+/// critically damped PD.
+fn hold(r: &[f64; 6], xi: &[f64; 6]) -> [f64; 3] {
+    let mut nu = [0.0; 3];
+    for i in 0..3 {
+        nu[i] = HOLD_KP * (r[i] - xi[i]) - HOLD_KD * xi[3 + i];
+    }
+    nu
 }
 
 /// The input dimension of a runner's model.
