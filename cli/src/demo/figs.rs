@@ -151,6 +151,17 @@ fn fig2(pour: &Pouring, reps: &[PourRep]) -> Result<Figure, CliError> {
         ));
     }
     a.legend = Legend::UpperLeft;
+    let c = fig2_reproductions(reps, dt);
+    let d = fig2_durations(pour, reps, dt)?;
+    Ok(Figure::new(
+        "Fig. 2: pouring, model of 6 states, K^D = 1 durations on the wrist force",
+        vec![a, b, c, d, transition_graph(model.hsmm().transition())],
+        2,
+    ))
+}
+
+/// Fig. 2C: q7 of the reproductions on the arm and their references.
+fn fig2_reproductions(reps: &[PourRep], dt: f64) -> Panel {
     let mut c = Panel::new(
         "C: reproductions on the arm (dashed: reference)",
         "t (s)",
@@ -173,6 +184,12 @@ fn fig2(pour: &Pouring, reps: &[PourRep]) -> Result<Figure, CliError> {
         }
         c.series.push(s);
     }
+    c
+}
+
+/// Fig. 2E: each state's duration density for each reproduced bottle, up
+/// to the longest `d_i^max`.
+fn fig2_durations(pour: &Pouring, reps: &[PourRep], dt: f64) -> Result<Panel, CliError> {
     let mut d = Panel::new(
         "E: duration densities per state (lighter = lighter bottle)",
         "duration d (s)",
@@ -206,11 +223,7 @@ fn fig2(pour: &Pouring, reps: &[PourRep]) -> Result<Figure, CliError> {
         }
     }
     d.x_range = Some((0.0, 1.1 * longest));
-    Ok(Figure::new(
-        "Fig. 2: pouring, model of 6 states, K^D = 1 durations on the wrist force",
-        vec![a, b, c, d, transition_graph(model.hsmm().transition())],
-        2,
-    ))
+    Ok(d)
 }
 
 /// Fig. 2D's state transition diagram: a node per state (in the states'
