@@ -238,69 +238,13 @@ fn fit_tables<E: FitEmission + Clone>(
     notes: &mut dyn FnMut(Note),
 ) -> Result<Fitted<E, DurationKind>, Error> {
     let mut say = |kind, text: String| notes(Note { kind, text });
-    if args.input_cols.is_empty() && args.duration_components > 1 {
-        return Err(Error::input(format!(
-            "--duration-components {} needs --input-cols: without an input the durations are \
-             lognormal, one component each",
-            args.duration_components
-        )));
-    }
-    // The covariance of the k-th difference scales as dt^-2k (eq. 10-11).
-    let k = args.nb_deriv.saturating_sub(1).min(2) as i32;
-    let dt2k = args.dt.powi(2 * k);
-    if args.dt > 0.0
-        && args.dt.is_finite()
-        && k > 0
-        && !(dt2k.is_normal() && dt2k.recip().is_normal())
-    {
-        return Err(Error::input(format!(
-            "--dt {:e} with --nb-deriv {} puts dt^{} = {dt2k:e} out of range: the derivatives' \
-             covariances would overflow or underflow",
-            args.dt,
-            args.nb_deriv,
-            2 * k
-        )));
-    }
-    if args.dt > 0.0 && !(1.0 / (args.dt * args.dt)).is_finite() {
-        return Err(Error::input(format!(
-            "--dt {:e} is too small: 1/dt^2 overflows (the derivatives of eq. 10-11)",
-            args.dt
-        )));
-    }
+    check_args(args)?;
     let (min, max) = match args.states {
         States::Fixed(k) => (k, k),
         States::Auto { min, max } => (min, max),
     };
     let budget = crate::budget::fit_work();
-    let mut options = FitOptions::new(min, args.nb_deriv, args.dt)?
-        .with_duration_components(args.duration_components)?
-        .with_topology(args.topology)
-        .with_seed(args.seed)
-        .with_max_terms(budget);
-    if let Some(v) = args.duration_var_max {
-        options = options.with_duration_var_max(v)?;
-    }
-    // The model's input row: --input-cols, then the transition columns not
-    // among them (conventions section 9).
-    let mut columns = args.input_cols.clone();
-    for (n, c) in args.transition_input.iter().enumerate() {
-        if args.transition_input[..n].contains(c) {
-            return Err(Error::input(format!(
-                "--transition-input names the column {c} twice"
-            )));
-        }
-        if !columns.contains(c) {
-            columns.push(c.clone());
-        }
-    }
-    if !args.transition_input.is_empty() {
-        let read = args
-            .transition_input
-            .iter()
-            .map(|c| columns.iter().position(|x| x == c).unwrap_or(0))
-            .collect();
-        options = options.with_transition_inputs(read, args.input_cols.len())?;
-    }
+    let (options, columns) = options_and_columns(args, min, budget)?;
     // The frames of every row, checked before they are read (D: the
     // columns f0_b{k}).
     let frame_bytes = |t: &Table| {
@@ -364,9 +308,102 @@ fn fit_tables<E: FitEmission + Clone>(
             ),
         );
     }
+    by_bic(
+        &demos,
+        &options,
+        (min, tried),
+        tried < max,
+        budget,
+        &mut say,
+    )
+}
+
+/// The refusals of `fit`'s arguments that no demonstration is needed for:
+/// several duration components without an input, a `dt` whose powers
+/// overflow.
+fn check_args(args: &FitArgs) -> Result<(), Error> {
+    if args.input_cols.is_empty() && args.duration_components > 1 {
+        return Err(Error::input(format!(
+            "--duration-components {} needs --input-cols: without an input the durations are \
+             lognormal, one component each",
+            args.duration_components
+        )));
+    }
+    // The covariance of the k-th difference scales as dt^-2k (eq. 10-11).
+    let k = args.nb_deriv.saturating_sub(1).min(2) as i32;
+    let dt2k = args.dt.powi(2 * k);
+    if args.dt > 0.0
+        && args.dt.is_finite()
+        && k > 0
+        && !(dt2k.is_normal() && dt2k.recip().is_normal())
+    {
+        return Err(Error::input(format!(
+            "--dt {:e} with --nb-deriv {} puts dt^{} = {dt2k:e} out of range: the derivatives' \
+             covariances would overflow or underflow",
+            args.dt,
+            args.nb_deriv,
+            2 * k
+        )));
+    }
+    if args.dt > 0.0 && !(1.0 / (args.dt * args.dt)).is_finite() {
+        return Err(Error::input(format!(
+            "--dt {:e} is too small: 1/dt^2 overflows (the derivatives of eq. 10-11)",
+            args.dt
+        )));
+    }
+    Ok(())
+}
+
+/// The fit options of `args` at `min` states under the work `budget`, and
+/// the model's input columns: `--input-cols`, then the transition columns
+/// not among them (conventions section 9).
+fn options_and_columns(
+    args: &FitArgs,
+    min: usize,
+    budget: u64,
+) -> Result<(FitOptions, Vec<String>), Error> {
+    let mut options = FitOptions::new(min, args.nb_deriv, args.dt)?
+        .with_duration_components(args.duration_components)?
+        .with_topology(args.topology)
+        .with_seed(args.seed)
+        .with_max_terms(budget);
+    if let Some(v) = args.duration_var_max {
+        options = options.with_duration_var_max(v)?;
+    }
+    let mut columns = args.input_cols.clone();
+    for (n, c) in args.transition_input.iter().enumerate() {
+        if args.transition_input[..n].contains(c) {
+            return Err(Error::input(format!(
+                "--transition-input names the column {c} twice"
+            )));
+        }
+        if !columns.contains(c) {
+            columns.push(c.clone());
+        }
+    }
+    if !args.transition_input.is_empty() {
+        let read = args
+            .transition_input
+            .iter()
+            .map(|c| columns.iter().position(|x| x == c).unwrap_or(0))
+            .collect();
+        options = options.with_transition_inputs(read, args.input_cols.len())?;
+    }
+    Ok((options, columns))
+}
+
+/// Fits every K of `range` (`capped`: the range was cut short where the
+/// parameters outnumber the observations) within `budget` in all, and
+/// keeps the lowest BIC, with the table of candidates in its report.
+fn by_bic<E: FitEmission + Clone>(
+    demos: &[Recording],
+    options: &FitOptions,
+    (min, max): (usize, usize),
+    capped: bool,
+    budget: u64,
+    say: &mut impl FnMut(NoteKind, String),
+) -> Result<Fitted<E, DurationKind>, Error> {
     say(NoteKind::Table, "K,log_likelihood,parameters,bic".into());
-    let capped = tried < max;
-    let max = tried;
     let mut best: Option<Fitted<E, DurationKind>> = None;
     let mut candidates = Vec::new();
     let mut used = 0u64;
@@ -375,7 +412,7 @@ fn fit_tables<E: FitEmission + Clone>(
             .clone()
             .with_states(k)?
             .with_max_terms(budget - used);
-        match bounded_fit(&demos, &options, budget, &mut say) {
+        match bounded_fit(demos, &options, budget, say) {
             Ok(f) => {
                 used += f.report.duration_terms;
                 let (ll, p, bic) = (f.report.log_likelihood, f.report.parameters, f.bic());
