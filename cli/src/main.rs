@@ -212,28 +212,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
             steps,
             frames,
         } => {
-            let name = csv_table::path_name(&model);
             let (obs, input) = (obs.as_deref(), input.as_deref());
-            let clamp = match (adhsmm::budget::load_any(&model)?, frames) {
-                (AnyFile::Plain(file), None) => {
-                    forward_of(&file.model, obs, input, steps, &mut out)?
-                }
-                (AnyFile::Plain(_), Some(_)) => return Err(frames::unexpected(&name).into()),
-                // Without observations the emissions play no part.
-                (AnyFile::Tp(file), None) if obs.is_none() => {
-                    forward_of(&file.model, obs, input, steps, &mut out)?
-                }
-                (AnyFile::Tp(file), None) => {
-                    return Err(
-                        frames::needed(&name, file.model.num_frames(), "forward", false).into(),
-                    )
-                }
-                (AnyFile::Tp(file), Some(path)) => {
-                    let frames = Frames::read(&path, &file.model)?;
-                    let plain = frames.fixed_model(&file.model, "forward")?;
-                    forward_of(&plain, obs, input, steps, &mut out)?
-                }
-            };
+            let clamp = forward_command(&model, obs, input, steps, frames, &mut out)?;
             note = clamp.map(|n| ("forward", n));
         }
         Command::Fit(args) => {
@@ -276,34 +256,8 @@ fn run(cli: Cli) -> Result<(), CliError> {
             start,
             end,
         } => {
-            let name = csv_table::path_name(&model);
             let ends = adhsmm::retrieve::Ends { start, end };
-            let clamp = match (adhsmm::budget::load_any(&model)?, frames) {
-                (AnyFile::Plain(file), None) => {
-                    let model = &file.model;
-                    let inputs = input.map(|p| Inputs::read(&p, model)).transpose()?;
-                    reproduce::run(model, inputs.as_ref(), steps, scale, &ends, &mut out)?;
-                    inputs.and_then(|u| u.clamp_note(model))
-                }
-                (AnyFile::Plain(_), Some(_)) => return Err(frames::unexpected(&name).into()),
-                (AnyFile::Tp(file), None) => {
-                    return Err(
-                        frames::needed(&name, file.model.num_frames(), "reproduce", true).into(),
-                    )
-                }
-                (AnyFile::Tp(_), Some(_)) if ends != adhsmm::retrieve::Ends::default() => {
-                    return Err(
-                        adhsmm::retrieve::ends_need_a_plain_model("--start and --end").into(),
-                    )
-                }
-                (AnyFile::Tp(file), Some(path)) => {
-                    let model = &file.model;
-                    let inputs = input.map(|p| Inputs::read(&p, model)).transpose()?;
-                    let frames = Frames::read(&path, model)?;
-                    reproduce::run_frames(model, &frames, inputs.as_ref(), steps, scale, &mut out)?;
-                    inputs.and_then(|u| u.clamp_note(model))
-                }
-            };
+            let clamp = reproduce_command(&model, input, steps, scale, frames, &ends, &mut out)?;
             note = clamp.map(|n| ("reproduce", n));
         }
         Command::Demo {
@@ -338,6 +292,71 @@ fn run(cli: Cli) -> Result<(), CliError> {
         adhsmm::note!("adhsmm {command}: {}", adhsmm::printable(&note));
     }
     Ok(())
+}
+
+/// `adhsmm forward` of the model file `model`, with the frames of a
+/// task-parameterised one: the clamping note, if any.
+fn forward_command(
+    model: &Path,
+    obs: Option<&Path>,
+    input: Option<&Path>,
+    steps: Option<usize>,
+    frames: Option<PathBuf>,
+    out: &mut Csv,
+) -> Result<Option<String>, CliError> {
+    let name = csv_table::path_name(model);
+    Ok(match (adhsmm::budget::load_any(model)?, frames) {
+        (AnyFile::Plain(file), None) => forward_of(&file.model, obs, input, steps, out)?,
+        (AnyFile::Plain(_), Some(_)) => return Err(frames::unexpected(&name).into()),
+        // Without observations the emissions play no part.
+        (AnyFile::Tp(file), None) if obs.is_none() => {
+            forward_of(&file.model, obs, input, steps, out)?
+        }
+        (AnyFile::Tp(file), None) => {
+            return Err(frames::needed(&name, file.model.num_frames(), "forward", false).into())
+        }
+        (AnyFile::Tp(file), Some(path)) => {
+            let frames = Frames::read(&path, &file.model)?;
+            let plain = frames.fixed_model(&file.model, "forward")?;
+            forward_of(&plain, obs, input, steps, out)?
+        }
+    })
+}
+
+/// `adhsmm reproduce` of the model file `model`, with the frames of a
+/// task-parameterised one: the clamping note, if any.
+fn reproduce_command(
+    model: &Path,
+    input: Option<PathBuf>,
+    steps: Option<usize>,
+    scale: f64,
+    frames: Option<PathBuf>,
+    ends: &adhsmm::retrieve::Ends,
+    out: &mut Csv,
+) -> Result<Option<String>, CliError> {
+    let name = csv_table::path_name(model);
+    Ok(match (adhsmm::budget::load_any(model)?, frames) {
+        (AnyFile::Plain(file), None) => {
+            let model = &file.model;
+            let inputs = input.map(|p| Inputs::read(&p, model)).transpose()?;
+            reproduce::run(model, inputs.as_ref(), steps, scale, ends, out)?;
+            inputs.and_then(|u| u.clamp_note(model))
+        }
+        (AnyFile::Plain(_), Some(_)) => return Err(frames::unexpected(&name).into()),
+        (AnyFile::Tp(file), None) => {
+            return Err(frames::needed(&name, file.model.num_frames(), "reproduce", true).into())
+        }
+        (AnyFile::Tp(_), Some(_)) if *ends != adhsmm::retrieve::Ends::default() => {
+            return Err(adhsmm::retrieve::ends_need_a_plain_model("--start and --end").into())
+        }
+        (AnyFile::Tp(file), Some(path)) => {
+            let model = &file.model;
+            let inputs = input.map(|p| Inputs::read(&p, model)).transpose()?;
+            let frames = Frames::read(&path, model)?;
+            reproduce::run_frames(model, &frames, inputs.as_ref(), steps, scale, out)?;
+            inputs.and_then(|u| u.clamp_note(model))
+        }
+    })
 }
 
 /// `adhsmm durations` of `model` on the input file `input`: the clamping
