@@ -166,7 +166,7 @@ impl FitDuration for GmmDuration {
     /// Weighted EM over the visits' `[u, ln d]`, each component's
     /// conditional variance of `ln d` within the bounds; under
     /// `exact_only` taken only as far as it raises the expected log-weight
-    /// of the visits ([`refit_gmm`]).
+    /// of the visits under the conditioned weights.
     fn refit(
         &self,
         visits: &ExpectedVisits,
