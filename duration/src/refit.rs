@@ -11,7 +11,7 @@ use crate::{
 };
 use gauss::{Gaussian, Gmm, SuffStats};
 use nalgebra::DMatrix;
-use std::collections::HashMap;
+use std::collections::hash_map::{Entry, HashMap};
 
 /// What the E-step of the semi-Markov EM saw of one state's visits.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -165,7 +165,7 @@ pub(crate) fn refit_lognormal(
 /// its input (conventions section 2), plus the prior
 /// ([`FitDuration::log_prior`](crate::FitDuration::log_prior)); `-inf`
 /// when a visit is longer than the dmax at its input. Visits of one input
-/// share one conditioning.
+/// share one conditioning; visits of weight 0 are left out.
 pub(crate) fn gmm_objective(
     model: &GmmDuration,
     visits: &ExpectedVisits,
@@ -175,15 +175,16 @@ pub(crate) fn gmm_objective(
     let mut conditioned: HashMap<Vec<u64>, LogDuration> = HashMap::new();
     let mut last: Option<(&[f64], LogDuration)> = None;
     let mut q = 0.0;
-    for (x, &w) in visits.samples.chunks_exact(m + 1).zip(&visits.weights) {
+    let weighed = visits.samples.chunks_exact(m + 1).zip(&visits.weights);
+    for (x, &w) in weighed.filter(|(_, &w)| w > 0.0) {
         let (u, ln_d) = x.split_at(m);
         let l = match last {
             Some((at, l)) if at == u => l,
             _ => {
                 let key: Vec<u64> = u.iter().map(|v| v.to_bits()).collect();
-                let l = match conditioned.get(&key) {
-                    Some(l) => *l,
-                    None => *conditioned.entry(key).or_insert(model.condition(u)?),
+                let l = match conditioned.entry(key) {
+                    Entry::Occupied(e) => *e.get(),
+                    Entry::Vacant(e) => *e.insert(model.condition(u)?),
                 };
                 last = Some((u, l));
                 l
@@ -401,8 +402,8 @@ mod tests {
             .is_err());
     }
 
-    /// Visits `[u, ln d]` with `d = round(base + slope u)` and weights, as
-    /// the E-step records them for a GMM duration.
+    /// Visits `(u, d, weight)` recorded as the E-step records them for a
+    /// GMM duration: `[u, ln d]` samples, their weights and the counts.
     fn gmm_visits(points: &[(f64, usize, f64)]) -> ExpectedVisits {
         let mut visits = ExpectedVisits::default();
         for &(u, d, w) in points {

@@ -16,14 +16,14 @@
 //! durations learnt under the HSMM itself, through [`FitEmission`] and
 //! [`FitDuration::refit`]: the same path for the model file's types and a
 //! user's); the others start from a binary segmentation of each recording
-//! into K segments by its changes, one of the recordings' mean, then
-//! random splits (left-right), or
-//! from k-means with other seeds (full); the best objective is kept. The
-//! recordings are segmented by the explicit-duration Viterbi path.
+//! into K segments by its changes, the same segmentation of the
+//! recordings' mean, then random splits (left-right), or from k-means with
+//! other seeds (full); the best objective is kept. The recordings are
+//! segmented by the explicit-duration Viterbi path.
 //!
 //! Modules: [`options`] (what to fit), [`recording`] (the training data),
-//! [`visits`](mod@visits) (visits and the counts of the segmentations), `starts`
-//! (the starts' initial segmentations), this pipeline.
+//! [`visits`](mod@visits) (visits and the counts of the segmentations),
+//! `starts` (the starts' initial segmentations), this pipeline.
 pub mod options;
 pub mod recording;
 mod starts;
