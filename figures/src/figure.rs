@@ -2,6 +2,7 @@
 //! and their rendering to PNG.
 
 use crate::{ellipse_points, FigureError, Rgb};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -328,6 +329,8 @@ fn rgb(c: Rgb) -> RGBColor {
     RGBColor(c.0, c.1, c.2)
 }
 
+/// One panel in `area` over its ranges: the mesh, the bars and ellipses,
+/// the series, the markers, then the legend where an item has a label.
 fn draw_panel(
     panel: &Panel,
     area: &DrawingArea<BitMapBackend<'_>, Shift>,
@@ -341,6 +344,41 @@ fn draw_panel(
         .y_label_area_size(64)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(s)?;
+    draw_mesh(&mut chart, panel, x1 - x0)?;
+    let ellipse_labels = draw_shapes(&mut chart, panel)?;
+    let series_labels = draw_series(&mut chart, panel)?;
+    draw_markers(&mut chart, area, panel, (y0, y1))?;
+    if (ellipse_labels || series_labels) && panel.legend != Legend::Hidden {
+        let pos = match panel.legend {
+            Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+            Legend::LowerRight => SeriesLabelPosition::LowerRight,
+            Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
+            _ => SeriesLabelPosition::UpperRight,
+        };
+        chart
+            .configure_series_labels()
+            .position(pos)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(160, 160, 160))
+            .label_font((FAMILY, 13))
+            .draw()
+            .map_err(s)?;
+    }
+    Ok(())
+}
+
+/// A panel's chart: the cartesian plot of its ranges in its drawing area.
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The grid, the axes' labels and their ticks (one per category where the
+/// panel has categories; `width` the x range's).
+fn draw_mesh<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    panel: &Panel,
+    width: f64,
+) -> Result<(), String> {
+    let s = |e: DrawingAreaErrorKind<_>| e.to_string();
     let cats = panel.categories.clone();
     let fmt_x = move |x: &f64| {
         if cats.is_empty() {
@@ -358,7 +396,7 @@ fn draw_panel(
         8
     } else {
         // One tick per category: ticks land on the integers.
-        ((x1 - x0).ceil() as usize + 1).max(2)
+        (width.ceil() as usize + 1).max(2)
     };
     chart
         .configure_mesh()
@@ -373,6 +411,13 @@ fn draw_panel(
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(s)?;
+    Ok(())
+}
+
+/// The bars, then the ellipses (filled, outlined); whether an ellipse has
+/// a legend entry.
+fn draw_shapes<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, panel: &Panel) -> Result<bool, String> {
+    let s = |e: DrawingAreaErrorKind<_>| e.to_string();
     let mut legend = false;
     for b in &panel.bars {
         let c = rgb(b.color);
@@ -402,6 +447,13 @@ fn draw_panel(
             });
         }
     }
+    Ok(legend)
+}
+
+/// The lines, dashed lines and dots; whether one has a legend entry.
+fn draw_series<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, panel: &Panel) -> Result<bool, String> {
+    let s = |e: DrawingAreaErrorKind<_>| e.to_string();
+    let mut legend = false;
     for series in &panel.series {
         let c = rgb(series.color);
         let style = c.stroke_width(series.width);
@@ -433,6 +485,17 @@ fn draw_panel(
             });
         }
     }
+    Ok(legend)
+}
+
+/// The vertical markers over the y range, their texts one line apart.
+fn draw_markers<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    area: &DrawingArea<BitMapBackend<'_>, Shift>,
+    panel: &Panel,
+    (y0, y1): (f64, f64),
+) -> Result<(), String> {
+    let s = |e: DrawingAreaErrorKind<_>| e.to_string();
     for (n, m) in panel.markers.iter().enumerate() {
         let c = rgb(m.color);
         chart
@@ -454,22 +517,6 @@ fn draw_panel(
             ),
         )
         .map_err(s)?;
-    }
-    if legend && panel.legend != Legend::Hidden {
-        let pos = match panel.legend {
-            Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
-            Legend::LowerRight => SeriesLabelPosition::LowerRight,
-            Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
-            _ => SeriesLabelPosition::UpperRight,
-        };
-        chart
-            .configure_series_labels()
-            .position(pos)
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font((FAMILY, 13))
-            .draw()
-            .map_err(s)?;
     }
     Ok(())
 }
