@@ -257,7 +257,15 @@ fn run(cli: Cli) -> Result<(), CliError> {
             end,
         } => {
             let ends = adhsmm::retrieve::Ends { start, end };
-            let clamp = reproduce_command(&model, input, steps, scale, frames, &ends, &mut out)?;
+            let clamp = reproduce_command(
+                &model,
+                input.as_deref(),
+                steps,
+                scale,
+                frames,
+                &ends,
+                &mut out,
+            )?;
             note = clamp.map(|n| ("reproduce", n));
         }
         Command::Demo {
@@ -327,7 +335,7 @@ fn forward_command(
 /// task-parameterised one: the clamping note, if any.
 fn reproduce_command(
     model: &Path,
-    input: Option<PathBuf>,
+    input: Option<&Path>,
     steps: Option<usize>,
     scale: f64,
     frames: Option<PathBuf>,
@@ -338,7 +346,7 @@ fn reproduce_command(
     Ok(match (adhsmm::budget::load_any(model)?, frames) {
         (AnyFile::Plain(file), None) => {
             let model = &file.model;
-            let inputs = input.map(|p| Inputs::read(&p, model)).transpose()?;
+            let inputs = input.map(|p| Inputs::read(p, model)).transpose()?;
             reproduce::run(model, inputs.as_ref(), steps, scale, ends, out)?;
             inputs.and_then(|u| u.clamp_note(model))
         }
@@ -351,7 +359,7 @@ fn reproduce_command(
         }
         (AnyFile::Tp(file), Some(path)) => {
             let model = &file.model;
-            let inputs = input.map(|p| Inputs::read(&p, model)).transpose()?;
+            let inputs = input.map(|p| Inputs::read(p, model)).transpose()?;
             let frames = Frames::read(&path, model)?;
             reproduce::run_frames(model, &frames, inputs.as_ref(), steps, scale, out)?;
             inputs.and_then(|u| u.clamp_note(model))

@@ -336,14 +336,13 @@ fn draw_panel(
     area: &DrawingArea<BitMapBackend<'_>, Shift>,
     ((x0, x1), (y0, y1)): Ranges,
 ) -> Result<(), String> {
-    let s = |e: DrawingAreaErrorKind<_>| e.to_string();
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, (FAMILY, 18))
         .margin(10)
         .x_label_area_size(44)
         .y_label_area_size(64)
         .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(s)?;
+        .map_err(drawing)?;
     draw_mesh(&mut chart, panel, x1 - x0)?;
     let ellipse_labels = draw_shapes(&mut chart, panel)?;
     let series_labels = draw_series(&mut chart, panel)?;
@@ -362,9 +361,14 @@ fn draw_panel(
             .border_style(RGBColor(160, 160, 160))
             .label_font((FAMILY, 13))
             .draw()
-            .map_err(s)?;
+            .map_err(drawing)?;
     }
     Ok(())
+}
+
+/// A drawing error of plotters, as the text of a render error.
+fn drawing<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {
+    e.to_string()
 }
 
 /// A panel's chart: the cartesian plot of its ranges in its drawing area.
@@ -378,7 +382,6 @@ fn draw_mesh<'a, 'b: 'a>(
     panel: &Panel,
     width: f64,
 ) -> Result<(), String> {
-    let s = |e: DrawingAreaErrorKind<_>| e.to_string();
     let cats = panel.categories.clone();
     let fmt_x = move |x: &f64| {
         if cats.is_empty() {
@@ -410,14 +413,13 @@ fn draw_mesh<'a, 'b: 'a>(
         .axis_desc_style((FAMILY, 15))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
-        .map_err(s)?;
+        .map_err(drawing)?;
     Ok(())
 }
 
 /// The bars, then the ellipses (filled, outlined); whether an ellipse has
 /// a legend entry.
 fn draw_shapes<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, panel: &Panel) -> Result<bool, String> {
-    let s = |e: DrawingAreaErrorKind<_>| e.to_string();
     let mut legend = false;
     for b in &panel.bars {
         let c = rgb(b.color);
@@ -426,7 +428,7 @@ fn draw_shapes<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, panel: &Panel) -> Result<b
                 [(b.x0, 0.0), (b.x1, b.height)],
                 c.filled(),
             )))
-            .map_err(s)?;
+            .map_err(drawing)?;
     }
     for e in &panel.ellipses {
         let pts = ellipse_points(e.center, e.cov, e.n_sd, 72).map_err(|e| e.to_string())?;
@@ -436,10 +438,10 @@ fn draw_shapes<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, panel: &Panel) -> Result<b
                 pts.clone(),
                 c.mix(0.25).filled(),
             )))
-            .map_err(s)?;
+            .map_err(drawing)?;
         let ann = chart
             .draw_series(std::iter::once(PathElement::new(pts, c.stroke_width(2))))
-            .map_err(s)?;
+            .map_err(drawing)?;
         if let Some(l) = &e.label {
             legend = true;
             ann.label(l.as_str()).legend(move |(x, y)| {
@@ -452,22 +454,23 @@ fn draw_shapes<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, panel: &Panel) -> Result<b
 
 /// The lines, dashed lines and dots; whether one has a legend entry.
 fn draw_series<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, panel: &Panel) -> Result<bool, String> {
-    let s = |e: DrawingAreaErrorKind<_>| e.to_string();
     let mut legend = false;
     for series in &panel.series {
         let c = rgb(series.color);
         let style = c.stroke_width(series.width);
         let pts = series.points.iter().copied();
         let ann = match series.style {
-            Style::Line => chart.draw_series(LineSeries::new(pts, style)).map_err(s)?,
+            Style::Line => chart
+                .draw_series(LineSeries::new(pts, style))
+                .map_err(drawing)?,
             Style::Dashed => chart
                 .draw_series(DashedLineSeries::new(pts, 8, 5, style))
-                .map_err(s)?,
+                .map_err(drawing)?,
             Style::Dots => {
                 let r = series.width.max(1);
                 chart
                     .draw_series(pts.map(|p| Circle::new(p, r, c.filled())))
-                    .map_err(s)?
+                    .map_err(drawing)?
             }
         };
         if let Some(l) = &series.label {
@@ -495,7 +498,6 @@ fn draw_markers<'a, 'b: 'a>(
     panel: &Panel,
     (y0, y1): (f64, f64),
 ) -> Result<(), String> {
-    let s = |e: DrawingAreaErrorKind<_>| e.to_string();
     for (n, m) in panel.markers.iter().enumerate() {
         let c = rgb(m.color);
         chart
@@ -505,7 +507,7 @@ fn draw_markers<'a, 'b: 'a>(
                 4,
                 c.stroke_width(2),
             ))
-            .map_err(s)?;
+            .map_err(drawing)?;
         let top = chart.backend_coord(&(m.x, y1));
         area.draw_text(
             &m.text,
@@ -516,7 +518,7 @@ fn draw_markers<'a, 'b: 'a>(
                 top.1 + 4 + 16 * n as i32 - area.get_base_pixel().1,
             ),
         )
-        .map_err(s)?;
+        .map_err(drawing)?;
     }
     Ok(())
 }
