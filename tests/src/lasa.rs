@@ -8,7 +8,7 @@ use csv_table::Table;
 use duration::DurationKind;
 use gauss::Gaussian;
 use hsmm::learn::visits;
-use hsmm::{fit, reproduction_states, FitOptions, Recording};
+use hsmm::{fit, reproduction_states, FitOptions, Hsmm, Recording};
 use std::time::Instant;
 use trajectory::Retriever;
 
@@ -89,6 +89,10 @@ pub struct Score {
     pub rmse_ratio: f64,
     /// Reproduction steps / mean demonstration steps.
     pub length_ratio: f64,
+    /// The same ratio had the reproduction followed the state most likely
+    /// *occupied* at each step rather than the contract's `argmax h_t`
+    /// ([`occupied_length`]): a diagnostic of the contract, not its output.
+    pub occupied_length_ratio: f64,
     /// Every state the most likely state at some step, in order 0..K-1.
     pub in_order: bool,
     /// The visited states, in order.
@@ -202,11 +206,84 @@ pub fn score_with(shape: &Shape, options: &FitOptions) -> Result<Score, String> 
         path_error_pct: 100.0 * path_error / extent,
         rmse_ratio: rmse(&resample(&x, RESAMPLED), &mean) / own,
         length_ratio: x.len() as f64 / mean_len,
+        occupied_length_ratio: occupied_length(model.hsmm())? as f64 / mean_len,
         in_order: visited == (0..k).collect::<Vec<_>>(),
         visited,
         fit_seconds,
         iterations: fitted.report.iterations,
     })
+}
+
+/// The length of a reproduction without observations that follows the
+/// state most likely to be occupied at each step, `argmax_i P(s_t = i)`,
+/// instead of the contract's `argmax_i h_{t,i}` (the state most likely to
+/// end a visit at t, conventions section 3), with the same natural end (a
+/// final state followed for its median, `max(1, round(exp(mu)))` steps).
+///
+/// With the forward variable `alpha_t` without observations (a visit of
+/// `i` ending at `t`) and the starts `b_{t,i} = Pi_i [t = 0] + sum_j
+/// alpha_{t-1,j} a_{j,i}`, a state is occupied at `t` when a visit began
+/// at or before `t` and has not ended before it: `P(s_t = i) = sum_{s <=
+/// t} b_{s,i} - sum_{s < t} alpha_{s,i}`. Durations are those without
+/// input (the LASA models have none).
+///
+/// # Errors
+/// A duration that cannot be conditioned without input, or no natural end
+/// within 100 times the longest `dmax` summed over the states.
+pub fn occupied_length(model: &Hsmm<Gaussian, DurationKind>) -> Result<usize, String> {
+    use duration::{DurationDistribution, DurationModel};
+    let k = model.num_states();
+    let durations = model
+        .durations()
+        .iter()
+        .map(|d| d.condition(&[]).map_err(|e| e.to_string()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let weights: Vec<Vec<f64>> = durations
+        .iter()
+        .map(|w| (1..=w.dmax()).map(|d| w.log_weight(d).exp()).collect())
+        .collect();
+    let final_state = |i: usize| model.transition()[i].iter().all(|&a| a == 0.0);
+    let horizon = 100 * weights.iter().map(Vec::len).sum::<usize>();
+    // starts[t][i]; alpha[t][i] by eq. (2) without observations.
+    let mut starts: Vec<Vec<f64>> = Vec::new();
+    let mut alpha: Vec<Vec<f64>> = Vec::new();
+    let (mut began, mut ended) = (vec![0.0; k], vec![0.0; k]);
+    let (mut followed, mut held) = (usize::MAX, 0);
+    for t in 0..horizon {
+        let b: Vec<f64> = (0..k)
+            .map(|i| match t {
+                0 => model.prior()[i],
+                _ => (0..k)
+                    .map(|j| alpha[t - 1][j] * model.transition()[j][i])
+                    .sum(),
+            })
+            .collect();
+        starts.push(b);
+        let a: Vec<f64> = (0..k)
+            .map(|i| {
+                (1..=weights[i].len().min(t + 1))
+                    .map(|d| starts[t + 1 - d][i] * weights[i][d - 1])
+                    .sum()
+            })
+            .collect();
+        let mut best = (f64::NEG_INFINITY, 0);
+        for i in 0..k {
+            began[i] += starts[t][i];
+            let occupied = began[i] - ended[i];
+            if occupied > best.0 {
+                best = (occupied, i);
+            }
+            ended[i] += a[i];
+        }
+        alpha.push(a);
+        held = if best.1 == followed { held + 1 } else { 1 };
+        followed = best.1;
+        let median = durations[followed].mu().exp().round().max(1.0) as usize;
+        if final_state(followed) && held >= median {
+            return Ok(t + 1);
+        }
+    }
+    Err(format!("no natural end within {horizon} steps"))
 }
 
 impl Score {
@@ -218,5 +295,32 @@ impl Score {
             && self.rmse_ratio <= 1.3
             && (self.length_ratio - 1.0).abs() <= 0.1
             && self.in_order
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::occupied_length;
+    use duration::{DurationKind, Lognormal};
+    use gauss::Gaussian;
+    use hsmm::Hsmm;
+    use nalgebra::{DMatrix, DVector};
+
+    /// Two states of (almost) certain durations, 10 then 7 steps: the
+    /// second is occupied from step 10 and followed for its median.
+    #[test]
+    fn the_occupied_length_of_certain_durations_is_their_sum() {
+        let g = Gaussian::new(DVector::from_element(1, 0.0), DMatrix::identity(1, 1)).unwrap();
+        let durations = [10.0f64, 7.0]
+            .map(|m| DurationKind::Lognormal(Lognormal::new(m.ln(), 1e-4).unwrap()))
+            .to_vec();
+        let model = Hsmm::new(
+            vec![1.0, 0.0],
+            vec![vec![0.0, 1.0], vec![0.0, 0.0]],
+            vec![g.clone(), g],
+            durations,
+        )
+        .unwrap();
+        assert_eq!(occupied_length(&model), Ok(17));
     }
 }

@@ -3,7 +3,9 @@
 //! (left-right, nb_deriv 2, dt of the data's README, seed 1), reproduced
 //! without observations, and scored: path error (% of the extent),
 //! time-normalised RMSE over the demonstrations' own, length ratio, states
-//! visited in order, fit time. Built in release (it re-runs itself so).
+//! visited in order, fit time; and, as a diagnostic of the contract, the
+//! length had the reproduction followed the state most likely occupied.
+//! Built in release (it re-runs itself so).
 
 use adhsmm_tests::lasa::{load, score_with, SHAPES, STATES};
 use hsmm::FitOptions;
@@ -59,8 +61,8 @@ pub fn run(root: &Path, cargo: &str, args: &[String]) -> Result<(), String> {
             ));
         }
     }
-    println!("| shape | K | path error (% extent) | RMSE / demos' RMSE | length ratio | states in order | EM iterations | fit time (s) |");
-    println!("| --- | --- | --- | --- | --- | --- | --- | --- |");
+    println!("| shape | K | path error (% extent) | RMSE / demos' RMSE | length ratio | states in order | EM iterations | fit time (s) | length ratio, occupied state followed |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     let mut failures = 0;
     for (name, dt) in SHAPES {
         if !shapes.is_empty() && !shapes.contains(&name) {
@@ -82,7 +84,7 @@ pub fn run(root: &Path, cargo: &str, args: &[String]) -> Result<(), String> {
                         failures += 1;
                     }
                     println!(
-                        "| {name} | {k} | {:.2} | {:.2} | {:.3} | {} | {} | {:.1} |",
+                        "| {name} | {k} | {:.2} | {:.2} | {:.3} | {} | {} | {:.1} | {:.3} |",
                         s.path_error_pct,
                         s.rmse_ratio,
                         s.length_ratio,
@@ -92,12 +94,13 @@ pub fn run(root: &Path, cargo: &str, args: &[String]) -> Result<(), String> {
                             format!("no: {:?}", s.visited)
                         },
                         s.iterations,
-                        s.fit_seconds
+                        s.fit_seconds,
+                        s.occupied_length_ratio
                     );
                 }
                 Err(e) => {
                     failures += 1;
-                    println!("| {name} | {k} | failed: {e} | | | | | |");
+                    println!("| {name} | {k} | failed: {e} | | | | | | |");
                 }
             }
         }
