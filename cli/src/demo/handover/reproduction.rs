@@ -60,6 +60,7 @@ enum Control<'m> {
 
 /// What one control period gives: the followed state, `h_t`, the
 /// reference `[x, dx]`, the command and whether the task ended.
+#[derive(Clone)]
 struct Tick {
     state: usize,
     h: Vec<f64>,
@@ -221,6 +222,28 @@ impl Outcome {
         }
     }
 
+    /// At the end of a run: the closest approach, the tracking RMS over
+    /// the run's `err2` and where the run ended.
+    fn finish(
+        &mut self,
+        world: &mut World,
+        tracker: &Tracker,
+        spec: &HumanSpec,
+        err2: f64,
+    ) -> Result<(), CliError> {
+        if self.grasp.is_some() {
+            // The object passed between two model steps, within grasp distance.
+            self.closest = self.closest.min(spec.grasp_distance);
+        }
+        self.tracking_rms = (err2 / self.t.len().max(1) as f64).sqrt();
+        self.end_time = world.time();
+        let mut xi = [0.0; 6];
+        let (q, qd) = world.measured();
+        tracker.state(world.arm().model(), q, qd, &mut xi)?;
+        self.end_position = [xi[0], xi[1], xi[2]];
+        Ok(())
+    }
+
     /// Steps where the followed state went back (0 under conventions section 3's rule).
     pub fn backward_steps(&self) -> usize {
         self.states.windows(2).filter(|w| w[1] < w[0]).count()
@@ -371,8 +394,12 @@ pub(crate) fn reproduce(
         Runner::Plain { dt, .. } => dt,
         Runner::Tp { model, .. } => model.dt(),
     };
-    let mut feel = ObjectSense::new(world, gate.map_or(0.0, |g| g.1))?;
-    let gate = gate.map(|g| g.0);
+    let mut pause = Pause {
+        feel: ObjectSense::new(world, gate.map_or(0.0, |g| g.1))?,
+        grasp: gate.map(|g| g.0),
+        paused: false,
+        last: None,
+    };
     let tracker = Tracker::new(Space::Task, dt, DEFAULT_DT, *world.arm().q())?;
     let options = OnlineOptions::new(R)?.with_window(PAST, AHEAD)?;
     let mut ctrl = Control::new(&runner, options)?;
@@ -389,9 +416,6 @@ pub(crate) fn reproduce(
     let mut history = HandHistory::default();
     let mut err2 = 0.0;
     let start = world.human().map_or(spec.start, |h| *h.start());
-    // While paused: the last state, h, reference and the hold command.
-    let mut paused = false;
-    let mut last: Option<(usize, Vec<f64>, [f64; 6])> = None;
     let steps = (MAX_TIME / dt) as usize;
     for _ in 0..steps {
         let t = world.time();
@@ -408,51 +432,75 @@ pub(crate) fn reproduce(
         }
         let (q, qd) = world.measured();
         tracker.state(world.arm().model(), q, qd, &mut xi)?;
-        if paused && feel.felt() {
-            paused = false;
-        }
-        let (s, h, zeta, nu, finished) = match (&last, paused) {
-            (Some((s, h, r)), true) => (*s, h.clone(), *r, hold(r, &xi), false),
-            _ => {
-                let tick = ctrl.step(&u, &xi)?;
-                (tick.state, tick.h, tick.reference, tick.command, tick.ended)
-            }
-        };
-        let raw = most_likely_state(&h);
+        let tick = pause.tick(&mut ctrl, &u, &xi)?;
+        let raw = most_likely_state(&tick.h);
         let (d1, next) = ctrl.first_dmax_and_next();
-        if o.left_first.is_none() && s > 0 {
+        if o.left_first.is_none() && tick.state > 0 {
             o.left_first = Some((t, d1 * dt));
         }
-        // About to leave the grasp state without the object: pause.
-        if let Some(g) = gate {
-            if !paused && s == g && next.is_some_and(|n| n > g) && !feel.felt() {
-                paused = true;
-            }
-        }
-        last = Some((s, h.clone(), zeta));
-        o.record(t, (s, raw, h), [hand.x, hand.y, hand.z], &zeta, &xi);
-        err2 += (0..3).map(|i| (xi[i] - zeta[i]).powi(2)).sum::<f64>();
-        let report = tracker.advance(world, &nu)?;
+        pause.after(&tick, next);
+        let position = [hand.x, hand.y, hand.z];
+        o.record(t, (tick.state, raw, tick.h), position, &tick.reference, &xi);
+        err2 += (0..3)
+            .map(|i| (xi[i] - tick.reference[i]).powi(2))
+            .sum::<f64>();
+        let report = tracker.advance(world, &tick.command)?;
         o.saturated += usize::from(report.saturated != 0);
-        feel.read(world, &xi)?;
+        pause.feel.read(world, &xi)?;
 
         o.observe(world, dt);
         // The task's natural end (conventions section 8); a paused robot waits until the
         // longest reproduction time.
-        if finished {
+        if tick.ended {
             break;
         }
     }
-    if o.grasp.is_some() {
-        // The object passed between two model steps, within grasp distance.
-        o.closest = o.closest.min(spec.grasp_distance);
-    }
-    o.tracking_rms = (err2 / o.t.len().max(1) as f64).sqrt();
-    o.end_time = world.time();
-    let (q, qd) = world.measured();
-    tracker.state(world.arm().model(), q, qd, &mut xi)?;
-    o.end_position = [xi[0], xi[1], xi[2]];
+    o.finish(world, &tracker, spec, err2)?;
     Ok(o)
+}
+
+/// The gate of [`reproduce`]: about to leave the grasp state before the
+/// wrist feels the object, the controller is paused, its last state, `h`
+/// and reference held and the arm held at that reference, until it does.
+struct Pause {
+    /// The grasp state (`None`: no gate).
+    grasp: Option<usize>,
+    /// The wrist's sense of the object.
+    feel: ObjectSense,
+    paused: bool,
+    /// The last period's tick.
+    last: Option<Tick>,
+}
+
+impl Pause {
+    /// This period's tick: the held one while paused (resumed once the
+    /// object is felt), else the controller's.
+    fn tick(&mut self, ctrl: &mut Control, u: &[f64], xi: &[f64; 6]) -> Result<Tick, CliError> {
+        if self.paused && self.feel.felt() {
+            self.paused = false;
+        }
+        match (&self.last, self.paused) {
+            (Some(last), true) => Ok(Tick {
+                state: last.state,
+                h: last.h.clone(),
+                reference: last.reference,
+                command: hold(&last.reference, xi),
+                ended: false,
+            }),
+            _ => ctrl.step(u, xi),
+        }
+    }
+
+    /// After `tick`, with the state the plan holds next: pause when that
+    /// leaves the grasp state and the object is not felt.
+    fn after(&mut self, tick: &Tick, next: Option<usize>) {
+        if let Some(g) = self.grasp {
+            if !self.paused && tick.state == g && next.is_some_and(|n| n > g) && !self.feel.felt() {
+                self.paused = true;
+            }
+        }
+        self.last = Some(tick.clone());
+    }
 }
 
 /// The durations' input at this step: from the hand in the base frame, or
