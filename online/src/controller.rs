@@ -105,11 +105,14 @@ pub struct OnlineController<'m, E, D: DurationModel> {
 }
 
 /// Where [`OnlineController::with_ends`] put the pinned copies of the
-/// states in the retriever (`first + i` is state `i` pinned).
+/// states in the retriever (`first + i` is state `i` pinned): at the
+/// start, at the end, and at both (for a plan of one step, which is the
+/// run's first and the goal's).
 #[derive(Debug, Clone, Copy, Default)]
 struct Pins {
     start: Option<usize>,
     end: Option<usize>,
+    both: Option<usize>,
 }
 
 impl<'m, E: Emission + GaussianView, D: DurationModel> OnlineController<'m, E, D>
@@ -249,6 +252,13 @@ where
         }
         if let Some(x) = end {
             self.pins.end = Some(retriever.push_pinned_states(x, trajectory::PIN)?);
+        }
+        if let (Some(a), Some(b)) = (start, end) {
+            // Two pins of one covariance at one step: their product, at the
+            // midpoint with half the covariance (as a batch reproduction of
+            // one step takes them).
+            let mid: Vec<f64> = a.iter().zip(b).map(|(a, b)| 0.5 * (a + b)).collect();
+            self.pins.both = Some(retriever.push_pinned_states(&mid, 0.5 * trajectory::PIN)?);
         }
         Ok(self)
     }
@@ -635,8 +645,9 @@ fn mahalanobis_sq(l: &[f64], v: &mut [f64], d: usize) -> f64 {
 
 /// Plans over `states`, the first mapped to its copy pinned at the start
 /// when it is the run's first step (`at[0]`) and the last to its copy
-/// pinned at the end when it is the goal's (`at[1]`; a one-step plan takes
-/// the start's): `pinned` holds the states planned then.
+/// pinned at the end when it is the goal's (`at[1]`; a one-step plan that
+/// is both takes the copy pinned at both): `pinned` holds the states
+/// planned then.
 fn plan_pinned<'p>(
     planner: &'p mut RecedingHorizon,
     pinned: &mut Vec<usize>,
@@ -645,16 +656,15 @@ fn plan_pinned<'p>(
     at: [bool; 2],
     scale: f64,
 ) -> Result<&'p Trajectory, TrajectoryError> {
-    let start = pins.start.filter(|_| at[0]);
-    let end = pins
-        .end
-        .filter(|_| at[1] && !(states.len() == 1 && start.is_some()));
-    if start.is_none() && end.is_none() {
+    let both = pins.both.filter(|_| at[0] && at[1] && states.len() == 1);
+    let start = pins.start.filter(|_| at[0] && both.is_none());
+    let end = pins.end.filter(|_| at[1] && both.is_none());
+    if start.is_none() && end.is_none() && both.is_none() {
         return planner.plan(states, scale);
     }
     pinned.clear();
     pinned.extend_from_slice(states);
-    if let (Some(first), Some(s)) = (start, pinned.first_mut()) {
+    if let (Some(first), Some(s)) = (start.or(both), pinned.first_mut()) {
         *s += first;
     }
     if let (Some(first), Some(s)) = (end, pinned.last_mut()) {

@@ -51,3 +51,40 @@ fn ends_of_another_dimension_are_refused() {
     let e = ctrl.with_ends(Some(&[0.0]), None).err().unwrap();
     assert!(e.to_string().contains("expected 2 values, found 1"), "{e}");
 }
+
+/// A run whose natural end is its first step plans one step that is both
+/// the run's first and the goal's: the goal takes both ends at once, as a
+/// batch retrieval of one step does (their product, at the midpoint).
+#[test]
+fn a_one_step_plan_takes_both_ends() {
+    use duration::{DurationKind, Lognormal};
+    use gauss::Gaussian;
+    use trajectory::{Anchors, PositionPrior, Retriever};
+    // One final state over [x, dx] in 2-D, of median 1 step: ended at once.
+    let mut cov = vec![0.0; 16];
+    for (i, v) in [1e-2, 1e-2, 1.0, 1.0].into_iter().enumerate() {
+        cov[i * 5] = v;
+    }
+    let g = Gaussian::from_slices(&[0.0; 4], &cov).unwrap();
+    let d = DurationKind::from(Lognormal::new(0.0, 0.01).unwrap());
+    let model = hsmm::Adhsmm::new(vec![1.0], vec![vec![0.0]], vec![g], vec![d]).unwrap();
+    let retriever = Retriever::new(model.emissions(), 2, 0.05).unwrap();
+    let (start, end) = ([1.0, 0.0], [0.0, 1.0]);
+    let mut ctrl =
+        OnlineController::new(&model, retriever.clone(), OnlineOptions::new(1e-3).unwrap())
+            .unwrap()
+            .with_ends(Some(&start), Some(&end))
+            .unwrap();
+    assert!(ctrl.step(None, &[], &[0.0; 4]).unwrap().ended);
+    let goal = ctrl.goal().unwrap().to_vec();
+    let pin = |x: &[f64]| PositionPrior::new(x, &[1e-8, 0.0, 0.0, 1e-8]).unwrap();
+    let anchors = Anchors {
+        start: Some(pin(&start)),
+        end: Some(pin(&end)),
+    };
+    let batch = retriever.retrieve_anchored(&[0], 1.0, &anchors).unwrap();
+    for (i, (g, b)) in goal.iter().zip(batch.positions()).enumerate() {
+        assert!((g - b).abs() < 1e-9, "axis {i}: online {g}, batch {b}");
+        assert!((g - 0.5).abs() < 1e-5, "axis {i}: {g}");
+    }
+}
