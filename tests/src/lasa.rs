@@ -229,7 +229,7 @@ pub fn score_with(shape: &Shape, options: &FitOptions) -> Result<Score, String> 
 ///
 /// # Errors
 /// A duration that cannot be conditioned without input, or no natural end
-/// within 100 times the longest `dmax` summed over the states.
+/// within 100 times the sum of the states' `dmax`.
 pub fn occupied_length(model: &Hsmm<Gaussian, DurationKind>) -> Result<usize, String> {
     use duration::{DurationDistribution, DurationModel};
     let k = model.num_states();

@@ -467,6 +467,7 @@ struct Pause {
     grasp: Option<usize>,
     /// The wrist's sense of the object.
     feel: ObjectSense,
+    /// Whether the controller is paused now.
     paused: bool,
     /// The last period's tick.
     last: Option<Tick>,
