@@ -8,7 +8,7 @@ use csv_table::Table;
 use duration::DurationKind;
 use gauss::Gaussian;
 use hsmm::learn::visits;
-use hsmm::{fit, reproduction_states, FitOptions, Hsmm, Recording};
+use hsmm::{fit, reproduction_states, Filter, FitOptions, Hsmm, Recording};
 use std::time::Instant;
 use trajectory::Retriever;
 
@@ -221,15 +221,16 @@ pub fn score_with(shape: &Shape, options: &FitOptions) -> Result<Score, String> 
 /// final state followed for its median, `max(1, round(exp(mu)))` steps).
 ///
 /// With the forward variable `alpha_t` without observations (a visit of
-/// `i` ending at `t`) and the starts `b_{t,i} = Pi_i [t = 0] + sum_j
-/// alpha_{t-1,j} a_{j,i}`, a state is occupied at `t` when a visit began
-/// at or before `t` and has not ended before it: `P(s_t = i) = sum_{s <=
-/// t} b_{s,i} - sum_{s < t} alpha_{s,i}`. Durations are those without
-/// input (the LASA models have none).
+/// `i` ending at `t`: `h_t` times the filter's normaliser) and the starts
+/// `b_{t,i} = Pi_i [t = 0] + sum_j alpha_{t-1,j} a_{j,i}`, a state is
+/// occupied at `t` when a visit began at or before `t` and has not ended
+/// before it: `P(s_t = i) = sum_{s <= t} b_{s,i} - sum_{s < t}
+/// alpha_{s,i}`. Durations are those without input (the LASA models have
+/// none).
 ///
 /// # Errors
-/// A duration that cannot be conditioned without input, or no natural end
-/// within 100 times the sum of the states' `dmax`.
+/// A duration that cannot be conditioned without input, a filter step that
+/// fails, or no natural end within 100 times the sum of the states' `dmax`.
 pub fn occupied_length(model: &Hsmm<Gaussian, DurationKind>) -> Result<usize, String> {
     use duration::{DurationDistribution, DurationModel};
     let k = model.num_states();
@@ -238,44 +239,32 @@ pub fn occupied_length(model: &Hsmm<Gaussian, DurationKind>) -> Result<usize, St
         .iter()
         .map(|d| d.condition(&[]).map_err(|e| e.to_string()))
         .collect::<Result<Vec<_>, _>>()?;
-    let weights: Vec<Vec<f64>> = durations
-        .iter()
-        .map(|w| (1..=w.dmax()).map(|d| w.log_weight(d).exp()).collect())
-        .collect();
+    let horizon = 100 * durations.iter().map(|d| d.dmax()).sum::<usize>();
     let final_state = |i: usize| model.transition()[i].iter().all(|&a| a == 0.0);
-    let horizon = 100 * weights.iter().map(Vec::len).sum::<usize>();
-    // starts[t][i]; alpha[t][i] by eq. (2) without observations.
-    let mut starts: Vec<Vec<f64>> = Vec::new();
-    let mut alpha: Vec<Vec<f64>> = Vec::new();
-    let (mut began, mut ended) = (vec![0.0; k], vec![0.0; k]);
+    let mut filter = Filter::new(model);
+    let (mut began, mut ended) = (model.prior().to_vec(), vec![0.0; k]);
+    let mut alpha = vec![0.0; k];
     let (mut followed, mut held) = (usize::MAX, 0);
     for t in 0..horizon {
-        let b: Vec<f64> = (0..k)
-            .map(|i| match t {
-                0 => model.prior()[i],
-                _ => (0..k)
-                    .map(|j| alpha[t - 1][j] * model.transition()[j][i])
-                    .sum(),
-            })
-            .collect();
-        starts.push(b);
-        let a: Vec<f64> = (0..k)
-            .map(|i| {
-                (1..=weights[i].len().min(t + 1))
-                    .map(|d| starts[t + 1 - d][i] * weights[i][d - 1])
-                    .sum()
-            })
-            .collect();
-        let mut best = (f64::NEG_INFINITY, 0);
-        for i in 0..k {
-            began[i] += starts[t][i];
-            let occupied = began[i] - ended[i];
-            if occupied > best.0 {
-                best = (occupied, i);
+        if t > 0 {
+            for (i, b) in began.iter_mut().enumerate() {
+                *b += (0..k)
+                    .map(|j| alpha[j] * model.transition()[j][i])
+                    .sum::<f64>();
             }
-            ended[i] += a[i];
         }
-        alpha.push(a);
+        let mut best = (f64::NEG_INFINITY, 0);
+        for (i, (b, e)) in began.iter().zip(&ended).enumerate() {
+            if b - e > best.0 {
+                best = (b - e, i);
+            }
+        }
+        filter.step(None, &[]).map_err(|e| e.to_string())?;
+        let total = filter.log_normaliser().exp();
+        for ((a, e), h) in alpha.iter_mut().zip(&mut ended).zip(filter.h()) {
+            *a = h * total;
+            *e += *a;
+        }
         held = if best.1 == followed { held + 1 } else { 1 };
         followed = best.1;
         let median = durations[followed].mu().exp().round().max(1.0) as usize;
