@@ -17,10 +17,7 @@ pub(super) fn initial_labels(
 ) -> Result<Vec<Vec<usize>>, HsmmError> {
     let k = options.states;
     Ok(match options.topology {
-        Topology::LeftRight if r == 0 => obs
-            .iter()
-            .map(|o| (0..o.len()).map(|t| t * k / o.len()).collect())
-            .collect(),
+        Topology::LeftRight if r == 0 => obs.iter().map(|o| even_labels(o.len(), k)).collect(),
         Topology::LeftRight if r == 1 => {
             let scale = inverse_sds(all);
             obs.iter()
@@ -40,6 +37,12 @@ pub(super) fn initial_labels(
                 .collect()
         }
     })
+}
+
+/// `len` steps split evenly over `k` states in order: step `t` in state
+/// `t k / len`.
+fn even_labels(len: usize, k: usize) -> Vec<usize> {
+    (0..len).map(|t| t * k / len).collect()
 }
 
 /// `1 / sd` of each coordinate over all observations (the data's variance
@@ -65,7 +68,7 @@ fn inverse_sds(all: &[&[f64]]) -> Vec<f64> {
 fn binary_segmentation(o: &[Vec<f64>], k: usize, scale: &[f64]) -> Vec<usize> {
     let len = o.len();
     if len < k || k < 2 {
-        return (0..len).map(|t| t * k / len.max(1)).collect();
+        return even_labels(len, k);
     }
     let dim = scale.len();
     // Prefix sums of the weighted coordinates and of their squares.
@@ -164,7 +167,7 @@ fn mean_binary_segmentation(obs: &[Vec<Vec<f64>>], k: usize, scale: &[f64]) -> V
             let n = o.len();
             if n < k {
                 // As binary_segmentation: the equal split.
-                return (0..n).map(|t| t * k / n).collect();
+                return even_labels(n, k);
             }
             let mut labels = Vec::with_capacity(n);
             for i in 0..k {
